@@ -1,0 +1,107 @@
+//! Action post-processing: a policy's raw action onto the 20 joints, then soft limits and a per-tick
+//! rate limit.
+//!
+//! This is the paper's "post-process" (section 4.5, REFERENCE 3.1), written once:
+//! - walking teacher (12): `0.1 a + walking offsets` on hips, upper1, lowers; steering 0; wheels braked;
+//! - wheeled teacher (16): `0.05 a + wheeled offsets` on hips, upper1, upper2; calves -2.0;
+//!   wheel speed `100 a` rad/s;
+//! - student (20): absolute targets for the 16 position joints, wheel speed `100 a` rad/s; in walking
+//!   mode the wheels are braked whatever the student outputs (the walking teacher it imitates commands
+//!   zero, and a spinning wheel under a walking leg is a hazard).
+//!
+//! Wheel speeds are clipped to the wheel velocity limit, position targets to the soft joint limits.
+
+use crate::layout::{
+    ACTION_CLIP, ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS,
+    NUM_POSITION_JOINTS, NUM_WHEELS, WALKING_ACTION_SCALE, WALKING_JOINTS, WALKING_POSE_RAD,
+    WHEEL_SPEED_SCALE_RAD_S, WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_POSITION_JOINTS,
+};
+use crate::time::CONTROL_PERIOD;
+
+/// Largest wheel acceleration the rate limiter lets through, rad/s^2. 100 rad/s^2 is 10 m/s^2 at the
+/// 0.1 m wheel radius: above what tyre friction (0.8) can transmit, so it only removes steps the
+/// tyres could not follow anyway.
+pub const WHEEL_ACCELERATION_LIMIT_RAD_S2: f32 = 100.0;
+
+/// Clips a raw policy output to `[-ACTION_CLIP, ACTION_CLIP]`; returns `None` if any entry is
+/// non-finite.
+pub fn clip_raw(raw: &[f32; MAX_ACTION_DIM]) -> Option<[f32; MAX_ACTION_DIM]> {
+    if raw.iter().any(|a| !a.is_finite()) {
+        return None;
+    }
+    Some(raw.map(|a| a.clamp(-ACTION_CLIP, ACTION_CLIP)))
+}
+
+fn wheel_speed(a: f32) -> f32 {
+    let limit = JOINTS[NUM_POSITION_JOINTS].velocity_limit_rad_s;
+    (WHEEL_SPEED_SCALE_RAD_S * a).clamp(-limit, limit)
+}
+
+/// Maps a (clipped, finite) raw action of a `kind` policy onto 20 joint targets: rad for joints
+/// `0..16`, rad/s for the wheels. Before limits.
+pub fn map_action(
+    kind: ActionKind,
+    mode: LocomotionMode,
+    a: &[f32; MAX_ACTION_DIM],
+) -> [f32; NUM_JOINTS] {
+    match kind {
+        ActionKind::Walking => {
+            // Steering and wheels keep the pose's 0; wheels therefore brake.
+            let mut t = WALKING_POSE_RAD;
+            for (i, &j) in WALKING_JOINTS.iter().enumerate() {
+                t[j] = WALKING_ACTION_SCALE * a[i] + WALKING_POSE_RAD[j];
+            }
+            t
+        }
+        ActionKind::Wheeled => {
+            // Calves keep the pose's -2.0.
+            let mut t = WHEELED_POSE_RAD;
+            for (i, &j) in WHEELED_POSITION_JOINTS.iter().enumerate() {
+                t[j] = WHEELED_ACTION_SCALE * a[i] + WHEELED_POSE_RAD[j];
+            }
+            for w in 0..NUM_WHEELS {
+                t[NUM_POSITION_JOINTS + w] = wheel_speed(a[WHEELED_POSITION_JOINTS.len() + w]);
+            }
+            t
+        }
+        ActionKind::Student => {
+            let mut t = [0.0; NUM_JOINTS];
+            t[..NUM_POSITION_JOINTS].copy_from_slice(&a[..NUM_POSITION_JOINTS]);
+            if mode == LocomotionMode::Wheeled {
+                for w in 0..NUM_WHEELS {
+                    t[NUM_POSITION_JOINTS + w] = wheel_speed(a[NUM_POSITION_JOINTS + w]);
+                }
+            }
+            t
+        }
+    }
+}
+
+/// Clamps position targets to the soft joint limits (wheels are already clipped by [`map_action`]).
+pub fn clip_to_soft_limits(targets: &mut [f32; NUM_JOINTS]) {
+    for (t, j) in targets.iter_mut().zip(&JOINTS).take(NUM_POSITION_JOINTS) {
+        let (lo, hi) = j.soft_limits_rad();
+        *t = t.clamp(lo, hi);
+    }
+}
+
+/// Largest change of each target per control tick: a position joint's velocity limit times the
+/// period (no target the joint could not reach within a tick), and [`WHEEL_ACCELERATION_LIMIT_RAD_S2`]
+/// times the period for the wheels.
+pub fn max_step_per_tick() -> [f32; NUM_JOINTS] {
+    let dt = CONTROL_PERIOD.as_secs_f32();
+    core::array::from_fn(|i| {
+        if JOINTS[i].is_position() {
+            JOINTS[i].velocity_limit_rad_s * dt
+        } else {
+            WHEEL_ACCELERATION_LIMIT_RAD_S2 * dt
+        }
+    })
+}
+
+/// Moves each of `targets` at most [`max_step_per_tick`] away from `previous`.
+pub fn rate_limit(targets: &mut [f32; NUM_JOINTS], previous: &[f32; NUM_JOINTS]) {
+    for ((t, p), m) in targets.iter_mut().zip(previous).zip(max_step_per_tick()) {
+        *t = t.clamp(p - m, p + m);
+    }
+}

@@ -1,0 +1,193 @@
+//! Locomotion modes, their joint sets, postures, offsets and action scales.
+
+use super::joints::{JointKind, LEGS, Leg, NUM_JOINTS, NUM_LEGS, joint_index};
+
+/// The locomotion mode a policy acts in.
+///
+/// The discriminant is the reference's mode number (REFERENCE 2.5: 0 = wheeled, 1 = walking), and the
+/// student's one-hot is `[1, 0]` for wheeled and `[0, 1]` for walking, as in the paper (section 4.5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[repr(u8)]
+pub enum LocomotionMode {
+    /// Rolling on the knee wheels, calves folded.
+    Wheeled = 0,
+    /// Walking on the feet.
+    Walking = 1,
+}
+
+impl LocomotionMode {
+    /// The mode one-hot appended to the student observation: wheeled `[1, 0]`, walking `[0, 1]`.
+    pub const fn one_hot(self) -> [f32; 2] {
+        match self {
+            LocomotionMode::Wheeled => [1.0, 0.0],
+            LocomotionMode::Walking => [0.0, 1.0],
+        }
+    }
+}
+
+/// Walking teacher's action scale: target = 0.1 a + offset (REFERENCE 3.1).
+pub const WALKING_ACTION_SCALE: f32 = 0.1;
+/// Wheeled teacher's joint action scale: target = 0.05 a + offset (REFERENCE 3.1).
+pub const WHEELED_ACTION_SCALE: f32 = 0.05;
+/// Student's position action scale: its outputs are absolute targets in rad (REFERENCE 3.1, every
+/// run/collect/eval script sets `scale = 1.0`).
+pub const STUDENT_POSITION_SCALE: f32 = 1.0;
+/// Wheel velocity target per unit of raw action, rad/s (REFERENCE 3.1, `100 a`), for the wheeled
+/// teacher and the student alike.
+pub const WHEEL_SPEED_SCALE_RAD_S: f32 = 100.0;
+/// Calf angle held in wheeled mode so the knee wheels carry the robot, rad (REFERENCE 3.1).
+pub const WHEELED_CALF_RAD: f32 = -2.0;
+
+const fn block(kind: JointKind) -> [usize; NUM_LEGS] {
+    [
+        joint_index(kind, Leg::FL),
+        joint_index(kind, Leg::FR),
+        joint_index(kind, Leg::RL),
+        joint_index(kind, Leg::RR),
+    ]
+}
+
+const fn concat<const A: usize, const N: usize>(parts: [[usize; NUM_LEGS]; A]) -> [usize; N] {
+    let mut out = [0; N];
+    let mut p = 0;
+    while p < A {
+        let mut l = 0;
+        while l < NUM_LEGS {
+            out[p * NUM_LEGS + l] = parts[p][l];
+            l += 1;
+        }
+        p += 1;
+    }
+    out
+}
+
+/// The walking teacher's 12 controlled joints, in its action order: hips, upper1 (thighs), lowers
+/// (calves) (paper section 4.3, REFERENCE 3.1).
+pub const WALKING_JOINTS: [usize; 12] = concat([
+    block(JointKind::Hip),
+    block(JointKind::Upper1),
+    block(JointKind::Lower),
+]);
+
+/// The wheeled teacher's 12 position-controlled joints: hips, upper1, upper2 (steering).
+pub const WHEELED_POSITION_JOINTS: [usize; 12] = concat([
+    block(JointKind::Hip),
+    block(JointKind::Upper1),
+    block(JointKind::Upper2),
+]);
+
+/// The wheeled teacher's 16 controlled joints, in its action order: hips, upper1, upper2, wheels
+/// (paper section 4.3, REFERENCE 3.1).
+pub const WHEELED_ACTION_JOINTS: [usize; 16] = concat([
+    block(JointKind::Hip),
+    block(JointKind::Upper1),
+    block(JointKind::Upper2),
+    block(JointKind::Wheel),
+]);
+
+/// The student's joint-position observation joints: the 16 non-wheel joints (a wheel angle carries no
+/// information; ARCHITECTURE.md section 4).
+pub const STUDENT_JOINT_POS_JOINTS: [usize; 16] = concat([
+    block(JointKind::Hip),
+    block(JointKind::Upper1),
+    block(JointKind::Upper2),
+    block(JointKind::Lower),
+]);
+
+struct PoseSpec {
+    hip_left_rad: f32,
+    upper1_front_rad: f32,
+    upper1_rear_rad: f32,
+    lower_rad: f32,
+}
+
+const fn pose(spec: PoseSpec) -> [f32; NUM_JOINTS] {
+    let mut out = [0.0; NUM_JOINTS];
+    let mut l = 0;
+    while l < NUM_LEGS {
+        let leg = LEGS[l];
+        out[joint_index(JointKind::Hip, leg)] = if leg.is_left() {
+            spec.hip_left_rad
+        } else {
+            -spec.hip_left_rad
+        };
+        out[joint_index(JointKind::Upper1, leg)] = if leg.is_front() {
+            spec.upper1_front_rad
+        } else {
+            spec.upper1_rear_rad
+        };
+        out[joint_index(JointKind::Lower, leg)] = spec.lower_rad;
+        l += 1;
+    }
+    out
+}
+
+/// Walking posture and the walking teacher's action offsets, rad: hips 0, thighs 0.8 front / 1.0 rear,
+/// calves -1.5, steering 0 (REFERENCE 1.7, `WALKING_OFFSET`).
+pub const WALKING_POSE_RAD: [f32; NUM_JOINTS] = pose(PoseSpec {
+    hip_left_rad: 0.0,
+    upper1_front_rad: 0.8,
+    upper1_rear_rad: 1.0,
+    lower_rad: -1.5,
+});
+
+/// Wheeled posture and the wheeled teacher's offsets, rad: hips +-0.1 (left +), thighs 0, steering 0,
+/// calves folded at -2.0 (REFERENCE 1.7, `WHEEL_OFFSET`, and 3.1).
+pub const WHEELED_POSE_RAD: [f32; NUM_JOINTS] = pose(PoseSpec {
+    hip_left_rad: 0.1,
+    upper1_front_rad: 0.0,
+    upper1_rear_rad: 0.0,
+    lower_rad: WHEELED_CALF_RAD,
+});
+
+/// The student's default pose, to which its joint-position observation is relative: the reference's
+/// "intermediate" pose, hips +-0.15, thighs 0.785, calves -2.0 (REFERENCE 1.6, two-modes column).
+pub const INTERMEDIATE_POSE_RAD: [f32; NUM_JOINTS] = pose(PoseSpec {
+    hip_left_rad: 0.15,
+    upper1_front_rad: 0.785,
+    upper1_rear_rad: 0.785,
+    lower_rad: -2.0,
+});
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn joint_sets_pin_reference_order() {
+        assert_eq!(WALKING_JOINTS, [0, 1, 2, 3, 4, 5, 6, 7, 12, 13, 14, 15]);
+        assert_eq!(
+            WHEELED_POSITION_JOINTS,
+            [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11]
+        );
+        assert_eq!(
+            WHEELED_ACTION_JOINTS,
+            [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 16, 17, 18, 19]
+        );
+        assert_eq!(
+            STUDENT_JOINT_POS_JOINTS,
+            [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]
+        );
+    }
+
+    #[test]
+    fn poses_match_reference_tables() {
+        assert_eq!(
+            &WALKING_POSE_RAD[..8],
+            &[0.0, 0.0, 0.0, 0.0, 0.8, 0.8, 1.0, 1.0]
+        );
+        assert_eq!(&WHEELED_POSE_RAD[..4], &[0.1, -0.1, 0.1, -0.1]);
+        assert_eq!(&WHEELED_POSE_RAD[12..16], &[-2.0; 4]);
+        assert_eq!(&INTERMEDIATE_POSE_RAD[4..8], &[0.785; 4]);
+        for p in [WALKING_POSE_RAD, WHEELED_POSE_RAD, INTERMEDIATE_POSE_RAD] {
+            assert_eq!(&p[8..12], &[0.0; 4], "steering straight");
+            assert_eq!(&p[16..20], &[0.0; 4], "wheels carry no position");
+        }
+    }
+
+    #[test]
+    fn mode_one_hot_matches_paper() {
+        assert_eq!(LocomotionMode::Wheeled.one_hot(), [1.0, 0.0]);
+        assert_eq!(LocomotionMode::Walking.one_hot(), [0.0, 1.0]);
+    }
+}

@@ -1,0 +1,26 @@
+//! The on-robot control step of the transformable quadruped wheelchair.
+//!
+//! `#![no_std]`, no `alloc`, no panics on any input: one [`Controller::step`] per 20 ms tick turns a
+//! [`frame::SensorFrame`] and a [`frame::Command`] into a [`frame::ActuatorFrame`], running a
+//! fixed-size MLP loaded from a checked policy file. The same source gives the same bits on the host
+//! and on a Cortex-M4F (no `std` maths, fixed accumulation order; see [`policy`]).
+//!
+//! ```text
+//! SensorFrame -> validate -> observe -> policy (MLP) -> actuate -> ActuatorFrame
+//! ```
+//!
+//! Modules: [`layout`] (the contract shared with `sim` and `train`), [`time`], [`frame`], [`policy`],
+//! [`observe`] (pre-processing), [`actuate`] (post-processing), and [`Controller`].
+#![cfg_attr(not(test), no_std)]
+#![deny(unsafe_code)]
+#![deny(missing_docs)]
+
+pub mod actuate;
+mod controller;
+pub mod frame;
+pub mod layout;
+pub mod observe;
+pub mod policy;
+pub mod time;
+
+pub use controller::Controller;

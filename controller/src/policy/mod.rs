@@ -1,0 +1,18 @@
+//! The policy: a fixed-size MLP, its file format, and the three compiled network shapes.
+//!
+//! A policy file is parsed and fully checked by [`PolicyFile::parse`]; a [`Policy`] is then built from
+//! the file and a `&[f32]` view of its parameters, which may live in RAM (copied with
+//! [`PolicyFile::read_params`]) or in flash (a firmware's aligned view of the file's own bytes).
+
+mod file;
+mod mlp;
+mod network;
+mod writer;
+
+pub use file::{
+    FORMAT_VERSION, MAGIC, NetworkShape, PolicyError, PolicyFile, PolicyHeader, STUDENT_HIDDEN,
+    TEACHER_HIDDEN,
+};
+pub use mlp::{Layer, Mlp, elu};
+pub use network::{Normaliser, Policy, StudentMlp, WalkingMlp, WheeledMlp};
+pub use writer::{encode_policy, encoded_len};
