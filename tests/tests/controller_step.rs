@@ -1,0 +1,198 @@
+//! `Controller::step`: never panics, always finite and inside the limits, holds on bad input, and is
+//! bit-for-bit deterministic.
+
+use controller::frame::{ActuatorFrame, Command, FrameError, SensorFrame, StepFault};
+use controller::layout::{INTERMEDIATE_POSE_RAD, JOINTS, LocomotionMode, NUM_POSITION_JOINTS, WHEELED_POSE_RAD};
+use controller::time::{CONTROL_PERIOD, Instant};
+use controller::Controller;
+use proptest::prelude::*;
+use tqw_tests::LoadedPolicy;
+use tqw_tests::strategies::{command, sensor_frame};
+
+fn student() -> LoadedPolicy {
+    LoadedPolicy::fixture("policy/untrained_student.postcard")
+}
+
+fn assert_within_limits(out: &ActuatorFrame) {
+    for (i, t) in out.position_target_rad.iter().enumerate() {
+        let (lo, hi) = JOINTS[i].soft_limits_rad();
+        assert!(t.is_finite() && (lo..=hi).contains(t), "joint {i} target {t} outside [{lo}, {hi}]");
+    }
+    for (w, v) in out.wheel_velocity_target_rad_s.iter().enumerate() {
+        let lim = JOINTS[NUM_POSITION_JOINTS + w].velocity_limit_rad_s;
+        assert!(v.is_finite() && v.abs() <= lim, "wheel {w} target {v}");
+    }
+    assert!(out.kp_nm_rad.iter().chain(&out.kd_nm_s_rad).all(|g| g.is_finite() && *g >= 0.0));
+}
+
+/// A deterministic input sequence: a robot at rest in the intermediate pose with slowly varying
+/// readings, commands changing every 25 ticks and the mode switching once.
+fn scripted(tick: u32) -> (SensorFrame, Command) {
+    let t = tick as f32 * 0.02;
+    let mut f = SensorFrame::resting(tick, Instant::from_micros(u64::from(tick) * CONTROL_PERIOD.total_micros()), INTERMEDIATE_POSE_RAD);
+    f.imu.angular_velocity_rad_s = [0.1 * (t * 3.0).sin(), 0.05 * t.cos(), 0.02];
+    f.base_linear_velocity_m_s = [0.3 * t.min(1.0), 0.0, 0.01 * (t * 7.0).sin()];
+    for (i, q) in f.joint_position_rad.iter_mut().enumerate().take(NUM_POSITION_JOINTS) {
+        *q += 0.02 * (t + i as f32).sin();
+    }
+    for (k, h) in f.height_scan_m.as_flattened_mut().iter_mut().enumerate() {
+        *h = 0.55 + 0.05 * ((k as f32) * 0.1 + t).sin();
+    }
+    let mode = if tick < 60 { LocomotionMode::Wheeled } else { LocomotionMode::Walking };
+    let phase = (tick / 25) as f32;
+    let c = Command { vx_m_s: 0.2 * phase, vy_m_s: 0.1, yaw_rate_rad_s: -0.3, ..Command::idle(mode) };
+    (f, c)
+}
+
+fn run_scripted(loaded: &LoadedPolicy, ticks: u32) -> Vec<ActuatorFrame> {
+    let mut c = loaded.controller();
+    (0..ticks).map(|k| {
+        let (f, cmd) = scripted(k);
+        c.step(&f, &cmd)
+    }).collect()
+}
+
+fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
+    // FNV-1a over the postcard encoding: bit-exact, independent of std's hasher.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for o in outputs {
+        for b in postcard::to_allocvec(o).unwrap() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// The scripted run's output hash with the shipped untrained student. It changes only if the
+/// controller's arithmetic, layout or fixture changes; the firmware must reproduce it too.
+/// After an intended change, print it with `cargo test -p tqw-tests --test controller_step -- --nocapture`.
+const SCRIPTED_HASH: u64 = 0xce71_5c82_169e_6665;
+
+#[test]
+fn same_inputs_same_bits() {
+    let loaded = student();
+    let a = run_scripted(&loaded, 120);
+    let b = run_scripted(&loaded, 120);
+    assert_eq!(a, b);
+    assert!(a.iter().all(|o| o.status.fault.is_none()), "scripted frames are all valid");
+    a.iter().for_each(assert_within_limits);
+    let h = hash_outputs(&a);
+    println!("scripted output hash: {h:#018x}");
+    assert_eq!(h, SCRIPTED_HASH, "controller output changed (see SCRIPTED_HASH docs)");
+}
+
+#[test]
+fn mode_one_hot_follows_command_for_student() {
+    let outs = run_scripted(&student(), 120);
+    assert_eq!(outs[59].status.mode, LocomotionMode::Wheeled);
+    assert_eq!(outs[60].status.mode, LocomotionMode::Walking);
+    assert!(outs[61..].iter().all(|o| o.wheel_velocity_target_rad_s.iter().all(|w| w.abs() <= outs[60].wheel_velocity_target_rad_s.iter().fold(0.0f32, |m, v| m.max(v.abs())))), "wheels ramp down when walking");
+}
+
+#[test]
+fn bad_frames_hold_previous_targets_with_a_typed_fault() {
+    let loaded = student();
+    let mut c = loaded.controller();
+    let (f0, cmd) = scripted(0);
+    let first = c.step(&f0, &cmd);
+    assert_eq!(first.status.fault, None);
+
+    let mut nan = scripted(1).0;
+    nan.imu.angular_velocity_rad_s[1] = f32::NAN;
+    let out = c.step(&nan, &cmd);
+    assert_eq!(out.status.fault, Some(StepFault::Frame(FrameError::NonFinite(controller::frame::Field::AngularVelocity))));
+    assert_eq!(out.position_target_rad, first.position_target_rad, "hold");
+
+    let duplicate = c.step(&f0, &cmd);
+    assert_eq!(duplicate.status.fault, Some(StepFault::Frame(FrameError::SequenceNotAdvancing)));
+
+    let mut frozen = scripted(2).0;
+    frozen.time = f0.time;
+    assert_eq!(c.step(&frozen, &cmd).status.fault, Some(StepFault::Frame(FrameError::TimeNotAdvancing)));
+
+    let mut bad_joint = scripted(3).0;
+    bad_joint.joint_position_rad[12] = 0.5; // a calf can't bend forwards
+    assert_eq!(c.step(&bad_joint, &cmd).status.fault, Some(StepFault::Frame(FrameError::OutOfRange(controller::frame::Field::JointPosition))));
+
+    let bad_cmd = Command { vx_m_s: f32::INFINITY, ..cmd };
+    let out = c.step(&scripted(4).0, &bad_cmd);
+    assert!(matches!(out.status.fault, Some(StepFault::Command(_))));
+
+    let good = c.step(&scripted(5).0, &cmd);
+    assert_eq!(good.status.fault, None, "recovers on the next good frame");
+}
+
+#[test]
+fn hold_before_any_output_uses_the_mode_posture() {
+    let loaded = student();
+    let mut c = loaded.controller();
+    let mut f = scripted(0).0;
+    f.imu.projected_gravity = [0.0, 0.0, 0.0];
+    let out = c.step(&f, &Command::idle(LocomotionMode::Wheeled));
+    assert!(out.status.fault.is_some());
+    assert_eq!(&out.position_target_rad[..], &WHEELED_POSE_RAD[..NUM_POSITION_JOINTS]);
+    assert_within_limits(&out);
+}
+
+#[test]
+fn reset_forgets_history() {
+    let loaded = student();
+    let mut c = loaded.controller();
+    let (f, cmd) = scripted(10);
+    let a = c.step(&f, &cmd);
+    // After a reset the same frame is accepted again (stamp forgotten) and gives the first-tick output.
+    let b = c.step(&f, &Command { reset: true, ..cmd });
+    assert_eq!(b.status.fault, None);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn controller_size_is_fixed_and_small() {
+    // Everything kept between ticks; the parameters are borrowed, not included.
+    let size = core::mem::size_of::<Controller<'static>>();
+    println!("size_of::<Controller>() = {size} bytes");
+    assert!(size <= 384, "{size}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Any sequence of frames and commands, garbage included: no panic, finite targets inside the soft
+    /// limits and the wheel limit, and a fault reported whenever the frame is invalid.
+    #[test]
+    fn arbitrary_inputs_give_finite_targets_within_limits(
+        frames in proptest::collection::vec((sensor_frame(20), command(20)), 1..12),
+        hostile in proptest::collection::vec((sensor_frame(1), command(1)), 0..4),
+    ) {
+        let loaded = student();
+        for kind_file in [&loaded] {
+            let mut c = kind_file.controller();
+            for (f, cmd) in frames.iter().chain(&hostile) {
+                let out = c.step(f, cmd);
+                assert_within_limits(&out);
+                prop_assert_eq!(out.seq, f.seq);
+                let any_nonfinite = f.joint_position_rad.iter().chain(&f.joint_velocity_rad_s).chain(f.height_scan_m.as_flattened()).any(|v| !v.is_finite());
+                if any_nonfinite {
+                    prop_assert!(out.status.fault.is_some());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn teachers_also_stay_within_limits_on_hostile_input() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    for name in ["walking", "wheeled"] {
+        let loaded = LoadedPolicy::fixture(&format!("policy/untrained_{name}.postcard"));
+        let mut c = loaded.controller();
+        let mut runner = TestRunner::deterministic();
+        let strat = (sensor_frame(3), command(3));
+        for _ in 0..300 {
+            let (f, cmd) = strat.new_tree(&mut runner).unwrap().current();
+            assert_within_limits(&c.step(&f, &cmd));
+        }
+    }
+}

@@ -1,0 +1,70 @@
+//! postcard wire forms of the frames: exact round trips, bounded lengths, no panic on any bytes.
+
+use controller::frame::{
+    ActuatorFrame, Command, MAX_ACTUATOR_WIRE_LEN, MAX_COMMAND_WIRE_LEN, MAX_SENSOR_WIRE_LEN, SensorFrame, WireError,
+};
+use controller::layout::INTERMEDIATE_POSE_RAD;
+use controller::time::Instant;
+use proptest::prelude::*;
+use tqw_tests::LoadedPolicy;
+use tqw_tests::strategies::{command, sensor_frame};
+
+fn bits(f: &SensorFrame) -> Vec<u8> {
+    postcard::to_allocvec(f).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn sensor_frame_round_trips_bit_exactly(f in sensor_frame(2)) {
+        let mut buf = [0u8; MAX_SENSOR_WIRE_LEN];
+        let n = f.to_wire(&mut buf).unwrap().len();
+        prop_assert!(n <= MAX_SENSOR_WIRE_LEN);
+        let back = SensorFrame::from_wire(&buf[..n]).unwrap();
+        prop_assert_eq!(bits(&back), bits(&f)); // NaN payloads included
+        prop_assert_eq!(SensorFrame::from_wire(&buf[..n - 1]), Err(WireError::Truncated));
+    }
+
+    #[test]
+    fn command_round_trips(c in command(2)) {
+        let mut buf = [0u8; MAX_COMMAND_WIRE_LEN];
+        let n = c.to_wire(&mut buf).unwrap().len();
+        let back = Command::from_wire(&buf[..n]).unwrap();
+        prop_assert_eq!(postcard::to_allocvec(&back).unwrap(), postcard::to_allocvec(&c).unwrap());
+    }
+
+    #[test]
+    fn actuator_frames_from_the_controller_round_trip(frames in proptest::collection::vec((sensor_frame(10), command(10)), 1..6)) {
+        let loaded = LoadedPolicy::fixture("policy/untrained_wheeled.postcard");
+        let mut c = loaded.controller();
+        for (f, cmd) in &frames {
+            let out = c.step(f, cmd);
+            let mut buf = [0u8; MAX_ACTUATOR_WIRE_LEN];
+            let n = out.to_wire(&mut buf).unwrap().len();
+            prop_assert_eq!(ActuatorFrame::from_wire(&buf[..n]).unwrap(), out);
+        }
+    }
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..1100)) {
+        let _ = SensorFrame::from_wire(&bytes);
+        let _ = Command::from_wire(&bytes);
+        let _ = ActuatorFrame::from_wire(&bytes);
+    }
+}
+
+#[test]
+fn errors_are_typed() {
+    let f = SensorFrame::resting(1, Instant::from_millis(1), INTERMEDIATE_POSE_RAD);
+    let mut small = [0u8; 16];
+    assert_eq!(f.to_wire(&mut small).err(), Some(WireError::BufferTooSmall));
+    let mut buf = [0u8; MAX_SENSOR_WIRE_LEN + 1];
+    let n = f.to_wire(&mut buf).unwrap().len();
+    assert_eq!(SensorFrame::from_wire(&buf[..n + 1]).err(), Some(WireError::TrailingBytes));
+    // An invalid enum tag for the requested mode.
+    let mut cbuf = [0u8; MAX_COMMAND_WIRE_LEN];
+    let m = Command::idle(controller::layout::LocomotionMode::Walking).to_wire(&mut cbuf).unwrap().len();
+    cbuf[12] = 7;
+    assert_eq!(Command::from_wire(&cbuf[..m]).err(), Some(WireError::Malformed));
+}
