@@ -14,7 +14,7 @@ use crate::policy::Policy;
 
 /// The whole on-robot control state: the policy (borrowed parameters) and what is kept between ticks.
 ///
-/// Fixed size (`controller_size_is_fixed_and_small` in `tests/`: 344 bytes on a 64-bit host, excluding the
+/// Fixed size (`controller_size_is_fixed_and_small` in `tests/`: 440 bytes on a 64-bit host, excluding the
 /// parameters it borrows); `step` additionally uses about 6 KiB of stack for the observation and the
 /// student's hidden activations.
 #[derive(Clone, Debug)]

@@ -12,7 +12,9 @@ use controller::policy::{PolicyError, PolicyFile};
 
 /// Path of a file under the repository's `fixtures/` folder.
 pub fn fixture_path(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures")
+        .join(rel)
 }
 
 /// A policy file's bytes and its parameters, decoded into RAM.
@@ -41,6 +43,8 @@ impl LoadedPolicy {
     /// A ready controller over this policy.
     pub fn controller(&self) -> controller::Controller<'_> {
         let file = PolicyFile::parse(&self.bytes).expect("valid");
-        controller::Controller::new(controller::policy::Policy::new(&file, &self.params).expect("params match"))
+        controller::Controller::new(
+            controller::policy::Policy::new(&file, &self.params).expect("params match"),
+        )
     }
 }

@@ -31,7 +31,11 @@ pub fn joint_positions(bad_one_in: u32) -> impl Strategy<Value = [f32; NUM_JOINT
     let per_joint: Vec<_> = JOINTS
         .iter()
         .map(|j| {
-            let (lo, hi) = if j.is_position() { (j.lower_rad, j.upper_rad) } else { (-100.0, 100.0) };
+            let (lo, hi) = if j.is_position() {
+                (j.lower_rad, j.upper_rad)
+            } else {
+                (-100.0, 100.0)
+            };
             mostly_in(lo, hi, bad_one_in).boxed()
         })
         .collect();
@@ -41,18 +45,47 @@ pub fn joint_positions(bad_one_in: u32) -> impl Strategy<Value = [f32; NUM_JOINT
 /// A sensor frame whose fields are mostly plausible; each float is garbage with probability
 /// `1/bad_one_in`, and the stamp is arbitrary.
 pub fn sensor_frame(bad_one_in: u32) -> impl Strategy<Value = SensorFrame> {
-    let imu = (arr::<3>(mostly_in(-5.0, 5.0, bad_one_in)), arr::<3>(mostly_in(-30.0, 30.0, bad_one_in)), arr::<3>(mostly_in(-1.0, 1.0, bad_one_in)))
+    let imu = (
+        arr::<3>(mostly_in(-5.0, 5.0, bad_one_in)),
+        arr::<3>(mostly_in(-30.0, 30.0, bad_one_in)),
+        arr::<3>(mostly_in(-1.0, 1.0, bad_one_in)),
+    )
         .prop_map(|(w, a, g)| {
             // Normalise the plausible gravity vectors, keep the garbage ones as they are.
             let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-            let g = if n.is_finite() && n > 0.1 { g.map(|x| x / n) } else { g };
-            Imu { angular_velocity_rad_s: w, linear_acceleration_m_s2: a, projected_gravity: g }
+            let g = if n.is_finite() && n > 0.1 {
+                g.map(|x| x / n)
+            } else {
+                g
+            };
+            Imu {
+                angular_velocity_rad_s: w,
+                linear_acceleration_m_s2: a,
+                projected_gravity: g,
+            }
         });
-    let joints = (joint_positions(bad_one_in), arr::<NUM_JOINTS>(mostly_in(-20.0, 20.0, bad_one_in)));
-    let contacts = (arr::<4>(mostly_in(0.0, 1500.0, bad_one_in)), arr::<4>(mostly_in(0.0, 1500.0, bad_one_in)));
-    let scan = proptest::collection::vec(mostly_in(-1.0, 3.0, bad_one_in), HEIGHT_SCAN_NX * HEIGHT_SCAN_NY);
-    (any::<u32>(), any::<u64>(), imu, arr::<3>(mostly_in(-2.0, 2.0, bad_one_in)), joints, contacts, scan).prop_map(
-        |(seq, t, imu, v, (q, qd), (feet, wheels), scan)| {
+    let joints = (
+        joint_positions(bad_one_in),
+        arr::<NUM_JOINTS>(mostly_in(-20.0, 20.0, bad_one_in)),
+    );
+    let contacts = (
+        arr::<4>(mostly_in(0.0, 1500.0, bad_one_in)),
+        arr::<4>(mostly_in(0.0, 1500.0, bad_one_in)),
+    );
+    let scan = proptest::collection::vec(
+        mostly_in(-1.0, 3.0, bad_one_in),
+        HEIGHT_SCAN_NX * HEIGHT_SCAN_NY,
+    );
+    (
+        any::<u32>(),
+        any::<u64>(),
+        imu,
+        arr::<3>(mostly_in(-2.0, 2.0, bad_one_in)),
+        joints,
+        contacts,
+        scan,
+    )
+        .prop_map(|(seq, t, imu, v, (q, qd), (feet, wheels), scan)| {
             let mut height_scan_m = [[0.0; HEIGHT_SCAN_NX]; HEIGHT_SCAN_NY];
             height_scan_m.as_flattened_mut().copy_from_slice(&scan);
             SensorFrame {
@@ -66,8 +99,7 @@ pub fn sensor_frame(bad_one_in: u32) -> impl Strategy<Value = SensorFrame> {
                 wheel_contact_force_n: wheels,
                 height_scan_m,
             }
-        },
-    )
+        })
 }
 
 /// A locomotion mode.
@@ -77,6 +109,20 @@ pub fn mode() -> impl Strategy<Value = LocomotionMode> {
 
 /// A command, mostly inside the envelope, sometimes garbage.
 pub fn command(bad_one_in: u32) -> impl Strategy<Value = Command> {
-    (mostly_in(-2.5, 2.5, bad_one_in), mostly_in(-1.5, 1.5, bad_one_in), mostly_in(-2.5, 2.5, bad_one_in), mode(), any::<bool>(), prop::bool::weighted(0.05))
-        .prop_map(|(vx, vy, w, m, stop, reset)| Command { vx_m_s: vx, vy_m_s: vy, yaw_rate_rad_s: w, requested_mode: m, stop, reset })
+    (
+        mostly_in(-2.5, 2.5, bad_one_in),
+        mostly_in(-1.5, 1.5, bad_one_in),
+        mostly_in(-2.5, 2.5, bad_one_in),
+        mode(),
+        any::<bool>(),
+        prop::bool::weighted(0.05),
+    )
+        .prop_map(|(vx, vy, w, m, stop, reset)| Command {
+            vx_m_s: vx,
+            vy_m_s: vy,
+            yaw_rate_rad_s: w,
+            requested_mode: m,
+            stop,
+            reset,
+        })
 }

@@ -1,10 +1,12 @@
 //! `Controller::step`: never panics, always finite and inside the limits, holds on bad input, and is
 //! bit-for-bit deterministic.
 
-use controller::frame::{ActuatorFrame, Command, FrameError, SensorFrame, StepFault};
-use controller::layout::{INTERMEDIATE_POSE_RAD, JOINTS, LocomotionMode, NUM_POSITION_JOINTS, WHEELED_POSE_RAD};
-use controller::time::{CONTROL_PERIOD, Instant};
 use controller::Controller;
+use controller::frame::{ActuatorFrame, Command, FrameError, SensorFrame, StepFault};
+use controller::layout::{
+    INTERMEDIATE_POSE_RAD, JOINTS, LocomotionMode, NUM_POSITION_JOINTS, WHEELED_POSE_RAD,
+};
+use controller::time::{CONTROL_PERIOD, Instant};
 use proptest::prelude::*;
 use tqw_tests::LoadedPolicy;
 use tqw_tests::strategies::{command, sensor_frame};
@@ -16,40 +18,68 @@ fn student() -> LoadedPolicy {
 fn assert_within_limits(out: &ActuatorFrame) {
     for (i, t) in out.position_target_rad.iter().enumerate() {
         let (lo, hi) = JOINTS[i].soft_limits_rad();
-        assert!(t.is_finite() && (lo..=hi).contains(t), "joint {i} target {t} outside [{lo}, {hi}]");
+        assert!(
+            t.is_finite() && (lo..=hi).contains(t),
+            "joint {i} target {t} outside [{lo}, {hi}]"
+        );
     }
     for (w, v) in out.wheel_velocity_target_rad_s.iter().enumerate() {
         let lim = JOINTS[NUM_POSITION_JOINTS + w].velocity_limit_rad_s;
         assert!(v.is_finite() && v.abs() <= lim, "wheel {w} target {v}");
     }
-    assert!(out.kp_nm_rad.iter().chain(&out.kd_nm_s_rad).all(|g| g.is_finite() && *g >= 0.0));
+    assert!(
+        out.kp_nm_rad
+            .iter()
+            .chain(&out.kd_nm_s_rad)
+            .all(|g| g.is_finite() && *g >= 0.0)
+    );
 }
 
 /// A deterministic input sequence: a robot at rest in the intermediate pose with slowly varying
 /// readings, commands changing every 25 ticks and the mode switching once.
 fn scripted(tick: u32) -> (SensorFrame, Command) {
     let t = tick as f32 * 0.02;
-    let mut f = SensorFrame::resting(tick, Instant::from_micros(u64::from(tick) * CONTROL_PERIOD.total_micros()), INTERMEDIATE_POSE_RAD);
+    let mut f = SensorFrame::resting(
+        tick,
+        Instant::from_micros(u64::from(tick) * CONTROL_PERIOD.total_micros()),
+        INTERMEDIATE_POSE_RAD,
+    );
     f.imu.angular_velocity_rad_s = [0.1 * (t * 3.0).sin(), 0.05 * t.cos(), 0.02];
     f.base_linear_velocity_m_s = [0.3 * t.min(1.0), 0.0, 0.01 * (t * 7.0).sin()];
-    for (i, q) in f.joint_position_rad.iter_mut().enumerate().take(NUM_POSITION_JOINTS) {
+    for (i, q) in f
+        .joint_position_rad
+        .iter_mut()
+        .enumerate()
+        .take(NUM_POSITION_JOINTS)
+    {
         *q += 0.02 * (t + i as f32).sin();
     }
     for (k, h) in f.height_scan_m.as_flattened_mut().iter_mut().enumerate() {
         *h = 0.55 + 0.05 * ((k as f32) * 0.1 + t).sin();
     }
-    let mode = if tick < 60 { LocomotionMode::Wheeled } else { LocomotionMode::Walking };
+    let mode = if tick < 60 {
+        LocomotionMode::Wheeled
+    } else {
+        LocomotionMode::Walking
+    };
     let phase = (tick / 25) as f32;
-    let c = Command { vx_m_s: 0.2 * phase, vy_m_s: 0.1, yaw_rate_rad_s: -0.3, ..Command::idle(mode) };
+    let c = Command {
+        vx_m_s: 0.2 * phase,
+        vy_m_s: 0.1,
+        yaw_rate_rad_s: -0.3,
+        ..Command::idle(mode)
+    };
     (f, c)
 }
 
 fn run_scripted(loaded: &LoadedPolicy, ticks: u32) -> Vec<ActuatorFrame> {
     let mut c = loaded.controller();
-    (0..ticks).map(|k| {
-        let (f, cmd) = scripted(k);
-        c.step(&f, &cmd)
-    }).collect()
+    (0..ticks)
+        .map(|k| {
+            let (f, cmd) = scripted(k);
+            c.step(&f, &cmd)
+        })
+        .collect()
 }
 
 fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
@@ -67,7 +97,7 @@ fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
 /// The scripted run's output hash with the shipped untrained student. It changes only if the
 /// controller's arithmetic, layout or fixture changes; the firmware must reproduce it too.
 /// After an intended change, print it with `cargo test -p tqw-tests --test controller_step -- --nocapture`.
-const SCRIPTED_HASH: u64 = 0xce71_5c82_169e_6665;
+const SCRIPTED_HASH: u64 = 0x415d_7ed0_d22b_7581;
 
 #[test]
 fn same_inputs_same_bits() {
@@ -75,11 +105,17 @@ fn same_inputs_same_bits() {
     let a = run_scripted(&loaded, 120);
     let b = run_scripted(&loaded, 120);
     assert_eq!(a, b);
-    assert!(a.iter().all(|o| o.status.fault.is_none()), "scripted frames are all valid");
+    assert!(
+        a.iter().all(|o| o.status.fault.is_none()),
+        "scripted frames are all valid"
+    );
     a.iter().for_each(assert_within_limits);
     let h = hash_outputs(&a);
     println!("scripted output hash: {h:#018x}");
-    assert_eq!(h, SCRIPTED_HASH, "controller output changed (see SCRIPTED_HASH docs)");
+    assert_eq!(
+        h, SCRIPTED_HASH,
+        "controller output changed (see SCRIPTED_HASH docs)"
+    );
 }
 
 #[test]
@@ -87,7 +123,16 @@ fn mode_one_hot_follows_command_for_student() {
     let outs = run_scripted(&student(), 120);
     assert_eq!(outs[59].status.mode, LocomotionMode::Wheeled);
     assert_eq!(outs[60].status.mode, LocomotionMode::Walking);
-    assert!(outs[61..].iter().all(|o| o.wheel_velocity_target_rad_s.iter().all(|w| w.abs() <= outs[60].wheel_velocity_target_rad_s.iter().fold(0.0f32, |m, v| m.max(v.abs())))), "wheels ramp down when walking");
+    assert!(
+        outs[61..]
+            .iter()
+            .all(|o| o.wheel_velocity_target_rad_s.iter().all(|w| w.abs()
+                <= outs[60]
+                    .wheel_velocity_target_rad_s
+                    .iter()
+                    .fold(0.0f32, |m, v| m.max(v.abs())))),
+        "wheels ramp down when walking"
+    );
 }
 
 #[test]
@@ -101,21 +146,40 @@ fn bad_frames_hold_previous_targets_with_a_typed_fault() {
     let mut nan = scripted(1).0;
     nan.imu.angular_velocity_rad_s[1] = f32::NAN;
     let out = c.step(&nan, &cmd);
-    assert_eq!(out.status.fault, Some(StepFault::Frame(FrameError::NonFinite(controller::frame::Field::AngularVelocity))));
+    assert_eq!(
+        out.status.fault,
+        Some(StepFault::Frame(FrameError::NonFinite(
+            controller::frame::Field::AngularVelocity
+        )))
+    );
     assert_eq!(out.position_target_rad, first.position_target_rad, "hold");
 
     let duplicate = c.step(&f0, &cmd);
-    assert_eq!(duplicate.status.fault, Some(StepFault::Frame(FrameError::SequenceNotAdvancing)));
+    assert_eq!(
+        duplicate.status.fault,
+        Some(StepFault::Frame(FrameError::SequenceNotAdvancing))
+    );
 
     let mut frozen = scripted(2).0;
     frozen.time = f0.time;
-    assert_eq!(c.step(&frozen, &cmd).status.fault, Some(StepFault::Frame(FrameError::TimeNotAdvancing)));
+    assert_eq!(
+        c.step(&frozen, &cmd).status.fault,
+        Some(StepFault::Frame(FrameError::TimeNotAdvancing))
+    );
 
     let mut bad_joint = scripted(3).0;
     bad_joint.joint_position_rad[12] = 0.5; // a calf can't bend forwards
-    assert_eq!(c.step(&bad_joint, &cmd).status.fault, Some(StepFault::Frame(FrameError::OutOfRange(controller::frame::Field::JointPosition))));
+    assert_eq!(
+        c.step(&bad_joint, &cmd).status.fault,
+        Some(StepFault::Frame(FrameError::OutOfRange(
+            controller::frame::Field::JointPosition
+        )))
+    );
 
-    let bad_cmd = Command { vx_m_s: f32::INFINITY, ..cmd };
+    let bad_cmd = Command {
+        vx_m_s: f32::INFINITY,
+        ..cmd
+    };
     let out = c.step(&scripted(4).0, &bad_cmd);
     assert!(matches!(out.status.fault, Some(StepFault::Command(_))));
 
@@ -131,7 +195,10 @@ fn hold_before_any_output_uses_the_mode_posture() {
     f.imu.projected_gravity = [0.0, 0.0, 0.0];
     let out = c.step(&f, &Command::idle(LocomotionMode::Wheeled));
     assert!(out.status.fault.is_some());
-    assert_eq!(&out.position_target_rad[..], &WHEELED_POSE_RAD[..NUM_POSITION_JOINTS]);
+    assert_eq!(
+        &out.position_target_rad[..],
+        &WHEELED_POSE_RAD[..NUM_POSITION_JOINTS]
+    );
     assert_within_limits(&out);
 }
 
@@ -152,7 +219,7 @@ fn controller_size_is_fixed_and_small() {
     // Everything kept between ticks; the parameters are borrowed, not included.
     let size = core::mem::size_of::<Controller<'static>>();
     println!("size_of::<Controller>() = {size} bytes");
-    assert!(size <= 384, "{size}");
+    assert!(size <= 512, "{size}");
 }
 
 proptest! {

@@ -32,10 +32,25 @@ fn tagged_frame() -> SensorFrame {
 fn observe(kind: ActionKind, mode: LocomotionMode) -> Vec<f32> {
     let frame = tagged_frame();
     let valid = frame.check(None).expect("valid frame");
-    let cmd = Command { vx_m_s: 0.31, vy_m_s: 0.32, yaw_rate_rad_s: 0.33, ..Command::idle(mode) };
+    let cmd = Command {
+        vx_m_s: 0.31,
+        vy_m_s: 0.32,
+        yaw_rate_rad_s: 0.33,
+        ..Command::idle(mode)
+    };
     let cmd = cmd.check(&VelocityLimits::DEFAULT).expect("valid command");
     let last: [f32; MAX_ACTION_DIM] = core::array::from_fn(|i| -(i as f32) - 1.0);
-    build(kind, &ObsInputs { frame: &valid, command: &cmd, last_action: &last, mode }).as_slice().to_vec()
+    build(
+        kind,
+        &ObsInputs {
+            frame: &valid,
+            command: &cmd,
+            last_action: &last,
+            mode,
+        },
+    )
+    .as_slice()
+    .to_vec()
 }
 
 fn check_common(obs: &[f32], joint_pos: &[usize], pose: &[f32; NUM_JOINTS], actions: usize) {
@@ -46,7 +61,11 @@ fn check_common(obs: &[f32], joint_pos: &[usize], pose: &[f32; NUM_JOINTS], acti
     let mut at = 12;
     for (n, &j) in joint_pos.iter().enumerate() {
         let want = INTERMEDIATE_POSE_RAD[j] + 0.001 * (j as f32 + 1.0) - pose[j];
-        assert!(close(obs[at + n], want), "joint_pos {n} (joint {j}): {} vs {want}", obs[at + n]);
+        assert!(
+            close(obs[at + n], want),
+            "joint_pos {n} (joint {j}): {} vs {want}",
+            obs[at + n]
+        );
     }
     at += joint_pos.len();
     for i in 0..NUM_JOINTS {
@@ -60,7 +79,11 @@ fn check_common(obs: &[f32], joint_pos: &[usize], pose: &[f32; NUM_JOINTS], acti
     assert_eq!(obs[at], 0.0, "height_scan 0");
     assert_eq!(obs[at + 1], -5.0, "height_scan 1 clipped");
     assert!(close(obs[at + 17], 0.17), "height_scan 17 is (ix 0, iy 1)");
-    assert_eq!(obs[at + HEIGHT_SCAN_LEN - 1], 5.0, "height_scan 186 clipped");
+    assert_eq!(
+        obs[at + HEIGHT_SCAN_LEN - 1],
+        5.0,
+        "height_scan 186 clipped"
+    );
 }
 
 #[test]
@@ -133,7 +156,8 @@ fn wheeled_action_mapping_hand_computed() {
 
 #[test]
 fn student_action_mapping_is_absolute_and_brakes_wheels_when_walking() {
-    let a: [f32; MAX_ACTION_DIM] = core::array::from_fn(|i| if i < 16 { 0.01 * i as f32 } else { 0.2 });
+    let a: [f32; MAX_ACTION_DIM] =
+        core::array::from_fn(|i| if i < 16 { 0.01 * i as f32 } else { 0.2 });
     let t = map_action(ActionKind::Student, LocomotionMode::Wheeled, &a);
     assert_eq!(&t[..16], &a[..16]);
     assert_eq!(&t[16..], &[20.0; 4]);
@@ -150,7 +174,12 @@ fn soft_limits_and_rate_limit() {
     assert!(close(t[12], -0.5495), "calf soft upper");
     assert_eq!(t[16], 10.0, "wheels untouched by the soft limits");
     let step = max_step_per_tick();
-    assert!(close(step[0], 0.46) && close(step[12], 0.28) && close(step[8], 0.6) && close(step[16], 2.0));
+    assert!(
+        close(step[0], 0.46)
+            && close(step[12], 0.28)
+            && close(step[8], 0.6)
+            && close(step[16], 2.0)
+    );
     let previous = [0.0; NUM_JOINTS];
     rate_limit(&mut t, &previous);
     assert!(close(t[0], 0.46) && close(t[16], 2.0));

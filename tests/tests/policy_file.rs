@@ -5,7 +5,8 @@
 
 use controller::layout::{ActionKind, LAYOUT_HASH};
 use controller::policy::{
-    FORMAT_VERSION, MAGIC, NetworkShape, Policy, PolicyError, PolicyFile, PolicyHeader, encode_policy, encoded_len,
+    FORMAT_VERSION, MAGIC, NetworkShape, Policy, PolicyError, PolicyFile, PolicyHeader,
+    encode_policy, encoded_len,
 };
 use proptest::prelude::*;
 use tqw_tests::LoadedPolicy;
@@ -46,18 +47,30 @@ fn reseal(bytes: &mut [u8]) {
 
 #[test]
 fn writer_output_equals_independent_assembly_and_round_trips() {
-    for kind in [ActionKind::Walking, ActionKind::Wheeled, ActionKind::Student] {
+    for kind in [
+        ActionKind::Walking,
+        ActionKind::Wheeled,
+        ActionKind::Student,
+    ] {
         for normaliser in [false, true] {
             let header = PolicyHeader::for_kind(kind, normaliser);
             let params = untrained_params(&header, 11);
             let written = untrained_policy_bytes(kind, normaliser, 11);
-            assert_eq!(written, assemble(&header, &params, FORMAT_VERSION), "{kind:?}");
+            assert_eq!(
+                written,
+                assemble(&header, &params, FORMAT_VERSION),
+                "{kind:?}"
+            );
             let file = PolicyFile::parse(&written).expect("parses");
             assert_eq!(*file.header(), header);
             assert!(file.params_match(&params));
             let mut back = vec![0.0; params.len()];
             file.read_params(&mut back).unwrap();
-            assert!(back.iter().zip(&params).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(
+                back.iter()
+                    .zip(&params)
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
+            );
             let start = written.len() - 4 - 4 * params.len();
             assert_eq!(start % 4, 0, "parameters 4-aligned");
         }
@@ -66,9 +79,17 @@ fn writer_output_equals_independent_assembly_and_round_trips() {
 
 #[test]
 fn shipped_untrained_fixtures_parse_and_match_their_generator() {
-    for (name, kind) in [("student", ActionKind::Student), ("walking", ActionKind::Walking), ("wheeled", ActionKind::Wheeled)] {
+    for (name, kind) in [
+        ("student", ActionKind::Student),
+        ("walking", ActionKind::Walking),
+        ("wheeled", ActionKind::Wheeled),
+    ] {
         let loaded = LoadedPolicy::fixture(&format!("policy/untrained_{name}.postcard"));
-        assert_eq!(loaded.bytes, untrained_policy_bytes(kind, false, 1), "regenerate with the make_untrained_policy example");
+        assert_eq!(
+            loaded.bytes,
+            untrained_policy_bytes(kind, false, 1),
+            "regenerate with the make_untrained_policy example"
+        );
         assert_eq!(loaded.controller().policy().kind(), kind);
     }
 }
@@ -80,16 +101,31 @@ fn each_corruption_has_its_own_error() {
     assert!(PolicyFile::parse(&good).is_ok());
     let parse = |b: &[u8]| PolicyFile::parse(b).err();
 
-    assert_eq!(parse(&good[..3]), Some(PolicyError::Truncated), "shorter than the prefix");
-    assert_eq!(parse(&good[..20]), Some(PolicyError::Truncated), "header cut");
-    assert_eq!(parse(&good[..good.len() - 1]), Some(PolicyError::Truncated), "trailer cut");
+    assert_eq!(
+        parse(&good[..3]),
+        Some(PolicyError::Truncated),
+        "shorter than the prefix"
+    );
+    assert_eq!(
+        parse(&good[..20]),
+        Some(PolicyError::Truncated),
+        "header cut"
+    );
+    assert_eq!(
+        parse(&good[..good.len() - 1]),
+        Some(PolicyError::Truncated),
+        "trailer cut"
+    );
     assert_eq!(parse(&[]), Some(PolicyError::Truncated));
 
     let mut b = good.clone();
     b[0] = b'X';
     assert_eq!(parse(&b), Some(PolicyError::BadMagic));
 
-    assert_eq!(parse(&assemble(&header, &params, 2)), Some(PolicyError::UnsupportedVersion(2)));
+    assert_eq!(
+        parse(&assemble(&header, &params, 2)),
+        Some(PolicyError::UnsupportedVersion(2))
+    );
 
     let mut b = good.clone();
     b.push(0);
@@ -98,7 +134,11 @@ fn each_corruption_has_its_own_error() {
     let mut b = good.clone();
     let mid = b.len() / 2;
     b[mid] ^= 0x01;
-    assert_eq!(parse(&b), Some(PolicyError::BadChecksum), "one flipped weight bit");
+    assert_eq!(
+        parse(&b),
+        Some(PolicyError::BadChecksum),
+        "one flipped weight bit"
+    );
     let mut b = good.clone();
     let last = b.len() - 1;
     b[last] ^= 0x80;
@@ -111,51 +151,117 @@ fn each_corruption_has_its_own_error() {
     reseal(&mut b);
     assert_eq!(parse(&b), Some(PolicyError::MalformedHeader));
 
-    let other = PolicyHeader { layout_hash: LAYOUT_HASH ^ 1, ..header };
-    assert_eq!(parse(&assemble(&other, &params, FORMAT_VERSION)), Some(PolicyError::LayoutMismatch));
-    let other = PolicyHeader { layout_version: header.layout_version + 1, ..header };
-    assert_eq!(parse(&assemble(&other, &params, FORMAT_VERSION)), Some(PolicyError::LayoutMismatch));
+    let other = PolicyHeader {
+        layout_hash: LAYOUT_HASH ^ 1,
+        ..header
+    };
+    assert_eq!(
+        parse(&assemble(&other, &params, FORMAT_VERSION)),
+        Some(PolicyError::LayoutMismatch)
+    );
+    let other = PolicyHeader {
+        layout_version: header.layout_version + 1,
+        ..header
+    };
+    assert_eq!(
+        parse(&assemble(&other, &params, FORMAT_VERSION)),
+        Some(PolicyError::LayoutMismatch)
+    );
 
     // A consistent file of another shape (64 hidden units): complete and intact, but not compiled here.
-    let small = PolicyHeader { shape: NetworkShape { hidden: [64, 64, 64], ..header.shape }, ..header };
+    let small = PolicyHeader {
+        shape: NetworkShape {
+            hidden: [64, 64, 64],
+            ..header.shape
+        },
+        ..header
+    };
     let small_params = vec![0.01; small.param_count()];
-    assert_eq!(parse(&assemble(&small, &small_params, FORMAT_VERSION)), Some(PolicyError::ShapeMismatch));
+    assert_eq!(
+        parse(&assemble(&small, &small_params, FORMAT_VERSION)),
+        Some(PolicyError::ShapeMismatch)
+    );
     // The student's shape with a walking action kind.
-    let wrong = PolicyHeader { shape: NetworkShape::for_kind(ActionKind::Student), ..header };
+    let wrong = PolicyHeader {
+        shape: NetworkShape::for_kind(ActionKind::Student),
+        ..header
+    };
     let wrong_params = vec![0.01; wrong.param_count()];
-    assert_eq!(parse(&assemble(&wrong, &wrong_params, FORMAT_VERSION)), Some(PolicyError::ShapeMismatch));
+    assert_eq!(
+        parse(&assemble(&wrong, &wrong_params, FORMAT_VERSION)),
+        Some(PolicyError::ShapeMismatch)
+    );
 
     let mut other = header;
     other.offsets_rad[4] += 0.1;
-    assert_eq!(parse(&assemble(&other, &params, FORMAT_VERSION)), Some(PolicyError::ContractMismatch), "offsets");
-    let other = PolicyHeader { position_scale: 0.05, ..header };
-    assert_eq!(parse(&assemble(&other, &params, FORMAT_VERSION)), Some(PolicyError::ContractMismatch), "scale");
+    assert_eq!(
+        parse(&assemble(&other, &params, FORMAT_VERSION)),
+        Some(PolicyError::ContractMismatch),
+        "offsets"
+    );
+    let other = PolicyHeader {
+        position_scale: 0.05,
+        ..header
+    };
+    assert_eq!(
+        parse(&assemble(&other, &params, FORMAT_VERSION)),
+        Some(PolicyError::ContractMismatch),
+        "scale"
+    );
     let mut other = header;
     other.default_pose_rad[12] = -2.0;
-    assert_eq!(parse(&assemble(&other, &params, FORMAT_VERSION)), Some(PolicyError::ContractMismatch), "pose");
+    assert_eq!(
+        parse(&assemble(&other, &params, FORMAT_VERSION)),
+        Some(PolicyError::ContractMismatch),
+        "pose"
+    );
 
     for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
         let mut p = params.clone();
         p[1234] = bad;
-        assert_eq!(parse(&assemble(&header, &p, FORMAT_VERSION)), Some(PolicyError::NonFiniteParams));
+        assert_eq!(
+            parse(&assemble(&header, &p, FORMAT_VERSION)),
+            Some(PolicyError::NonFiniteParams)
+        );
     }
 
-    let normalised = PolicyHeader { normaliser: true, ..header };
+    let normalised = PolicyHeader {
+        normaliser: true,
+        ..header
+    };
     let mut p = untrained_params(&normalised, 3);
     p[243 + 5] = 0.0; // a std of zero
-    assert_eq!(parse(&assemble(&normalised, &p, FORMAT_VERSION)), Some(PolicyError::InvalidNormaliser));
+    assert_eq!(
+        parse(&assemble(&normalised, &p, FORMAT_VERSION)),
+        Some(PolicyError::InvalidNormaliser)
+    );
 }
 
 #[test]
 fn writer_refuses_what_the_reader_would_reject() {
     let (header, mut params) = walking();
     let mut buf = vec![0u8; encoded_len(&header).unwrap()];
-    assert_eq!(encode_policy(&header, &params, &mut buf[..100]), Err(PolicyError::BufferTooSmall));
-    assert_eq!(encode_policy(&header, &params[1..], &mut buf), Err(PolicyError::ShapeMismatch));
-    let other = PolicyHeader { layout_hash: 0, ..header };
-    assert_eq!(encode_policy(&other, &params, &mut buf), Err(PolicyError::LayoutMismatch));
+    assert_eq!(
+        encode_policy(&header, &params, &mut buf[..100]),
+        Err(PolicyError::BufferTooSmall)
+    );
+    assert_eq!(
+        encode_policy(&header, &params[1..], &mut buf),
+        Err(PolicyError::ShapeMismatch)
+    );
+    let other = PolicyHeader {
+        layout_hash: 0,
+        ..header
+    };
+    assert_eq!(
+        encode_policy(&other, &params, &mut buf),
+        Err(PolicyError::LayoutMismatch)
+    );
     params[0] = f32::NAN;
-    assert_eq!(encode_policy(&header, &params, &mut buf), Err(PolicyError::NonFiniteParams));
+    assert_eq!(
+        encode_policy(&header, &params, &mut buf),
+        Err(PolicyError::NonFiniteParams)
+    );
 }
 
 #[test]
@@ -165,11 +271,20 @@ fn policy_refuses_params_of_another_file() {
     let file = PolicyFile::parse(&bytes).unwrap();
     let mut other = params.clone();
     other[7] += 1.0;
-    assert_eq!(Policy::new(&file, &other).err(), Some(PolicyError::ParamsMismatch));
-    assert_eq!(Policy::new(&file, &params[1..]).err(), Some(PolicyError::ParamsMismatch));
+    assert_eq!(
+        Policy::new(&file, &other).err(),
+        Some(PolicyError::ParamsMismatch)
+    );
+    assert_eq!(
+        Policy::new(&file, &params[1..]).err(),
+        Some(PolicyError::ParamsMismatch)
+    );
     assert!(Policy::new(&file, &params).is_ok());
     let mut small = vec![0.0; 10];
-    assert_eq!(file.read_params(&mut small).err(), Some(PolicyError::BufferTooSmall));
+    assert_eq!(
+        file.read_params(&mut small).err(),
+        Some(PolicyError::BufferTooSmall)
+    );
 }
 
 proptest! {

@@ -1,7 +1,8 @@
 //! postcard wire forms of the frames: exact round trips, bounded lengths, no panic on any bytes.
 
 use controller::frame::{
-    ActuatorFrame, Command, MAX_ACTUATOR_WIRE_LEN, MAX_COMMAND_WIRE_LEN, MAX_SENSOR_WIRE_LEN, SensorFrame, WireError,
+    ActuatorFrame, Command, MAX_ACTUATOR_WIRE_LEN, MAX_COMMAND_WIRE_LEN, MAX_SENSOR_WIRE_LEN,
+    SensorFrame, WireError,
 };
 use controller::layout::INTERMEDIATE_POSE_RAD;
 use controller::time::Instant;
@@ -61,10 +62,19 @@ fn errors_are_typed() {
     assert_eq!(f.to_wire(&mut small).err(), Some(WireError::BufferTooSmall));
     let mut buf = [0u8; MAX_SENSOR_WIRE_LEN + 1];
     let n = f.to_wire(&mut buf).unwrap().len();
-    assert_eq!(SensorFrame::from_wire(&buf[..n + 1]).err(), Some(WireError::TrailingBytes));
+    assert_eq!(
+        SensorFrame::from_wire(&buf[..n + 1]).err(),
+        Some(WireError::TrailingBytes)
+    );
     // An invalid enum tag for the requested mode.
     let mut cbuf = [0u8; MAX_COMMAND_WIRE_LEN];
-    let m = Command::idle(controller::layout::LocomotionMode::Walking).to_wire(&mut cbuf).unwrap().len();
+    let m = Command::idle(controller::layout::LocomotionMode::Walking)
+        .to_wire(&mut cbuf)
+        .unwrap()
+        .len();
     cbuf[12] = 7;
-    assert_eq!(Command::from_wire(&cbuf[..m]).err(), Some(WireError::Malformed));
+    assert_eq!(
+        Command::from_wire(&cbuf[..m]).err(),
+        Some(WireError::Malformed)
+    );
 }

@@ -9,7 +9,8 @@
 //! 8             H           postcard(PolicyHeader)
 //! 8 + H         P           zero padding so that the parameters start at a multiple of 4
 //! 8 + H + P     4 N         N parameters, f32 little-endian: [normaliser mean, normaliser std,]
-//!                           then per layer its weights (row-major, out x in) and biases
+//!                           then per layer its weights (32-output panels, see `policy::Mlp`'s
+//!                           module docs and `pack_linear`) and its biases
 //! end - 4       4           CRC-32 (IEEE 802.3) of every byte before it
 //! ```
 //! The 4-byte alignment lets a firmware view the parameters in flash as `&[f32]` without copying.

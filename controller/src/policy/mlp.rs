@@ -1,82 +1,124 @@
 //! A multilayer perceptron whose sizes are in its type: three ELU hidden layers and a linear output.
 //!
+//! # Weight layout
+//! Each layer's weights are stored in *panels* of [`PANEL_WIDTH`] outputs: for each full panel, for
+//! each input `i`, the weights from input `i` to the panel's 32 outputs; then, for the last
+//! `OUT % 32` outputs, for each input, their weights; then the `OUT` biases. This is PyTorch's
+//! `nn.Linear.weight` (row-major `OUT x IN`) permuted so that the inner loop reads memory
+//! sequentially; [`pack_linear`] and [`unpack_linear`] convert.
+//!
 //! # Arithmetic order
-//! Float addition is not associative, and the compiler never reorders it, so the order written here is
-//! the order every target computes: each dot product keeps [`LANES`] partial sums (lane `k` sums the
-//! products of elements `k, k + LANES, k + 2 LANES, ...` of the whole chunks), folds them in a fixed
-//! pairwise tree, adds the leftover elements in index order, then the bias. The host vectorises the
-//! lanes; a Cortex-M4F runs them one by one; both produce the same bits.
+//! Output `o` is `y_o = (((0 + x_0 w_o0) + x_1 w_o1) + ... + x_{IN-1} w_o,IN-1) + b_o`: every product
+//! rounded, every sum taken in input order. Float addition is not associative and Rust never reorders
+//! or fuses it, so this is what every target computes, whatever its loop structure: the host keeps a
+//! panel's 32 outputs in SIMD registers, a Cortex-M4F a few in FPU registers; the bits are the same.
 
-/// Number of independent partial sums per dot product (see the module docs).
-pub const LANES: usize = 16;
+use super::activation::elu;
 
-/// The exponential linear unit, `x` for `x > 0` and `exp(x) - 1` otherwise (alpha = 1, as the
-/// reference networks use, REFERENCE 10). Uses `libm::expf` on every target (about 1 ulp, pure Rust),
-/// never std's `exp`, so that the host, the firmware and the trainer run one function.
-#[inline]
-pub fn elu(x: f32) -> f32 {
-    if x > 0.0 { x } else { libm::expf(x) - 1.0 }
+/// Outputs per weight panel (see the module docs). Part of the policy file format.
+pub const PANEL_WIDTH: usize = 32;
+
+/// Converts a row-major `n_out x n_in` weight matrix (PyTorch's `nn.Linear.weight`) into the panel
+/// layout of the module docs. Returns `false`, leaving `packed` unchanged, unless both slices hold
+/// `n_in * n_out` values.
+pub fn pack_linear(row_major: &[f32], n_in: usize, n_out: usize, packed: &mut [f32]) -> bool {
+    permute(row_major, n_in, n_out, packed, true)
 }
 
-#[inline(always)]
-fn dot<const N: usize>(w: &[f32; N], x: &[f32; N]) -> f32 {
-    let mut acc = [0.0f32; LANES];
-    let (w_chunks, w_tail) = w.as_chunks::<LANES>();
-    let (x_chunks, x_tail) = x.as_chunks::<LANES>();
-    for (wc, xc) in w_chunks.iter().zip(x_chunks) {
-        for k in 0..LANES {
-            acc[k] += wc[k] * xc[k];
-        }
-    }
-    // Pairwise fold: 16 -> 8 -> 4 -> 2 -> 1, lane k with lane k + half.
-    let mut half = LANES / 2;
-    while half > 0 {
-        for k in 0..half {
-            acc[k] += acc[k + half];
-        }
-        half /= 2;
-    }
-    let mut sum = acc[0];
-    for (a, b) in w_tail.iter().zip(x_tail) {
-        sum += a * b;
-    }
-    sum
+/// The inverse of [`pack_linear`].
+pub fn unpack_linear(packed: &[f32], n_in: usize, n_out: usize, row_major: &mut [f32]) -> bool {
+    permute(packed, n_in, n_out, row_major, false)
 }
 
-/// A fully connected layer `y = W x + b`, borrowing its parameters. `W` is row-major (`OUT` rows of
-/// `IN`), the layout of PyTorch's `nn.Linear.weight`.
+fn permute(src: &[f32], n_in: usize, n_out: usize, dst: &mut [f32], pack: bool) -> bool {
+    let Some(n) = n_in.checked_mul(n_out) else {
+        return false;
+    };
+    if src.len() != n || dst.len() != n {
+        return false;
+    }
+    let full = n_out / PANEL_WIDTH;
+    let tail = n_out - full * PANEL_WIDTH;
+    for o in 0..n_out {
+        let (panel, col, width) = if o < full * PANEL_WIDTH {
+            (o / PANEL_WIDTH, o % PANEL_WIDTH, PANEL_WIDTH)
+        } else {
+            (full, o - full * PANEL_WIDTH, tail)
+        };
+        for i in 0..n_in {
+            let packed_at = panel * PANEL_WIDTH * n_in + i * width + col;
+            let row_at = o * n_in + i;
+            let (from, to) = if pack {
+                (row_at, packed_at)
+            } else {
+                (packed_at, row_at)
+            };
+            dst[to] = src[from];
+        }
+    }
+    true
+}
+
+/// A fully connected layer `y = W x + b`, borrowing its parameters in the panel layout of the module
+/// docs.
 #[derive(Clone, Copy, Debug)]
 pub struct Layer<'w, const IN: usize, const OUT: usize> {
-    weight: &'w [[f32; IN]; OUT],
+    /// Full panels: `OUT / 32` of them, each `IN` rows of 32 weights.
+    panels: &'w [[[f32; PANEL_WIDTH]; IN]],
+    /// The last `OUT % 32` outputs: `IN` rows of `OUT % 32` weights, flattened.
+    tail: &'w [f32],
     bias: &'w [f32; OUT],
 }
 
 impl<'w, const IN: usize, const OUT: usize> Layer<'w, IN, OUT> {
     /// Number of parameters, `OUT * IN + OUT`.
     pub const PARAMS: usize = OUT * IN + OUT;
+    const FULL_PANELS: usize = OUT / PANEL_WIDTH;
+    const TAIL: usize = OUT % PANEL_WIDTH;
 
-    /// Splits this layer's parameters (weights row by row, then biases) off the front of `params`;
+    /// Splits this layer's parameters (panelled weights, then the biases) off the front of `params`;
     /// returns the layer and the rest, or `None` if `params` is too short.
     pub fn split_from(params: &'w [f32]) -> Option<(Self, &'w [f32])> {
-        let (weight, rest) = params.split_at_checked(OUT * IN)?;
+        let (panels, rest) = params.split_at_checked(Self::FULL_PANELS * IN * PANEL_WIDTH)?;
+        let (tail, rest) = rest.split_at_checked(Self::TAIL * IN)?;
         let (bias, rest) = rest.split_at_checked(OUT)?;
-        let (rows, []) = weight.as_chunks::<IN>() else {
+        let (rows, []) = panels.as_chunks::<PANEL_WIDTH>() else {
             return None;
         };
-        Some((
-            Self {
-                weight: rows.try_into().ok()?,
-                bias: bias.try_into().ok()?,
-            },
-            rest,
-        ))
+        let (panels, []) = rows.as_chunks::<IN>() else {
+            return None;
+        };
+        let layer = Self {
+            panels,
+            tail,
+            bias: bias.try_into().ok()?,
+        };
+        Some((layer, rest))
     }
 
-    /// `y = W x + b`.
+    /// `y = W x + b`, in the order of the module docs.
     #[inline]
     pub fn forward(&self, x: &[f32; IN], y: &mut [f32; OUT]) {
-        for ((y, row), b) in y.iter_mut().zip(self.weight).zip(self.bias) {
-            *y = dot(row, x) + b;
+        let (y_panels, y_tail) = y.as_chunks_mut::<PANEL_WIDTH>();
+        for (panel, y_panel) in self.panels.iter().zip(y_panels) {
+            let mut acc = [0.0f32; PANEL_WIDTH];
+            for (w, &xi) in panel.iter().zip(x) {
+                for (a, w) in acc.iter_mut().zip(w) {
+                    *a += xi * w;
+                }
+            }
+            *y_panel = acc;
+        }
+        y_tail.fill(0.0);
+        if Self::TAIL > 0 {
+            for (w, &xi) in self.tail.chunks_exact(Self::TAIL).zip(x) {
+                for (a, w) in y_tail.iter_mut().zip(w) {
+                    *a += xi * w;
+                }
+            }
+        }
+        for (y, b) in y.iter_mut().zip(self.bias) {
+            *y += b;
         }
     }
 
@@ -116,8 +158,8 @@ impl<'w, const IN: usize, const H1: usize, const H2: usize, const H3: usize, con
         + Layer::<H2, H3>::PARAMS
         + Layer::<H3, OUT>::PARAMS;
 
-    /// Builds the network from its flat parameters: for each layer in order, its weights row by row,
-    /// then its biases. `None` unless `params.len() == Self::PARAMS`.
+    /// Builds the network from its flat parameters: for each layer in order, its weights in the panel
+    /// layout, then its biases. `None` unless `params.len() == Self::PARAMS`.
     pub fn from_params(params: &'w [f32]) -> Option<Self> {
         let (l1, rest) = Layer::split_from(params)?;
         let (l2, rest) = Layer::split_from(rest)?;
@@ -144,27 +186,39 @@ mod tests {
     use super::*;
 
     #[test]
-    fn elu_matches_definition() {
-        for i in -400..=400 {
-            let x = i as f32 * 0.025;
-            let want = if x > 0.0 {
-                x as f64
-            } else {
-                (x as f64).exp() - 1.0
-            };
-            let got = elu(x) as f64;
-            assert!((got - want).abs() <= 2e-7, "x {x}: {got} vs {want}");
+    fn layer_sums_in_input_order() {
+        // 2 inputs, 33 outputs: one panel and a tail of one. Row-major weights w[o] = [1e8, o].
+        let row_major: [f32; 66] =
+            core::array::from_fn(|k| if k % 2 == 0 { 1.0e8 } else { (k / 2) as f32 });
+        let mut params = [-1.0e8f32; 66 + 33]; // biases -1e8
+        assert!(pack_linear(&row_major, 2, 33, &mut params[..66]));
+        let (layer, rest) = Layer::<2, 33>::split_from(&params).unwrap();
+        assert!(rest.is_empty());
+        let mut y = [0.0; 33];
+        layer.forward(&[1.0, 1.0], &mut y);
+        // (1e8 + o) rounds to a multiple of 8 in f32 before the bias is added: order made visible.
+        for (o, v) in y.iter().enumerate() {
+            assert_eq!(*v, (1.0e8f32 + o as f32) - 1.0e8, "output {o}");
         }
-        assert_eq!(elu(-1000.0), -1.0);
-        assert_eq!(elu(0.0), 0.0);
     }
 
     #[test]
-    fn dot_fixed_order_on_small_vector() {
-        // 17 elements: one chunk of 16 folded pairwise, then the tail element.
-        let w: [f32; 17] = core::array::from_fn(|i| i as f32);
-        let x = [1.0f32; 17];
-        assert_eq!(dot(&w, &x), (0..17).sum::<i32>() as f32);
+    fn pack_round_trips_and_lays_out_panels() {
+        let (n_in, n_out) = (3, 70); // two full panels and a tail of 6
+        let rm: [f32; 210] = core::array::from_fn(|k| k as f32);
+        let mut packed = [0.0; 210];
+        let mut back = [0.0; 210];
+        assert!(pack_linear(&rm, n_in, n_out, &mut packed));
+        assert!(unpack_linear(&packed, n_in, n_out, &mut back));
+        assert_eq!(rm, back);
+        // Panel 0, input 1, output 2 is row-major (2, 1).
+        assert_eq!(packed[PANEL_WIDTH + 2], rm[2 * n_in + 1]);
+        // Tail (outputs 64..70), input 2, output 65.
+        assert_eq!(
+            packed[2 * PANEL_WIDTH * n_in + 2 * 6 + 1],
+            rm[65 * n_in + 2]
+        );
+        assert!(!pack_linear(&rm[1..], n_in, n_out, &mut packed));
     }
 
     #[test]

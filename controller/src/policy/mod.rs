@@ -4,15 +4,17 @@
 //! the file and a `&[f32]` view of its parameters, which may live in RAM (copied with
 //! [`PolicyFile::read_params`]) or in flash (a firmware's aligned view of the file's own bytes).
 
+mod activation;
 mod file;
 mod mlp;
 mod network;
 mod writer;
 
+pub use activation::elu;
 pub use file::{
     FORMAT_VERSION, MAGIC, NetworkShape, PolicyError, PolicyFile, PolicyHeader, STUDENT_HIDDEN,
     TEACHER_HIDDEN,
 };
-pub use mlp::{Layer, Mlp, elu};
+pub use mlp::{Layer, Mlp, PANEL_WIDTH, pack_linear, unpack_linear};
 pub use network::{Normaliser, Policy, StudentMlp, WalkingMlp, WheeledMlp};
 pub use writer::{encode_policy, encoded_len};
