@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Runs every test of the project (the README's test command; .ci/run calls exactly this).
+# Installs what it needs when missing: Debian's rustc-web/cargo-web/rust-web-src and lld (the
+# Cortex-M4F route of ARCHITECTURE.md section 9), and rustup's rustfmt and clippy.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==> %s\n' "$*"; }
+
+as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
+
+missing=()
+for pkg in rustc-web cargo-web rust-web-src lld; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  step "installing ${missing[*]}"
+  as_root apt-get update -qq
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+for comp in rustfmt clippy; do
+  rustup component list --installed 2>/dev/null | grep -q "^$comp" || rustup component add "$comp"
+done
+
+step "format"
+cargo fmt --all -- --check
+
+step "clippy (host, all targets)"
+cargo clippy --workspace --all-targets --release -- -D warnings
+
+step "host tests"
+cargo test --workspace --release
+
+step "no_std proof on the host (staticlib with its own panic handler)"
+CARGO_TARGET_DIR=target/nostd-check cargo build --release --manifest-path controller/nostd-check/Cargo.toml
+
+step "controller for thumbv7em-none-eabihf with Debian's toolchain (build-std=core)"
+RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 CARGO_TARGET_DIR=target/debian-thumbv7em \
+  /usr/bin/cargo build --release -Z build-std=core -p controller --target thumbv7em-none-eabihf
+
+if rustup target list --installed 2>/dev/null | grep -q '^thumbv7em-none-eabihf$'; then
+  step "controller for thumbv7em-none-eabihf with the rustup target, clippy included"
+  cargo clippy --release -p controller --target thumbv7em-none-eabihf -- -D warnings
+fi
+
+step "all tests passed"
