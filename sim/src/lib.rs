@@ -1,0 +1,12 @@
+//! The rapier3d simulator around the `controller`: the wheelchair robot from URDF, the reference
+//! terrains and long course, sensors, passenger and disturbances, scenarios, and the vectorised
+//! environment that `train` learns in.
+
+pub mod error;
+pub mod robot;
+pub mod sensors;
+pub mod spawn;
+pub mod terrain;
+pub mod world;
+
+pub use error::SimError;

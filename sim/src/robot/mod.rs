@@ -1,0 +1,11 @@
+//! The wheelchair robot: its model read from URDF, and its rapier3d multibody.
+
+mod build;
+mod model;
+mod state;
+
+pub use build::{
+    ColliderRole, MassRandomisation, ROBOT_GROUP, RobotHandles, TERRAIN_GROUP, build_robot,
+};
+pub use model::{BodyModel, ColliderModel, JointModel, RobotModel, ShapeModel, default_urdf_path};
+pub use state::{apply_motors, joint_state, set_robot_state};

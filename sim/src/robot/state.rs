@@ -1,0 +1,136 @@
+//! Reading joint state from, and writing motor commands and poses to, the robot's multibody.
+
+use controller::frame::ActuatorFrame;
+use controller::layout::{JOINTS, NUM_JOINTS, NUM_POSITION_JOINTS};
+use rapier3d::math::Pose;
+use rapier3d::prelude::*;
+
+use super::build::RobotHandles;
+
+/// Joint angle (rad) and rate (rad/s) of every layout joint.
+pub fn joint_state(
+    world: &PhysicsWorld,
+    robot: &RobotHandles,
+) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]) {
+    let mut q = [0.0; NUM_JOINTS];
+    let mut qd = [0.0; NUM_JOINTS];
+    for (i, h) in robot.joints.iter().enumerate() {
+        if let Some((mb, link_id)) = world.multibody_joints.get(*h)
+            && let Some(link) = mb.link(link_id)
+        {
+            // A revolute joint's one free axis is its local AngX: coordinate 3.
+            q[i] = link.joint().coords()[3];
+            qd[i] = mb.joint_velocity(link)[0];
+        }
+    }
+    (q, qd)
+}
+
+/// The torque limits of a DC motor at joint rate `qd` (Isaac Lab's `DCMotor`, REFERENCE 1.5):
+/// accelerating torque falls linearly to zero at the velocity limit, braking torque stays at the effort
+/// limit. rapier's motor force limit is symmetric, so it is set from the direction the PD law pushes.
+fn dc_motor_limit(effort: f32, velocity_limit: f32, qd: f32, pushes_positive: bool) -> f32 {
+    let accelerating = (qd >= 0.0) == pushes_positive;
+    if accelerating {
+        effort * (1.0 - qd.abs() / velocity_limit).clamp(0.0, 1.0)
+    } else {
+        effort
+    }
+}
+
+/// Sets every joint's motor from the actuator frame, with the DC-motor torque limits at the current
+/// joint rates. Call once per physics step.
+pub fn apply_motors(
+    world: &mut PhysicsWorld,
+    robot: &RobotHandles,
+    cmd: &ActuatorFrame,
+    disabled: &[bool; NUM_JOINTS],
+) {
+    let (q, qd) = joint_state(world, robot);
+    let targets = cmd.targets();
+    for (i, h) in robot.joints.iter().enumerate() {
+        let spec = &JOINTS[i];
+        let Some((mb, link_id)) = world.multibody_joints.get_mut(*h) else {
+            continue;
+        };
+        let Some(link) = mb.link_mut(link_id) else {
+            continue;
+        };
+        let data = &mut link.joint.data;
+        let (kp, kd) = if disabled[i] {
+            (0.0, 0.0)
+        } else {
+            (cmd.kp_nm_rad[i], cmd.kd_nm_s_rad[i])
+        };
+        if i < NUM_POSITION_JOINTS {
+            let push = kp * (targets[i] - q[i]) - kd * qd[i];
+            let limit = dc_motor_limit(
+                spec.effort_limit_nm,
+                spec.velocity_limit_rad_s,
+                qd[i],
+                push >= 0.0,
+            );
+            data.set_motor_position(JointAxis::AngX, targets[i], kp, kd);
+            data.set_motor_max_force(JointAxis::AngX, limit);
+        } else {
+            let push = kd * (targets[i] - qd[i]);
+            let limit = dc_motor_limit(
+                spec.effort_limit_nm,
+                spec.velocity_limit_rad_s,
+                qd[i],
+                push >= 0.0,
+            );
+            data.set_motor_velocity(JointAxis::AngX, targets[i], kd);
+            data.set_motor_max_force(JointAxis::AngX, limit);
+        }
+    }
+}
+
+/// Puts the robot at `base_pose` with joint angles `q`, every velocity zero (a direct state write:
+/// the cheap episode reset).
+pub fn set_robot_state(
+    world: &mut PhysicsWorld,
+    robot: &RobotHandles,
+    base_pose: Pose,
+    q: &[f32; NUM_JOINTS],
+) {
+    let (current, _) = joint_state(world, robot);
+    if let Some(rb) = world.bodies.get_mut(robot.base) {
+        rb.set_position(base_pose, true);
+        rb.set_linvel(Vector::ZERO, true);
+        rb.set_angvel(Vector::ZERO, true);
+    }
+    // Every layout joint is a one-DOF link of the multibody; its DOF index is the link's assembly id.
+    let dofs: Vec<Option<usize>> = robot
+        .joints
+        .iter()
+        .map(|h| {
+            world
+                .multibody_joints
+                .get(*h)
+                .and_then(|(mb, l)| mb.link(l))
+                .map(|l| l.assembly_id())
+        })
+        .collect();
+    let Some((mb, _)) = world.multibody_joints.get_mut(robot.joints[0]) else {
+        return;
+    };
+    let mut disp = vec![0.0; mb.ndofs()];
+    for (i, dof) in dofs.iter().enumerate() {
+        if let Some(d) = dof.filter(|&d| d < disp.len()) {
+            disp[d] = q[i] - current[i];
+        }
+    }
+    mb.apply_displacements(&disp);
+    mb.generalized_velocity_mut().fill(0.0);
+    mb.forward_kinematics(&world.bodies, true);
+    mb.update_rigid_bodies(&mut world.bodies, false);
+    for h in &robot.bodies {
+        if let Some(rb) = world.bodies.get_mut(*h) {
+            rb.set_linvel(Vector::ZERO, true);
+            rb.set_angvel(Vector::ZERO, true);
+            rb.reset_forces(true);
+            rb.reset_torques(true);
+        }
+    }
+}

@@ -1,0 +1,72 @@
+//! Placing the robot on the ground in a posture, and the hold command for a posture.
+
+use controller::frame::{ActuatorFrame, Status};
+use controller::layout::{
+    JOINTS, LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, WALKING_POSE_RAD, WHEELED_POSE_RAD,
+};
+use rapier3d::math::{Pose, Rotation, Vector};
+
+use crate::world::SimWorld;
+
+/// Clearance between the lowest foot or wheel and the ground at spawn, m.
+pub const SPAWN_CLEARANCE_M: f32 = 0.005;
+
+/// The posture of a mode (REFERENCE 1.7).
+pub fn posture(mode: LocomotionMode) -> [f32; NUM_JOINTS] {
+    match mode {
+        LocomotionMode::Walking => WALKING_POSE_RAD,
+        LocomotionMode::Wheeled => WHEELED_POSE_RAD,
+    }
+}
+
+/// An actuator frame holding `q` with the layout's gains and zero wheel speed.
+pub fn hold_frame(q: &[f32; NUM_JOINTS], mode: LocomotionMode) -> ActuatorFrame {
+    let mut position_target_rad = [0.0; NUM_POSITION_JOINTS];
+    position_target_rad.copy_from_slice(&q[..NUM_POSITION_JOINTS]);
+    ActuatorFrame {
+        seq: 0,
+        position_target_rad,
+        wheel_velocity_target_rad_s: [0.0; 4],
+        kp_nm_rad: JOINTS.map(|j| j.kp_nm_rad),
+        kd_nm_s_rad: JOINTS.map(|j| j.kd_nm_s_rad),
+        status: Status { mode, fault: None },
+    }
+}
+
+/// World position and radius of each foot and wheel ball, from the bodies' poses (collider poses
+/// are only refreshed by a physics step).
+pub fn contact_balls(world: &SimWorld) -> Vec<(Vector, f32)> {
+    world
+        .robot
+        .feet
+        .iter()
+        .chain(&world.robot.wheels)
+        .filter_map(|h| {
+            let c = world.physics.colliders.get(*h)?;
+            let body = world.physics.bodies.get(c.parent()?)?;
+            let r = c.shape().as_ball().map_or(0.0, |b| b.radius);
+            let pos = body.position() * c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
+            Some((pos.translation, r))
+        })
+        .collect()
+}
+
+/// Puts the robot at (x, y) with yaw `yaw_rad`, joints at `q`, its lowest foot or wheel
+/// [`SPAWN_CLEARANCE_M`] above the terrain under it.
+pub fn place_on_ground(world: &mut SimWorld, x: f32, y: f32, yaw_rad: f32, q: &[f32; NUM_JOINTS]) {
+    let probe_z = 2.0;
+    let pose = Pose::from_parts(
+        Vector::new(x, y, probe_z),
+        Rotation::from_rotation_z(yaw_rad),
+    );
+    world.reset_robot(pose, q);
+    let lift = contact_balls(world)
+        .iter()
+        .map(|(p, r)| world.terrain.height_at(p.x, p.y) - (p.z - r))
+        .fold(f32::NEG_INFINITY, f32::max);
+    let pose = Pose::from_parts(
+        Vector::new(x, y, probe_z + lift + SPAWN_CLEARANCE_M),
+        Rotation::from_rotation_z(yaw_rad),
+    );
+    world.reset_robot(pose, q);
+}

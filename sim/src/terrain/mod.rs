@@ -1,0 +1,13 @@
+//! Terrain: the reference's six sub-terrains with a difficulty in [0, 1], a flat plane, and the long
+//! course (REFERENCE 5.5, 5.6). Each tile has one description from which both its colliders and its
+//! analytic height are made, so the two cannot disagree.
+
+mod course;
+mod grid;
+mod tile;
+mod world;
+
+pub use course::{COURSE_AREAS, COURSE_GOAL_Y_M, COURSE_START_Y_M, CourseArea, course_terrain};
+pub use grid::HeightGrid;
+pub use tile::{COURSE_SET, ROUGH_SET, SubTerrain, TILE_SIZE_M, TerrainSet, Tile, TileGeometry};
+pub use world::{Column, Terrain};

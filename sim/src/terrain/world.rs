@@ -1,0 +1,199 @@
+//! A terrain made of tiles in a flat surround, and its colliders in a rapier world.
+
+use rapier3d::math::{Pose, Rotation, Vector};
+use rapier3d::prelude::*;
+
+use super::grid::HeightGrid;
+use super::tile::{TILE_SIZE_M, Tile, TileGeometry};
+use crate::robot::{ROBOT_GROUP, TERRAIN_GROUP};
+
+/// Width of the flat surround beyond the tiles, m (REFERENCE 5.5: border 20 m).
+pub const BORDER_M: f32 = 20.0;
+/// Depth of the cuboid columns below their lowest top, m: thick enough that nothing tunnels.
+const COLUMN_DEPTH_M: f32 = 1.0;
+/// Terrain friction (REFERENCE 5.1: static and dynamic 1.0, combined by multiplication).
+pub const TERRAIN_FRICTION: f32 = 1.0;
+
+/// An axis-aligned cuboid column in world coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Column {
+    /// Minimum (x, y), m.
+    pub min_m: [f32; 2],
+    /// Maximum (x, y), m.
+    pub max_m: [f32; 2],
+    /// Top height, m.
+    pub top_m: f32,
+}
+
+/// Tiles in a flat surround at height 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Terrain {
+    /// The tiles; they must not overlap.
+    pub tiles: Vec<Tile>,
+}
+
+impl Terrain {
+    /// Flat ground everywhere.
+    pub fn flat() -> Self {
+        Self { tiles: Vec::new() }
+    }
+
+    /// One tile at the origin.
+    pub fn single(tile: Tile) -> Self {
+        Self { tiles: vec![tile] }
+    }
+
+    /// Ground height at world (x, y), m.
+    pub fn height_at(&self, x: f32, y: f32) -> f32 {
+        let half = TILE_SIZE_M / 2.0;
+        for t in &self.tiles {
+            let (dx, dy) = (x - t.center_m[0], y - t.center_m[1]);
+            if dx.abs() <= half && dy.abs() <= half {
+                return t.local_height_m(dx, dy);
+            }
+        }
+        0.0
+    }
+
+    /// The tile under world (x, y), if any.
+    pub fn tile_at(&self, x: f32, y: f32) -> Option<&Tile> {
+        let half = TILE_SIZE_M / 2.0;
+        self.tiles
+            .iter()
+            .find(|t| (x - t.center_m[0]).abs() <= half && (y - t.center_m[1]).abs() <= half)
+    }
+
+    /// Bounding box of the tiles, `(min, max)`; the origin tile's box if there are none.
+    fn tiles_bounds(&self) -> ([f32; 2], [f32; 2]) {
+        let half = TILE_SIZE_M / 2.0;
+        let mut lo = [-half, -half];
+        let mut hi = [half, half];
+        for (i, t) in self.tiles.iter().enumerate() {
+            for a in 0..2 {
+                if i == 0 {
+                    lo[a] = t.center_m[a] - half;
+                    hi[a] = t.center_m[a] + half;
+                }
+                lo[a] = lo[a].min(t.center_m[a] - half);
+                hi[a] = hi[a].max(t.center_m[a] + half);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// All cuboid columns in world coordinates: the surround, flat cells of the tile grid not covered
+    /// by a tile, and the cuboid tiles. Height-field tiles are not included.
+    pub fn columns(&self) -> Vec<Column> {
+        let (lo, hi) = self.tiles_bounds();
+        let mut out = vec![
+            Column {
+                min_m: [lo[0] - BORDER_M, hi[1]],
+                max_m: [hi[0] + BORDER_M, hi[1] + BORDER_M],
+                top_m: 0.0,
+            },
+            Column {
+                min_m: [lo[0] - BORDER_M, lo[1] - BORDER_M],
+                max_m: [hi[0] + BORDER_M, lo[1]],
+                top_m: 0.0,
+            },
+            Column {
+                min_m: [lo[0] - BORDER_M, lo[1]],
+                max_m: [lo[0], hi[1]],
+                top_m: 0.0,
+            },
+            Column {
+                min_m: [hi[0], lo[1]],
+                max_m: [hi[0] + BORDER_M, hi[1]],
+                top_m: 0.0,
+            },
+        ];
+        // Fill the gaps of the bounding box that no tile covers (tiles sit on an 8 m grid from `lo`).
+        let n = [
+            ((hi[0] - lo[0]) / TILE_SIZE_M).round() as usize,
+            ((hi[1] - lo[1]) / TILE_SIZE_M).round() as usize,
+        ];
+        for iy in 0..n[1] {
+            for ix in 0..n[0] {
+                let c = [
+                    lo[0] + (ix as f32 + 0.5) * TILE_SIZE_M,
+                    lo[1] + (iy as f32 + 0.5) * TILE_SIZE_M,
+                ];
+                if self.tile_at(c[0], c[1]).is_none() {
+                    let h = TILE_SIZE_M / 2.0;
+                    out.push(Column {
+                        min_m: [c[0] - h, c[1] - h],
+                        max_m: [c[0] + h, c[1] + h],
+                        top_m: 0.0,
+                    });
+                }
+            }
+        }
+        for t in &self.tiles {
+            for (min, max, top) in t.local_columns() {
+                let [cx, cy] = t.center_m;
+                out.push(Column {
+                    min_m: [min[0] + cx, min[1] + cy],
+                    max_m: [max[0] + cx, max[1] + cy],
+                    top_m: top,
+                });
+            }
+        }
+        out
+    }
+
+    /// Inserts the terrain as one fixed body; returns its handle.
+    pub fn insert(&self, world: &mut PhysicsWorld) -> RigidBodyHandle {
+        let body = world.bodies.insert(RigidBodyBuilder::fixed());
+        let groups = InteractionGroups::new(TERRAIN_GROUP, ROBOT_GROUP, InteractionTestMode::And);
+        let finish = |b: ColliderBuilder| {
+            b.friction(TERRAIN_FRICTION)
+                .friction_combine_rule(CoefficientCombineRule::Multiply)
+                .restitution(0.0)
+                .collision_groups(groups)
+        };
+        for c in self.columns() {
+            let hx = 0.5 * (c.max_m[0] - c.min_m[0]);
+            let hy = 0.5 * (c.max_m[1] - c.min_m[1]);
+            let bottom = c.top_m.min(0.0) - COLUMN_DEPTH_M;
+            let hz = 0.5 * (c.top_m - bottom);
+            let center = Vector::new(c.min_m[0] + hx, c.min_m[1] + hy, bottom + hz);
+            let col = finish(ColliderBuilder::cuboid(hx, hy, hz).translation(center));
+            world
+                .colliders
+                .insert_with_parent(col, body, &mut world.bodies);
+        }
+        for t in &self.tiles {
+            if let TileGeometry::Grid(g) = &t.geometry {
+                let col = finish(heightfield_collider(g, t.center_m));
+                world
+                    .colliders
+                    .insert_with_parent(col, body, &mut world.bodies);
+            }
+        }
+        body
+    }
+}
+
+/// A parry height field for `grid` (tile-local coordinates) placed at `center_m`: parry's field is
+/// y-up with rows along z, so it is rotated +90 degrees about x (local z becomes world -y) and rows are
+/// filled from the grid's highest y down.
+fn heightfield_collider(grid: &HeightGrid, center_m: [f32; 2]) -> ColliderBuilder {
+    let (nrows, ncols) = (grid.ny, grid.nx);
+    let mut data = vec![0.0; nrows * ncols];
+    for i in 0..nrows {
+        for j in 0..ncols {
+            // Column-major: flat index i + j * nrows; parry row i is grid row ny - 1 - i.
+            data[i + j * nrows] = grid.heights_m[(grid.ny - 1 - i) * grid.nx + j];
+        }
+    }
+    let [ex, ey] = grid.extent_m();
+    let center = [
+        center_m[0] + grid.origin_m[0] + ex / 2.0,
+        center_m[1] + grid.origin_m[1] + ey / 2.0,
+    ];
+    ColliderBuilder::heightfield(Array2::new(nrows, ncols, data), Vector::new(ex, 1.0, ey))
+        .position(Pose::from_parts(
+            Vector::new(center[0], center[1], 0.0),
+            Rotation::from_rotation_x(core::f32::consts::FRAC_PI_2),
+        ))
+}

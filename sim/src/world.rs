@@ -1,0 +1,277 @@
+//! One simulated world: physics, the robot, the terrain, and one control tick of stepping.
+
+use controller::frame::ActuatorFrame;
+use controller::layout::{NUM_JOINTS, NUM_LEGS};
+use rapier3d::math::{Pose, Vector};
+use rapier3d::prelude::*;
+
+use crate::robot::{
+    MassRandomisation, RobotHandles, RobotModel, apply_motors, build_robot, joint_state,
+    set_robot_state,
+};
+use crate::terrain::Terrain;
+
+/// Standard gravity, m/s^2.
+pub const GRAVITY_M_S2: f32 = 9.81;
+
+/// Physics settings. The control tick is `dt_s * substeps` and must be 20 ms (50 Hz policy).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsConfig {
+    /// Physics step, s. Default 0.02 (the reference uses 0.005 with 4 steps per tick, REFERENCE 5.1).
+    pub dt_s: f32,
+    /// Physics steps per control tick. Default 1.
+    pub substeps: u32,
+    /// rapier `num_solver_iterations` (solver substeps). Default 1.
+    pub solver_iterations: usize,
+    /// rapier `num_internal_pgs_iterations`. Default 8.
+    pub pgs_iterations: usize,
+    /// rapier `num_internal_stabilization_iterations`. Default 0.
+    pub stabilization_iterations: usize,
+}
+
+impl PhysicsConfig {
+    /// The reference's 200 Hz physics with rapier's default solver: about 7 times slower than
+    /// [`PhysicsConfig::default`], and measured to let the walking stance sink 1 cm in 8 s.
+    pub const REFERENCE_200HZ: PhysicsConfig = PhysicsConfig {
+        dt_s: 0.005,
+        substeps: 4,
+        solver_iterations: 4,
+        pgs_iterations: 1,
+        stabilization_iterations: 1,
+    };
+}
+
+impl Default for PhysicsConfig {
+    /// One 20 ms physics step per control tick, one solver iteration with 8 internal PGS iterations, no
+    /// stabilisation pass. Chosen by measurement (sim/README.md): rapier rebuilds the 26-DOF mass matrix
+    /// once per step and solver iteration, which is 70 % of the cost, so this runs about 2,500 ticks/s
+    /// per core; both postures then stand steady (walking 0 mm foot penetration, forces equal to the
+    /// weight), and the validation tests pass at it.
+    fn default() -> Self {
+        Self {
+            dt_s: 0.02,
+            substeps: 1,
+            solver_iterations: 1,
+            pgs_iterations: 8,
+            stabilization_iterations: 0,
+        }
+    }
+}
+
+/// A force and torque on the passenger, world frame, held until changed (REFERENCE 6).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Disturbance {
+    /// Force at the passenger's centre of mass, N.
+    pub force_n: Vector,
+    /// Torque, N m.
+    pub torque_nm: Vector,
+}
+
+/// Contact normal forces measured over the last tick, N (mean over its physics steps).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactForces {
+    /// Per foot.
+    pub feet_n: [f32; NUM_LEGS],
+    /// Per knee wheel.
+    pub wheels_n: [f32; NUM_LEGS],
+    /// Largest force on any base, chair, passenger or thigh collider.
+    pub body_max_n: f32,
+    /// Largest force on any thigh.
+    pub thigh_max_n: f32,
+}
+
+/// The robot in its world.
+pub struct SimWorld {
+    /// rapier's world; public for inspection.
+    pub physics: PhysicsWorld,
+    /// Handles of the robot.
+    pub robot: RobotHandles,
+    /// The terrain.
+    pub terrain: Terrain,
+    config: PhysicsConfig,
+    command: Option<ActuatorFrame>,
+    /// Joints whose drive is off (fault injection: "a joint losing torque").
+    pub disabled_joints: [bool; NUM_JOINTS],
+    /// Disturbance on the passenger.
+    pub disturbance: Disturbance,
+    passenger_com_base: Vector,
+    ticks: u64,
+    prev_base_velocity: Vector,
+    base_acceleration: Vector,
+    contacts: ContactForces,
+}
+
+impl SimWorld {
+    /// Builds the world: terrain, then the robot with its base at `base_pose` and joints at `q`.
+    pub fn new(
+        model: &RobotModel,
+        terrain: Terrain,
+        base_pose: Pose,
+        q: &[f32; NUM_JOINTS],
+        masses: MassRandomisation,
+        config: PhysicsConfig,
+    ) -> Self {
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = Vector::new(0.0, 0.0, -GRAVITY_M_S2);
+        let p = &mut physics.integration_parameters;
+        p.dt = config.dt_s;
+        p.num_solver_iterations = config.solver_iterations;
+        p.num_internal_pgs_iterations = config.pgs_iterations;
+        p.num_internal_stabilization_iterations = config.stabilization_iterations;
+        terrain.insert(&mut physics);
+        let robot = build_robot(&mut physics, model, base_pose, masses);
+        set_robot_state(&mut physics, &robot, base_pose, q);
+        let passenger_com_base = model.passenger.local_com;
+        Self {
+            physics,
+            robot,
+            terrain,
+            config,
+            command: None,
+            disabled_joints: [false; NUM_JOINTS],
+            disturbance: Disturbance::default(),
+            passenger_com_base,
+            ticks: 0,
+            prev_base_velocity: Vector::ZERO,
+            base_acceleration: Vector::ZERO,
+            contacts: ContactForces::default(),
+        }
+    }
+
+    /// The physics settings.
+    pub fn config(&self) -> &PhysicsConfig {
+        &self.config
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.ticks as f64 * f64::from(self.config.dt_s) * f64::from(self.config.substeps)
+    }
+
+    /// Control ticks simulated.
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    /// Sets the actuator command used from the next tick on.
+    pub fn set_command(&mut self, cmd: ActuatorFrame) {
+        self.command = Some(cmd);
+    }
+
+    /// Moves the robot to `base_pose` with joints `q`, at rest.
+    pub fn reset_robot(&mut self, base_pose: Pose, q: &[f32; NUM_JOINTS]) {
+        set_robot_state(&mut self.physics, &self.robot, base_pose, q);
+        self.prev_base_velocity = Vector::ZERO;
+        self.base_acceleration = Vector::ZERO;
+        self.command = None;
+    }
+
+    /// The base body's pose (the base link frame).
+    pub fn base_pose(&self) -> Pose {
+        *self.physics.bodies[self.robot.base].position()
+    }
+
+    /// World velocity of the base frame's origin (not of the loaded base's centre of mass), m/s.
+    pub fn base_velocity(&self) -> Vector {
+        let rb = &self.physics.bodies[self.robot.base];
+        rb.velocity_at_point(rb.position().translation)
+    }
+
+    /// World angular velocity of the base, rad/s.
+    pub fn base_angular_velocity(&self) -> Vector {
+        self.physics.bodies[self.robot.base].angvel()
+    }
+
+    /// World acceleration of the base frame's origin over the last tick, m/s^2.
+    pub fn base_acceleration(&self) -> Vector {
+        self.base_acceleration
+    }
+
+    /// World position of the passenger's centre of mass, m.
+    pub fn passenger_position(&self) -> Vector {
+        self.base_pose().transform_point(self.passenger_com_base)
+    }
+
+    /// Joint angles and rates.
+    pub fn joint_state(&self) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]) {
+        joint_state(&self.physics, &self.robot)
+    }
+
+    /// Contact forces over the last tick.
+    pub fn contacts(&self) -> &ContactForces {
+        &self.contacts
+    }
+
+    /// Whether any body has left the finite numbers (rapier quarantines such bodies).
+    pub fn is_finite(&self) -> bool {
+        self.physics.quarantine().is_empty() && self.base_pose().is_finite()
+    }
+
+    /// One control tick: `substeps` physics steps with the motors re-limited and the disturbance
+    /// re-applied before each, contact forces averaged over them.
+    pub fn step_tick(&mut self) {
+        let mut sum = ContactForces::default();
+        let dt = self.config.dt_s;
+        for _ in 0..self.config.substeps {
+            if let Some(cmd) = &self.command {
+                apply_motors(&mut self.physics, &self.robot, cmd, &self.disabled_joints);
+            }
+            let point = self.passenger_position();
+            let base = &mut self.physics.bodies[self.robot.base];
+            base.reset_forces(false);
+            base.reset_torques(false);
+            base.add_force_at_point(self.disturbance.force_n, point, true);
+            base.add_torque(self.disturbance.torque_nm, true);
+            self.physics.step();
+            let c = self.read_contacts(dt);
+            for l in 0..NUM_LEGS {
+                sum.feet_n[l] += c.feet_n[l];
+                sum.wheels_n[l] += c.wheels_n[l];
+            }
+            sum.body_max_n = sum.body_max_n.max(c.body_max_n);
+            sum.thigh_max_n = sum.thigh_max_n.max(c.thigh_max_n);
+        }
+        let n = self.config.substeps as f32;
+        for l in 0..NUM_LEGS {
+            sum.feet_n[l] /= n;
+            sum.wheels_n[l] /= n;
+        }
+        self.contacts = sum;
+        let v = self.base_velocity();
+        self.base_acceleration = (v - self.prev_base_velocity) / (dt * n);
+        self.prev_base_velocity = v;
+        self.ticks += 1;
+    }
+
+    fn normal_force(&self, collider: ColliderHandle, dt: f32) -> f32 {
+        self.physics
+            .narrow_phase
+            .contact_pairs_with(collider)
+            .map(|p| p.total_impulse_magnitude())
+            .sum::<f32>()
+            / dt
+    }
+
+    fn read_contacts(&self, dt: f32) -> ContactForces {
+        let mut c = ContactForces::default();
+        for l in 0..NUM_LEGS {
+            c.feet_n[l] = self.normal_force(self.robot.feet[l], dt);
+            c.wheels_n[l] = self.normal_force(self.robot.wheels[l], dt);
+        }
+        for (h, role) in &self.robot.colliders {
+            use crate::robot::ColliderRole::*;
+            match role {
+                Base | Chair | Passenger => {
+                    c.body_max_n = c.body_max_n.max(self.normal_force(*h, dt))
+                }
+                Thigh(_) => {
+                    let f = self.normal_force(*h, dt);
+                    c.thigh_max_n = c.thigh_max_n.max(f);
+                    c.body_max_n = c.body_max_n.max(f);
+                }
+                Foot(_) | Wheel(_) => {}
+            }
+        }
+        c
+    }
+}
