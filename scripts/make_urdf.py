@@ -12,7 +12,7 @@ Sources (REFERENCE.md section A and the paper, section 3.2.1):
 
 This project's choices (documented here and in sim/README):
 - Wheel radius 0.10 m, width 0.05 m; wheel module = steering housing 0.3 kg + wheel 0.7 kg.
-- The wheel module sits 0.0735 m outboard of the knee and 0.0085 m towards the body centre, so that
+- The wheel module sits 0.0743 m outboard of the knee and 0.0085 m towards the body centre, so that
   the wheeled posture gives exactly track 0.60 m and wheel base 0.64 m; the steering axis passes through
   the wheel centre, so steering does not move the contact point.
 - Upper2 limits +-1.75 rad; wheel effort 60 N m, velocity 55 rad/s (controller/src/layout/joints.rs).
@@ -90,7 +90,7 @@ for leg, sx, sy in LEGS:
                      (0, sy * 0.11973, 0), (0, 1, 0), (-0.94, 4.69, 200, 23)))
     out.append(link(f"{leg}_upper2_link", inertial(0.3, (0, 0, 0), box_inertia(0.3, 0.06, 0.06, 0.06))))
     out.append(joint(f"{leg}_upper2", "revolute", f"{leg}_upper1_link", f"{leg}_upper2_link",
-                     (-sx * 0.0085, sy * 0.0735, -0.35), (0, 0, 1), (-1.75, 1.75, 300, 30)))
+                     (-sx * 0.0085, sy * 0.0743, -0.35), (0, 0, 1), (-1.75, 1.75, 300, 30)))
     iw = (0.7 * (3 * WHEEL_R**2 + WHEEL_W**2) / 12, 0.7 * WHEEL_R**2 / 2, 0.7 * (3 * WHEEL_R**2 + WHEEL_W**2) / 12)
     out.append(link(f"{leg}_wheel_link", inertial(0.7, (0, 0, 0), iw)
                     + collision(f'<cylinder radius="{WHEEL_R}" length="{WHEEL_W}"/>', rpy=(math.pi / 2, 0, 0))))

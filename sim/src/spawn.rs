@@ -19,14 +19,24 @@ pub fn posture(mode: LocomotionMode) -> [f32; NUM_JOINTS] {
     }
 }
 
-/// An actuator frame holding `q` with the layout's gains and zero wheel speed.
+/// An actuator frame holding the position joints at `q[..16]` with zero wheel speed, layout gains.
 pub fn hold_frame(q: &[f32; NUM_JOINTS], mode: LocomotionMode) -> ActuatorFrame {
+    let mut targets = *q;
+    targets[NUM_POSITION_JOINTS..].fill(0.0);
+    actuator_frame(&targets, mode)
+}
+
+/// An actuator frame with `targets` in the controller's convention (rad for joints `0..16`, rad/s
+/// for the wheels) and the layout's gains.
+pub fn actuator_frame(targets: &[f32; NUM_JOINTS], mode: LocomotionMode) -> ActuatorFrame {
     let mut position_target_rad = [0.0; NUM_POSITION_JOINTS];
-    position_target_rad.copy_from_slice(&q[..NUM_POSITION_JOINTS]);
+    position_target_rad.copy_from_slice(&targets[..NUM_POSITION_JOINTS]);
+    let mut wheel_velocity_target_rad_s = [0.0; NUM_JOINTS - NUM_POSITION_JOINTS];
+    wheel_velocity_target_rad_s.copy_from_slice(&targets[NUM_POSITION_JOINTS..]);
     ActuatorFrame {
         seq: 0,
         position_target_rad,
-        wheel_velocity_target_rad_s: [0.0; 4],
+        wheel_velocity_target_rad_s,
         kp_nm_rad: JOINTS.map(|j| j.kp_nm_rad),
         kd_nm_s_rad: JOINTS.map(|j| j.kd_nm_s_rad),
         status: Status { mode, fault: None },

@@ -304,3 +304,61 @@ impl RobotModel {
             + self.passenger.mass()
     }
 }
+
+impl RobotModel {
+    /// Pose of every body in the base frame for joint angles `q`, by forward kinematics over the
+    /// model's joint origins and axes (independent of rapier's multibody).
+    pub fn body_poses(&self, q: &[f32; NUM_JOINTS]) -> Vec<Pose> {
+        let mut poses: Vec<Pose> = Vec::with_capacity(self.bodies.len());
+        for body in &self.bodies {
+            let pose = match (body.parent, &body.joint) {
+                (Some(p), Some(j)) => {
+                    poses[p]
+                        * Pose::from_parts(
+                            j.origin_m,
+                            Rotation::from_axis_angle(j.axis, q[j.layout_index]),
+                        )
+                }
+                _ => Pose::IDENTITY,
+            };
+            poses.push(pose);
+        }
+        poses
+    }
+
+    /// Centres (base frame) and radii of the foot and wheel balls for joint angles `q`: feet first,
+    /// then wheels, legs in layout order.
+    pub fn contact_balls(&self, q: &[f32; NUM_JOINTS]) -> Vec<(Vector, f32)> {
+        let poses = self.body_poses(q);
+        let mut feet = Vec::new();
+        let mut wheels = Vec::new();
+        for (body, pose) in self.bodies.iter().zip(&poses) {
+            for c in &body.colliders {
+                let r = match c.shape {
+                    ShapeModel::Ball { radius } => radius,
+                    ShapeModel::Cylinder { radius, .. } if c.link.ends_with("_wheel_link") => {
+                        radius
+                    }
+                    _ => continue,
+                };
+                let p = (*pose * c.pose).translation;
+                if c.link.ends_with("_foot") {
+                    feet.push((p, r))
+                } else {
+                    wheels.push((p, r))
+                }
+            }
+        }
+        feet.extend(wheels);
+        feet
+    }
+
+    /// Height of the base above flat ground when standing level on the lowest foot or wheel at
+    /// joint angles `q`, m.
+    pub fn standing_height_m(&self, q: &[f32; NUM_JOINTS]) -> f32 {
+        self.contact_balls(q)
+            .iter()
+            .map(|(p, r)| r - p.z)
+            .fold(f32::NEG_INFINITY, f32::max)
+    }
+}
