@@ -8,7 +8,7 @@ use sim::terrain::Terrain;
 use sim::world::{PhysicsConfig, SimWorld};
 
 // The same single-joint PD model as `tests/physics.rs`.
-include!("../tests/pd_model.rs");
+include!("../tests/common/pd_model.rs");
 
 fn main() {
     let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();

@@ -119,7 +119,7 @@ fn free_fall_follows_the_integrator_exactly() {
 }
 
 // `pd_step_error`: a single PD-driven link against the analytic second-order response.
-include!("pd_model.rs");
+include!("common/pd_model.rs");
 
 #[test]
 fn pd_step_response_matches_the_analytic_second_order_system() {
