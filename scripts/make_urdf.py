@@ -85,7 +85,7 @@ for leg, sx, sy in LEGS:
     out.append(joint(f"{leg}_hip", "revolute", "base", f"{leg}_hip_link", (sx * 0.3285, sy * 0.072, 0),
                      (1, 0, 0), (-0.87, 0.87, 200, 23)))
     out.append(link(f"{leg}_upper1_link", inertial(2.0, (0, 0, -0.12), rod_z(2.0, 0.03, 0.35))
-                    + collision('<cylinder radius="0.035" length="0.25"/>', (0, 0, -0.16))))
+                    + collision('<cylinder radius="0.035" length="0.16"/>', (0, 0, -0.12))))
     out.append(joint(f"{leg}_upper1", "revolute", f"{leg}_hip_link", f"{leg}_upper1_link",
                      (0, sy * 0.11973, 0), (0, 1, 0), (-0.94, 4.69, 200, 23)))
     out.append(link(f"{leg}_upper2_link", inertial(0.3, (0, 0, 0), box_inertia(0.3, 0.06, 0.06, 0.06))))

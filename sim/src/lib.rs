@@ -2,7 +2,9 @@
 //! terrains and long course, sensors, passenger and disturbances, scenarios, and the vectorised
 //! environment that `train` learns in.
 
+pub mod baseline;
 pub mod error;
+pub mod passenger;
 pub mod robot;
 pub mod sensors;
 pub mod spawn;

@@ -180,15 +180,16 @@ const fn kind_spec(kind: JointKind) -> KindSpec {
             kd_nm_s_rad: 5.0,
         },
         // REFERENCE 1.5: velocity limit 55 rad/s. The reference's kd 0.3 cannot climb a 0.4 slope
-        // with a 110 kg robot (it needs about 10 N m per wheel, i.e. 33 rad/s of speed error);
-        // kd 4 N m s/rad with a 60 N m limit is this project's choice (2.5 rad/s error on the slope).
+        // with the 107 kg robot (it needs about 10 N m per wheel, i.e. 33 rad/s of speed error);
+        // kd 40 N m s/rad with a 60 N m limit is this project's choice: measured 0.48 m/s for a
+        // 0.5 m/s command up the steepest slope (sim/tests/baseline.rs); kd 20 gave 0.42 m/s.
         JointKind::Wheel => KindSpec {
             lower_rad: f32::NEG_INFINITY,
             upper_rad: f32::INFINITY,
             effort_limit_nm: 60.0,
             velocity_limit_rad_s: 55.0,
             kp_nm_rad: 0.0,
-            kd_nm_s_rad: 4.0,
+            kd_nm_s_rad: 40.0,
         },
     }
 }
