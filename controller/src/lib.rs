@@ -10,7 +10,8 @@
 //! ```
 //!
 //! Modules: [`layout`] (the contract shared with `sim` and `train`), [`time`], [`frame`], [`policy`],
-//! [`observe`] (pre-processing), [`actuate`] (post-processing), and [`Controller`].
+//! [`observe`] (pre-processing), [`actuate`] (post-processing), [`Pipeline`] (the two around any
+//! policy, with the state kept between ticks), and [`Controller`] (the pipeline around the MLP).
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
@@ -20,7 +21,9 @@ mod controller;
 pub mod frame;
 pub mod layout;
 pub mod observe;
+pub mod pipeline;
 pub mod policy;
 pub mod time;
 
 pub use controller::Controller;
+pub use pipeline::Pipeline;
