@@ -3,9 +3,14 @@
 //! environment that `train` learns in.
 
 pub mod baseline;
+pub mod bench;
+pub mod closed_loop;
 pub mod error;
 pub mod passenger;
+pub mod policy_io;
+pub mod report;
 pub mod robot;
+pub mod scenario;
 pub mod sensors;
 pub mod spawn;
 pub mod terrain;

@@ -1,1 +1,198 @@
-fn main() {}
+//! `cargo run --release -p sim`: run a scenario with the controller in the loop and write a run
+//! folder; `cargo run --release -p sim -- bench`: simulator throughput.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim::SimError;
+use sim::passenger::PassengerConfig;
+use sim::policy_io::{PolicyData, default_policy_path};
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::scenario::{RunOptions, ScenarioKind, run_with_progress};
+use sim::sensors::SensorNoise;
+use sim::world::PhysicsConfig;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "sim",
+    about = "Closed-loop simulation of the tqw controller on the transformable quadruped wheelchair"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Cmd>,
+    /// Scenario to run.
+    #[arg(long, value_enum, default_value = "course")]
+    scenario: ScenarioKind,
+    /// Seed of every random choice (terrain, passenger, noise).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Policy file (default: fixtures/policy/student.postcard, or the untrained student while none is shipped).
+    #[arg(long)]
+    policy: Option<PathBuf>,
+    /// Run folder (default: runs/<scenario>-seed<seed>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Add the reference's sensor noise (off by default, as in evaluation).
+    #[arg(long)]
+    noise: bool,
+    /// Nominal 50 kg passenger without disturbances.
+    #[arg(long)]
+    nominal_passenger: bool,
+    /// Use the reference's 200 Hz physics instead of the default 50 Hz.
+    #[arg(long)]
+    reference_physics: bool,
+    /// Keep running after a fall.
+    #[arg(long)]
+    keep_going: bool,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Print physics and policy steps per second.
+    Bench,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), SimError> {
+    let model = RobotModel::from_urdf_file(&default_urdf_path())?;
+    let (policy_path, untrained) = match &cli.policy {
+        Some(p) => (p.clone(), false),
+        None => default_policy_path(),
+    };
+    let policy = PolicyData::load(&policy_path).map_err(|e| match e {
+        SimError::PolicyIo(io) => SimError::PolicyIo(std::io::Error::new(
+            io.kind(),
+            format!("{}: {io}", policy_path.display()),
+        )),
+        other => other,
+    })?;
+    if let Some(Cmd::Bench) = cli.command {
+        sim::bench::print_bench(
+            &model,
+            &PolicyData::load(&sim::policy_io::fixture_policy(
+                "untrained_student.postcard",
+            ))?,
+        );
+        return Ok(());
+    }
+    if untrained {
+        eprintln!(
+            "note: no trained student in fixtures/policy yet; running the UNTRAINED seeded policy {}",
+            policy_path.display()
+        );
+    }
+    let options = RunOptions {
+        seed: cli.seed,
+        noise: if cli.noise {
+            SensorNoise::REFERENCE
+        } else {
+            SensorNoise::NONE
+        },
+        passenger: if cli.nominal_passenger {
+            PassengerConfig::NOMINAL
+        } else {
+            PassengerConfig::REFERENCE
+        },
+        physics: if cli.reference_physics {
+            PhysicsConfig::REFERENCE_200HZ
+        } else {
+            PhysicsConfig::default()
+        },
+        stop_on_fall: !cli.keep_going,
+    };
+    let name = serde_json::to_value(cli.scenario)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default();
+    let out = cli
+        .out
+        .unwrap_or_else(|| PathBuf::from(format!("runs/{name}-seed{}", cli.seed)));
+    let bar = ProgressBar::new(1);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ticks ({per_sec})")
+            .expect("valid template"),
+    );
+    bar.set_message(format!("{name} seed {}", cli.seed));
+    let started = std::time::Instant::now();
+    let result = run_with_progress(
+        cli.scenario,
+        &model,
+        &policy,
+        &options,
+        &mut |done, total| {
+            if done == 0 {
+                bar.set_length(total as u64);
+            }
+            bar.set_position(done as u64 + 1);
+        },
+    );
+    bar.finish_and_clear();
+    sim::report::write_run(&out, &result)?;
+    let s = &result.summary;
+    println!(
+        "scenario      {name} (seed {}, policy {})",
+        s.seed,
+        policy_path.display()
+    );
+    println!(
+        "simulated     {:.2} s in {:.2} s wall",
+        s.time_s,
+        started.elapsed().as_secs_f64()
+    );
+    println!(
+        "distance      {:.2} m (displacement {:.2} m, mean speed {:.2} m/s)",
+        s.distance_m, s.displacement_m, s.mean_speed_m_s
+    );
+    println!(
+        "fell          {}",
+        s.fall_time_s
+            .map_or("no".to_string(), |t| format!("yes, at {t:.2} s"))
+    );
+    println!(
+        "tracking RMS  {:.3} m/s, yaw rate {:.3} rad/s; fault ticks {}",
+        s.tracking_rms_m_s, s.yaw_rate_rms_rad_s, s.fault_ticks
+    );
+    println!("passenger     {:.1} kg", s.passenger_kg);
+    if let (Some(p), Some(ok), Some(modes)) = (
+        s.course_progress_m,
+        s.course_success,
+        &s.course_mode_agreement,
+    ) {
+        println!(
+            "course        {p:.2} m along +y, {}",
+            if ok {
+                "goal reached"
+            } else {
+                "goal not reached"
+            }
+        );
+        let m: Vec<String> = modes
+            .iter()
+            .map(|f| {
+                if f.is_nan() {
+                    "-".into()
+                } else {
+                    format!("{:.0}%", 100.0 * f)
+                }
+            })
+            .collect();
+        println!(
+            "mode per area {} (ticks in the recommended mode)",
+            m.join(" ")
+        );
+    }
+    println!("run folder    {}", out.display());
+    Ok(())
+}

@@ -108,7 +108,7 @@ pub fn read_sensors(
     let c = world.contacts();
     SensorFrame {
         seq,
-        time: Instant::from_micros((world.time_s() * 1e6).round() as u64),
+        time: Instant::from_micros(world.ticks() * world.tick_us()),
         imu,
         base_linear_velocity_m_s: v,
         joint_position_rad: q,

@@ -143,9 +143,14 @@ impl SimWorld {
         &self.config
     }
 
-    /// Simulated time, s.
+    /// Length of a control tick in whole microseconds.
+    pub fn tick_us(&self) -> u64 {
+        (f64::from(self.config.dt_s) * f64::from(self.config.substeps) * 1e6).round() as u64
+    }
+
+    /// Simulated time, s (an exact count of ticks times the tick).
     pub fn time_s(&self) -> f64 {
-        self.ticks as f64 * f64::from(self.config.dt_s) * f64::from(self.config.substeps)
+        (self.ticks * self.tick_us()) as f64 * 1e-6
     }
 
     /// Control ticks simulated.

@@ -1,0 +1,156 @@
+//! The controller closing the loop around a simulated world, tick by tick, with a trace.
+
+use controller::Controller;
+use controller::frame::{ActuatorFrame, Command, SensorFrame};
+use controller::layout::NUM_JOINTS;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier3d::math::Vector;
+
+use crate::passenger::{PassengerConfig, PassengerDisturbance};
+use crate::sensors::{SensorNoise, read_sensors};
+use crate::world::SimWorld;
+
+/// One row of the per-tick trace.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TraceRow {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// Base position, world, m.
+    pub base_m: [f32; 3],
+    /// Base roll, pitch, yaw, rad.
+    pub rpy_rad: [f32; 3],
+    /// Base velocity in the body frame (x, y), m/s, and yaw rate, rad/s.
+    pub body_vel: [f32; 3],
+    /// Commanded (vx, vy, yaw rate) after stop.
+    pub command: [f32; 3],
+    /// Requested mode, 0 wheeled / 1 walking.
+    pub requested_mode: u8,
+    /// Mode the controller acted in.
+    pub mode: u8,
+    /// Fault code of the tick (0 none).
+    pub fault: u8,
+    /// Joint targets (rad, wheels rad/s).
+    pub targets: [f32; NUM_JOINTS],
+    /// Joint positions, rad.
+    pub q: [f32; NUM_JOINTS],
+    /// Passenger centre of mass, world, m.
+    pub passenger_m: [f32; 3],
+    /// Sum of foot and wheel normal forces, N.
+    pub support_n: f32,
+    /// Largest force on base, chair, passenger or thighs, N.
+    pub body_contact_n: f32,
+}
+
+/// Roll, pitch, yaw (rad) of a rotation (Z-Y-X convention).
+pub fn rpy(rotation: rapier3d::math::Rotation) -> [f32; 3] {
+    let (yaw, pitch, roll) = rotation.to_euler(rapier3d::glamx::EulerRot::ZYX);
+    [roll, pitch, yaw]
+}
+
+/// The controller, the world, and the randomness of sensors and passenger, each seeded.
+pub struct ClosedLoop<'p> {
+    /// The simulated world.
+    pub world: SimWorld,
+    /// The controller under test.
+    pub controller: Controller<'p>,
+    noise: SensorNoise,
+    noise_rng: ChaCha8Rng,
+    passenger: PassengerDisturbance,
+    passenger_rng: ChaCha8Rng,
+    seq: u32,
+    /// Replaces the sensor frame before the controller sees it (fault injection).
+    pub frame_filter: Option<Box<dyn FnMut(u64, &mut SensorFrame)>>,
+    /// The last frame the controller saw.
+    pub last_frame: Option<SensorFrame>,
+    /// The last output.
+    pub last_output: Option<ActuatorFrame>,
+}
+
+impl<'p> ClosedLoop<'p> {
+    /// Sensors with `noise` and the passenger `config`, seeded from `seed`.
+    pub fn new(
+        world: SimWorld,
+        controller: Controller<'p>,
+        noise: SensorNoise,
+        passenger: PassengerConfig,
+        seed: u64,
+    ) -> Self {
+        Self {
+            world,
+            controller,
+            noise,
+            noise_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5e45_0000),
+            passenger: PassengerDisturbance::new(passenger),
+            passenger_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x9a55_0000),
+            seq: 0,
+            frame_filter: None,
+            last_frame: None,
+            last_output: None,
+        }
+    }
+
+    /// One tick: sense, control, disturb, simulate. Returns the trace row of the tick.
+    pub fn tick(&mut self, command: &Command) -> TraceRow {
+        let mut frame = read_sensors(&self.world, self.seq, &self.noise, &mut self.noise_rng);
+        if let Some(f) = self.frame_filter.as_mut() {
+            f(self.world.ticks(), &mut frame);
+        }
+        self.seq = self.seq.wrapping_add(1);
+        let out = self.controller.step(&frame, command);
+        let pose = self.world.base_pose();
+        self.world.disturbance =
+            self.passenger
+                .update(self.world.time_s(), pose.rotation, &mut self.passenger_rng);
+        self.world.set_command(out);
+        let (q, _) = self.world.joint_state();
+        let v = pose.rotation.inverse() * self.world.base_velocity();
+        let w = pose.rotation.inverse() * self.world.base_angular_velocity();
+        let c = *self.world.contacts();
+        let effective = if command.stop {
+            [0.0; 3]
+        } else {
+            [command.vx_m_s, command.vy_m_s, command.yaw_rate_rad_s]
+        };
+        let row = TraceRow {
+            t_s: self.world.time_s(),
+            base_m: pose.translation.to_array(),
+            rpy_rad: rpy(pose.rotation),
+            body_vel: [v.x, v.y, w.z],
+            command: effective,
+            requested_mode: command.requested_mode as u8,
+            mode: out.status.mode as u8,
+            fault: out.status.fault.map_or(0, fault_code),
+            targets: out.targets(),
+            q,
+            passenger_m: self.world.passenger_position().to_array(),
+            support_n: c.feet_n.iter().chain(&c.wheels_n).sum(),
+            body_contact_n: c.body_max_n,
+        };
+        self.last_frame = Some(frame);
+        self.last_output = Some(out);
+        self.world.step_tick();
+        row
+    }
+
+    /// Whether the robot has fallen: a body part other than feet and wheels pushes on the ground with
+    /// more than 1 N (REFERENCE 5.2), the base tilts more than 1 rad, or the state left the finite
+    /// numbers.
+    pub fn fallen(&self) -> bool {
+        let up = self.world.base_pose().rotation * Vector::Z;
+        !self.world.is_finite() || self.world.contacts().body_max_n > 1.0 || up.z < 1.0f32.cos()
+    }
+}
+
+/// A small number per fault kind for the trace (0 is no fault).
+pub fn fault_code(f: controller::frame::StepFault) -> u8 {
+    use controller::frame::{FrameError, StepFault};
+    match f {
+        StepFault::Frame(FrameError::NonFinite(_)) => 1,
+        StepFault::Frame(FrameError::OutOfRange(_)) => 2,
+        StepFault::Frame(FrameError::SequenceNotAdvancing) => 3,
+        StepFault::Frame(FrameError::TimeNotAdvancing) => 4,
+        StepFault::Command(_) => 5,
+        StepFault::PolicyOutput => 6,
+    }
+}

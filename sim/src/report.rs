@@ -1,0 +1,206 @@
+//! The run folder: the per-tick trace (CSV), the summary (JSON) and plots (SVG).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::closed_loop::TraceRow;
+use crate::error::SimError;
+use crate::scenario::RunResult;
+
+/// Joints plotted as target against position (front-left leg): hip, upper1, upper2, lower.
+const PLOTTED_JOINTS: [(usize, &str); 4] = [
+    (0, "FL_hip"),
+    (4, "FL_upper1"),
+    (8, "FL_upper2"),
+    (12, "FL_lower"),
+];
+
+/// Writes `trace.csv`, `summary.json`, `trajectory.svg`, `base_height.svg`, `joints.svg` and
+/// `passenger_acceleration.svg` into `dir` (created if missing).
+pub fn write_run(dir: &Path, result: &RunResult) -> Result<(), SimError> {
+    std::fs::create_dir_all(dir).map_err(SimError::Io)?;
+    std::fs::write(dir.join("trace.csv"), trace_csv(&result.rows)).map_err(SimError::Io)?;
+    let json = serde_json::to_string_pretty(&result.summary)
+        .map_err(|e| SimError::Io(std::io::Error::other(e)))?;
+    std::fs::write(dir.join("summary.json"), json + "\n").map_err(SimError::Io)?;
+    let rows = &result.rows;
+    let plot =
+        |name: &str, title: &str, xl: &str, yl: &str, series: Vec<(String, Vec<(f64, f64)>)>| {
+            line_plot(&dir.join(name), title, xl, yl, &series)
+                .map_err(|e| SimError::Io(std::io::Error::other(e.to_string())))
+        };
+    plot(
+        "trajectory.svg",
+        "Base trajectory",
+        "x [m]",
+        "y [m]",
+        vec![(
+            "base".into(),
+            rows.iter()
+                .map(|r| (r.base_m[0] as f64, r.base_m[1] as f64))
+                .collect(),
+        )],
+    )?;
+    plot(
+        "base_height.svg",
+        "Base height",
+        "t [s]",
+        "z [m]",
+        vec![(
+            "base z".into(),
+            rows.iter().map(|r| (r.t_s, r.base_m[2] as f64)).collect(),
+        )],
+    )?;
+    let mut joints = Vec::new();
+    for (j, name) in PLOTTED_JOINTS {
+        joints.push((
+            format!("{name} target"),
+            rows.iter().map(|r| (r.t_s, r.targets[j] as f64)).collect(),
+        ));
+        joints.push((
+            format!("{name} position"),
+            rows.iter().map(|r| (r.t_s, r.q[j] as f64)).collect(),
+        ));
+    }
+    plot(
+        "joints.svg",
+        "Joint targets and positions",
+        "t [s]",
+        "angle [rad]",
+        joints,
+    )?;
+    let acc = passenger_acceleration(rows);
+    let axis = |k: usize| acc.iter().map(|(t, a)| (*t, a[k] as f64)).collect();
+    plot(
+        "passenger_acceleration.svg",
+        "Passenger acceleration (world)",
+        "t [s]",
+        "a [m/s^2]",
+        vec![
+            ("x".into(), axis(0)),
+            ("y".into(), axis(1)),
+            ("z".into(), axis(2)),
+        ],
+    )?;
+    Ok(())
+}
+
+/// Acceleration of the passenger's centre of mass by double differencing its position, as the
+/// reference's sway analysis does (REFERENCE 8), m/s^2.
+pub fn passenger_acceleration(rows: &[TraceRow]) -> Vec<(f64, [f32; 3])> {
+    rows.windows(3)
+        .map(|w| {
+            let h = ((w[2].t_s - w[0].t_s) / 2.0) as f32;
+            let a = core::array::from_fn(|k| {
+                (w[2].passenger_m[k] - 2.0 * w[1].passenger_m[k] + w[0].passenger_m[k]) / (h * h)
+            });
+            (w[1].t_s, a)
+        })
+        .collect()
+}
+
+/// The trace as CSV; floats print in Rust's shortest round-trip form, so the file reproduces every bit.
+pub fn trace_csv(rows: &[TraceRow]) -> String {
+    let mut s = String::from(
+        "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,vx_m_s,vy_m_s,wz_rad_s,cmd_vx,cmd_vy,cmd_wz,requested_mode,mode,fault,support_n,body_contact_n,passenger_x,passenger_y,passenger_z",
+    );
+    for j in controller::layout::JOINTS.iter() {
+        let _ = write!(s, ",target_{}", j.name);
+    }
+    for j in controller::layout::JOINTS.iter() {
+        let _ = write!(s, ",q_{}", j.name);
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = write!(s, "{}", r.t_s);
+        for v in r
+            .base_m
+            .iter()
+            .chain(&r.rpy_rad)
+            .chain(&r.body_vel)
+            .chain(&r.command)
+        {
+            let _ = write!(s, ",{v}");
+        }
+        let _ = write!(
+            s,
+            ",{},{},{},{},{}",
+            r.requested_mode, r.mode, r.fault, r.support_n, r.body_contact_n
+        );
+        for v in r.passenger_m.iter().chain(&r.targets).chain(&r.q) {
+            let _ = write!(s, ",{v}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let pts = series
+        .iter()
+        .flat_map(|(_, p)| p.iter())
+        .filter(|(x, y)| x.is_finite() && y.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = |a: f64, b: f64| {
+        if (b - a).abs() < 1e-9 {
+            (a - 0.5, b + 0.5)
+        } else {
+            (a - 0.05 * (b - a), b + 0.05 * (b - a))
+        }
+    };
+    let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .draw()?;
+    for (i, (name, points)) in series.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                points.iter().copied(),
+                color.stroke_width(2),
+            ))?
+            .label(name.as_str())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}

@@ -1,0 +1,414 @@
+//! Named, seeded, reproducible scenarios: terrain, start, command schedule, duration, metrics.
+
+use controller::frame::Command;
+use controller::layout::LocomotionMode;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier3d::math::Pose;
+
+use crate::closed_loop::{ClosedLoop, TraceRow};
+use crate::passenger::PassengerConfig;
+use crate::policy_io::PolicyData;
+use crate::robot::RobotModel;
+use crate::sensors::SensorNoise;
+use crate::spawn::{place_on_ground, posture};
+use crate::terrain::{
+    COURSE_AREAS, COURSE_GOAL_Y_M, COURSE_START_Y_M, ROUGH_SET, SubTerrain, Terrain, Tile,
+    course_terrain,
+};
+use crate::world::{PhysicsConfig, SimWorld};
+
+/// The scenarios `cargo run -p sim -- --scenario NAME` knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ScenarioKind {
+    /// Stand still in the walking posture on flat ground, 10 s.
+    Stand,
+    /// Walk forward at 0.5 m/s on flat ground, 20 s.
+    WalkFlat,
+    /// Roll forward at 1.0 m/s on flat ground, 20 s.
+    RollFlat,
+    /// Roll up a 0.3 pyramid slope at 0.5 m/s, 20 s.
+    RollSlope,
+    /// Walk out of an inverted pyramid of 0.10 m stairs at 0.3 m/s, 20 s.
+    Stairs,
+    /// The long course (REFERENCE 5.6): goal tracking at 1.0 m/s, mode switches at the area
+    /// boundaries, 75 s, success when the robot gets 60 m along +y.
+    Course,
+}
+
+/// How a run is set up besides the scenario.
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    /// Seed of every random choice (terrain, passenger, noise).
+    pub seed: u64,
+    /// Sensor noise.
+    pub noise: SensorNoise,
+    /// Passenger randomisation and disturbances.
+    pub passenger: PassengerConfig,
+    /// Physics settings.
+    pub physics: PhysicsConfig,
+    /// Stop at the first fall.
+    pub stop_on_fall: bool,
+}
+
+impl Default for RunOptions {
+    /// Seed 1, no sensor noise (evaluation), the reference passenger randomisation and disturbances.
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            noise: SensorNoise::NONE,
+            passenger: PassengerConfig::REFERENCE,
+            physics: PhysicsConfig::default(),
+            stop_on_fall: true,
+        }
+    }
+}
+
+/// What a run measured.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Scenario.
+    pub scenario: ScenarioKind,
+    /// Seed.
+    pub seed: u64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Path length of the base in the plane, m.
+    pub distance_m: f32,
+    /// Straight-line displacement in the plane, m.
+    pub displacement_m: f32,
+    /// Whether the robot fell.
+    pub fell: bool,
+    /// Time of the fall, s.
+    pub fall_time_s: Option<f64>,
+    /// Mean planar speed, m/s.
+    pub mean_speed_m_s: f32,
+    /// RMS of the planar velocity tracking error while a non-zero command was given, m/s.
+    pub tracking_rms_m_s: f32,
+    /// RMS of the yaw-rate tracking error, rad/s.
+    pub yaw_rate_rms_rad_s: f32,
+    /// Ticks with a controller fault.
+    pub fault_ticks: u32,
+    /// For the course: progress along +y, m (success above 60 m).
+    pub course_progress_m: Option<f32>,
+    /// For the course: whether it succeeded.
+    pub course_success: Option<bool>,
+    /// For the course: per area, the fraction of its ticks spent in the recommended mode.
+    pub course_mode_agreement: Option<Vec<f32>>,
+    /// Passenger mass, kg.
+    pub passenger_kg: f32,
+}
+
+/// A finished run.
+pub struct RunResult {
+    /// Per-tick trace.
+    pub rows: Vec<TraceRow>,
+    /// Measurements.
+    pub summary: Summary,
+}
+
+struct Setup {
+    terrain: Terrain,
+    start: [f32; 3],
+    mode: LocomotionMode,
+    duration_s: f64,
+    course_row_x: Option<f32>,
+}
+
+fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
+    let flat = |mode, duration_s| Setup {
+        terrain: Terrain::flat(),
+        start: [0.0, 0.0, 0.0],
+        mode,
+        duration_s,
+        course_row_x: None,
+    };
+    match kind {
+        ScenarioKind::Stand => flat(LocomotionMode::Walking, 10.0),
+        ScenarioKind::WalkFlat => flat(LocomotionMode::Walking, 20.0),
+        ScenarioKind::RollFlat => flat(LocomotionMode::Wheeled, 20.0),
+        ScenarioKind::RollSlope => Setup {
+            terrain: Terrain::single(Tile::generate(
+                SubTerrain::PyramidSlope,
+                0.75,
+                [0.0, 0.0],
+                &ROUGH_SET,
+                rng,
+            )),
+            start: [-4.6, 0.0, 0.0],
+            mode: LocomotionMode::Wheeled,
+            duration_s: 20.0,
+            course_row_x: None,
+        },
+        ScenarioKind::Stairs => {
+            // Step height 0.01 + d 0.11 = 0.10 m at d = 0.818.
+            let tile = Tile::generate(
+                SubTerrain::InvertedPyramidStairs,
+                0.818,
+                [0.0, 0.0],
+                &ROUGH_SET,
+                rng,
+            );
+            Setup {
+                terrain: Terrain::single(tile),
+                start: [0.0, 0.0, 0.0],
+                mode: LocomotionMode::Walking,
+                duration_s: 20.0,
+                course_row_x: None,
+            }
+        }
+        ScenarioKind::Course => {
+            let row = rand::RngExt::random_range(rng, 0..10u32);
+            let (terrain, x) = course_terrain(row, rng);
+            let jitter = |rng: &mut ChaCha8Rng| rand::RngExt::random_range(rng, -0.5f32..0.5);
+            let (dx, dy) = (jitter(rng), jitter(rng));
+            Setup {
+                terrain,
+                start: [x + dx, COURSE_START_Y_M + dy, core::f32::consts::FRAC_PI_2],
+                mode: LocomotionMode::Wheeled,
+                duration_s: 75.0,
+                course_row_x: Some(x),
+            }
+        }
+    }
+}
+
+/// The course's mode-switch schedule (REFERENCE 5.6): when the robot is within 1 m of the next
+/// threshold it stops; after 2 s the requested mode toggles; after 2 more s it goes on.
+#[derive(Clone, Copy, Debug)]
+struct CourseSwitcher {
+    next: usize,
+    stopped_at_s: Option<f64>,
+    mode: LocomotionMode,
+}
+
+impl CourseSwitcher {
+    const PAUSE_S: f64 = 2.0;
+    const TOLERANCE_M: f32 = 1.0;
+
+    fn update(&mut self, t: f64, y: f32) -> (bool, LocomotionMode) {
+        let thresholds: Vec<f32> = COURSE_AREAS.iter().skip(1).map(|a| a.y_start_m).collect();
+        match self.stopped_at_s {
+            None => {
+                if let Some(&th) = thresholds.get(self.next)
+                    && (y - th).abs() <= Self::TOLERANCE_M
+                {
+                    self.stopped_at_s = Some(t);
+                }
+            }
+            Some(t0) => {
+                if t - t0 >= Self::PAUSE_S && self.mode != COURSE_AREAS[self.next + 1].mode {
+                    self.mode = COURSE_AREAS[self.next + 1].mode;
+                }
+                if t - t0 >= 2.0 * Self::PAUSE_S {
+                    self.stopped_at_s = None;
+                    self.next += 1;
+                }
+            }
+        }
+        (self.stopped_at_s.is_some(), self.mode)
+    }
+}
+
+fn wrap(a: f32) -> f32 {
+    (a + core::f32::consts::PI).rem_euclid(2.0 * core::f32::consts::PI) - core::f32::consts::PI
+}
+
+/// Runs `kind` with `policy` on `model`.
+pub fn run(
+    kind: ScenarioKind,
+    model: &RobotModel,
+    policy: &PolicyData,
+    options: &RunOptions,
+) -> RunResult {
+    run_with_progress(kind, model, policy, options, &mut |_, _| {})
+}
+
+/// [`run`], calling `progress(done, total)` every tick.
+pub fn run_with_progress(
+    kind: ScenarioKind,
+    model: &RobotModel,
+    policy: &PolicyData,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(usize, usize),
+) -> RunResult {
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    let s = setup(kind, &mut rng);
+    let masses = options.passenger.draw_masses(&mut rng);
+    let q = posture(s.mode);
+    let mut world = SimWorld::new(
+        model,
+        s.terrain,
+        Pose::IDENTITY,
+        &q,
+        masses,
+        options.physics,
+    );
+    place_on_ground(&mut world, s.start[0], s.start[1], s.start[2], &q);
+    let controller = controller::Controller::new(policy.policy());
+    let mut cl = ClosedLoop::new(
+        world,
+        controller,
+        options.noise,
+        options.passenger,
+        options.seed,
+    );
+    let ticks = (s.duration_s
+        / (f64::from(options.physics.dt_s) * f64::from(options.physics.substeps)))
+    .round() as usize;
+    let mut switcher = CourseSwitcher {
+        next: 0,
+        stopped_at_s: None,
+        mode: s.mode,
+    };
+    let mut rows = Vec::with_capacity(ticks);
+    let mut fall_time = None;
+    for tick in 0..ticks {
+        progress(tick, ticks);
+        let t = cl.world.time_s();
+        let pose = cl.world.base_pose();
+        let p = pose.translation;
+        let command = match kind {
+            ScenarioKind::Stand => Command::idle(LocomotionMode::Walking),
+            ScenarioKind::WalkFlat => Command {
+                vx_m_s: 0.5,
+                ..Command::idle(LocomotionMode::Walking)
+            },
+            ScenarioKind::RollFlat => Command {
+                vx_m_s: 1.0,
+                ..Command::idle(LocomotionMode::Wheeled)
+            },
+            ScenarioKind::RollSlope => Command {
+                vx_m_s: 0.5,
+                ..Command::idle(LocomotionMode::Wheeled)
+            },
+            ScenarioKind::Stairs => Command {
+                vx_m_s: 0.3,
+                ..Command::idle(LocomotionMode::Walking)
+            },
+            ScenarioKind::Course => {
+                // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame, yaw rate
+                // 1.5 x heading error clipped to 2 rad/s.
+                let goal = [s.course_row_x.unwrap_or(0.0), COURSE_GOAL_Y_M];
+                let (dx, dy) = (goal[0] - p.x, goal[1] - p.y);
+                let yaw = crate::closed_loop::rpy(pose.rotation)[2];
+                let heading = dy.atan2(dx);
+                let dir_body = wrap(heading - yaw);
+                let (stop, mode) = switcher.update(t, p.y);
+                Command {
+                    vx_m_s: dir_body.cos(),
+                    vy_m_s: dir_body.sin(),
+                    yaw_rate_rad_s: (1.5 * dir_body).clamp(-2.0, 2.0),
+                    requested_mode: mode,
+                    stop,
+                    reset: false,
+                }
+            }
+        };
+        rows.push(cl.tick(&command));
+        if fall_time.is_none() && cl.fallen() {
+            fall_time = Some(cl.world.time_s());
+            if options.stop_on_fall {
+                break;
+            }
+        }
+    }
+    let summary = summarise(
+        kind,
+        options.seed,
+        &rows,
+        fall_time,
+        s.course_row_x.map(|_| s.start[1]),
+        masses.passenger_kg,
+    );
+    RunResult { rows, summary }
+}
+
+fn summarise(
+    kind: ScenarioKind,
+    seed: u64,
+    rows: &[TraceRow],
+    fall_time_s: Option<f64>,
+    course_start_y: Option<f32>,
+    passenger_kg: f32,
+) -> Summary {
+    let mut distance = 0.0;
+    for w in rows.windows(2) {
+        distance += ((w[1].base_m[0] - w[0].base_m[0]).powi(2)
+            + (w[1].base_m[1] - w[0].base_m[1]).powi(2))
+        .sqrt();
+    }
+    let (first, last) = (rows.first(), rows.last());
+    let displacement = match (first, last) {
+        (Some(a), Some(b)) => {
+            ((b.base_m[0] - a.base_m[0]).powi(2) + (b.base_m[1] - a.base_m[1]).powi(2)).sqrt()
+        }
+        _ => 0.0,
+    };
+    let time_s = last.map_or(0.0, |r| r.t_s);
+    let moving: Vec<&TraceRow> = rows
+        .iter()
+        .filter(|r| r.command.iter().any(|c| c.abs() > 1e-6))
+        .collect();
+    let rms = |f: &dyn Fn(&TraceRow) -> f32| {
+        if moving.is_empty() {
+            0.0
+        } else {
+            (moving.iter().map(|r| f(r).powi(2)).sum::<f32>() / moving.len() as f32).sqrt()
+        }
+    };
+    let tracking = rms(&|r| {
+        ((r.body_vel[0] - r.command[0]).powi(2) + (r.body_vel[1] - r.command[1]).powi(2)).sqrt()
+    });
+    let yaw = rms(&|r| r.body_vel[2] - r.command[2]);
+    let (progress, success, agreement) = match course_start_y {
+        Some(y0) => {
+            let dy = last.map_or(0.0, |r| r.base_m[1]) - y0;
+            let mut per_area = vec![(0u32, 0u32); COURSE_AREAS.len()];
+            for r in rows {
+                let area = COURSE_AREAS
+                    .iter()
+                    .rposition(|a| r.base_m[1] >= a.y_start_m)
+                    .unwrap_or(0);
+                per_area[area].1 += 1;
+                if r.mode == COURSE_AREAS[area].mode as u8 {
+                    per_area[area].0 += 1;
+                }
+            }
+            let agreement = per_area
+                .iter()
+                .map(|&(a, n)| {
+                    if n == 0 {
+                        f32::NAN
+                    } else {
+                        a as f32 / n as f32
+                    }
+                })
+                .collect();
+            (Some(dy), Some(dy > 60.0), Some(agreement))
+        }
+        None => (None, None, None),
+    };
+    Summary {
+        scenario: kind,
+        seed,
+        time_s,
+        distance_m: distance,
+        displacement_m: displacement,
+        fell: fall_time_s.is_some(),
+        fall_time_s,
+        mean_speed_m_s: if time_s > 0.0 {
+            distance / time_s as f32
+        } else {
+            0.0
+        },
+        tracking_rms_m_s: tracking,
+        yaw_rate_rms_rad_s: yaw,
+        fault_ticks: rows.iter().filter(|r| r.fault != 0).count() as u32,
+        course_progress_m: progress,
+        course_success: success,
+        course_mode_agreement: agreement,
+        passenger_kg,
+    }
+}
