@@ -48,6 +48,9 @@ pub fn rpy(rotation: rapier3d::math::Rotation) -> [f32; 3] {
     [roll, pitch, yaw]
 }
 
+/// A function that may rewrite the sensor frame of tick `n` before the controller sees it.
+pub type FrameFilter = Box<dyn FnMut(u64, &mut SensorFrame)>;
+
 /// The controller, the world, and the randomness of sensors and passenger, each seeded.
 pub struct ClosedLoop<'p> {
     /// The simulated world.
@@ -60,7 +63,7 @@ pub struct ClosedLoop<'p> {
     passenger_rng: ChaCha8Rng,
     seq: u32,
     /// Replaces the sensor frame before the controller sees it (fault injection).
-    pub frame_filter: Option<Box<dyn FnMut(u64, &mut SensorFrame)>>,
+    pub frame_filter: Option<FrameFilter>,
     /// The last frame the controller saw.
     pub last_frame: Option<SensorFrame>,
     /// The last output.
