@@ -77,6 +77,29 @@ pub fn map_action(
     }
 }
 
+/// A teacher's (clipped) raw action in the student's action space: absolute targets for the 16
+/// position joints, then the raw wheel values (the wheeled teacher's own, zero for walking). This is
+/// the paper's post-process that turns teacher data into 20-d distillation labels (section 4.5,
+/// REFERENCE 3.1 export wrappers); for the student it is the identity.
+pub fn as_student_action(
+    kind: ActionKind,
+    mode: LocomotionMode,
+    a: &[f32; MAX_ACTION_DIM],
+) -> [f32; MAX_ACTION_DIM] {
+    if kind == ActionKind::Student {
+        return *a;
+    }
+    let targets = map_action(kind, mode, a);
+    let mut out = [0.0; MAX_ACTION_DIM];
+    out[..NUM_POSITION_JOINTS].copy_from_slice(&targets[..NUM_POSITION_JOINTS]);
+    if kind == ActionKind::Wheeled {
+        out[NUM_POSITION_JOINTS..].copy_from_slice(
+            &a[WHEELED_POSITION_JOINTS.len()..WHEELED_POSITION_JOINTS.len() + NUM_WHEELS],
+        );
+    }
+    out
+}
+
 /// Clamps position targets to the soft joint limits (wheels are already clipped by [`map_action`]).
 pub fn clip_to_soft_limits(targets: &mut [f32; NUM_JOINTS]) {
     for (t, j) in targets.iter_mut().zip(&JOINTS).take(NUM_POSITION_JOINTS) {

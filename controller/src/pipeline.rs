@@ -85,6 +85,14 @@ impl Pipeline {
         &self.last_action
     }
 
+    /// Overwrites the previous action fed back in the next observation. For a pipeline that only
+    /// *observes* while another policy acts (a trainer collecting student observations under a
+    /// teacher): give it the acting policy's action in this pipeline's action space
+    /// ([`crate::actuate::as_student_action`]).
+    pub fn set_last_action(&mut self, action: [f32; MAX_ACTION_DIM]) {
+        self.last_action = action;
+    }
+
     /// Forgets everything kept between ticks, as at start-up (limits are kept).
     pub fn reset(&mut self) {
         *self = Self {

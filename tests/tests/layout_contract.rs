@@ -184,3 +184,20 @@ fn soft_limits_and_rate_limit() {
     rate_limit(&mut t, &previous);
     assert!(close(t[0], 0.46) && close(t[16], 2.0));
 }
+
+#[test]
+fn teacher_actions_as_student_labels() {
+    use controller::actuate::as_student_action;
+    let mut a = [0.0; MAX_ACTION_DIM];
+    a[4] = 2.0; // walking: FL upper1 -> 0.1 * 2 + 0.8 = 1.0 absolute
+    let s = as_student_action(ActionKind::Walking, LocomotionMode::Walking, &a);
+    assert!(close(s[4], 1.0) && close(s[12], -1.5) && s[16..] == [0.0; 4]);
+    let mut a = [0.0; MAX_ACTION_DIM];
+    a[12] = 0.3; // wheeled: FL wheel raw value kept raw (the student's wheels are 100 a too)
+    let s = as_student_action(ActionKind::Wheeled, LocomotionMode::Wheeled, &a);
+    assert!(close(s[0], 0.1) && close(s[12], -2.0) && close(s[16], 0.3));
+    // Mapping the label with the student's own mapping gives the teacher's targets.
+    let t_student = map_action(ActionKind::Student, LocomotionMode::Wheeled, &s);
+    let t_teacher = map_action(ActionKind::Wheeled, LocomotionMode::Wheeled, &a);
+    assert!(t_student.iter().zip(&t_teacher).all(|(x, y)| close(*x, *y)));
+}

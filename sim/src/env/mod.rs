@@ -1,0 +1,12 @@
+//! The vectorised environment `train` learns in: `N` independent worlds stepped in parallel with
+//! rayon, each with its own seeded RNG, so results do not depend on the thread count.
+
+mod commands;
+mod curriculum;
+mod rewards;
+mod vec_env;
+
+pub use commands::{CommandConfig, CommandState};
+pub use curriculum::{Curriculum, CurriculumConfig};
+pub use rewards::{REWARD_TERMS, RewardTerms, RewardWeights};
+pub use vec_env::{EnvConfig, EpisodeEnd, StepResult, VecEnv};

@@ -1,0 +1,102 @@
+//! The reward of REFERENCE 4 as named terms, each logged separately.
+
+/// Names of the terms, in [`RewardTerms::as_array`] order.
+pub const REWARD_TERMS: [&str; 9] = [
+    "track_lin_vel_xy_exp",
+    "track_ang_vel_z_exp",
+    "lin_vel_z_l2",
+    "ang_vel_xy_l2",
+    "dof_torques_l2",
+    "dof_acc_l2",
+    "action_rate_l2",
+    "feet_air_time",
+    "undesired_contacts",
+];
+
+/// Weights (REFERENCE 4, Isaac Lab's `RewardsCfg`). The two walking terms are zeroed for wheeled mode
+/// as the paper says (section 4.4); the reference repository leaves them on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RewardWeights {
+    /// Linear velocity tracking, +1.0, `exp(-|cmd_xy - v_xy|^2 / 0.25)`.
+    pub track_lin_vel_xy_exp: f32,
+    /// Yaw-rate tracking, +0.5, `exp(-(cmd_wz - w_z)^2 / 0.25)`.
+    pub track_ang_vel_z_exp: f32,
+    /// Vertical velocity, -2.0, `v_z^2`.
+    pub lin_vel_z_l2: f32,
+    /// Roll and pitch rates, -0.05, `w_x^2 + w_y^2`.
+    pub ang_vel_xy_l2: f32,
+    /// Joint torques, -1e-5, `sum tau^2`.
+    pub dof_torques_l2: f32,
+    /// Joint accelerations, -2.5e-7, `sum qdd^2`.
+    pub dof_acc_l2: f32,
+    /// Action rate, -0.01, `|a_t - a_{t-1}|^2` (raw actions).
+    pub action_rate_l2: f32,
+    /// Feet air time, +0.125, `sum (t_air - 0.5) first_contact`, zero for `|cmd_xy| <= 0.1`.
+    pub feet_air_time: f32,
+    /// Thigh contacts above 1 N, -1.0 each.
+    pub undesired_contacts: f32,
+}
+
+impl RewardWeights {
+    /// Walking mode.
+    pub const WALKING: RewardWeights = RewardWeights {
+        track_lin_vel_xy_exp: 1.0,
+        track_ang_vel_z_exp: 0.5,
+        lin_vel_z_l2: -2.0,
+        ang_vel_xy_l2: -0.05,
+        dof_torques_l2: -1e-5,
+        dof_acc_l2: -2.5e-7,
+        action_rate_l2: -0.01,
+        feet_air_time: 0.125,
+        undesired_contacts: -1.0,
+    };
+    /// Wheeled mode: the walking terms off (paper section 4.4).
+    pub const WHEELED: RewardWeights = RewardWeights {
+        feet_air_time: 0.0,
+        undesired_contacts: 0.0,
+        ..Self::WALKING
+    };
+
+    /// The weights in [`REWARD_TERMS`] order.
+    pub fn as_array(&self) -> [f32; 9] {
+        [
+            self.track_lin_vel_xy_exp,
+            self.track_ang_vel_z_exp,
+            self.lin_vel_z_l2,
+            self.ang_vel_xy_l2,
+            self.dof_torques_l2,
+            self.dof_acc_l2,
+            self.action_rate_l2,
+            self.feet_air_time,
+            self.undesired_contacts,
+        ]
+    }
+}
+
+/// The unweighted value of each term for one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RewardTerms {
+    /// Values in [`REWARD_TERMS`] order.
+    pub values: [f32; 9],
+}
+
+impl RewardTerms {
+    /// The values.
+    pub fn as_array(&self) -> [f32; 9] {
+        self.values
+    }
+    /// `sum w_i f_i dt` (Isaac Lab scales by the step, REFERENCE 4).
+    pub fn total(&self, w: &RewardWeights, dt_s: f32) -> f32 {
+        self.values
+            .iter()
+            .zip(w.as_array())
+            .map(|(v, w)| v * w)
+            .sum::<f32>()
+            * dt_s
+    }
+}
+
+/// Squared norm.
+pub(crate) fn sq(v: &[f32]) -> f32 {
+    v.iter().map(|x| x * x).sum()
+}

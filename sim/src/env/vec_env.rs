@@ -1,0 +1,496 @@
+//! `VecEnv`: reset/step over N environments.
+//!
+//! Shapes: observations are `num_envs x obs_dim` row-major ([`VecEnv::observations`]); actions
+//! `num_envs x action_dim`; rewards, dones and time-outs `num_envs`. An environment that ends is reset
+//! inside `step`, and its row of observations is then the new episode's first.
+
+use controller::Pipeline;
+use controller::actuate::as_student_action;
+use controller::frame::Command;
+use controller::layout::{
+    ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS,
+};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::math::{Pose, Vector};
+use rayon::prelude::*;
+
+use super::commands::{CommandConfig, CommandState};
+use super::curriculum::{Curriculum, CurriculumConfig};
+use super::rewards::{RewardTerms, RewardWeights, sq};
+use crate::closed_loop::rpy;
+use crate::passenger::{PassengerConfig, PassengerDisturbance};
+use crate::robot::RobotModel;
+use crate::sensors::{SensorNoise, read_sensors};
+use crate::spawn::{place_on_ground, posture};
+use crate::terrain::{ROUGH_SET, SubTerrain, Terrain, TerrainSet, Tile};
+use crate::world::{PhysicsConfig, SimWorld};
+
+/// Everything that defines a training environment. Defaults follow the reference (REFERENCE 4-6).
+#[derive(Clone, Debug)]
+pub struct EnvConfig {
+    /// The acting policy's kind (its observation and action layout).
+    pub kind: ActionKind,
+    /// Mode of every environment (the teachers' own; for the student, the mode it is told).
+    pub mode: LocomotionMode,
+    /// Number of environments.
+    pub num_envs: usize,
+    /// Seed; environment `i` draws from its own stream derived from `(seed, i)`.
+    pub seed: u64,
+    /// Episode length, s (REFERENCE 5.1: 20).
+    pub episode_s: f32,
+    /// Sensor noise (REFERENCE 2.1; on in training).
+    pub noise: SensorNoise,
+    /// Passenger randomisation (REFERENCE 6).
+    pub passenger: PassengerConfig,
+    /// Physics settings.
+    pub physics: PhysicsConfig,
+    /// Command sampling (REFERENCE 5.3).
+    pub commands: CommandConfig,
+    /// Terrain curriculum (REFERENCE 5.4).
+    pub curriculum: CurriculumConfig,
+    /// Parameter ranges of the sub-terrains (REFERENCE 5.5).
+    pub terrain_set: TerrainSet,
+    /// Reward weights (REFERENCE 4).
+    pub rewards: RewardWeights,
+    /// Also build the student's observation (mode one-hot included) alongside the acting policy's,
+    /// for distillation data.
+    pub student_observations: bool,
+    /// Largest base tilt before termination, rad.
+    pub max_tilt_rad: f32,
+}
+
+impl EnvConfig {
+    /// The walking teacher's environment: six sub-terrains with the curriculum.
+    pub fn walking(num_envs: usize, seed: u64) -> Self {
+        Self {
+            kind: ActionKind::Walking,
+            mode: LocomotionMode::Walking,
+            num_envs,
+            seed,
+            episode_s: 20.0,
+            noise: SensorNoise::REFERENCE,
+            passenger: PassengerConfig::REFERENCE,
+            physics: PhysicsConfig::default(),
+            commands: CommandConfig::REFERENCE,
+            curriculum: CurriculumConfig::walking(),
+            terrain_set: ROUGH_SET,
+            rewards: RewardWeights::WALKING,
+            student_observations: false,
+            max_tilt_rad: 1.0,
+        }
+    }
+
+    /// The wheeled teacher's environment: the two pyramid slopes with the curriculum.
+    pub fn wheeled(num_envs: usize, seed: u64) -> Self {
+        Self {
+            kind: ActionKind::Wheeled,
+            mode: LocomotionMode::Wheeled,
+            curriculum: CurriculumConfig::wheeled(),
+            rewards: RewardWeights::WHEELED,
+            ..Self::walking(num_envs, seed)
+        }
+    }
+}
+
+/// How an episode ended, with its statistics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeEnd {
+    /// Environment index.
+    pub env: usize,
+    /// Steps in the episode.
+    pub steps: u32,
+    /// Sum of rewards.
+    pub return_: f32,
+    /// Sum of each weighted term, [`super::REWARD_TERMS`] order.
+    pub terms: [f32; 9],
+    /// Time-out (truncation) rather than a termination.
+    pub timeout: bool,
+    /// Curriculum level the episode ran at.
+    pub level: u32,
+    /// Sub-terrain.
+    pub terrain: SubTerrain,
+    /// RMS planar velocity tracking error, m/s.
+    pub tracking_rms_m_s: f32,
+    /// RMS yaw-rate tracking error, rad/s.
+    pub yaw_rate_rms_rad_s: f32,
+}
+
+/// What one step returned.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepResult {
+    /// Reward per environment.
+    pub rewards: Vec<f32>,
+    /// Episode ended (terminated or timed out) per environment.
+    pub dones: Vec<bool>,
+    /// Episode timed out per environment (bootstrap these).
+    pub timeouts: Vec<bool>,
+    /// Episodes that ended this step.
+    pub episodes: Vec<EpisodeEnd>,
+}
+
+struct Env {
+    index: usize,
+    world: SimWorld,
+    pipeline: Pipeline,
+    shadow: Option<Pipeline>,
+    rng: ChaCha8Rng,
+    passenger: PassengerDisturbance,
+    curriculum: Curriculum,
+    terrain: SubTerrain,
+    command: CommandState,
+    cmd: [f32; 3],
+    seq: u32,
+    steps: u32,
+    prev_qd: [f32; NUM_JOINTS],
+    prev_raw: [f32; MAX_ACTION_DIM],
+    air_time_s: [f32; NUM_LEGS],
+    episode_return: f32,
+    episode_terms: [f32; 9],
+    track_sq: [f32; 2],
+    obs: Vec<f32>,
+    student_obs: Vec<f32>,
+    origin: [f32; 2],
+}
+
+fn env_rng(seed: u64, index: usize) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64 + 1);
+    rng
+}
+
+impl Env {
+    fn new(model: &RobotModel, cfg: &EnvConfig, index: usize) -> Self {
+        let mut rng = env_rng(cfg.seed, index);
+        let curriculum = Curriculum::initial(&cfg.curriculum, &mut rng);
+        let terrain = cfg.curriculum.kinds[index % cfg.curriculum.kinds.len()];
+        let mut env = Self {
+            index,
+            world: SimWorld::new(
+                model,
+                Terrain::flat(),
+                Pose::IDENTITY,
+                &posture(cfg.mode),
+                Default::default(),
+                cfg.physics,
+            ),
+            pipeline: Pipeline::new(cfg.kind),
+            shadow: cfg
+                .student_observations
+                .then(|| Pipeline::new(ActionKind::Student)),
+            rng,
+            passenger: PassengerDisturbance::new(cfg.passenger),
+            curriculum,
+            terrain,
+            command: CommandState::sample(&cfg.commands, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
+            cmd: [0.0; 3],
+            seq: 0,
+            steps: 0,
+            prev_qd: [0.0; NUM_JOINTS],
+            prev_raw: [0.0; MAX_ACTION_DIM],
+            air_time_s: [0.0; NUM_LEGS],
+            episode_return: 0.0,
+            episode_terms: [0.0; 9],
+            track_sq: [0.0; 2],
+            obs: Vec::new(),
+            student_obs: Vec::new(),
+            origin: [0.0; 2],
+        };
+        env.reset(model, cfg);
+        env
+    }
+
+    /// A new episode: a fresh world with this level's tile, the passenger, the posture, the command.
+    fn reset(&mut self, model: &RobotModel, cfg: &EnvConfig) {
+        let difficulty = self.curriculum.difficulty(&cfg.curriculum, &mut self.rng);
+        let tile = Tile::generate(
+            self.terrain,
+            difficulty,
+            [0.0, 0.0],
+            &cfg.terrain_set,
+            &mut self.rng,
+        );
+        let masses = cfg.passenger.draw_masses(&mut self.rng);
+        let q = posture(cfg.mode);
+        self.world = SimWorld::new(
+            model,
+            Terrain::single(tile),
+            Pose::IDENTITY,
+            &q,
+            masses,
+            cfg.physics,
+        );
+        // REFERENCE 6 reset_base: x, y U(+-0.5 m), yaw U(+-pi), velocities 0.
+        let (x, y) = (
+            self.rng.random_range(-0.5..0.5),
+            self.rng.random_range(-0.5..0.5),
+        );
+        let yaw = self
+            .rng
+            .random_range(-core::f32::consts::PI..core::f32::consts::PI);
+        place_on_ground(&mut self.world, x, y, yaw, &q);
+        self.origin = [0.0, 0.0];
+        self.pipeline.reset();
+        if let Some(s) = self.shadow.as_mut() {
+            s.reset();
+        }
+        self.passenger = PassengerDisturbance::new(cfg.passenger);
+        self.command = CommandState::sample(&cfg.commands, 0.0, &mut self.rng);
+        self.steps = 0;
+        self.prev_qd = [0.0; NUM_JOINTS];
+        self.prev_raw = [0.0; MAX_ACTION_DIM];
+        self.air_time_s = [0.0; NUM_LEGS];
+        self.episode_return = 0.0;
+        self.episode_terms = [0.0; 9];
+        self.track_sq = [0.0; 2];
+        // The first observation; a state so broken that its frame is rejected cannot occur at rest.
+        let _ = self.observe(cfg);
+    }
+
+    /// Senses and builds the observation(s); `false` if the frame was rejected.
+    fn observe(&mut self, cfg: &EnvConfig) -> bool {
+        let yaw = rpy(self.world.base_pose().rotation)[2];
+        self.cmd = self
+            .command
+            .update(&cfg.commands, self.world.time_s(), yaw, &mut self.rng);
+        let frame = read_sensors(&self.world, self.seq, &cfg.noise, &mut self.rng);
+        self.seq = self.seq.wrapping_add(1);
+        let command = Command {
+            vx_m_s: self.cmd[0],
+            vy_m_s: self.cmd[1],
+            yaw_rate_rad_s: self.cmd[2],
+            ..Command::idle(cfg.mode)
+        };
+        let ok = match self.pipeline.observe(&frame, &command) {
+            Ok(obs) => {
+                self.obs.clear();
+                self.obs.extend_from_slice(obs.as_slice());
+                true
+            }
+            Err(_) => false,
+        };
+        if let Some(s) = self.shadow.as_mut()
+            && let Ok(obs) = s.observe(&frame, &command)
+        {
+            self.student_obs.clear();
+            self.student_obs.extend_from_slice(obs.as_slice());
+        }
+        ok
+    }
+
+    fn step(
+        &mut self,
+        model: &RobotModel,
+        cfg: &EnvConfig,
+        action: &[f32],
+    ) -> (f32, bool, bool, Option<EpisodeEnd>) {
+        let mut raw = [0.0; MAX_ACTION_DIM];
+        for (r, a) in raw.iter_mut().zip(action) {
+            *r = *a;
+        }
+        let out = self.pipeline.act(&raw);
+        let applied = *self.pipeline.last_action();
+        if let Some(s) = self.shadow.as_mut() {
+            s.set_last_action(as_student_action(cfg.kind, cfg.mode, &applied));
+        }
+        let rotation = self.world.base_pose().rotation;
+        self.world.disturbance =
+            self.passenger
+                .update(self.world.time_s(), rotation, &mut self.rng);
+        self.world.set_command(out);
+        self.world.step_tick();
+        self.steps += 1;
+
+        // Rewards (REFERENCE 4), in the body frame.
+        let pose = self.world.base_pose();
+        let inv = pose.rotation.inverse();
+        let v = inv * self.world.base_velocity();
+        let w = inv * self.world.base_angular_velocity();
+        let (q, qd) = self.world.joint_state();
+        let dt = cfg.physics.dt_s * cfg.physics.substeps as f32;
+        let targets = out.targets();
+        let torques: [f32; NUM_JOINTS] = core::array::from_fn(|i| {
+            let tau = if i < NUM_POSITION_JOINTS {
+                out.kp_nm_rad[i] * (targets[i] - q[i]) - out.kd_nm_s_rad[i] * qd[i]
+            } else {
+                out.kd_nm_s_rad[i] * (targets[i] - qd[i])
+            };
+            tau.clamp(-JOINTS[i].effort_limit_nm, JOINTS[i].effort_limit_nm)
+        });
+        let acc: [f32; NUM_JOINTS] = core::array::from_fn(|i| (qd[i] - self.prev_qd[i]) / dt);
+        self.prev_qd = qd;
+        let contacts = *self.world.contacts();
+        let mut air = 0.0;
+        let moving = (self.cmd[0].powi(2) + self.cmd[1].powi(2)).sqrt() > 0.1;
+        for l in 0..NUM_LEGS {
+            if contacts.feet_n[l] > 1.0 {
+                if self.air_time_s[l] > 0.0 {
+                    air += self.air_time_s[l] - 0.5; // first contact after a swing
+                }
+                self.air_time_s[l] = 0.0;
+            } else {
+                self.air_time_s[l] += dt;
+            }
+        }
+        let track_err = (self.cmd[0] - v.x).powi(2) + (self.cmd[1] - v.y).powi(2);
+        let yaw_err = (self.cmd[2] - w.z).powi(2);
+        self.track_sq[0] += track_err;
+        self.track_sq[1] += yaw_err;
+        let terms = RewardTerms {
+            values: [
+                (-track_err / 0.25).exp(),
+                (-yaw_err / 0.25).exp(),
+                v.z * v.z,
+                w.x * w.x + w.y * w.y,
+                sq(&torques),
+                sq(&acc),
+                sq(&(0..MAX_ACTION_DIM)
+                    .map(|i| applied[i] - self.prev_raw[i])
+                    .collect::<Vec<_>>()),
+                if moving { air } else { 0.0 },
+                if contacts.thigh_max_n > 1.0 { 1.0 } else { 0.0 },
+            ],
+        };
+        self.prev_raw = applied;
+        let weights = cfg.rewards.as_array();
+        for (k, (t, wgt)) in terms.values.iter().zip(weights).enumerate() {
+            self.episode_terms[k] += t * wgt * dt;
+        }
+        let reward = terms.total(&cfg.rewards, dt);
+        self.episode_return += reward;
+
+        // Terminations (REFERENCE 5.2) and time-out.
+        let up = pose.rotation * Vector::Z;
+        let fell =
+            !self.world.is_finite() || contacts.body_max_n > 1.0 || up.z < cfg.max_tilt_rad.cos();
+        let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
+        let rejected = !fell && !timeout && !self.observe(cfg);
+        let done = fell || timeout || rejected;
+        let end = done.then(|| EpisodeEnd {
+            env: self.index,
+            steps: self.steps,
+            return_: self.episode_return,
+            terms: self.episode_terms,
+            timeout,
+            level: self.curriculum.level,
+            terrain: self.terrain,
+            tracking_rms_m_s: (self.track_sq[0] / self.steps as f32).sqrt(),
+            yaw_rate_rms_rad_s: (self.track_sq[1] / self.steps as f32).sqrt(),
+        });
+        if done {
+            let p = pose.translation;
+            let distance = ((p.x - self.origin[0]).powi(2) + (p.y - self.origin[1]).powi(2)).sqrt();
+            let speed = (self.cmd[0].powi(2) + self.cmd[1].powi(2)).sqrt();
+            self.curriculum.update(
+                &cfg.curriculum,
+                distance,
+                speed,
+                cfg.episode_s,
+                &mut self.rng,
+            );
+            self.reset(model, cfg);
+        }
+        (reward, done, timeout, end)
+    }
+}
+
+/// N environments.
+pub struct VecEnv {
+    model: RobotModel,
+    cfg: EnvConfig,
+    envs: Vec<Env>,
+    obs: Vec<f32>,
+    student_obs: Vec<f32>,
+}
+
+impl VecEnv {
+    /// Builds and resets every environment.
+    pub fn new(model: RobotModel, cfg: EnvConfig) -> Self {
+        let envs: Vec<Env> = (0..cfg.num_envs)
+            .into_par_iter()
+            .map(|i| Env::new(&model, &cfg, i))
+            .collect();
+        let mut v = Self {
+            model,
+            cfg,
+            envs,
+            obs: Vec::new(),
+            student_obs: Vec::new(),
+        };
+        v.gather();
+        v
+    }
+
+    fn gather(&mut self) {
+        self.obs.clear();
+        self.student_obs.clear();
+        for e in &self.envs {
+            self.obs.extend_from_slice(&e.obs);
+            self.student_obs.extend_from_slice(&e.student_obs);
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+    /// Observation size of the acting policy.
+    pub fn obs_dim(&self) -> usize {
+        self.cfg.kind.obs_dim()
+    }
+    /// Action size of the acting policy.
+    pub fn action_dim(&self) -> usize {
+        self.cfg.kind.action_dim()
+    }
+    /// Current observations, `num_envs x obs_dim`.
+    pub fn observations(&self) -> &[f32] {
+        &self.obs
+    }
+    /// Current student observations, `num_envs x 257` (empty unless `student_observations`).
+    pub fn student_observations(&self) -> &[f32] {
+        &self.student_obs
+    }
+    /// Curriculum level per environment.
+    pub fn levels(&self) -> Vec<u32> {
+        self.envs.iter().map(|e| e.curriculum.level).collect()
+    }
+    /// The previous applied (clipped) raw action of each environment in the student's action space,
+    /// `num_envs x 20`: the distillation labels of the last step.
+    pub fn student_actions(&self) -> Vec<f32> {
+        self.envs
+            .iter()
+            .flat_map(|e| as_student_action(self.cfg.kind, self.cfg.mode, e.pipeline.last_action()))
+            .collect()
+    }
+
+    /// Applies `actions` (`num_envs x action_dim`), steps every environment one control tick in
+    /// parallel, resets those that ended. Panics if `actions` has the wrong length.
+    pub fn step(&mut self, actions: &[f32]) -> StepResult {
+        let adim = self.action_dim();
+        assert_eq!(
+            actions.len(),
+            self.envs.len() * adim,
+            "actions must be num_envs x action_dim"
+        );
+        let (model, cfg) = (&self.model, &self.cfg);
+        let results: Vec<(f32, bool, bool, Option<EpisodeEnd>)> = self
+            .envs
+            .par_iter_mut()
+            .zip(actions.par_chunks(adim))
+            .map(|(e, a)| e.step(model, cfg, a))
+            .collect();
+        self.gather();
+        let mut out = StepResult::default();
+        for (r, d, t, end) in results {
+            out.rewards.push(r);
+            out.dones.push(d);
+            out.timeouts.push(t);
+            out.episodes.extend(end);
+        }
+        out
+    }
+}

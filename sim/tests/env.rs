@@ -1,0 +1,116 @@
+//! The training environment: shapes, rewards, terminations, time-outs, commands and curriculum.
+
+use controller::layout::{ActionKind, STUDENT_OBS_DIM};
+use sim::env::{Curriculum, CurriculumConfig, EnvConfig, REWARD_TERMS, RewardWeights, VecEnv};
+use sim::robot::{RobotModel, default_urdf_path};
+
+fn model() -> RobotModel {
+    RobotModel::from_urdf_file(&default_urdf_path()).unwrap()
+}
+
+#[test]
+fn shapes_follow_the_layout() {
+    let mut env = VecEnv::new(
+        model(),
+        EnvConfig {
+            student_observations: true,
+            ..EnvConfig::wheeled(3, 1)
+        },
+    );
+    assert_eq!(env.obs_dim(), ActionKind::Wheeled.obs_dim());
+    assert_eq!(env.observations().len(), 3 * 247);
+    assert_eq!(env.student_observations().len(), 3 * STUDENT_OBS_DIM);
+    let r = env.step(&vec![0.0; 3 * 16]);
+    assert_eq!(
+        (r.rewards.len(), r.dones.len(), r.timeouts.len()),
+        (3, 3, 3)
+    );
+    assert!(env.observations().iter().all(|x| x.is_finite()));
+    // The student observation carries the wheeled one-hot at its end.
+    let s = &env.student_observations()[..STUDENT_OBS_DIM];
+    assert_eq!(&s[STUDENT_OBS_DIM - 2..], &[1.0, 0.0]);
+    assert_eq!(env.student_actions().len(), 3 * 20);
+}
+
+#[test]
+fn holding_the_posture_times_out_after_twenty_seconds_with_positive_reward() {
+    // Zero actions hold the wheeled posture on gentle slopes: no fall, the episode ends by time-out at
+    // 1000 steps, and the tracking terms keep the return positive.
+    let mut cfg = EnvConfig::wheeled(2, 5);
+    cfg.curriculum.max_initial_level = 0;
+    cfg.curriculum.enabled = false;
+    let mut env = VecEnv::new(model(), cfg);
+    let mut ends = Vec::new();
+    for step in 1..=1000 {
+        let r = env.step(&vec![0.0; 2 * 16]);
+        assert!(r.rewards.iter().all(|x| x.is_finite()));
+        if step < 1000 {
+            assert!(
+                r.dones.iter().all(|d| !d),
+                "ended early at step {step}: {:?}",
+                r.episodes
+            );
+        }
+        ends.extend(r.episodes);
+    }
+    assert_eq!(ends.len(), 2);
+    for e in ends {
+        assert!(e.timeout && e.steps == 1000);
+        assert!(e.return_ > 0.0, "{e:?}");
+        let terms: f32 = e.terms.iter().sum();
+        assert!(
+            (terms - e.return_).abs() < 1e-2 * e.return_.abs().max(1.0),
+            "terms add up to the return"
+        );
+    }
+}
+
+#[test]
+fn flailing_walker_falls_and_is_reset() {
+    // Large random actions knock the walking robot over: terminations, not time-outs, and fresh
+    // observations after the reset.
+    let mut env = VecEnv::new(model(), EnvConfig::walking(4, 2));
+    let mut terminated = 0;
+    for step in 0..300 {
+        let a: Vec<f32> = (0..4 * 12)
+            .map(|k| 8.0 * ((k * 7 + step * 13) as f32).sin())
+            .collect();
+        let r = env.step(&a);
+        terminated += r.episodes.iter().filter(|e| !e.timeout).count();
+    }
+    assert!(terminated > 0);
+    assert!(env.observations().iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn reward_weights_match_the_reference() {
+    let w = RewardWeights::WALKING.as_array();
+    assert_eq!(
+        w,
+        [1.0, 0.5, -2.0, -0.05, -1e-5, -2.5e-7, -0.01, 0.125, -1.0]
+    );
+    assert_eq!(REWARD_TERMS.len(), w.len());
+    let wheeled = RewardWeights::WHEELED.as_array();
+    assert_eq!(
+        &wheeled[7..],
+        &[0.0, 0.0],
+        "walking-only terms off in wheeled mode (paper 4.4)"
+    );
+}
+
+#[test]
+fn curriculum_promotes_demotes_and_wraps() {
+    use rand::SeedableRng;
+    let cfg = CurriculumConfig::walking();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut c = Curriculum { level: 3 };
+    c.update(&cfg, 4.5, 1.0, 20.0, &mut rng);
+    assert_eq!(c.level, 4, "walked out of the 8 m tile");
+    c.update(&cfg, 2.0, 1.0, 20.0, &mut rng);
+    assert_eq!(c.level, 3, "less than half of the commanded 20 m");
+    c.update(&cfg, 3.9, 0.1, 20.0, &mut rng);
+    assert_eq!(c.level, 3, "neither");
+    let mut top = Curriculum { level: 9 };
+    top.update(&cfg, 5.0, 1.0, 20.0, &mut rng);
+    assert!(top.level < 10, "beyond the top: a random level");
+}
