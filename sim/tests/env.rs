@@ -20,7 +20,7 @@ fn shapes_follow_the_layout() {
     assert_eq!(env.obs_dim(), ActionKind::Wheeled.obs_dim());
     assert_eq!(env.observations().len(), 3 * 247);
     assert_eq!(env.student_observations().len(), 3 * STUDENT_OBS_DIM);
-    let r = env.step(&vec![0.0; 3 * 16]);
+    let r = env.step(&[0.0; 3 * 16]);
     assert_eq!(
         (r.rewards.len(), r.dones.len(), r.timeouts.len()),
         (3, 3, 3)
@@ -42,7 +42,7 @@ fn holding_the_posture_times_out_after_twenty_seconds_with_positive_reward() {
     let mut env = VecEnv::new(model(), cfg);
     let mut ends = Vec::new();
     for step in 1..=1000 {
-        let r = env.step(&vec![0.0; 2 * 16]);
+        let r = env.step(&[0.0; 2 * 16]);
         assert!(r.rewards.iter().all(|x| x.is_finite()));
         if step < 1000 {
             assert!(
