@@ -21,15 +21,14 @@ use crate::world::{PhysicsConfig, SimWorld};
 /// Ticks per measurement and environment.
 const TICKS: usize = 1000;
 
-fn new_world(model: &RobotModel, seed: u64, physics: PhysicsConfig) -> SimWorld {
+fn new_world(
+    model: &RobotModel,
+    seed: u64,
+    physics: PhysicsConfig,
+    terrain: SubTerrain,
+) -> SimWorld {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let tile = Tile::generate(
-        SubTerrain::RandomRough,
-        0.5,
-        [0.0, 0.0],
-        &ROUGH_SET,
-        &mut rng,
-    );
+    let tile = Tile::generate(terrain, 0.5, [0.0, 0.0], &ROUGH_SET, &mut rng);
     let q = posture(LocomotionMode::Walking);
     let mut w = SimWorld::new(
         model,
@@ -61,9 +60,10 @@ fn run_env(
     student: &PolicyData,
     seed: u64,
     physics: PhysicsConfig,
+    terrain: SubTerrain,
     work: Workload,
 ) {
-    let mut w = new_world(model, seed, physics);
+    let mut w = new_world(model, seed, physics, terrain);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut pipeline = Pipeline::new(ActionKind::Walking);
     let mut controller = controller::Controller::new(student.policy());
@@ -91,50 +91,102 @@ fn run_env(
     }
 }
 
-/// Measures `work`: returns ticks/s on one thread and summed over `envs` environments in parallel.
+/// Measures `work` on a `terrain` tile: returns ticks/s on one thread and summed over `envs`
+/// environments in parallel.
 pub fn measure(
     model: &RobotModel,
     student: &PolicyData,
     physics: PhysicsConfig,
+    terrain: SubTerrain,
     work: Workload,
     envs: usize,
 ) -> (f64, f64) {
     let t = Instant::now();
-    run_env(model, student, 1, physics, work);
+    run_env(model, student, 1, physics, terrain, work);
     let single = TICKS as f64 / t.elapsed().as_secs_f64();
     let t = Instant::now();
     (0..envs)
         .into_par_iter()
-        .for_each(|i| run_env(model, student, i as u64 + 2, physics, work));
+        .for_each(|i| run_env(model, student, i as u64 + 2, physics, terrain, work));
     let parallel = (TICKS * envs) as f64 / t.elapsed().as_secs_f64();
     (single, parallel)
 }
 
+/// Mean time of an episode reset, in microseconds: `(full rebuild of world and terrain, direct state
+/// write of the robot)`, on a `kind` tile.
+pub fn reset_cost_us(model: &RobotModel, kind: SubTerrain) -> (f64, f64) {
+    let q = posture(LocomotionMode::Walking);
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let n = 50;
+    let t = Instant::now();
+    let mut w = None;
+    for _ in 0..n {
+        let tile = Tile::generate(kind, 0.7, [0.0, 0.0], &ROUGH_SET, &mut rng);
+        let mut world = SimWorld::new(
+            model,
+            Terrain::single(tile),
+            Pose::IDENTITY,
+            &q,
+            MassRandomisation::default(),
+            PhysicsConfig::default(),
+        );
+        place_on_ground(&mut world, 0.1, 0.2, 0.3, &q);
+        w = Some(world);
+    }
+    let rebuild = t.elapsed().as_secs_f64() * 1e6 / f64::from(n);
+    let mut world = w.expect("built");
+    let t = Instant::now();
+    for _ in 0..n {
+        place_on_ground(&mut world, 0.1, 0.2, 0.3, &q);
+    }
+    (rebuild, t.elapsed().as_secs_f64() * 1e6 / f64::from(n))
+}
+
 /// Prints the benchmark table.
 pub fn print_bench(model: &RobotModel, student: &PolicyData) {
+    println!("episode reset (mean of 50):");
+    for kind in [
+        SubTerrain::Flat,
+        SubTerrain::Boxes,
+        SubTerrain::RandomRough,
+        SubTerrain::PyramidStairs,
+    ] {
+        let (rebuild, write) = reset_cost_us(model, kind);
+        println!(
+            "  {kind:?}: rebuild world + terrain {rebuild:.0} us, direct state write {write:.0} us"
+        );
+    }
     let threads = rayon::current_num_threads();
     let envs = 2 * threads;
-    println!("sim benchmark: {TICKS} ticks per environment, rough terrain, walking posture held");
     println!(
-        "{:<34} {:>18} {:>12} {:>22}",
-        "physics setting / workload",
-        "physics steps/tick",
-        "1 env, 1 thr",
-        format!("{envs} envs, {threads} threads")
+        "ticks/s: {TICKS} ticks per environment, walking posture held (physics steps = ticks x steps/tick)"
     );
-    for (name, physics) in [
-        ("default (20 ms x 1, 1 it, 8 PGS)", PhysicsConfig::default()),
-        ("reference (5 ms x 4, 4 it)", PhysicsConfig::REFERENCE_200HZ),
-    ] {
-        for work in [Workload::Physics, Workload::EnvStep, Workload::ClosedLoop] {
-            let (one, many) = measure(model, student, physics, work, envs);
-            println!(
-                "{:<34} {:>18} {:>9.0}/s {:>19.0}/s",
-                format!("{name} {work:?}"),
-                physics.substeps,
-                one,
-                many
-            );
+    println!(
+        "{:<10} {:<12} {:<11} {:>6} {:>14} {:>20}",
+        "physics",
+        "terrain",
+        "workload",
+        "steps",
+        "1 env, 1 thr",
+        format!("{envs} envs, {threads} thr")
+    );
+    let settings = [
+        ("default", PhysicsConfig::default()),
+        ("200 Hz", PhysicsConfig::REFERENCE_200HZ),
+    ];
+    for (name, physics) in settings {
+        for terrain in [SubTerrain::Flat, SubTerrain::RandomRough] {
+            for work in [Workload::Physics, Workload::EnvStep, Workload::ClosedLoop] {
+                if name == "200 Hz" && work == Workload::ClosedLoop {
+                    continue;
+                }
+                let (one, many) = measure(model, student, physics, terrain, work, envs);
+                let (t, w) = (format!("{terrain:?}"), format!("{work:?}"));
+                println!(
+                    "{name:<10} {t:<12} {w:<11} {:>6} {one:>12.0}/s {many:>18.0}/s",
+                    physics.substeps
+                );
+            }
         }
     }
 }
