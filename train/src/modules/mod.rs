@@ -1,0 +1,9 @@
+//! Trainable building blocks.
+
+mod adam;
+mod gaussian;
+mod mlp;
+
+pub use adam::Adam;
+pub use gaussian::{GaussianPolicy, LOG_2PI};
+pub use mlp::{Mlp, MlpGrads, MlpTape};
