@@ -1,5 +1,6 @@
 //! Training for the tqw controller, laid out like rsl_rl: `modules` (trainable MLP, Gaussian policy,
-//! Adam), `storage` (rollouts and GAE), `algorithms` (PPO), and the environment interface `env`.
+//! Adam), `storage` (rollouts and GAE), `algorithms` (PPO), `runners` (the loop with the simulator,
+//! logging and export), and the environment interface `env`.
 //!
 //! Every network here computes what `controller` computes at inference (the same ELU, the same layer
 //! shapes and weight layout on export); `tests/parity.rs` holds them to it.
@@ -7,4 +8,5 @@
 pub mod algorithms;
 pub mod env;
 pub mod modules;
+pub mod runners;
 pub mod storage;

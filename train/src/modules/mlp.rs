@@ -98,7 +98,9 @@ impl Mlp {
         let mut biases = vec![DVector::zeros(0); n];
         let mut g = d_out.clone();
         for l in (0..n).rev() {
-            weights_t[l] = tape.inputs[l].tr_mul(&g);
+            // An explicit transpose routes the product through the blocked sgemm kernel (nalgebra's
+            // `tr_mul` is a loop of dot products, measured 4x slower here).
+            weights_t[l] = tape.inputs[l].transpose() * &g;
             biases[l] = g.row_sum().transpose();
             if l > 0 {
                 let mut da = &g * self.weights_t[l].transpose();

@@ -1,0 +1,124 @@
+//! `cargo run --release -p train -- ppo --mode wheeled`: train a teacher with PPO in the simulator.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim::env::{EnvConfig, VecEnv};
+use sim::robot::{RobotModel, default_urdf_path};
+use train::algorithms::{Ppo, PpoConfig};
+use train::runners::OnPolicyRunner;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "train",
+    about = "PPO teachers and mode-conditioned distillation for the tqw controller"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Mode {
+    Walking,
+    Wheeled,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Train a teacher with PPO.
+    Ppo {
+        /// Which teacher.
+        #[arg(long, value_enum)]
+        mode: Mode,
+        /// Parallel environments.
+        #[arg(long, default_value_t = 128)]
+        envs: usize,
+        /// PPO iterations.
+        #[arg(long, default_value_t = 300)]
+        iterations: usize,
+        /// Export the policy every this many iterations.
+        #[arg(long, default_value_t = 50)]
+        save_interval: usize,
+        /// Seed of environments and learner.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder (log.csv, policy.postcard); default runs/train-<mode>-seed<seed>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let Cmd::Ppo {
+        mode,
+        envs,
+        iterations,
+        save_interval,
+        seed,
+        out,
+    } = Cli::parse().command;
+    if envs == 0 || iterations == 0 {
+        eprintln!("error: --envs and --iterations must be positive");
+        return ExitCode::FAILURE;
+    }
+    let model = match RobotModel::from_urdf_file(&default_urdf_path()) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let cfg = match mode {
+        Mode::Walking => EnvConfig::walking(envs, seed),
+        Mode::Wheeled => EnvConfig::wheeled(envs, seed),
+    };
+    let name = format!("{mode:?}").to_lowercase();
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{name}-seed{seed}")));
+    let env = VecEnv::new(model, cfg);
+    let ppo = Ppo::new(
+        env.obs_dim(),
+        env.action_dim(),
+        env.num_envs(),
+        PpoConfig {
+            seed,
+            ..PpoConfig::default()
+        },
+    );
+    let mut runner = OnPolicyRunner::new(env, ppo);
+    let bar = ProgressBar::new(iterations as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} it {msg}")
+            .expect("valid template"),
+    );
+    bar.set_prefix(format!("ppo {name}"));
+    let result = runner.learn(iterations, save_interval, &out, |it| {
+        bar.set_position(it.iteration as u64);
+        bar.set_message(format!(
+            "return {:.2} reward/step {:.4} level {:.2} track {:.2} m/s std {:.2} {:.0} samples/s",
+            it.mean_return,
+            it.mean_step_reward,
+            it.mean_level,
+            it.tracking_rms_m_s,
+            it.update.action_std,
+            it.samples_per_s
+        ));
+    });
+    bar.finish();
+    match result {
+        Ok(policy) => {
+            println!(
+                "policy {} and log {}",
+                policy.display(),
+                out.join("log.csv").display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

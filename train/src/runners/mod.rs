@@ -1,0 +1,5 @@
+//! Runners: the loop between an algorithm and the simulator, with logging and export.
+
+mod on_policy;
+
+pub use on_policy::{IterationLog, OnPolicyRunner, export_teacher};

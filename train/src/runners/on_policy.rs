@@ -1,0 +1,195 @@
+//! The on-policy loop (rsl_rl's `OnPolicyRunner`): collect `num_steps_per_env` steps from every
+//! environment, compute returns, update, log a CSV row, export the policy every `save_interval`.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use controller::layout::ActionKind;
+use controller::policy::{PolicyHeader, encode_policy, encoded_len};
+use sim::env::{EpisodeEnd, REWARD_TERMS, VecEnv};
+
+use crate::algorithms::{Ppo, UpdateStats};
+
+/// One iteration's figures (one CSV row).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct IterationLog {
+    /// Iteration, from 1.
+    pub iteration: usize,
+    /// Environment steps so far.
+    pub samples: u64,
+    /// Environment steps per second of this iteration (rollout and update).
+    pub samples_per_s: f64,
+    /// Time collecting the rollout, s.
+    pub rollout_s: f64,
+    /// Time in the PPO update, s.
+    pub update_s: f64,
+    /// Mean reward per step.
+    pub mean_step_reward: f32,
+    /// Episodes that ended this iteration.
+    pub episodes: usize,
+    /// Their mean return.
+    pub mean_return: f32,
+    /// Their mean length, steps.
+    pub mean_episode_steps: f32,
+    /// Fraction of them that timed out (did not fall).
+    pub timeout_fraction: f32,
+    /// Mean curriculum level over the environments.
+    pub mean_level: f32,
+    /// Their mean planar tracking RMS, m/s.
+    pub tracking_rms_m_s: f32,
+    /// Their mean weighted sum of each reward term, `REWARD_TERMS` order.
+    pub terms: [f32; 9],
+    /// The update's statistics.
+    pub update: UpdateStats,
+}
+
+/// A PPO learner on the simulator.
+pub struct OnPolicyRunner {
+    /// The environments.
+    pub env: VecEnv,
+    /// The learner.
+    pub ppo: Ppo,
+    kind: ActionKind,
+    samples: u64,
+    iteration: usize,
+}
+
+/// The policy file of a teacher: the actor's mean network in the controller's format.
+pub fn export_teacher(
+    ppo: &Ppo,
+    kind: ActionKind,
+) -> Result<Vec<u8>, controller::policy::PolicyError> {
+    let header = PolicyHeader::for_kind(kind, false);
+    let params = ppo.actor.mean.export_params();
+    let mut bytes = vec![0u8; encoded_len(&header)?];
+    let n = encode_policy(&header, &params, &mut bytes)?;
+    bytes.truncate(n);
+    Ok(bytes)
+}
+
+impl OnPolicyRunner {
+    /// A runner over `env` with `ppo`.
+    pub fn new(env: VecEnv, ppo: Ppo) -> Self {
+        let kind = env.config().kind;
+        Self {
+            env,
+            ppo,
+            kind,
+            samples: 0,
+            iteration: 0,
+        }
+    }
+
+    /// One iteration.
+    pub fn iterate(&mut self) -> IterationLog {
+        let started = Instant::now();
+        let n = self.env.num_envs();
+        let mut reward_sum = 0.0;
+        let mut ends: Vec<EpisodeEnd> = Vec::new();
+        for _ in 0..self.ppo.cfg.num_steps_per_env {
+            let actions = self.ppo.act(self.env.observations());
+            let r = self.env.step(&actions);
+            reward_sum += r.rewards.iter().sum::<f32>();
+            self.ppo.process_env_step(&r.rewards, &r.dones, &r.timeouts);
+            ends.extend(r.episodes);
+        }
+        let rollout_s = started.elapsed().as_secs_f64();
+        let obs = self.env.observations().to_vec();
+        self.ppo.compute_returns(&obs);
+        let update = self.ppo.update();
+        let update_s = started.elapsed().as_secs_f64() - rollout_s;
+        let steps = (n * self.ppo.cfg.num_steps_per_env) as u64;
+        self.samples += steps;
+        self.iteration += 1;
+        let mean = |f: &dyn Fn(&EpisodeEnd) -> f32| {
+            if ends.is_empty() {
+                0.0
+            } else {
+                ends.iter().map(f).sum::<f32>() / ends.len() as f32
+            }
+        };
+        let levels = self.env.levels();
+        IterationLog {
+            iteration: self.iteration,
+            samples: self.samples,
+            samples_per_s: steps as f64 / started.elapsed().as_secs_f64(),
+            rollout_s,
+            update_s,
+            mean_step_reward: reward_sum / steps as f32,
+            episodes: ends.len(),
+            mean_return: mean(&|e| e.return_),
+            mean_episode_steps: mean(&|e| e.steps as f32),
+            timeout_fraction: mean(&|e| if e.timeout { 1.0 } else { 0.0 }),
+            mean_level: levels.iter().sum::<u32>() as f32 / levels.len() as f32,
+            tracking_rms_m_s: mean(&|e| e.tracking_rms_m_s),
+            terms: core::array::from_fn(|k| mean(&|e| e.terms[k])),
+            update,
+        }
+    }
+
+    /// Writes the teacher's policy file to `path`.
+    pub fn export(&self, path: &Path) -> std::io::Result<()> {
+        let bytes = export_teacher(&self.ppo, self.kind)
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        std::fs::write(path, bytes)
+    }
+
+    /// Runs `iterations`, appending a CSV row per iteration to `dir/log.csv` and exporting
+    /// `dir/policy.postcard` every `save_interval` iterations and at the end.
+    pub fn learn(
+        &mut self,
+        iterations: usize,
+        save_interval: usize,
+        dir: &Path,
+        mut on_iteration: impl FnMut(&IterationLog),
+    ) -> std::io::Result<PathBuf> {
+        std::fs::create_dir_all(dir)?;
+        let log_path = dir.join("log.csv");
+        let mut log = std::fs::File::create(&log_path)?;
+        let mut header = String::from(
+            "iteration,samples,samples_per_s,rollout_s,update_s,mean_step_reward,episodes,mean_return,mean_episode_steps,timeout_fraction,mean_level,tracking_rms_m_s,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std",
+        );
+        for t in REWARD_TERMS {
+            header.push(',');
+            header.push_str(t);
+        }
+        writeln!(log, "{header}")?;
+        let policy = dir.join("policy.postcard");
+        for i in 0..iterations {
+            let it = self.iterate();
+            let u = &it.update;
+            let mut row = format!(
+                "{},{},{:.1},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                it.iteration,
+                it.samples,
+                it.samples_per_s,
+                it.rollout_s,
+                it.update_s,
+                it.mean_step_reward,
+                it.episodes,
+                it.mean_return,
+                it.mean_episode_steps,
+                it.timeout_fraction,
+                it.mean_level,
+                it.tracking_rms_m_s,
+                u.value_loss,
+                u.surrogate_loss,
+                u.entropy,
+                u.kl,
+                u.learning_rate,
+                u.action_std
+            );
+            for t in it.terms {
+                row.push_str(&format!(",{t}"));
+            }
+            writeln!(log, "{row}")?;
+            log.flush()?;
+            on_iteration(&it);
+            if (i + 1) % save_interval.max(1) == 0 || i + 1 == iterations {
+                self.export(&policy)?;
+            }
+        }
+        Ok(policy)
+    }
+}
