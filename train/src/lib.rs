@@ -6,6 +6,7 @@
 //! shapes and weight layout on export); `tests/parity.rs` holds them to it.
 
 pub mod algorithms;
+pub mod bench;
 pub mod env;
 pub mod modules;
 pub mod runners;

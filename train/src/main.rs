@@ -28,6 +28,16 @@ enum Mode {
 
 #[derive(Subcommand, Debug)]
 enum Cmd {
+    /// Print rollout samples/s, the PPO update time for the reference batch, and the student's
+    /// forward+backward samples/s.
+    Bench {
+        /// Environments for the rollout measurement.
+        #[arg(long, default_value_t = 64)]
+        envs: usize,
+        /// Transitions in the timed update (the reference: 2048 x 24).
+        #[arg(long, default_value_t = 49_152)]
+        update_samples: usize,
+    },
     /// Train a teacher with PPO.
     Ppo {
         /// Which teacher.
@@ -52,18 +62,7 @@ enum Cmd {
 }
 
 fn main() -> ExitCode {
-    let Cmd::Ppo {
-        mode,
-        envs,
-        iterations,
-        save_interval,
-        seed,
-        out,
-    } = Cli::parse().command;
-    if envs == 0 || iterations == 0 {
-        eprintln!("error: --envs and --iterations must be positive");
-        return ExitCode::FAILURE;
-    }
+    let command = Cli::parse().command;
     let model = match RobotModel::from_urdf_file(&default_urdf_path()) {
         Ok(m) => m,
         Err(e) => {
@@ -71,6 +70,31 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    let (mode, envs, iterations, save_interval, seed, out) = match command {
+        Cmd::Bench {
+            envs,
+            update_samples,
+        } => {
+            if envs == 0 || update_samples < 24 {
+                eprintln!("error: --envs must be positive and --update-samples at least 24");
+                return ExitCode::FAILURE;
+            }
+            train::bench::print_bench(model, envs, update_samples);
+            return ExitCode::SUCCESS;
+        }
+        Cmd::Ppo {
+            mode,
+            envs,
+            iterations,
+            save_interval,
+            seed,
+            out,
+        } => (mode, envs, iterations, save_interval, seed, out),
+    };
+    if envs == 0 || iterations == 0 {
+        eprintln!("error: --envs and --iterations must be positive");
+        return ExitCode::FAILURE;
+    }
     let cfg = match mode {
         Mode::Walking => EnvConfig::walking(envs, seed),
         Mode::Wheeled => EnvConfig::wheeled(envs, seed),
