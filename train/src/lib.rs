@@ -8,6 +8,7 @@
 pub mod algorithms;
 pub mod bench;
 pub mod env;
+pub mod eval;
 pub mod modules;
 pub mod runners;
 pub mod storage;

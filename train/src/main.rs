@@ -28,6 +28,21 @@ enum Mode {
 
 #[derive(Subcommand, Debug)]
 enum Cmd {
+    /// Evaluate a policy file over seeded episodes (controller inference, noise and disturbances on).
+    Eval {
+        /// Policy file.
+        #[arg(long)]
+        policy: PathBuf,
+        /// Episodes (one environment each).
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+        /// Mode for a student policy (teachers use their own).
+        #[arg(long, value_enum, default_value = "wheeled")]
+        mode: Mode,
+        /// Seed.
+        #[arg(long, default_value_t = 1000)]
+        seed: u64,
+    },
     /// Print rollout samples/s, the PPO update time for the reference batch, and the student's
     /// forward+backward samples/s.
     Bench {
@@ -80,6 +95,39 @@ fn main() -> ExitCode {
                 return ExitCode::FAILURE;
             }
             train::bench::print_bench(model, envs, update_samples);
+            return ExitCode::SUCCESS;
+        }
+        Cmd::Eval {
+            policy,
+            episodes,
+            mode,
+            seed,
+        } => {
+            let loaded = std::fs::read(&policy)
+                .map_err(|e| e.to_string())
+                .and_then(|bytes| {
+                    let file =
+                        controller::policy::PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
+                    let mut params = vec![0.0; file.param_count()];
+                    file.read_params(&mut params).map_err(|e| e.to_string())?;
+                    Ok((bytes, params))
+                });
+            let (bytes, params) = match loaded {
+                Ok(l) => l,
+                Err(e) => {
+                    eprintln!("error: {}: {e}", policy.display());
+                    return ExitCode::FAILURE;
+                }
+            };
+            let mode = match mode {
+                Mode::Walking => controller::layout::LocomotionMode::Walking,
+                Mode::Wheeled => controller::layout::LocomotionMode::Wheeled,
+            };
+            let report = train::eval::evaluate(model, &bytes, &params, mode, episodes.max(1), seed);
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&report).expect("serialisable")
+            );
             return ExitCode::SUCCESS;
         }
         Cmd::Ppo {

@@ -1,0 +1,96 @@
+//! `cargo run --release -p train -- eval --policy FILE`: the first episode of each of N seeded
+//! environments, actions from the *controller's* inference of the policy file (what ships), with
+//! noise, passenger randomisation and disturbances on. Reports the figures of the table.
+
+use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
+use controller::policy::{Policy, PolicyFile};
+use rayon::prelude::*;
+use sim::env::{EnvConfig, EpisodeEnd, VecEnv};
+use sim::robot::RobotModel;
+
+/// Figures over the evaluated episodes.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EvalReport {
+    /// Policy kind.
+    pub kind: String,
+    /// Mode evaluated.
+    pub mode: String,
+    /// Episodes.
+    pub episodes: usize,
+    /// Mean episodic reward.
+    pub mean_return: f32,
+    /// RMS planar tracking error over all steps, m/s.
+    pub tracking_rms_m_s: f32,
+    /// RMS yaw-rate tracking error, rad/s.
+    pub yaw_rate_rms_rad_s: f32,
+    /// Fraction of episodes that ended in a fall.
+    pub fall_fraction: f32,
+    /// Mean episode length, s.
+    pub mean_length_s: f32,
+}
+
+/// Evaluates `policy` (its kind picks the environment; a student is run in `mode`) on `episodes`
+/// environments seeded from `seed`, at curriculum levels spread evenly over 0..=9.
+pub fn evaluate(
+    model: RobotModel,
+    file_bytes: &[u8],
+    params: &[f32],
+    mode: LocomotionMode,
+    episodes: usize,
+    seed: u64,
+) -> EvalReport {
+    let file = PolicyFile::parse(file_bytes).expect("checked by the caller");
+    let policy = Policy::new(&file, params).expect("parameters of this file");
+    let kind = policy.kind();
+    let mut cfg = match (kind, mode) {
+        (ActionKind::Walking, _) | (ActionKind::Student, LocomotionMode::Walking) => {
+            EnvConfig::walking(episodes, seed)
+        }
+        _ => EnvConfig::wheeled(episodes, seed),
+    };
+    cfg.kind = kind;
+    cfg.mode = match kind {
+        ActionKind::Walking => LocomotionMode::Walking,
+        ActionKind::Wheeled => LocomotionMode::Wheeled,
+        ActionKind::Student => mode,
+    };
+    cfg.curriculum.enabled = false;
+    cfg.curriculum.max_initial_level = cfg.curriculum.levels - 1;
+    let mut env = VecEnv::new(model, cfg);
+    let (n, od, ad) = (env.num_envs(), env.obs_dim(), env.action_dim());
+    let mut first: Vec<Option<EpisodeEnd>> = vec![None; n];
+    while first.iter().any(Option::is_none) {
+        let actions: Vec<f32> = env
+            .observations()
+            .par_chunks(od)
+            .flat_map_iter(|obs| {
+                let mut out = [0.0; MAX_ACTION_DIM];
+                policy.infer(obs, &mut out);
+                out[..ad].to_vec()
+            })
+            .collect();
+        for e in env.step(&actions).episodes {
+            first[e.env].get_or_insert(e);
+        }
+    }
+    let ends: Vec<EpisodeEnd> = first.into_iter().flatten().collect();
+    let steps: f32 = ends.iter().map(|e| e.steps as f32).sum();
+    let weighted = |f: &dyn Fn(&EpisodeEnd) -> f32| {
+        (ends
+            .iter()
+            .map(|e| f(e).powi(2) * e.steps as f32)
+            .sum::<f32>()
+            / steps)
+            .sqrt()
+    };
+    EvalReport {
+        kind: format!("{kind:?}"),
+        mode: format!("{:?}", env.config().mode),
+        episodes: ends.len(),
+        mean_return: ends.iter().map(|e| e.return_).sum::<f32>() / ends.len() as f32,
+        tracking_rms_m_s: weighted(&|e| e.tracking_rms_m_s),
+        yaw_rate_rms_rad_s: weighted(&|e| e.yaw_rate_rms_rad_s),
+        fall_fraction: ends.iter().filter(|e| !e.timeout).count() as f32 / ends.len() as f32,
+        mean_length_s: steps / ends.len() as f32 * 0.02,
+    }
+}
