@@ -28,6 +28,30 @@ enum Mode {
 
 #[derive(Subcommand, Debug)]
 enum Cmd {
+    /// Distil a walking and a wheeled teacher into the mode-conditioned student.
+    Distill {
+        /// Walking teacher policy file.
+        #[arg(long)]
+        walking: PathBuf,
+        /// Wheeled teacher policy file.
+        #[arg(long)]
+        wheeled: PathBuf,
+        /// Environments per teacher during collection.
+        #[arg(long, default_value_t = 128)]
+        envs: usize,
+        /// Ticks per environment during collection (samples per mode = envs x steps).
+        #[arg(long, default_value_t = 500)]
+        steps: usize,
+        /// Most epochs.
+        #[arg(long, default_value_t = 500)]
+        epochs: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder (student.postcard, distill_log.csv).
+        #[arg(long, default_value = "runs/distill")]
+        out: PathBuf,
+    },
     /// Evaluate a policy file over seeded episodes (controller inference, noise and disturbances on).
     Eval {
         /// Policy file.
@@ -96,6 +120,23 @@ fn main() -> ExitCode {
             }
             train::bench::print_bench(model, envs, update_samples);
             return ExitCode::SUCCESS;
+        }
+        Cmd::Distill {
+            walking,
+            wheeled,
+            envs,
+            steps,
+            epochs,
+            seed,
+            out,
+        } => {
+            return match distill(model, &walking, &wheeled, envs, steps, epochs, seed, &out) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            };
         }
         Cmd::Eval {
             policy,
@@ -193,4 +234,76 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn load_policy_file(path: &std::path::Path) -> Result<(Vec<u8>, Vec<f32>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let file = controller::policy::PolicyFile::parse(&bytes)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut params = vec![0.0; file.param_count()];
+    file.read_params(&mut params).map_err(|e| e.to_string())?;
+    Ok((bytes, params))
+}
+
+#[allow(clippy::too_many_arguments)] // reason: the CLI's flat argument list, used once
+fn distill(
+    model: RobotModel,
+    walking: &std::path::Path,
+    wheeled: &std::path::Path,
+    envs: usize,
+    steps: usize,
+    epochs: usize,
+    seed: u64,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    use controller::layout::{ActionKind, STUDENT_ACTION_DIM, STUDENT_OBS_DIM};
+    use train::algorithms::{Dataset, DistillConfig, Distiller, collect};
+    let mut data = Dataset::student();
+    for (path, kind) in [
+        (walking, ActionKind::Walking),
+        (wheeled, ActionKind::Wheeled),
+    ] {
+        let (bytes, params) = load_policy_file(path)?;
+        let file = controller::policy::PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
+        if file.header().action_kind != kind {
+            return Err(format!(
+                "{} is a {:?} policy, expected {kind:?}",
+                path.display(),
+                file.header().action_kind
+            ));
+        }
+        let policy = controller::policy::Policy::new(&file, &params).map_err(|e| e.to_string())?;
+        let part = collect(model.clone(), &policy, envs, steps, seed);
+        println!(
+            "collected {} samples under the {kind:?} teacher",
+            part.len()
+        );
+        data.extend(&part);
+    }
+    let cfg = DistillConfig {
+        max_epochs: epochs,
+        seed,
+        ..DistillConfig::default()
+    };
+    let mut d = Distiller::new(STUDENT_OBS_DIM, STUDENT_ACTION_DIM, cfg);
+    std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
+    let mut log = String::from("epoch,train_loss,validation_loss\n");
+    let logs = d.fit(&data, |l| {
+        println!(
+            "epoch {:4}  train {:.6}  validation {:.6}",
+            l.epoch, l.train_loss, l.validation_loss
+        )
+    });
+    for l in &logs {
+        log.push_str(&format!(
+            "{},{},{}\n",
+            l.epoch, l.train_loss, l.validation_loss
+        ));
+    }
+    std::fs::write(out.join("distill_log.csv"), log).map_err(|e| e.to_string())?;
+    let bytes =
+        train::runners::export_mlp(&d.student, ActionKind::Student).map_err(|e| e.to_string())?;
+    std::fs::write(out.join("student.postcard"), bytes).map_err(|e| e.to_string())?;
+    println!("student {}", out.join("student.postcard").display());
+    Ok(())
 }

@@ -60,8 +60,16 @@ pub fn export_teacher(
     ppo: &Ppo,
     kind: ActionKind,
 ) -> Result<Vec<u8>, controller::policy::PolicyError> {
+    export_mlp(&ppo.actor.mean, kind)
+}
+
+/// The policy file of `mlp` as a `kind` policy (its shape must be the controller's for that kind).
+pub fn export_mlp(
+    mlp: &crate::modules::Mlp,
+    kind: ActionKind,
+) -> Result<Vec<u8>, controller::policy::PolicyError> {
     let header = PolicyHeader::for_kind(kind, false);
-    let params = ppo.actor.mean.export_params();
+    let params = mlp.export_params();
     let mut bytes = vec![0u8; encoded_len(&header)?];
     let n = encode_policy(&header, &params, &mut bytes)?;
     bytes.truncate(n);

@@ -1,0 +1,267 @@
+//! Mode-conditioned policy distillation (paper section 4.5, REFERENCE 7.2): teacher data in the
+//! student's observation layout (mode one-hot appended) and 20-d action space, and supervised training
+//! of the student with the fixed-sigma KL loss, `0.5 mean (mu_student - a_teacher)^2` (sigma = 1).
+
+use controller::actuate::{as_student_action, clip_raw};
+use controller::layout::{
+    ActionKind, LocomotionMode, MAX_ACTION_DIM, STUDENT_ACTION_DIM, STUDENT_OBS_DIM,
+};
+use controller::policy::Policy;
+use nalgebra::DMatrix;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use sim::env::{EnvConfig, VecEnv};
+use sim::robot::RobotModel;
+
+use crate::modules::{Adam, Mlp};
+
+/// Observation/label pairs, row-major.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Dataset {
+    /// Input width.
+    pub obs_dim: usize,
+    /// Label width.
+    pub act_dim: usize,
+    /// Inputs, `len x obs_dim`.
+    pub obs: Vec<f32>,
+    /// Labels, `len x act_dim`.
+    pub act: Vec<f32>,
+}
+
+impl Dataset {
+    /// An empty set for the student (257 in, 20 out).
+    pub fn student() -> Self {
+        Self {
+            obs_dim: STUDENT_OBS_DIM,
+            act_dim: STUDENT_ACTION_DIM,
+            ..Default::default()
+        }
+    }
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.obs.len() / self.obs_dim.max(1)
+    }
+    /// Whether empty.
+    pub fn is_empty(&self) -> bool {
+        self.obs.is_empty()
+    }
+    /// Appends `other`.
+    pub fn extend(&mut self, other: &Dataset) {
+        self.obs.extend_from_slice(&other.obs);
+        self.act.extend_from_slice(&other.act);
+    }
+}
+
+/// Runs `teacher` (a walking or wheeled teacher) in its mode's training environments for `steps`
+/// ticks of `num_envs` environments and records, per tick, the student's observation and the
+/// teacher's action as a student label. Actions are the teacher's deterministic means through the
+/// controller's inference (as the reference collects with its export wrappers).
+pub fn collect(
+    model: RobotModel,
+    teacher: &Policy<'_>,
+    num_envs: usize,
+    steps: usize,
+    seed: u64,
+) -> Dataset {
+    let (mut cfg, mode) = match teacher.kind() {
+        ActionKind::Walking => (EnvConfig::walking(num_envs, seed), LocomotionMode::Walking),
+        _ => (EnvConfig::wheeled(num_envs, seed), LocomotionMode::Wheeled),
+    };
+    cfg.student_observations = true;
+    let kind = teacher.kind();
+    let mut env = VecEnv::new(model, cfg);
+    let (od, ad) = (env.obs_dim(), env.action_dim());
+    let mut data = Dataset::student();
+    for _ in 0..steps {
+        let raw: Vec<[f32; MAX_ACTION_DIM]> = env
+            .observations()
+            .par_chunks(od)
+            .map(|obs| {
+                let mut out = [0.0; MAX_ACTION_DIM];
+                teacher.infer(obs, &mut out);
+                out
+            })
+            .collect();
+        data.obs.extend_from_slice(env.student_observations());
+        for a in &raw {
+            let clipped = clip_raw(a).unwrap_or([0.0; MAX_ACTION_DIM]);
+            data.act.extend(as_student_action(kind, mode, &clipped));
+        }
+        let actions: Vec<f32> = raw.iter().flat_map(|a| a[..ad].iter().copied()).collect();
+        env.step(&actions);
+    }
+    data
+}
+
+/// Distillation settings (REFERENCE 7.2).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DistillConfig {
+    /// Adam learning rate (3e-4).
+    pub learning_rate: f32,
+    /// Mini-batch size (10,000).
+    pub batch_size: usize,
+    /// Most epochs.
+    pub max_epochs: usize,
+    /// Stop after this many epochs without a better validation loss.
+    pub patience: usize,
+    /// Fraction of the data held out for validation.
+    pub validation_fraction: f32,
+    /// Student hidden sizes (512, 256, 128: the controller's compiled student).
+    pub hidden: Vec<usize>,
+    /// Seed of initialisation, split and shuffling.
+    pub seed: u64,
+}
+
+impl Default for DistillConfig {
+    fn default() -> Self {
+        Self {
+            learning_rate: 3e-4,
+            batch_size: 10_000,
+            max_epochs: 5000,
+            patience: 20,
+            validation_fraction: 0.05,
+            hidden: vec![512, 256, 128],
+            seed: 42,
+        }
+    }
+}
+
+/// One epoch's losses.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct EpochLog {
+    /// Epoch, from 1.
+    pub epoch: usize,
+    /// Mean training loss.
+    pub train_loss: f32,
+    /// Validation loss.
+    pub validation_loss: f32,
+}
+
+/// The student and its optimiser.
+pub struct Distiller {
+    /// Settings.
+    pub cfg: DistillConfig,
+    /// The student network (its mean; sigma is fixed at 1).
+    pub student: Mlp,
+    adam: Adam,
+    rng: ChaCha8Rng,
+}
+
+/// `0.5 mean((y - t)^2)` and its gradient with respect to `y`.
+fn loss_and_grad(y: &DMatrix<f32>, t: &DMatrix<f32>) -> (f32, DMatrix<f32>) {
+    let d = y - t;
+    let n = d.len() as f32;
+    (0.5 * d.norm_squared() / n, d / n)
+}
+
+impl Distiller {
+    /// A fresh student for `obs_dim -> act_dim`.
+    pub fn new(obs_dim: usize, act_dim: usize, cfg: DistillConfig) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+        let dims = [&[obs_dim][..], &cfg.hidden, &[act_dim][..]].concat();
+        let student = Mlp::new(&dims, 1.0, &mut rng);
+        let lengths: Vec<usize> = student
+            .weights_t
+            .iter()
+            .zip(&student.biases)
+            .flat_map(|(w, b)| [w.len(), b.len()])
+            .collect();
+        let adam = Adam::new(&lengths, cfg.learning_rate);
+        Self {
+            cfg,
+            student,
+            adam,
+            rng,
+        }
+    }
+
+    fn rows(data: &Dataset, idx: &[usize]) -> (DMatrix<f32>, DMatrix<f32>) {
+        let x = DMatrix::from_fn(idx.len(), data.obs_dim, |r, c| {
+            data.obs[idx[r] * data.obs_dim + c]
+        });
+        let t = DMatrix::from_fn(idx.len(), data.act_dim, |r, c| {
+            data.act[idx[r] * data.act_dim + c]
+        });
+        (x, t)
+    }
+
+    /// Loss over `idx` without training.
+    pub fn loss(&self, data: &Dataset, idx: &[usize]) -> f32 {
+        let mut total = 0.0;
+        for chunk in idx.chunks(self.cfg.batch_size.max(1)) {
+            let (x, t) = Self::rows(data, chunk);
+            total += loss_and_grad(&self.student.forward(&x), &t).0 * chunk.len() as f32;
+        }
+        total / idx.len().max(1) as f32
+    }
+
+    /// One shuffled pass over `idx`; returns the mean training loss.
+    pub fn train_epoch(&mut self, data: &Dataset, idx: &[usize]) -> f32 {
+        let mut order = idx.to_vec();
+        order.shuffle(&mut self.rng);
+        let mut total = 0.0;
+        for chunk in order.chunks(self.cfg.batch_size.max(1)) {
+            let (x, t) = Self::rows(data, chunk);
+            let (y, tape) = self.student.forward_tape(&x);
+            let (loss, g) = loss_and_grad(&y, &t);
+            total += loss * chunk.len() as f32;
+            let grads = self.student.backward(&tape, &g);
+            let mut params: Vec<&mut [f32]> = Vec::new();
+            for (w, b) in self
+                .student
+                .weights_t
+                .iter_mut()
+                .zip(self.student.biases.iter_mut())
+            {
+                params.push(w.as_mut_slice());
+                params.push(b.as_mut_slice());
+            }
+            let grads: Vec<&[f32]> = grads
+                .weights_t
+                .iter()
+                .zip(&grads.biases)
+                .flat_map(|(w, b)| [w.as_slice(), b.as_slice()])
+                .collect();
+            self.adam.step(&mut params, &grads);
+        }
+        total / order.len().max(1) as f32
+    }
+
+    /// Trains until the validation loss has not improved for `patience` epochs or `max_epochs`;
+    /// keeps the best student. Calls `on_epoch` after each epoch.
+    pub fn fit(&mut self, data: &Dataset, mut on_epoch: impl FnMut(&EpochLog)) -> Vec<EpochLog> {
+        let mut idx: Vec<usize> = (0..data.len()).collect();
+        idx.shuffle(&mut self.rng);
+        let n_val = ((data.len() as f32 * self.cfg.validation_fraction) as usize)
+            .clamp(1, data.len().saturating_sub(1).max(1));
+        let (val, train) = idx.split_at(n_val);
+        let (val, train) = (val.to_vec(), train.to_vec());
+        let mut best = (f32::INFINITY, self.student.clone());
+        let mut since_best = 0;
+        let mut logs = Vec::new();
+        for epoch in 1..=self.cfg.max_epochs {
+            let train_loss = self.train_epoch(data, &train);
+            let validation_loss = self.loss(data, &val);
+            let log = EpochLog {
+                epoch,
+                train_loss,
+                validation_loss,
+            };
+            on_epoch(&log);
+            logs.push(log);
+            if validation_loss < best.0 {
+                best = (validation_loss, self.student.clone());
+                since_best = 0;
+            } else {
+                since_best += 1;
+                if since_best >= self.cfg.patience {
+                    break;
+                }
+            }
+        }
+        self.student = best.1;
+        logs
+    }
+}

@@ -1,0 +1,76 @@
+//! Distillation: the student learns a teacher function from data, the best validation student is
+//! kept, and collection under a teacher gives student-layout observations with the mode one-hot.
+
+use controller::layout::{ActionKind, STUDENT_OBS_DIM};
+use nalgebra::DMatrix;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sim::robot::{RobotModel, default_urdf_path};
+use train::algorithms::{Dataset, DistillConfig, Distiller, collect};
+use train::modules::Mlp;
+
+#[test]
+fn student_learns_a_teacher_function() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let teacher = Mlp::new(&[6, 16, 16, 16, 3], 1.0, &mut rng);
+    let n = 4000;
+    let x = DMatrix::from_fn(n, 6, |_, _| rng.random_range(-1.0..1.0f32));
+    let y = teacher.forward(&x);
+    let mut data = Dataset {
+        obs_dim: 6,
+        act_dim: 3,
+        ..Default::default()
+    };
+    for r in 0..n {
+        data.obs.extend((0..6).map(|c| x[(r, c)]));
+        data.act.extend((0..3).map(|c| 10.0 * y[(r, c)])); // outputs of order 1
+    }
+    let cfg = DistillConfig {
+        learning_rate: 3e-3,
+        batch_size: 256,
+        max_epochs: 60,
+        patience: 10,
+        hidden: vec![32, 32, 32],
+        ..DistillConfig::default()
+    };
+    let mut d = Distiller::new(6, 3, cfg);
+    let logs = d.fit(&data, |_| {});
+    let (first, best) = (
+        logs[0].validation_loss,
+        logs.iter()
+            .map(|l| l.validation_loss)
+            .fold(f32::INFINITY, f32::min),
+    );
+    println!(
+        "validation loss: epoch 1 {first:.3e}, best {best:.3e} after {} epochs",
+        logs.len()
+    );
+    assert!(best < 0.1 * first, "{first} -> {best}");
+    let all: Vec<usize> = (0..n).collect();
+    assert!(
+        (d.loss(&data, &all) - best).abs() < 0.5 * best + 1e-4,
+        "the best student is kept"
+    );
+}
+
+#[test]
+fn collection_under_a_teacher_gives_student_rows() {
+    let bytes =
+        std::fs::read(sim::policy_io::fixture_policy("untrained_wheeled.postcard")).unwrap();
+    let file = controller::policy::PolicyFile::parse(&bytes).unwrap();
+    let mut params = vec![0.0; file.param_count()];
+    file.read_params(&mut params).unwrap();
+    let policy = controller::policy::Policy::new(&file, &params).unwrap();
+    assert_eq!(policy.kind(), ActionKind::Wheeled);
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let data = collect(model, &policy, 3, 5, 1);
+    assert_eq!(data.len(), 15);
+    assert_eq!(data.obs.len(), 15 * STUDENT_OBS_DIM);
+    for row in data.obs.chunks(STUDENT_OBS_DIM) {
+        assert_eq!(&row[STUDENT_OBS_DIM - 2..], &[1.0, 0.0], "wheeled one-hot");
+    }
+    // Wheeled labels: calves at -2.0 absolute (the teacher's fixed calf), as 20-d student actions.
+    for a in data.act.chunks(20) {
+        assert!(a[12..16].iter().all(|c| (c + 2.0).abs() < 1e-6));
+    }
+}
