@@ -14,14 +14,7 @@ use rand_chacha::ChaCha8Rng;
 /// a posture instead of folding. A normaliser, if asked for, is the identity (mean 0, std 1).
 pub fn untrained_params(header: &PolicyHeader, seed: u64) -> Vec<f32> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let s = header.shape;
-    let dims = [
-        s.input as usize,
-        s.hidden[0] as usize,
-        s.hidden[1] as usize,
-        s.hidden[2] as usize,
-        s.output as usize,
-    ];
+    let dims = header.shape.dims();
     let mut params = Vec::with_capacity(header.param_count());
     if header.normaliser {
         params.extend(std::iter::repeat_n(0.0, dims[0]));

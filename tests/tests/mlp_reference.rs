@@ -39,14 +39,7 @@ fn reference_forward(dims: &[usize; 5], params: &[f32], x: &[f32]) -> Vec<f64> {
 
 fn check_kind(kind: ActionKind, seed: u64) -> f64 {
     let header = PolicyHeader::for_kind(kind, false);
-    let s = header.shape;
-    let dims = [
-        s.input as usize,
-        s.hidden[0] as usize,
-        s.hidden[1] as usize,
-        s.hidden[2] as usize,
-        s.output as usize,
-    ];
+    let dims = header.shape.dims();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     // Full-size random weights (no output scaling) so the output layer is exercised at magnitude ~1.
     let mut params = Vec::with_capacity(header.param_count());

@@ -20,14 +20,7 @@ fn trainable_mlp_equals_controller_inference() {
         (ActionKind::Student, 3),
     ] {
         let header = PolicyHeader::for_kind(kind, false);
-        let s = header.shape;
-        let dims = [
-            s.input as usize,
-            s.hidden[0] as usize,
-            s.hidden[1] as usize,
-            s.hidden[2] as usize,
-            s.output as usize,
-        ];
+        let dims = header.shape.dims();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mlp = Mlp::new(&dims, 1.0, &mut rng);
         let params = mlp.export_params();

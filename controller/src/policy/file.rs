@@ -69,15 +69,20 @@ impl NetworkShape {
         }
     }
 
-    /// Parameters of the four layers (weights and biases).
-    pub const fn layer_params(&self) -> usize {
-        let s = [
+    /// Layer sizes `[input, hidden 1, hidden 2, hidden 3, output]`.
+    pub const fn dims(&self) -> [usize; 5] {
+        [
             self.input as usize,
             self.hidden[0] as usize,
             self.hidden[1] as usize,
             self.hidden[2] as usize,
             self.output as usize,
-        ];
+        ]
+    }
+
+    /// Parameters of the four layers (weights and biases).
+    pub const fn layer_params(&self) -> usize {
+        let s = self.dims();
         s[1] * (s[0] + 1) + s[2] * (s[1] + 1) + s[3] * (s[2] + 1) + s[4] * (s[3] + 1)
     }
 }
@@ -341,14 +346,7 @@ impl<'a> PolicyFile<'a> {
 }
 
 fn layer_bytes(header: &PolicyHeader) -> Option<usize> {
-    let s = header.shape;
-    let dims = [
-        s.input as usize,
-        s.hidden[0] as usize,
-        s.hidden[1] as usize,
-        s.hidden[2] as usize,
-        s.output as usize,
-    ];
+    let dims = header.shape.dims();
     let mut n: usize = if header.normaliser {
         dims[0].checked_mul(2)?
     } else {
