@@ -1,0 +1,62 @@
+//! Flat ground with a constant rearward force (default 390 N, the 0.4 slope's gravity component)
+//! applied at the centre of mass, driven by the baseline at 0.5 m/s: separates the wheel drive from the
+//! slope contact. `cargo run --release -p sim --example drag -- 200` (add any second argument for 200 Hz
+//! physics). Measured: 200 N gives 0.485 m/s with the expected servo error; 300 N and more, the wheels
+//! spin at the commanded speed and the robot slides back, at both physics settings: traction saturates
+//! at a friction demand of 0.2-0.3, far below the contact's mu = 0.8.
+use controller::layout::LocomotionMode;
+use rapier3d::math::{Pose, Vector};
+use sim::baseline::WheeledBaseline;
+use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
+use sim::spawn::{hold_frame, place_on_ground, posture};
+use sim::terrain::Terrain;
+use sim::world::{Disturbance, PhysicsConfig, SimWorld};
+fn main() {
+    let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let q = posture(LocomotionMode::Wheeled);
+    let force: f32 = std::env::args()
+        .nth(1)
+        .map(|a| a.parse().unwrap())
+        .unwrap_or(390.0);
+    let physics = if std::env::args().nth(2).is_some() {
+        PhysicsConfig::REFERENCE_200HZ
+    } else {
+        PhysicsConfig::default()
+    };
+    let mut w = SimWorld::new(
+        &m,
+        Terrain::flat(),
+        Pose::IDENTITY,
+        &q,
+        MassRandomisation::default(),
+        physics,
+    );
+    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
+    w.set_command(hold_frame(&q, LocomotionMode::Wheeled));
+    for _ in 0..25 {
+        w.step_tick();
+    }
+    let d = WheeledBaseline::new(&m);
+    w.set_command(d.frame(0.5, 0.0, 0.0));
+    // Applied at the passenger, 0.35 m above the centre of mass; the torque moves it down to the COM.
+    w.disturbance = Disturbance {
+        force_n: Vector::new(-force, 0.0, 0.0),
+        torque_nm: Vector::new(0.0, 0.35 * force, 0.0),
+    };
+    for _ in 0..100 {
+        w.step_tick();
+    }
+    let x0 = w.base_pose().translation.x;
+    let mut wheel = 0.0;
+    for _ in 0..150 {
+        w.step_tick();
+        let (_, qd) = w.joint_state();
+        wheel += qd[16..20].iter().sum::<f32>() / 4.0;
+    }
+    let v = (w.base_pose().translation.x - x0) / 3.0;
+    println!(
+        "drag {force} N: speed {v:.3} m/s, mean wheel speed {:.3} rad/s (5 commanded), expected wheel error {:.3} rad/s",
+        wheel / 150.0,
+        force * 0.1 / 4.0 / 40.0
+    );
+}
