@@ -1,9 +1,10 @@
 //! Flat ground with a constant rearward force (default 390 N, the 0.4 slope's gravity component)
 //! applied at the centre of mass, driven by the baseline at 0.5 m/s: separates the wheel drive from the
 //! slope contact. `cargo run --release -p sim --example drag -- 200` (add any second argument for 200 Hz
-//! physics). Measured: 200 N gives 0.485 m/s with the expected servo error; 300 N and more, the wheels
-//! spin at the commanded speed and the robot slides back, at both physics settings: traction saturates
-//! at a friction demand of 0.2-0.3, far below the contact's mu = 0.8.
+//! physics). Measured: 200 and 250 N give 0.485 and 0.480 m/s, wheels at the commanded speed less the
+//! expected servo error (no slip); from 300 N the robot tips over backwards (the base pitches back on
+//! its compliant thighs under the couple), so this test cannot reach the slope's 390 N. The drive and the
+//! tyre contact deliver what the statics predict up to 250 N.
 use controller::layout::LocomotionMode;
 use rapier3d::math::{Pose, Vector};
 use sim::baseline::WheeledBaseline;
@@ -54,6 +55,9 @@ fn main() {
         wheel += qd[16..20].iter().sum::<f32>() / 4.0;
     }
     let v = (w.base_pose().translation.x - x0) / 3.0;
+    let up = (w.base_pose().rotation * Vector::Z).z;
+    let loads = w.contacts().wheels_n.map(|f| f.round());
+    println!("  base up.z {up:.3} (1 upright), wheel loads {loads:?} N");
     println!(
         "drag {force} N: speed {v:.3} m/s, mean wheel speed {:.3} rad/s (5 commanded), expected wheel error {:.3} rad/s",
         wheel / 150.0,
