@@ -137,7 +137,8 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
     s
 }
 
-fn line_plot(
+/// Writes an SVG line plot of `series` (name, points) to `path`.
+pub fn line_plot(
     path: &Path,
     title: &str,
     x_label: &str,

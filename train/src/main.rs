@@ -301,6 +301,22 @@ fn distill(
         ));
     }
     std::fs::write(out.join("distill_log.csv"), log).map_err(|e| e.to_string())?;
+    let curve = |f: &dyn Fn(&train::algorithms::EpochLog) -> f32| {
+        logs.iter()
+            .map(|l| (l.epoch as f64, f(l) as f64))
+            .collect::<Vec<_>>()
+    };
+    sim::report::line_plot(
+        &out.join("distill_loss.svg"),
+        "Distillation loss (0.5 MSE)",
+        "epoch",
+        "loss",
+        &[
+            ("train".into(), curve(&|l| l.train_loss)),
+            ("validation".into(), curve(&|l| l.validation_loss)),
+        ],
+    )
+    .map_err(|e| e.to_string())?;
     let bytes =
         train::runners::export_mlp(&d.student, ActionKind::Student).map_err(|e| e.to_string())?;
     std::fs::write(out.join("student.postcard"), bytes).map_err(|e| e.to_string())?;

@@ -2,4 +2,4 @@
 
 mod on_policy;
 
-pub use on_policy::{IterationLog, OnPolicyRunner, export_mlp, export_teacher};
+pub use on_policy::{IterationLog, OnPolicyRunner, export_mlp, export_teacher, plot_history};

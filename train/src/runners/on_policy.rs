@@ -164,6 +164,7 @@ impl OnPolicyRunner {
         }
         writeln!(log, "{header}")?;
         let policy = dir.join("policy.postcard");
+        let mut history: Vec<IterationLog> = Vec::with_capacity(iterations);
         for i in 0..iterations {
             let it = self.iterate();
             let u = &it.update;
@@ -194,10 +195,47 @@ impl OnPolicyRunner {
             writeln!(log, "{row}")?;
             log.flush()?;
             on_iteration(&it);
+            history.push(it);
             if (i + 1) % save_interval.max(1) == 0 || i + 1 == iterations {
                 self.export(&policy)?;
+                plot_history(dir, &history)?;
             }
         }
         Ok(policy)
     }
+}
+
+/// `reward.svg` (mean reward per step and per episode) and `curriculum.svg` (mean level, tracking RMS).
+pub fn plot_history(dir: &Path, history: &[IterationLog]) -> std::io::Result<()> {
+    let series = |f: &dyn Fn(&IterationLog) -> f32| {
+        history
+            .iter()
+            .map(|h| (h.iteration as f64, f(h) as f64))
+            .collect::<Vec<_>>()
+    };
+    let plot = |name: &str, title: &str, y: &str, s: Vec<(String, Vec<(f64, f64)>)>| {
+        sim::report::line_plot(&dir.join(name), title, "iteration", y, &s)
+            .map_err(|e| std::io::Error::other(e.to_string()))
+    };
+    plot(
+        "reward.svg",
+        "Reward",
+        "reward",
+        vec![
+            (
+                "per step x 50".into(),
+                series(&|h| 50.0 * h.mean_step_reward),
+            ),
+            ("per finished episode".into(), series(&|h| h.mean_return)),
+        ],
+    )?;
+    plot(
+        "curriculum.svg",
+        "Curriculum and tracking",
+        "level / m/s",
+        vec![
+            ("mean terrain level".into(), series(&|h| h.mean_level)),
+            ("tracking RMS [m/s]".into(), series(&|h| h.tracking_rms_m_s)),
+        ],
+    )
 }
