@@ -94,9 +94,12 @@ enum Cmd {
         /// Seed of environments and learner.
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Output folder (log.csv, policy.postcard); default runs/train-<mode>-seed<seed>.
+        /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default runs/train-<mode>-seed<seed>.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Continue from `<out>/checkpoint.postcard` (fresh environments; not bit-exact).
+        #[arg(long)]
+        resume: bool,
     },
 }
 
@@ -109,7 +112,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let (mode, envs, iterations, save_interval, seed, out) = match command {
+    let (mode, envs, iterations, save_interval, seed, out, resume) = match command {
         Cmd::Bench {
             envs,
             update_samples,
@@ -178,7 +181,8 @@ fn main() -> ExitCode {
             save_interval,
             seed,
             out,
-        } => (mode, envs, iterations, save_interval, seed, out),
+            resume,
+        } => (mode, envs, iterations, save_interval, seed, out, resume),
     };
     if envs == 0 || iterations == 0 {
         eprintln!("error: --envs and --iterations must be positive");
@@ -200,7 +204,20 @@ fn main() -> ExitCode {
             ..PpoConfig::default()
         },
     );
-    let mut runner = OnPolicyRunner::new(env, ppo);
+    let mut runner = if resume {
+        match OnPolicyRunner::resume(env, &out.join("checkpoint.postcard")) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!(
+                    "error: resuming from {}: {e}",
+                    out.join("checkpoint.postcard").display()
+                );
+                return ExitCode::FAILURE;
+            }
+        }
+    } else {
+        OnPolicyRunner::new(env, ppo)
+    };
     let bar = ProgressBar::new(iterations as u64);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} it {msg}")

@@ -147,3 +147,37 @@ fn ppo_learns_to_hold_a_point_mass_at_the_origin() {
     assert!(last > first + 0.1, "no improvement: {first} -> {last}");
     assert_eq!(curve, train_point_mass(60), "deterministic");
 }
+
+#[test]
+fn checkpoint_restores_the_learner() {
+    let mut env = PointMass::new(16);
+    let cfg = PpoConfig {
+        actor_hidden: vec![8, 8],
+        critic_hidden: vec![8, 8],
+        seed: 4,
+        ..PpoConfig::default()
+    };
+    let mut ppo = Ppo::new(2, 1, 16, cfg);
+    for _ in 0..3 {
+        for _ in 0..ppo.cfg.num_steps_per_env {
+            let a = ppo.act(env.observations());
+            let (r, d, t) = env.step(&a);
+            ppo.process_env_step(&r, &d, &t);
+        }
+        ppo.compute_returns(env.observations());
+        ppo.update();
+    }
+    let c = ppo.checkpoint();
+    let bytes = postcard::to_allocvec(&c).unwrap();
+    let back: train::algorithms::PpoCheckpoint = postcard::from_bytes(&bytes).unwrap();
+    assert_eq!(back, c);
+    let restored = Ppo::restore(&back, 16).unwrap();
+    assert_eq!(restored.actor, ppo.actor);
+    assert_eq!(restored.critic, ppo.critic);
+    assert_eq!(restored.updates(), 3);
+    assert_eq!(
+        restored.checkpoint(),
+        c,
+        "the optimiser state and counters come back too"
+    );
+}

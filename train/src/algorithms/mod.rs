@@ -4,4 +4,4 @@ mod distillation;
 mod ppo;
 
 pub use distillation::{Dataset, DistillConfig, Distiller, EpochLog, collect};
-pub use ppo::{Ppo, PpoConfig, UpdateStats};
+pub use ppo::{Ppo, PpoCheckpoint, PpoConfig, UpdateStats};

@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use crate::modules::{Adam, GaussianPolicy, Mlp, MlpGrads};
+use crate::modules::{Adam, GaussianPolicy, Mlp, MlpGrads, MlpState};
 use crate::storage::{RolloutStorage, compute_gae};
 
 /// PPO settings; defaults are rsl_rl's as the reference configures them (REFERENCE 7.1).
@@ -86,6 +86,23 @@ pub struct UpdateStats {
     pub action_std: f32,
 }
 
+/// Everything a learner needs to continue: settings, networks, optimiser, counters.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PpoCheckpoint {
+    /// Settings.
+    pub cfg: PpoConfig,
+    /// Actor mean network.
+    pub actor: MlpState,
+    /// Actor log std.
+    pub log_std: Vec<f32>,
+    /// Critic.
+    pub critic: MlpState,
+    /// Optimiser state (moments, step count, current learning rate).
+    pub adam: Adam,
+    /// Updates done; the sampling RNG is re-seeded from `(seed, updates)` on restore.
+    pub updates: u64,
+}
+
 /// PPO: actor, critic, optimiser, rollout storage.
 #[derive(Clone, Debug)]
 pub struct Ppo {
@@ -99,6 +116,7 @@ pub struct Ppo {
     rng: ChaCha8Rng,
     /// The action log std while the current rollout was collected (the "old" policy's).
     rollout_log_std: DVector<f32>,
+    updates: u64,
     /// The current rollout.
     pub storage: RolloutStorage,
 }
@@ -138,6 +156,7 @@ impl Ppo {
             adam,
             rng,
             rollout_log_std,
+            updates: 0,
             storage,
         }
     }
@@ -211,8 +230,55 @@ impl Ppo {
         s.returns = ret;
     }
 
+    /// The learner's state (between iterations: the rollout storage is empty then).
+    pub fn checkpoint(&self) -> PpoCheckpoint {
+        PpoCheckpoint {
+            cfg: self.cfg.clone(),
+            actor: MlpState::from(&self.actor.mean),
+            log_std: self.actor.log_std.as_slice().to_vec(),
+            critic: MlpState::from(&self.critic),
+            adam: self.adam.clone(),
+            updates: self.updates,
+        }
+    }
+
+    /// A learner continuing from `c` for `num_envs` environments; `None` if the checkpoint is
+    /// inconsistent.
+    pub fn restore(c: &PpoCheckpoint, num_envs: usize) -> Option<Self> {
+        let mean = c.actor.to_mlp()?;
+        let critic = c.critic.to_mlp()?;
+        let dims = mean.dims();
+        let (obs_dim, action_dim) = (dims[0], *dims.last()?);
+        if c.log_std.len() != action_dim || critic.dims()[0] != obs_dim {
+            return None;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(c.cfg.seed);
+        rng.set_stream(c.updates + 1);
+        let actor = GaussianPolicy {
+            mean,
+            log_std: DVector::from_vec(c.log_std.clone()),
+        };
+        let storage = RolloutStorage::new(c.cfg.num_steps_per_env, num_envs, obs_dim, action_dim);
+        Some(Self {
+            cfg: c.cfg.clone(),
+            rollout_log_std: actor.log_std.clone(),
+            actor,
+            critic,
+            adam: c.adam.clone(),
+            rng,
+            updates: c.updates,
+            storage,
+        })
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
     /// `learning_epochs` passes of `num_mini_batches` shuffled mini-batches; clears the storage.
     pub fn update(&mut self) -> UpdateStats {
+        self.updates += 1;
         let total = self.storage.len();
         let batch = total / self.cfg.num_mini_batches.max(1);
         let mut stats = UpdateStats::default();

@@ -1,7 +1,7 @@
 //! Adam (Kingma and Ba) over a list of flat parameter slices, with PyTorch's defaults.
 
 /// Adam state for a fixed list of tensors.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Adam {
     /// Learning rate (set by the caller; PPO adapts it).
     pub lr: f32,

@@ -153,3 +153,45 @@ impl MlpGrads {
         self.biases.iter_mut().for_each(|b| *b *= s);
     }
 }
+
+/// An [`Mlp`] as plain numbers, for checkpoints.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MlpState {
+    /// Layer sizes.
+    pub dims: Vec<usize>,
+    /// Per layer, `W^T` column-major, then the bias.
+    pub layers: Vec<(Vec<f32>, Vec<f32>)>,
+}
+
+impl From<&Mlp> for MlpState {
+    fn from(m: &Mlp) -> Self {
+        Self {
+            dims: m.dims(),
+            layers: m
+                .weights_t
+                .iter()
+                .zip(&m.biases)
+                .map(|(w, b)| (w.as_slice().to_vec(), b.as_slice().to_vec()))
+                .collect(),
+        }
+    }
+}
+
+impl MlpState {
+    /// The network, or `None` if the numbers do not fit the sizes.
+    pub fn to_mlp(&self) -> Option<Mlp> {
+        if self.dims.len() != self.layers.len() + 1 {
+            return None;
+        }
+        let mut weights_t = Vec::new();
+        let mut biases = Vec::new();
+        for (d, (w, b)) in self.dims.windows(2).zip(&self.layers) {
+            if w.len() != d[0] * d[1] || b.len() != d[1] {
+                return None;
+            }
+            weights_t.push(DMatrix::from_column_slice(d[0], d[1], w));
+            biases.push(DVector::from_column_slice(b));
+        }
+        Some(Mlp { weights_t, biases })
+    }
+}

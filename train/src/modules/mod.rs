@@ -6,4 +6,4 @@ mod mlp;
 
 pub use adam::Adam;
 pub use gaussian::{GaussianPolicy, LOG_2PI};
-pub use mlp::{Mlp, MlpGrads, MlpTape};
+pub use mlp::{Mlp, MlpGrads, MlpState, MlpTape};

@@ -44,6 +44,14 @@ pub struct IterationLog {
     pub update: UpdateStats,
 }
 
+/// What a run's checkpoint holds.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct RunnerCheckpoint {
+    ppo: crate::algorithms::PpoCheckpoint,
+    iteration: usize,
+    samples: u64,
+}
+
 /// A PPO learner on the simulator.
 pub struct OnPolicyRunner {
     /// The environments.
@@ -136,6 +144,40 @@ impl OnPolicyRunner {
         }
     }
 
+    /// Writes the learner's checkpoint (postcard) to `path`.
+    pub fn save_checkpoint(&self, path: &Path) -> std::io::Result<()> {
+        let c = RunnerCheckpoint {
+            ppo: self.ppo.checkpoint(),
+            iteration: self.iteration,
+            samples: self.samples,
+        };
+        let bytes = postcard::to_allocvec(&c).map_err(|e| std::io::Error::other(e.to_string()))?;
+        std::fs::write(path, bytes)
+    }
+
+    /// Continues from a checkpoint written by [`Self::save_checkpoint`], with `env` as the (fresh)
+    /// environments. Not bit-exact: the simulated worlds are not part of the checkpoint.
+    pub fn resume(env: VecEnv, path: &Path) -> std::io::Result<Self> {
+        let bytes = std::fs::read(path)?;
+        let c: RunnerCheckpoint =
+            postcard::from_bytes(&bytes).map_err(|e| std::io::Error::other(e.to_string()))?;
+        let ppo = Ppo::restore(&c.ppo, env.num_envs())
+            .ok_or_else(|| std::io::Error::other("inconsistent checkpoint"))?;
+        if ppo.storage.obs_dim != env.obs_dim() || ppo.storage.action_dim != env.action_dim() {
+            return Err(std::io::Error::other(
+                "checkpoint made for another environment",
+            ));
+        }
+        let kind = env.config().kind;
+        Ok(Self {
+            env,
+            ppo,
+            kind,
+            samples: c.samples,
+            iteration: c.iteration,
+        })
+    }
+
     /// Writes the teacher's policy file to `path`.
     pub fn export(&self, path: &Path) -> std::io::Result<()> {
         let bytes = export_teacher(&self.ppo, self.kind)
@@ -154,7 +196,13 @@ impl OnPolicyRunner {
     ) -> std::io::Result<PathBuf> {
         std::fs::create_dir_all(dir)?;
         let log_path = dir.join("log.csv");
-        let mut log = std::fs::File::create(&log_path)?;
+        let resuming = self.iteration > 0 && log_path.exists();
+        let mut log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(resuming)
+            .write(true)
+            .truncate(!resuming)
+            .open(&log_path)?;
         let mut header = String::from(
             "iteration,samples,samples_per_s,rollout_s,update_s,mean_step_reward,episodes,mean_return,mean_episode_steps,timeout_fraction,mean_level,tracking_rms_m_s,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std",
         );
@@ -162,7 +210,9 @@ impl OnPolicyRunner {
             header.push(',');
             header.push_str(t);
         }
-        writeln!(log, "{header}")?;
+        if !resuming {
+            writeln!(log, "{header}")?;
+        }
         let policy = dir.join("policy.postcard");
         let mut history: Vec<IterationLog> = Vec::with_capacity(iterations);
         for i in 0..iterations {
@@ -198,6 +248,7 @@ impl OnPolicyRunner {
             history.push(it);
             if (i + 1) % save_interval.max(1) == 0 || i + 1 == iterations {
                 self.export(&policy)?;
+                self.save_checkpoint(&dir.join("checkpoint.postcard"))?;
                 plot_history(dir, &history)?;
             }
         }
