@@ -80,3 +80,26 @@ pub fn place_on_ground(world: &mut SimWorld, x: f32, y: f32, yaw_rad: f32, q: &[
     );
     world.reset_robot(pose, q);
 }
+
+/// A world with the robot standing in `mode`'s posture at `(x, y, yaw)` on `terrain`, holding it
+/// with the layout's gains (nominal masses).
+pub fn standing_world(
+    model: &crate::robot::RobotModel,
+    terrain: crate::terrain::Terrain,
+    mode: LocomotionMode,
+    at: [f32; 3],
+    physics: crate::world::PhysicsConfig,
+) -> SimWorld {
+    let q = posture(mode);
+    let mut w = SimWorld::new(
+        model,
+        terrain,
+        Pose::IDENTITY,
+        &q,
+        crate::robot::MassRandomisation::default(),
+        physics,
+    );
+    place_on_ground(&mut w, at[0], at[1], at[2], &q);
+    w.set_command(hold_frame(&q, mode));
+    w
+}

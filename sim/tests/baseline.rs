@@ -4,24 +4,20 @@
 use controller::layout::LocomotionMode;
 use rapier3d::math::{Pose, Vector};
 use sim::baseline::WheeledBaseline;
-use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
-use sim::spawn::{hold_frame, place_on_ground, posture};
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::spawn::standing_world;
 use sim::terrain::{ROUGH_SET, SubTerrain, Terrain, Tile};
 use sim::world::{PhysicsConfig, SimWorld};
 
 fn world(terrain: Terrain, x: f32, y: f32, yaw: f32) -> (RobotModel, SimWorld) {
     let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let q = posture(LocomotionMode::Wheeled);
-    let mut w = SimWorld::new(
+    let mut w = standing_world(
         &m,
         terrain,
-        Pose::IDENTITY,
-        &q,
-        MassRandomisation::default(),
+        LocomotionMode::Wheeled,
+        [x, y, yaw],
         PhysicsConfig::default(),
     );
-    place_on_ground(&mut w, x, y, yaw, &q);
-    w.set_command(hold_frame(&q, LocomotionMode::Wheeled));
     for _ in 0..25 {
         w.step_tick(); // settle
     }

@@ -162,13 +162,7 @@ impl Distiller {
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let dims = [&[obs_dim][..], &cfg.hidden, &[act_dim][..]].concat();
         let student = Mlp::new(&dims, 1.0, &mut rng);
-        let lengths: Vec<usize> = student
-            .weights_t
-            .iter()
-            .zip(&student.biases)
-            .flat_map(|(w, b)| [w.len(), b.len()])
-            .collect();
-        let adam = Adam::new(&lengths, cfg.learning_rate);
+        let adam = Adam::new(&student.param_lengths(), cfg.learning_rate);
         Self {
             cfg,
             student,
@@ -208,22 +202,8 @@ impl Distiller {
             let (loss, g) = loss_and_grad(&y, &t);
             total += loss * chunk.len() as f32;
             let grads = self.student.backward(&tape, &g);
-            let mut params: Vec<&mut [f32]> = Vec::new();
-            for (w, b) in self
-                .student
-                .weights_t
-                .iter_mut()
-                .zip(self.student.biases.iter_mut())
-            {
-                params.push(w.as_mut_slice());
-                params.push(b.as_mut_slice());
-            }
-            let grads: Vec<&[f32]> = grads
-                .weights_t
-                .iter()
-                .zip(&grads.biases)
-                .flat_map(|(w, b)| [w.as_slice(), b.as_slice()])
-                .collect();
+            let mut params = self.student.param_slices_mut();
+            let grads = grads.slices();
             self.adam.step(&mut params, &grads);
         }
         total / order.len().max(1) as f32

@@ -125,14 +125,6 @@ fn rows(data: &[f32], n: usize, width: usize) -> DMatrix<f32> {
     DMatrix::from_row_slice(n, width, &data[..n * width])
 }
 
-fn param_lengths(m: &Mlp) -> Vec<usize> {
-    m.weights_t
-        .iter()
-        .zip(&m.biases)
-        .flat_map(|(w, b)| [w.len(), b.len()])
-        .collect()
-}
-
 impl Ppo {
     /// A new learner for `obs_dim` observations and `action_dim` actions.
     pub fn new(obs_dim: usize, action_dim: usize, num_envs: usize, cfg: PpoConfig) -> Self {
@@ -143,9 +135,9 @@ impl Ppo {
             log_std: DVector::from_element(action_dim, cfg.init_noise_std.ln()),
         };
         let critic = Mlp::new(&dims(&cfg.critic_hidden, 1), 1.0, &mut rng);
-        let mut lengths = param_lengths(&actor.mean);
+        let mut lengths = actor.mean.param_lengths();
         lengths.push(action_dim);
-        lengths.extend(param_lengths(&critic));
+        lengths.extend(critic.param_lengths());
         let adam = Adam::new(&lengths, cfg.learning_rate);
         let storage = RolloutStorage::new(cfg.num_steps_per_env, num_envs, obs_dim, action_dim);
         let rollout_log_std = actor.log_std.clone();
@@ -402,37 +394,13 @@ impl Ppo {
     }
 
     fn apply(&mut self, ga: &MlpGrads, gs: &DVector<f32>, gc: &MlpGrads) {
-        let mut params: Vec<&mut [f32]> = Vec::new();
-        for (w, b) in self
-            .actor
-            .mean
-            .weights_t
-            .iter_mut()
-            .zip(self.actor.mean.biases.iter_mut())
-        {
-            params.push(w.as_mut_slice());
-            params.push(b.as_mut_slice());
-        }
+        // Order: actor layers, log std, critic layers (as the Adam state was created).
+        let mut params = self.actor.mean.param_slices_mut();
         params.push(self.actor.log_std.as_mut_slice());
-        for (w, b) in self
-            .critic
-            .weights_t
-            .iter_mut()
-            .zip(self.critic.biases.iter_mut())
-        {
-            params.push(w.as_mut_slice());
-            params.push(b.as_mut_slice());
-        }
-        let mut grads: Vec<&[f32]> = Vec::new();
-        for (w, b) in ga.weights_t.iter().zip(&ga.biases) {
-            grads.push(w.as_slice());
-            grads.push(b.as_slice());
-        }
+        params.extend(self.critic.param_slices_mut());
+        let mut grads = ga.slices();
         grads.push(gs.as_slice());
-        for (w, b) in gc.weights_t.iter().zip(&gc.biases) {
-            grads.push(w.as_slice());
-            grads.push(b.as_slice());
-        }
+        grads.extend(gc.slices());
         self.adam.step(&mut params, &grads);
     }
 }

@@ -133,6 +133,25 @@ impl Mlp {
         out
     }
 
+    /// Every parameter tensor as a mutable slice, per layer weights then bias (the order of
+    /// [`MlpGrads::slices`] and [`Self::param_lengths`]).
+    pub fn param_slices_mut(&mut self) -> Vec<&mut [f32]> {
+        self.weights_t
+            .iter_mut()
+            .zip(self.biases.iter_mut())
+            .flat_map(|(w, b)| [w.as_mut_slice(), b.as_mut_slice()])
+            .collect()
+    }
+
+    /// Lengths of the tensors of [`Self::param_slices_mut`].
+    pub fn param_lengths(&self) -> Vec<usize> {
+        self.weights_t
+            .iter()
+            .zip(&self.biases)
+            .flat_map(|(w, b)| [w.len(), b.len()])
+            .collect()
+    }
+
     /// Number of parameters.
     pub fn num_params(&self) -> usize {
         self.weights_t.iter().map(|w| w.len()).sum::<usize>()
@@ -141,6 +160,15 @@ impl Mlp {
 }
 
 impl MlpGrads {
+    /// Every gradient as a slice, in [`Mlp::param_slices_mut`] order.
+    pub fn slices(&self) -> Vec<&[f32]> {
+        self.weights_t
+            .iter()
+            .zip(&self.biases)
+            .flat_map(|(w, b)| [w.as_slice(), b.as_slice()])
+            .collect()
+    }
+
     /// Sum of squares of every gradient.
     pub fn norm_sq(&self) -> f32 {
         self.weights_t.iter().map(|w| w.norm_squared()).sum::<f32>()
