@@ -6,15 +6,14 @@
 //! its compliant thighs under the couple), so this test cannot reach the slope's 390 N. The drive and the
 //! tyre contact deliver what the statics predict up to 250 N.
 use controller::layout::LocomotionMode;
-use rapier3d::math::{Pose, Vector};
+use rapier3d::math::Vector;
 use sim::baseline::WheeledBaseline;
-use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
-use sim::spawn::{hold_frame, place_on_ground, posture};
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::spawn::standing_world;
 use sim::terrain::Terrain;
-use sim::world::{Disturbance, PhysicsConfig, SimWorld};
+use sim::world::{Disturbance, PhysicsConfig};
 fn main() {
     let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let q = posture(LocomotionMode::Wheeled);
     let force: f32 = std::env::args()
         .nth(1)
         .map(|a| a.parse().unwrap())
@@ -24,16 +23,13 @@ fn main() {
     } else {
         PhysicsConfig::default()
     };
-    let mut w = SimWorld::new(
+    let mut w = standing_world(
         &m,
         Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        MassRandomisation::default(),
+        LocomotionMode::Wheeled,
+        [0.0; 3],
         physics,
     );
-    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
-    w.set_command(hold_frame(&q, LocomotionMode::Wheeled));
     for _ in 0..25 {
         w.step_tick();
     }

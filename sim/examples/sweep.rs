@@ -1,11 +1,11 @@
 //! Speed and fidelity of physics settings: `cargo run --release -p sim --example sweep`.
 use controller::layout::LocomotionMode;
-use rapier3d::math::{Pose, Vector};
+use rapier3d::math::Vector;
 use rapier3d::prelude::*;
-use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
-use sim::spawn::{hold_frame, place_on_ground, posture};
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::spawn::standing_world;
 use sim::terrain::Terrain;
-use sim::world::{PhysicsConfig, SimWorld};
+use sim::world::PhysicsConfig;
 
 // The same single-joint PD model as `tests/physics.rs`.
 include!("../tests/common/pd_model.rs");
@@ -36,18 +36,8 @@ fn main() {
         let mut out = Vec::new();
         let mut rate = 0.0;
         for mode in [LocomotionMode::Walking, LocomotionMode::Wheeled] {
-            let q = posture(mode);
-            let mut w = SimWorld::new(
-                &m,
-                Terrain::flat(),
-                Pose::IDENTITY,
-                &q,
-                MassRandomisation::default(),
-                cfg,
-            );
-            place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
+            let mut w = standing_world(&m, Terrain::flat(), mode, [0.0; 3], cfg);
             let p0 = w.base_pose().translation;
-            w.set_command(hold_frame(&q, mode));
             let t = std::time::Instant::now();
             for _ in 0..500 {
                 w.step_tick();

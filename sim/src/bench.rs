@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use crate::policy_io::PolicyData;
 use crate::robot::{MassRandomisation, RobotModel};
 use crate::sensors::{SensorNoise, read_sensors};
-use crate::spawn::{hold_frame, place_on_ground, posture};
+use crate::spawn::{place_on_ground, posture, standing_world};
 use crate::terrain::{ROUGH_SET, SubTerrain, Terrain, Tile};
 use crate::world::{PhysicsConfig, SimWorld};
 
@@ -29,18 +29,13 @@ fn new_world(
 ) -> SimWorld {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let tile = Tile::generate(terrain, 0.5, [0.0, 0.0], &ROUGH_SET, &mut rng);
-    let q = posture(LocomotionMode::Walking);
-    let mut w = SimWorld::new(
+    standing_world(
         model,
         Terrain::single(tile),
-        Pose::IDENTITY,
-        &q,
-        MassRandomisation::default(),
+        LocomotionMode::Walking,
+        [0.0; 3],
         physics,
-    );
-    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
-    w.set_command(hold_frame(&q, LocomotionMode::Walking));
-    w
+    )
 }
 
 /// What one environment does per tick in a measurement.

@@ -7,7 +7,7 @@ use rapier3d::math::{Pose, Vector};
 use rapier3d::prelude::*;
 use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
 use sim::sensors::height_scan;
-use sim::spawn::{actuator_frame, hold_frame, place_on_ground, posture};
+use sim::spawn::{actuator_frame, place_on_ground, posture};
 use sim::terrain::{ROUGH_SET, SubTerrain, Terrain, Tile};
 use sim::world::{GRAVITY_M_S2, PhysicsConfig, SimWorld};
 
@@ -144,17 +144,14 @@ struct StandResult {
 fn stand(mode: LocomotionMode) -> StandResult {
     let m = model();
     let q = posture(mode);
-    let mut w = SimWorld::new(
+    let mut w = sim::spawn::standing_world(
         &m,
         Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        MassRandomisation::default(),
+        mode,
+        [0.0; 3],
         PhysicsConfig::default(),
     );
-    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
     let p0 = w.base_pose().translation;
-    w.set_command(hold_frame(&q, mode));
     let ticks = 500; // 10 s
     let mut force_sum = 0.0;
     let mut samples = 0;
