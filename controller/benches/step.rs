@@ -87,7 +87,7 @@ fn main() {
             seq += 1;
             let now = Instant::from_micros(u64::from(seq) * CONTROL_PERIOD.total_micros());
             let frame = SensorFrame::resting(seq, now, INTERMEDIATE_POSE_RAD);
-            let out = controller.step(black_box(&frame), black_box(&command));
+            let out = controller.step(now, black_box(Some(&frame)), black_box(&command));
             assert!(out.status.fault.is_none());
             black_box(out);
         });

@@ -1,27 +1,95 @@
 //! [`Controller::step`]: the one entry point, one call per 20 ms tick.
 
-use crate::frame::{ActuatorFrame, Command, FrameLimits, SensorFrame, StepFault, VelocityLimits};
-use crate::layout::MAX_ACTION_DIM;
+use crate::failsafe::checks::{self, Persistence};
+use crate::failsafe::{Action, Condition, Decision, Failsafe, FaultFlags};
+use crate::frame::{
+    ActuatorFrame, Command, FrameLimits, SensorFrame, Status, StepFault, ValidCommand,
+    VelocityLimits,
+};
+use crate::layout::{
+    ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
+};
+use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
 use crate::policy::Policy;
+use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
+use crate::time::{Duration, Instant};
 
-/// The whole on-robot control state: the policy (borrowed parameters) and the [`Pipeline`] around it.
+/// Leg-joint damping in [`Action::Damp`], N m s/rad: four times the walking gain (5), so a fallen
+/// robot's legs give way slowly instead of snapping, with no stiffness to fight the ground.
+pub const DAMP_KD_NM_S_RAD: f32 = 20.0;
+/// Longest a safe stop lets the policy brake the robot (zero velocity command) before it holds the
+/// posture; a robot at 1 m/s stops in well under a second.
+pub const SAFE_STOP_BRAKE_TIME: Duration = Duration::from_millis(1500);
+
+/// How a safe stop is being carried out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum StopPhase {
+    /// Not stopping.
+    Off,
+    /// The policy brakes to zero velocity (it and its inputs are healthy).
+    Braking { since: Instant },
+    /// The posture is held, wheels braked: the mode's posture, or the frozen targets of an aborted
+    /// transformation.
+    Holding { targets: [f32; NUM_JOINTS] },
+}
+
+/// The whole on-robot control state: the policy (borrowed parameters), the [`Pipeline`] around it,
+/// the [`ModeManager`], the [`Failsafe`] and its checks.
 ///
 /// Fixed size (`controller_size_is_fixed_and_small` in `tests/` measures it on a 64-bit host,
 /// excluding the parameters it borrows); `step` additionally uses about 6 KiB of stack for the
 /// observation and the student's hidden activations.
 #[derive(Clone, Debug)]
 pub struct Controller<'w> {
-    policy: Policy<'w>,
+    policy: Option<Policy<'w>>,
     pipeline: Pipeline,
+    modes: ModeManager,
+    failsafe: Failsafe,
+    tracking: Persistence,
+    saturation: Persistence,
+    stop: StopPhase,
+    transform_aborted: bool,
+    margin_m: f32,
+    now: Instant,
 }
 
 impl<'w> Controller<'w> {
-    /// A controller running `policy` with the default frame and velocity limits.
+    /// A controller running `policy` with the default frame and velocity limits. A teacher stays in
+    /// its own mode; the student starts wheeled (REFERENCE 2.5) and can transform.
     pub fn new(policy: Policy<'w>) -> Self {
+        let kind = policy.kind();
+        let (mode, can_switch) = match kind {
+            ActionKind::Walking => (LocomotionMode::Walking, false),
+            ActionKind::Wheeled => (LocomotionMode::Wheeled, false),
+            ActionKind::Student => (LocomotionMode::Wheeled, true),
+        };
+        Self::build(Some(policy), kind, mode, can_switch)
+    }
+
+    /// A controller without a usable policy (the weights failed to load): it reports
+    /// [`Condition::InvalidPolicy`] and holds the posture of `mode` with braked wheels, forever.
+    pub fn without_policy(mode: LocomotionMode) -> Self {
+        Self::build(None, ActionKind::Student, mode, false)
+    }
+
+    fn build(
+        policy: Option<Policy<'w>>,
+        kind: ActionKind,
+        mode: LocomotionMode,
+        can_switch: bool,
+    ) -> Self {
         Self {
-            pipeline: Pipeline::new(policy.kind()),
             policy,
+            pipeline: Pipeline::new(kind),
+            modes: ModeManager::new(mode, can_switch),
+            failsafe: Failsafe::new(),
+            tracking: Persistence::new(checks::TRACKING_ERROR_TIME),
+            saturation: Persistence::new(checks::SATURATION_TIME),
+            stop: StopPhase::Off,
+            transform_aborted: false,
+            margin_m: 0.0,
+            now: Instant::ZERO,
         }
     }
 
@@ -39,9 +107,9 @@ impl<'w> Controller<'w> {
         self
     }
 
-    /// The policy being run.
-    pub fn policy(&self) -> &Policy<'w> {
-        &self.policy
+    /// The policy being run, if one is loaded.
+    pub fn policy(&self) -> Option<&Policy<'w>> {
+        self.policy.as_ref()
     }
 
     /// The pre- and post-processing state.
@@ -49,35 +117,295 @@ impl<'w> Controller<'w> {
         &self.pipeline
     }
 
+    /// The mode manager.
+    pub fn modes(&self) -> &ModeManager {
+        &self.modes
+    }
+
+    /// The fail-safe engine.
+    pub fn failsafe(&self) -> &Failsafe {
+        &self.failsafe
+    }
+
     /// The policy's previous raw (clipped) action.
     pub fn last_action(&self) -> &[f32; MAX_ACTION_DIM] {
         self.pipeline.last_action()
     }
 
-    /// Forgets everything kept between ticks, as at start-up.
-    pub fn reset(&mut self) {
-        self.pipeline.reset();
-    }
-
-    /// One control tick. Deterministic, allocation-free and panic-free for every input.
+    /// One control tick at `now` (the controller's own clock, never read here), with this tick's
+    /// sensor frame (`None` when none arrived) and the operator's command. Deterministic,
+    /// allocation-free and panic-free for every input.
     ///
-    /// Phases ([`Pipeline`]): validate the frame and the command; choose the mode (the command's
-    /// request for the student; the mode manager of ARCHITECTURE.md section 5 will take over this
-    /// phase); build the observation; run the policy; map, clip and rate-limit the action. A rejected
-    /// frame or command or a non-finite policy output skips the policy and *holds*: the previous
-    /// position targets are kept and the wheels are ramped towards zero at the wheel acceleration
-    /// limit; the fault is in the status word. (Escalation beyond a hold is the fail-safe's job.)
-    pub fn step(&mut self, frame: &SensorFrame, command: &Command) -> ActuatorFrame {
-        match self.pipeline.observe(frame, command) {
-            Ok(obs) => {
+    /// Phases: validate the frame and the command; run the checks (attitude, stance, tracking);
+    /// let the mode manager plan (policy, transformation trajectory, abort); run the policy if the
+    /// plan wants it (zero velocity while a request is pending or a stop brakes) and check its
+    /// output; let the fail-safe decide; carry the decision out:
+    ///
+    /// | action | output |
+    /// |---|---|
+    /// | None, Warn | the plan: policy action or trajectory targets |
+    /// | Hold | previous position targets, wheels ramped to zero; a transformation is aborted |
+    /// | SafeStop | the policy brakes at zero velocity while it and its inputs are healthy, then the posture is held with braked wheels |
+    /// | Damp | no stiffness, damping [`DAMP_KD_NM_S_RAD`] on the legs, braked wheels |
+    ///
+    /// `command.reset` restarts the pipeline (previous action, rate limiter, frame stamp) as at
+    /// start-up and releases a latched stop when no condition of this tick asks for Hold or worse.
+    pub fn step(
+        &mut self,
+        now: Instant,
+        frame: Option<&SensorFrame>,
+        command: &Command,
+    ) -> ActuatorFrame {
+        self.now = now;
+        // A reset restarts the pipeline first, so this tick's frame is judged as a first frame; it
+        // releases a latched stop only if this tick's conditions allow (step 4). Ignored while a
+        // transformation runs: the policy cannot take over from a pose between the postures.
+        if command.reset && !self.modes.is_transforming() {
+            self.restart();
+        }
+        let mut flags = FaultFlags {
+            invalid_policy: self.policy.is_none(),
+            transform_aborted: self.transform_aborted,
+            ..FaultFlags::default()
+        };
+        let mut fault = None;
+
+        // 1. Inputs.
+        let valid_command = match self.pipeline.validate_command(command) {
+            Ok(c) => Some(c),
+            Err(e) => {
+                flags.command_rejected = true;
+                fault = Some(StepFault::Command(e));
+                None
+            }
+        };
+        let valid_frame = match frame {
+            None => {
+                flags.frame_missing = true;
+                None
+            }
+            Some(f) => match self.pipeline.validate(f) {
+                Ok(v) => Some(v),
+                Err(e) => {
+                    flags.frame_rejected = true;
+                    fault = Some(StepFault::Frame(e));
+                    None
+                }
+            },
+        };
+
+        // 2. Checks of the frame.
+        let latched = self.failsafe.latched().map(|d| d.action);
+        if let Some(valid) = &valid_frame {
+            let f = valid.frame();
+            checks::check_attitude(f, &mut flags);
+            let set = if self.modes.is_transforming() {
+                SupportSet::Any
+            } else {
+                mode::support_set(self.modes.mode())
+            };
+            self.margin_m = stance::evaluate(f, set).margin_m;
+            let at_rest = valid_command.is_some_and(|c| c.velocity() == [0.0; 3])
+                && planar_speed(f) < STILL_SPEED_M_S;
+            let stance_expected = self.modes.mode() == LocomotionMode::Wheeled || at_rest;
+            if !self.modes.is_transforming() && stance_expected && self.margin_m < 0.0 {
+                flags.raise(Condition::StanceMargin);
+            }
+            let tracked = !self.modes.is_transforming() && latched != Some(Action::Damp);
+            let lagging = tracked
+                && self.pipeline.last_targets().is_some_and(|t| {
+                    checks::tracking_error_present(f, t, checks::TRACKING_ERROR_LIMIT_RAD)
+                });
+            if self.tracking.update(now, lagging) {
+                flags.raise(Condition::TrackingError);
+            }
+        }
+
+        // 3. The mode manager's plan, and the policy if the plan wants it.
+        let stopping = latched.is_some();
+        let mut plan = None;
+        let mut policy_targets = None;
+        if let (Some(valid), Some(cmd)) = (&valid_frame, valid_command) {
+            let last = self
+                .pipeline
+                .last_targets()
+                .copied()
+                .unwrap_or_else(|| mode::posture(self.modes.mode()));
+            let p = if stopping {
+                Plan::Policy {
+                    mode: self.modes.mode(),
+                    hold_still: true,
+                }
+            } else {
+                self.modes
+                    .plan(now, valid.frame(), cmd.requested_mode(), &last)
+            };
+            if let Plan::Aborted { .. } = p {
+                self.transform_aborted = true;
+                flags.raise(Condition::TransformAborted);
+            }
+            if let (Plan::Policy { mode, hold_still }, Some(policy)) = (p, &self.policy) {
+                let cmd = if hold_still { zero_velocity(cmd) } else { cmd };
+                let obs = self.pipeline.observation(valid, &cmd, mode);
                 let mut raw = [0.0; MAX_ACTION_DIM];
-                if self.policy.infer(obs.as_slice(), &mut raw) {
-                    self.pipeline.act(&raw)
+                if !policy.infer(obs.as_slice(), &mut raw) {
+                    flags.raise(Condition::PolicyNonFinite);
+                    fault = Some(StepFault::PolicyOutput);
                 } else {
-                    self.pipeline.hold(StepFault::PolicyOutput)
+                    let saturated = checks::saturation_present(&raw, policy.kind().action_dim());
+                    if self.saturation.update(now, saturated) {
+                        flags.raise(Condition::PolicySaturated);
+                    }
+                    policy_targets = Some(raw);
                 }
             }
-            Err(fault) => self.pipeline.hold(fault),
+            plan = Some(p);
         }
+
+        // 4. The fail-safe's decision.
+        let decision = self.failsafe.update(now, &flags, command.reset);
+
+        // 5. Carry it out.
+        let mut out = match decision.action {
+            Action::Damp => {
+                self.modes.cancel();
+                self.damp()
+            }
+            Action::SafeStop => {
+                self.safe_stop(&decision, valid_frame.map(|v| *v.frame()), policy_targets)
+            }
+            Action::Hold => {
+                if self.modes.is_transforming() {
+                    self.modes.cancel();
+                    self.transform_aborted = true;
+                }
+                self.pipeline.hold(fault.unwrap_or(StepFault::PolicyOutput))
+            }
+            Action::None | Action::Warn => match (plan, policy_targets) {
+                (Some(Plan::Trajectory { targets, .. }), _) => self.pipeline.drive(targets),
+                (Some(Plan::Finished { mode }), _) => {
+                    self.pipeline.enter_mode(mode);
+                    self.pipeline.drive(mode::posture(mode))
+                }
+                (Some(Plan::Policy { .. }), Some(raw)) => self.pipeline.act(&raw),
+                // Unreachable by construction (no plan means a missing input, which holds); hold.
+                _ => self.pipeline.hold(fault.unwrap_or(StepFault::PolicyOutput)),
+            },
+        };
+        if decision.action < Action::SafeStop {
+            self.stop = StopPhase::Off;
+        }
+        out.status = Status {
+            mode: self.modes.mode(),
+            state: if decision.action >= Action::SafeStop {
+                ModeState::SafeStop
+            } else if self.modes.is_transforming() {
+                ModeState::Transforming
+            } else {
+                ModeState::of(self.modes.mode())
+            },
+            action: decision.action,
+            reason: decision.reason,
+            stance_margin_m: if self.margin_m.is_finite() {
+                self.margin_m
+            } else {
+                NO_SUPPORT_MARGIN_M
+            },
+            fault,
+        };
+        out
     }
+
+    /// On a reset request: start the pipeline and the checks' timers over, as at start-up, in the
+    /// current mode. A stop being carried out continues until the fail-safe releases it.
+    fn restart(&mut self) {
+        self.pipeline.reset();
+        self.modes.cancel();
+        self.tracking.clear();
+        self.saturation.clear();
+        self.transform_aborted = false;
+    }
+
+    fn safe_stop(
+        &mut self,
+        decision: &Decision,
+        frame: Option<SensorFrame>,
+        policy_targets: Option<[f32; MAX_ACTION_DIM]>,
+    ) -> ActuatorFrame {
+        let was_transforming = self.modes.is_transforming() || self.transform_aborted;
+        self.modes.cancel();
+        let last = self
+            .pipeline
+            .last_targets()
+            .copied()
+            .unwrap_or_else(|| mode::posture(self.modes.mode()));
+        let policy_trusted = !matches!(
+            decision.reason,
+            Some(
+                Condition::PolicyNonFinite
+                    | Condition::PolicySaturated
+                    | Condition::InvalidPolicy
+                    | Condition::TransformAborted
+            )
+        ) && !was_transforming;
+        if self.stop == StopPhase::Off {
+            self.stop = if policy_trusted {
+                StopPhase::Braking { since: self.now }
+            } else {
+                StopPhase::Holding {
+                    targets: if was_transforming {
+                        last
+                    } else {
+                        mode::posture(self.modes.mode())
+                    },
+                }
+            };
+        }
+        if let StopPhase::Braking { since } = self.stop {
+            let braked_long = self
+                .now
+                .checked_since(since)
+                .is_some_and(|d| d.total_micros() >= SAFE_STOP_BRAKE_TIME.total_micros());
+            let still = frame.is_some_and(|f| planar_speed(&f) < STILL_SPEED_M_S);
+            match policy_targets {
+                Some(raw) if policy_trusted && !braked_long && !still => {
+                    return self.pipeline.act(&raw);
+                }
+                _ => {
+                    self.stop = StopPhase::Holding {
+                        targets: mode::posture(self.modes.mode()),
+                    }
+                }
+            }
+        }
+        let targets = match self.stop {
+            StopPhase::Holding { targets } => targets,
+            _ => last,
+        };
+        // Position targets towards the posture at the rate limit, wheel targets braked to zero.
+        let mut t = targets;
+        t[NUM_POSITION_JOINTS..].fill(0.0);
+        self.pipeline.drive(t)
+    }
+
+    fn damp(&mut self) -> ActuatorFrame {
+        let mut out = self.pipeline.hold(StepFault::PolicyOutput);
+        for (i, j) in JOINTS.iter().enumerate() {
+            if j.is_position() {
+                out.kp_nm_rad[i] = 0.0;
+                out.kd_nm_s_rad[i] = DAMP_KD_NM_S_RAD;
+            }
+        }
+        out.wheel_velocity_target_rad_s = [0.0; 4];
+        out
+    }
+}
+
+fn planar_speed(frame: &SensorFrame) -> f32 {
+    let v = frame.base_linear_velocity_m_s;
+    libm::sqrtf(v[0] * v[0] + v[1] * v[1])
+}
+
+fn zero_velocity(cmd: ValidCommand) -> ValidCommand {
+    cmd.with_velocity([0.0; 3])
 }

@@ -18,12 +18,15 @@
 
 pub mod actuate;
 mod controller;
+pub mod failsafe;
 pub mod frame;
 pub mod layout;
+pub mod mode;
 pub mod observe;
 pub mod pipeline;
 pub mod policy;
+pub mod stance;
 pub mod time;
 
-pub use controller::Controller;
+pub use controller::{Controller, DAMP_KD_NM_S_RAD, SAFE_STOP_BRAKE_TIME};
 pub use pipeline::Pipeline;

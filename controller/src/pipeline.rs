@@ -5,8 +5,8 @@
 
 use crate::actuate;
 use crate::frame::{
-    ActuatorFrame, Command, FrameLimits, FrameStamp, SensorFrame, Status, StepFault, ValidFrame,
-    VelocityLimits,
+    ActuatorFrame, Command, CommandError, FrameError, FrameLimits, FrameStamp, SensorFrame, Status,
+    StepFault, ValidCommand, ValidFrame, VelocityLimits,
 };
 use crate::layout::{
     ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
@@ -113,26 +113,75 @@ impl Pipeline {
         if command.reset {
             self.reset();
         }
+        let command = self.validate_command(command).map_err(StepFault::Command)?;
+        let valid = self.validate(frame).map_err(StepFault::Frame)?;
+        let mode = fixed_mode(self.kind).unwrap_or(command.requested_mode());
+        Ok(self.observation(&valid, &command, mode))
+    }
+
+    /// Validates `frame` against the limits and the previous accepted frame; on success remembers
+    /// its stamp (and, on the first frame, where the joints are, as the rate limiter's reference).
+    pub fn validate<'f>(&mut self, frame: &'f SensorFrame) -> Result<ValidFrame<'f>, FrameError> {
         self.seq = frame.seq;
-        let valid = ValidFrame::new(frame, self.last_stamp, &self.frame_limits)
-            .map_err(StepFault::Frame)?;
-        let command = command
-            .check(&self.velocity_limits)
-            .map_err(StepFault::Command)?;
+        let valid = ValidFrame::new(frame, self.last_stamp, &self.frame_limits)?;
         self.last_stamp = Some(frame.stamp());
         if self.last_targets.is_none() {
             self.last_targets = Some(measured_targets(frame));
         }
-        self.mode = fixed_mode(self.kind).unwrap_or(command.requested_mode());
-        Ok(observe::build(
+        Ok(valid)
+    }
+
+    /// Validates `command` against the velocity envelope.
+    pub fn validate_command(&self, command: &Command) -> Result<ValidCommand, CommandError> {
+        command.check(&self.velocity_limits)
+    }
+
+    /// The observation of a validated frame and command, with the policy acting in `mode` (a teacher
+    /// always acts in its own mode, whatever `mode` says).
+    pub fn observation(
+        &mut self,
+        frame: &ValidFrame<'_>,
+        command: &ValidCommand,
+        mode: LocomotionMode,
+    ) -> Observation {
+        self.mode = fixed_mode(self.kind).unwrap_or(mode);
+        observe::build(
             self.kind,
             &ObsInputs {
-                frame: &valid,
-                command: &command,
+                frame,
+                command,
                 last_action: &self.last_action,
                 mode: self.mode,
             },
-        ))
+        )
+    }
+
+    /// Targets sent last tick, if any.
+    pub fn last_targets(&self) -> Option<&[f32; NUM_JOINTS]> {
+        self.last_targets.as_ref()
+    }
+
+    /// Sends `targets` instead of a policy action (a transformation's trajectory, a safe stop's
+    /// posture): soft limits and the rate limit apply; the previous action is kept.
+    pub fn drive(&mut self, mut targets: [f32; NUM_JOINTS]) -> ActuatorFrame {
+        actuate::clip_to_soft_limits(&mut targets);
+        let previous = self.last_targets.unwrap_or_else(|| nominal_pose(self.mode));
+        actuate::rate_limit(&mut targets, &previous);
+        self.last_targets = Some(targets);
+        self.output(targets, None)
+    }
+
+    /// Hands the robot to the policy in `mode` at that mode's posture, as a transformation ends: the
+    /// rate limiter starts from the posture and the previous action is the posture's (the student's
+    /// absolute targets with zero wheels; zero for a teacher, whose offsets are its posture).
+    pub fn enter_mode(&mut self, mode: LocomotionMode) {
+        self.mode = fixed_mode(self.kind).unwrap_or(mode);
+        let pose = nominal_pose(self.mode);
+        self.last_targets = Some(pose);
+        self.last_action = [0.0; MAX_ACTION_DIM];
+        if self.kind == ActionKind::Student {
+            self.last_action[..NUM_POSITION_JOINTS].copy_from_slice(&pose[..NUM_POSITION_JOINTS]);
+        }
     }
 
     /// After the policy: clips the raw action, maps it onto the joints, applies the soft limits and
@@ -173,8 +222,8 @@ impl Pipeline {
             kp_nm_rad: JOINTS.map(|j| j.kp_nm_rad),
             kd_nm_s_rad: JOINTS.map(|j| j.kd_nm_s_rad),
             status: Status {
-                mode: self.mode,
                 fault,
+                ..Status::running(self.mode)
             },
         }
     }

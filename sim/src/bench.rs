@@ -79,7 +79,10 @@ fn run_env(
             }
             Workload::ClosedLoop => {
                 let f = read_sensors(&w, k as u32, &SensorNoise::NONE, &mut rng);
-                w.set_command(controller.step(&f, &cmd));
+                let now = controller::time::Instant::from_micros(
+                    k as u64 * controller::time::CONTROL_PERIOD.total_micros(),
+                );
+                w.set_command(controller.step(now, Some(&f), &cmd));
             }
         }
         w.step_tick();

@@ -3,6 +3,7 @@
 use controller::Controller;
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::layout::NUM_JOINTS;
+use controller::time::{CONTROL_PERIOD, Instant};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
@@ -28,6 +29,15 @@ pub struct TraceRow {
     pub requested_mode: u8,
     /// Mode the controller acted in.
     pub mode: u8,
+    /// Controller state (`controller::mode::ModeState`: 0 walking, 1 wheeled, 2 transforming,
+    /// 3 safe stop).
+    pub state: u8,
+    /// Fail-safe action (`controller::failsafe::Action`: 0 none, 1 warn, 2 hold, 3 safe stop, 4 damp).
+    pub action: u8,
+    /// The action's reason (`controller::failsafe::Condition` + 1; 0 none).
+    pub reason: u8,
+    /// Stance margin, m.
+    pub stance_margin_m: f32,
     /// Fault code of the tick (0 none).
     pub fault: u8,
     /// Joint targets (rad, wheels rad/s).
@@ -48,8 +58,9 @@ pub fn rpy(rotation: rapier3d::math::Rotation) -> [f32; 3] {
     [roll, pitch, yaw]
 }
 
-/// A function that may rewrite the sensor frame of tick `n` before the controller sees it.
-pub type FrameFilter = Box<dyn FnMut(u64, &mut SensorFrame)>;
+/// A function that may rewrite the sensor frame of tick `n` before the controller sees it; returning
+/// `false` drops the frame (the controller's tick runs without one).
+pub type FrameFilter = Box<dyn FnMut(u64, &mut SensorFrame) -> bool>;
 
 /// The controller, the world, and the randomness of sensors and passenger, each seeded.
 pub struct ClosedLoop<'p> {
@@ -96,11 +107,15 @@ impl<'p> ClosedLoop<'p> {
     /// One tick: sense, control, disturb, simulate. Returns the trace row of the tick.
     pub fn tick(&mut self, command: &Command) -> TraceRow {
         let mut frame = read_sensors(&self.world, self.seq, &self.noise, &mut self.noise_rng);
-        if let Some(f) = self.frame_filter.as_mut() {
-            f(self.world.ticks(), &mut frame);
-        }
+        let delivered = match self.frame_filter.as_mut() {
+            Some(f) => f(self.world.ticks(), &mut frame),
+            None => true,
+        };
         self.seq = self.seq.wrapping_add(1);
-        let out = self.controller.step(&frame, command);
+        let now = Instant::from_micros(self.world.ticks() * CONTROL_PERIOD.total_micros());
+        let out = self
+            .controller
+            .step(now, delivered.then_some(&frame), command);
         let pose = self.world.base_pose();
         self.world.disturbance =
             self.passenger
@@ -123,6 +138,10 @@ impl<'p> ClosedLoop<'p> {
             command: effective,
             requested_mode: command.requested_mode as u8,
             mode: out.status.mode as u8,
+            state: out.status.state as u8,
+            action: out.status.action as u8,
+            reason: out.status.reason.map_or(0, |r| r as u8 + 1),
+            stance_margin_m: out.status.stance_margin_m,
             fault: out.status.fault.map_or(0, fault_code),
             targets: out.targets(),
             q,

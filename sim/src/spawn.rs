@@ -39,7 +39,7 @@ pub fn actuator_frame(targets: &[f32; NUM_JOINTS], mode: LocomotionMode) -> Actu
         wheel_velocity_target_rad_s,
         kp_nm_rad: JOINTS.map(|j| j.kp_nm_rad),
         kd_nm_s_rad: JOINTS.map(|j| j.kd_nm_s_rad),
-        status: Status { mode, fault: None },
+        status: Status::running(mode),
     }
 }
 

@@ -77,7 +77,7 @@ fn run_scripted(loaded: &LoadedPolicy, ticks: u32) -> Vec<ActuatorFrame> {
     (0..ticks)
         .map(|k| {
             let (f, cmd) = scripted(k);
-            c.step(&f, &cmd)
+            c.step(f.time, Some(&f), &cmd)
         })
         .collect()
 }
@@ -97,7 +97,7 @@ fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
 /// The scripted run's output hash with the shipped untrained student. It changes only if the
 /// controller's arithmetic, layout or fixture changes; the firmware must reproduce it too.
 /// After an intended change, print it with `cargo test -p tqw-tests --test controller_step -- --nocapture`.
-const SCRIPTED_HASH: u64 = 0x80e8_93e1_4013_7a01;
+const SCRIPTED_HASH: u64 = 0x5a91_c7d4_5612_d5d1;
 
 #[test]
 fn same_inputs_same_bits() {
@@ -119,19 +119,17 @@ fn same_inputs_same_bits() {
 }
 
 #[test]
-fn mode_one_hot_follows_command_for_student() {
+fn mode_request_waits_while_the_robot_moves() {
+    // The scripted robot rolls at 0.3 m/s when walking is requested at tick 60: the mode manager
+    // holds the command at zero and does not transform, so the one-hot stays wheeled.
     let outs = run_scripted(&student(), 120);
-    assert_eq!(outs[59].status.mode, LocomotionMode::Wheeled);
-    assert_eq!(outs[60].status.mode, LocomotionMode::Walking);
     assert!(
-        outs[61..]
-            .iter()
-            .all(|o| o.wheel_velocity_target_rad_s.iter().all(|w| w.abs()
-                <= outs[60]
-                    .wheel_velocity_target_rad_s
-                    .iter()
-                    .fold(0.0f32, |m, v| m.max(v.abs())))),
-        "wheels ramp down when walking"
+        outs.iter()
+            .all(|o| o.status.mode == LocomotionMode::Wheeled)
+    );
+    assert!(
+        outs.iter()
+            .all(|o| o.status.state == controller::mode::ModeState::Wheeled)
     );
 }
 
@@ -140,12 +138,12 @@ fn bad_frames_hold_previous_targets_with_a_typed_fault() {
     let loaded = student();
     let mut c = loaded.controller();
     let (f0, cmd) = scripted(0);
-    let first = c.step(&f0, &cmd);
+    let first = c.step(f0.time, Some(&f0), &cmd);
     assert_eq!(first.status.fault, None);
 
     let mut nan = scripted(1).0;
     nan.imu.angular_velocity_rad_s[1] = f32::NAN;
-    let out = c.step(&nan, &cmd);
+    let out = c.step(nan.time, Some(&nan), &cmd);
     assert_eq!(
         out.status.fault,
         Some(StepFault::Frame(FrameError::NonFinite(
@@ -154,7 +152,7 @@ fn bad_frames_hold_previous_targets_with_a_typed_fault() {
     );
     assert_eq!(out.position_target_rad, first.position_target_rad, "hold");
 
-    let duplicate = c.step(&f0, &cmd);
+    let duplicate = c.step(f0.time, Some(&f0), &cmd);
     assert_eq!(
         duplicate.status.fault,
         Some(StepFault::Frame(FrameError::SequenceNotAdvancing))
@@ -163,14 +161,14 @@ fn bad_frames_hold_previous_targets_with_a_typed_fault() {
     let mut frozen = scripted(2).0;
     frozen.time = f0.time;
     assert_eq!(
-        c.step(&frozen, &cmd).status.fault,
+        c.step(frozen.time, Some(&frozen), &cmd).status.fault,
         Some(StepFault::Frame(FrameError::TimeNotAdvancing))
     );
 
     let mut bad_joint = scripted(3).0;
     bad_joint.joint_position_rad[12] = 0.5; // a calf can't bend forwards
     assert_eq!(
-        c.step(&bad_joint, &cmd).status.fault,
+        c.step(bad_joint.time, Some(&bad_joint), &cmd).status.fault,
         Some(StepFault::Frame(FrameError::OutOfRange(
             controller::frame::Field::JointPosition
         )))
@@ -180,10 +178,10 @@ fn bad_frames_hold_previous_targets_with_a_typed_fault() {
         vx_m_s: f32::INFINITY,
         ..cmd
     };
-    let out = c.step(&scripted(4).0, &bad_cmd);
+    let out = c.step(scripted(4).0.time, Some(&scripted(4).0), &bad_cmd);
     assert!(matches!(out.status.fault, Some(StepFault::Command(_))));
 
-    let good = c.step(&scripted(5).0, &cmd);
+    let good = c.step(scripted(5).0.time, Some(&scripted(5).0), &cmd);
     assert_eq!(good.status.fault, None, "recovers on the next good frame");
 }
 
@@ -193,7 +191,7 @@ fn hold_before_any_output_uses_the_mode_posture() {
     let mut c = loaded.controller();
     let mut f = scripted(0).0;
     f.imu.projected_gravity = [0.0, 0.0, 0.0];
-    let out = c.step(&f, &Command::idle(LocomotionMode::Wheeled));
+    let out = c.step(f.time, Some(&f), &Command::idle(LocomotionMode::Wheeled));
     assert!(out.status.fault.is_some());
     assert_eq!(
         &out.position_target_rad[..],
@@ -207,9 +205,9 @@ fn reset_forgets_history() {
     let loaded = student();
     let mut c = loaded.controller();
     let (f, cmd) = scripted(10);
-    let a = c.step(&f, &cmd);
+    let a = c.step(f.time, Some(&f), &cmd);
     // After a reset the same frame is accepted again (stamp forgotten) and gives the first-tick output.
-    let b = c.step(&f, &Command { reset: true, ..cmd });
+    let b = c.step(f.time, Some(&f), &Command { reset: true, ..cmd });
     assert_eq!(b.status.fault, None);
     assert_eq!(a, b);
 }
@@ -219,7 +217,8 @@ fn controller_size_is_fixed_and_small() {
     // Everything kept between ticks; the parameters are borrowed, not included.
     let size = core::mem::size_of::<Controller<'static>>();
     println!("size_of::<Controller>() = {size} bytes");
-    assert!(size <= 512, "{size}");
+    // Pipeline, mode manager (a transformation's start targets), safe-stop posture: about 0.75 KiB.
+    assert!(size <= 1024, "{size}");
 }
 
 proptest! {
@@ -236,7 +235,7 @@ proptest! {
         for kind_file in [&loaded] {
             let mut c = kind_file.controller();
             for (f, cmd) in frames.iter().chain(&hostile) {
-                let out = c.step(f, cmd);
+                let out = c.step(f.time, Some(f), cmd);
                 assert_within_limits(&out);
                 prop_assert_eq!(out.seq, f.seq);
                 let any_nonfinite = f.joint_position_rad.iter().chain(&f.joint_velocity_rad_s).chain(f.height_scan_m.as_flattened()).any(|v| !v.is_finite());
@@ -259,7 +258,7 @@ fn teachers_also_stay_within_limits_on_hostile_input() {
         let strat = (sensor_frame(3), command(3));
         for _ in 0..300 {
             let (f, cmd) = strat.new_tree(&mut runner).unwrap().current();
-            assert_within_limits(&c.step(&f, &cmd));
+            assert_within_limits(&c.step(f.time, Some(&f), &cmd));
         }
     }
 }

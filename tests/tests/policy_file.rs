@@ -90,7 +90,7 @@ fn shipped_untrained_fixtures_parse_and_match_their_generator() {
             untrained_policy_bytes(kind, false, 1),
             "regenerate with the make_untrained_policy example"
         );
-        assert_eq!(loaded.controller().policy().kind(), kind);
+        assert_eq!(loaded.controller().policy().map(|p| p.kind()), Some(kind));
     }
 }
 

@@ -40,7 +40,7 @@ proptest! {
         let loaded = LoadedPolicy::fixture("policy/untrained_wheeled.postcard");
         let mut c = loaded.controller();
         for (f, cmd) in &frames {
-            let out = c.step(f, cmd);
+            let out = c.step(f.time, Some(f), cmd);
             let mut buf = [0u8; MAX_ACTUATOR_WIRE_LEN];
             let n = out.to_wire(&mut buf).unwrap().len();
             prop_assert_eq!(ActuatorFrame::from_wire(&buf[..n]).unwrap(), out);

@@ -7,6 +7,7 @@
 
 pub mod algorithms;
 pub mod bench;
+pub mod config;
 pub mod env;
 pub mod eval;
 pub mod modules;

@@ -8,6 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use sim::env::{EnvConfig, VecEnv};
 use sim::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{Ppo, PpoConfig};
+use train::config::TrainConfig;
 use train::runners::OnPolicyRunner;
 
 #[derive(Parser, Debug)]
@@ -51,6 +52,12 @@ enum Cmd {
         /// Output folder (student.postcard, distill_log.csv).
         #[arg(long, default_value = "runs/distill")]
         out: PathBuf,
+        /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override one config value, `section.key=value` (TOML value); repeatable.
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Evaluate a policy file over seeded episodes (controller inference, noise and disturbances on).
     Eval {
@@ -100,6 +107,12 @@ enum Cmd {
         /// Continue from `<out>/checkpoint.postcard` (fresh environments; not bit-exact).
         #[arg(long)]
         resume: bool,
+        /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override one config value, `section.key=value` (TOML value); repeatable.
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
     },
 }
 
@@ -112,7 +125,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let (mode, envs, iterations, save_interval, seed, out, resume) = match command {
+    let (mode, envs, iterations, save_interval, seed, out, resume, config, set) = match command {
         Cmd::Bench {
             envs,
             update_samples,
@@ -132,8 +145,19 @@ fn main() -> ExitCode {
             epochs,
             seed,
             out,
+            config,
+            set,
         } => {
-            return match distill(model, &walking, &wheeled, envs, steps, epochs, seed, &out) {
+            let cfg = match TrainConfig::load(config.as_deref(), &set) {
+                Ok(c) => c.distill,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
+            return match distill(
+                model, &walking, &wheeled, envs, steps, epochs, seed, &out, cfg,
+            ) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -182,7 +206,26 @@ fn main() -> ExitCode {
             seed,
             out,
             resume,
-        } => (mode, envs, iterations, save_interval, seed, out, resume),
+            config,
+            set,
+        } => (
+            mode,
+            envs,
+            iterations,
+            save_interval,
+            seed,
+            out,
+            resume,
+            config,
+            set,
+        ),
+    };
+    let train_cfg = match TrainConfig::load(config.as_deref(), &set) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
     };
     if envs == 0 || iterations == 0 {
         eprintln!("error: --envs and --iterations must be positive");
@@ -201,9 +244,15 @@ fn main() -> ExitCode {
         env.num_envs(),
         PpoConfig {
             seed,
-            ..PpoConfig::default()
+            ..train_cfg.ppo.clone()
         },
     );
+    if let Err(e) = std::fs::create_dir_all(&out)
+        .and_then(|()| std::fs::write(out.join("config.toml"), train_cfg.to_toml()))
+    {
+        eprintln!("error: {}: {e}", out.display());
+        return ExitCode::FAILURE;
+    }
     let mut runner = if resume {
         match OnPolicyRunner::resume(env, &out.join("checkpoint.postcard")) {
             Ok(r) => r,
@@ -272,6 +321,7 @@ fn distill(
     epochs: usize,
     seed: u64,
     out: &std::path::Path,
+    cfg: train::algorithms::DistillConfig,
 ) -> Result<(), String> {
     use controller::layout::{ActionKind, STUDENT_ACTION_DIM, STUDENT_OBS_DIM};
     use train::algorithms::{Dataset, DistillConfig, Distiller, collect};
@@ -300,7 +350,7 @@ fn distill(
     let cfg = DistillConfig {
         max_epochs: epochs,
         seed,
-        ..DistillConfig::default()
+        ..cfg
     };
     let mut d = Distiller::new(STUDENT_OBS_DIM, STUDENT_ACTION_DIM, cfg);
     std::fs::create_dir_all(out).map_err(|e| e.to_string())?;

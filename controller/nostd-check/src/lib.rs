@@ -20,7 +20,8 @@ pub extern "C" fn tqw_nostd_check(bytes: *const u8, len: usize, params: *const f
     let Ok(policy) = Policy::new(&file, params) else { return f32::NAN };
     let mut c = controller::Controller::new(policy);
     let frame = SensorFrame::resting(0, Instant::ZERO, INTERMEDIATE_POSE_RAD);
-    c.step(&frame, &Command::idle(LocomotionMode::Wheeled)).position_target_rad[0]
+    c.step(Instant::ZERO, Some(&frame), &Command::idle(LocomotionMode::Wheeled))
+        .position_target_rad[0]
 }
 
 #[panic_handler]

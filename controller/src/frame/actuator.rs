@@ -3,7 +3,9 @@
 use super::command::CommandError;
 use super::validate::FrameError;
 use super::wire::{self, WireError};
+use crate::failsafe::{Action, Condition};
 use crate::layout::{LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, NUM_WHEELS};
+use crate::mode::ModeState;
 
 /// What went wrong in a tick whose output is a hold instead of the policy's action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -19,10 +21,33 @@ pub enum StepFault {
 /// The controller's status word, sent with every actuator frame.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Status {
-    /// Mode the policy acted in this tick.
+    /// Mode of the policy's one-hot this tick (the origin's during a transformation).
     pub mode: LocomotionMode,
-    /// `Some` when this tick's output holds the previous targets instead of the policy's action.
+    /// What drives the joints: the policy walking or rolling, a transformation, or a safe stop.
+    pub state: ModeState,
+    /// The fail-safe's action this tick.
+    pub action: Action,
+    /// The condition behind `action` (`None` when nothing is wrong).
+    pub reason: Option<Condition>,
+    /// Stance margin of the supporting contacts, m (positive: statically supported); the last known
+    /// value when this tick's frame was not usable.
+    pub stance_margin_m: f32,
+    /// `Some` when this tick's input was rejected or the policy's output unusable.
     pub fault: Option<StepFault>,
+}
+
+impl Status {
+    /// The status of a tick in which the policy acted in `mode` and nothing was wrong.
+    pub const fn running(mode: LocomotionMode) -> Self {
+        Self {
+            mode,
+            state: ModeState::of(mode),
+            action: Action::None,
+            reason: None,
+            stance_margin_m: 0.0,
+            fault: None,
+        }
+    }
 }
 
 /// One tick of actuator commands. Each joint runs the PD law
@@ -45,7 +70,7 @@ pub struct ActuatorFrame {
 }
 
 /// Upper bound of an [`ActuatorFrame`]'s wire length in bytes.
-pub const MAX_ACTUATOR_WIRE_LEN: usize = 60 * 4 + 5 + 8;
+pub const MAX_ACTUATOR_WIRE_LEN: usize = 61 * 4 + 5 + 12;
 
 impl ActuatorFrame {
     /// Encodes the frame with postcard into `buf`; returns the used prefix.

@@ -122,6 +122,11 @@ impl ValidCommand {
     pub fn reset(&self) -> bool {
         self.reset
     }
+    /// The same command with `velocity` (vx m/s, vy m/s, yaw rate rad/s) instead, for the
+    /// controller's own overrides (zero while a mode request is pending or a stop brakes).
+    pub fn with_velocity(self, velocity: [f32; 3]) -> Self {
+        Self { velocity, ..self }
+    }
 }
 
 /// Why a command was rejected.

@@ -97,6 +97,7 @@ pub fn collect(
 
 /// Distillation settings (REFERENCE 7.2).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct DistillConfig {
     /// Adam learning rate (3e-4).
     pub learning_rate: f32,

@@ -11,6 +11,7 @@ use crate::storage::{RolloutStorage, compute_gae};
 
 /// PPO settings; defaults are rsl_rl's as the reference configures them (REFERENCE 7.1).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PpoConfig {
     /// Steps per environment per iteration (24).
     pub num_steps_per_env: usize,

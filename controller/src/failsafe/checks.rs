@@ -1,0 +1,151 @@
+//! The separate checks that fill [`FaultFlags`], with every threshold and the reason for its value.
+//! Each check reads one thing; the ones that need persistence keep their own timer.
+
+use super::{Condition, FaultFlags};
+use crate::frame::SensorFrame;
+use crate::layout::{ACTION_CLIP, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS};
+use crate::time::{Duration, Instant};
+
+/// Tilt (angle between body z and the vertical) that raises a warning, rad (17 deg): beyond the
+/// steepest slope of the training terrains (0.4 rise, 22 deg, seen across the body diagonal at about
+/// 16 deg) only when something is off.
+pub const TILT_WARN_RAD: f32 = 0.3;
+/// Tilt that stops the robot, rad (34 deg): halfway from the warning to the point where the loaded
+/// robot's centre of mass leaves the wheel track (atan(0.30 / 0.31 m) = 44 deg sideways).
+pub const TILT_STOP_RAD: f32 = 0.6;
+/// Tilt at which the robot counts as fallen, rad (57 deg): the training environments' termination
+/// threshold (`sim::env::EnvConfig::max_tilt_rad`).
+pub const TILT_FALLEN_RAD: f32 = 1.0;
+/// Angular rate (norm of the gyro vector) that raises a warning, rad/s: above what the policies show
+/// on the training terrains with the REFERENCE 6 disturbances (measured by the sim fault scenarios).
+pub const ANGULAR_RATE_WARN_RAD_S: f32 = 1.5;
+/// Angular rate that stops the robot, rad/s: a tumble, not a gait.
+pub const ANGULAR_RATE_STOP_RAD_S: f32 = 4.0;
+/// A position joint further than this from last tick's target is not following, rad: about twice the
+/// error a joint at full torque shows under kp 500 (200 N m / 500 = 0.4 rad).
+pub const TRACKING_ERROR_LIMIT_RAD: f32 = 0.8;
+/// ... for at least this long: longer than a swing phase's transient (about 0.3 s).
+pub const TRACKING_ERROR_TIME: Duration = Duration::from_millis(500);
+/// Share of the policy's outputs at the action clip that counts as saturated: half of them.
+pub const SATURATION_FRACTION: f32 = 0.5;
+/// ... for at least this long.
+pub const SATURATION_TIME: Duration = Duration::from_millis(500);
+
+/// The cosine of the tilt in `frame` (1 upright, 0 on its side, below 0 upside down); 1 for a
+/// degenerate gravity vector, which validation rejects before this is called.
+pub fn cos_tilt(frame: &SensorFrame) -> f32 {
+    let g = frame.imu.projected_gravity;
+    let norm = libm::sqrtf(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    if norm > 0.5 { -g[2] / norm } else { 1.0 }
+}
+
+/// Tilt and angular-rate checks of a validated frame.
+pub fn check_attitude(frame: &SensorFrame, flags: &mut FaultFlags) {
+    let c = cos_tilt(frame);
+    if c < libm::cosf(TILT_WARN_RAD) {
+        flags.raise(Condition::TiltHigh);
+    }
+    if c < libm::cosf(TILT_STOP_RAD) {
+        flags.raise(Condition::TiltExcessive);
+    }
+    if c < libm::cosf(TILT_FALLEN_RAD) {
+        flags.raise(Condition::Fallen);
+    }
+    let w = frame.imu.angular_velocity_rad_s;
+    let rate = libm::sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    if rate > ANGULAR_RATE_WARN_RAD_S {
+        flags.raise(Condition::AngularRateHigh);
+    }
+    if rate > ANGULAR_RATE_STOP_RAD_S {
+        flags.raise(Condition::AngularRateExcessive);
+    }
+}
+
+/// A timer for a condition that must persist: raised once its cause has been present for `after`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Persistence {
+    after: Duration,
+    since: Option<Instant>,
+}
+
+impl Persistence {
+    /// A timer that fires after `after` of continuous presence.
+    pub const fn new(after: Duration) -> Self {
+        Self { after, since: None }
+    }
+
+    /// Updates with whether the cause is `present` at `now`; returns whether the condition holds.
+    pub fn update(&mut self, now: Instant, present: bool) -> bool {
+        if !present {
+            self.since = None;
+            return false;
+        }
+        let since = *self.since.get_or_insert(now);
+        now.checked_since(since)
+            .is_some_and(|d| d.total_micros() >= self.after.total_micros())
+    }
+
+    /// Forgets the cause.
+    pub fn clear(&mut self) {
+        self.since = None;
+    }
+}
+
+/// Whether any position joint is further than [`TRACKING_ERROR_LIMIT_RAD`] from `targets_rad`.
+pub fn tracking_error_present(
+    frame: &SensorFrame,
+    targets_rad: &[f32; NUM_JOINTS],
+    limit_rad: f32,
+) -> bool {
+    frame.joint_position_rad[..NUM_POSITION_JOINTS]
+        .iter()
+        .zip(&targets_rad[..NUM_POSITION_JOINTS])
+        .any(|(q, t)| (q - t).abs() > limit_rad)
+}
+
+/// Whether at least [`SATURATION_FRACTION`] of the first `dim` raw outputs sit at the action clip.
+pub fn saturation_present(raw: &[f32; MAX_ACTION_DIM], dim: usize) -> bool {
+    let dim = dim.min(MAX_ACTION_DIM);
+    let at_clip = raw[..dim].iter().filter(|a| a.abs() >= ACTION_CLIP).count();
+    dim > 0 && at_clip as f32 >= SATURATION_FRACTION * dim as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layout::WALKING_POSE_RAD;
+
+    fn tilted(angle_rad: f32) -> SensorFrame {
+        let mut f = SensorFrame::resting(0, Instant::ZERO, WALKING_POSE_RAD);
+        f.imu.projected_gravity = [libm::sinf(angle_rad), 0.0, -libm::cosf(angle_rad)];
+        f
+    }
+
+    #[test]
+    fn tilt_thresholds_are_ordered_and_each_fires() {
+        for (angle, expect) in [
+            (0.2, [false, false, false]),
+            (0.4, [true, false, false]),
+            (0.8, [true, true, false]),
+            (1.2, [true, true, true]),
+        ] {
+            let mut flags = FaultFlags::default();
+            check_attitude(&tilted(angle), &mut flags);
+            assert_eq!(
+                [flags.tilt_high, flags.tilt_excessive, flags.fallen],
+                expect,
+                "{angle}"
+            );
+        }
+    }
+
+    #[test]
+    fn persistence_needs_continuous_presence() {
+        let mut p = Persistence::new(Duration::from_millis(100));
+        assert!(!p.update(Instant::from_millis(0), true));
+        assert!(!p.update(Instant::from_millis(60), true));
+        assert!(!p.update(Instant::from_millis(80), false));
+        assert!(!p.update(Instant::from_millis(100), true));
+        assert!(p.update(Instant::from_millis(200), true));
+    }
+}

@@ -1,0 +1,176 @@
+//! Run configuration: the learner's typed settings loaded from a TOML file and overridden from the
+//! command line (`--set ppo.entropy_coef=0.005`), as rsl_rl's runner reads one config object.
+//!
+//! Every field has the documented default of its struct, so a file names only what it changes;
+//! unknown keys and values of the wrong type are errors that name the key.
+
+use std::path::Path;
+
+use crate::algorithms::{DistillConfig, PpoConfig};
+
+/// Everything a `train` run reads from its config file.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// PPO settings of `train ppo` (REFERENCE 7.1 defaults).
+    pub ppo: PpoConfig,
+    /// Distillation settings of `train distill` (REFERENCE 7.2 defaults).
+    pub distill: DistillConfig,
+}
+
+impl TrainConfig {
+    /// Loads `file` (or the defaults when `None`) and applies `overrides`, each `section.key=value`
+    /// with a TOML value (`ppo.actor_hidden=[256,256]`, `ppo.desired_kl=0.02`).
+    pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<Self, String> {
+        let mut table = match file {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                text.parse::<toml::Table>()
+                    .map_err(|e| format!("{}: {e}", path.display()))?
+            }
+            None => toml::Table::new(),
+        };
+        for item in overrides {
+            apply_override(&mut table, item)?;
+        }
+        let config: TrainConfig = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("config: {}", e.message()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Rejects values no run can use, with the key that holds them.
+    pub fn validate(&self) -> Result<(), String> {
+        let p = &self.ppo;
+        let checks: [(bool, &str); 12] = [
+            (
+                p.num_steps_per_env > 0,
+                "ppo.num_steps_per_env must be positive",
+            ),
+            (
+                p.learning_epochs > 0,
+                "ppo.learning_epochs must be positive",
+            ),
+            (
+                p.num_mini_batches > 0,
+                "ppo.num_mini_batches must be positive",
+            ),
+            (p.clip_param > 0.0, "ppo.clip_param must be positive"),
+            (p.learning_rate > 0.0, "ppo.learning_rate must be positive"),
+            (
+                (0.0..=1.0).contains(&p.gamma),
+                "ppo.gamma must be in [0, 1]",
+            ),
+            ((0.0..=1.0).contains(&p.lam), "ppo.lam must be in [0, 1]"),
+            (
+                p.init_noise_std > 0.0,
+                "ppo.init_noise_std must be positive",
+            ),
+            (
+                !p.actor_hidden.contains(&0),
+                "ppo.actor_hidden sizes must be positive",
+            ),
+            (
+                !p.critic_hidden.contains(&0),
+                "ppo.critic_hidden sizes must be positive",
+            ),
+            (
+                self.distill.batch_size > 0,
+                "distill.batch_size must be positive",
+            ),
+            (
+                self.distill.validation_fraction > 0.0 && self.distill.validation_fraction < 1.0,
+                "distill.validation_fraction must be in (0, 1)",
+            ),
+        ];
+        match checks.iter().find(|(ok, _)| !ok) {
+            Some((_, why)) => Err(format!("config: {why}")),
+            None => Ok(()),
+        }
+    }
+
+    /// The config as TOML text, for a run folder's provenance.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), String> {
+    let (key, value) = item
+        .split_once('=')
+        .ok_or_else(|| format!("--set {item}: expected section.key=value"))?;
+    let (section, field) = key
+        .trim()
+        .split_once('.')
+        .ok_or_else(|| format!("--set {item}: expected section.key=value"))?;
+    // A TOML value; a bare word that does not parse as one is taken as a string.
+    let parsed = format!("v = {}", value.trim())
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.trim().to_owned()));
+    let entry = table
+        .entry(section.to_owned())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    match entry {
+        toml::Value::Table(t) => {
+            t.insert(field.to_owned(), parsed);
+            Ok(())
+        }
+        _ => Err(format!("--set {item}: {section} is not a section")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_without_a_file() {
+        assert_eq!(
+            TrainConfig::load(None, &[]).unwrap(),
+            TrainConfig::default()
+        );
+    }
+
+    #[test]
+    fn overrides_replace_single_fields() {
+        let c = TrainConfig::load(
+            None,
+            &[
+                "ppo.entropy_coef=0.005".into(),
+                "ppo.actor_hidden=[64, 64]".into(),
+                "ppo.desired_kl=0.02".into(),
+                "distill.patience=7".into(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(c.ppo.entropy_coef, 0.005);
+        assert_eq!(c.ppo.actor_hidden, vec![64, 64]);
+        assert_eq!(c.ppo.desired_kl, Some(0.02));
+        assert_eq!(c.distill.patience, 7);
+        assert_eq!(c.ppo.gamma, PpoConfig::default().gamma);
+    }
+
+    #[test]
+    fn bad_keys_and_values_are_named() {
+        let e = TrainConfig::load(None, &["ppo.entropy=0.1".into()]).unwrap_err();
+        assert!(e.contains("entropy"), "{e}");
+        let e = TrainConfig::load(None, &["ppo.gamma=\"high\"".into()]).unwrap_err();
+        assert!(e.contains("config"), "{e}");
+        let e = TrainConfig::load(None, &["ppo.gamma=1.5".into()]).unwrap_err();
+        assert!(e.contains("ppo.gamma"), "{e}");
+        let e = TrainConfig::load(None, &["gamma=0.9".into()]).unwrap_err();
+        assert!(e.contains("section.key"), "{e}");
+    }
+
+    #[test]
+    fn round_trips_through_toml() {
+        let c = TrainConfig::load(None, &["ppo.init_noise_std=0.3".into()]).unwrap();
+        let text = c.to_toml();
+        let back: TrainConfig = toml::from_str(&text).unwrap();
+        assert_eq!(back, c);
+    }
+}
