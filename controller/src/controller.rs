@@ -248,7 +248,8 @@ impl<'w> Controller<'w> {
                 let cmd = if hold_still { zero_velocity(cmd) } else { cmd };
                 let obs = self.pipeline.observation(valid, &cmd, mode);
                 let mut raw = [0.0; MAX_ACTION_DIM];
-                if !policy.infer(obs.as_slice(), &mut raw) {
+                let ran = policy.infer(obs.as_slice(), &mut raw);
+                if !ran || raw.iter().any(|a| !a.is_finite()) {
                     flags.raise(Condition::PolicyNonFinite);
                     fault = Some(StepFault::PolicyOutput);
                 } else {

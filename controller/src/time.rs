@@ -118,6 +118,16 @@ impl Add for Duration {
     }
 }
 
+/// Saturating: a longer duration subtracted gives zero.
+impl Sub for Duration {
+    type Output = Duration;
+    fn sub(self, rhs: Duration) -> Duration {
+        Duration {
+            micros: self.micros.saturating_sub(rhs.micros),
+        }
+    }
+}
+
 /// The control period: 50 Hz policy (REFERENCE 5.1: dt 0.005 s x decimation 4).
 pub const CONTROL_PERIOD: Duration = Duration::from_micros(20_000);
 

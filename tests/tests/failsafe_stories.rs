@@ -1,0 +1,537 @@
+//! Fail-safe and mode-manager stories in the PX4 style (`failsafe_test.cpp`): time is advanced
+//! explicitly, one 20 ms tick at a time, and each step says what happens and why.
+//!
+//! The plant is ideal: every joint reaches last tick's target exactly, and the robot rests upright
+//! on flat ground with all feet and wheels loaded, unless a story changes that.
+
+use controller::Controller;
+use controller::failsafe::{Action, Condition, HOLD_DELAY, checks};
+use controller::frame::{ActuatorFrame, Command, SensorFrame};
+use controller::layout::{
+    LocomotionMode, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS, WALKING_POSE_RAD, WHEELED_POSE_RAD,
+};
+use controller::mode::{MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME};
+use controller::time::{CONTROL_PERIOD, Duration, Instant};
+use controller::{DAMP_KD_NM_S_RAD, SAFE_STOP_BRAKE_TIME};
+use tqw_tests::LoadedPolicy;
+
+/// A loaded robot's share per contact, N (107 kg over four corners).
+const CORNER_LOAD_N: f32 = 262.0;
+
+/// One story: a controller, a clock, and the next frame's contents.
+struct Story<'p> {
+    c: Controller<'p>,
+    now: Instant,
+    seq: u32,
+    /// Joint positions of the next frame (the ideal plant copies the targets into it).
+    q: [f32; NUM_JOINTS],
+    /// Applied to each frame before it is sent.
+    edit: Box<dyn FnMut(&mut SensorFrame)>,
+    /// `false`: no frame arrives.
+    deliver: bool,
+    /// Joints that ignore their targets.
+    stuck: Vec<usize>,
+}
+
+impl<'p> Story<'p> {
+    fn new(c: Controller<'p>, pose: [f32; NUM_JOINTS]) -> Self {
+        Self {
+            c,
+            now: Instant::from_millis(1000),
+            seq: 0,
+            q: pose,
+            edit: Box::new(|_| {}),
+            deliver: true,
+            stuck: Vec::new(),
+        }
+    }
+
+    fn frame(&mut self) -> SensorFrame {
+        let mut f = SensorFrame::resting(self.seq, self.now, self.q);
+        f.foot_contact_force_n = [CORNER_LOAD_N; NUM_LEGS];
+        f.wheel_contact_force_n = [CORNER_LOAD_N; NUM_LEGS];
+        (self.edit)(&mut f);
+        f
+    }
+
+    /// One tick with `cmd`; the clock then advances by one period.
+    fn tick(&mut self, cmd: &Command) -> ActuatorFrame {
+        let f = self.frame();
+        let out = self.c.step(self.now, self.deliver.then_some(&f), cmd);
+        for i in 0..NUM_POSITION_JOINTS {
+            if !self.stuck.contains(&i) {
+                self.q[i] = out.position_target_rad[i];
+            }
+        }
+        self.seq += 1;
+        self.now = Instant::from_micros(self.now.total_micros() + CONTROL_PERIOD.total_micros());
+        out
+    }
+
+    /// Ticks for `d` with `cmd`; returns the last output.
+    fn run_for(&mut self, d: Duration, cmd: &Command) -> ActuatorFrame {
+        let n = d
+            .total_micros()
+            .div_ceil(CONTROL_PERIOD.total_micros())
+            .max(1);
+        let mut out = self.tick(cmd);
+        for _ in 1..n {
+            out = self.tick(cmd);
+        }
+        out
+    }
+}
+
+fn student() -> LoadedPolicy {
+    LoadedPolicy::fixture("policy/untrained_student.postcard")
+}
+
+/// The untrained student with every layer parameter (not the normaliser) multiplied by `gain`, as a
+/// valid policy file.
+fn scaled_student(gain: f32) -> LoadedPolicy {
+    let p = student();
+    let file = controller::policy::PolicyFile::parse(&p.bytes).unwrap();
+    let skip = if file.header().normaliser {
+        2 * controller::layout::STUDENT_OBS_DIM
+    } else {
+        0
+    };
+    let params: Vec<f32> = p
+        .params
+        .iter()
+        .enumerate()
+        .map(|(i, w)| if i < skip { *w } else { w * gain })
+        .collect();
+    let mut out = vec![0u8; p.bytes.len()];
+    let n = controller::policy::encode_policy(file.header(), &params, &mut out).unwrap();
+    out.truncate(n);
+    LoadedPolicy::from_bytes(out).unwrap()
+}
+
+fn idle(mode: LocomotionMode) -> Command {
+    Command::idle(mode)
+}
+
+fn reset(mode: LocomotionMode) -> Command {
+    Command {
+        reset: true,
+        ..Command::idle(mode)
+    }
+}
+
+const WHEELED: LocomotionMode = LocomotionMode::Wheeled;
+const WALKING: LocomotionMode = LocomotionMode::Walking;
+
+fn ms(n: u64) -> Duration {
+    Duration::from_millis(n)
+}
+
+#[test]
+fn frames_stop_arriving_then_hold_then_safe_stop_then_only_a_reset_releases() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    // Rolling along normally: nothing is wrong.
+    let out = s.run_for(ms(200), &idle(WHEELED));
+    assert_eq!(out.status.action, Action::None);
+    // The sensor link dies: the first tick without a frame holds.
+    s.deliver = false;
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(out.status.action, Action::Hold);
+    assert_eq!(out.status.reason, Some(Condition::FrameMissing));
+    // Still holding just before the hold delay runs out...
+    let out = s.run_for(HOLD_DELAY - ms(60), &idle(WHEELED));
+    assert_eq!(out.status.action, Action::Hold);
+    // ...and stopped once it has.
+    let out = s.run_for(ms(60), &idle(WHEELED));
+    assert_eq!(out.status.action, Action::SafeStop);
+    assert_eq!(out.status.state, ModeState::SafeStop);
+    assert_eq!(out.wheel_velocity_target_rad_s, [0.0; 4], "wheels braked");
+    // Frames come back: the stop stays latched.
+    s.deliver = true;
+    let out = s.run_for(ms(500), &idle(WHEELED));
+    assert_eq!(out.status.action, Action::SafeStop);
+    assert_eq!(
+        out.status.reason,
+        Some(Condition::FrameMissing),
+        "latched reason"
+    );
+    // A reset while everything is clear releases it.
+    let out = s.tick(&reset(WHEELED));
+    assert_eq!(out.status.action, Action::None);
+    assert_eq!(out.status.state, ModeState::Wheeled);
+    let out = s.run_for(ms(100), &idle(WHEELED));
+    assert_eq!(out.status.action, Action::None);
+}
+
+#[test]
+fn nan_imu_holds_at_once_and_stops_after_the_hold_delay() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    let before = s.tick(&idle(WHEELED));
+    // The gyro returns NaN from now on.
+    s.edit = Box::new(|f| f.imu.angular_velocity_rad_s[2] = f32::NAN);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(out.status.action, Action::Hold);
+    assert_eq!(out.status.reason, Some(Condition::FrameRejected));
+    assert!(out.status.fault.is_some());
+    assert_eq!(
+        out.position_target_rad, before.position_target_rad,
+        "hold keeps targets"
+    );
+    let out = s.run_for(HOLD_DELAY, &idle(WHEELED));
+    assert_eq!(out.status.action, Action::SafeStop);
+    // Without a valid frame the stop holds the posture: no policy runs on garbage.
+    assert!(out.position_target_rad.iter().all(|t| t.is_finite()));
+}
+
+#[test]
+fn a_frozen_sender_is_a_rejected_frame() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    // The sender keeps repeating sequence number 1000 and its timestamp.
+    let frozen_at = s.now;
+    s.edit = Box::new(move |f| {
+        f.seq = 1000;
+        f.time = frozen_at;
+    });
+    let first = s.tick(&idle(WHEELED));
+    assert_eq!(first.status.action, Action::None, "the first copy is new");
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(out.status.action, Action::Hold);
+    assert_eq!(out.status.reason, Some(Condition::FrameRejected));
+    let out = s.run_for(HOLD_DELAY, &idle(WHEELED));
+    assert_eq!(out.status.action, Action::SafeStop);
+}
+
+#[test]
+fn a_flickering_link_cannot_postpone_the_stop() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    // Every other frame is lost: each loss holds, the delay drains faster than it refills.
+    let mut stopped = None;
+    for k in 0..200 {
+        s.deliver = k % 2 == 1;
+        let out = s.tick(&idle(WHEELED));
+        if out.status.action == Action::SafeStop {
+            stopped = Some(k);
+            break;
+        }
+        assert!(out.status.action <= Action::Hold);
+    }
+    // 20 ms drained per lost frame, 5 ms refilled per good one: 200 ms last 2 x 200 / 15 ticks.
+    let k = stopped.expect("a 50 % loss must end in a stop");
+    assert!((20..=30).contains(&k), "stopped after {k} ticks");
+}
+
+#[test]
+fn tilt_warns_then_stops_and_the_stop_outlives_the_tilt() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    let tilt = std::rc::Rc::new(std::cell::Cell::new(0.0f32));
+    let t = tilt.clone();
+    s.edit = Box::new(move |f| {
+        let a = t.get();
+        f.imu.projected_gravity = [a.sin(), 0.0, -a.cos()];
+    });
+    assert_eq!(s.tick(&idle(WHEELED)).status.action, Action::None);
+    // Leaning beyond the warning threshold: the policy keeps control.
+    tilt.set(checks::TILT_WARN_RAD + 0.05);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::Warn, Some(Condition::TiltHigh))
+    );
+    // Beyond the stop threshold: stop at once (not deferrable).
+    tilt.set(checks::TILT_STOP_RAD + 0.05);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::TiltExcessive))
+    );
+    // Upright again: still stopped, a reset is needed.
+    tilt.set(0.0);
+    assert_eq!(
+        s.run_for(ms(1000), &idle(WHEELED)).status.action,
+        Action::SafeStop
+    );
+    // A reset while tilted beyond the stop threshold is refused.
+    tilt.set(checks::TILT_STOP_RAD + 0.05);
+    assert_eq!(s.tick(&reset(WHEELED)).status.action, Action::SafeStop);
+    // Upright: the reset is accepted.
+    tilt.set(0.0);
+    assert_eq!(s.tick(&reset(WHEELED)).status.action, Action::None);
+}
+
+#[test]
+fn a_fallen_robot_is_damped_and_stays_damped() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WALKING_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    // On its side.
+    s.edit = Box::new(|f| f.imu.projected_gravity = [0.0, -1.0, 0.0]);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::Damp, Some(Condition::Fallen))
+    );
+    for i in 0..NUM_POSITION_JOINTS {
+        assert_eq!(out.kp_nm_rad[i], 0.0, "no stiffness");
+        assert_eq!(out.kd_nm_s_rad[i], DAMP_KD_NM_S_RAD);
+    }
+    assert_eq!(out.wheel_velocity_target_rad_s, [0.0; 4]);
+    // A reset while lying there changes nothing.
+    assert_eq!(s.tick(&reset(WHEELED)).status.action, Action::Damp);
+    // Set upright again (by people): still damped until a reset.
+    s.edit = Box::new(|_| {});
+    assert_eq!(
+        s.run_for(ms(500), &idle(WHEELED)).status.action,
+        Action::Damp
+    );
+    assert_eq!(s.tick(&reset(WHEELED)).status.action, Action::None);
+}
+
+#[test]
+fn spinning_stops_at_once() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    // A push: above the warning rate, below the stop rate.
+    s.edit = Box::new(|f| f.imu.angular_velocity_rad_s = [0.0, 2.0, 0.0]);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::Warn, Some(Condition::AngularRateHigh))
+    );
+    // A tumble.
+    s.edit = Box::new(|f| f.imu.angular_velocity_rad_s = [5.0, 0.0, 0.0]);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::AngularRateExcessive))
+    );
+}
+
+#[test]
+fn a_joint_that_stops_following_stops_the_robot_after_its_persistence_time() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    // The front-left calf loses torque and drops 1 rad away from its target.
+    s.stuck = vec![12];
+    s.q[12] = WHEELED_POSE_RAD[12] + 1.0;
+    let out = s.run_for(checks::TRACKING_ERROR_TIME - ms(20), &idle(WHEELED));
+    assert!(out.status.action < Action::SafeStop, "not before its time");
+    let out = s.run_for(ms(40), &idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::TrackingError))
+    );
+}
+
+#[test]
+fn a_policy_that_overflows_holds_then_stops() {
+    // Weights scaled so far that the forward pass overflows to infinity.
+    let p = scaled_student(1.0e30);
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::Hold, Some(Condition::PolicyNonFinite))
+    );
+    let out = s.run_for(HOLD_DELAY, &idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::PolicyNonFinite))
+    );
+    // The stop does not trust the policy: it holds the wheeled posture.
+    let out = s.run_for(ms(2000), &idle(WHEELED));
+    for i in 0..NUM_POSITION_JOINTS {
+        assert!((out.position_target_rad[i] - WHEELED_POSE_RAD[i]).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn a_saturated_policy_warns() {
+    // Weights scaled so the outputs sit at the action clip but stay finite.
+    let p = scaled_student(1.0e3);
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    let out = s.run_for(checks::SATURATION_TIME + ms(40), &idle(WHEELED));
+    assert!(out.status.action >= Action::Warn, "{:?}", out.status);
+    let saturated_seen =
+        out.status.reason == Some(Condition::PolicySaturated) || out.status.action > Action::Warn;
+    assert!(saturated_seen, "{:?}", out.status);
+}
+
+#[test]
+fn without_a_policy_the_robot_holds_its_posture_forever() {
+    let mut s = Story::new(Controller::without_policy(WALKING), WALKING_POSE_RAD);
+    let out = s.tick(&idle(WALKING));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::InvalidPolicy))
+    );
+    let out = s.run_for(ms(1000), &reset(WALKING));
+    assert_eq!(out.status.action, Action::SafeStop, "no reset helps");
+    for i in 0..NUM_POSITION_JOINTS {
+        assert!((out.position_target_rad[i] - WALKING_POSE_RAD[i]).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn a_non_finite_command_holds_then_stops() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    let bad = Command {
+        vx_m_s: f32::NAN,
+        ..idle(WHEELED)
+    };
+    assert_eq!(s.tick(&bad).status.action, Action::Hold);
+    let out = s.run_for(HOLD_DELAY, &bad);
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::CommandRejected))
+    );
+}
+
+#[test]
+fn a_safe_stop_lets_a_healthy_policy_brake_then_holds_the_posture() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    // Rolling at 0.8 m/s when a spin is detected.
+    s.edit = Box::new(|f| f.base_linear_velocity_m_s = [0.8, 0.0, 0.0]);
+    s.run_for(ms(100), &idle(WHEELED));
+    let spin = |f: &mut SensorFrame| {
+        f.base_linear_velocity_m_s = [0.8, 0.0, 0.0];
+        f.imu.angular_velocity_rad_s = [0.0, 0.0, 5.0];
+    };
+    s.edit = Box::new(spin);
+    let stop = s.tick(&idle(WHEELED));
+    assert_eq!(stop.status.action, Action::SafeStop);
+    // Still rolling: the policy brakes (at zero velocity command) for up to the brake time.
+    s.edit = Box::new(|f| f.base_linear_velocity_m_s = [0.8, 0.0, 0.0]);
+    let braking = s.run_for(SAFE_STOP_BRAKE_TIME - ms(100), &idle(WHEELED));
+    assert_eq!(braking.status.state, ModeState::SafeStop);
+    // After the brake time the posture is held with braked wheels, rolling or not.
+    let held = s.run_for(ms(2000), &idle(WHEELED));
+    assert_eq!(held.wheel_velocity_target_rad_s, [0.0; 4]);
+    for i in 0..NUM_POSITION_JOINTS {
+        assert!((held.position_target_rad[i] - WHEELED_POSE_RAD[i]).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(200), &idle(WHEELED));
+    // Walking is requested: the robot is still and supported, so after the still time the
+    // transformation starts, and the command is zero meanwhile.
+    let out = s.tick(&idle(WALKING));
+    assert_eq!(out.status.state, ModeState::Wheeled);
+    let mut started = None;
+    let mut finished = None;
+    for k in 1..300u32 {
+        let out = s.tick(&idle(WALKING));
+        assert!(out.status.action <= Action::Warn, "{:?}", out.status);
+        if started.is_none() && out.status.state == ModeState::Transforming {
+            started = Some(k);
+        }
+        if started.is_some() && out.status.state != ModeState::Transforming {
+            finished = Some(k);
+            break;
+        }
+        if out.status.state == ModeState::Transforming {
+            assert_eq!(out.status.mode, WHEELED, "one-hot switches only at the end");
+        }
+    }
+    let (a, b) = (started.unwrap(), finished.unwrap());
+    let ticks = |d: Duration| (d.total_micros() / CONTROL_PERIOD.total_micros()) as u32;
+    assert!(a.abs_diff(ticks(STILL_TIME)) <= 1, "started at tick {a}");
+    assert!(
+        (b - a).abs_diff(ticks(SETTLE_TIME + MOVE_TIME)) <= 2,
+        "took {} ticks",
+        b - a
+    );
+    let out = s.tick(&idle(WALKING));
+    assert_eq!(out.status.mode, WALKING);
+    assert_eq!(out.status.state, ModeState::Walking);
+    // The joints arrived at the walking posture (the ideal plant followed the trajectory).
+    for i in 0..NUM_POSITION_JOINTS {
+        assert!((s.q[i] - WALKING_POSE_RAD[i]).abs() < 0.35, "joint {i}");
+    }
+}
+
+#[test]
+fn a_mode_request_waits_while_the_robot_moves() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.edit = Box::new(|f| f.base_linear_velocity_m_s = [0.5, 0.0, 0.0]);
+    let out = s.run_for(ms(3000), &idle(WALKING));
+    assert_eq!(out.status.state, ModeState::Wheeled);
+    assert_eq!(out.status.mode, WHEELED);
+}
+
+#[test]
+fn losing_support_mid_transformation_aborts_into_a_latched_stop() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    let out = s.run_for(STILL_TIME + SETTLE_TIME + ms(500), &idle(WALKING));
+    assert_eq!(out.status.state, ModeState::Transforming);
+    // Both front contacts lift off (the robot pitches backwards onto its rear legs).
+    s.edit = Box::new(|f| {
+        for l in 0..2 {
+            f.foot_contact_force_n[l] = 0.0;
+            f.wheel_contact_force_n[l] = 0.0;
+        }
+    });
+    let out = s.tick(&idle(WALKING));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::TransformAborted))
+    );
+    assert!(out.status.stance_margin_m < 0.0);
+    let frozen = out.position_target_rad;
+    // The posture is frozen where the abort happened, and the one-hot is still wheeled.
+    s.edit = Box::new(|_| {});
+    let out = s.run_for(ms(1000), &idle(WALKING));
+    assert_eq!(out.status.action, Action::SafeStop);
+    assert_eq!(out.status.mode, WHEELED);
+    for i in 0..NUM_POSITION_JOINTS {
+        assert!((out.position_target_rad[i] - frozen[i]).abs() < 1e-6);
+    }
+    // A reset releases the stop (support is back).
+    assert_eq!(s.tick(&reset(WHEELED)).status.action, Action::None);
+}
+
+#[test]
+fn a_joint_not_following_the_trajectory_aborts_it() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    // The rear-right thigh is blocked: it stays at the wheeled posture while the trajectory moves.
+    s.stuck = vec![7];
+    let mut aborted = false;
+    for _ in 0..250 {
+        let out = s.tick(&idle(WALKING));
+        if out.status.reason == Some(Condition::TransformAborted) {
+            aborted = true;
+            assert_eq!(out.status.action, Action::SafeStop);
+            break;
+        }
+    }
+    assert!(aborted);
+}
+
+#[test]
+fn a_teacher_ignores_mode_requests() {
+    let p = LoadedPolicy::fixture("policy/untrained_wheeled.postcard");
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    let out = s.run_for(ms(5000), &idle(WALKING));
+    assert_eq!(out.status.mode, WHEELED);
+    assert_eq!(out.status.state, ModeState::Wheeled);
+}
