@@ -82,6 +82,13 @@ impl<'p> Story<'p> {
     }
 }
 
+/// Every position-joint entry of `a` within `tol` of `b`'s.
+fn assert_near(a: &[f32], b: &[f32], tol: f32) {
+    for (i, (x, y)) in a.iter().zip(b).take(NUM_POSITION_JOINTS).enumerate() {
+        assert!((x - y).abs() < tol, "joint {i}: {x} vs {y}");
+    }
+}
+
 fn student() -> LoadedPolicy {
     LoadedPolicy::fixture("policy/untrained_student.postcard")
 }
@@ -348,9 +355,7 @@ fn a_policy_that_overflows_holds_then_stops() {
     );
     // The stop does not trust the policy: it holds the wheeled posture.
     let out = s.run_for(ms(2000), &idle(WHEELED));
-    for i in 0..NUM_POSITION_JOINTS {
-        assert!((out.position_target_rad[i] - WHEELED_POSE_RAD[i]).abs() < 1e-6);
-    }
+    assert_near(&out.position_target_rad, &WHEELED_POSE_RAD, 1e-6);
 }
 
 #[test]
@@ -375,9 +380,7 @@ fn without_a_policy_the_robot_holds_its_posture_forever() {
     );
     let out = s.run_for(ms(1000), &reset(WALKING));
     assert_eq!(out.status.action, Action::SafeStop, "no reset helps");
-    for i in 0..NUM_POSITION_JOINTS {
-        assert!((out.position_target_rad[i] - WALKING_POSE_RAD[i]).abs() < 1e-6);
-    }
+    assert_near(&out.position_target_rad, &WALKING_POSE_RAD, 1e-6);
 }
 
 #[test]
@@ -418,9 +421,7 @@ fn a_safe_stop_lets_a_healthy_policy_brake_then_holds_the_posture() {
     // After the brake time the posture is held with braked wheels, rolling or not.
     let held = s.run_for(ms(2000), &idle(WHEELED));
     assert_eq!(held.wheel_velocity_target_rad_s, [0.0; 4]);
-    for i in 0..NUM_POSITION_JOINTS {
-        assert!((held.position_target_rad[i] - WHEELED_POSE_RAD[i]).abs() < 1e-6);
-    }
+    assert_near(&held.position_target_rad, &WHEELED_POSE_RAD, 1e-6);
 }
 
 #[test]
@@ -460,9 +461,7 @@ fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     assert_eq!(out.status.mode, WALKING);
     assert_eq!(out.status.state, ModeState::Walking);
     // The joints arrived at the walking posture (the ideal plant followed the trajectory).
-    for i in 0..NUM_POSITION_JOINTS {
-        assert!((s.q[i] - WALKING_POSE_RAD[i]).abs() < 0.35, "joint {i}");
-    }
+    assert_near(&s.q, &WALKING_POSE_RAD, 0.35);
 }
 
 #[test]
@@ -501,9 +500,7 @@ fn losing_support_mid_transformation_aborts_into_a_latched_stop() {
     let out = s.run_for(ms(1000), &idle(WALKING));
     assert_eq!(out.status.action, Action::SafeStop);
     assert_eq!(out.status.mode, WHEELED);
-    for i in 0..NUM_POSITION_JOINTS {
-        assert!((out.position_target_rad[i] - frozen[i]).abs() < 1e-6);
-    }
+    assert_near(&out.position_target_rad, &frozen, 1e-6);
     // A reset releases the stop (support is back).
     assert_eq!(s.tick(&reset(WHEELED)).status.action, Action::None);
 }

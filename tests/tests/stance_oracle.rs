@@ -76,9 +76,9 @@ fn oracle(contacts: &[[f64; 3]], com: [f64; 3], up: [f64; 3], extra: &Extra) -> 
         }
         // (r x f)_k as rows of the cross-product matrix.
         let m = [[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]];
-        for k in 0..3 {
-            for j in 0..3 {
-                push(3 + k, 3 * i + j, m[k][j]);
+        for (k, m_row) in m.iter().enumerate() {
+            for (j, &v) in m_row.iter().enumerate() {
+                push(3 + k, 3 * i + j, v);
             }
         }
     }
@@ -87,16 +87,15 @@ fn oracle(contacts: &[[f64; 3]], com: [f64; 3], up: [f64; 3], extra: &Extra) -> 
     match extra {
         Extra::None => {}
         Extra::Ray(d) => {
-            let du = cross(*d, up);
-            for k in 0..3 {
-                push(3 + k, nf, -du[k]);
+            for (k, v) in cross(*d, up).iter().enumerate() {
+                push(3 + k, nf, -v);
             }
         }
         Extra::Distance(e1, e2) => {
             let (a, c) = (cross(*e1, up), cross(*e2, up));
-            for k in 0..3 {
-                push(3 + k, nf + 1, -a[k]);
-                push(3 + k, nf + 2, -c[k]);
+            for (k, (va, vc)) in a.iter().zip(&c).enumerate() {
+                push(3 + k, nf + 1, -va);
+                push(3 + k, nf + 2, -vc);
             }
         }
     }
@@ -106,8 +105,8 @@ fn oracle(contacts: &[[f64; 3]], com: [f64; 3], up: [f64; 3], extra: &Extra) -> 
     let mut row = 6;
     for i in 0..n {
         for (k, axis) in [NORMAL.map(|x| x * MU), t1, t2].iter().enumerate() {
-            for j in 0..3 {
-                push(row + k, 3 * i + j, -axis[j]);
+            for (j, v) in axis.iter().enumerate() {
+                push(row + k, 3 * i + j, -v);
             }
         }
         b.extend_from_slice(&[0.0; 3]);
