@@ -7,7 +7,7 @@ use crate::frame::{
     VelocityLimits,
 };
 use crate::layout::{
-    ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
+    ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
 };
 use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
@@ -18,6 +18,14 @@ use crate::time::{Duration, Instant};
 /// Leg-joint damping in [`Action::Damp`], N m s/rad: four times the walking gain (5), so a fallen
 /// robot's legs give way slowly instead of snapping, with no stiffness to fight the ground.
 pub const DAMP_KD_NM_S_RAD: f32 = 20.0;
+/// Leg-joint damping while the controller itself drives the joints (a transformation's trajectory,
+/// a safe stop's posture hold), N m s/rad: four times the policies' 5, which lets the loaded robot
+/// sway for seconds on its stiff legs; with no policy to balance it, the joints damp the sway.
+pub const POSTURE_KD_NM_S_RAD: f32 = 20.0;
+/// Wheel damping during a transformation, N m s/rad: a fortieth of the rolling servo's 40, enough to
+/// stop a free wheel spinning, too little to brake the robot, so the wheels that land while the legs
+/// carry the body backwards roll instead of skidding.
+pub const TRANSFORM_WHEEL_KD_NM_S_RAD: f32 = 1.0;
 /// Longest a safe stop lets the policy brake the robot (zero velocity command) before it holds the
 /// posture; a robot at 1 m/s stops in well under a second.
 pub const SAFE_STOP_BRAKE_TIME: Duration = Duration::from_millis(1500);
@@ -91,6 +99,16 @@ impl<'w> Controller<'w> {
             margin_m: 0.0,
             now: Instant::ZERO,
         }
+    }
+
+    /// Starts the student in `mode` instead of wheeled, for a robot that is already in that mode's
+    /// posture. A teacher keeps its own mode.
+    #[must_use]
+    pub fn with_initial_mode(mut self, mode: LocomotionMode) -> Self {
+        if self.pipeline.kind() == ActionKind::Student && self.policy.is_some() {
+            self.modes = ModeManager::new(mode, true);
+        }
+        self
     }
 
     /// Replaces the sensor range limits.
@@ -283,10 +301,22 @@ impl<'w> Controller<'w> {
                 self.pipeline.hold(fault.unwrap_or(StepFault::PolicyOutput))
             }
             Action::None | Action::Warn => match (plan, policy_targets) {
-                (Some(Plan::Trajectory { targets, .. }), _) => self.pipeline.drive(targets),
+                (
+                    Some(Plan::Trajectory {
+                        targets, moving, ..
+                    }),
+                    _,
+                ) => {
+                    let out = with_posture_damping(self.pipeline.drive(targets));
+                    if moving {
+                        with_rolling_wheels(out)
+                    } else {
+                        out
+                    }
+                }
                 (Some(Plan::Finished { mode }), _) => {
                     self.pipeline.enter_mode(mode);
-                    self.pipeline.drive(mode::posture(mode))
+                    with_posture_damping(self.pipeline.drive(mode::posture(mode)))
                 }
                 (Some(Plan::Policy { .. }), Some(raw)) => self.pipeline.act(&raw),
                 // Unreachable by construction (no plan means a missing input, which holds); hold.
@@ -386,7 +416,7 @@ impl<'w> Controller<'w> {
         // Position targets towards the posture at the rate limit, wheel targets braked to zero.
         let mut t = targets;
         t[NUM_POSITION_JOINTS..].fill(0.0);
-        self.pipeline.drive(t)
+        with_posture_damping(self.pipeline.drive(t))
     }
 
     fn damp(&mut self) -> ActuatorFrame {
@@ -400,6 +430,27 @@ impl<'w> Controller<'w> {
         out.wheel_velocity_target_rad_s = [0.0; 4];
         out
     }
+}
+
+/// Raises the leg joints' damping to [`POSTURE_KD_NM_S_RAD`] (steering and wheels unchanged).
+fn with_posture_damping(mut out: ActuatorFrame) -> ActuatorFrame {
+    for (i, j) in JOINTS.iter().enumerate() {
+        if j.is_position() && j.kind != JointKind::Upper2 {
+            out.kd_nm_s_rad[i] = out.kd_nm_s_rad[i].max(POSTURE_KD_NM_S_RAD);
+        }
+    }
+    out
+}
+
+/// Lowers the wheels' damping to [`TRANSFORM_WHEEL_KD_NM_S_RAD`], so they roll with the body as the
+/// legs move it over the ground instead of skidding.
+fn with_rolling_wheels(mut out: ActuatorFrame) -> ActuatorFrame {
+    for (i, j) in JOINTS.iter().enumerate() {
+        if !j.is_position() {
+            out.kd_nm_s_rad[i] = TRANSFORM_WHEEL_KD_NM_S_RAD;
+        }
+    }
+    out
 }
 
 fn planar_speed(frame: &SensorFrame) -> f32 {

@@ -28,5 +28,8 @@ pub mod policy;
 pub mod stance;
 pub mod time;
 
-pub use controller::{Controller, DAMP_KD_NM_S_RAD, SAFE_STOP_BRAKE_TIME};
+pub use controller::{
+    Controller, DAMP_KD_NM_S_RAD, POSTURE_KD_NM_S_RAD, SAFE_STOP_BRAKE_TIME,
+    TRANSFORM_WHEEL_KD_NM_S_RAD,
+};
 pub use pipeline::Pipeline;

@@ -1,15 +1,18 @@
 //! The mode manager: walking, wheeled, the transformation between them, and the safe-stop state.
 //!
 //! The reference teleports the robot between postures (REFERENCE 5.6); a real robot cannot. Here a
-//! mode request is honoured only once the robot is nearly still and statically supported; then the
-//! joints follow a timed trajectory (settle into the current mode's posture, then move to the other
-//! one, both minimum-jerk), checked every tick by the stance margin and by how well the joints follow.
-//! The policy's mode one-hot switches when the trajectory has finished. While a request is pending
-//! or a transformation runs, the velocity command is held at zero.
+//! mode request first holds the velocity command at zero; once the robot is slow and statically
+//! supported the controller takes the joints over: it settles into the current mode's posture (with
+//! damping, wheels braked) and waits until the robot is still; then the joints follow a timed
+//! minimum-jerk trajectory through the crossover pose, where feet and wheels both reach the ground,
+//! to the other posture. Every tick the stance margin of the touching contacts and the joints'
+//! tracking are checked; a negative margin or a joint that does not follow aborts into a safe stop.
+//! The policy's mode one-hot switches when the trajectory has finished.
 
 use crate::frame::SensorFrame;
 use crate::layout::{
-    LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, WALKING_POSE_RAD, WHEELED_POSE_RAD,
+    JointKind, LEGS, LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, WALKING_POSE_RAD,
+    WHEELED_POSE_RAD, joint_index,
 };
 use crate::stance::{self, SupportSet};
 use crate::time::{Duration, Instant};
@@ -18,16 +21,69 @@ use crate::time::{Duration, Instant};
 pub const STILL_SPEED_M_S: f32 = 0.1;
 /// Body angular rate below which the robot counts as still, rad/s.
 pub const STILL_ANGULAR_RATE_RAD_S: f32 = 0.3;
-/// How long the robot must stay still before a transformation starts.
-pub const STILL_TIME: Duration = Duration::from_millis(400);
+/// Base speed below which a pending request starts the settle phase, m/s: slow enough that holding
+/// the posture with braked wheels stops the robot without a jolt (0.3 m/s in 0.3 s is 0.1 g).
+pub const SETTLE_START_SPEED_M_S: f32 = 0.3;
+/// How long the robot must stay still in its posture before the move starts.
+pub const STILL_TIME: Duration = Duration::from_millis(100);
+/// Longest the settle phase waits for the robot to be still before it gives up (back to the policy,
+/// the request still pending).
+pub const SETTLE_TIMEOUT: Duration = Duration::from_millis(3000);
 /// Least stance margin of the current mode's contacts for a transformation to start, m: a fifth of
 /// the smaller half-width of the support rectangle (about 0.25 m), room for the passenger's offset.
 pub const MIN_TRANSFORM_MARGIN_M: f32 = 0.05;
-/// Duration of the settle phase (last targets to the current mode's posture).
-pub const SETTLE_TIME: Duration = Duration::from_millis(500);
-/// Duration of the move phase (one posture to the other). With [`STILL_TIME`] and [`SETTLE_TIME`] a
-/// transformation of a robot that is already still takes 3.4 s, within the reference's 4 s stop.
-pub const MOVE_TIME: Duration = Duration::from_millis(2500);
+/// Duration of the settle phase's blend from the last targets to the current mode's posture.
+pub const SETTLE_TIME: Duration = Duration::from_millis(300);
+/// Duration of the move phase between the walking posture and the crossover pose. The feet carry the
+/// robot and slide 0.1 m (the walking posture's feet are 0.76 m apart front to rear, the crossover
+/// pose's 0.66 m), and the ground forces that move the body over the feet pitch it: slowly.
+pub const FEET_MOVE_TIME: Duration = Duration::from_millis(1900);
+/// Duration of the move phase between the crossover pose and the wheeled posture (the wheels keep
+/// their 0.64 m spacing, nothing slides). With [`SETTLE_TIME`], [`STILL_TIME`] and
+/// [`FEET_MOVE_TIME`] a transformation of a robot that is already still takes 3.5 s, within the
+/// reference's 4 s stop.
+pub const WHEELS_MOVE_TIME: Duration = Duration::from_millis(1200);
+
+/// The move phase's duration at the `mode` end of the trajectory.
+const fn move_time(mode: LocomotionMode) -> Duration {
+    match mode {
+        LocomotionMode::Walking => FEET_MOVE_TIME,
+        LocomotionMode::Wheeled => WHEELS_MOVE_TIME,
+    }
+}
+
+/// Thigh angles of the crossover pose, rad: front 0.3, rear 0.4. The rear thigh leans further so the
+/// feet slide less on the way from the walking posture (feet 0.69 m apart front to rear instead of
+/// the posture's 0.76 m) and the rear, which carries more of the load and sags more, sits 1 cm higher.
+const CROSSOVER_THIGH_FRONT_RAD: f32 = 0.3;
+const CROSSOVER_THIGH_REAR_RAD: f32 = 0.4;
+/// Absolute calf angle of the crossover pose (thigh + calf), rad: it puts the foot sphere's bottom
+/// 1 cm below the wheel's (0.35 cos(-1.346) + 0.032 = 0.1 + 0.01 m below the knee; the hips' 0.1 rad
+/// roll adds 0.7 cm), so the feet still carry the robot when the wheels touch.
+const CROSSOVER_CALF_ABS_RAD: f32 = -1.346;
+
+/// The pose between the postures where feet and wheels both reach the ground: thighs at
+/// [`CROSSOVER_THIGH_FRONT_RAD`] / [`CROSSOVER_THIGH_REAR_RAD`], calves at the absolute angle
+/// [`CROSSOVER_CALF_ABS_RAD`], hips and steering as in the wheeled posture (the wider track for the
+/// moment the wheels land). Every transformation stops here (zero joint velocity), so support passes
+/// between feet and wheels slowly.
+pub const CROSSOVER_POSE_RAD: [f32; NUM_JOINTS] = crossover_pose();
+
+const fn crossover_pose() -> [f32; NUM_JOINTS] {
+    let mut q = WHEELED_POSE_RAD;
+    let mut l = 0;
+    while l < LEGS.len() {
+        let thigh = if LEGS[l].is_front() {
+            CROSSOVER_THIGH_FRONT_RAD
+        } else {
+            CROSSOVER_THIGH_REAR_RAD
+        };
+        q[joint_index(JointKind::Upper1, LEGS[l])] = thigh;
+        q[joint_index(JointKind::Lower, LEGS[l])] = CROSSOVER_CALF_ABS_RAD - thigh;
+        l += 1;
+    }
+    q
+}
 /// A joint further than this from its trajectory target aborts the transformation, rad.
 pub const TRANSFORM_TRACKING_LIMIT_RAD: f32 = 0.5;
 
@@ -80,8 +136,15 @@ const fn other(mode: LocomotionMode) -> LocomotionMode {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Phase {
-    Settle,
-    Move,
+    /// Last targets to the current mode's posture, then hold it until still.
+    Settle {
+        /// Since when the robot has been still, after the blend.
+        still_since: Option<Instant>,
+    },
+    /// The posture to [`CROSSOVER_POSE_RAD`].
+    ToCrossover,
+    /// [`CROSSOVER_POSE_RAD`] to the other posture.
+    ToTarget,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,6 +172,9 @@ pub enum Plan {
         targets: [f32; NUM_JOINTS],
         /// Stance margin of every touching foot and wheel, m.
         margin_m: f32,
+        /// `true` while the legs move the body over the ground (the wheels should roll freely);
+        /// `false` while settling (wheels braked).
+        moving: bool,
     },
     /// The transformation just finished: the policy takes over in `mode` next tick, starting from
     /// its posture.
@@ -128,8 +194,16 @@ pub enum Plan {
 pub struct ModeManager {
     mode: LocomotionMode,
     can_switch: bool,
-    still_since: Option<Instant>,
     transform: Option<Transform>,
+}
+
+/// Whether the base moves slower than `speed_m_s` and turns slower than
+/// [`STILL_ANGULAR_RATE_RAD_S`].
+fn slow(frame: &SensorFrame, speed_m_s: f32) -> bool {
+    let v = frame.base_linear_velocity_m_s;
+    let w = frame.imu.angular_velocity_rad_s;
+    libm::sqrtf(v[0] * v[0] + v[1] * v[1]) < speed_m_s
+        && libm::sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) < STILL_ANGULAR_RATE_RAD_S
 }
 
 fn min_jerk(tau: f32) -> f32 {
@@ -149,7 +223,6 @@ impl ModeManager {
         Self {
             mode,
             can_switch,
-            still_since: None,
             transform: None,
         }
     }
@@ -167,7 +240,6 @@ impl ModeManager {
     /// Gives up a running transformation (the fail-safe took over); the mode stays the origin's.
     pub fn cancel(&mut self) {
         self.transform = None;
-        self.still_since = None;
     }
 
     /// One tick with a validated `frame`, the operator's `requested` mode and the targets sent last
@@ -183,41 +255,22 @@ impl ModeManager {
             return self.follow(now, frame, t, last_targets);
         }
         let pending = self.can_switch && requested != self.mode;
-        if !pending {
-            self.still_since = None;
-            return Plan::Policy {
-                mode: self.mode,
-                hold_still: false,
+        if pending
+            && slow(frame, SETTLE_START_SPEED_M_S)
+            && stance::evaluate(frame, support_set(self.mode)).margin_m >= MIN_TRANSFORM_MARGIN_M
+        {
+            let t = Transform {
+                to: other(self.mode),
+                phase: Phase::Settle { still_since: None },
+                phase_start: now,
+                start_targets: *last_targets,
             };
-        }
-        let v = frame.base_linear_velocity_m_s;
-        let w = frame.imu.angular_velocity_rad_s;
-        let speed = libm::sqrtf(v[0] * v[0] + v[1] * v[1]);
-        let rate = libm::sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-        let margin = stance::evaluate(frame, support_set(self.mode)).margin_m;
-        let ready = speed < STILL_SPEED_M_S
-            && rate < STILL_ANGULAR_RATE_RAD_S
-            && margin >= MIN_TRANSFORM_MARGIN_M;
-        if !ready {
-            self.still_since = None;
-        } else {
-            let since = *self.still_since.get_or_insert(now);
-            let still_for = now.checked_since(since).map_or(0, Duration::total_micros);
-            if still_for >= STILL_TIME.total_micros() {
-                let t = Transform {
-                    to: other(self.mode),
-                    phase: Phase::Settle,
-                    phase_start: now,
-                    start_targets: *last_targets,
-                };
-                self.transform = Some(t);
-                self.still_since = None;
-                return self.follow(now, frame, t, last_targets);
-            }
+            self.transform = Some(t);
+            return self.follow(now, frame, t, last_targets);
         }
         Plan::Policy {
             mode: self.mode,
-            hold_still: true,
+            hold_still: pending,
         }
     }
 
@@ -238,27 +291,64 @@ impl ModeManager {
             return Plan::Aborted { margin_m };
         }
         let (from, to, length) = match t.phase {
-            Phase::Settle => (t.start_targets, posture(self.mode), SETTLE_TIME),
-            Phase::Move => (posture(self.mode), posture(t.to), MOVE_TIME),
+            Phase::Settle { .. } => (t.start_targets, posture(self.mode), SETTLE_TIME),
+            Phase::ToCrossover => (posture(self.mode), CROSSOVER_POSE_RAD, move_time(self.mode)),
+            Phase::ToTarget => (CROSSOVER_POSE_RAD, posture(t.to), move_time(t.to)),
         };
         let tau = progress(now, t.phase_start, length);
+        if let Phase::Settle { still_since } = t.phase
+            && tau >= 1.0
+        {
+            // Blend done: hold the posture until the robot is still.
+            let still = slow(frame, STILL_SPEED_M_S)
+                && stance::evaluate(frame, support_set(self.mode)).margin_m
+                    >= MIN_TRANSFORM_MARGIN_M;
+            let since = if still {
+                still_since.or(Some(now))
+            } else {
+                None
+            };
+            let still_for = since
+                .and_then(|s| now.checked_since(s))
+                .map_or(0, Duration::total_micros);
+            let waited = now
+                .checked_since(t.phase_start)
+                .map_or(0, Duration::total_micros);
+            if waited >= (SETTLE_TIME + SETTLE_TIMEOUT).total_micros() {
+                self.cancel();
+                return Plan::Policy {
+                    mode: self.mode,
+                    hold_still: true,
+                };
+            }
+            if still_for < STILL_TIME.total_micros() {
+                t.phase = Phase::Settle { still_since: since };
+                self.transform = Some(t);
+                return Plan::Trajectory {
+                    targets: to,
+                    margin_m,
+                    moving: false,
+                };
+            }
+        }
         if tau >= 1.0 {
-            match t.phase {
-                Phase::Settle => {
-                    t.phase = Phase::Move;
-                    t.phase_start = now;
-                    self.transform = Some(t);
-                    return Plan::Trajectory {
-                        targets: posture(self.mode),
-                        margin_m,
-                    };
-                }
-                Phase::Move => {
+            let next = match t.phase {
+                Phase::Settle { .. } => Phase::ToCrossover,
+                Phase::ToCrossover => Phase::ToTarget,
+                Phase::ToTarget => {
                     self.mode = t.to;
                     self.transform = None;
                     return Plan::Finished { mode: t.to };
                 }
-            }
+            };
+            t.phase = next;
+            t.phase_start = now;
+            self.transform = Some(t);
+            return Plan::Trajectory {
+                targets: to,
+                margin_m,
+                moving: true,
+            };
         }
         self.transform = Some(t);
         let s = min_jerk(tau);
@@ -271,6 +361,42 @@ impl ModeManager {
         {
             *out = a + s * (b - a);
         }
-        Plan::Trajectory { targets, margin_m }
+        Plan::Trajectory {
+            targets,
+            margin_m,
+            moving: !matches!(t.phase, Phase::Settle { .. }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stance::{foot_centre_m, wheel_centre_m};
+
+    /// Radius of the foot sphere and of the wheel, m (`fixtures/quadruped_wheelchair.urdf`).
+    const FOOT_RADIUS_M: f32 = 0.032;
+    const WHEEL_RADIUS_M: f32 = 0.1;
+
+    #[test]
+    fn stance_crossover_has_feet_just_below_the_wheels() {
+        for leg in LEGS {
+            let foot = foot_centre_m(leg, &CROSSOVER_POSE_RAD)[2] - FOOT_RADIUS_M;
+            let wheel = wheel_centre_m(leg, &CROSSOVER_POSE_RAD)[2] - WHEEL_RADIUS_M;
+            let gap = wheel - foot;
+            assert!(
+                (0.01..0.02).contains(&gap),
+                "{leg:?}: foot {foot} wheel {wheel}"
+            );
+        }
+    }
+
+    #[test]
+    fn minimum_jerk_starts_and_ends_at_rest() {
+        assert_eq!(min_jerk(0.0), 0.0);
+        assert_eq!(min_jerk(1.0), 1.0);
+        assert!((min_jerk(0.5) - 0.5).abs() < 1e-6);
+        let slope = |t: f32| (min_jerk(t + 1e-3) - min_jerk(t)) / 1e-3;
+        assert!(slope(0.0) < 1e-2 && slope(0.999) < 1e-2);
     }
 }

@@ -79,6 +79,9 @@ pub struct ClosedLoop<'p> {
     pub last_frame: Option<SensorFrame>,
     /// The last output.
     pub last_output: Option<ActuatorFrame>,
+    /// An extra force on the passenger's centre of mass, world frame, N, added to the passenger
+    /// disturbance every tick while set (a push, for fault injection).
+    pub push_n: Vector,
 }
 
 impl<'p> ClosedLoop<'p> {
@@ -101,6 +104,7 @@ impl<'p> ClosedLoop<'p> {
             frame_filter: None,
             last_frame: None,
             last_output: None,
+            push_n: Vector::ZERO,
         }
     }
 
@@ -120,6 +124,7 @@ impl<'p> ClosedLoop<'p> {
         self.world.disturbance =
             self.passenger
                 .update(self.world.time_s(), pose.rotation, &mut self.passenger_rng);
+        self.world.disturbance.force_n += self.push_n;
         self.world.set_command(out);
         let (q, _) = self.world.joint_state();
         let v = pose.rotation.inverse() * self.world.base_velocity();

@@ -9,6 +9,7 @@ pub mod env;
 pub mod error;
 pub mod passenger;
 pub mod policy_io;
+pub mod posture_policy;
 pub mod report;
 pub mod robot;
 pub mod scenario;

@@ -5,7 +5,7 @@
 use controller::failsafe::Action;
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::layout::{JOINTS, NUM_POSITION_JOINTS};
-use controller::mode::ModeState;
+use controller::mode::{ModeState, SETTLE_START_SPEED_M_S, STILL_SPEED_M_S};
 use controller::time::{CONTROL_PERIOD, Instant};
 use proptest::prelude::*;
 use tqw_tests::LoadedPolicy;
@@ -79,12 +79,12 @@ proptest! {
         }
     }
 
-    /// A robot moving faster than the still threshold never changes mode or starts transforming,
-    /// whatever mode is requested.
+    /// A robot moving faster than the still threshold never changes mode (the one-hot), and one
+    /// faster than the settle threshold never starts transforming, whatever mode is requested.
     #[test]
     fn the_mode_never_changes_while_moving(
         ticks in proptest::collection::vec(
-            (sensor_frame(50), command(50), prop::bool::weighted(0.8), 0.15f32..2.0, 0.0f32..6.3),
+            (sensor_frame(50), command(50), prop::bool::weighted(0.8), STILL_SPEED_M_S..2.0, 0.0f32..6.3),
             1..200,
         ),
     ) {
@@ -95,7 +95,9 @@ proptest! {
             let mut f = stream_frame(f, k, upright);
             f.base_linear_velocity_m_s = [speed * heading.cos(), speed * heading.sin(), 0.0];
             let out = c.step(at(k), Some(&f), &cmd);
-            prop_assert!(out.status.state != ModeState::Transforming);
+            if speed >= SETTLE_START_SPEED_M_S {
+                prop_assert!(out.status.state != ModeState::Transforming);
+            }
             let mode = *first.get_or_insert(out.status.mode);
             prop_assert_eq!(out.status.mode, mode);
         }

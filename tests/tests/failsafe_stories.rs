@@ -10,7 +10,7 @@ use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::layout::{
     LocomotionMode, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS, WALKING_POSE_RAD, WHEELED_POSE_RAD,
 };
-use controller::mode::{MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME};
+use controller::mode::{FEET_MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME, WHEELS_MOVE_TIME};
 use controller::time::{CONTROL_PERIOD, Duration, Instant};
 use controller::{DAMP_KD_NM_S_RAD, SAFE_STOP_BRAKE_TIME};
 use tqw_tests::LoadedPolicy;
@@ -429,10 +429,10 @@ fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
     s.run_for(ms(200), &idle(WHEELED));
-    // Walking is requested: the robot is still and supported, so after the still time the
-    // transformation starts, and the command is zero meanwhile.
+    // Walking is requested: the robot is slow and supported, so the transformation starts at once:
+    // settle into the wheeled posture, stay still for the still time, then move.
     let out = s.tick(&idle(WALKING));
-    assert_eq!(out.status.state, ModeState::Wheeled);
+    assert_eq!(out.status.state, ModeState::Transforming);
     let mut started = None;
     let mut finished = None;
     for k in 1..300u32 {
@@ -451,11 +451,11 @@ fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     }
     let (a, b) = (started.unwrap(), finished.unwrap());
     let ticks = |d: Duration| (d.total_micros() / CONTROL_PERIOD.total_micros()) as u32;
-    assert!(a.abs_diff(ticks(STILL_TIME)) <= 1, "started at tick {a}");
+    assert_eq!(a, 1, "transforming from the request on");
+    let planned = ticks(SETTLE_TIME + STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
     assert!(
-        (b - a).abs_diff(ticks(SETTLE_TIME + MOVE_TIME)) <= 2,
-        "took {} ticks",
-        b - a
+        b.abs_diff(planned) <= 3,
+        "took {b} ticks, planned {planned}"
     );
     let out = s.tick(&idle(WALKING));
     assert_eq!(out.status.mode, WALKING);
@@ -479,7 +479,7 @@ fn losing_support_mid_transformation_aborts_into_a_latched_stop() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
     s.run_for(ms(100), &idle(WHEELED));
-    let out = s.run_for(STILL_TIME + SETTLE_TIME + ms(500), &idle(WALKING));
+    let out = s.run_for(SETTLE_TIME + STILL_TIME + ms(500), &idle(WALKING));
     assert_eq!(out.status.state, ModeState::Transforming);
     // Both front contacts lift off (the robot pitches backwards onto its rear legs).
     s.edit = Box::new(|f| {

@@ -137,9 +137,9 @@ fn wheeled_action_mapping_hand_computed() {
     a[1] = 1.0; // FR hip: 0.05 - 0.1
     a[4] = -2.0; // FL upper1: -0.1 + 0
     a[8] = 2.0; // FL upper2: 0.1
-    a[12] = 0.25; // FL wheel 25 rad/s
-    a[13] = 1.0; // FR wheel 100 -> clipped 55
-    a[14] = -0.7; // RL wheel -70 -> clipped -55
+    a[12] = 2.5; // FL wheel 10 rad/s per unit: 25 rad/s
+    a[13] = 10.0; // FR wheel 100 -> clipped 55
+    a[14] = -7.0; // RL wheel -70 -> clipped -55
     a[16..].fill(9.0); // beyond the wheeled action: ignored
     let t = map_action(ActionKind::Wheeled, LocomotionMode::Wheeled, &a);
     let want = [
@@ -160,7 +160,7 @@ fn student_action_mapping_is_absolute_and_brakes_wheels_when_walking() {
         core::array::from_fn(|i| if i < 16 { 0.01 * i as f32 } else { 0.2 });
     let t = map_action(ActionKind::Student, LocomotionMode::Wheeled, &a);
     assert_eq!(&t[..16], &a[..16]);
-    assert_eq!(&t[16..], &[20.0; 4]);
+    assert_eq!(&t[16..], &[2.0; 4], "0.2 x 10 rad/s per unit");
     let t = map_action(ActionKind::Student, LocomotionMode::Walking, &a);
     assert_eq!(&t[..16], &a[..16]);
     assert_eq!(&t[16..], &[0.0; 4]);

@@ -21,9 +21,10 @@ pub const TILT_FALLEN_RAD: f32 = 1.0;
 pub const ANGULAR_RATE_WARN_RAD_S: f32 = 1.5;
 /// Angular rate that stops the robot, rad/s: a tumble, not a gait.
 pub const ANGULAR_RATE_STOP_RAD_S: f32 = 4.0;
-/// A position joint further than this from last tick's target is not following, rad: about twice the
-/// error a joint at full torque shows under kp 500 (200 N m / 500 = 0.4 rad).
-pub const TRACKING_ERROR_LIMIT_RAD: f32 = 0.8;
+/// A position joint further than this from last tick's target is not following, rad: above the lag of
+/// a thigh at full torque under kp 500 (200 N m / 500 = 0.4 rad), below the 0.65 rad of a wheeled-mode
+/// calf whose drive has died and whose foot has dropped onto the ground (`sim/tests/safety.rs`).
+pub const TRACKING_ERROR_LIMIT_RAD: f32 = 0.5;
 /// ... for at least this long: longer than a swing phase's transient (about 0.3 s).
 pub const TRACKING_ERROR_TIME: Duration = Duration::from_millis(500);
 /// Share of the policy's outputs at the action clip that counts as saturated: half of them.

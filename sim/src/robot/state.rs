@@ -71,7 +71,8 @@ pub fn apply_motors(
                 push >= 0.0,
             );
             data.set_motor_position(JointAxis::AngX, targets[i], kp, kd);
-            data.set_motor_max_force(JointAxis::AngX, limit);
+            // A dead drive gives no torque at all (zero gains alone leave rapier's motor stiff).
+            data.set_motor_max_force(JointAxis::AngX, if disabled[i] { 0.0 } else { limit });
         } else {
             let push = kd * (targets[i] - qd[i]);
             let limit = dc_motor_limit(
@@ -81,6 +82,7 @@ pub fn apply_motors(
                 push >= 0.0,
             );
             data.set_motor_velocity(JointAxis::AngX, targets[i], kd);
+            let limit = if disabled[i] { 0.0 } else { limit };
             data.set_motor_max_force(JointAxis::AngX, limit);
         }
     }

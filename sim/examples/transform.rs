@@ -1,0 +1,87 @@
+//! Prints a transformation's trace (wheeled -> walking -> wheeled) with the posture student:
+//! `cargo run --release -p sim --example transform -- SEED`.
+
+use controller::Controller;
+use controller::frame::Command;
+use controller::layout::LocomotionMode;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rapier3d::math::Pose;
+use sim::closed_loop::ClosedLoop;
+use sim::passenger::PassengerConfig;
+use sim::policy_io::PolicyData;
+use sim::posture_policy::posture_student_bytes;
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::sensors::SensorNoise;
+use sim::spawn::{place_on_ground, posture};
+use sim::terrain::Terrain;
+use sim::world::{PhysicsConfig, SimWorld};
+
+fn main() {
+    let seed: u64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).expect("URDF");
+    let policy = PolicyData::from_bytes(posture_student_bytes()).expect("posture student");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
+    let q = posture(LocomotionMode::Wheeled);
+    let mut world = SimWorld::new(
+        &model,
+        Terrain::flat(),
+        Pose::IDENTITY,
+        &q,
+        masses,
+        PhysicsConfig::default(),
+    );
+    place_on_ground(&mut world, 0.0, 0.0, 0.0, &q);
+    let controller = Controller::new(policy.policy());
+    let mut cl = ClosedLoop::new(
+        world,
+        controller,
+        SensorNoise::NONE,
+        PassengerConfig::REFERENCE,
+        seed,
+    );
+    println!("passenger {:.1} kg", masses.passenger_kg);
+    println!("   t_s state action reason margin_m  base_z  pitch   vx    feet_n          wheels_n");
+    // The sequence of `sim/tests/safety.rs`: 2 s still, request walking until it is done, 2 s still,
+    // request wheeled until it is done.
+    let print = |r: &sim::closed_loop::TraceRow, c: &sim::world::ContactForces| {
+        println!(
+            "{:6.2} {:5} {:6} {:6} {:8.3} {:7.3} {:6.3} {:5.2} {:?} {:?}",
+            r.t_s,
+            r.state,
+            r.action,
+            r.reason,
+            r.stance_margin_m,
+            r.base_m[2],
+            r.rpy_rad[1],
+            r.body_vel[0],
+            c.feet_n.map(|f| f.round()),
+            c.wheels_n.map(|f| f.round())
+        );
+    };
+    for (from, to) in [
+        (LocomotionMode::Wheeled, LocomotionMode::Walking),
+        (LocomotionMode::Walking, LocomotionMode::Wheeled),
+    ] {
+        for k in 0..100 {
+            let r = cl.tick(&Command::idle(from));
+            if k % 10 == 0 {
+                print(&r, cl.world.contacts());
+            }
+        }
+        for _ in 0..300 {
+            let r = cl.tick(&Command::idle(to));
+            print(&r, cl.world.contacts());
+            if r.action >= 2 {
+                return;
+            }
+            if r.mode == to as u8 && r.state != 2 {
+                break;
+            }
+        }
+    }
+}
