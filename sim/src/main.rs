@@ -164,6 +164,11 @@ fn run(cli: Cli) -> Result<(), SimError> {
         "tracking RMS  {:.3} m/s, yaw rate {:.3} rad/s; fault ticks {}",
         s.tracking_rms_m_s, s.yaw_rate_rms_rad_s, s.fault_ticks
     );
+    let a = s.action_ticks;
+    println!(
+        "fail-safe     ticks none {} / warn {} / hold {} / safe stop {} / damp {}; {} transformations",
+        a[0], a[1], a[2], a[3], a[4], s.transformations
+    );
     println!("passenger     {:.1} kg", s.passenger_kg);
     if let (Some(p), Some(ok), Some(modes)) = (
         s.course_progress_m,

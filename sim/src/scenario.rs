@@ -90,6 +90,10 @@ pub struct Summary {
     pub yaw_rate_rms_rad_s: f32,
     /// Ticks with a controller fault.
     pub fault_ticks: u32,
+    /// Ticks per fail-safe action (none, warn, hold, safe stop, damp).
+    pub action_ticks: [u32; 5],
+    /// Transformations the mode manager completed.
+    pub transformations: u32,
     /// For the course: progress along +y, m (success above 60 m).
     pub course_progress_m: Option<f32>,
     /// For the course: whether it succeeded.
@@ -175,7 +179,10 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
 }
 
 /// The course's mode-switch schedule (REFERENCE 5.6): when the robot is within 1 m of the next
-/// threshold it stops; after 2 s the requested mode toggles; after 2 more s it goes on.
+/// threshold it stops; after 2 s the requested mode toggles; it goes on once the controller reports
+/// the new mode and is no longer transforming, and at least 2 more s have passed (the reference
+/// teleports; here the mode manager's transformation takes its time). A controller that cannot
+/// switch (a single-mode teacher) goes on after [`CourseSwitcher::GIVE_UP_S`].
 #[derive(Clone, Copy, Debug)]
 struct CourseSwitcher {
     next: usize,
@@ -186,8 +193,15 @@ struct CourseSwitcher {
 impl CourseSwitcher {
     const PAUSE_S: f64 = 2.0;
     const TOLERANCE_M: f32 = 1.0;
+    /// Longest wait at a threshold, s.
+    const GIVE_UP_S: f64 = 12.0;
 
-    fn update(&mut self, t: f64, y: f32) -> (bool, LocomotionMode) {
+    fn update(
+        &mut self,
+        t: f64,
+        y: f32,
+        status: Option<controller::frame::Status>,
+    ) -> (bool, LocomotionMode) {
         let thresholds: Vec<f32> = COURSE_AREAS.iter().skip(1).map(|a| a.y_start_m).collect();
         match self.stopped_at_s {
             None => {
@@ -201,7 +215,10 @@ impl CourseSwitcher {
                 if t - t0 >= Self::PAUSE_S && self.mode != COURSE_AREAS[self.next + 1].mode {
                     self.mode = COURSE_AREAS[self.next + 1].mode;
                 }
-                if t - t0 >= 2.0 * Self::PAUSE_S {
+                let switched = status.is_some_and(|st| {
+                    st.mode == self.mode && st.state != controller::mode::ModeState::Transforming
+                });
+                if (t - t0 >= 2.0 * Self::PAUSE_S && switched) || t - t0 >= Self::GIVE_UP_S {
                     self.stopped_at_s = None;
                     self.next += 1;
                 }
@@ -246,7 +263,7 @@ pub fn run_with_progress(
         options.physics,
     );
     place_on_ground(&mut world, s.start[0], s.start[1], s.start[2], &q);
-    let controller = controller::Controller::new(policy.policy());
+    let controller = controller::Controller::new(policy.policy()).with_initial_mode(s.mode);
     let mut cl = ClosedLoop::new(
         world,
         controller,
@@ -295,7 +312,7 @@ pub fn run_with_progress(
                 let yaw = crate::closed_loop::rpy(pose.rotation)[2];
                 let heading = dy.atan2(dx);
                 let dir_body = wrap(heading - yaw);
-                let (stop, mode) = switcher.update(t, p.y);
+                let (stop, mode) = switcher.update(t, p.y, cl.last_output.map(|o| o.status));
                 Command {
                     vx_m_s: dir_body.cos(),
                     vy_m_s: dir_body.sin(),
@@ -406,9 +423,83 @@ fn summarise(
         tracking_rms_m_s: tracking,
         yaw_rate_rms_rad_s: yaw,
         fault_ticks: rows.iter().filter(|r| r.fault != 0).count() as u32,
+        action_ticks: core::array::from_fn(|a| {
+            rows.iter().filter(|r| usize::from(r.action) == a).count() as u32
+        }),
+        transformations: rows.windows(2).filter(|w| w[0].mode != w[1].mode).count() as u32,
         course_progress_m: progress,
         course_success: success,
         course_mode_agreement: agreement,
         passenger_kg,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use controller::frame::Status;
+    use controller::mode::ModeState;
+
+    fn status(mode: LocomotionMode, state: ModeState) -> Option<Status> {
+        Some(Status {
+            state,
+            ..Status::running(mode)
+        })
+    }
+
+    #[test]
+    fn course_switcher_stops_toggles_and_waits_for_the_mode_manager() {
+        let first = COURSE_AREAS[1].y_start_m;
+        let mut s = CourseSwitcher {
+            next: 0,
+            stopped_at_s: None,
+            mode: COURSE_AREAS[0].mode,
+        };
+        let before = status(COURSE_AREAS[0].mode, ModeState::of(COURSE_AREAS[0].mode));
+        // Far from the threshold: go.
+        assert_eq!(
+            s.update(0.0, first - 5.0, before),
+            (false, COURSE_AREAS[0].mode)
+        );
+        // Within 1 m: stop, still in the old mode for 2 s.
+        assert_eq!(
+            s.update(1.0, first - 0.5, before),
+            (true, COURSE_AREAS[0].mode)
+        );
+        assert_eq!(
+            s.update(2.9, first - 0.5, before),
+            (true, COURSE_AREAS[0].mode)
+        );
+        // After 2 s the request toggles; while the controller transforms, the robot waits.
+        let new = COURSE_AREAS[1].mode;
+        assert_eq!(s.update(3.0, first - 0.5, before), (true, new));
+        assert_eq!(
+            s.update(
+                6.0,
+                first - 0.5,
+                status(COURSE_AREAS[0].mode, ModeState::Transforming)
+            ),
+            (true, new)
+        );
+        // Done transforming: go on.
+        assert_eq!(
+            s.update(6.5, first - 0.5, status(new, ModeState::of(new))),
+            (false, new)
+        );
+        assert_eq!(s.next, 1);
+    }
+
+    #[test]
+    fn course_switcher_gives_up_on_a_controller_that_cannot_switch() {
+        let first = COURSE_AREAS[1].y_start_m;
+        let mut s = CourseSwitcher {
+            next: 0,
+            stopped_at_s: None,
+            mode: COURSE_AREAS[0].mode,
+        };
+        let stuck = status(COURSE_AREAS[0].mode, ModeState::of(COURSE_AREAS[0].mode));
+        s.update(0.0, first, stuck);
+        assert!(s.update(11.9, first, stuck).0, "still waiting");
+        assert!(!s.update(12.0, first, stuck).0, "gave up");
     }
 }
