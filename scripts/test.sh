@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every test of the project (the README's test command; .ci/run calls exactly this).
 # Installs what it needs when missing: Debian's rustc-web/cargo-web/rust-web-src and lld (the
-# Cortex-M4F route of ARCHITECTURE.md section 9), and rustup's rustfmt and clippy.
+# Cortex-M4F route of ARCHITECTURE.md section 9), qemu-system-arm (the processor-in-the-loop bench),
+# and rustup's rustfmt and clippy.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -10,7 +11,7 @@ step() { printf '\n==> %s\n' "$*"; }
 as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
 
 missing=()
-for pkg in rustc-web cargo-web rust-web-src lld; do
+for pkg in rustc-web cargo-web rust-web-src lld qemu-system-arm; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -42,5 +43,11 @@ if rustup target list --installed 2>/dev/null | grep -q '^thumbv7em-none-eabihf$
   step "controller for thumbv7em-none-eabihf with the rustup target, clippy included"
   cargo clippy --release -p controller --target thumbv7em-none-eabihf -- -D warnings
 fi
+
+step "firmware (hil/firmware) for thumbv7em-none-eabihf"
+./scripts/build_firmware.sh
+
+step "processor in the loop: firmware under QEMU vs the host controller, bit for bit, with link faults"
+cargo run --release -q -p hil -- --ticks 300 --faults
 
 step "all tests passed"

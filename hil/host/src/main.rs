@@ -1,0 +1,408 @@
+//! `cargo run --release -p hil -- [--faults]`: the processor-in-the-loop check.
+//!
+//! Starts the controller firmware under QEMU (mps2-an386, Cortex-M4, `-icount shift=0`), runs a sim
+//! scenario in lockstep with the firmware in place of the in-process controller, compares every
+//! actuator frame with the host controller's for the same inputs, bit for bit, optionally injects
+//! link faults, and prints a report. Exit status 0 only if every check held.
+
+mod elf;
+mod qemu;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+use controller::Controller;
+use controller::failsafe::Action;
+use controller::frame::{ActuatorFrame, Command};
+use controller::layout::LocomotionMode;
+use controller::time::{CONTROL_PERIOD, Instant};
+use hil_proto::{FromFirmware, LinkClock, LinkCounts, LinkError, MAX_FRAME, ToFirmware};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use sim::passenger::{PassengerConfig, PassengerDisturbance};
+use sim::policy_io::PolicyData;
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::sensors::{SensorNoise, read_sensors};
+use sim::spawn::{place_on_ground, posture};
+use sim::terrain::Terrain;
+use sim::world::{PhysicsConfig, SimWorld};
+
+use qemu::{Qemu, QemuError};
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "hil",
+    about = "The tqw controller firmware under QEMU, in the loop, bit for bit"
+)]
+struct Cli {
+    /// Firmware ELF (built by scripts/build_firmware.sh).
+    #[arg(
+        long,
+        default_value = "target/hil-firmware/thumbv7em-none-eabihf/release/hil-firmware"
+    )]
+    elf: PathBuf,
+    /// The policy file embedded in the firmware (the host controller loads the same file).
+    #[arg(long)]
+    policy: Option<PathBuf>,
+    /// Control ticks to run (20 ms each).
+    #[arg(long, default_value_t = 300)]
+    ticks: u32,
+    /// Inject link faults (bit flip, truncation, duplicate, oversized, malformed, a gap, a dead link).
+    #[arg(long)]
+    faults: bool,
+    /// Seed of the passenger and the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// The fault plan: which tick gets which injection.
+const BIT_FLIP_AT: u32 = 40;
+const TRUNCATE_AT: u32 = 60;
+const DUPLICATE_AT: u32 = 80;
+const OVERSIZE_AT: u32 = 100;
+const MALFORMED_AT: u32 = 120;
+/// Ticks `GAP_FROM..GAP_FROM + GAP_TICKS` are not sent (300 ms, beyond the hold delay).
+const GAP_FROM: u32 = 150;
+const GAP_TICKS: u32 = 15;
+/// A reset after the gap's safe stop.
+const RESET_AT: u32 = 180;
+
+fn default_policy() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/policy");
+    let trained = dir.join("student.postcard");
+    if trained.exists() {
+        trained
+    } else {
+        dir.join("untrained_student.postcard")
+    }
+}
+
+/// The operator's script: still, roll forward, still, ask for walking.
+fn command_at(tick: u32) -> Command {
+    let t = tick as f32 * 0.02;
+    let mut c = if t < 3.0 {
+        Command::idle(LocomotionMode::Wheeled)
+    } else {
+        Command::idle(LocomotionMode::Walking)
+    };
+    if (1.0..2.0).contains(&t) {
+        c.vx_m_s = 0.5;
+    }
+    c.reset = tick == RESET_AT;
+    c
+}
+
+#[derive(Default)]
+struct Report {
+    ticks: u32,
+    compared: u32,
+    mismatches: u32,
+    first_mismatch: Option<u32>,
+    injected: LinkCounts,
+    rejected_replies: u32,
+    gap_safe_stop: Option<bool>,
+    watchdog_safe_stop: Option<bool>,
+    instructions: Vec<u32>,
+}
+
+fn bytes_of(out: &ActuatorFrame) -> Vec<u8> {
+    postcard::to_allocvec(out).unwrap_or_default()
+}
+
+/// Sends a deliberately bad frame and expects one `Rejected` reply.
+fn inject(q: &mut Qemu, bytes: &[u8], report: &mut Report) -> Result<LinkError, String> {
+    q.send_raw(bytes).map_err(|e| e.to_string())?;
+    match q.receive(Duration::from_secs(10)) {
+        Ok(FromFirmware::Rejected { error, .. }) => {
+            report.rejected_replies += 1;
+            report.injected.count(error);
+            Ok(error)
+        }
+        other => Err(format!("expected a rejection, got {other:?}")),
+    }
+}
+
+fn run(cli: &Cli) -> Result<Report, String> {
+    let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
+    let bytes =
+        std::fs::read(&policy_path).map_err(|e| format!("{}: {e}", policy_path.display()))?;
+    let policy = PolicyData::from_bytes(bytes.clone()).map_err(|e| e.to_string())?;
+    let mut reference = Controller::new(policy.policy());
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).map_err(|e| e.to_string())?;
+
+    let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
+    match q
+        .receive(Duration::from_secs(30))
+        .map_err(|e| e.to_string())?
+    {
+        FromFirmware::Hello { policy_crc, .. } => {
+            let ours = crc32(&bytes);
+            if policy_crc != ours {
+                return Err(format!(
+                    "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
+                    policy_path.display()
+                ));
+            }
+        }
+        other => return Err(format!("expected Hello, got {other:?}")),
+    }
+
+    let mut rng = ChaCha8Rng::seed_from_u64(cli.seed);
+    let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
+    let q0 = posture(LocomotionMode::Wheeled);
+    let mut world = SimWorld::new(
+        &model,
+        Terrain::flat(),
+        rapier3d::math::Pose::IDENTITY,
+        &q0,
+        masses,
+        PhysicsConfig::default(),
+    );
+    place_on_ground(&mut world, 0.0, 0.0, 0.0, &q0);
+    let mut passenger = PassengerDisturbance::new(PassengerConfig::REFERENCE);
+    let mut clock = LinkClock::default();
+    let mut last_command = Command::idle(LocomotionMode::Wheeled);
+    let mut report = Report::default();
+
+    for tick in 0..cli.ticks {
+        let now = Instant::from_micros(u64::from(tick) * CONTROL_PERIOD.total_micros());
+        let frame = read_sensors(&world, tick, &SensorNoise::REFERENCE, &mut rng);
+        let command = command_at(tick);
+        let message = ToFirmware::Tick {
+            seq: tick,
+            now_us: now.total_micros(),
+            frame: Some(frame),
+            command,
+        };
+        let in_gap = cli.faults && (GAP_FROM..GAP_FROM + GAP_TICKS).contains(&tick);
+        if !in_gap {
+            let mut good = [0u8; MAX_FRAME];
+            let n = hil_proto::encode(&message, &mut good).map_err(|e| format!("{e:?}"))?;
+            if cli.faults {
+                match tick {
+                    BIT_FLIP_AT => {
+                        let mut bad = good[..n].to_vec();
+                        let i = n / 2;
+                        bad[i] ^= if bad[i] == 1 { 2 } else { 1 };
+                        inject(&mut q, &bad, &mut report)?;
+                    }
+                    TRUNCATE_AT => {
+                        let mut bad = good[..n / 2].to_vec();
+                        bad.push(0);
+                        inject(&mut q, &bad, &mut report)?;
+                    }
+                    OVERSIZE_AT => {
+                        let mut bad = vec![0x55u8; MAX_FRAME + 100];
+                        bad.push(0);
+                        inject(&mut q, &bad, &mut report)?;
+                    }
+                    MALFORMED_AT => {
+                        let mut bad = [0u8; MAX_FRAME];
+                        let m = hil_proto::encode(&[9u8, 9, 9], &mut bad)
+                            .map_err(|e| format!("{e:?}"))?;
+                        inject(&mut q, &bad[..m], &mut report)?;
+                    }
+                    _ => {}
+                }
+            }
+            q.send_raw(&good[..n]).map_err(|e| e.to_string())?;
+            let (out, gap_ticks, instructions) = match q
+                .receive(Duration::from_secs(30))
+                .map_err(|e: QemuError| e.to_string())?
+            {
+                FromFirmware::Tick {
+                    seq,
+                    gap_ticks,
+                    out,
+                    instructions,
+                } if seq == tick => (out, gap_ticks, instructions),
+                other => return Err(format!("tick {tick}: expected its answer, got {other:?}")),
+            };
+            // The host controller on the very same inputs, gaps included.
+            let mut ref_gap = 0;
+            if let Some(t) = clock.observe(now) {
+                reference.step(t, None, &last_command);
+                ref_gap = 1;
+            }
+            let expected = reference.step(now, Some(&frame), &command);
+            last_command = command;
+            report.compared += 1;
+            if bytes_of(&out) != bytes_of(&expected) || gap_ticks != ref_gap {
+                report.mismatches += 1;
+                report.first_mismatch.get_or_insert(tick);
+            }
+            if cli.faults && tick == GAP_FROM + GAP_TICKS {
+                report.gap_safe_stop =
+                    Some(gap_ticks == 1 && out.status.action == Action::SafeStop);
+            }
+            report.instructions.push(instructions);
+            world.set_command(out);
+            if cli.faults && tick == DUPLICATE_AT {
+                inject(&mut q, &good[..n], &mut report)?;
+            }
+        }
+        let rotation = world.base_pose().rotation;
+        world.disturbance = passenger.update(world.time_s(), rotation, &mut rng);
+        world.step_tick();
+        report.ticks += 1;
+    }
+
+    if cli.faults {
+        // A dead link: send nothing; the firmware's watchdog must command a safe stop on its own.
+        match q.receive(Duration::from_secs(60)) {
+            Ok(FromFirmware::Watchdog { out }) => {
+                report.watchdog_safe_stop = Some(out.status.action >= Action::SafeStop);
+                report.injected.watchdog += 1;
+            }
+            other => return Err(format!("expected the watchdog, got {other:?}")),
+        }
+    }
+    q.send(&ToFirmware::Report).map_err(|e| e.to_string())?;
+    match q
+        .receive(Duration::from_secs(30))
+        .map_err(|e| e.to_string())?
+    {
+        FromFirmware::Report {
+            counts,
+            ticks,
+            stack_peak_bytes,
+        } => {
+            let elf = std::fs::read(&cli.elf).map_err(|e| e.to_string())?;
+            print_report(
+                &report,
+                &counts,
+                ticks,
+                stack_peak_bytes,
+                &elf,
+                &policy_path,
+            );
+            if counts != report.injected {
+                return Err(format!(
+                    "the firmware counted {counts:?}, the host injected {:?}",
+                    report.injected
+                ));
+            }
+        }
+        other => return Err(format!("expected the report, got {other:?}")),
+    }
+    Ok(report)
+}
+
+/// CRC-32 (IEEE) of `bytes`, as the firmware reports its embedded policy's.
+fn crc32(bytes: &[u8]) -> u32 {
+    crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(bytes)
+}
+
+/// The student's multiply-accumulates per inference (257-512-256-128-20).
+fn student_macs() -> u64 {
+    let d =
+        controller::policy::NetworkShape::for_kind(controller::layout::ActionKind::Student).dims();
+    d.windows(2).map(|w| (w[0] * w[1]) as u64).sum()
+}
+
+fn print_report(
+    r: &Report,
+    counts: &LinkCounts,
+    fw_ticks: u32,
+    stack: u32,
+    elf: &[u8],
+    policy: &std::path::Path,
+) {
+    let mut ins = r.instructions.clone();
+    ins.sort_unstable();
+    let (min, med, max) = (
+        ins.first().copied().unwrap_or(0),
+        ins.get(ins.len() / 2).copied().unwrap_or(0),
+        ins.last().copied().unwrap_or(0),
+    );
+    let macs = student_macs();
+    let size = elf::image_size(elf).unwrap_or_default();
+    println!(
+        "processor in the loop: controller firmware under QEMU mps2-an386 (Cortex-M4F, -icount shift=0)"
+    );
+    println!("policy              {}", policy.display());
+    println!(
+        "ticks               {} simulated, {} served by the firmware, {} compared",
+        r.ticks, fw_ticks, r.compared
+    );
+    println!(
+        "mismatches          {}{}",
+        r.mismatches,
+        r.first_mismatch
+            .map_or(String::new(), |t| format!(" (first at tick {t})"))
+    );
+    println!(
+        "rejected frames     {} (oversized {}, truncated {}, bad CRC {}, malformed {}, out of order {}); watchdog {}",
+        r.rejected_replies,
+        counts.oversized,
+        counts.truncated,
+        counts.bad_crc,
+        counts.malformed,
+        counts.out_of_order,
+        counts.watchdog
+    );
+    if let Some(ok) = r.gap_safe_stop {
+        println!(
+            "gap of {} ticks     {}",
+            GAP_TICKS,
+            if ok {
+                "safe stop (gap tick run on both sides)"
+            } else {
+                "NO SAFE STOP"
+            }
+        );
+    }
+    if let Some(ok) = r.watchdog_safe_stop {
+        println!(
+            "dead link           {}",
+            if ok {
+                "watchdog safe stop"
+            } else {
+                "NO SAFE STOP"
+            }
+        );
+    }
+    println!("instructions/tick   min {min} / median {med} / max {max}");
+    println!(
+        "per MAC             {:.2} (median tick / {macs} student multiply-accumulates, everything in the tick included)",
+        med as f64 / macs as f64
+    );
+    println!(
+        "at 168 MHz          {:.2} ms of the 20 ms tick at one instruction per cycle ({:.1} % )",
+        med as f64 / 168e3,
+        med as f64 / 168e3 / 20.0 * 100.0
+    );
+    println!(
+        "image               flash {:.1} KiB, RAM data {} B + bss {} B + peak stack {} B = {:.1} KiB (budget 64 KiB)",
+        size.flash as f64 / 1024.0,
+        size.data,
+        size.bss,
+        stack,
+        (size.data + size.bss + u64::from(stack)) as f64 / 1024.0
+    );
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(&cli) {
+        Ok(r) => {
+            let faults_ok = !cli.faults
+                || (r.gap_safe_stop == Some(true)
+                    && r.watchdog_safe_stop == Some(true)
+                    && r.rejected_replies == 5);
+            if r.mismatches == 0 && faults_ok && r.compared > 0 {
+                println!("HIL check passed");
+                ExitCode::SUCCESS
+            } else {
+                eprintln!("HIL check FAILED");
+                ExitCode::FAILURE
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
