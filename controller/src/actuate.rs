@@ -12,9 +12,10 @@
 //! Wheel speeds are clipped to the wheel velocity limit, position targets to the soft joint limits.
 
 use crate::layout::{
-    ACTION_CLIP, ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS,
+    ACTION_CLIP, ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS,
     NUM_POSITION_JOINTS, NUM_WHEELS, WALKING_ACTION_SCALE, WALKING_JOINTS, WALKING_POSE_RAD,
     WHEEL_SPEED_SCALE_RAD_S, WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_POSITION_JOINTS,
+    WHEELED_STEERING_SCALE,
 };
 use crate::time::CONTROL_PERIOD;
 
@@ -57,7 +58,12 @@ pub fn map_action(
             // Calves keep the pose's -2.0.
             let mut t = WHEELED_POSE_RAD;
             for (i, &j) in WHEELED_POSITION_JOINTS.iter().enumerate() {
-                t[j] = WHEELED_ACTION_SCALE * a[i] + WHEELED_POSE_RAD[j];
+                let scale = if JOINTS[j].kind == JointKind::Upper2 {
+                    WHEELED_STEERING_SCALE
+                } else {
+                    WHEELED_ACTION_SCALE
+                };
+                t[j] = scale * a[i] + WHEELED_POSE_RAD[j];
             }
             for w in 0..NUM_WHEELS {
                 t[NUM_POSITION_JOINTS + w] = wheel_speed(a[WHEELED_POSITION_JOINTS.len() + w]);

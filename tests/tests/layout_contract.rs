@@ -136,7 +136,7 @@ fn wheeled_action_mapping_hand_computed() {
     a[0] = 1.0; // FL hip: 0.05 + 0.1
     a[1] = 1.0; // FR hip: 0.05 - 0.1
     a[4] = -2.0; // FL upper1: -0.1 + 0
-    a[8] = 2.0; // FL upper2: 0.1
+    a[8] = 2.0; // FL upper2: 0.2 rad per unit (steering scale) = 0.4
     a[12] = 2.5; // FL wheel 10 rad/s per unit: 25 rad/s
     a[13] = 10.0; // FR wheel 100 -> clipped 55
     a[14] = -7.0; // RL wheel -70 -> clipped -55
@@ -145,7 +145,7 @@ fn wheeled_action_mapping_hand_computed() {
     let want = [
         0.15, -0.05, 0.1, -0.1, // hips
         -0.1, 0.0, 0.0, 0.0, // upper1
-        0.1, 0.0, 0.0, 0.0, // upper2
+        0.4, 0.0, 0.0, 0.0, // upper2
         -2.0, -2.0, -2.0, -2.0, // calves fixed
         25.0, 55.0, -55.0, 0.0, // wheels, rad/s
     ];

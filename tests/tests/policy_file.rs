@@ -122,9 +122,15 @@ fn each_corruption_has_its_own_error() {
     b[0] = b'X';
     assert_eq!(parse(&b), Some(PolicyError::BadMagic));
 
+    let other = FORMAT_VERSION + 1;
     assert_eq!(
-        parse(&assemble(&header, &params, 2)),
-        Some(PolicyError::UnsupportedVersion(2))
+        parse(&assemble(&header, &params, other)),
+        Some(PolicyError::UnsupportedVersion(other))
+    );
+    // Version 1 files (before the steering scale joined the header) are refused too.
+    assert_eq!(
+        parse(&assemble(&header, &params, 1)),
+        Some(PolicyError::UnsupportedVersion(1))
     );
 
     let mut b = good.clone();
@@ -201,6 +207,7 @@ fn each_corruption_has_its_own_error() {
     );
     let other = PolicyHeader {
         position_scale: 0.05,
+        steering_scale: 0.05,
         ..header
     };
     assert_eq!(

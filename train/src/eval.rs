@@ -27,10 +27,13 @@ pub struct EvalReport {
     pub fall_fraction: f32,
     /// Mean episode length, s.
     pub mean_length_s: f32,
+    /// The lateral command range, m/s (the training range unless narrowed for a diagnosis).
+    pub vy_range_m_s: [f32; 2],
 }
 
 /// Evaluates `policy` (its kind picks the environment; a student is run in `mode`) on `episodes`
-/// environments seeded from `seed`, at curriculum levels spread evenly over 0..=9.
+/// environments seeded from `seed`, at curriculum levels spread evenly over 0..=9. `vy_max_m_s`
+/// narrows the lateral command range to `+-vy_max_m_s` (a diagnosis; `None` keeps the training's).
 pub fn evaluate(
     model: RobotModel,
     file_bytes: &[u8],
@@ -38,6 +41,7 @@ pub fn evaluate(
     mode: LocomotionMode,
     episodes: usize,
     seed: u64,
+    vy_max_m_s: Option<f32>,
 ) -> EvalReport {
     let file = PolicyFile::parse(file_bytes).expect("checked by the caller");
     let policy = Policy::new(&file, params).expect("parameters of this file");
@@ -54,6 +58,9 @@ pub fn evaluate(
         ActionKind::Wheeled => LocomotionMode::Wheeled,
         ActionKind::Student => mode,
     };
+    if let Some(v) = vy_max_m_s {
+        cfg.commands.vy_m_s = [-v.abs(), v.abs()];
+    }
     cfg.curriculum.enabled = false;
     cfg.curriculum.max_initial_level = cfg.curriculum.levels - 1;
     let mut env = VecEnv::new(model, cfg);
@@ -92,5 +99,6 @@ pub fn evaluate(
         yaw_rate_rms_rad_s: weighted(&|e| e.yaw_rate_rms_rad_s),
         fall_fraction: ends.iter().filter(|e| !e.timeout).count() as f32 / ends.len() as f32,
         mean_length_s: steps / ends.len() as f32 * 0.02,
+        vy_range_m_s: env.config().commands.vy_m_s,
     }
 }

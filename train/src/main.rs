@@ -73,6 +73,9 @@ enum Cmd {
         /// Seed.
         #[arg(long, default_value_t = 1000)]
         seed: u64,
+        /// Narrow the lateral command range to +-this, m/s (a diagnosis; default: the training range).
+        #[arg(long)]
+        vy_max: Option<f32>,
     },
     /// Print rollout samples/s, the PPO update time for the reference batch, and the student's
     /// forward+backward samples/s.
@@ -170,6 +173,7 @@ fn main() -> ExitCode {
             episodes,
             mode,
             seed,
+            vy_max,
         } => {
             let loaded = std::fs::read(&policy)
                 .map_err(|e| e.to_string())
@@ -191,7 +195,8 @@ fn main() -> ExitCode {
                 Mode::Walking => controller::layout::LocomotionMode::Walking,
                 Mode::Wheeled => controller::layout::LocomotionMode::Wheeled,
             };
-            let report = train::eval::evaluate(model, &bytes, &params, mode, episodes.max(1), seed);
+            let report =
+                train::eval::evaluate(model, &bytes, &params, mode, episodes.max(1), seed, vy_max);
             println!(
                 "{}",
                 serde_json::to_string_pretty(&report).expect("serialisable")

@@ -26,13 +26,13 @@ use core::fmt;
 use crate::layout::{
     ActionKind, INTERMEDIATE_POSE_RAD, LAYOUT_HASH, LAYOUT_VERSION, NUM_JOINTS,
     STUDENT_POSITION_SCALE, WALKING_ACTION_SCALE, WALKING_POSE_RAD, WHEEL_SPEED_SCALE_RAD_S,
-    WHEELED_ACTION_SCALE, WHEELED_POSE_RAD,
+    WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_STEERING_SCALE,
 };
 
 /// First four bytes of every policy file.
 pub const MAGIC: [u8; 4] = *b"TQWP";
 /// The one format version this controller reads.
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
 /// Hidden sizes of the student network (paper Tables 1-2 and REFERENCE 7.2: 512-256-128).
 pub const STUDENT_HIDDEN: [u16; 3] = [512, 256, 128];
 /// Hidden sizes of the teacher networks (REFERENCE 7.1: the distilled gen-2 teachers are 128-128-128).
@@ -100,6 +100,9 @@ pub struct PolicyHeader {
     pub shape: NetworkShape,
     /// Scale of the position actions (target = scale a + offset).
     pub position_scale: f32,
+    /// Scale of the steering (upper2) actions, rad per unit: [`WHEELED_STEERING_SCALE`] for the
+    /// wheeled teacher, equal to `position_scale` for the others.
+    pub steering_scale: f32,
     /// Wheel velocity per unit of raw wheel action, rad/s.
     pub wheel_speed_scale_rad_s: f32,
     /// Offsets added to the scaled position actions, rad, per joint (wheels 0).
@@ -113,6 +116,11 @@ pub struct PolicyHeader {
 impl PolicyHeader {
     /// The header this controller expects for a `kind` policy.
     pub const fn for_kind(kind: ActionKind, normaliser: bool) -> Self {
+        let steering_scale = match kind {
+            ActionKind::Wheeled => WHEELED_STEERING_SCALE,
+            ActionKind::Walking => WALKING_ACTION_SCALE,
+            ActionKind::Student => STUDENT_POSITION_SCALE,
+        };
         let (position_scale, offsets_rad, default_pose_rad) = match kind {
             ActionKind::Walking => (WALKING_ACTION_SCALE, WALKING_POSE_RAD, WALKING_POSE_RAD),
             ActionKind::Wheeled => (WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_POSE_RAD),
@@ -128,6 +136,7 @@ impl PolicyHeader {
             action_kind: kind,
             shape: NetworkShape::for_kind(kind),
             position_scale,
+            steering_scale,
             wheel_speed_scale_rad_s: WHEEL_SPEED_SCALE_RAD_S,
             offsets_rad,
             default_pose_rad,
@@ -157,8 +166,16 @@ impl PolicyHeader {
         let same_bits =
             |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
         if !same_bits(
-            &[self.position_scale, self.wheel_speed_scale_rad_s],
-            &[want.position_scale, want.wheel_speed_scale_rad_s],
+            &[
+                self.position_scale,
+                self.steering_scale,
+                self.wheel_speed_scale_rad_s,
+            ],
+            &[
+                want.position_scale,
+                want.steering_scale,
+                want.wheel_speed_scale_rad_s,
+            ],
         ) || !same_bits(&self.offsets_rad, &want.offsets_rad)
             || !same_bits(&self.default_pose_rad, &want.default_pose_rad)
         {
