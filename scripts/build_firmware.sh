@@ -2,14 +2,20 @@
 # Builds hil/firmware for thumbv7em-none-eabihf into target/hil-firmware (ARCHITECTURE section 9).
 # Route A: rustup's thumbv7em target, if installed. Route B (always available): Debian's rustc-web
 # 1.96 with -Z build-std=core and ld.lld. TQW_POLICY=<file> embeds another policy.
+# `--self-test` builds the bench-only fault-path variant into target/hil-firmware-selftest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="$PWD/target/hil-firmware"
+features=()
+if [ "${1:-}" = "--self-test" ]; then
+    CARGO_TARGET_DIR="$PWD/target/hil-firmware-selftest"
+    features=(--features self-test)
+fi
 cd hil/firmware
 if rustup target list --installed 2>/dev/null | grep -q '^thumbv7em-none-eabihf$'; then
-    cargo build --release --config 'target.thumbv7em-none-eabihf.linker="rust-lld"'
+    cargo build --release "${features[@]}" --config 'target.thumbv7em-none-eabihf.linker="rust-lld"'
 else
     RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 /usr/bin/cargo build --release -Z build-std=core \
-        --config 'target.thumbv7em-none-eabihf.linker="ld.lld"'
+        "${features[@]}" --config 'target.thumbv7em-none-eabihf.linker="ld.lld"'
 fi
 echo "firmware: $CARGO_TARGET_DIR/thumbv7em-none-eabihf/release/hil-firmware"

@@ -50,4 +50,8 @@ step "firmware (hil/firmware) for thumbv7em-none-eabihf"
 step "processor in the loop: firmware under QEMU vs the host controller, bit for bit, with link faults"
 cargo run --release -q -p hil -- --ticks 300 --faults
 
+step "firmware fault path (self-test build: a deliberate HardFault answers torque-off)"
+./scripts/build_firmware.sh --self-test
+cargo run --release -q -p hil -- --self-test-fault --elf target/hil-firmware-selftest/thumbv7em-none-eabihf/release/hil-firmware
+
 step "all tests passed"

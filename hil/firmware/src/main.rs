@@ -138,6 +138,7 @@ fn serve(mut controller: Controller<'static>) -> ! {
         };
         match hil_proto::decode::<ToFirmware>(frame) {
             Err(e) => reject(&mut counts, e),
+            Ok(ToFirmware::SelfTestFault) => self_test_fault(&mut counts),
             Ok(ToFirmware::Report) => send(&FromFirmware::Report {
                 counts,
                 ticks,
@@ -176,6 +177,24 @@ fn serve(mut controller: Controller<'static>) -> ! {
             }
         }
     }
+}
+
+/// The `self-test` build's deliberate HardFault (an undefined instruction; UsageFault is not enabled,
+/// so it escalates to HardFault).
+#[cfg(feature = "self-test")]
+fn self_test_fault(_: &mut LinkCounts) {
+    // SAFETY: `udf` traps into the HardFault handler, which never returns.
+    unsafe { core::arch::asm!("udf #0") };
+}
+
+/// Without the `self-test` feature the request is refused like any malformed frame.
+#[cfg(not(feature = "self-test"))]
+fn self_test_fault(counts: &mut LinkCounts) {
+    counts.count(LinkError::Malformed);
+    send(&FromFirmware::Rejected {
+        error: LinkError::Malformed,
+        counts: *counts,
+    });
 }
 
 /// The torque-off output: no stiffness, leg damping, wheels braked to zero speed.

@@ -49,12 +49,17 @@ struct Cli {
     /// Control ticks to run (20 ms each).
     #[arg(long, default_value_t = 300)]
     ticks: u32,
-    /// Inject link faults (bit flip, truncation, duplicate, oversized, malformed, a gap, a dead link).
+    /// Inject link faults (bit flip, truncation, duplicate, oversized, malformed, the bench-only
+    /// fault request, a gap, a dead link).
     #[arg(long)]
     faults: bool,
     /// Seed of the passenger and the sensor noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Only check the fault path of a `self-test` firmware: a deliberate HardFault must answer with
+    /// the torque-off output.
+    #[arg(long)]
+    self_test_fault: bool,
 }
 
 /// The fault plan: which tick gets which injection.
@@ -63,6 +68,8 @@ const TRUNCATE_AT: u32 = 60;
 const DUPLICATE_AT: u32 = 80;
 const OVERSIZE_AT: u32 = 100;
 const MALFORMED_AT: u32 = 120;
+/// The bench-only fault request, which a normal build must refuse.
+const SELF_TEST_AT: u32 = 130;
 /// Ticks `GAP_FROM..GAP_FROM + GAP_TICKS` are not sent (300 ms, beyond the hold delay).
 const GAP_FROM: u32 = 150;
 const GAP_TICKS: u32 = 15;
@@ -197,6 +204,12 @@ fn run(cli: &Cli) -> Result<Report, String> {
                         let mut bad = vec![0x55u8; MAX_FRAME + 100];
                         bad.push(0);
                         inject(&mut q, &bad, &mut report)?;
+                    }
+                    SELF_TEST_AT => {
+                        let mut bad = [0u8; MAX_FRAME];
+                        let m = hil_proto::encode(&ToFirmware::SelfTestFault, &mut bad)
+                            .map_err(|e| format!("{e:?}"))?;
+                        inject(&mut q, &bad[..m], &mut report)?;
                     }
                     MALFORMED_AT => {
                         let mut bad = [0u8; MAX_FRAME];
@@ -384,14 +397,63 @@ fn print_report(
     );
 }
 
+/// Triggers the `self-test` firmware's HardFault and checks its answer.
+fn self_test_fault(cli: &Cli) -> Result<(), String> {
+    let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
+    match q
+        .receive(Duration::from_secs(30))
+        .map_err(|e| e.to_string())?
+    {
+        FromFirmware::Hello { .. } => {}
+        other => return Err(format!("expected Hello, got {other:?}")),
+    }
+    q.send(&ToFirmware::SelfTestFault)
+        .map_err(|e| e.to_string())?;
+    match q
+        .receive(Duration::from_secs(30))
+        .map_err(|e| e.to_string())?
+    {
+        FromFirmware::Fault { out } => {
+            let torque_off = out.kp_nm_rad.iter().all(|&k| k == 0.0)
+                && out.wheel_velocity_target_rad_s.iter().all(|&w| w == 0.0)
+                && out.status.action == Action::Damp;
+            println!(
+                "fault path          HardFault answered with the torque-off output ({})",
+                if torque_off {
+                    "kp 0, leg damping, wheels braked"
+                } else {
+                    "NOT SAFE"
+                }
+            );
+            if torque_off {
+                Ok(())
+            } else {
+                Err("unsafe fault output".into())
+            }
+        }
+        other => Err(format!(
+            "expected Fault, got {other:?} (is this a --self-test build?)"
+        )),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if cli.self_test_fault {
+        return match self_test_fault(&cli) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
     match run(&cli) {
         Ok(r) => {
             let faults_ok = !cli.faults
                 || (r.gap_safe_stop == Some(true)
                     && r.watchdog_safe_stop == Some(true)
-                    && r.rejected_replies == 5);
+                    && r.rejected_replies == 6);
             if r.mismatches == 0 && faults_ok && r.compared > 0 {
                 println!("HIL check passed");
                 ExitCode::SUCCESS

@@ -39,6 +39,9 @@ pub enum ToFirmware {
     },
     /// Ask for the [`FromFirmware::Report`].
     Report,
+    /// Bench only: a firmware built with the `self-test` feature executes an undefined instruction
+    /// (a HardFault) to exercise its fault path; any other build rejects it as malformed.
+    SelfTestFault,
 }
 
 /// From the firmware to the host.
