@@ -11,5 +11,6 @@ pub mod config;
 pub mod env;
 pub mod eval;
 pub mod modules;
+pub mod provenance;
 pub mod runners;
 pub mod storage;

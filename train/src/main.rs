@@ -87,6 +87,24 @@ enum Cmd {
         #[arg(long, default_value_t = 49_152)]
         update_samples: usize,
     },
+    /// Write the provenance JSON of a policy file from its run folder and evaluations.
+    Provenance {
+        /// The policy file described.
+        #[arg(long)]
+        policy: PathBuf,
+        /// Its run folder (log.csv or distill_log.csv, config.toml).
+        #[arg(long)]
+        run: PathBuf,
+        /// The command that reproduces it.
+        #[arg(long)]
+        command: String,
+        /// `train eval` JSON files to include; repeatable.
+        #[arg(long)]
+        eval: Vec<PathBuf>,
+        /// Output JSON file.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Train a teacher with PPO.
     Ppo {
         /// Which teacher.
@@ -129,6 +147,29 @@ fn main() -> ExitCode {
         }
     };
     let (mode, envs, iterations, save_interval, seed, out, resume, config, set) = match command {
+        Cmd::Provenance {
+            policy,
+            run,
+            command,
+            eval,
+            out,
+        } => {
+            let written =
+                train::provenance::collect(&policy, &run, &command, &eval).and_then(|p| {
+                    let text = serde_json::to_string_pretty(&p).map_err(|e| e.to_string())?;
+                    std::fs::write(&out, text + "\n").map_err(|e| format!("{}: {e}", out.display()))
+                });
+            return match written {
+                Ok(()) => {
+                    println!("provenance {}", out.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
         Cmd::Bench {
             envs,
             update_samples,
