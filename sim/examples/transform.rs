@@ -6,16 +6,13 @@ use controller::frame::Command;
 use controller::layout::LocomotionMode;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rapier3d::math::Pose;
 use sim::closed_loop::ClosedLoop;
 use sim::passenger::PassengerConfig;
 use sim::policy_io::PolicyData;
 use sim::posture_policy::posture_student_bytes;
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::sensors::SensorNoise;
-use sim::spawn::{place_on_ground, posture};
-use sim::terrain::Terrain;
-use sim::world::{PhysicsConfig, SimWorld};
+use sim::spawn::flat_world;
 
 fn main() {
     let seed: u64 = std::env::args()
@@ -26,16 +23,7 @@ fn main() {
     let policy = PolicyData::from_bytes(posture_student_bytes()).expect("posture student");
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
-    let q = posture(LocomotionMode::Wheeled);
-    let mut world = SimWorld::new(
-        &model,
-        Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        masses,
-        PhysicsConfig::default(),
-    );
-    place_on_ground(&mut world, 0.0, 0.0, 0.0, &q);
+    let world = flat_world(&model, LocomotionMode::Wheeled, masses);
     let controller = Controller::new(policy.policy());
     let mut cl = ClosedLoop::new(
         world,

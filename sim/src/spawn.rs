@@ -103,3 +103,23 @@ pub fn standing_world(
     w.set_command(hold_frame(&q, mode));
     w
 }
+
+/// A world with the robot in `mode`'s posture on flat ground at the origin, with the given masses
+/// and the default physics, before any command (the controller under test sends the first).
+pub fn flat_world(
+    model: &crate::robot::RobotModel,
+    mode: LocomotionMode,
+    masses: crate::robot::MassRandomisation,
+) -> SimWorld {
+    let q = posture(mode);
+    let mut w = SimWorld::new(
+        model,
+        crate::terrain::Terrain::flat(),
+        Pose::IDENTITY,
+        &q,
+        masses,
+        crate::world::PhysicsConfig::default(),
+    );
+    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
+    w
+}

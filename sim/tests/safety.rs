@@ -10,16 +10,14 @@ use controller::layout::LocomotionMode;
 use controller::mode::ModeState;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rapier3d::math::{Pose, Vector};
+use rapier3d::math::Vector;
 use sim::closed_loop::{ClosedLoop, TraceRow};
 use sim::passenger::PassengerConfig;
 use sim::policy_io::PolicyData;
 use sim::posture_policy::posture_student_bytes;
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::sensors::SensorNoise;
-use sim::spawn::{place_on_ground, posture};
-use sim::terrain::Terrain;
-use sim::world::{PhysicsConfig, SimWorld};
+use sim::spawn::flat_world;
 
 const WHEELED: LocomotionMode = LocomotionMode::Wheeled;
 const WALKING: LocomotionMode = LocomotionMode::Walking;
@@ -32,16 +30,7 @@ fn closed_loop<'p>(
 ) -> ClosedLoop<'p> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
-    let q = posture(mode);
-    let mut world = SimWorld::new(
-        model,
-        Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        masses,
-        PhysicsConfig::default(),
-    );
-    place_on_ground(&mut world, 0.0, 0.0, 0.0, &q);
+    let world = flat_world(model, mode, masses);
     let controller = Controller::new(policy.policy()).with_initial_mode(mode);
     ClosedLoop::new(
         world,

@@ -31,8 +31,8 @@ fn last_log_row(csv: &str) -> serde_json::Map<String, serde_json::Value> {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
     let last = lines
-        .filter(|l| !l.trim().is_empty())
-        .last()
+        .rev()
+        .find(|l| !l.trim().is_empty())
         .unwrap_or_default();
     header
         .iter()

@@ -25,9 +25,7 @@ use sim::passenger::{PassengerConfig, PassengerDisturbance};
 use sim::policy_io::PolicyData;
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::sensors::{SensorNoise, read_sensors};
-use sim::spawn::{place_on_ground, posture};
-use sim::terrain::Terrain;
-use sim::world::{PhysicsConfig, SimWorld};
+use sim::spawn::flat_world;
 
 use qemu::{Qemu, QemuError};
 
@@ -158,16 +156,7 @@ fn run(cli: &Cli) -> Result<Report, String> {
 
     let mut rng = ChaCha8Rng::seed_from_u64(cli.seed);
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
-    let q0 = posture(LocomotionMode::Wheeled);
-    let mut world = SimWorld::new(
-        &model,
-        Terrain::flat(),
-        rapier3d::math::Pose::IDENTITY,
-        &q0,
-        masses,
-        PhysicsConfig::default(),
-    );
-    place_on_ground(&mut world, 0.0, 0.0, 0.0, &q0);
+    let mut world = flat_world(&model, LocomotionMode::Wheeled, masses);
     let mut passenger = PassengerDisturbance::new(PassengerConfig::REFERENCE);
     let mut clock = LinkClock::default();
     let mut last_command = Command::idle(LocomotionMode::Wheeled);
