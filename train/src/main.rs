@@ -193,7 +193,15 @@ fn main() -> ExitCode {
             set,
         } => {
             let cfg = match TrainConfig::load(config.as_deref(), &set) {
-                Ok(c) => c.distill,
+                Ok(c) => {
+                    if let Err(e) = std::fs::create_dir_all(&out)
+                        .and_then(|()| std::fs::write(out.join("config.toml"), c.to_toml()))
+                    {
+                        eprintln!("error: {}: {e}", out.display());
+                        return ExitCode::FAILURE;
+                    }
+                    c.distill
+                }
                 Err(e) => {
                     eprintln!("error: {e}");
                     return ExitCode::FAILURE;

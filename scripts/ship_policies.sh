@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Distils a student from two teacher runs, evaluates all three (train eval, 100 seeded episodes),
+# and ships them to fixtures/policy/{walking,wheeled,student}.postcard with a provenance JSON each.
+#   scripts/ship_policies.sh runs/walking-seed3 runs/wheeled-seed4 [distill-epochs]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+walking=$1
+wheeled=$2
+epochs=${3:-60}
+distill=runs/distill-seed5
+train=target/release/train
+cargo build --release -q -p train
+
+"$train" distill --walking "$walking/policy.postcard" --wheeled "$wheeled/policy.postcard" \
+    --envs 128 --steps 500 --epochs "$epochs" --seed 5 --config train/configs/distill.toml --out "$distill"
+
+"$train" eval --policy "$walking/policy.postcard" --episodes 100 > "$walking/eval.json"
+"$train" eval --policy "$wheeled/policy.postcard" --episodes 100 > "$wheeled/eval.json"
+"$train" eval --policy "$distill/student.postcard" --episodes 100 --mode walking > "$distill/eval_walking.json"
+"$train" eval --policy "$distill/student.postcard" --episodes 100 --mode wheeled > "$distill/eval_wheeled.json"
+
+dest=fixtures/policy
+cp "$walking/policy.postcard" "$dest/walking.postcard"
+cp "$wheeled/policy.postcard" "$dest/wheeled.postcard"
+cp "$distill/student.postcard" "$dest/student.postcard"
+iters() { tail -1 "$1/log.csv" | cut -d, -f1; }
+"$train" provenance --policy "$dest/walking.postcard" --run "$walking" --eval "$walking/eval.json" --out "$dest/walking.json" \
+    --command "cargo run --release -p train -- ppo --mode walking --envs 256 --iterations $(iters "$walking") --seed ${walking##*seed} --config train/configs/walking.toml --out $walking"
+"$train" provenance --policy "$dest/wheeled.postcard" --run "$wheeled" --eval "$wheeled/eval.json" --out "$dest/wheeled.json" \
+    --command "cargo run --release -p train -- ppo --mode wheeled --envs 256 --iterations $(iters "$wheeled") --seed ${wheeled##*seed} --config train/configs/wheeled.toml --out $wheeled"
+"$train" provenance --policy "$dest/student.postcard" --run "$distill" --eval "$distill/eval_walking.json" --eval "$distill/eval_wheeled.json" --out "$dest/student.json" \
+    --command "cargo run --release -p train -- distill --walking $dest/walking.postcard --wheeled $dest/wheeled.postcard --envs 128 --steps 500 --epochs $epochs --seed 5 --config train/configs/distill.toml --out $distill"
+
+for run in "$walking" "$wheeled" "$distill"; do
+    mkdir -p "train/logs/$(basename "$run")"
+    cp "$run"/*.csv "$run"/*.svg "$run"/*.json "train/logs/$(basename "$run")/" 2>/dev/null || true
+    cp "$run"/config.toml "train/logs/$(basename "$run")/" 2>/dev/null || true
+done
+echo "shipped: $dest/{walking,wheeled,student}.postcard with provenance"
