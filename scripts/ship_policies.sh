@@ -11,17 +11,21 @@ distill=runs/distill-seed5
 train=target/release/train
 cargo build --release -q -p train
 
-"$train" distill --walking "$walking/policy.postcard" --wheeled "$wheeled/policy.postcard" \
+# The teachers from their final checkpoints, in this build's policy format.
+"$train" export --checkpoint "$walking/checkpoint.postcard" --mode walking --out "$walking/teacher.postcard"
+"$train" export --checkpoint "$wheeled/checkpoint.postcard" --mode wheeled --out "$wheeled/teacher.postcard"
+
+"$train" distill --walking "$walking/teacher.postcard" --wheeled "$wheeled/teacher.postcard" \
     --envs 128 --steps 500 --epochs "$epochs" --seed 5 --config train/configs/distill.toml --out "$distill"
 
-"$train" eval --policy "$walking/policy.postcard" --episodes 100 > "$walking/eval.json"
-"$train" eval --policy "$wheeled/policy.postcard" --episodes 100 > "$wheeled/eval.json"
+"$train" eval --policy "$walking/teacher.postcard" --episodes 100 > "$walking/eval.json"
+"$train" eval --policy "$wheeled/teacher.postcard" --episodes 100 > "$wheeled/eval.json"
 "$train" eval --policy "$distill/student.postcard" --episodes 100 --mode walking > "$distill/eval_walking.json"
 "$train" eval --policy "$distill/student.postcard" --episodes 100 --mode wheeled > "$distill/eval_wheeled.json"
 
 dest=fixtures/policy
-cp "$walking/policy.postcard" "$dest/walking.postcard"
-cp "$wheeled/policy.postcard" "$dest/wheeled.postcard"
+cp "$walking/teacher.postcard" "$dest/walking.postcard"
+cp "$wheeled/teacher.postcard" "$dest/wheeled.postcard"
 cp "$distill/student.postcard" "$dest/student.postcard"
 iters() { tail -1 "$1/log.csv" | cut -d, -f1; }
 "$train" provenance --policy "$dest/walking.postcard" --run "$walking" --eval "$walking/eval.json" --out "$dest/walking.json" \

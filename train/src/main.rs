@@ -87,6 +87,18 @@ enum Cmd {
         #[arg(long, default_value_t = 49_152)]
         update_samples: usize,
     },
+    /// Export the teacher of a PPO checkpoint as a policy file (no training).
+    Export {
+        /// Runner checkpoint (`checkpoint.postcard` of a `ppo` run).
+        #[arg(long)]
+        checkpoint: PathBuf,
+        /// Which teacher it is.
+        #[arg(long, value_enum)]
+        mode: Mode,
+        /// Output policy file.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Write the provenance JSON of a policy file from its run folder and evaluations.
     Provenance {
         /// The policy file described.
@@ -147,6 +159,29 @@ fn main() -> ExitCode {
         }
     };
     let (mode, envs, iterations, save_interval, seed, out, resume, config, set) = match command {
+        Cmd::Export {
+            checkpoint,
+            mode,
+            out,
+        } => {
+            let kind = match mode {
+                Mode::Walking => controller::layout::ActionKind::Walking,
+                Mode::Wheeled => controller::layout::ActionKind::Wheeled,
+            };
+            let written = train::runners::export_checkpoint(&checkpoint, kind).and_then(|b| {
+                std::fs::write(&out, b).map_err(|e| format!("{}: {e}", out.display()))
+            });
+            return match written {
+                Ok(()) => {
+                    println!("policy {}", out.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
         Cmd::Provenance {
             policy,
             run,

@@ -2,4 +2,6 @@
 
 mod on_policy;
 
-pub use on_policy::{IterationLog, OnPolicyRunner, export_mlp, export_teacher, plot_history};
+pub use on_policy::{
+    IterationLog, OnPolicyRunner, export_checkpoint, export_mlp, export_teacher, plot_history,
+};

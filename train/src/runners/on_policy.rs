@@ -52,6 +52,20 @@ struct RunnerCheckpoint {
     samples: u64,
 }
 
+/// Re-exports the teacher of a runner checkpoint as a policy file of `kind` in this build's format,
+/// without training (for a checkpoint written by an older build whose policy file format changed).
+pub fn export_checkpoint(path: &Path, kind: ActionKind) -> Result<Vec<u8>, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let c: RunnerCheckpoint =
+        postcard::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mean = c
+        .ppo
+        .actor
+        .to_mlp()
+        .ok_or_else(|| format!("{}: inconsistent checkpoint", path.display()))?;
+    export_mlp(&mean, kind).map_err(|e| e.to_string())
+}
+
 /// A PPO learner on the simulator.
 pub struct OnPolicyRunner {
     /// The environments.
