@@ -91,9 +91,26 @@ impl TrainConfig {
         }
     }
 
-    /// The config as TOML text, for a run folder's provenance.
+    /// The config as TOML text, for a run folder's provenance. Floats are written as the shortest
+    /// decimal that reads back as the same f32 (`0.2`, not `0.20000000298023224`).
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_default()
+        fn shorten(v: &mut toml::Value) {
+            match v {
+                toml::Value::Float(f) => {
+                    *f = format!("{}", *f as f32).parse().unwrap_or(*f);
+                }
+                toml::Value::Array(a) => a.iter_mut().for_each(shorten),
+                toml::Value::Table(t) => t.iter_mut().for_each(|(_, v)| shorten(v)),
+                _ => {}
+            }
+        }
+        match toml::Value::try_from(self) {
+            Ok(mut v) => {
+                shorten(&mut v);
+                toml::to_string(&v).unwrap_or_default()
+            }
+            Err(_) => String::new(),
+        }
     }
 }
 
@@ -164,6 +181,12 @@ mod tests {
         assert!(e.contains("ppo.gamma"), "{e}");
         let e = TrainConfig::load(None, &["gamma=0.9".into()]).unwrap_err();
         assert!(e.contains("section.key"), "{e}");
+    }
+
+    #[test]
+    fn floats_are_written_short() {
+        let text = TrainConfig::default().to_toml();
+        assert!(text.contains("clip_param = 0.2\n"), "{text}");
     }
 
     #[test]
