@@ -104,7 +104,7 @@ pub fn passenger_acceleration(rows: &[TraceRow]) -> Vec<(f64, [f32; 3])> {
 /// The trace as CSV; floats print in Rust's shortest round-trip form, so the file reproduces every bit.
 pub fn trace_csv(rows: &[TraceRow]) -> String {
     let mut s = String::from(
-        "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,vx_m_s,vy_m_s,wz_rad_s,cmd_vx,cmd_vy,cmd_wz,requested_mode,mode,fault,support_n,body_contact_n,passenger_x,passenger_y,passenger_z",
+        "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,vx_m_s,vy_m_s,wz_rad_s,cmd_vx,cmd_vy,cmd_wz,requested_mode,mode,state,action,reason,stance_margin_m,fault,support_n,body_contact_n,passenger_x,passenger_y,passenger_z",
     );
     for j in controller::layout::JOINTS.iter() {
         let _ = write!(s, ",target_{}", j.name);
@@ -126,8 +126,16 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
         }
         let _ = write!(
             s,
-            ",{},{},{},{},{}",
-            r.requested_mode, r.mode, r.fault, r.support_n, r.body_contact_n
+            ",{},{},{},{},{},{},{},{},{}",
+            r.requested_mode,
+            r.mode,
+            r.state,
+            r.action,
+            r.reason,
+            r.stance_margin_m,
+            r.fault,
+            r.support_n,
+            r.body_contact_n
         );
         for v in r.passenger_m.iter().chain(&r.targets).chain(&r.q) {
             let _ = write!(s, ",{v}");
