@@ -6,7 +6,8 @@
 //! damping, wheels braked) and waits until the robot is still; then the joints follow a timed
 //! minimum-jerk trajectory through the crossover pose, where feet and wheels both reach the ground,
 //! to the other posture. Every tick the stance margin of the touching contacts and the joints'
-//! tracking are checked; a negative margin or a joint that does not follow aborts into a safe stop.
+//! tracking are checked; a joint that does not follow, or a negative margin once the legs move,
+//! aborts into a safe stop (while settling, a negative margin only holds the move back).
 //! The policy's mode one-hot switches when the trajectory has finished.
 
 use crate::frame::SensorFrame;
@@ -286,7 +287,11 @@ impl ModeManager {
             .iter()
             .zip(&last_targets[..NUM_POSITION_JOINTS])
             .any(|(q, target)| (q - target).abs() > TRANSFORM_TRACKING_LIMIT_RAD);
-        if margin_m < 0.0 || lagging {
+        // While settling the robot stands in its current mode's posture with braked wheels, as a
+        // safe stop would hold it; a wheel or foot that lifts there (the policy was turning) only
+        // delays the move, which needs the margin back. Once the legs move, a negative margin aborts.
+        let moving = !matches!(t.phase, Phase::Settle { .. });
+        if (moving && margin_m < 0.0) || lagging {
             self.cancel();
             return Plan::Aborted { margin_m };
         }
