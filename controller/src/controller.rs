@@ -258,7 +258,7 @@ impl<'w> Controller<'w> {
                 self.modes
                     .plan(now, valid.frame(), cmd.requested_mode(), &last)
             };
-            if let Plan::Aborted { .. } = p {
+            if p == Plan::Aborted {
                 self.transform_aborted = true;
                 flags.raise(Condition::TransformAborted);
             }

@@ -171,8 +171,6 @@ pub enum Plan {
     Trajectory {
         /// Targets.
         targets: [f32; NUM_JOINTS],
-        /// Stance margin of every touching foot and wheel, m.
-        margin_m: f32,
         /// `true` while the legs move the body over the ground (the wheels should roll freely);
         /// `false` while settling (wheels braked).
         moving: bool,
@@ -184,10 +182,7 @@ pub enum Plan {
         mode: LocomotionMode,
     },
     /// The transformation was aborted (negative stance margin or a joint not following).
-    Aborted {
-        /// Stance margin at the abort, m.
-        margin_m: f32,
-    },
+    Aborted,
 }
 
 /// The mode manager's state.
@@ -293,7 +288,7 @@ impl ModeManager {
         let moving = !matches!(t.phase, Phase::Settle { .. });
         if (moving && margin_m < 0.0) || lagging {
             self.cancel();
-            return Plan::Aborted { margin_m };
+            return Plan::Aborted;
         }
         let (from, to, length) = match t.phase {
             Phase::Settle { .. } => (t.start_targets, posture(self.mode), SETTLE_TIME),
@@ -331,7 +326,6 @@ impl ModeManager {
                 self.transform = Some(t);
                 return Plan::Trajectory {
                     targets: to,
-                    margin_m,
                     moving: false,
                 };
             }
@@ -351,7 +345,6 @@ impl ModeManager {
             self.transform = Some(t);
             return Plan::Trajectory {
                 targets: to,
-                margin_m,
                 moving: true,
             };
         }
@@ -368,7 +361,6 @@ impl ModeManager {
         }
         Plan::Trajectory {
             targets,
-            margin_m,
             moving: !matches!(t.phase, Phase::Settle { .. }),
         }
     }
