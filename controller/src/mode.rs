@@ -1,9 +1,9 @@
 //! The mode manager: walking, wheeled, the transformation between them, and the safe-stop state.
 //!
 //! The reference teleports the robot between postures (REFERENCE 5.6); a real robot cannot. Here a
-//! mode request first holds the velocity command at zero; once the robot is slow and statically
-//! supported the controller takes the joints over: it settles into the current mode's posture (with
-//! damping, wheels braked) and waits until the robot is still; then the joints follow a timed
+//! mode request first holds the velocity command at zero; once the robot is slow the controller takes
+//! the joints over: it settles into the current mode's posture (with damping, wheels braked, the gait
+//! prior stopped) and waits until the robot is still and statically supported; then the joints follow a timed
 //! minimum-jerk trajectory through the crossover pose, where feet and wheels both reach the ground,
 //! to the other posture. Every tick the stance margin of the touching contacts and the joints'
 //! tracking are checked; a joint that does not follow, or a negative margin once the legs move,
@@ -23,8 +23,11 @@ pub const STILL_SPEED_M_S: f32 = 0.1;
 /// Body angular rate below which the robot counts as still, rad/s.
 pub const STILL_ANGULAR_RATE_RAD_S: f32 = 0.3;
 /// Base speed below which a pending request starts the settle phase, m/s: slow enough that holding
-/// the posture with braked wheels stops the robot without a jolt (0.3 m/s in 0.3 s is 0.1 g).
+/// the posture with braked wheels stops the robot without a jolt (0.3 m/s in the 0.2 s settle is 0.15 g).
 pub const SETTLE_START_SPEED_M_S: f32 = 0.3;
+/// Body angular rate below which a pending request starts the settle phase, rad/s: a trot in place
+/// rocks the body at up to about 0.6 rad/s, and the settle's first job is to end that.
+pub const SETTLE_START_ANGULAR_RATE_RAD_S: f32 = 1.0;
 /// How long the robot must stay still in its posture before the move starts.
 pub const STILL_TIME: Duration = Duration::from_millis(100);
 /// Longest the settle phase waits for the robot to be still before it gives up (back to the policy,
@@ -34,14 +37,14 @@ pub const SETTLE_TIMEOUT: Duration = Duration::from_millis(3000);
 /// the smaller half-width of the support rectangle (about 0.25 m), room for the passenger's offset.
 pub const MIN_TRANSFORM_MARGIN_M: f32 = 0.05;
 /// Duration of the settle phase's blend from the last targets to the current mode's posture.
-pub const SETTLE_TIME: Duration = Duration::from_millis(300);
+pub const SETTLE_TIME: Duration = Duration::from_millis(200);
 /// Duration of the move phase between the walking posture and the crossover pose. The feet carry the
 /// robot and slide 0.1 m (the walking posture's feet are 0.76 m apart front to rear, the crossover
 /// pose's 0.66 m), and the ground forces that move the body over the feet pitch it: slowly.
 pub const FEET_MOVE_TIME: Duration = Duration::from_millis(1900);
 /// Duration of the move phase between the crossover pose and the wheeled posture (the wheels keep
 /// their 0.64 m spacing, nothing slides). With [`SETTLE_TIME`], [`STILL_TIME`] and
-/// [`FEET_MOVE_TIME`] a transformation of a robot that is already still takes 3.5 s, within the
+/// [`FEET_MOVE_TIME`] a transformation of a robot that is already still takes 3.4 s, within the
 /// reference's 4 s stop.
 pub const WHEELS_MOVE_TIME: Duration = Duration::from_millis(1200);
 
@@ -193,13 +196,13 @@ pub struct ModeManager {
     transform: Option<Transform>,
 }
 
-/// Whether the base moves slower than `speed_m_s` and turns slower than
-/// [`STILL_ANGULAR_RATE_RAD_S`].
-fn slow(frame: &SensorFrame, speed_m_s: f32) -> bool {
+/// Whether the base moves horizontally slower than `speed_m_s` and turns slower than
+/// `angular_rate_rad_s`.
+fn slow(frame: &SensorFrame, speed_m_s: f32, angular_rate_rad_s: f32) -> bool {
     let v = frame.base_linear_velocity_m_s;
     let w = frame.imu.angular_velocity_rad_s;
     libm::sqrtf(v[0] * v[0] + v[1] * v[1]) < speed_m_s
-        && libm::sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) < STILL_ANGULAR_RATE_RAD_S
+        && libm::sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) < angular_rate_rad_s
 }
 
 fn min_jerk(tau: f32) -> f32 {
@@ -251,9 +254,14 @@ impl ModeManager {
             return self.follow(now, frame, t, last_targets);
         }
         let pending = self.can_switch && requested != self.mode;
+        // No margin check here: a trotting robot has two feet down, and settling puts all four
+        // down; the move itself waits for the margin.
         if pending
-            && slow(frame, SETTLE_START_SPEED_M_S)
-            && stance::evaluate(frame, support_set(self.mode)).margin_m >= MIN_TRANSFORM_MARGIN_M
+            && slow(
+                frame,
+                SETTLE_START_SPEED_M_S,
+                SETTLE_START_ANGULAR_RATE_RAD_S,
+            )
         {
             let t = Transform {
                 to: other(self.mode),
@@ -300,7 +308,7 @@ impl ModeManager {
             && tau >= 1.0
         {
             // Blend done: hold the posture until the robot is still.
-            let still = slow(frame, STILL_SPEED_M_S)
+            let still = slow(frame, STILL_SPEED_M_S, STILL_ANGULAR_RATE_RAD_S)
                 && stance::evaluate(frame, support_set(self.mode)).margin_m
                     >= MIN_TRANSFORM_MARGIN_M;
             let since = if still {

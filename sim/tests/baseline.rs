@@ -114,10 +114,13 @@ fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
         "slope 0.4: {speed:.3} m/s along the slope, rose {:.2} m",
         z1 - z0
     );
-    // Measured 0.43 m/s at every physics setting tried (20 ms to 5 ms steps, 1 to 4 solver
-    // iterations) and wheel gains 20 to 100 N m s/rad: the 14 % deficit is not numerics or the servo;
-    // the wheels turn at about 4.5 rad/s for 5 commanded and slip about 4 %. Open question, recorded
-    // in the issue; the bound is 15 %.
-    assert!((speed - 0.5).abs() < 0.075, "{speed}");
+    // Measured 0.476 m/s. It was 0.431 at every physics setting and wheel gain tried until the wheel
+    // got its motor's reflected rotor inertia (scripts/make_urdf.py): the bare disc was too light for
+    // rapier's motor constraint to push the robot through the tyre within the solver iterations. The
+    // remaining 5 % is the servo's proportional error and slip of the unloaded front wheels.
+    assert!(
+        (speed - 0.5).abs() < 0.05,
+        "{speed}: within 10 % of the command"
+    );
     assert!((z1 - z0) / (x1 - x0) > 0.35, "it climbed the slope");
 }

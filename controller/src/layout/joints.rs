@@ -180,16 +180,19 @@ const fn kind_spec(kind: JointKind) -> KindSpec {
             kd_nm_s_rad: 5.0,
         },
         // REFERENCE 1.5: velocity limit 55 rad/s. The reference's kd 0.3 cannot climb a 0.4 slope
-        // with the 107 kg robot (it needs about 10 N m per wheel, i.e. 33 rad/s of speed error);
-        // kd 40 N m s/rad with a 60 N m limit is this project's choice: measured 0.48 m/s for a
-        // 0.5 m/s command up the steepest slope (sim/tests/baseline.rs); kd 20 gave 0.42 m/s.
+        // with the 107 kg robot (it needs about 10 N m per wheel, i.e. 33 rad/s of speed error).
+        // kd 100 N m s/rad with a 60 N m limit is this project's choice: the rear wheels carry two
+        // thirds of the load up the slope and need about 15 N m each, 0.15 rad/s of error at kd 100
+        // (0.4 at kd 40). Measured up the steepest slope for 0.5 m/s (sim/tests/baseline.rs, with the
+        // wheel's reflected rotor inertia of scripts/make_urdf.py): kd 40 0.456, kd 100 0.476,
+        // kd 200 0.482 m/s; the rest is the lightly loaded front wheels' slip.
         JointKind::Wheel => KindSpec {
             lower_rad: f32::NEG_INFINITY,
             upper_rad: f32::INFINITY,
             effort_limit_nm: 60.0,
             velocity_limit_rad_s: 55.0,
             kp_nm_rad: 0.0,
-            kd_nm_s_rad: 40.0,
+            kd_nm_s_rad: 100.0,
         },
     }
 }
