@@ -4,15 +4,12 @@
 //! This is the paper's "post-process" (section 4.5, REFERENCE 3.1), written once:
 //! - walking teacher (12): `0.1 a + walking offsets` on hips, upper1, lowers; steering 0; wheels braked;
 //! - wheeled teacher (16): `0.05 a + wheeled offsets` on hips, upper1, upper2; calves -2.0;
-//!   wheel speed `10 a` rad/s (`WHEEL_SPEED_SCALE_RAD_S`), steering `0.2 a`;
+//!   steering `0.2 a`, wheel speed `10 a` rad/s (`WHEEL_SPEED_SCALE_RAD_S`);
 //! - student (20): absolute targets for the 16 position joints, wheel speed `10 a` rad/s; in walking
 //!   mode the wheels are braked whatever the student outputs (the walking teacher it imitates commands
 //!   zero, and a spinning wheel under a walking leg is a hazard).
 //!
-//! In walking mode [`crate::Pipeline`] adds the gait prior's offsets ([`crate::gait`]) to what
-//! [`map_action`] returns, for the walking teacher and the student alike, so a distillation label
-//! ([`as_student_action`]) needs no phase. Wheel speeds are clipped to the wheel velocity limit,
-//! position targets to the soft joint limits.
+//! Wheel speeds are clipped to the wheel velocity limit, position targets to the soft joint limits.
 
 use crate::layout::{
     ACTION_CLIP, ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS,

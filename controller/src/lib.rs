@@ -10,8 +10,7 @@
 //! ```
 //!
 //! Modules: [`layout`] (the contract shared with `sim` and `train`), [`time`], [`frame`], [`policy`],
-//! [`observe`] (pre-processing), [`actuate`] (post-processing), [`gait`] (the walking gait prior),
-//! [`Pipeline`] (the two around any
+//! [`observe`] (pre-processing), [`actuate`] (post-processing), [`Pipeline`] (the two around any
 //! policy, with the state kept between ticks), and [`Controller`] (the pipeline around the MLP).
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code)]
@@ -21,7 +20,6 @@ pub mod actuate;
 mod controller;
 pub mod failsafe;
 pub mod frame;
-pub mod gait;
 pub mod layout;
 pub mod mode;
 pub mod observe;

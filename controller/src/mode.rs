@@ -2,8 +2,7 @@
 //!
 //! The reference teleports the robot between postures (REFERENCE 5.6); a real robot cannot. Here a
 //! mode request first holds the velocity command at zero; once the robot is slow the controller takes
-//! the joints over: it settles into the current mode's posture (with damping, wheels braked, the gait
-//! prior stopped) and waits until the robot is still and statically supported; then the joints follow a timed
+//! the joints over: it settles into the current mode's posture (with damping, wheels braked) and waits until the robot is still and statically supported; then the joints follow a timed
 //! minimum-jerk trajectory through the crossover pose, where feet and wheels both reach the ground,
 //! to the other posture. Every tick the stance margin of the touching contacts and the joints'
 //! tracking are checked; a joint that does not follow, or a negative margin once the legs move,
@@ -25,8 +24,8 @@ pub const STILL_ANGULAR_RATE_RAD_S: f32 = 0.3;
 /// Base speed below which a pending request starts the settle phase, m/s: slow enough that holding
 /// the posture with braked wheels stops the robot without a jolt (0.3 m/s in the 0.2 s settle is 0.15 g).
 pub const SETTLE_START_SPEED_M_S: f32 = 0.3;
-/// Body angular rate below which a pending request starts the settle phase, rad/s: a trot in place
-/// rocks the body at up to about 0.6 rad/s, and the settle's first job is to end that.
+/// Body angular rate below which a pending request starts the settle phase, rad/s: a swaying or
+/// stepping robot rocks at up to about 0.6 rad/s, and the settle's first job is to end that.
 pub const SETTLE_START_ANGULAR_RATE_RAD_S: f32 = 1.0;
 /// How long the robot must stay still in its posture before the move starts.
 pub const STILL_TIME: Duration = Duration::from_millis(100);
@@ -254,8 +253,8 @@ impl ModeManager {
             return self.follow(now, frame, t, last_targets);
         }
         let pending = self.can_switch && requested != self.mode;
-        // No margin check here: a trotting robot has two feet down, and settling puts all four
-        // down; the move itself waits for the margin.
+        // No margin check here: a stepping robot may have two feet down, and settling puts all
+        // four down; the move itself waits for the margin.
         if pending
             && slow(
                 frame,

@@ -3,8 +3,7 @@
 //!
 //! This is the paper's "pre-process" (section 4.5): each teacher sees only its own joints, relative
 //! to its own posture, and its own previous action; the student sees the 16 non-wheel joints relative
-//! to the intermediate pose, its 20-d previous action, the gait phase and the mode one-hot; the
-//! walking teacher sees the gait phase too ([`crate::gait`]). Observations are
+//! to the intermediate pose, its 20-d previous action and the mode one-hot. Observations are
 //! noise-free here; simulators add the reference noise to the sensor frame.
 
 use crate::frame::{ValidCommand, ValidFrame};
@@ -48,9 +47,6 @@ pub struct ObsInputs<'a> {
     pub last_action: &'a [f32; MAX_ACTION_DIM],
     /// Mode for the student's one-hot (ignored by the teachers, which each know one mode).
     pub mode: LocomotionMode,
-    /// The gait phase observation `(sin, cos)` ([`crate::gait::GaitClock::observation`]); used by the
-    /// walking teacher and the student.
-    pub gait_phase: [f32; 2],
 }
 
 /// Builds the observation of a `kind` policy. Every input is checked finite and bounded, so the output
@@ -84,13 +80,8 @@ pub fn build(kind: ActionKind, inputs: &ObsInputs<'_>) -> Observation {
             .iter()
             .map(|h| (h - HEIGHT_SCAN_OFFSET_M).clamp(-HEIGHT_SCAN_CLIP_M, HEIGHT_SCAN_CLIP_M)),
     );
-    match kind {
-        ActionKind::Walking => obs.push(inputs.gait_phase),
-        ActionKind::Student => {
-            obs.push(inputs.gait_phase);
-            obs.push(inputs.mode.one_hot());
-        }
-        ActionKind::Wheeled => {}
+    if kind == ActionKind::Student {
+        obs.push(inputs.mode.one_hot());
     }
     obs
 }

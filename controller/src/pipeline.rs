@@ -8,7 +8,6 @@ use crate::frame::{
     ActuatorFrame, Command, CommandError, FrameError, FrameLimits, FrameStamp, SensorFrame, Status,
     StepFault, ValidCommand, ValidFrame, VelocityLimits,
 };
-use crate::gait::{self, GaitClock};
 use crate::layout::{
     ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
     WALKING_POSE_RAD, WHEELED_POSE_RAD,
@@ -31,10 +30,6 @@ pub struct Pipeline {
     mode: LocomotionMode,
     /// Sequence number of the frame being processed.
     seq: u32,
-    /// The walking gait prior's clock; stands at zero outside walking.
-    gait: GaitClock,
-    /// This tick's velocity command, for the gait's stride.
-    gait_velocity: [f32; 3],
 }
 
 const fn fixed_mode(kind: ActionKind) -> Option<LocomotionMode> {
@@ -58,8 +53,6 @@ impl Pipeline {
             last_targets: None,
             mode: fixed_mode(kind).unwrap_or(LocomotionMode::Wheeled),
             seq: 0,
-            gait: GaitClock::default(),
-            gait_velocity: [0.0; 3],
         }
     }
 
@@ -92,25 +85,12 @@ impl Pipeline {
         &self.last_action
     }
 
-    /// The gait prior's clock.
-    pub fn gait(&self) -> &GaitClock {
-        &self.gait
-    }
-
-    /// Takes the place of [`Self::act`] for a pipeline that only *observes* while another policy acts
-    /// (a trainer collecting student observations under a teacher): remembers the acting policy's
-    /// action, given in this pipeline's action space ([`crate::actuate::as_student_action`]), as the
-    /// previous action, and advances the gait clock as `act` would.
-    pub fn follow(&mut self, action: [f32; MAX_ACTION_DIM]) {
+    /// Overwrites the previous action fed back in the next observation. For a pipeline that only
+    /// *observes* while another policy acts (a trainer collecting student observations under a
+    /// teacher): give it the acting policy's action in this pipeline's action space
+    /// ([`crate::actuate::as_student_action`]).
+    pub fn set_last_action(&mut self, action: [f32; MAX_ACTION_DIM]) {
         self.last_action = action;
-        if self.uses_gait() {
-            self.gait.advance(gait::command_moves(self.gait_velocity));
-        }
-    }
-
-    /// Whether the gait prior drives this tick: a walking teacher, or the student in walking mode.
-    fn uses_gait(&self) -> bool {
-        self.kind != ActionKind::Wheeled && self.mode == LocomotionMode::Walking
     }
 
     /// Forgets everything kept between ticks, as at start-up (limits are kept).
@@ -165,10 +145,6 @@ impl Pipeline {
         mode: LocomotionMode,
     ) -> Observation {
         self.mode = fixed_mode(self.kind).unwrap_or(mode);
-        self.gait_velocity = command.velocity();
-        if !self.uses_gait() {
-            self.gait.reset();
-        }
         observe::build(
             self.kind,
             &ObsInputs {
@@ -176,7 +152,6 @@ impl Pipeline {
                 command,
                 last_action: &self.last_action,
                 mode: self.mode,
-                gait_phase: self.gait.observation(),
             },
         )
     }
@@ -203,30 +178,19 @@ impl Pipeline {
         self.mode = fixed_mode(self.kind).unwrap_or(mode);
         let pose = nominal_pose(self.mode);
         self.last_targets = Some(pose);
-        self.gait.reset();
         self.last_action = [0.0; MAX_ACTION_DIM];
         if self.kind == ActionKind::Student {
             self.last_action[..NUM_POSITION_JOINTS].copy_from_slice(&pose[..NUM_POSITION_JOINTS]);
         }
     }
 
-    /// After the policy: clips the raw action, maps it onto the joints, adds the gait prior's offsets
-    /// when walking (and advances its clock), applies the soft limits and the rate limit, and
-    /// remembers it. A non-finite action holds instead.
+    /// After the policy: clips the raw action, maps it onto the joints, applies the soft limits and
+    /// the rate limit, and remembers it. A non-finite action holds instead.
     pub fn act(&mut self, raw: &[f32; MAX_ACTION_DIM]) -> ActuatorFrame {
         let Some(action) = actuate::clip_raw(raw) else {
             return self.hold(StepFault::PolicyOutput);
         };
         let mut targets = actuate::map_action(self.kind, self.mode, &action);
-        if self.uses_gait() {
-            for (t, o) in targets
-                .iter_mut()
-                .zip(self.gait.offsets_rad(self.gait_velocity))
-            {
-                *t += o;
-            }
-            self.gait.advance(gait::command_moves(self.gait_velocity));
-        }
         actuate::clip_to_soft_limits(&mut targets);
         let previous = self.last_targets.unwrap_or_else(|| nominal_pose(self.mode));
         actuate::rate_limit(&mut targets, &previous);

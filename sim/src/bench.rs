@@ -140,6 +140,31 @@ pub fn reset_cost_us(model: &RobotModel, kind: SubTerrain) -> (f64, f64) {
     (rebuild, t.elapsed().as_secs_f64() * 1e6 / f64::from(n))
 }
 
+/// Steps/s of the training environment ([`crate::env::VecEnv`], walking, noise, passenger and
+/// disturbances on) with `envs` environments on the rayon pool, zero actions, `kinds` sub-terrains at
+/// the curriculum's starting levels (0 to 5), over `steps` steps after a warm-up of 20; resets
+/// included.
+pub fn vec_env_steps_per_s(
+    model: &RobotModel,
+    kinds: Vec<SubTerrain>,
+    envs: usize,
+    steps: usize,
+) -> f64 {
+    let mut cfg = crate::env::EnvConfig::walking(envs, 1);
+    cfg.curriculum.kinds = kinds;
+    cfg.curriculum.enabled = false;
+    let mut env = crate::env::VecEnv::new(model.clone(), cfg);
+    let actions = vec![0.0; envs * env.action_dim()];
+    for _ in 0..20 {
+        env.step(&actions);
+    }
+    let t = Instant::now();
+    for _ in 0..steps {
+        std::hint::black_box(env.step(&actions));
+    }
+    (steps * envs) as f64 / t.elapsed().as_secs_f64()
+}
+
 /// Prints the benchmark table.
 pub fn print_bench(model: &RobotModel, student: &PolicyData) {
     println!("episode reset (mean of 50):");
@@ -172,6 +197,19 @@ pub fn print_bench(model: &RobotModel, student: &PolicyData) {
         ("default", PhysicsConfig::default()),
         ("200 Hz", PhysicsConfig::REFERENCE_200HZ),
     ];
+    println!("training environment (VecEnv, walking, zero actions, levels 0-5, resets included):");
+    for (name, kinds) in [
+        ("random rough", vec![SubTerrain::RandomRough]),
+        (
+            "the six sub-terrains",
+            crate::env::CurriculumConfig::walking().kinds,
+        ),
+    ] {
+        for envs in [4, 256] {
+            let rate = vec_env_steps_per_s(model, kinds.clone(), envs, 2000 / envs.min(20));
+            println!("  {name}, {envs} envs, {threads} thr: {rate:.0} steps/s");
+        }
+    }
     for (name, physics) in settings {
         for terrain in [SubTerrain::Flat, SubTerrain::RandomRough] {
             for work in [Workload::Physics, Workload::EnvStep, Workload::ClosedLoop] {

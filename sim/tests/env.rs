@@ -114,30 +114,3 @@ fn curriculum_promotes_demotes_and_wraps() {
     top.update(&cfg, 5.0, 1.0, 20.0, &mut rng);
     assert!(top.level < 10, "beyond the top: a random level");
 }
-
-#[test]
-fn gait_prior_alone_trots_for_a_second_without_falling() {
-    // Zero residual actions leave the walking robot to the controller's trot trajectory
-    // (controller::gait), open loop: on the lowest curriculum level, with passenger and disturbances,
-    // it trots for 1 s and stays up. It needs the policy's feedback for longer (open loop it falls
-    // after 2-9 s, on the rough patches first) and to make headway (the stance legs sag under the
-    // 107 kg at kp 500, so the trot barely moves the body): the prior gives rhythm and clearance.
-    let mut cfg = EnvConfig::walking(4, 9);
-    cfg.curriculum.max_initial_level = 0;
-    cfg.curriculum.enabled = false;
-    let mut env = VecEnv::new(model(), cfg);
-    let dim = env.obs_dim();
-    let mut trotted = [false; 4];
-    for _ in 0..50 {
-        let r = env.step(&[0.0; 4 * 12]);
-        assert!(r.dones.iter().all(|d| !d), "{:?}", r.episodes);
-        for (e, t) in trotted.iter_mut().enumerate() {
-            let phase = &env.observations()[(e + 1) * dim - 2..(e + 1) * dim];
-            *t |= phase != [0.0, 0.0];
-        }
-    }
-    assert!(
-        trotted.iter().filter(|t| **t).count() >= 3,
-        "the commands set the gait going: {trotted:?}"
-    );
-}

@@ -47,7 +47,6 @@ fn observe(kind: ActionKind, mode: LocomotionMode) -> Vec<f32> {
             command: &cmd,
             last_action: &last,
             mode,
-            gait_phase: [0.41, 0.42],
         },
     )
     .as_slice()
@@ -90,31 +89,25 @@ fn check_common(obs: &[f32], joint_pos: &[usize], pose: &[f32; NUM_JOINTS], acti
 #[test]
 fn walking_teacher_observation_order() {
     let obs = observe(ActionKind::Walking, LocomotionMode::Walking);
-    assert_eq!(obs.len(), 245);
+    assert_eq!(obs.len(), 243);
     check_common(&obs, &WALKING_JOINTS, &WALKING_POSE_RAD, 12);
-    assert_eq!(&obs[243..], &[0.41, 0.42], "gait phase at the end");
 }
 
 #[test]
 fn wheeled_teacher_observation_order() {
     let obs = observe(ActionKind::Wheeled, LocomotionMode::Wheeled);
-    assert_eq!(obs.len(), 247, "no gait phase");
+    assert_eq!(obs.len(), 247);
     check_common(&obs, &WHEELED_POSITION_JOINTS, &WHEELED_POSE_RAD, 16);
 }
 
 #[test]
 fn student_observation_order_and_mode_one_hot() {
     let obs = observe(ActionKind::Student, LocomotionMode::Wheeled);
-    assert_eq!(obs.len(), 259);
+    assert_eq!(obs.len(), 257);
     check_common(&obs, &STUDENT_JOINT_POS_JOINTS, &INTERMEDIATE_POSE_RAD, 20);
-    assert_eq!(
-        &obs[255..257],
-        &[0.41, 0.42],
-        "gait phase before the one-hot"
-    );
-    assert_eq!(&obs[257..], &[1.0, 0.0], "wheeled one-hot at the end");
+    assert_eq!(&obs[255..], &[1.0, 0.0], "wheeled one-hot at the end");
     let obs = observe(ActionKind::Student, LocomotionMode::Walking);
-    assert_eq!(&obs[257..], &[0.0, 1.0], "walking one-hot at the end");
+    assert_eq!(&obs[255..], &[0.0, 1.0], "walking one-hot at the end");
 }
 
 #[test]

@@ -48,13 +48,10 @@ const PROJECTED_GRAVITY: ObsTerm = term("projected_gravity", 3);
 const VELOCITY_COMMANDS: ObsTerm = term("velocity_commands", 3);
 const JOINT_VEL: ObsTerm = term("joint_vel", NUM_JOINTS);
 const HEIGHT_SCAN: ObsTerm = term("height_scan", HEIGHT_SCAN_LEN);
-/// Phase of the walking gait prior times its amplitude, `a (sin, cos)` (`crate::gait`; not in the
-/// reference, which has no gait prior).
-const GAIT_PHASE: ObsTerm = term("gait_phase", 2);
 
 /// Walking teacher: joint positions of its 12 controlled joints relative to the walking pose, joint
-/// velocities of all 20 joints, its own previous raw 12-d action, and the gait phase at the end.
-pub const WALKING_TERMS: [ObsTerm; 9] = [
+/// velocities of all 20 joints, its own previous raw 12-d action.
+pub const WALKING_TERMS: [ObsTerm; 8] = [
     BASE_LIN_VEL,
     BASE_ANG_VEL,
     PROJECTED_GRAVITY,
@@ -63,7 +60,6 @@ pub const WALKING_TERMS: [ObsTerm; 9] = [
     JOINT_VEL,
     term("actions", 12),
     HEIGHT_SCAN,
-    GAIT_PHASE,
 ];
 
 /// Wheeled teacher: joint positions of its 12 position-controlled joints relative to the wheeled pose,
@@ -80,9 +76,9 @@ pub const WHEELED_TERMS: [ObsTerm; 8] = [
 ];
 
 /// Student: joint positions of the 16 non-wheel joints relative to the intermediate pose, joint
-/// velocities of all 20, its previous raw 20-d action, the gait phase (zero in wheeled mode) and
-/// the mode one-hot at the end (REFERENCE 2.1 and 2.5, over this robot's 20 joints).
-pub const STUDENT_TERMS: [ObsTerm; 10] = [
+/// velocities of all 20, its previous raw 20-d action, and the mode one-hot at the end
+/// (REFERENCE 2.1 and 2.5, over this robot's 20 joints).
+pub const STUDENT_TERMS: [ObsTerm; 9] = [
     BASE_LIN_VEL,
     BASE_ANG_VEL,
     PROJECTED_GRAVITY,
@@ -91,7 +87,6 @@ pub const STUDENT_TERMS: [ObsTerm; 10] = [
     JOINT_VEL,
     term("actions", 20),
     HEIGHT_SCAN,
-    GAIT_PHASE,
     term("mode", 2),
 ];
 
@@ -105,11 +100,11 @@ const fn total(terms: &[ObsTerm]) -> usize {
     s
 }
 
-/// Walking teacher observation size (245).
+/// Walking teacher observation size (243).
 pub const WALKING_OBS_DIM: usize = total(&WALKING_TERMS);
 /// Wheeled teacher observation size (247).
 pub const WHEELED_OBS_DIM: usize = total(&WHEELED_TERMS);
-/// Student observation size (259).
+/// Student observation size (257).
 pub const STUDENT_OBS_DIM: usize = total(&STUDENT_TERMS);
 /// Walking teacher action size.
 pub const WALKING_ACTION_DIM: usize = 12;
@@ -122,21 +117,20 @@ pub const MAX_OBS_DIM: usize = STUDENT_OBS_DIM;
 /// Largest action of any kind.
 pub const MAX_ACTION_DIM: usize = STUDENT_ACTION_DIM;
 
-const _: () = assert!(WALKING_OBS_DIM == 245 && WHEELED_OBS_DIM == 247 && STUDENT_OBS_DIM == 259);
+const _: () = assert!(WALKING_OBS_DIM == 243 && WHEELED_OBS_DIM == 247 && STUDENT_OBS_DIM == 257);
 const _: () = assert!(MAX_OBS_DIM >= WALKING_OBS_DIM && MAX_OBS_DIM >= WHEELED_OBS_DIM);
 
 /// Which policy a file holds, and so which observation layout and action mapping it uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum ActionKind {
-    /// Walking teacher: 12 actions, `0.1 a + walking offsets` on hips, upper1, lowers, plus the gait
-    /// prior's offsets (`crate::gait`, added by the pipeline).
+    /// Walking teacher: 12 actions, `0.1 a + walking offsets` on hips, upper1, lowers.
     Walking = 0,
     /// Wheeled teacher: 16 actions, `0.05 a + wheeled offsets` on hips, upper1, `0.2 a` on upper2,
     /// `10 a` rad/s wheels.
     Wheeled = 1,
     /// Mode-conditioned student: 20 actions, absolute targets for the 16 position joints, `10 a` rad/s
-    /// wheels; in walking mode the pipeline adds the gait prior's offsets as for the walking teacher.
+    /// wheels.
     Student = 2,
 }
 
@@ -168,7 +162,7 @@ impl ActionKind {
 }
 
 /// Version of the layout contract; bump it on any change of joint order, term order or sizes.
-pub const LAYOUT_VERSION: u16 = 2;
+pub const LAYOUT_VERSION: u16 = 1;
 
 const fn fnv1a(mut h: u32, bytes: &[u8]) -> u32 {
     let mut i = 0;

@@ -27,11 +27,6 @@ const WHEEL_CENTRE_M: [f32; 3] = [-0.0085, 0.0743, -0.35];
 const LOWER_ORIGIN_M: [f32; 3] = [0.0, 0.0, -0.35];
 /// Foot centre in the calf frame, m.
 const FOOT_CENTRE_M: [f32; 3] = [0.0, 0.0, -0.35];
-/// Thigh length, upper1 to lower joint, m (straight down the thigh frame's -z).
-pub(crate) const THIGH_LENGTH_M: f32 = -LOWER_ORIGIN_M[2];
-/// Calf length, lower joint to foot centre, m (straight down the calf frame's -z).
-pub(crate) const CALF_LENGTH_M: f32 = -FOOT_CENTRE_M[2];
-const _: () = assert!(LOWER_ORIGIN_M[0] == 0.0 && FOOT_CENTRE_M[0] == 0.0);
 
 /// Centre of mass of base (30 kg at the origin), chair (7 kg at (-0.02, 0, 0.32)) and nominal
 /// passenger (50 kg at (0.02, 0, 0.5)) in the base frame, m: the URDF's inertial origins, weighted by

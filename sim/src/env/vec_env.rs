@@ -291,7 +291,7 @@ impl Env {
         let out = self.pipeline.act(&raw);
         let applied = *self.pipeline.last_action();
         if let Some(s) = self.shadow.as_mut() {
-            s.follow(as_student_action(cfg.kind, cfg.mode, &applied));
+            s.set_last_action(as_student_action(cfg.kind, cfg.mode, &applied));
         }
         let rotation = self.world.base_pose().rotation;
         self.world.disturbance =
