@@ -181,6 +181,19 @@ pub fn print_bench(model: &RobotModel, student: &PolicyData) {
     }
     let threads = rayon::current_num_threads();
     let envs = 2 * threads;
+    println!("training environment (VecEnv, walking, zero actions, levels 0-5, resets included):");
+    for (name, kinds) in [
+        ("random rough", vec![SubTerrain::RandomRough]),
+        (
+            "the six sub-terrains",
+            crate::env::CurriculumConfig::walking().kinds,
+        ),
+    ] {
+        for envs in [4, 256] {
+            let rate = vec_env_steps_per_s(model, kinds.clone(), envs, 2000 / envs.min(20));
+            println!("  {name}, {envs} envs, {threads} thr: {rate:.0} steps/s");
+        }
+    }
     println!(
         "ticks/s: {TICKS} ticks per environment, walking posture held (physics steps = ticks x steps/tick)"
     );
@@ -197,19 +210,6 @@ pub fn print_bench(model: &RobotModel, student: &PolicyData) {
         ("default", PhysicsConfig::default()),
         ("200 Hz", PhysicsConfig::REFERENCE_200HZ),
     ];
-    println!("training environment (VecEnv, walking, zero actions, levels 0-5, resets included):");
-    for (name, kinds) in [
-        ("random rough", vec![SubTerrain::RandomRough]),
-        (
-            "the six sub-terrains",
-            crate::env::CurriculumConfig::walking().kinds,
-        ),
-    ] {
-        for envs in [4, 256] {
-            let rate = vec_env_steps_per_s(model, kinds.clone(), envs, 2000 / envs.min(20));
-            println!("  {name}, {envs} envs, {threads} thr: {rate:.0} steps/s");
-        }
-    }
     for (name, physics) in settings {
         for terrain in [SubTerrain::Flat, SubTerrain::RandomRough] {
             for work in [Workload::Physics, Workload::EnvStep, Workload::ClosedLoop] {
