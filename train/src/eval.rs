@@ -29,10 +29,35 @@ pub struct EvalReport {
     pub mean_length_s: f32,
     /// The lateral command range, m/s (the training range unless narrowed for a diagnosis).
     pub vy_range_m_s: [f32; 2],
+    /// Falls and episodes per curriculum level, `[falls, episodes]`, level 0 first.
+    pub falls_by_level: Vec<[u32; 2]>,
+    /// Falls and episodes per sub-terrain, `(name, [falls, episodes])`.
+    pub falls_by_terrain: Vec<(String, [u32; 2])>,
+}
+
+/// `[falls, episodes]` of the episodes grouped by `key`, in first-seen order of the keys.
+fn falls_by<K: PartialEq + Clone>(
+    ends: &[EpisodeEnd],
+    key: impl Fn(&EpisodeEnd) -> K,
+) -> Vec<(K, [u32; 2])> {
+    let mut groups: Vec<(K, [u32; 2])> = Vec::new();
+    for e in ends {
+        let k = key(e);
+        let slot = match groups.iter().position(|(g, _)| *g == k) {
+            Some(i) => i,
+            None => {
+                groups.push((k, [0, 0]));
+                groups.len() - 1
+            }
+        };
+        groups[slot].1[0] += u32::from(!e.timeout);
+        groups[slot].1[1] += 1;
+    }
+    groups
 }
 
 /// Evaluates `policy` (its kind picks the environment; a student is run in `mode`) on `episodes`
-/// environments seeded from `seed`, at curriculum levels spread evenly over 0..=9. `vy_max_m_s`
+/// environments seeded from `seed`, each at a curriculum level drawn uniformly from 0..=9. `vy_max_m_s`
 /// narrows the lateral command range to `+-vy_max_m_s` (a diagnosis; `None` keeps the training's).
 pub fn evaluate(
     model: RobotModel,
@@ -100,5 +125,37 @@ pub fn evaluate(
         fall_fraction: ends.iter().filter(|e| !e.timeout).count() as f32 / ends.len() as f32,
         mean_length_s: steps / ends.len() as f32 * 0.02,
         vy_range_m_s: env.config().commands.vy_m_s,
+        falls_by_level: {
+            let mut by_level = falls_by(&ends, |e| e.level);
+            by_level.sort_by_key(|(level, _)| *level);
+            by_level.into_iter().map(|(_, c)| c).collect()
+        },
+        falls_by_terrain: falls_by(&ends, |e| format!("{:?}", e.terrain)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim::terrain::SubTerrain;
+
+    fn end(level: u32, timeout: bool) -> EpisodeEnd {
+        EpisodeEnd {
+            env: 0,
+            steps: 10,
+            return_: 0.0,
+            terms: [0.0; 9],
+            timeout,
+            level,
+            terrain: SubTerrain::PyramidSlope,
+            tracking_rms_m_s: 0.0,
+            yaw_rate_rms_rad_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn falls_are_counted_per_group() {
+        let ends = [end(9, false), end(0, true), end(9, true), end(9, false)];
+        assert_eq!(falls_by(&ends, |e| e.level), vec![(9, [2, 3]), (0, [0, 1])]);
     }
 }
