@@ -189,8 +189,9 @@ pub fn print_bench(model: &RobotModel, student: &PolicyData) {
             crate::env::CurriculumConfig::walking().kinds,
         ),
     ] {
-        for envs in [4, 256] {
-            let rate = vec_env_steps_per_s(model, kinds.clone(), envs, 2000 / envs.min(20));
+        // 500 steps of 4 environments, 100 of 256: a few seconds each.
+        for (envs, steps) in [(4, 500), (256, 100)] {
+            let rate = vec_env_steps_per_s(model, kinds.clone(), envs, steps);
             println!("  {name}, {envs} envs, {threads} thr: {rate:.0} steps/s");
         }
     }

@@ -36,7 +36,7 @@ pub struct EvalReport {
 }
 
 /// `[falls, episodes]` of the episodes grouped by `key`, in first-seen order of the keys.
-fn falls_by<K: PartialEq + Clone>(
+fn falls_by<K: PartialEq>(
     ends: &[EpisodeEnd],
     key: impl Fn(&EpisodeEnd) -> K,
 ) -> Vec<(K, [u32; 2])> {

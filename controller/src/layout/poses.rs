@@ -44,9 +44,9 @@ pub const STUDENT_POSITION_SCALE: f32 = 1.0;
 /// Wheel velocity target per unit of raw action, rad/s, for the wheeled teacher and the student alike.
 ///
 /// Deviation: the reference uses `100 a` (REFERENCE 3.1) on a wheel with kd 0.3, where the action is in
-/// effect a torque request of 30 a N m. Our wheel is a stiff velocity servo (kd 100 since the wheel-drive fix; kd 40 when this scale was chosen, see `joints.rs`), so
-/// `100 a` made an exploration noise of std 1 a full-torque wheel step every tick (the first wheeled run,
-/// `train/logs/wheeled-seed1`, never lowered its std). At 10 rad/s per unit and the 0.1 m wheel radius,
+/// effect a torque request of 30 a N m. Our wheel is a stiff velocity servo (kd 40 when this scale was
+/// chosen, kd 100 since; see `joints.rs`), so `100 a` made an exploration noise of std 1 a full-torque
+/// wheel step every tick (the first wheeled run, `train/logs/wheeled-seed1`, never lowered its std). At 10 rad/s per unit and the 0.1 m wheel radius,
 /// one unit of action is 1 m/s of rolling speed.
 pub const WHEEL_SPEED_SCALE_RAD_S: f32 = 10.0;
 /// Calf angle held in wheeled mode so the knee wheels carry the robot, rad (REFERENCE 3.1).
