@@ -285,7 +285,6 @@ impl ModeManager {
         mut t: Transform,
         last_targets: &[f32; NUM_JOINTS],
     ) -> Plan {
-        let margin_m = stance::evaluate(frame, SupportSet::Any).margin_m;
         let lagging = frame.joint_position_rad[..NUM_POSITION_JOINTS]
             .iter()
             .zip(&last_targets[..NUM_POSITION_JOINTS])
@@ -294,7 +293,9 @@ impl ModeManager {
         // safe stop would hold it; a wheel or foot that lifts there (the policy was turning) only
         // delays the move, which needs the margin back. Once the legs move, a negative margin aborts.
         let moving = !matches!(t.phase, Phase::Settle { .. });
-        if (moving && margin_m < 0.0) || lagging {
+        // Evaluated only when it can abort: settling checks its own mode's contacts below.
+        let unsupported = moving && stance::evaluate(frame, SupportSet::Any).margin_m < 0.0;
+        if unsupported || lagging {
             self.cancel();
             return Plan::Aborted;
         }
