@@ -137,9 +137,14 @@ enum Cmd {
         /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default runs/train-<mode>-seed<seed>.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Continue from `<out>/checkpoint.postcard` (fresh environments; not bit-exact).
+        /// Continue from `<out>/checkpoint.postcard` (fresh environments; not bit-exact). The
+        /// checkpoint's PPO settings carry on unless `--config` or `--set` is given, which replace
+        /// them (the network shapes must match).
         #[arg(long)]
         resume: bool,
+        /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
+        #[arg(long, requires = "resume")]
+        reset_action_std: Option<f32>,
         /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
         #[arg(long)]
         config: Option<PathBuf>,
@@ -295,6 +300,7 @@ fn main() -> ExitCode {
             seed,
             out,
             resume,
+            reset_action_std,
             config,
             set,
         } => (
@@ -304,7 +310,7 @@ fn main() -> ExitCode {
             save_interval,
             seed,
             out,
-            resume,
+            resume.then_some(reset_action_std),
             config,
             set,
         ),
@@ -336,26 +342,44 @@ fn main() -> ExitCode {
             ..train_cfg.ppo.clone()
         },
     );
+    let checkpoint = out.join("checkpoint.postcard");
+    let mut runner = match resume {
+        Some(reset_std) => {
+            let mut r = match OnPolicyRunner::resume(env, &checkpoint) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("error: resuming from {}: {e}", checkpoint.display());
+                    return ExitCode::FAILURE;
+                }
+            };
+            if (config.is_some() || !set.is_empty())
+                && let Err(e) = r.ppo.reconfigure(train_cfg.ppo.clone())
+            {
+                eprintln!("error: resuming from {}: {e}", checkpoint.display());
+                return ExitCode::FAILURE;
+            }
+            if let Some(std) = reset_std {
+                if !(std.is_finite() && std > 0.0) {
+                    eprintln!("error: --reset-action-std must be positive, got {std}");
+                    return ExitCode::FAILURE;
+                }
+                r.ppo.set_action_std(std);
+            }
+            r
+        }
+        None => OnPolicyRunner::new(env, ppo),
+    };
+    // The settings this run actually uses (a resumed run's come from its checkpoint unless replaced).
+    let effective = TrainConfig {
+        ppo: runner.ppo.cfg.clone(),
+        ..train_cfg
+    };
     if let Err(e) = std::fs::create_dir_all(&out)
-        .and_then(|()| std::fs::write(out.join("config.toml"), train_cfg.to_toml()))
+        .and_then(|()| std::fs::write(out.join("config.toml"), effective.to_toml()))
     {
         eprintln!("error: {}: {e}", out.display());
         return ExitCode::FAILURE;
     }
-    let mut runner = if resume {
-        match OnPolicyRunner::resume(env, &out.join("checkpoint.postcard")) {
-            Ok(r) => r,
-            Err(e) => {
-                eprintln!(
-                    "error: resuming from {}: {e}",
-                    out.join("checkpoint.postcard").display()
-                );
-                return ExitCode::FAILURE;
-            }
-        }
-    } else {
-        OnPolicyRunner::new(env, ppo)
-    };
     let bar = ProgressBar::new(iterations as u64);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} it {msg}")

@@ -181,3 +181,46 @@ fn checkpoint_restores_the_learner() {
         "the optimiser state and counters come back too"
     );
 }
+
+#[test]
+fn a_resumed_learner_takes_new_settings_but_keeps_its_networks() {
+    let cfg = PpoConfig {
+        actor_hidden: vec![8, 8],
+        critic_hidden: vec![8, 8],
+        seed: 4,
+        ..PpoConfig::default()
+    };
+    let mut ppo = Ppo::restore(&Ppo::new(2, 1, 16, cfg.clone()).checkpoint(), 16).unwrap();
+    let wider = PpoConfig {
+        actor_hidden: vec![16, 8],
+        ..cfg.clone()
+    };
+    assert!(
+        ppo.reconfigure(wider).is_err(),
+        "another actor shape is refused"
+    );
+    let fine_tune = PpoConfig {
+        entropy_coef: 0.0,
+        num_steps_per_env: 12,
+        seed: 99,
+        ..cfg.clone()
+    };
+    ppo.reconfigure(fine_tune).unwrap();
+    assert_eq!(ppo.cfg.entropy_coef, 0.0);
+    assert_eq!(ppo.cfg.num_steps_per_env, 12);
+    assert_eq!(ppo.storage.steps, 12, "the rollout storage follows");
+    assert_eq!(ppo.cfg.seed, 4, "the checkpoint's sampling stream is kept");
+
+    ppo.set_action_std(0.25);
+    assert!(ppo.actor.log_std.iter().all(|&l| l == 0.25f32.ln()));
+    // The next update measures its KL against the reset noise, not the checkpoint's.
+    let mut env = PointMass::new(16);
+    for _ in 0..ppo.cfg.num_steps_per_env {
+        let a = ppo.act(env.observations());
+        let (r, d, t) = env.step(&a);
+        ppo.process_env_step(&r, &d, &t);
+    }
+    ppo.compute_returns(env.observations());
+    let stats = ppo.update();
+    assert!(stats.kl.is_finite() && stats.kl < 0.5, "KL {}", stats.kl);
+}

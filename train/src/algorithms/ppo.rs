@@ -264,6 +264,37 @@ impl Ppo {
         })
     }
 
+    /// Continues with the settings `cfg` (a resumed run given a config): everything but the network
+    /// shapes may change; the checkpoint's seed is kept, so the sampling stream stays the
+    /// checkpoint's. The learning rate restarts at `cfg.learning_rate` only when it differs from the
+    /// checkpoint's initial one (otherwise the adapted rate carries on). Call between iterations.
+    pub fn reconfigure(&mut self, cfg: PpoConfig) -> Result<(), String> {
+        if cfg.actor_hidden != self.cfg.actor_hidden || cfg.critic_hidden != self.cfg.critic_hidden
+        {
+            return Err(format!(
+                "the checkpoint's networks are actor {:?} critic {:?}, the config asks for {:?} {:?}",
+                self.cfg.actor_hidden, self.cfg.critic_hidden, cfg.actor_hidden, cfg.critic_hidden
+            ));
+        }
+        if cfg.learning_rate != self.cfg.learning_rate {
+            self.adam.lr = cfg.learning_rate;
+        }
+        let (od, ad) = (self.storage.obs_dim, self.storage.action_dim);
+        self.storage = RolloutStorage::new(cfg.num_steps_per_env, self.storage.num_envs, od, ad);
+        self.cfg = PpoConfig {
+            seed: self.cfg.seed,
+            ..cfg
+        };
+        Ok(())
+    }
+
+    /// Sets every action's standard deviation to `std` (a fine-tune that explores less than the
+    /// checkpoint did). Call between iterations.
+    pub fn set_action_std(&mut self, std: f32) {
+        self.actor.log_std.fill(std.ln());
+        self.rollout_log_std = self.actor.log_std.clone();
+    }
+
     /// Updates done so far.
     pub fn updates(&self) -> u64 {
         self.updates

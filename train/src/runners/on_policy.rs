@@ -200,7 +200,9 @@ impl OnPolicyRunner {
     }
 
     /// Runs `iterations`, appending a CSV row per iteration to `dir/log.csv` and exporting
-    /// `dir/policy.postcard` every `save_interval` iterations and at the end.
+    /// `dir/policy.postcard` every `save_interval` iterations and at the end, with a copy in
+    /// `dir/snapshots/policy-<iteration>.postcard` (the last iteration is not always the best one:
+    /// `train eval` picks among them).
     pub fn learn(
         &mut self,
         iterations: usize,
@@ -262,6 +264,12 @@ impl OnPolicyRunner {
             history.push(it);
             if (i + 1) % save_interval.max(1) == 0 || i + 1 == iterations {
                 self.export(&policy)?;
+                let snapshots = dir.join("snapshots");
+                std::fs::create_dir_all(&snapshots)?;
+                std::fs::copy(
+                    &policy,
+                    snapshots.join(format!("policy-{:05}.postcard", self.iteration)),
+                )?;
                 self.save_checkpoint(&dir.join("checkpoint.postcard"))?;
                 plot_history(dir, &history)?;
             }
