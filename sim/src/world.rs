@@ -163,6 +163,14 @@ impl SimWorld {
         self.command = Some(cmd);
     }
 
+    /// Tilts gravity by `angle_rad` about the world axis `axis` (unit), keeping its magnitude: on flat
+    /// ground this stands in for a uniform slope of `tan(angle_rad)` (the tipping test ramps it). The
+    /// simulated IMU does not follow; use it without a controller in the loop.
+    pub fn tilt_gravity(&mut self, axis: Vector, angle_rad: f32) {
+        let down = Vector::new(0.0, 0.0, -GRAVITY_M_S2);
+        self.physics.gravity = rapier3d::math::Rotation::from_axis_angle(axis, angle_rad) * down;
+    }
+
     /// Moves the robot to `base_pose` with joints `q`, at rest.
     pub fn reset_robot(&mut self, base_pose: Pose, q: &[f32; NUM_JOINTS]) {
         set_robot_state(&mut self.physics, &self.robot, base_pose, q);
