@@ -44,9 +44,9 @@ pub const SETTLE_TIME: Duration = Duration::from_millis(200);
 pub const FEET_MOVE_TIME: Duration = Duration::from_millis(1900);
 /// Duration of the move phase between the crossover pose and the wheeled posture (the wheels keep
 /// their 0.64 m spacing, nothing slides). With [`SETTLE_TIME`], [`STILL_TIME`] and
-/// [`FEET_MOVE_TIME`] a transformation of a robot that is already still takes 3.4 s, within the
+/// [`FEET_MOVE_TIME`] a transformation of a robot that is already still takes 3.3 s, within the
 /// reference's 4 s stop.
-pub const WHEELS_MOVE_TIME: Duration = Duration::from_millis(1200);
+pub const WHEELS_MOVE_TIME: Duration = Duration::from_millis(1100);
 
 /// The move phase's duration at the `mode` end of the trajectory.
 const fn move_time(mode: LocomotionMode) -> Duration {

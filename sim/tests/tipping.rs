@@ -62,36 +62,39 @@ fn tipping_slopes(m: &RobotModel, mode: LocomotionMode, q: &[f32; NUM_JOINTS]) -
     ]
 }
 
+/// The walking posture with the hips at `hip_rad` (left +, right -).
+fn walking_with_hips(hip_rad: f32) -> [f32; NUM_JOINTS] {
+    let mut q = posture(LocomotionMode::Walking);
+    for leg in LEGS {
+        q[joint_index(JointKind::Hip, leg)] = if leg.is_left() { hip_rad } else { -hip_rad };
+    }
+    q
+}
+
 #[test]
 fn postures_tip_where_their_support_ends() {
     let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let walking_mode = LocomotionMode::Walking;
     let wheeled = tipping_slopes(
         &m,
         LocomotionMode::Wheeled,
         &posture(LocomotionMode::Wheeled),
     );
-    let walking = tipping_slopes(
-        &m,
-        LocomotionMode::Walking,
-        &posture(LocomotionMode::Walking),
-    );
-    // The walking posture with the hips abducted by 0.2 rad (left +, right -), feet 0.1 m further out.
-    let mut splayed = posture(LocomotionMode::Walking);
-    for leg in LEGS {
-        splayed[joint_index(JointKind::Hip, leg)] = if leg.is_left() { 0.2 } else { -0.2 };
-    }
-    let splayed = tipping_slopes(&m, LocomotionMode::Walking, &splayed);
+    let walking = tipping_slopes(&m, walking_mode, &posture(walking_mode));
+    let reference = tipping_slopes(&m, walking_mode, &walking_with_hips(0.0));
+    let wider = tipping_slopes(&m, walking_mode, &walking_with_hips(0.2));
     for (name, s) in [
         ("wheeled", wheeled),
-        ("walking", walking),
-        ("walking, hips 0.2", splayed),
+        ("walking (hips 0.1)", walking),
+        ("walking, the reference's hips 0", reference),
+        ("walking, hips 0.2", wider),
     ] {
         println!(
             "{name}: tips across at slope {:.3} / {:.3}, along at {:.3} (nose down) / {:.3} (nose up)",
             s[0], s[1], s[2], s[3]
         );
     }
-    // Measured: wheeled 0.497 / 0.500 across, 0.420 / 0.383 along. The steepest curriculum slope
+    // Measured: wheeled 0.497 / 0.500 across, 0.420 / 0.384 along. The steepest curriculum slope
     // (0.4) leaves it a little margin across and almost none nose up: with a 60 kg passenger, the
     // disturbances and the accelerations of driving, levels 8-9 are at the edge of what it can stand.
     assert!(
@@ -102,21 +105,31 @@ fn postures_tip_where_their_support_ends() {
         wheeled[2..].iter().all(|&s| (0.35..0.45).contains(&s)),
         "{wheeled:?}"
     );
-    // Measured: walking 0.158 / 0.159 across, 0.324 / 0.347 along. The feet stand 0.38 m apart (the
-    // B2's hip spacing) under a centre of mass 0.8 m up: a 9 degree side slope tips it even on four
-    // feet, whereas the sub-terrains reach 0.4.
+    // Measured: the reference's walking posture (hips 0) 0.158 / 0.159 across, 0.324 / 0.347 along.
+    // Its feet stand 0.38 m apart (the B2's hip spacing) under a centre of mass 0.8 m up: a 9 degree
+    // side slope tips it even on four feet, whereas the sub-terrains reach 0.4.
     assert!(
-        walking[..2].iter().all(|&s| (0.12..0.2).contains(&s)),
+        reference[..2].iter().all(|&s| (0.12..0.2).contains(&s)),
+        "{reference:?}"
+    );
+    assert!(
+        reference[2..].iter().all(|&s| (0.28..0.4).contains(&s)),
+        "{reference:?}"
+    );
+    // Measured: this project's walking posture (hips 0.1) 0.243 across, about 1.5 times the reference's; hips 0.2
+    // would give 0.332. Along the slope the hips change nothing.
+    assert!(
+        walking[..2].iter().all(|&s| s > 1.4 * reference[0]),
         "{walking:?}"
     );
-    assert!(
-        walking[2..].iter().all(|&s| (0.28..0.4).contains(&s)),
-        "{walking:?}"
-    );
-    // Measured: 0.332 across with the hips at 0.2, twice the reference posture's; along unchanged.
-    assert!(splayed[..2].iter().all(|&s| s > 0.3), "{splayed:?}");
-    assert!(
-        splayed[0] > 1.8 * walking[0],
-        "{splayed:?} against {walking:?}"
-    );
+    assert!(wider[..2].iter().all(|&s| s > walking[0]), "{wider:?}");
+    for s in [walking, wider] {
+        assert!(
+            s[2..]
+                .iter()
+                .zip(&reference[2..])
+                .all(|(a, b)| (a - b).abs() < 0.03),
+            "{s:?}"
+        );
+    }
 }

@@ -119,7 +119,7 @@ fn walking_action_mapping_hand_computed() {
     a[12..].fill(9.0); // beyond the walking action: ignored
     let t = map_action(ActionKind::Walking, LocomotionMode::Walking, &a);
     let want = [
-        0.1, 0.1, 0.1, 0.1, // hips: 0.1 * 1 + 0
+        0.2, 0.0, 0.2, 0.0, // hips: 0.1 * 1 + 0.1 (left) / -0.1 (right)
         1.0, 0.9, 1.1, 1.1, // upper1: 0.1 a + 0.8 / 0.8 / 1.0 / 1.0
         0.0, 0.0, 0.0, 0.0, // steering fixed 0
         -1.8, -1.4, -1.4, -1.4, // lower: 0.1 a - 1.5
