@@ -5,7 +5,7 @@
 use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
 use controller::policy::{Policy, PolicyFile};
 use rayon::prelude::*;
-use sim::env::{EnvConfig, EpisodeEnd, VecEnv};
+use sim::env::{EndCause, EnvConfig, EpisodeEnd, VecEnv};
 use sim::robot::RobotModel;
 
 /// Figures over the evaluated episodes.
@@ -33,6 +33,8 @@ pub struct EvalReport {
     pub falls_by_level: Vec<[u32; 2]>,
     /// Falls and episodes per sub-terrain, `(name, [falls, episodes])`.
     pub falls_by_terrain: Vec<(String, [u32; 2])>,
+    /// Episodes per way of ending (time-out, then each fall cause), `(cause, episodes)`.
+    pub ends_by_cause: Vec<(String, u32)>,
 }
 
 /// `[falls, episodes]` of the episodes grouped by `key`, in first-seen order of the keys.
@@ -131,7 +133,21 @@ pub fn evaluate(
             by_level.into_iter().map(|(_, c)| c).collect()
         },
         falls_by_terrain: falls_by(&ends, |e| format!("{:?}", e.terrain)),
+        ends_by_cause: ends_by_cause(&ends),
     }
+}
+
+/// Episodes per [`EndCause`], in declaration order, causes that never happened left out.
+fn ends_by_cause(ends: &[EpisodeEnd]) -> Vec<(String, u32)> {
+    use EndCause::*;
+    [TimeOut, BodyContact, Tilted, NonFinite, FrameRejected]
+        .into_iter()
+        .map(|c| {
+            let n = ends.iter().filter(|e| e.cause == c).count() as u32;
+            (format!("{c:?}"), n)
+        })
+        .filter(|(_, n)| *n > 0)
+        .collect()
 }
 
 #[cfg(test)]
@@ -146,6 +162,11 @@ mod tests {
             return_: 0.0,
             terms: [0.0; 9],
             timeout,
+            cause: if timeout {
+                EndCause::TimeOut
+            } else {
+                EndCause::Tilted
+            },
             level,
             terrain: SubTerrain::PyramidSlope,
             tracking_rms_m_s: 0.0,
@@ -157,5 +178,9 @@ mod tests {
     fn falls_are_counted_per_group() {
         let ends = [end(9, false), end(0, true), end(9, true), end(9, false)];
         assert_eq!(falls_by(&ends, |e| e.level), vec![(9, [2, 3]), (0, [0, 1])]);
+        assert_eq!(
+            ends_by_cause(&ends),
+            vec![("TimeOut".to_string(), 2), ("Tilted".to_string(), 2)]
+        );
     }
 }

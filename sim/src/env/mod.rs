@@ -9,4 +9,4 @@ mod vec_env;
 pub use commands::{CommandConfig, CommandState};
 pub use curriculum::{Curriculum, CurriculumConfig};
 pub use rewards::{REWARD_TERMS, RewardTerms, RewardWeights};
-pub use vec_env::{EnvConfig, EpisodeEnd, StepResult, VecEnv};
+pub use vec_env::{EndCause, EnvConfig, EpisodeEnd, StepResult, VecEnv};

@@ -93,6 +93,22 @@ impl EnvConfig {
     }
 }
 
+/// Why an episode ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum EndCause {
+    /// The episode ran its full length (a truncation, not a fall).
+    TimeOut,
+    /// A body part other than feet and wheels pushed on the ground with more than 1 N (REFERENCE 5.2).
+    BodyContact,
+    /// The base tilted beyond [`EnvConfig::max_tilt_rad`].
+    Tilted,
+    /// The physics state left the finite numbers.
+    NonFinite,
+    /// The controller rejected the sensor frame (for example a joint read beyond its range), so the
+    /// policy could not be stepped: on the robot this is a hold and then a safe stop.
+    FrameRejected,
+}
+
 /// How an episode ended, with its statistics.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EpisodeEnd {
@@ -106,6 +122,8 @@ pub struct EpisodeEnd {
     pub terms: [f32; 9],
     /// Time-out (truncation) rather than a termination.
     pub timeout: bool,
+    /// Why it ended.
+    pub cause: EndCause,
     /// Curriculum level the episode ran at.
     pub level: u32,
     /// Sub-terrain.
@@ -361,17 +379,31 @@ impl Env {
 
         // Terminations (REFERENCE 5.2) and time-out.
         let up = pose.rotation * Vector::Z;
-        let fell =
-            !self.world.is_finite() || contacts.body_max_n > 1.0 || up.z < cfg.max_tilt_rad.cos();
+        let fall = if !self.world.is_finite() {
+            Some(EndCause::NonFinite)
+        } else if contacts.body_max_n > 1.0 {
+            Some(EndCause::BodyContact)
+        } else if up.z < cfg.max_tilt_rad.cos() {
+            Some(EndCause::Tilted)
+        } else {
+            None
+        };
+        let fell = fall.is_some();
         let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
         let rejected = !fell && !timeout && !self.observe(cfg);
         let done = fell || timeout || rejected;
+        let cause = match fall {
+            Some(c) => c,
+            None if timeout => EndCause::TimeOut,
+            None => EndCause::FrameRejected,
+        };
         let end = done.then(|| EpisodeEnd {
             env: self.index,
             steps: self.steps,
             return_: self.episode_return,
             terms: self.episode_terms,
             timeout,
+            cause,
             level: self.curriculum.level,
             terrain: self.terrain,
             tracking_rms_m_s: (self.track_sq[0] / self.steps as f32).sqrt(),
