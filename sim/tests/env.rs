@@ -13,13 +13,13 @@ fn shapes_follow_the_layout() {
     let mut env = VecEnv::new(
         model(),
         EnvConfig {
-            student_observations: true,
+            shadow: Some(ActionKind::Student),
             ..EnvConfig::wheeled(3, 1)
         },
     );
     assert_eq!(env.obs_dim(), ActionKind::Wheeled.obs_dim());
     assert_eq!(env.observations().len(), 3 * 247);
-    assert_eq!(env.student_observations().len(), 3 * STUDENT_OBS_DIM);
+    assert_eq!(env.shadow_observations().len(), 3 * STUDENT_OBS_DIM);
     let r = env.step(&[0.0; 3 * 16]);
     assert_eq!(
         (r.rewards.len(), r.dones.len(), r.timeouts.len()),
@@ -27,7 +27,7 @@ fn shapes_follow_the_layout() {
     );
     assert!(env.observations().iter().all(|x| x.is_finite()));
     // The student observation carries the wheeled one-hot at its end.
-    let s = &env.student_observations()[..STUDENT_OBS_DIM];
+    let s = &env.shadow_observations()[..STUDENT_OBS_DIM];
     assert_eq!(&s[STUDENT_OBS_DIM - 2..], &[1.0, 0.0]);
     assert_eq!(env.student_actions().len(), 3 * 20);
 }

@@ -49,6 +49,13 @@ enum Cmd {
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// DAgger rounds after the first fit: the student drives (teachers label), the rows join the
+        /// data set and the student trains on.
+        #[arg(long, default_value_t = 0)]
+        dagger_rounds: usize,
+        /// Most epochs of each DAgger round's training.
+        #[arg(long, default_value_t = 50)]
+        dagger_epochs: usize,
         /// Output folder (student.postcard, distill_log.csv).
         #[arg(long, default_value = "runs/distill")]
         out: PathBuf,
@@ -228,6 +235,8 @@ fn main() -> ExitCode {
             steps,
             epochs,
             seed,
+            dagger_rounds,
+            dagger_epochs,
             out,
             config,
             set,
@@ -247,8 +256,12 @@ fn main() -> ExitCode {
                     return ExitCode::FAILURE;
                 }
             };
+            let rounds = DaggerRounds {
+                rounds: dagger_rounds,
+                epochs: dagger_epochs,
+            };
             return match distill(
-                model, &walking, &wheeled, envs, steps, epochs, seed, &out, cfg,
+                model, &walking, &wheeled, envs, steps, epochs, seed, rounds, &out, cfg,
             ) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
@@ -425,6 +438,22 @@ fn load_policy_file(path: &std::path::Path) -> Result<(Vec<u8>, Vec<f32>), Strin
 }
 
 #[allow(clippy::too_many_arguments)] // reason: the CLI's flat argument list, used once
+/// DAgger rounds after the first fit.
+#[derive(Clone, Copy, Debug)]
+struct DaggerRounds {
+    rounds: usize,
+    epochs: usize,
+}
+
+/// The controller's policy over a parsed file and its parameters.
+fn policy_of<'a>(
+    file: &'a controller::policy::PolicyFile<'a>,
+    params: &'a [f32],
+) -> Result<controller::policy::Policy<'a>, String> {
+    controller::policy::Policy::new(file, params).map_err(|e| e.to_string())
+}
+
+#[allow(clippy::too_many_arguments)]
 fn distill(
     model: RobotModel,
     walking: &std::path::Path,
@@ -433,18 +462,20 @@ fn distill(
     steps: usize,
     epochs: usize,
     seed: u64,
+    dagger: DaggerRounds,
     out: &std::path::Path,
     cfg: train::algorithms::DistillConfig,
 ) -> Result<(), String> {
     use controller::layout::{ActionKind, STUDENT_ACTION_DIM, STUDENT_OBS_DIM};
+    use controller::policy::PolicyFile;
     use train::algorithms::{Dataset, DistillConfig, Distiller, collect};
-    let mut data = Dataset::student();
+    let mut loaded = Vec::new();
     for (path, kind) in [
         (walking, ActionKind::Walking),
         (wheeled, ActionKind::Wheeled),
     ] {
         let (bytes, params) = load_policy_file(path)?;
-        let file = controller::policy::PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
+        let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
         if file.header().action_kind != kind {
             return Err(format!(
                 "{} is a {:?} policy, expected {kind:?}",
@@ -452,11 +483,24 @@ fn distill(
                 file.header().action_kind
             ));
         }
-        let policy = controller::policy::Policy::new(&file, &params).map_err(|e| e.to_string())?;
-        let part = collect(model.clone(), &policy, envs, steps, seed);
+        loaded.push((bytes, params));
+    }
+    let files = loaded
+        .iter()
+        .map(|(b, _)| PolicyFile::parse(b).map_err(|e| e.to_string()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let teachers = files
+        .iter()
+        .zip(&loaded)
+        .map(|(f, (_, p))| policy_of(f, p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut data = Dataset::student();
+    for teacher in &teachers {
+        let part = collect(model.clone(), teacher, None, envs, steps, seed);
         println!(
-            "collected {} samples under the {kind:?} teacher",
-            part.len()
+            "collected {} samples under the {:?} teacher",
+            part.len(),
+            teacher.kind()
         );
         data.extend(&part);
     }
@@ -467,23 +511,59 @@ fn distill(
     };
     let mut d = Distiller::new(STUDENT_OBS_DIM, STUDENT_ACTION_DIM, cfg);
     std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
-    let mut log = String::from("epoch,train_loss,validation_loss\n");
-    let logs = d.fit(&data, |l| {
+    let print = |round: usize, l: &train::algorithms::EpochLog| {
         println!(
-            "epoch {:4}  train {:.6}  validation {:.6}",
+            "round {round} epoch {:4}  train {:.6}  validation {:.6}",
             l.epoch, l.train_loss, l.validation_loss
         )
-    });
-    for l in &logs {
+    };
+    // (round, log) with epochs counted across rounds.
+    let mut logs: Vec<(usize, train::algorithms::EpochLog)> = d
+        .fit(&data, |l| print(0, l))
+        .into_iter()
+        .map(|l| (0, l))
+        .collect();
+    for round in 1..=dagger.rounds {
+        let bytes = train::runners::export_mlp(&d.student, ActionKind::Student)
+            .map_err(|e| e.to_string())?;
+        let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
+        let mut params = vec![0.0; file.param_count()];
+        file.read_params(&mut params).map_err(|e| e.to_string())?;
+        let student = policy_of(&file, &params)?;
+        for teacher in &teachers {
+            let part = collect(
+                model.clone(),
+                teacher,
+                Some(&student),
+                envs,
+                steps,
+                seed + round as u64,
+            );
+            println!(
+                "round {round}: {} samples with the student driving in {:?} mode",
+                part.len(),
+                teacher.kind()
+            );
+            data.extend(&part);
+        }
+        d.cfg.max_epochs = dagger.epochs;
+        let offset = logs.last().map_or(0, |(_, l)| l.epoch);
+        for mut l in d.fit(&data, |l| print(round, l)) {
+            l.epoch += offset;
+            logs.push((round, l));
+        }
+    }
+    let mut log = String::from("round,epoch,train_loss,validation_loss\n");
+    for (round, l) in &logs {
         log.push_str(&format!(
-            "{},{},{}\n",
+            "{round},{},{},{}\n",
             l.epoch, l.train_loss, l.validation_loss
         ));
     }
     std::fs::write(out.join("distill_log.csv"), log).map_err(|e| e.to_string())?;
     let curve = |f: &dyn Fn(&train::algorithms::EpochLog) -> f32| {
         logs.iter()
-            .map(|l| (l.epoch as f64, f(l) as f64))
+            .map(|(_, l)| (l.epoch as f64, f(l) as f64))
             .collect::<Vec<_>>()
     };
     sim::report::line_plot(

@@ -1,5 +1,6 @@
 //! Distillation: the student learns a teacher function from data, the best validation student is
-//! kept, and collection under a teacher gives student-layout observations with the mode one-hot.
+//! kept, and collection under a teacher gives student-layout observations with the mode one-hot;
+//! under a student driver (DAgger) the teacher still labels every row.
 
 use controller::layout::{ActionKind, STUDENT_OBS_DIM};
 use nalgebra::DMatrix;
@@ -53,17 +54,22 @@ fn student_learns_a_teacher_function() {
     );
 }
 
-#[test]
-fn collection_under_a_teacher_gives_student_rows() {
-    let bytes =
-        std::fs::read(sim::policy_io::fixture_policy("untrained_wheeled.postcard")).unwrap();
+fn fixture(name: &str) -> (Vec<u8>, Vec<f32>) {
+    let bytes = std::fs::read(sim::policy_io::fixture_policy(name)).unwrap();
     let file = controller::policy::PolicyFile::parse(&bytes).unwrap();
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).unwrap();
+    (bytes, params)
+}
+
+#[test]
+fn collection_under_a_teacher_gives_student_rows() {
+    let (bytes, params) = fixture("untrained_wheeled.postcard");
+    let file = controller::policy::PolicyFile::parse(&bytes).unwrap();
     let policy = controller::policy::Policy::new(&file, &params).unwrap();
     assert_eq!(policy.kind(), ActionKind::Wheeled);
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let data = collect(model, &policy, 3, 5, 1);
+    let data = collect(model, &policy, None, 3, 5, 1);
     assert_eq!(data.len(), 15);
     assert_eq!(data.obs.len(), 15 * STUDENT_OBS_DIM);
     for row in data.obs.chunks(STUDENT_OBS_DIM) {
@@ -72,5 +78,32 @@ fn collection_under_a_teacher_gives_student_rows() {
     // Wheeled labels: calves at -2.0 absolute (the teacher's fixed calf), as 20-d student actions.
     for a in data.act.chunks(20) {
         assert!(a[12..16].iter().all(|c| (c + 2.0).abs() < 1e-6));
+    }
+}
+
+#[test]
+fn under_a_student_driver_the_teacher_labels_the_rows() {
+    let (tb, tp) = fixture("untrained_walking.postcard");
+    let (sb, sp) = fixture("untrained_student.postcard");
+    let tf = controller::policy::PolicyFile::parse(&tb).unwrap();
+    let sf = controller::policy::PolicyFile::parse(&sb).unwrap();
+    let teacher = controller::policy::Policy::new(&tf, &tp).unwrap();
+    let student = controller::policy::Policy::new(&sf, &sp).unwrap();
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let driven = collect(model.clone(), &teacher, Some(&student), 3, 5, 1);
+    assert_eq!(driven.len(), 15);
+    for row in driven.obs.chunks(STUDENT_OBS_DIM) {
+        assert_eq!(&row[STUDENT_OBS_DIM - 2..], &[0.0, 1.0], "walking one-hot");
+    }
+    // The first tick's state is the same either way (same seed, nothing has acted yet), so its
+    // observations and the teacher's labels are too; later states differ with the driver.
+    let own = collect(model, &teacher, None, 3, 5, 1);
+    let first = 3 * STUDENT_OBS_DIM;
+    assert_eq!(driven.obs[..first], own.obs[..first]);
+    assert_eq!(driven.act[..3 * 20], own.act[..3 * 20]);
+    assert_ne!(driven.obs[first..], own.obs[first..]);
+    // Walking labels: wheels braked and steering straight, as the walking teacher commands.
+    for a in driven.act.chunks(20) {
+        assert!(a[8..12].iter().chain(&a[16..]).all(|&x| x == 0.0), "{a:?}");
     }
 }

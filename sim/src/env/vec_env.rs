@@ -53,9 +53,12 @@ pub struct EnvConfig {
     pub terrain_set: TerrainSet,
     /// Reward weights (REFERENCE 4).
     pub rewards: RewardWeights,
-    /// Also build the student's observation (mode one-hot included) alongside the acting policy's,
-    /// for distillation data.
-    pub student_observations: bool,
+    /// A second pipeline that only observes beside the acting one, for distillation data:
+    /// `Some(Student)` under a teacher gives the student's observations (mode one-hot included) with
+    /// the teacher's applied action as their last action; `Some(Walking)` or `Some(Wheeled)` under
+    /// the student gives that teacher's observations, whose last action the trainer sets with
+    /// [`VecEnv::set_shadow_last_actions`] (DAgger: the student drives, the teacher labels).
+    pub shadow: Option<ActionKind>,
     /// Largest base tilt before termination, rad.
     pub max_tilt_rad: f32,
 }
@@ -76,7 +79,7 @@ impl EnvConfig {
             curriculum: CurriculumConfig::walking(),
             terrain_set: ROUGH_SET,
             rewards: RewardWeights::WALKING,
-            student_observations: false,
+            shadow: None,
             max_tilt_rad: 1.0,
         }
     }
@@ -167,7 +170,7 @@ struct Env {
     episode_terms: [f32; 9],
     track_sq: [f32; 2],
     obs: Vec<f32>,
-    student_obs: Vec<f32>,
+    shadow_obs: Vec<f32>,
     origin: [f32; 2],
 }
 
@@ -193,9 +196,7 @@ impl Env {
                 cfg.physics,
             ),
             pipeline: Pipeline::new(cfg.kind),
-            shadow: cfg
-                .student_observations
-                .then(|| Pipeline::new(ActionKind::Student)),
+            shadow: cfg.shadow.map(Pipeline::new),
             rng,
             passenger: PassengerDisturbance::new(cfg.passenger),
             curriculum,
@@ -211,7 +212,7 @@ impl Env {
             episode_terms: [0.0; 9],
             track_sq: [0.0; 2],
             obs: Vec::new(),
-            student_obs: Vec::new(),
+            shadow_obs: Vec::new(),
             origin: [0.0; 2],
         };
         env.reset(model, cfg);
@@ -290,8 +291,8 @@ impl Env {
         if let Some(s) = self.shadow.as_mut()
             && let Ok(obs) = s.observe(&frame, &command)
         {
-            self.student_obs.clear();
-            self.student_obs.extend_from_slice(obs.as_slice());
+            self.shadow_obs.clear();
+            self.shadow_obs.extend_from_slice(obs.as_slice());
         }
         ok
     }
@@ -308,7 +309,9 @@ impl Env {
         }
         let out = self.pipeline.act(&raw);
         let applied = *self.pipeline.last_action();
-        if let Some(s) = self.shadow.as_mut() {
+        if cfg.shadow == Some(ActionKind::Student)
+            && let Some(s) = self.shadow.as_mut()
+        {
             s.set_last_action(as_student_action(cfg.kind, cfg.mode, &applied));
         }
         let rotation = self.world.base_pose().rotation;
@@ -432,7 +435,7 @@ pub struct VecEnv {
     cfg: EnvConfig,
     envs: Vec<Env>,
     obs: Vec<f32>,
-    student_obs: Vec<f32>,
+    shadow_obs: Vec<f32>,
 }
 
 impl VecEnv {
@@ -447,7 +450,7 @@ impl VecEnv {
             cfg,
             envs,
             obs: Vec::new(),
-            student_obs: Vec::new(),
+            shadow_obs: Vec::new(),
         };
         v.gather();
         v
@@ -455,10 +458,10 @@ impl VecEnv {
 
     fn gather(&mut self) {
         self.obs.clear();
-        self.student_obs.clear();
+        self.shadow_obs.clear();
         for e in &self.envs {
             self.obs.extend_from_slice(&e.obs);
-            self.student_obs.extend_from_slice(&e.student_obs);
+            self.shadow_obs.extend_from_slice(&e.shadow_obs);
         }
     }
 
@@ -482,9 +485,20 @@ impl VecEnv {
     pub fn observations(&self) -> &[f32] {
         &self.obs
     }
-    /// Current student observations, `num_envs x 257` (empty unless `student_observations`).
-    pub fn student_observations(&self) -> &[f32] {
-        &self.student_obs
+    /// Current observations of the [`EnvConfig::shadow`] pipeline, `num_envs x` its observation
+    /// size (empty without a shadow).
+    pub fn shadow_observations(&self) -> &[f32] {
+        &self.shadow_obs
+    }
+    /// Sets the last action the shadow pipeline of each environment feeds back in its next
+    /// observation (`actions[e]`: raw and clipped, in the shadow's action space). For a teacher
+    /// shadow under the student, call it with the teacher's labels before [`Self::step`].
+    pub fn set_shadow_last_actions(&mut self, actions: &[[f32; MAX_ACTION_DIM]]) {
+        for (e, a) in self.envs.iter_mut().zip(actions) {
+            if let Some(s) = e.shadow.as_mut() {
+                s.set_last_action(*a);
+            }
+        }
     }
     /// Curriculum level per environment.
     pub fn levels(&self) -> Vec<u32> {

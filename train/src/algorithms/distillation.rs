@@ -56,40 +56,70 @@ impl Dataset {
 
 /// Runs `teacher` (a walking or wheeled teacher) in its mode's training environments for `steps`
 /// ticks of `num_envs` environments and records, per tick, the student's observation and the
-/// teacher's action as a student label. Actions are the teacher's deterministic means through the
-/// controller's inference (as the reference collects with its export wrappers).
+/// teacher's action as a student label. Actions are deterministic means through the controller's
+/// inference (as the reference collects with its export wrappers): the teacher's own, or with
+/// `driver` (a student policy) the student's, while the teacher still labels every state from its
+/// own observation (DAgger: the data then covers the states the student reaches).
 pub fn collect(
     model: RobotModel,
     teacher: &Policy<'_>,
+    driver: Option<&Policy<'_>>,
     num_envs: usize,
     steps: usize,
     seed: u64,
 ) -> Dataset {
-    let (mut cfg, mode) = match teacher.kind() {
+    let kind = teacher.kind();
+    let (mut cfg, mode) = match kind {
         ActionKind::Walking => (EnvConfig::walking(num_envs, seed), LocomotionMode::Walking),
         _ => (EnvConfig::wheeled(num_envs, seed), LocomotionMode::Wheeled),
     };
-    cfg.student_observations = true;
-    let kind = teacher.kind();
+    if driver.is_some() {
+        cfg.kind = ActionKind::Student;
+        cfg.mode = mode;
+        cfg.shadow = Some(kind);
+    } else {
+        cfg.shadow = Some(ActionKind::Student);
+    }
     let mut env = VecEnv::new(model, cfg);
     let (od, ad) = (env.obs_dim(), env.action_dim());
+    let infer_all =
+        |policy: &Policy<'_>, obs: &[f32], width: usize| -> Vec<[f32; MAX_ACTION_DIM]> {
+            obs.par_chunks(width)
+                .map(|o| {
+                    let mut out = [0.0; MAX_ACTION_DIM];
+                    policy.infer(o, &mut out);
+                    out
+                })
+                .collect()
+        };
     let mut data = Dataset::student();
     for _ in 0..steps {
-        let raw: Vec<[f32; MAX_ACTION_DIM]> = env
-            .observations()
-            .par_chunks(od)
-            .map(|obs| {
-                let mut out = [0.0; MAX_ACTION_DIM];
-                teacher.infer(obs, &mut out);
-                out
-            })
-            .collect();
-        data.obs.extend_from_slice(env.student_observations());
-        for a in &raw {
+        let (labels, actions) = match driver {
+            None => {
+                let raw = infer_all(teacher, env.observations(), od);
+                data.obs.extend_from_slice(env.shadow_observations());
+                (raw.clone(), raw)
+            }
+            Some(student) => {
+                let raw = infer_all(teacher, env.shadow_observations(), kind.obs_dim());
+                data.obs.extend_from_slice(env.observations());
+                // The teacher's next observation feeds back its own action, as when it drives.
+                let fed_back: Vec<_> = raw
+                    .iter()
+                    .map(|a| clip_raw(a).unwrap_or([0.0; MAX_ACTION_DIM]))
+                    .collect();
+                env.set_shadow_last_actions(&fed_back);
+                (raw, infer_all(student, env.observations(), od))
+            }
+        };
+        for a in &labels {
             let clipped = clip_raw(a).unwrap_or([0.0; MAX_ACTION_DIM]);
             data.act.extend(as_student_action(kind, mode, &clipped));
         }
-        let actions: Vec<f32> = raw.iter().flat_map(|a| a[..ad].iter().copied()).collect();
+        let actions: Vec<f32> = actions
+            .iter()
+            .flat_map(|a| a[..ad].iter().copied())
+            .collect();
         env.step(&actions);
     }
     data
