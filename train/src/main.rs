@@ -277,19 +277,10 @@ fn main() -> ExitCode {
             seed,
             vy_max,
         } => {
-            let loaded = std::fs::read(&policy)
-                .map_err(|e| e.to_string())
-                .and_then(|bytes| {
-                    let file =
-                        controller::policy::PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
-                    let mut params = vec![0.0; file.param_count()];
-                    file.read_params(&mut params).map_err(|e| e.to_string())?;
-                    Ok((bytes, params))
-                });
-            let (bytes, params) = match loaded {
+            let (bytes, params) = match load_policy_file(&policy) {
                 Ok(l) => l,
                 Err(e) => {
-                    eprintln!("error: {}: {e}", policy.display());
+                    eprintln!("error: {e}");
                     return ExitCode::FAILURE;
                 }
             };
@@ -428,16 +419,20 @@ fn main() -> ExitCode {
     }
 }
 
-fn load_policy_file(path: &std::path::Path) -> Result<(Vec<u8>, Vec<f32>), String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let file = controller::policy::PolicyFile::parse(&bytes)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+/// The parameters of the policy file `bytes`, checked as the controller checks them.
+fn read_params(bytes: &[u8]) -> Result<Vec<f32>, String> {
+    let file = controller::policy::PolicyFile::parse(bytes).map_err(|e| e.to_string())?;
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).map_err(|e| e.to_string())?;
+    Ok(params)
+}
+
+fn load_policy_file(path: &std::path::Path) -> Result<(Vec<u8>, Vec<f32>), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let params = read_params(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok((bytes, params))
 }
 
-#[allow(clippy::too_many_arguments)] // reason: the CLI's flat argument list, used once
 /// DAgger rounds after the first fit.
 #[derive(Clone, Copy, Debug)]
 struct DaggerRounds {
@@ -453,7 +448,7 @@ fn policy_of<'a>(
     controller::policy::Policy::new(file, params).map_err(|e| e.to_string())
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments)] // reason: the CLI's flat argument list, used once
 fn distill(
     model: RobotModel,
     walking: &std::path::Path,
@@ -526,9 +521,8 @@ fn distill(
     for round in 1..=dagger.rounds {
         let bytes = train::runners::export_mlp(&d.student, ActionKind::Student)
             .map_err(|e| e.to_string())?;
+        let params = read_params(&bytes)?;
         let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
-        let mut params = vec![0.0; file.param_count()];
-        file.read_params(&mut params).map_err(|e| e.to_string())?;
         let student = policy_of(&file, &params)?;
         for teacher in &teachers {
             let part = collect(
