@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.."
 walking=$1
 wheeled=$2
 epochs=${3:-200}
-rounds=${4:-2}
+rounds=${4:-3}
 distill=runs/distill-seed5
 train=target/release/train
 cargo build --release -q -p train
