@@ -55,7 +55,7 @@ fn holding_the_posture_times_out_after_twenty_seconds_with_positive_reward() {
     }
     assert_eq!(ends.len(), 2);
     for e in ends {
-        assert!(e.timeout && e.steps == 1000);
+        assert!(e.timed_out() && e.steps == 1000);
         assert!(e.return_ > 0.0, "{e:?}");
         let terms: f32 = e.terms.iter().sum();
         assert!(
@@ -76,7 +76,7 @@ fn flailing_walker_falls_and_is_reset() {
             .map(|k| 8.0 * ((k * 7 + step * 13) as f32).sin())
             .collect();
         let r = env.step(&a);
-        terminated += r.episodes.iter().filter(|e| !e.timeout).count();
+        terminated += r.episodes.iter().filter(|e| !e.timed_out()).count();
     }
     assert!(terminated > 0);
     assert!(env.observations().iter().all(|x| x.is_finite()));

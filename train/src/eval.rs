@@ -5,7 +5,7 @@
 use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
 use controller::policy::{Policy, PolicyFile};
 use rayon::prelude::*;
-use sim::env::{EndCause, EnvConfig, EpisodeEnd, VecEnv};
+use sim::env::{EnvConfig, EpisodeEnd, VecEnv};
 use sim::robot::RobotModel;
 
 /// Figures over the evaluated episodes.
@@ -52,7 +52,7 @@ fn falls_by<K: PartialEq>(
                 groups.len() - 1
             }
         };
-        groups[slot].1[0] += u32::from(!e.timeout);
+        groups[slot].1[0] += u32::from(!e.timed_out());
         groups[slot].1[1] += 1;
     }
     groups
@@ -124,7 +124,7 @@ pub fn evaluate(
         mean_return: ends.iter().map(|e| e.return_).sum::<f32>() / ends.len() as f32,
         tracking_rms_m_s: weighted(&|e| e.tracking_rms_m_s),
         yaw_rate_rms_rad_s: weighted(&|e| e.yaw_rate_rms_rad_s),
-        fall_fraction: ends.iter().filter(|e| !e.timeout).count() as f32 / ends.len() as f32,
+        fall_fraction: ends.iter().filter(|e| !e.timed_out()).count() as f32 / ends.len() as f32,
         mean_length_s: steps / ends.len() as f32 * 0.02,
         vy_range_m_s: env.config().commands.vy_m_s,
         falls_by_level: {
@@ -139,20 +139,18 @@ pub fn evaluate(
 
 /// Episodes per [`EndCause`], in declaration order, causes that never happened left out.
 fn ends_by_cause(ends: &[EpisodeEnd]) -> Vec<(String, u32)> {
-    use EndCause::*;
-    [TimeOut, BodyContact, Tilted, NonFinite, FrameRejected]
+    let mut by_cause = falls_by(ends, |e| e.cause);
+    by_cause.sort_by_key(|(cause, _)| *cause);
+    by_cause
         .into_iter()
-        .map(|c| {
-            let n = ends.iter().filter(|e| e.cause == c).count() as u32;
-            (format!("{c:?}"), n)
-        })
-        .filter(|(_, n)| *n > 0)
+        .map(|(cause, [_, episodes])| (format!("{cause:?}"), episodes))
         .collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sim::env::EndCause;
     use sim::terrain::SubTerrain;
 
     fn end(level: u32, timeout: bool) -> EpisodeEnd {
@@ -161,7 +159,6 @@ mod tests {
             steps: 10,
             return_: 0.0,
             terms: [0.0; 9],
-            timeout,
             cause: if timeout {
                 EndCause::TimeOut
             } else {

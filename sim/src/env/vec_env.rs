@@ -97,7 +97,7 @@ impl EnvConfig {
 }
 
 /// Why an episode ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 pub enum EndCause {
     /// The episode ran its full length (a truncation, not a fall).
     TimeOut,
@@ -123,8 +123,6 @@ pub struct EpisodeEnd {
     pub return_: f32,
     /// Sum of each weighted term, [`super::REWARD_TERMS`] order.
     pub terms: [f32; 9],
-    /// Time-out (truncation) rather than a termination.
-    pub timeout: bool,
     /// Why it ended.
     pub cause: EndCause,
     /// Curriculum level the episode ran at.
@@ -135,6 +133,13 @@ pub struct EpisodeEnd {
     pub tracking_rms_m_s: f32,
     /// RMS yaw-rate tracking error, rad/s.
     pub yaw_rate_rms_rad_s: f32,
+}
+
+impl EpisodeEnd {
+    /// Whether the episode ran its full length (a truncation) rather than ending in a fall.
+    pub fn timed_out(&self) -> bool {
+        self.cause == EndCause::TimeOut
+    }
 }
 
 /// What one step returned.
@@ -405,7 +410,6 @@ impl Env {
             steps: self.steps,
             return_: self.episode_return,
             terms: self.episode_terms,
-            timeout,
             cause,
             level: self.curriculum.level,
             terrain: self.terrain,

@@ -150,7 +150,7 @@ impl OnPolicyRunner {
             episodes: ends.len(),
             mean_return: mean(&|e| e.return_),
             mean_episode_steps: mean(&|e| e.steps as f32),
-            timeout_fraction: mean(&|e| if e.timeout { 1.0 } else { 0.0 }),
+            timeout_fraction: mean(&|e| if e.timed_out() { 1.0 } else { 0.0 }),
             mean_level: levels.iter().sum::<u32>() as f32 / levels.len() as f32,
             tracking_rms_m_s: mean(&|e| e.tracking_rms_m_s),
             terms: core::array::from_fn(|k| mean(&|e| e.terms[k])),
