@@ -14,8 +14,9 @@ use crate::layout::{
 };
 use crate::observe::{self, ObsInputs, Observation};
 
-/// Pre- and post-processing for one policy kind, with everything kept between ticks.
-#[derive(Clone, Debug)]
+/// Pre- and post-processing for one policy kind, with everything kept between ticks. Serialisable,
+/// so a simulator's snapshot can hold it (an exact training resume).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pipeline {
     kind: ActionKind,
     frame_limits: FrameLimits,

@@ -17,6 +17,9 @@ pub enum SimError {
     Config(String),
     /// Writing outputs failed.
     Io(std::io::Error),
+    /// An environment snapshot could not be written, or does not fit the environments it is
+    /// restored into.
+    Snapshot(String),
 }
 
 impl fmt::Display for SimError {
@@ -28,6 +31,7 @@ impl fmt::Display for SimError {
             SimError::Policy(e) => write!(f, "policy file rejected: {e}"),
             SimError::Config(e) => write!(f, "configuration: {e}"),
             SimError::Io(e) => write!(f, "writing outputs: {e}"),
+            SimError::Snapshot(e) => write!(f, "environment snapshot: {e}"),
         }
     }
 }

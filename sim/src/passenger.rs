@@ -7,7 +7,7 @@ use crate::robot::MassRandomisation;
 use crate::world::Disturbance;
 
 /// Ranges of the passenger model (REFERENCE 6, paper section 5.2).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PassengerConfig {
     /// Passenger mass range, kg (REFERENCE A: 50 + U(-20, +10), i.e. 30-60).
     pub mass_kg: [f32; 2],
@@ -53,7 +53,7 @@ impl PassengerConfig {
 }
 
 /// The passenger's force and torque, body frame, held and redrawn every `interval_s`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PassengerDisturbance {
     config: PassengerConfig,
     next_redraw_s: f64,

@@ -15,7 +15,7 @@ use crate::terrain::Terrain;
 pub const GRAVITY_M_S2: f32 = 9.81;
 
 /// Physics settings. The control tick is `dt_s * substeps` and must be 20 ms (50 Hz policy).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PhysicsConfig {
     /// Physics step, s. Default 0.02 (the reference uses 0.005 with 4 steps per tick, REFERENCE 5.1).
     pub dt_s: f32,
@@ -59,7 +59,7 @@ impl Default for PhysicsConfig {
 }
 
 /// A force and torque on the passenger, world frame, held until changed (REFERENCE 6).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Disturbance {
     /// Force at the passenger's centre of mass, N.
     pub force_n: Vector,
@@ -68,7 +68,7 @@ pub struct Disturbance {
 }
 
 /// Contact normal forces measured over the last tick, N (mean over its physics steps).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactForces {
     /// Per foot.
     pub feet_n: [f32; NUM_LEGS],
@@ -80,7 +80,9 @@ pub struct ContactForces {
     pub thigh_max_n: f32,
 }
 
-/// The robot in its world.
+/// The robot in its world. Serialisable (postcard): a restored world steps on bit for bit as the
+/// original would have (`sim/tests/snapshot.rs`), which is what an exact training resume needs.
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct SimWorld {
     /// rapier's world; public for inspection.
     pub physics: PhysicsWorld,

@@ -1,5 +1,6 @@
-//! `cargo run --release -p train -- bench`: rollout samples/s, PPO update time for the reference batch,
-//! and forward+backward samples/s of the student network (what distillation costs per sample).
+//! `cargo run --release -p train -- bench`: rollout samples/s, the environments' snapshot (size and
+//! time), PPO update time for the reference batch, and forward+backward samples/s of the student
+//! network (what distillation costs per sample).
 
 use std::time::Instant;
 
@@ -30,6 +31,20 @@ pub fn print_bench(model: RobotModel, envs: usize, update_samples: usize) {
     println!(
         "rollout (walking, {envs} envs, {} threads, teacher 128-128-128): {rollout:.0} samples/s",
         rayon::current_num_threads()
+    );
+
+    // The environments' snapshot a checkpoint writes (an exact resume reads it back).
+    let t = Instant::now();
+    let snapshot = env.snapshot().expect("the environments serialise");
+    let save_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let restored = VecEnv::from_snapshot(env.model().clone(), env.config().clone(), &snapshot)
+        .expect("the snapshot restores");
+    let restore_s = t.elapsed().as_secs_f64();
+    assert_eq!(restored.observations(), env.observations());
+    println!(
+        "environment snapshot ({envs} walking envs): {:.1} MB, written in {save_s:.2} s, restored in {restore_s:.2} s",
+        snapshot.len() as f64 / 1e6
     );
 
     // The update on a synthetic rollout of the reference size.

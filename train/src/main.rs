@@ -9,7 +9,7 @@ use sim::env::{EnvConfig, VecEnv};
 use sim::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{Ppo, PpoConfig};
 use train::config::TrainConfig;
-use train::runners::OnPolicyRunner;
+use train::runners::{CHECKPOINT_FILE, OnPolicyRunner, ResumeEnvs};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -144,11 +144,17 @@ enum Cmd {
         /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default runs/train-<mode>-seed<seed>.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Continue from `<out>/checkpoint.postcard` (fresh environments; not bit-exact). The
-        /// checkpoint's PPO settings carry on unless `--config` or `--set` is given, which replace
-        /// them (the network shapes must match).
+        /// Continue the run in `<out>` from its last save (`checkpoint.postcard` and the environments'
+        /// `envs.postcard`): with the run's own `--mode`, `--envs` and `--seed` it goes on bit for bit
+        /// as if it had never stopped (`--iterations` more). The checkpoint's PPO settings carry on
+        /// unless `--config` or `--set` is given, which replace them (the network shapes must match).
         #[arg(long)]
         resume: bool,
+        /// On resume, start new environments from `--seed` instead of restoring the saved ones (after
+        /// a change to the environment, or from a checkpoint saved without them): the learner
+        /// continues, on other episodes.
+        #[arg(long, requires = "resume")]
+        fresh_envs: bool,
         /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
         #[arg(long, requires = "resume")]
         reset_action_std: Option<f32>,
@@ -304,6 +310,7 @@ fn main() -> ExitCode {
             seed,
             out,
             resume,
+            fresh_envs,
             reset_action_std,
             config,
             set,
@@ -314,7 +321,14 @@ fn main() -> ExitCode {
             save_interval,
             seed,
             out,
-            resume.then_some(reset_action_std),
+            resume.then_some((
+                reset_action_std,
+                if fresh_envs {
+                    ResumeEnvs::Fresh
+                } else {
+                    ResumeEnvs::Exact
+                },
+            )),
             config,
             set,
         ),
@@ -336,23 +350,19 @@ fn main() -> ExitCode {
     };
     let name = format!("{mode:?}").to_lowercase();
     let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{name}-seed{seed}")));
-    let env = VecEnv::new(model, cfg);
-    let ppo = Ppo::new(
-        env.obs_dim(),
-        env.action_dim(),
-        env.num_envs(),
-        PpoConfig {
-            seed,
-            ..train_cfg.ppo.clone()
-        },
-    );
-    let checkpoint = out.join("checkpoint.postcard");
+    let checkpoint = out.join(CHECKPOINT_FILE);
     let mut runner = match resume {
-        Some(reset_std) => {
-            let mut r = match OnPolicyRunner::resume(env, &checkpoint) {
+        Some((reset_std, envs)) => {
+            let mut r = match OnPolicyRunner::resume(model, cfg, &out, envs) {
                 Ok(r) => r,
                 Err(e) => {
-                    eprintln!("error: resuming from {}: {e}", checkpoint.display());
+                    eprintln!("error: resuming: {e}");
+                    if envs == ResumeEnvs::Exact {
+                        eprintln!(
+                            "hint: an exact resume needs the run's own --mode, --envs and --seed; \
+                             --fresh-envs starts new environments instead"
+                        );
+                    }
                     return ExitCode::FAILURE;
                 }
             };
@@ -371,7 +381,19 @@ fn main() -> ExitCode {
             }
             r
         }
-        None => OnPolicyRunner::new(env, ppo),
+        None => {
+            let env = VecEnv::new(model, cfg);
+            let ppo = Ppo::new(
+                env.obs_dim(),
+                env.action_dim(),
+                env.num_envs(),
+                PpoConfig {
+                    seed,
+                    ..train_cfg.ppo.clone()
+                },
+            );
+            OnPolicyRunner::new(env, ppo)
+        }
     };
     // The settings this run actually uses (a resumed run's come from its checkpoint unless replaced).
     let effective = TrainConfig {

@@ -75,7 +75,7 @@ impl Command {
 pub const MAX_COMMAND_WIRE_LEN: usize = 3 * 4 + 3;
 
 /// The velocity envelope; finite commands outside it are clamped to it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct VelocityLimits {
     /// |vx| bound, m/s. Default 2.0: twice the course's 1.0 m/s (REFERENCE 5.6), room for the paper's
     /// "accelerated wheeled mode" (section 6.4), whose speeds are not in the reference.

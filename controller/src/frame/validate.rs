@@ -65,7 +65,7 @@ pub struct FrameStamp {
 }
 
 /// Physical ranges beyond which a reading is a sensor fault, not a state of the robot.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FrameLimits {
     /// Per-axis gyro range, rad/s. Default 34.9 (a 2000 deg/s MEMS gyro's full scale).
     pub angular_velocity_rad_s: f32,

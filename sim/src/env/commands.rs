@@ -33,7 +33,7 @@ impl CommandConfig {
 }
 
 /// One environment's current command.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CommandState {
     /// (vx m/s, vy m/s) in the body frame.
     pub lin_m_s: [f32; 2],

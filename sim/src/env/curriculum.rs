@@ -40,7 +40,7 @@ impl CurriculumConfig {
 }
 
 /// One environment's level.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Curriculum {
     /// Current level, `0..levels`.
     pub level: u32,

@@ -4,6 +4,7 @@
 mod commands;
 mod curriculum;
 mod rewards;
+mod snapshot;
 mod vec_env;
 
 pub use commands::{CommandConfig, CommandState};

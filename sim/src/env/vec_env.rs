@@ -155,8 +155,10 @@ pub struct StepResult {
     pub episodes: Vec<EpisodeEnd>,
 }
 
-struct Env {
-    index: usize,
+/// One environment's whole state (a [`VecEnv::snapshot`] holds one per environment).
+#[derive(serde::Serialize, serde::Deserialize)]
+pub(super) struct Env {
+    pub(super) index: usize,
     world: SimWorld,
     pipeline: Pipeline,
     shadow: Option<Pipeline>,
@@ -435,9 +437,9 @@ impl Env {
 
 /// N environments.
 pub struct VecEnv {
-    model: RobotModel,
-    cfg: EnvConfig,
-    envs: Vec<Env>,
+    pub(super) model: RobotModel,
+    pub(super) cfg: EnvConfig,
+    pub(super) envs: Vec<Env>,
     obs: Vec<f32>,
     shadow_obs: Vec<f32>,
 }
@@ -449,6 +451,11 @@ impl VecEnv {
             .into_par_iter()
             .map(|i| Env::new(&model, &cfg, i))
             .collect();
+        Self::from_parts(model, cfg, envs)
+    }
+
+    /// `envs` under `model` and `cfg`, with their observations gathered.
+    pub(super) fn from_parts(model: RobotModel, cfg: EnvConfig, envs: Vec<Env>) -> Self {
         let mut v = Self {
             model,
             cfg,
@@ -472,6 +479,10 @@ impl VecEnv {
     /// The configuration.
     pub fn config(&self) -> &EnvConfig {
         &self.cfg
+    }
+    /// The robot model.
+    pub fn model(&self) -> &RobotModel {
+        &self.model
     }
     /// Number of environments.
     pub fn num_envs(&self) -> usize {

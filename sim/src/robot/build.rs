@@ -7,7 +7,7 @@ use rapier3d::prelude::*;
 use super::model::{ColliderModel, RobotModel, ShapeModel};
 
 /// What a robot collider is, for contact sensing and terminations.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ColliderRole {
     /// The base box.
     Base,
@@ -46,7 +46,7 @@ pub const TERRAIN_GROUP: Group = Group::GROUP_2;
 pub const ROBOT_FRICTION: f32 = 0.8;
 
 /// Handles of one robot in a world.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct RobotHandles {
     /// The base body (root of the multibody).
     pub base: RigidBodyHandle,

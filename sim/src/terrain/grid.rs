@@ -2,7 +2,7 @@
 //! height equals what a vertical ray cast onto the collider returns.
 
 /// Heights on a regular grid of vertices, row-major in y (`heights[iy * nx + ix]`).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeightGrid {
     /// Number of vertices along x.
     pub nx: usize,

@@ -83,7 +83,7 @@ const HF_BORDER_M: f32 = 0.25;
 const SLOPE_PLATFORM_M: f32 = 2.0;
 
 /// A tile's generated shape.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum TileGeometry {
     /// Height 0 everywhere.
     Flat,
@@ -108,7 +108,7 @@ pub enum TileGeometry {
 }
 
 /// A generated tile centred at `center_m`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Tile {
     /// Kind.
     pub kind: SubTerrain,

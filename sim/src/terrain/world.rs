@@ -26,7 +26,7 @@ pub struct Column {
 }
 
 /// Tiles in a flat surround at height 0.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Terrain {
     /// The tiles; they must not overlap.
     pub tiles: Vec<Tile>,

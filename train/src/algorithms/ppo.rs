@@ -100,7 +100,7 @@ pub struct PpoCheckpoint {
     pub critic: MlpState,
     /// Optimiser state (moments, step count, current learning rate).
     pub adam: Adam,
-    /// Updates done; the sampling RNG is re-seeded from `(seed, updates)` on restore.
+    /// Updates done; the sampling RNG is the stream of `(seed, updates)`, as in the original run.
     pub updates: u64,
 }
 
@@ -120,6 +120,15 @@ pub struct Ppo {
     updates: u64,
     /// The current rollout.
     pub storage: RolloutStorage,
+}
+
+/// The sampling stream used after `updates` updates: action noise and mini-batch shuffles draw from
+/// it. A fresh stream per iteration means a restored learner draws exactly what the original would
+/// have, without the generator's state in the checkpoint.
+fn sampling_rng(seed: u64, updates: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(updates + 1);
+    rng
 }
 
 fn rows(data: &[f32], n: usize, width: usize) -> DMatrix<f32> {
@@ -143,11 +152,11 @@ impl Ppo {
         let storage = RolloutStorage::new(cfg.num_steps_per_env, num_envs, obs_dim, action_dim);
         let rollout_log_std = actor.log_std.clone();
         Self {
+            rng: sampling_rng(cfg.seed, 0),
             cfg,
             actor,
             critic,
             adam,
-            rng,
             rollout_log_std,
             updates: 0,
             storage,
@@ -245,8 +254,7 @@ impl Ppo {
         if c.log_std.len() != action_dim || critic.dims()[0] != obs_dim {
             return None;
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(c.cfg.seed);
-        rng.set_stream(c.updates + 1);
+        let rng = sampling_rng(c.cfg.seed, c.updates);
         let actor = GaussianPolicy {
             mean,
             log_std: DVector::from_vec(c.log_std.clone()),
@@ -326,6 +334,7 @@ impl Ppo {
         stats.learning_rate = self.adam.lr;
         stats.action_std = self.actor.log_std.map(f32::exp).mean();
         self.storage.clear();
+        self.rng = sampling_rng(self.cfg.seed, self.updates);
         stats
     }
 

@@ -3,5 +3,6 @@
 mod on_policy;
 
 pub use on_policy::{
-    IterationLog, OnPolicyRunner, export_checkpoint, export_mlp, export_teacher, plot_history,
+    CHECKPOINT_FILE, ENVS_FILE, IterationLog, OnPolicyRunner, ResumeEnvs, export_checkpoint,
+    export_mlp, export_teacher, plot_history,
 };

@@ -7,7 +7,8 @@ use std::time::Instant;
 
 use controller::layout::ActionKind;
 use controller::policy::{PolicyHeader, encode_policy, encoded_len};
-use sim::env::{EpisodeEnd, REWARD_TERMS, VecEnv};
+use sim::env::{EnvConfig, EpisodeEnd, REWARD_TERMS, VecEnv};
+use sim::robot::RobotModel;
 
 use crate::algorithms::{Ppo, UpdateStats};
 
@@ -42,6 +43,26 @@ pub struct IterationLog {
     pub terms: [f32; 9],
     /// The update's statistics.
     pub update: UpdateStats,
+}
+
+/// The learner's checkpoint in a run folder.
+pub const CHECKPOINT_FILE: &str = "checkpoint.postcard";
+/// The environments' snapshot in a run folder: the iteration, then [`VecEnv::snapshot`].
+pub const ENVS_FILE: &str = "envs.postcard";
+
+/// Where a resumed run's environments come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ResumeEnvs {
+    /// Restored from the run's snapshot: the run continues bit for bit.
+    Exact,
+    /// New environments: the learner continues, on other episodes.
+    Fresh,
+}
+
+fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
 }
 
 /// What a run's checkpoint holds.
@@ -158,28 +179,69 @@ impl OnPolicyRunner {
         }
     }
 
-    /// Writes the learner's checkpoint (postcard) to `path`.
-    pub fn save_checkpoint(&self, path: &Path) -> std::io::Result<()> {
+    /// Writes the run's state into `dir`: the learner to `checkpoint.postcard` (networks, log std,
+    /// Adam, counters: small) and the environments to `envs.postcard` (every world, RNG and
+    /// episode: tens of MB), each through a temporary file and a rename, so a run killed while
+    /// saving keeps its previous pair.
+    pub fn save_checkpoint(&self, dir: &Path) -> std::io::Result<()> {
         let c = RunnerCheckpoint {
             ppo: self.ppo.checkpoint(),
             iteration: self.iteration,
             samples: self.samples,
         };
+        let mut envs = postcard::to_allocvec(&(self.iteration as u64))
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        envs.extend(
+            self.env
+                .snapshot()
+                .map_err(|e| std::io::Error::other(e.to_string()))?,
+        );
+        write_atomically(&dir.join(ENVS_FILE), &envs)?;
         let bytes = postcard::to_allocvec(&c).map_err(|e| std::io::Error::other(e.to_string()))?;
-        std::fs::write(path, bytes)
+        write_atomically(&dir.join(CHECKPOINT_FILE), &bytes)
     }
 
-    /// Continues from a checkpoint written by [`Self::save_checkpoint`], with `env` as the (fresh)
-    /// environments. Not bit-exact: the simulated worlds are not part of the checkpoint.
-    pub fn resume(env: VecEnv, path: &Path) -> std::io::Result<Self> {
-        let bytes = std::fs::read(path)?;
+    /// Continues the run saved in `dir` by [`Self::save_checkpoint`]. With `envs = Exact` the
+    /// environments are restored from the snapshot too, so the run goes on bit for bit as if it had
+    /// never stopped (`cfg` must then be the run's own environment settings); `Fresh` starts new
+    /// environments from `cfg` (after a change to the environment, or from a checkpoint without its
+    /// snapshot), which continues the learning but not the same trajectory.
+    pub fn resume(
+        model: RobotModel,
+        cfg: EnvConfig,
+        dir: &Path,
+        envs: ResumeEnvs,
+    ) -> Result<Self, String> {
+        let path = dir.join(CHECKPOINT_FILE);
+        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         let c: RunnerCheckpoint =
-            postcard::from_bytes(&bytes).map_err(|e| std::io::Error::other(e.to_string()))?;
+            postcard::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        let env = match envs {
+            ResumeEnvs::Fresh => VecEnv::new(model, cfg),
+            ResumeEnvs::Exact => {
+                let path = dir.join(ENVS_FILE);
+                let hint = "(or resume with fresh environments)";
+                let bytes =
+                    std::fs::read(&path).map_err(|e| format!("{}: {e} {hint}", path.display()))?;
+                let (iteration, snapshot) = postcard::take_from_bytes::<u64>(&bytes)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                if iteration != c.iteration as u64 {
+                    return Err(format!(
+                        "{} is from iteration {iteration}, the checkpoint from {} {hint}",
+                        path.display(),
+                        c.iteration
+                    ));
+                }
+                VecEnv::from_snapshot(model, cfg, snapshot)
+                    .map_err(|e| format!("{}: {e} {hint}", path.display()))?
+            }
+        };
         let ppo = Ppo::restore(&c.ppo, env.num_envs())
-            .ok_or_else(|| std::io::Error::other("inconsistent checkpoint"))?;
+            .ok_or_else(|| format!("{}: inconsistent checkpoint", path.display()))?;
         if ppo.storage.obs_dim != env.obs_dim() || ppo.storage.action_dim != env.action_dim() {
-            return Err(std::io::Error::other(
-                "checkpoint made for another environment",
+            return Err(format!(
+                "{}: checkpoint made for another environment",
+                path.display()
             ));
         }
         let kind = env.config().kind;
@@ -190,6 +252,11 @@ impl OnPolicyRunner {
             samples: c.samples,
             iteration: c.iteration,
         })
+    }
+
+    /// Iterations done.
+    pub fn iteration(&self) -> usize {
+        self.iteration
     }
 
     /// Writes the teacher's policy file to `path`.
@@ -212,13 +279,6 @@ impl OnPolicyRunner {
     ) -> std::io::Result<PathBuf> {
         std::fs::create_dir_all(dir)?;
         let log_path = dir.join("log.csv");
-        let resuming = self.iteration > 0 && log_path.exists();
-        let mut log = std::fs::OpenOptions::new()
-            .create(true)
-            .append(resuming)
-            .write(true)
-            .truncate(!resuming)
-            .open(&log_path)?;
         let mut header = String::from(
             "iteration,samples,samples_per_s,rollout_s,update_s,mean_step_reward,episodes,mean_return,mean_episode_steps,timeout_fraction,mean_level,tracking_rms_m_s,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std",
         );
@@ -226,11 +286,25 @@ impl OnPolicyRunner {
             header.push(',');
             header.push_str(t);
         }
-        if !resuming {
-            writeln!(log, "{header}")?;
+        // A resumed run keeps the rows up to its checkpoint; those after it were logged by the
+        // stopped run after its last save, and this run computes them again.
+        let (earlier, earlier_header) = match std::fs::read_to_string(&log_path) {
+            Ok(text) if self.iteration > 0 => (
+                rows_up_to(&text, self.iteration),
+                text.lines().next().unwrap_or_default().to_string(),
+            ),
+            _ => (Vec::new(), String::new()),
+        };
+        let mut log = std::fs::File::create(&log_path)?;
+        writeln!(log, "{header}")?;
+        for row in &earlier {
+            writeln!(log, "{row}")?;
         }
         let policy = dir.join("policy.postcard");
-        let mut history: Vec<IterationLog> = Vec::with_capacity(iterations);
+        let mut history: Vec<IterationLog> = earlier
+            .iter()
+            .filter_map(|r| plotted(&earlier_header, r))
+            .collect();
         for i in 0..iterations {
             let it = self.iterate();
             let u = &it.update;
@@ -270,12 +344,42 @@ impl OnPolicyRunner {
                     &policy,
                     snapshots.join(format!("policy-{:05}.postcard", self.iteration)),
                 )?;
-                self.save_checkpoint(&dir.join("checkpoint.postcard"))?;
+                self.save_checkpoint(dir)?;
                 plot_history(dir, &history)?;
             }
         }
         Ok(policy)
     }
+}
+
+/// The data rows of a `log.csv` text whose iteration is at most `last`.
+fn rows_up_to(text: &str, last: usize) -> Vec<String> {
+    text.lines()
+        .skip(1)
+        .filter(|row| {
+            row.split(',')
+                .next()
+                .and_then(|i| i.parse::<usize>().ok())
+                .is_some_and(|i| i <= last)
+        })
+        .map(str::to_string)
+        .collect()
+}
+
+/// The plotted figures of a `log.csv` row (`header` names its columns); `None` if malformed.
+fn plotted(header: &str, row: &str) -> Option<IterationLog> {
+    let value = |name: &str| -> Option<f32> {
+        let column = header.split(',').position(|h| h == name)?;
+        row.split(',').nth(column)?.parse().ok()
+    };
+    Some(IterationLog {
+        iteration: row.split(',').next()?.parse().ok()?,
+        mean_step_reward: value("mean_step_reward")?,
+        mean_return: value("mean_return")?,
+        mean_level: value("mean_level")?,
+        tracking_rms_m_s: value("tracking_rms_m_s")?,
+        ..IterationLog::default()
+    })
 }
 
 /// `reward.svg` (mean reward per step and per episode) and `curriculum.svg` (mean level, tracking RMS).
