@@ -31,6 +31,8 @@ pub struct EvalReport {
     pub vy_range_m_s: [f32; 2],
     /// Falls and episodes per curriculum level, `[falls, episodes]`, level 0 first.
     pub falls_by_level: Vec<[u32; 2]>,
+    /// RMS planar tracking error of the episodes at each curriculum level, m/s, level 0 first.
+    pub tracking_rms_by_level_m_s: Vec<f32>,
     /// Falls and episodes per sub-terrain, `(name, [falls, episodes])`.
     pub falls_by_terrain: Vec<(String, [u32; 2])>,
     /// Episodes per way of ending (time-out, then each fall cause), `(cause, episodes)`.
@@ -58,21 +60,16 @@ fn falls_by<K: PartialEq>(
     groups
 }
 
-/// Evaluates `policy` (its kind picks the environment; a student is run in `mode`) on `episodes`
-/// environments seeded from `seed`, each at a curriculum level drawn uniformly from 0..=9. `vy_max_m_s`
+/// The evaluation settings for a `kind` policy in `mode`: `episodes` environments seeded from
+/// `seed`, each at a curriculum level drawn uniformly from 0..=9 and kept there. `vy_max_m_s`
 /// narrows the lateral command range to `+-vy_max_m_s` (a diagnosis; `None` keeps the training's).
-pub fn evaluate(
-    model: RobotModel,
-    file_bytes: &[u8],
-    params: &[f32],
+pub fn eval_config(
+    kind: ActionKind,
     mode: LocomotionMode,
     episodes: usize,
     seed: u64,
     vy_max_m_s: Option<f32>,
-) -> EvalReport {
-    let file = PolicyFile::parse(file_bytes).expect("checked by the caller");
-    let policy = Policy::new(&file, params).expect("parameters of this file");
-    let kind = policy.kind();
+) -> EnvConfig {
     let mut cfg = match (kind, mode) {
         (ActionKind::Walking, _) | (ActionKind::Student, LocomotionMode::Walking) => {
             EnvConfig::walking(episodes, seed)
@@ -90,33 +87,78 @@ pub fn evaluate(
     }
     cfg.curriculum.enabled = false;
     cfg.curriculum.max_initial_level = cfg.curriculum.levels - 1;
-    let mut env = VecEnv::new(model, cfg);
-    let (n, od, ad) = (env.num_envs(), env.obs_dim(), env.action_dim());
-    let mut first: Vec<Option<EpisodeEnd>> = vec![None; n];
-    while first.iter().any(Option::is_none) {
-        let actions: Vec<f32> = env
-            .observations()
-            .par_chunks(od)
+    cfg
+}
+
+/// Evaluates `policy` (its kind picks the environment; a student is run in `mode`) with
+/// [`eval_config`]'s settings.
+pub fn evaluate(
+    model: RobotModel,
+    file_bytes: &[u8],
+    params: &[f32],
+    mode: LocomotionMode,
+    episodes: usize,
+    seed: u64,
+    vy_max_m_s: Option<f32>,
+) -> EvalReport {
+    let file = PolicyFile::parse(file_bytes).expect("checked by the caller");
+    let policy = Policy::new(&file, params).expect("parameters of this file");
+    let cfg = eval_config(policy.kind(), mode, episodes, seed, vy_max_m_s);
+    evaluate_actor(model, cfg, |env| {
+        let ad = env.action_dim();
+        env.observations()
+            .par_chunks(env.obs_dim())
             .flat_map_iter(|obs| {
                 let mut out = [0.0; MAX_ACTION_DIM];
                 policy.infer(obs, &mut out);
                 out[..ad].to_vec()
             })
-            .collect();
+            .collect()
+    })
+}
+
+/// Evaluates the reference's analytic wheeled driver with its slope lean
+/// ([`crate::algorithms::analytic_action`]): the baseline the wheeled warm start clones.
+pub fn evaluate_analytic_wheeled(
+    model: RobotModel,
+    episodes: usize,
+    seed: u64,
+    vy_max_m_s: Option<f32>,
+) -> EvalReport {
+    let cfg = eval_config(
+        ActionKind::Wheeled,
+        LocomotionMode::Wheeled,
+        episodes,
+        seed,
+        vy_max_m_s,
+    );
+    let driver = sim::baseline::WheeledBaseline::new(&model);
+    evaluate_actor(model, cfg, |env| {
+        crate::algorithms::analytic_actions(&driver, env)
+    })
+}
+
+/// Runs `act` (all environments' actions from their state) in the environments of `cfg` until each
+/// has finished its first episode, and reports those episodes.
+pub fn evaluate_actor(
+    model: RobotModel,
+    cfg: EnvConfig,
+    act: impl Fn(&VecEnv) -> Vec<f32>,
+) -> EvalReport {
+    let kind = cfg.kind;
+    let mut env = VecEnv::new(model, cfg);
+    let n = env.num_envs();
+    let mut first: Vec<Option<EpisodeEnd>> = vec![None; n];
+    while first.iter().any(Option::is_none) {
+        let actions = act(&env);
         for e in env.step(&actions).episodes {
             first[e.env].get_or_insert(e);
         }
     }
     let ends: Vec<EpisodeEnd> = first.into_iter().flatten().collect();
     let steps: f32 = ends.iter().map(|e| e.steps as f32).sum();
-    let weighted = |f: &dyn Fn(&EpisodeEnd) -> f32| {
-        (ends
-            .iter()
-            .map(|e| f(e).powi(2) * e.steps as f32)
-            .sum::<f32>()
-            / steps)
-            .sqrt()
-    };
+    let weighted = |f: &dyn Fn(&EpisodeEnd) -> f32| step_weighted_rms(&ends, f);
+    let levels = ends.iter().map(|e| e.level).max().map_or(0, |l| l + 1);
     EvalReport {
         kind: format!("{kind:?}"),
         mode: format!("{:?}", env.config().mode),
@@ -132,9 +174,29 @@ pub fn evaluate(
             by_level.sort_by_key(|(level, _)| *level);
             by_level.into_iter().map(|(_, c)| c).collect()
         },
+        tracking_rms_by_level_m_s: (0..levels)
+            .map(|l| {
+                let at: Vec<EpisodeEnd> = ends.iter().filter(|e| e.level == l).copied().collect();
+                step_weighted_rms(&at, &|e| e.tracking_rms_m_s)
+            })
+            .collect(),
         falls_by_terrain: falls_by(&ends, |e| format!("{:?}", e.terrain)),
         ends_by_cause: ends_by_cause(&ends),
     }
+}
+
+/// The RMS over every step of `ends` of a per-episode RMS figure `f` (0 for no episodes).
+fn step_weighted_rms(ends: &[EpisodeEnd], f: &dyn Fn(&EpisodeEnd) -> f32) -> f32 {
+    let steps: f32 = ends.iter().map(|e| e.steps as f32).sum();
+    if steps == 0.0 {
+        return 0.0;
+    }
+    (ends
+        .iter()
+        .map(|e| f(e).powi(2) * e.steps as f32)
+        .sum::<f32>()
+        / steps)
+        .sqrt()
 }
 
 /// Episodes per [`EndCause`], in declaration order, causes that never happened left out.

@@ -66,11 +66,31 @@ enum Cmd {
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Start a wheeled teacher by cloning the analytic four-wheel-steering driver (REFERENCE 3.2)
+    /// with a slope lean, then write it as a PPO run at iteration 0 for `ppo --mode wheeled --resume`.
+    WarmStart {
+        #[command(flatten)]
+        warm: train::runners::WarmStart,
+        /// Output folder: the PPO run (checkpoint.postcard, envs.postcard, policy.postcard) and
+        /// warm_start_log.csv.
+        #[arg(long, default_value = "runs/wheeled-warm-start")]
+        out: PathBuf,
+        /// TOML config file (`[ppo]` for the networks and the fine-tune, `[distill]` for the fit).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override one config value, `section.key=value` (TOML value); repeatable.
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Evaluate a policy file over seeded episodes (controller inference, noise and disturbances on).
     Eval {
         /// Policy file.
-        #[arg(long)]
-        policy: PathBuf,
+        #[arg(long, required_unless_present = "analytic_wheeled")]
+        policy: Option<PathBuf>,
+        /// Evaluate the analytic wheeled driver (four-wheel steering with a slope lean, the warm
+        /// start's baseline) instead of a policy file.
+        #[arg(long, conflicts_with = "policy")]
+        analytic_wheeled: bool,
         /// Episodes (one environment each).
         #[arg(long, default_value_t = 100)]
         episodes: usize,
@@ -223,6 +243,45 @@ fn main() -> ExitCode {
                 }
             };
         }
+        Cmd::WarmStart {
+            warm,
+            out,
+            config,
+            set,
+        } => {
+            let cfg = match TrainConfig::load(config.as_deref(), &set) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
+            if let Err(e) = warm.validate() {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+            return match std::fs::create_dir_all(&out)
+                .and_then(|()| std::fs::write(out.join("config.toml"), cfg.to_toml()))
+                .map_err(|e| e.to_string())
+                .and_then(|()| {
+                    train::runners::warm_start_wheeled(model, &warm, cfg.ppo, cfg.distill, &out)
+                }) {
+                Ok(_) => {
+                    println!(
+                        "wheeled teacher {} (iteration 0); fine-tune: train ppo --mode wheeled --resume --out {} --envs {} --seed {} --iterations N",
+                        out.join("policy.postcard").display(),
+                        out.display(),
+                        warm.envs,
+                        warm.seed
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
         Cmd::Bench {
             envs,
             update_samples,
@@ -278,11 +337,28 @@ fn main() -> ExitCode {
         }
         Cmd::Eval {
             policy,
+            analytic_wheeled,
             episodes,
             mode,
             seed,
             vy_max,
         } => {
+            let policy = match (policy, analytic_wheeled) {
+                (Some(p), false) => p,
+                _ => {
+                    let report = train::eval::evaluate_analytic_wheeled(
+                        model,
+                        episodes.max(1),
+                        seed,
+                        vy_max,
+                    );
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&report).expect("serialisable")
+                    );
+                    return ExitCode::SUCCESS;
+                }
+            };
             let (bytes, params) = match load_policy_file(&policy) {
                 Ok(l) => l,
                 Err(e) => {
@@ -569,30 +645,8 @@ fn distill(
             logs.push((round, l));
         }
     }
-    let mut log = String::from("round,epoch,train_loss,validation_loss\n");
-    for (round, l) in &logs {
-        log.push_str(&format!(
-            "{round},{},{},{}\n",
-            l.epoch, l.train_loss, l.validation_loss
-        ));
-    }
-    std::fs::write(out.join("distill_log.csv"), log).map_err(|e| e.to_string())?;
-    let curve = |f: &dyn Fn(&train::algorithms::EpochLog) -> f32| {
-        logs.iter()
-            .map(|(_, l)| (l.epoch as f64, f(l) as f64))
-            .collect::<Vec<_>>()
-    };
-    sim::report::line_plot(
-        &out.join("distill_loss.svg"),
-        "Distillation loss (0.5 MSE)",
-        "epoch",
-        "loss",
-        &[
-            ("train".into(), curve(&|l| l.train_loss)),
-            ("validation".into(), curve(&|l| l.validation_loss)),
-        ],
-    )
-    .map_err(|e| e.to_string())?;
+    train::runners::write_fit_log(out, "distill", "Distillation loss (0.5 MSE)", &logs)
+        .map_err(|e| e.to_string())?;
     let bytes =
         train::runners::export_mlp(&d.student, ActionKind::Student).map_err(|e| e.to_string())?;
     std::fs::write(out.join("student.postcard"), bytes).map_err(|e| e.to_string())?;

@@ -515,6 +515,11 @@ impl VecEnv {
             }
         }
     }
+    /// The velocity command each environment's current observation holds, `(vx m/s, vy m/s, yaw
+    /// rate rad/s)` in the body frame (the heading controller's yaw rate).
+    pub fn commands(&self) -> Vec<[f32; 3]> {
+        self.envs.iter().map(|e| e.cmd).collect()
+    }
     /// Curriculum level per environment.
     pub fn levels(&self) -> Vec<u32> {
         self.envs.iter().map(|e| e.curriculum.level).collect()

@@ -2,6 +2,8 @@
 
 mod distillation;
 mod ppo;
+mod warm_start;
 
 pub use distillation::{Dataset, DistillConfig, Distiller, EpochLog, collect};
 pub use ppo::{Ppo, PpoCheckpoint, PpoConfig, UpdateStats};
+pub use warm_start::{analytic_action, analytic_actions, collect_analytic};

@@ -17,7 +17,8 @@ pub struct GaussianPolicy {
     pub log_std: DVector<f32>,
 }
 
-fn standard_normal(rng: &mut impl Rng) -> f32 {
+/// A draw from the standard normal distribution.
+pub fn standard_normal(rng: &mut impl Rng) -> f32 {
     // Box-Muller on (0, 1]: exact and deterministic.
     let u1: f32 = 1.0 - rng.random_range(0.0..1.0f32);
     let u2: f32 = rng.random_range(0.0..1.0f32);

@@ -5,5 +5,5 @@ mod gaussian;
 mod mlp;
 
 pub use adam::Adam;
-pub use gaussian::{GaussianPolicy, LOG_2PI};
+pub use gaussian::{GaussianPolicy, LOG_2PI, standard_normal};
 pub use mlp::{Mlp, MlpGrads, MlpState, MlpTape};

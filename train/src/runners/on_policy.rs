@@ -382,6 +382,40 @@ fn plotted(header: &str, row: &str) -> Option<IterationLog> {
     })
 }
 
+/// Writes a supervised fit's `(round, epoch)` log as `<name>_log.csv` and `<name>_loss.svg` in
+/// `dir` (distillation, warm start).
+pub fn write_fit_log(
+    dir: &Path,
+    name: &str,
+    title: &str,
+    logs: &[(usize, crate::algorithms::EpochLog)],
+) -> std::io::Result<()> {
+    let mut log = String::from("round,epoch,train_loss,validation_loss\n");
+    for (round, l) in logs {
+        log.push_str(&format!(
+            "{round},{},{},{}\n",
+            l.epoch, l.train_loss, l.validation_loss
+        ));
+    }
+    std::fs::write(dir.join(format!("{name}_log.csv")), log)?;
+    let curve = |f: &dyn Fn(&crate::algorithms::EpochLog) -> f32| {
+        logs.iter()
+            .map(|(_, l)| (l.epoch as f64, f(l) as f64))
+            .collect::<Vec<_>>()
+    };
+    sim::report::line_plot(
+        &dir.join(format!("{name}_loss.svg")),
+        title,
+        "epoch",
+        "loss",
+        &[
+            ("train".into(), curve(&|l| l.train_loss)),
+            ("validation".into(), curve(&|l| l.validation_loss)),
+        ],
+    )
+    .map_err(|e| std::io::Error::other(e.to_string()))
+}
+
 /// `reward.svg` (mean reward per step and per episode) and `curriculum.svg` (mean level, tracking RMS).
 pub fn plot_history(dir: &Path, history: &[IterationLog]) -> std::io::Result<()> {
     let series = |f: &dyn Fn(&IterationLog) -> f32| {

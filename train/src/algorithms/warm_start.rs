@@ -1,0 +1,118 @@
+//! Behaviour-cloning warm start of the wheeled teacher: before PPO, its actor learns to reproduce an
+//! analytic driver, the reference's gen-1 four-wheel steering (REFERENCE 3.2: per wheel
+//! `v = (vx - wz y, vy + wz x)`, steering `atan2`, speed `|v| / r`) plus a thigh lean of
+//! [`LEAN_PER_PITCH`] times the base pitch on slopes (`sim::baseline`).
+//!
+//! Why: PPO from scratch rarely discovers steering the wheels a quarter turn for a lateral command
+//! (the lateral half of the command range), and the wheeled teacher it trained tracked at 0.26 m/s
+//! where the analytic driver alone tracks at 0.14 (issue 4's note has the figures). The result is
+//! still a plain 128-128-128 MLP in the teacher's own action space, so the controller, the policy
+//! file and the distillation do not change; PPO then fine-tunes it.
+
+use controller::layout::{
+    ActionKind, JOINTS, JointKind, LEGS, NUM_POSITION_JOINTS, NUM_WHEELS, WHEEL_SPEED_SCALE_RAD_S,
+    WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_POSITION_JOINTS, WHEELED_STEERING_SCALE,
+    joint_index,
+};
+use nalgebra::DMatrix;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use sim::baseline::{LEAN_PER_PITCH, MAX_LEAN_RAD, WheeledBaseline};
+use sim::env::{EnvConfig, VecEnv};
+use sim::robot::RobotModel;
+
+use super::distillation::Dataset;
+use crate::modules::{Mlp, standard_normal};
+
+/// Offset of the projected gravity (body frame, unit) in the wheeled teacher's observation.
+fn projected_gravity_offset() -> usize {
+    ActionKind::Wheeled
+        .terms()
+        .iter()
+        .take_while(|t| t.name != "projected_gravity")
+        .map(|t| t.dim)
+        .sum()
+}
+
+/// The analytic driver's action in the wheeled teacher's raw action space (hips, thighs, steering,
+/// then wheels; REFERENCE 3.1) for the command `(vx m/s, vy m/s, yaw rate rad/s)` and the base's
+/// projected gravity (from which the pitch is read, nose up positive).
+pub fn analytic_action(
+    driver: &WheeledBaseline,
+    command: [f32; 3],
+    projected_gravity: [f32; 3],
+) -> [f32; 16] {
+    let mut t = driver.targets(command[0], command[1], command[2]);
+    let pitch_rad = (-projected_gravity[0]).clamp(-1.0, 1.0).asin();
+    let lean = (LEAN_PER_PITCH * pitch_rad).clamp(-MAX_LEAN_RAD, MAX_LEAN_RAD);
+    for leg in LEGS {
+        t[joint_index(JointKind::Upper1, leg)] += lean;
+    }
+    let mut a = [0.0; 16];
+    for (i, &j) in WHEELED_POSITION_JOINTS.iter().enumerate() {
+        let scale = if JOINTS[j].kind == JointKind::Upper2 {
+            WHEELED_STEERING_SCALE
+        } else {
+            WHEELED_ACTION_SCALE
+        };
+        a[i] = (t[j] - WHEELED_POSE_RAD[j]) / scale;
+    }
+    for w in 0..NUM_WHEELS {
+        a[WHEELED_POSITION_JOINTS.len() + w] = t[NUM_POSITION_JOINTS + w] / WHEEL_SPEED_SCALE_RAD_S;
+    }
+    a
+}
+
+/// [`analytic_action`] for every environment of `env` (wheeled teacher layout), `num_envs x 16`.
+pub fn analytic_actions(driver: &WheeledBaseline, env: &VecEnv) -> Vec<f32> {
+    let g = projected_gravity_offset();
+    env.commands()
+        .iter()
+        .zip(env.observations().chunks(env.obs_dim()))
+        .flat_map(|(c, o)| analytic_action(driver, *c, [o[g], o[g + 1], o[g + 2]]))
+        .collect()
+}
+
+/// Runs `num_envs` wheeled training environments for `steps` ticks and records each state's teacher
+/// observation with the analytic driver's action as its label. The environments are driven by the
+/// analytic driver, or by `driver` (a network being cloned: DAgger, so the data covers the states
+/// it reaches), with Gaussian noise of `noise_std` added to every raw action (more states).
+pub fn collect_analytic(
+    model: RobotModel,
+    driver: Option<&Mlp>,
+    noise_std: f32,
+    num_envs: usize,
+    steps: usize,
+    seed: u64,
+) -> Dataset {
+    let analytic = WheeledBaseline::new(&model);
+    let mut env = VecEnv::new(model, EnvConfig::wheeled(num_envs, seed));
+    let (od, ad) = (env.obs_dim(), env.action_dim());
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut data = Dataset {
+        obs_dim: od,
+        act_dim: ad,
+        ..Dataset::default()
+    };
+    for _ in 0..steps {
+        let obs = env.observations().to_vec();
+        let labels = analytic_actions(&analytic, &env);
+        let mut actions = match driver {
+            None => labels.clone(),
+            Some(net) => net
+                .forward(&DMatrix::from_row_slice(num_envs, od, &obs))
+                .transpose()
+                .as_slice()
+                .to_vec(),
+        };
+        if noise_std > 0.0 {
+            actions
+                .iter_mut()
+                .for_each(|a| *a += noise_std * standard_normal(&mut rng));
+        }
+        data.obs.extend_from_slice(&obs);
+        data.act.extend_from_slice(&labels);
+        env.step(&actions);
+    }
+    data
+}

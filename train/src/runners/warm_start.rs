@@ -1,0 +1,147 @@
+//! `train warm-start`: clones the analytic wheeled driver into a fresh wheeled teacher
+//! ([`crate::algorithms::collect_analytic`], with DAgger rounds), then writes it as a PPO run at
+//! iteration 0 (`checkpoint.postcard` with a fresh critic, `envs.postcard`, `policy.postcard`), so
+//! `train ppo --mode wheeled --resume` fine-tunes it.
+
+use std::path::Path;
+
+use controller::layout::ActionKind;
+use sim::env::{EnvConfig, VecEnv};
+use sim::robot::RobotModel;
+
+use super::on_policy::{OnPolicyRunner, write_fit_log};
+use crate::algorithms::{DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic};
+
+/// What the warm start does (also the `train warm-start` options).
+#[derive(Clone, Debug, PartialEq, clap::Args)]
+pub struct WarmStart {
+    /// Environments collecting (and of the PPO run it prepares).
+    #[arg(long, default_value_t = 256)]
+    pub envs: usize,
+    /// Ticks per environment and round (samples per round = envs x steps).
+    #[arg(long, default_value_t = 400)]
+    pub steps: usize,
+    /// Gaussian noise on the driving actions during collection, raw action units.
+    #[arg(long, default_value_t = 0.3)]
+    pub noise_std: f32,
+    /// DAgger rounds after the first fit (the clone drives, the analytic driver labels).
+    #[arg(long, default_value_t = 2)]
+    pub dagger_rounds: usize,
+    /// Most epochs of the first fit; each DAgger round gets a third as many.
+    #[arg(long, default_value_t = 300)]
+    pub epochs: usize,
+    /// Action standard deviation the PPO fine-tune starts from.
+    #[arg(long, default_value_t = 0.2)]
+    pub action_std: f32,
+    /// Seed of collection, fit and the PPO run (resume it with this `--seed`).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+impl WarmStart {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.envs == 0 || self.steps == 0 || self.epochs == 0 {
+            return Err("--envs, --steps and --epochs must be positive".into());
+        }
+        if !(self.noise_std.is_finite() && self.noise_std >= 0.0) {
+            return Err(format!("--noise-std must be >= 0, got {}", self.noise_std));
+        }
+        if !(self.action_std.is_finite() && self.action_std > 0.0) {
+            return Err(format!("--action-std must be > 0, got {}", self.action_std));
+        }
+        Ok(())
+    }
+}
+
+/// Clones the analytic driver and writes the PPO run into `out`; returns the fit's (round, epoch)
+/// log. `ppo` sets the networks (the actor's hidden sizes are the clone's) and the fine-tune;
+/// `fit` the supervised training (its `hidden` is ignored).
+pub fn warm_start_wheeled(
+    model: RobotModel,
+    ws: &WarmStart,
+    ppo: PpoConfig,
+    fit: DistillConfig,
+    out: &Path,
+) -> Result<Vec<(usize, EpochLog)>, String> {
+    let cfg = EnvConfig::wheeled(ws.envs, ws.seed);
+    let (od, ad) = (cfg.kind.obs_dim(), cfg.kind.action_dim());
+    let mut d = Distiller::new(
+        od,
+        ad,
+        DistillConfig {
+            hidden: ppo.actor_hidden.clone(),
+            max_epochs: ws.epochs,
+            seed: ws.seed,
+            ..fit
+        },
+    );
+    let print = |round: usize, l: &EpochLog| {
+        println!(
+            "round {round} epoch {:4}  train {:.6}  validation {:.6}",
+            l.epoch, l.train_loss, l.validation_loss
+        )
+    };
+    let mut data = collect_analytic(
+        model.clone(),
+        None,
+        ws.noise_std,
+        ws.envs,
+        ws.steps,
+        ws.seed,
+    );
+    println!("collected {} samples under the analytic driver", data.len());
+    let mut logs: Vec<(usize, EpochLog)> = d
+        .fit(&data, |l| print(0, l))
+        .into_iter()
+        .map(|l| (0, l))
+        .collect();
+    for round in 1..=ws.dagger_rounds {
+        let part = collect_analytic(
+            model.clone(),
+            Some(&d.student),
+            ws.noise_std,
+            ws.envs,
+            ws.steps,
+            ws.seed + round as u64,
+        );
+        println!(
+            "round {round}: {} samples with the clone driving",
+            part.len()
+        );
+        data.extend(&part);
+        d.cfg.max_epochs = (ws.epochs / 3).max(1);
+        let offset = logs.last().map_or(0, |(_, l)| l.epoch);
+        for mut l in d.fit(&data, |l| print(round, l)) {
+            l.epoch += offset;
+            logs.push((round, l));
+        }
+    }
+    std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
+    write_fit_log(
+        out,
+        "warm_start",
+        "Warm start: cloning the analytic driver (0.5 MSE)",
+        &logs,
+    )
+    .map_err(|e| e.to_string())?;
+    let env = VecEnv::new(model, cfg);
+    let mut learner = Ppo::new(
+        od,
+        ad,
+        ws.envs,
+        PpoConfig {
+            seed: ws.seed,
+            ..ppo
+        },
+    );
+    learner.actor.mean = d.student;
+    learner.set_action_std(ws.action_std);
+    let runner = OnPolicyRunner::new(env, learner);
+    runner.save_checkpoint(out).map_err(|e| e.to_string())?;
+    runner
+        .export(&out.join("policy.postcard"))
+        .map_err(|e| e.to_string())?;
+    debug_assert_eq!(runner.env.config().kind, ActionKind::Wheeled);
+    Ok(logs)
+}
