@@ -145,46 +145,54 @@ enum Cmd {
         out: PathBuf,
     },
     /// Train a teacher with PPO.
-    Ppo {
-        /// Which teacher.
-        #[arg(long, value_enum)]
-        mode: Mode,
-        /// Parallel environments.
-        #[arg(long, default_value_t = 128)]
-        envs: usize,
-        /// PPO iterations.
-        #[arg(long, default_value_t = 300)]
-        iterations: usize,
-        /// Export the policy every this many iterations.
-        #[arg(long, default_value_t = 50)]
-        save_interval: usize,
-        /// Seed of environments and learner.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default runs/train-<mode>-seed<seed>.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Continue the run in `<out>` from its last save (`checkpoint.postcard` and the environments'
-        /// `envs.postcard`): with the run's own `--mode`, `--envs` and `--seed` it goes on bit for bit
-        /// as if it had never stopped (`--iterations` more). The checkpoint's PPO settings carry on
-        /// unless `--config` or `--set` is given, which replace them (the network shapes must match).
-        #[arg(long)]
-        resume: bool,
-        /// On resume, start new environments from `--seed` instead of restoring the saved ones (after
-        /// a change to the environment, or from a checkpoint saved without them): the learner
-        /// continues, on other episodes.
-        #[arg(long, requires = "resume")]
-        fresh_envs: bool,
-        /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
-        #[arg(long, requires = "resume")]
-        reset_action_std: Option<f32>,
-        /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// Override one config value, `section.key=value` (TOML value); repeatable.
-        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
-        set: Vec<String>,
-    },
+    Ppo(PpoArgs),
+}
+
+/// `train ppo`'s options.
+#[derive(clap::Args, Debug)]
+struct PpoArgs {
+    /// Which teacher.
+    #[arg(long, value_enum)]
+    mode: Mode,
+    /// Parallel environments.
+    #[arg(long, default_value_t = 128)]
+    envs: usize,
+    /// PPO iterations.
+    #[arg(long, default_value_t = 300)]
+    iterations: usize,
+    /// Export the policy every this many iterations.
+    #[arg(long, default_value_t = 50)]
+    save_interval: usize,
+    /// Seed of environments and learner.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default runs/train-<mode>-seed<seed>.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Continue the run in `<out>` from its last save (`checkpoint.postcard` and the environments'
+    /// `envs.postcard`): with the run's own `--mode`, `--envs` and `--seed` it goes on bit for bit
+    /// as if it had never stopped (`--iterations` more). The checkpoint's PPO settings carry on
+    /// unless `--config` or `--set` is given, which replace them (the network shapes must match).
+    #[arg(long)]
+    resume: bool,
+    /// On resume, start new environments from `--seed` instead of restoring the saved ones (after
+    /// a change to the environment, or from a checkpoint saved without them): the learner
+    /// continues, on other episodes.
+    #[arg(long, requires = "resume")]
+    fresh_envs: bool,
+    /// The first this many of the iterations train only the critic (the actor and its noise stay):
+    /// for an actor that did not come from this run's PPO, such as `warm-start`'s clone.
+    #[arg(long, default_value_t = 0)]
+    critic_warmup: usize,
+    /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
+    #[arg(long, requires = "resume")]
+    reset_action_std: Option<f32>,
+    /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Override one config value, `section.key=value` (TOML value); repeatable.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    set: Vec<String>,
 }
 
 fn main() -> ExitCode {
@@ -196,7 +204,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let (mode, envs, iterations, save_interval, seed, out, resume, config, set) = match command {
+    let args = match command {
         Cmd::Export {
             checkpoint,
             mode,
@@ -268,7 +276,7 @@ fn main() -> ExitCode {
                 }) {
                 Ok(_) => {
                     println!(
-                        "wheeled teacher {} (iteration 0); fine-tune: train ppo --mode wheeled --resume --out {} --envs {} --seed {} --iterations N",
+                        "wheeled teacher {} (iteration 0); fine-tune: train ppo --mode wheeled --resume --critic-warmup 50 --out {} --envs {} --seed {} --iterations N",
                         out.join("policy.postcard").display(),
                         out.display(),
                         warm.envs,
@@ -378,37 +386,35 @@ fn main() -> ExitCode {
             );
             return ExitCode::SUCCESS;
         }
-        Cmd::Ppo {
-            mode,
-            envs,
-            iterations,
-            save_interval,
-            seed,
-            out,
-            resume,
-            fresh_envs,
-            reset_action_std,
-            config,
-            set,
-        } => (
-            mode,
-            envs,
-            iterations,
-            save_interval,
-            seed,
-            out,
-            resume.then_some((
-                reset_action_std,
-                if fresh_envs {
-                    ResumeEnvs::Fresh
-                } else {
-                    ResumeEnvs::Exact
-                },
-            )),
-            config,
-            set,
-        ),
+        Cmd::Ppo(args) => args,
     };
+    run_ppo(model, args)
+}
+
+/// `train ppo`: a new run, or the run in `--out` resumed.
+fn run_ppo(model: RobotModel, args: PpoArgs) -> ExitCode {
+    let PpoArgs {
+        mode,
+        envs,
+        iterations,
+        save_interval,
+        seed,
+        out,
+        resume,
+        fresh_envs,
+        critic_warmup,
+        reset_action_std,
+        config,
+        set,
+    } = args;
+    let resume = resume.then_some((
+        reset_action_std,
+        if fresh_envs {
+            ResumeEnvs::Fresh
+        } else {
+            ResumeEnvs::Exact
+        },
+    ));
     let train_cfg = match TrainConfig::load(config.as_deref(), &set) {
         Ok(c) => c,
         Err(e) => {
@@ -488,8 +494,9 @@ fn main() -> ExitCode {
             .expect("valid template"),
     );
     bar.set_prefix(format!("ppo {name}"));
-    let result = runner.learn(iterations, save_interval, &out, |it| {
-        bar.set_position(it.iteration as u64);
+    let start = runner.iteration();
+    let mut progress = |it: &train::runners::IterationLog| {
+        bar.set_position((it.iteration - start) as u64);
         bar.set_message(format!(
             "return {:.2} reward/step {:.4} level {:.2} track {:.2} m/s std {:.2} {:.0} samples/s",
             it.mean_return,
@@ -499,7 +506,17 @@ fn main() -> ExitCode {
             it.update.action_std,
             it.samples_per_s
         ));
-    });
+    };
+    let warmup = critic_warmup.min(iterations);
+    let mut result = Ok(out.join("policy.postcard"));
+    if warmup > 0 {
+        runner.ppo.actor_frozen = true;
+        result = runner.learn(warmup, save_interval, &out, &mut progress);
+        runner.ppo.actor_frozen = false;
+    }
+    if result.is_ok() && iterations > warmup {
+        result = runner.learn(iterations - warmup, save_interval, &out, &mut progress);
+    }
     bar.finish();
     match result {
         Ok(policy) => {

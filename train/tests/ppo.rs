@@ -224,3 +224,38 @@ fn a_resumed_learner_takes_new_settings_but_keeps_its_networks() {
     let stats = ppo.update();
     assert!(stats.kl.is_finite() && stats.kl < 0.5, "KL {}", stats.kl);
 }
+
+#[test]
+fn a_frozen_actor_keeps_its_weights_while_the_critic_learns() {
+    let cfg = PpoConfig {
+        actor_hidden: vec![8, 8],
+        critic_hidden: vec![8, 8],
+        seed: 6,
+        ..PpoConfig::default()
+    };
+    let mut ppo = Ppo::new(2, 1, 16, cfg);
+    let mut env = PointMass::new(16);
+    let mut rollout_and_update = |ppo: &mut Ppo| {
+        for _ in 0..ppo.cfg.num_steps_per_env {
+            let a = ppo.act(env.observations());
+            let (r, d, t) = env.step(&a);
+            ppo.process_env_step(&r, &d, &t);
+        }
+        ppo.compute_returns(env.observations());
+        ppo.update()
+    };
+    let (actor, log_std, critic) = (
+        ppo.actor.mean.clone(),
+        ppo.actor.log_std.clone(),
+        ppo.critic.clone(),
+    );
+    ppo.actor_frozen = true;
+    let stats = rollout_and_update(&mut ppo);
+    assert_eq!(ppo.actor.mean, actor, "the actor moved");
+    assert_eq!(ppo.actor.log_std, log_std, "the noise moved");
+    assert_ne!(ppo.critic, critic, "the critic did not learn");
+    assert_eq!(stats.kl, 0.0);
+    ppo.actor_frozen = false;
+    rollout_and_update(&mut ppo);
+    assert_ne!(ppo.actor.mean, actor, "unfrozen, the actor learns again");
+}

@@ -120,6 +120,9 @@ pub struct Ppo {
     updates: u64,
     /// The current rollout.
     pub storage: RolloutStorage,
+    /// While set, updates train the critic only (the actor and its noise stay): a critic warm-up
+    /// for an actor that did not come from PPO. Runtime only, not in checkpoints.
+    pub actor_frozen: bool,
 }
 
 /// The sampling stream used after `updates` updates: action noise and mini-batch shuffles draw from
@@ -160,6 +163,7 @@ impl Ppo {
             rollout_log_std,
             updates: 0,
             storage,
+            actor_frozen: false,
         }
     }
 
@@ -269,6 +273,7 @@ impl Ppo {
             rng,
             updates: c.updates,
             storage,
+            actor_frozen: false,
         })
     }
 
@@ -412,6 +417,10 @@ impl Ppo {
             };
             value_loss += loss;
             d_value[(r, 0)] = coef * grad;
+        }
+        if self.actor_frozen {
+            d_mean.fill(0.0);
+            d_log_std.fill(0.0);
         }
         let mut g_actor = self.actor.mean.backward(&tape_a, &d_mean);
         let mut g_critic = self.critic.backward(&tape_c, &d_value);
