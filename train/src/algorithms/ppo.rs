@@ -120,8 +120,9 @@ pub struct Ppo {
     updates: u64,
     /// The current rollout.
     pub storage: RolloutStorage,
-    /// While set, updates train the critic only (the actor and its noise stay): a critic warm-up
-    /// for an actor that did not come from PPO. Runtime only, not in checkpoints.
+    /// While set, updates train the critic only (the actor and its noise stay, while Adam's moments
+    /// of them follow their gradients): a critic warm-up for an actor that did not come from PPO.
+    /// Runtime only, not in checkpoints.
     pub actor_frozen: bool,
 }
 
@@ -418,10 +419,6 @@ impl Ppo {
             value_loss += loss;
             d_value[(r, 0)] = coef * grad;
         }
-        if self.actor_frozen {
-            d_mean.fill(0.0);
-            d_log_std.fill(0.0);
-        }
         let mut g_actor = self.actor.mean.backward(&tape_a, &d_mean);
         let mut g_critic = self.critic.backward(&tape_c, &d_value);
         // Clip the global gradient norm (actor, log std and critic together, as rsl_rl).
@@ -451,6 +448,9 @@ impl Ppo {
         let mut grads = ga.slices();
         grads.push(gs.as_slice());
         grads.extend(gc.slices());
-        self.adam.step(&mut params, &grads);
+        let actor_tensors = grads.len() - gc.slices().len();
+        let frozen = self.actor_frozen;
+        self.adam
+            .step_where(&mut params, &grads, |k| !frozen || k >= actor_tensors);
     }
 }
