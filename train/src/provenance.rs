@@ -68,8 +68,8 @@ fn column_sum(csv: &str, names: &[&str]) -> f64 {
         .sum()
 }
 
-/// Builds the provenance of `policy` from its run folder (`log.csv` or `distill_log.csv`,
-/// `config.toml`) and evaluation JSON files.
+/// Builds the provenance of `policy` from its run folder (`log.csv`, `distill_log.csv` or
+/// `warm_start_log.csv`, and `config.toml`) and evaluation JSON files.
 pub fn collect(
     policy: &Path,
     run: &Path,
@@ -77,7 +77,9 @@ pub fn collect(
     evaluations: &[std::path::PathBuf],
 ) -> Result<Provenance, String> {
     let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()));
-    let log = read(&run.join("log.csv")).or_else(|_| read(&run.join("distill_log.csv")))?;
+    let log = read(&run.join("log.csv"))
+        .or_else(|_| read(&run.join("distill_log.csv")))
+        .or_else(|_| read(&run.join("warm_start_log.csv")))?;
     let final_log = last_log_row(&log);
     let number = |k: &str| final_log.get(k).and_then(serde_json::Value::as_f64);
     let iterations = number("iteration")
