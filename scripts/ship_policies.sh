@@ -1,22 +1,34 @@
 #!/usr/bin/env bash
-# Distils a student from two teacher runs, evaluates all three (train eval, 100 seeded episodes),
+# Distils a student from two teachers, evaluates all three (train eval, 100 seeded episodes),
 # and ships them to fixtures/policy/{walking,wheeled,student}.postcard with a provenance JSON each.
-#   scripts/ship_policies.sh runs/walking-seed3 runs/wheeled-seed4 [distill-epochs] [dagger-rounds]
-# (exports the runs' final checkpoints; to ship a chosen snapshot, and for resumed runs' provenance
-# commands, see train/logs/README.md)
+#   scripts/ship_policies.sh WALKING WHEELED [distill-epochs] [dagger-rounds]
+# Each teacher is a run folder (its final checkpoint is exported in this build's policy format) or a
+# run folder's chosen policy file (`runs/<run>/snapshots/policy-<it>.postcard`, or the
+# `policy.postcard` of a `train warm-start` folder). Resumed runs' and warm starts' provenance
+# commands need editing afterwards (see train/logs/README.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-walking=$1
-wheeled=$2
-epochs=${3:-200}
-rounds=${4:-3}
 distill=runs/distill-seed5
 train=target/release/train
 cargo build --release -q -p train
 
-# The teachers from their final checkpoints, in this build's policy format.
-"$train" export --checkpoint "$walking/checkpoint.postcard" --mode walking --out "$walking/teacher.postcard"
-"$train" export --checkpoint "$wheeled/checkpoint.postcard" --mode wheeled --out "$wheeled/teacher.postcard"
+# teacher <arg> <mode>: prints the run folder and leaves <folder>/teacher.postcard.
+teacher() {
+    if [ -f "$1" ]; then
+        local run
+        run=$(dirname "$1")
+        [ "$(basename "$run")" = snapshots ] && run=$(dirname "$run")
+        cp "$1" "$run/teacher.postcard"
+        echo "$run"
+    else
+        "$train" export --checkpoint "$1/checkpoint.postcard" --mode "$2" --out "$1/teacher.postcard" >&2
+        echo "$1"
+    fi
+}
+walking=$(teacher "$1" walking)
+wheeled=$(teacher "$2" wheeled)
+epochs=${3:-200}
+rounds=${4:-3}
 
 "$train" distill --walking "$walking/teacher.postcard" --wheeled "$wheeled/teacher.postcard" \
     --envs 128 --steps 500 --epochs "$epochs" --seed 5 --dagger-rounds "$rounds" --dagger-epochs 60 \
