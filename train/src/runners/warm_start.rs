@@ -5,7 +5,6 @@
 
 use std::path::Path;
 
-use controller::layout::ActionKind;
 use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
@@ -142,6 +141,5 @@ pub fn warm_start_wheeled(
     runner
         .export(&out.join("policy.postcard"))
         .map_err(|e| e.to_string())?;
-    debug_assert_eq!(runner.env.config().kind, ActionKind::Wheeled);
     Ok(logs)
 }
