@@ -447,8 +447,8 @@ impl Ppo {
         params.extend(self.critic.param_slices_mut());
         let mut grads = ga.slices();
         grads.push(gs.as_slice());
+        let actor_tensors = grads.len();
         grads.extend(gc.slices());
-        let actor_tensors = grads.len() - gc.slices().len();
         let frozen = self.actor_frozen;
         self.adam
             .step_where(&mut params, &grads, |k| !frozen || k >= actor_tensors);

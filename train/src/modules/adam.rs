@@ -53,13 +53,7 @@ impl Adam {
             .zip(&mut self.v)
             .enumerate()
         {
-            if !moves(k) {
-                for ((g, m), v) in g.iter().zip(m.iter_mut()).zip(v.iter_mut()) {
-                    *m = b1 * *m + (1.0 - b1) * g;
-                    *v = b2 * *v + (1.0 - b2) * g * g;
-                }
-                continue;
-            }
+            let moving = moves(k);
             for (((p, g), m), v) in p
                 .iter_mut()
                 .zip(g.iter())
@@ -68,7 +62,9 @@ impl Adam {
             {
                 *m = b1 * *m + (1.0 - b1) * g;
                 *v = b2 * *v + (1.0 - b2) * g * g;
-                *p -= lr * (*m / c1) / ((*v / c2).sqrt() + eps);
+                if moving {
+                    *p -= lr * (*m / c1) / ((*v / c2).sqrt() + eps);
+                }
             }
         }
     }
