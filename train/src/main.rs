@@ -627,41 +627,37 @@ fn distill(
             l.epoch, l.train_loss, l.validation_loss
         )
     };
-    // (round, log) with epochs counted across rounds.
-    let mut logs: Vec<(usize, train::algorithms::EpochLog)> = d
-        .fit(&data, |l| print(0, l))
-        .into_iter()
-        .map(|l| (0, l))
-        .collect();
-    for round in 1..=dagger.rounds {
-        let bytes = train::runners::export_mlp(&d.student, ActionKind::Student)
-            .map_err(|e| e.to_string())?;
-        let params = read_params(&bytes)?;
-        let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
-        let student = policy_of(&file, &params)?;
-        for teacher in &teachers {
-            let part = collect(
-                model.clone(),
-                teacher,
-                Some(&student),
-                envs,
-                steps,
-                seed + round as u64,
-            );
-            println!(
-                "round {round}: {} samples with the student driving in {:?} mode",
-                part.len(),
-                teacher.kind()
-            );
-            data.extend(&part);
-        }
-        d.cfg.max_epochs = dagger.epochs;
-        let offset = logs.last().map_or(0, |(_, l)| l.epoch);
-        for mut l in d.fit(&data, |l| print(round, l)) {
-            l.epoch += offset;
-            logs.push((round, l));
-        }
-    }
+    let logs = d.fit_with_rounds(
+        &mut data,
+        dagger.rounds,
+        dagger.epochs,
+        |round, student| {
+            let bytes = train::runners::export_mlp(student, ActionKind::Student)
+                .map_err(|e| e.to_string())?;
+            let params = read_params(&bytes)?;
+            let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
+            let student = policy_of(&file, &params)?;
+            let mut rows = Dataset::student();
+            for teacher in &teachers {
+                let part = collect(
+                    model.clone(),
+                    teacher,
+                    Some(&student),
+                    envs,
+                    steps,
+                    seed + round as u64,
+                );
+                println!(
+                    "round {round}: {} samples with the student driving in {:?} mode",
+                    part.len(),
+                    teacher.kind()
+                );
+                rows.extend(&part);
+            }
+            Ok::<_, String>(rows)
+        },
+        print,
+    )?;
     train::runners::write_fit_log(out, "distill", "Distillation loss (0.5 MSE)", &logs)
         .map_err(|e| e.to_string())?;
     let bytes =

@@ -275,4 +275,32 @@ impl Distiller {
         self.student = best.1;
         logs
     }
+
+    /// [`Self::fit`] on `data`, then `rounds` DAgger rounds: each adds the rows `more(round,
+    /// student)` collects (with the current student driving) and trains on for at most
+    /// `round_epochs`. Returns `(round, log)` with epochs counted across the rounds.
+    pub fn fit_with_rounds<E>(
+        &mut self,
+        data: &mut Dataset,
+        rounds: usize,
+        round_epochs: usize,
+        mut more: impl FnMut(usize, &Mlp) -> Result<Dataset, E>,
+        mut on_epoch: impl FnMut(usize, &EpochLog),
+    ) -> Result<Vec<(usize, EpochLog)>, E> {
+        let mut logs: Vec<(usize, EpochLog)> = self
+            .fit(data, |l| on_epoch(0, l))
+            .into_iter()
+            .map(|l| (0, l))
+            .collect();
+        for round in 1..=rounds {
+            data.extend(&more(round, &self.student)?);
+            self.cfg.max_epochs = round_epochs;
+            let offset = logs.last().map_or(0, |(_, l)| l.epoch);
+            for mut l in self.fit(data, |l| on_epoch(round, l)) {
+                l.epoch += offset;
+                logs.push((round, l));
+            }
+        }
+        Ok(logs)
+    }
 }

@@ -90,32 +90,27 @@ pub fn warm_start_wheeled(
         ws.seed,
     );
     println!("collected {} samples under the analytic driver", data.len());
-    let mut logs: Vec<(usize, EpochLog)> = d
-        .fit(&data, |l| print(0, l))
-        .into_iter()
-        .map(|l| (0, l))
-        .collect();
-    for round in 1..=ws.dagger_rounds {
-        let part = collect_analytic(
-            model.clone(),
-            Some(&d.student),
-            ws.noise_std,
-            ws.envs,
-            ws.steps,
-            ws.seed + round as u64,
-        );
-        println!(
-            "round {round}: {} samples with the clone driving",
-            part.len()
-        );
-        data.extend(&part);
-        d.cfg.max_epochs = (ws.epochs / 3).max(1);
-        let offset = logs.last().map_or(0, |(_, l)| l.epoch);
-        for mut l in d.fit(&data, |l| print(round, l)) {
-            l.epoch += offset;
-            logs.push((round, l));
-        }
-    }
+    let logs = d.fit_with_rounds(
+        &mut data,
+        ws.dagger_rounds,
+        (ws.epochs / 3).max(1),
+        |round, clone| {
+            let part = collect_analytic(
+                model.clone(),
+                Some(clone),
+                ws.noise_std,
+                ws.envs,
+                ws.steps,
+                ws.seed + round as u64,
+            );
+            println!(
+                "round {round}: {} samples with the clone driving",
+                part.len()
+            );
+            Ok::<_, String>(part)
+        },
+        print,
+    )?;
     std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
     write_fit_log(
         out,
