@@ -27,8 +27,14 @@ pub struct EvalReport {
     pub fall_fraction: f32,
     /// Mean episode length, s.
     pub mean_length_s: f32,
+    /// The forward command range, m/s (the training range unless narrowed for a diagnosis).
+    pub vx_range_m_s: [f32; 2],
     /// The lateral command range, m/s (the training range unless narrowed for a diagnosis).
     pub vy_range_m_s: [f32; 2],
+    /// The yaw-rate command clip, rad/s (the training's unless narrowed for a diagnosis).
+    pub yaw_rate_max_rad_s: f32,
+    /// Passenger masses and disturbances randomised as in training (false: the nominal passenger).
+    pub passenger_randomised: bool,
     /// Falls and episodes per curriculum level, `[falls, episodes]`, level 0 first.
     pub falls_by_level: Vec<[u32; 2]>,
     /// RMS planar tracking error of the episodes at each curriculum level, m/s, level 0 first.
@@ -60,15 +66,52 @@ fn falls_by<K: PartialEq>(
     groups
 }
 
+/// Narrowings of the evaluation's commands and passenger, to find what a policy fails at (every
+/// field unset: the training's ranges, which the reported evaluations use).
+#[derive(Clone, Debug, Default, PartialEq, clap::Args)]
+pub struct Diagnosis {
+    /// Forward command range, m/s (a diagnosis; default: the training's 0..1).
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"])]
+    pub vx_range: Option<Vec<f32>>,
+    /// Narrow the lateral command range to +-this, m/s (a diagnosis; default: the training's 1).
+    #[arg(long)]
+    pub vy_max: Option<f32>,
+    /// Clip the heading controller's yaw-rate command to +-this, rad/s (a diagnosis; default: the
+    /// training's 1; 0 commands no turning).
+    #[arg(long)]
+    pub yaw_rate_max: Option<f32>,
+    /// The nominal 50 kg passenger, no added base mass and no disturbance forces (a diagnosis).
+    #[arg(long)]
+    pub nominal_passenger: bool,
+}
+
+impl Diagnosis {
+    /// Applies the narrowings to `cfg`.
+    pub fn apply(&self, cfg: &mut EnvConfig) {
+        if let Some(&[lo, hi]) = self.vx_range.as_deref() {
+            cfg.commands.vx_m_s = [lo.min(hi), lo.max(hi)];
+        }
+        if let Some(v) = self.vy_max {
+            cfg.commands.vy_m_s = [-v.abs(), v.abs()];
+        }
+        if let Some(w) = self.yaw_rate_max {
+            cfg.commands.yaw_rate_rad_s = w.abs();
+        }
+        if self.nominal_passenger {
+            cfg.passenger = sim::passenger::PassengerConfig::NOMINAL;
+        }
+    }
+}
+
 /// The evaluation settings for a `kind` policy in `mode`: `episodes` environments seeded from
-/// `seed`, each at a curriculum level drawn uniformly from 0..=9 and kept there. `vy_max_m_s`
-/// narrows the lateral command range to `+-vy_max_m_s` (a diagnosis; `None` keeps the training's).
+/// `seed`, each at a curriculum level drawn uniformly from 0..=9 and kept there, with the
+/// `diagnosis` narrowings applied.
 pub fn eval_config(
     kind: ActionKind,
     mode: LocomotionMode,
     episodes: usize,
     seed: u64,
-    vy_max_m_s: Option<f32>,
+    diagnosis: &Diagnosis,
 ) -> EnvConfig {
     let mut cfg = match (kind, mode) {
         (ActionKind::Walking, _) | (ActionKind::Student, LocomotionMode::Walking) => {
@@ -82,9 +125,7 @@ pub fn eval_config(
         ActionKind::Wheeled => LocomotionMode::Wheeled,
         ActionKind::Student => mode,
     };
-    if let Some(v) = vy_max_m_s {
-        cfg.commands.vy_m_s = [-v.abs(), v.abs()];
-    }
+    diagnosis.apply(&mut cfg);
     cfg.curriculum.enabled = false;
     cfg.curriculum.max_initial_level = cfg.curriculum.levels - 1;
     cfg
@@ -99,11 +140,11 @@ pub fn evaluate(
     mode: LocomotionMode,
     episodes: usize,
     seed: u64,
-    vy_max_m_s: Option<f32>,
+    diagnosis: &Diagnosis,
 ) -> EvalReport {
     let file = PolicyFile::parse(file_bytes).expect("checked by the caller");
     let policy = Policy::new(&file, params).expect("parameters of this file");
-    let cfg = eval_config(policy.kind(), mode, episodes, seed, vy_max_m_s);
+    let cfg = eval_config(policy.kind(), mode, episodes, seed, diagnosis);
     evaluate_actor(model, cfg, |env| {
         let ad = env.action_dim();
         env.observations()
@@ -123,14 +164,14 @@ pub fn evaluate_analytic_wheeled(
     model: RobotModel,
     episodes: usize,
     seed: u64,
-    vy_max_m_s: Option<f32>,
+    diagnosis: &Diagnosis,
 ) -> EvalReport {
     let cfg = eval_config(
         ActionKind::Wheeled,
         LocomotionMode::Wheeled,
         episodes,
         seed,
-        vy_max_m_s,
+        diagnosis,
     );
     let driver = sim::baseline::WheeledBaseline::new(&model);
     evaluate_actor(model, cfg, |env| {
@@ -168,7 +209,10 @@ pub fn evaluate_actor(
         yaw_rate_rms_rad_s: weighted(&|e| e.yaw_rate_rms_rad_s),
         fall_fraction: ends.iter().filter(|e| !e.timed_out()).count() as f32 / ends.len() as f32,
         mean_length_s: steps / ends.len() as f32 * 0.02,
+        vx_range_m_s: env.config().commands.vx_m_s,
         vy_range_m_s: env.config().commands.vy_m_s,
+        yaw_rate_max_rad_s: env.config().commands.yaw_rate_rad_s,
+        passenger_randomised: env.config().passenger != sim::passenger::PassengerConfig::NOMINAL,
         falls_by_level: {
             let mut by_level = falls_by(&ends, |e| e.level);
             by_level.sort_by_key(|(level, _)| *level);
@@ -241,5 +285,37 @@ mod tests {
             ends_by_cause(&ends),
             vec![("TimeOut".to_string(), 2), ("Tilted".to_string(), 2)]
         );
+    }
+
+    #[test]
+    fn no_diagnosis_keeps_the_training_ranges_and_each_narrowing_changes_only_its_own() {
+        let kind = ActionKind::Walking;
+        let walking = LocomotionMode::Walking;
+        let reference = eval_config(kind, walking, 4, 7, &Diagnosis::default());
+        let training = EnvConfig::walking(4, 7);
+        assert_eq!(reference.commands, training.commands);
+        assert_eq!(reference.passenger, training.passenger);
+
+        let narrowed = eval_config(
+            kind,
+            walking,
+            4,
+            7,
+            &Diagnosis {
+                vx_range: Some(vec![0.4, 0.2]),
+                vy_max: Some(-0.3),
+                yaw_rate_max: Some(0.0),
+                nominal_passenger: true,
+            },
+        );
+        assert_eq!(narrowed.commands.vx_m_s, [0.2, 0.4]);
+        assert_eq!(narrowed.commands.vy_m_s, [-0.3, 0.3]);
+        assert_eq!(narrowed.commands.yaw_rate_rad_s, 0.0);
+        assert_eq!(
+            narrowed.commands.heading_gain,
+            training.commands.heading_gain
+        );
+        assert_eq!(narrowed.passenger, sim::passenger::PassengerConfig::NOMINAL);
+        assert_eq!(narrowed.noise, training.noise);
     }
 }

@@ -100,9 +100,9 @@ enum Cmd {
         /// Seed.
         #[arg(long, default_value_t = 1000)]
         seed: u64,
-        /// Narrow the lateral command range to +-this, m/s (a diagnosis; default: the training range).
-        #[arg(long)]
-        vy_max: Option<f32>,
+        /// Narrowings for a diagnosis.
+        #[command(flatten)]
+        diagnosis: train::eval::Diagnosis,
     },
     /// Print rollout samples/s, the PPO update time for the reference batch, and the student's
     /// forward+backward samples/s.
@@ -349,7 +349,7 @@ fn main() -> ExitCode {
             episodes,
             mode,
             seed,
-            vy_max,
+            diagnosis,
         } => {
             let policy = match (policy, analytic_wheeled) {
                 (Some(p), false) => p,
@@ -358,7 +358,7 @@ fn main() -> ExitCode {
                         model,
                         episodes.max(1),
                         seed,
-                        vy_max,
+                        &diagnosis,
                     );
                     println!(
                         "{}",
@@ -378,8 +378,15 @@ fn main() -> ExitCode {
                 Mode::Walking => controller::layout::LocomotionMode::Walking,
                 Mode::Wheeled => controller::layout::LocomotionMode::Wheeled,
             };
-            let report =
-                train::eval::evaluate(model, &bytes, &params, mode, episodes.max(1), seed, vy_max);
+            let report = train::eval::evaluate(
+                model,
+                &bytes,
+                &params,
+                mode,
+                episodes.max(1),
+                seed,
+                &diagnosis,
+            );
             println!(
                 "{}",
                 serde_json::to_string_pretty(&report).expect("serialisable")
