@@ -181,7 +181,10 @@ struct PpoArgs {
     #[arg(long, requires = "resume")]
     fresh_envs: bool,
     /// The first this many of the iterations train only the critic (the actor and its noise stay):
-    /// for an actor that did not come from this run's PPO, such as `warm-start`'s clone.
+    /// for an actor that did not come from this run's PPO, such as `warm-start`'s clone. Not
+    /// recorded in the checkpoint: a run stopped during its warm-up resumes exactly with the
+    /// warm-up iterations it had left (stopped at iteration 25 of a 50-iteration warm-up:
+    /// `--resume --critic-warmup 25`).
     #[arg(long, default_value_t = 0)]
     critic_warmup: usize,
     /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
