@@ -505,7 +505,7 @@ fn run_ppo(model: RobotModel, args: PpoArgs) -> ExitCode {
     );
     bar.set_prefix(format!("ppo {name}"));
     let start = runner.iteration();
-    let mut progress = |it: &train::runners::IterationLog| {
+    let progress = |it: &train::runners::IterationLog| {
         bar.set_position((it.iteration - start) as u64);
         bar.set_message(format!(
             "return {:.2} reward/step {:.4} level {:.2} track {:.2} m/s std {:.2} {:.0} samples/s",
@@ -517,16 +517,8 @@ fn run_ppo(model: RobotModel, args: PpoArgs) -> ExitCode {
             it.samples_per_s
         ));
     };
-    let warmup = critic_warmup.min(iterations);
-    let mut result = Ok(out.join("policy.postcard"));
-    if warmup > 0 {
-        runner.ppo.actor_frozen = true;
-        result = runner.learn(warmup, save_interval, &out, &mut progress);
-        runner.ppo.actor_frozen = false;
-    }
-    if result.is_ok() && iterations > warmup {
-        result = runner.learn(iterations - warmup, save_interval, &out, &mut progress);
-    }
+    let result =
+        runner.learn_with_critic_warmup(critic_warmup, iterations, save_interval, &out, progress);
     bar.finish();
     match result {
         Ok(policy) => {

@@ -138,44 +138,39 @@ fn an_exact_resume_under_other_environment_settings_is_refused() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// `learn` with the first `warmup` of `iterations` training the critic only, as `train ppo
-/// --critic-warmup` runs it.
-fn learn_with_warmup(runner: &mut OnPolicyRunner, warmup: usize, iterations: usize, dir: &Path) {
-    if warmup > 0 {
-        runner.ppo.actor_frozen = true;
-        runner.learn(warmup, 1, dir, |_| {}).unwrap();
-        runner.ppo.actor_frozen = false;
-    }
-    if iterations > warmup {
-        runner.learn(iterations - warmup, 1, dir, |_| {}).unwrap();
-    }
+/// A run that learns `done` iterations, all of them critic-only, is stopped, and is resumed
+/// exactly for `remaining` more with `--critic-warmup warmup_left`; returns its folder.
+fn stopped_in_warmup(name: &str, done: usize, warmup_left: usize, remaining: usize) -> PathBuf {
+    let dir = scratch(name);
+    fresh_runner()
+        .learn_with_critic_warmup(done, done, 1, &dir, |_| {})
+        .unwrap();
+    let mut resumed =
+        OnPolicyRunner::resume(model(), env_config(), &dir, ResumeEnvs::Exact).unwrap();
+    resumed
+        .learn_with_critic_warmup(warmup_left, remaining, 1, &dir, |_| {})
+        .unwrap();
+    dir
 }
 
 #[test]
 fn a_run_stopped_during_its_critic_warmup_resumes_exactly_with_the_warmup_left() {
     // Straight: 2 critic-only iterations, then 1 full one.
     let straight = scratch("warmup-straight");
-    learn_with_warmup(&mut fresh_runner(), 2, 3, &straight);
+    fresh_runner()
+        .learn_with_critic_warmup(2, 3, 1, &straight, |_| {})
+        .unwrap();
+    let checkpoint = |dir: &Path| std::fs::read(dir.join(CHECKPOINT_FILE)).unwrap();
     // Stopped after the first warm-up iteration, resumed with the 1 warm-up iteration left.
-    let stopped = scratch("warmup-stopped");
-    learn_with_warmup(&mut fresh_runner(), 1, 1, &stopped);
-    let mut resumed =
-        OnPolicyRunner::resume(model(), env_config(), &stopped, ResumeEnvs::Exact).unwrap();
-    learn_with_warmup(&mut resumed, 1, 2, &stopped);
+    let stopped = stopped_in_warmup("warmup-stopped", 1, 1, 2);
     assert!(
-        std::fs::read(straight.join(CHECKPOINT_FILE)).unwrap()
-            == std::fs::read(stopped.join(CHECKPOINT_FILE)).unwrap(),
+        checkpoint(&straight) == checkpoint(&stopped),
         "the learners differ"
     );
     // Resumed with the whole warm-up again, the actor stays frozen one iteration too long.
-    let again = scratch("warmup-again");
-    learn_with_warmup(&mut fresh_runner(), 1, 1, &again);
-    let mut resumed =
-        OnPolicyRunner::resume(model(), env_config(), &again, ResumeEnvs::Exact).unwrap();
-    learn_with_warmup(&mut resumed, 2, 2, &again);
+    let again = stopped_in_warmup("warmup-again", 1, 2, 2);
     assert!(
-        std::fs::read(straight.join(CHECKPOINT_FILE)).unwrap()
-            != std::fs::read(again.join(CHECKPOINT_FILE)).unwrap(),
+        checkpoint(&straight) != checkpoint(&again),
         "freezing the actor one more iteration changed nothing"
     );
     for dir in [straight, stopped, again] {

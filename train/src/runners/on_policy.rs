@@ -266,6 +266,31 @@ impl OnPolicyRunner {
         std::fs::write(path, bytes)
     }
 
+    /// [`Self::learn`] for `iterations`, the first `critic_warmup` of which train the critic only
+    /// ([`Ppo::actor_frozen`]): `train ppo --critic-warmup`. The warm-up is not in the checkpoint,
+    /// so a run stopped during it resumes exactly with the warm-up iterations it had left.
+    pub fn learn_with_critic_warmup(
+        &mut self,
+        critic_warmup: usize,
+        iterations: usize,
+        save_interval: usize,
+        dir: &Path,
+        mut on_iteration: impl FnMut(&IterationLog),
+    ) -> std::io::Result<PathBuf> {
+        let warmup = critic_warmup.min(iterations);
+        let mut policy = dir.join("policy.postcard");
+        if warmup > 0 {
+            self.ppo.actor_frozen = true;
+            let frozen = self.learn(warmup, save_interval, dir, &mut on_iteration);
+            self.ppo.actor_frozen = false;
+            policy = frozen?;
+        }
+        if iterations > warmup {
+            policy = self.learn(iterations - warmup, save_interval, dir, &mut on_iteration)?;
+        }
+        Ok(policy)
+    }
+
     /// Runs `iterations`, appending a CSV row per iteration to `dir/log.csv` and exporting
     /// `dir/policy.postcard` every `save_interval` iterations and at the end, with a copy in
     /// `dir/snapshots/policy-<iteration>.postcard` (the last iteration is not always the best one:
