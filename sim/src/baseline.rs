@@ -18,6 +18,34 @@ use crate::spawn::{actuator_frame, posture};
 pub const LEAN_PER_PITCH: f32 = 1.0;
 /// Largest lean, rad.
 pub const MAX_LEAN_RAD: f32 = 0.5;
+/// How far every hip abducts per radian of base roll, either way round: on a side slope the stance
+/// widens and the body sinks between the wheels. Without it the driver fell in 9 % of the evaluation's
+/// episodes (`train eval --analytic-wheeled`), every fall a roll-over on the 0.36-0.4 slopes of level 9
+/// while crabbing across them; gains of 1, 1.5 and 2 gave 2, 0.5 and 0.5 % falls on 200 episodes of
+/// seed 2024 (0 % with 1.5 on seed 1000), at 0.141, 0.145 and 0.150 m/s of tracking against 0.136
+/// without. Abducting only the downhill legs left 3 % falls.
+pub const ABDUCTION_PER_ROLL: f32 = 1.5;
+/// Largest abduction, rad.
+pub const MAX_ABDUCTION_RAD: f32 = 0.5;
+
+/// Adds the slope posture to joint targets `t`: the thighs lean by [`LEAN_PER_PITCH`] times the base
+/// pitch (rad, nose up positive) and every hip abducts by [`ABDUCTION_PER_ROLL`] times the magnitude of
+/// the base roll (rad).
+pub fn add_slope_posture(t: &mut [f32; NUM_JOINTS], pitch_rad: f32, roll_rad: f32) {
+    let lean = (LEAN_PER_PITCH * pitch_rad).clamp(-MAX_LEAN_RAD, MAX_LEAN_RAD);
+    let abduction = (ABDUCTION_PER_ROLL * roll_rad.abs()).min(MAX_ABDUCTION_RAD);
+    for leg in LEGS {
+        t[joint_index(JointKind::Upper1, leg)] += lean;
+        // Abduction is positive on the left hips, negative on the right (the postures' convention).
+        t[joint_index(JointKind::Hip, leg)] += if leg.is_left() { abduction } else { -abduction };
+    }
+}
+
+/// Base pitch (nose up positive) and roll, rad, from the projected gravity (unit, body frame).
+pub fn pitch_roll_rad(projected_gravity: [f32; 3]) -> (f32, f32) {
+    let [gx, gy, gz] = projected_gravity;
+    ((-gx).clamp(-1.0, 1.0).asin(), (-gy).atan2(-gz))
+}
 
 /// Analytic four-wheel steering around the wheeled posture.
 #[derive(Clone, Debug)]
@@ -76,15 +104,26 @@ impl WheeledBaseline {
         actuator_frame(&self.targets(vx, vy, wz), LocomotionMode::Wheeled)
     }
 
-    /// [`Self::frame`] with the thighs leaning by [`LEAN_PER_PITCH`] times the base pitch (rad,
-    /// nose up positive) and the calves folded by as much.
-    pub fn frame_with_lean(&self, vx: f32, vy: f32, wz: f32, pitch_rad: f32) -> ActuatorFrame {
+    /// [`Self::frame`] with the slope posture ([`add_slope_posture`]) for the base `pitch_rad` (nose
+    /// up positive) and `roll_rad`, and the calves folded by as much as the thighs lean.
+    pub fn frame_on_slope(
+        &self,
+        vx: f32,
+        vy: f32,
+        wz: f32,
+        pitch_rad: f32,
+        roll_rad: f32,
+    ) -> ActuatorFrame {
         let mut t = self.targets(vx, vy, wz);
-        let lean = (LEAN_PER_PITCH * pitch_rad).clamp(-MAX_LEAN_RAD, MAX_LEAN_RAD);
+        let before = t;
+        add_slope_posture(&mut t, pitch_rad, roll_rad);
         for leg in LEGS {
-            t[joint_index(JointKind::Upper1, leg)] += lean;
+            let (thigh, calf) = (
+                joint_index(JointKind::Upper1, leg),
+                joint_index(JointKind::Lower, leg),
+            );
             // Keep the folded calves' absolute angle, or the lean swings the feet into the slope.
-            t[joint_index(JointKind::Lower, leg)] -= lean;
+            t[calf] -= t[thigh] - before[thigh];
         }
         actuator_frame(&t, LocomotionMode::Wheeled)
     }

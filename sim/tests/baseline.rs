@@ -1,9 +1,11 @@
 //! The scripted four-wheel-steering driver proves the wheel physics: straight at 1.0 m/s, turning on
-//! the spot, and climbing the steepest pyramid slope (0.4) at 0.5 m/s.
+//! the spot, climbing the steepest pyramid slope (0.4) at 0.5 m/s, and crabbing down its side without
+//! rolling over.
 
 use controller::layout::LocomotionMode;
 use rapier3d::math::{Pose, Vector};
 use sim::baseline::WheeledBaseline;
+use sim::closed_loop::rpy;
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::spawn::standing_world;
 use sim::terrain::{ROUGH_SET, SubTerrain, Terrain, Tile};
@@ -94,8 +96,8 @@ fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
     let driver = WheeledBaseline::new(&m);
     let mut on_slope = Vec::new();
     for _ in 0..600 {
-        let pitch = (w.base_pose().rotation * Vector::X).z.asin();
-        w.set_command(driver.frame_with_lean(0.5, 0.0, 0.0, pitch));
+        let [roll, pitch, _] = rpy(w.base_pose().rotation);
+        w.set_command(driver.frame_on_slope(0.5, 0.0, 0.0, -pitch, roll));
         w.step_tick();
         let p = w.base_pose().translation;
         if (-3.2..-1.6).contains(&p.x) {
@@ -123,4 +125,45 @@ fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
         "{speed}: within 10 % of the command"
     );
     assert!((z1 - z0) / (x1 - x0) > 0.35, "it climbed the slope");
+}
+
+/// Crabs sideways at `vy_m_s` off the top platform of the steepest pyramid (slope 0.4) and down its
+/// side, with the slope posture's hip abduction (`abduct`) or without; the largest roll seen, rad.
+fn crab_down_the_steepest_side(vy_m_s: f32, abduct: bool) -> f32 {
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
+    let tile = Tile::generate(
+        SubTerrain::PyramidSlope,
+        1.0,
+        [0.0, 0.0],
+        &ROUGH_SET,
+        &mut rng,
+    );
+    let (m, mut w) = world(Terrain::single(tile), 0.0, 0.0, 0.0);
+    let driver = WheeledBaseline::new(&m);
+    let mut worst = 0.0f32;
+    for _ in 0..250 {
+        let [roll, pitch, _] = rpy(w.base_pose().rotation);
+        worst = worst.max(roll.abs());
+        let roll_seen = if abduct { roll } else { 0.0 };
+        w.set_command(driver.frame_on_slope(0.0, vy_m_s, 0.0, -pitch, roll_seen));
+        w.step_tick();
+        if w.base_pose().translation.y.abs() > 3.6 {
+            break; // at the tile's border, off the slope
+        }
+    }
+    worst
+}
+
+#[test]
+fn widening_the_stance_keeps_it_upright_crabbing_down_the_steepest_slope() {
+    // Measured: 0.43 rad with the abduction (the slope is 0.38 rad); without it the robot rolls
+    // over (2.0 rad) within a metre of the platform's edge, as the analytic driver's falls in
+    // `train eval --analytic-wheeled` did before it had the abduction.
+    let with = crab_down_the_steepest_side(0.9, true);
+    let without = crab_down_the_steepest_side(0.9, false);
+    println!(
+        "largest roll crabbing down the 0.4 side: {with:.3} rad with abduction, {without:.3} without"
+    );
+    assert!(with < 0.6, "rolled {with} rad with the abduction");
+    assert!(without > 1.0, "the control case rolled only {without} rad");
 }

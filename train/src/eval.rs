@@ -35,6 +35,8 @@ pub struct EvalReport {
     pub yaw_rate_max_rad_s: f32,
     /// Passenger masses and disturbances randomised as in training (false: the nominal passenger).
     pub passenger_randomised: bool,
+    /// Physics settings (the training's unless the reference's 200 Hz was asked for).
+    pub physics: sim::world::PhysicsConfig,
     /// Falls and episodes per curriculum level, `[falls, episodes]`, level 0 first.
     pub falls_by_level: Vec<[u32; 2]>,
     /// RMS planar tracking error of the episodes at each curriculum level, m/s, level 0 first.
@@ -83,6 +85,10 @@ pub struct Diagnosis {
     /// The nominal 50 kg passenger, no added base mass and no disturbance forces (a diagnosis).
     #[arg(long)]
     pub nominal_passenger: bool,
+    /// The reference's 200 Hz physics (4 steps of 5 ms per tick with 4 solver iterations, about 7 times
+    /// slower) instead of the training's one 20 ms step per tick (a diagnosis).
+    #[arg(long)]
+    pub reference_physics: bool,
 }
 
 impl Diagnosis {
@@ -99,6 +105,9 @@ impl Diagnosis {
         }
         if self.nominal_passenger {
             cfg.passenger = sim::passenger::PassengerConfig::NOMINAL;
+        }
+        if self.reference_physics {
+            cfg.physics = sim::world::PhysicsConfig::REFERENCE_200HZ;
         }
     }
 }
@@ -158,7 +167,7 @@ pub fn evaluate(
     })
 }
 
-/// Evaluates the reference's analytic wheeled driver with its slope lean
+/// Evaluates the reference's analytic wheeled driver with its slope posture (thigh lean, hip abduction)
 /// ([`crate::algorithms::analytic_action`]): the baseline the wheeled warm start clones.
 pub fn evaluate_analytic_wheeled(
     model: RobotModel,
@@ -213,6 +222,7 @@ pub fn evaluate_actor(
         vy_range_m_s: env.config().commands.vy_m_s,
         yaw_rate_max_rad_s: env.config().commands.yaw_rate_rad_s,
         passenger_randomised: env.config().passenger != sim::passenger::PassengerConfig::NOMINAL,
+        physics: env.config().physics,
         falls_by_level: {
             let mut by_level = falls_by(&ends, |e| e.level);
             by_level.sort_by_key(|(level, _)| *level);
@@ -306,6 +316,7 @@ mod tests {
                 vy_max: Some(-0.3),
                 yaw_rate_max: Some(0.0),
                 nominal_passenger: true,
+                reference_physics: true,
             },
         );
         assert_eq!(narrowed.commands.vx_m_s, [0.2, 0.4]);
@@ -317,5 +328,7 @@ mod tests {
         );
         assert_eq!(narrowed.passenger, sim::passenger::PassengerConfig::NOMINAL);
         assert_eq!(narrowed.noise, training.noise);
+        assert_eq!(reference.physics, training.physics);
+        assert_eq!(narrowed.physics, sim::world::PhysicsConfig::REFERENCE_200HZ);
     }
 }

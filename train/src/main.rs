@@ -67,7 +67,7 @@ enum Cmd {
         set: Vec<String>,
     },
     /// Start a wheeled teacher by cloning the analytic four-wheel-steering driver (REFERENCE 3.2)
-    /// with a slope lean, then write it as a PPO run at iteration 0 for `ppo --mode wheeled --resume`.
+    /// with a slope posture (thigh lean, hip abduction), then write it as a PPO run at iteration 0 for `ppo --mode wheeled --resume`.
     WarmStart {
         #[command(flatten)]
         warm: train::runners::WarmStart,
@@ -87,7 +87,7 @@ enum Cmd {
         /// Policy file.
         #[arg(long, required_unless_present = "analytic_wheeled")]
         policy: Option<PathBuf>,
-        /// Evaluate the analytic wheeled driver (four-wheel steering with a slope lean, the warm
+        /// Evaluate the analytic wheeled driver (four-wheel steering with a slope posture, the warm
         /// start's baseline) instead of a policy file.
         #[arg(long, conflicts_with = "policy")]
         analytic_wheeled: bool,

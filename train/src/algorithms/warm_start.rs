@@ -1,7 +1,8 @@
 //! Behaviour-cloning warm start of the wheeled teacher: before PPO, its actor learns to reproduce an
 //! analytic driver, the reference's gen-1 four-wheel steering (REFERENCE 3.2: per wheel
 //! `v = (vx - wz y, vy + wz x)`, steering `atan2`, speed `|v| / r`) plus a thigh lean of
-//! [`LEAN_PER_PITCH`] times the base pitch on slopes (`sim::baseline`).
+//! `sim::baseline::LEAN_PER_PITCH` times the base pitch and a hip abduction of
+//! `sim::baseline::ABDUCTION_PER_ROLL` times the base roll on slopes (`sim::baseline::add_slope_posture`).
 //!
 //! Why: PPO from scratch rarely discovers steering the wheels a quarter turn for a lateral command
 //! (the lateral half of the command range), and the wheeled teacher it trained tracked at 0.26 m/s
@@ -12,14 +13,13 @@
 //! (`train/logs/wheeled-ws-ft*`).
 
 use controller::layout::{
-    ActionKind, JOINTS, JointKind, LEGS, NUM_POSITION_JOINTS, NUM_WHEELS, WHEEL_SPEED_SCALE_RAD_S,
+    ActionKind, JOINTS, JointKind, NUM_POSITION_JOINTS, NUM_WHEELS, WHEEL_SPEED_SCALE_RAD_S,
     WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_POSITION_JOINTS, WHEELED_STEERING_SCALE,
-    joint_index,
 };
 use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sim::baseline::{LEAN_PER_PITCH, MAX_LEAN_RAD, WheeledBaseline};
+use sim::baseline::{WheeledBaseline, add_slope_posture, pitch_roll_rad};
 use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
@@ -38,18 +38,15 @@ fn projected_gravity_offset() -> usize {
 
 /// The analytic driver's action in the wheeled teacher's raw action space (hips, thighs, steering,
 /// then wheels; REFERENCE 3.1) for the command `(vx m/s, vy m/s, yaw rate rad/s)` and the base's
-/// projected gravity (from which the pitch is read, nose up positive).
+/// projected gravity (from which the pitch, nose up positive, and the roll are read).
 pub fn analytic_action(
     driver: &WheeledBaseline,
     command: [f32; 3],
     projected_gravity: [f32; 3],
 ) -> [f32; 16] {
     let mut t = driver.targets(command[0], command[1], command[2]);
-    let pitch_rad = (-projected_gravity[0]).clamp(-1.0, 1.0).asin();
-    let lean = (LEAN_PER_PITCH * pitch_rad).clamp(-MAX_LEAN_RAD, MAX_LEAN_RAD);
-    for leg in LEGS {
-        t[joint_index(JointKind::Upper1, leg)] += lean;
-    }
+    let (pitch_rad, roll_rad) = pitch_roll_rad(projected_gravity);
+    add_slope_posture(&mut t, pitch_rad, roll_rad);
     let mut a = [0.0; 16];
     for (i, &j) in WHEELED_POSITION_JOINTS.iter().enumerate() {
         let scale = if JOINTS[j].kind == JointKind::Upper2 {
