@@ -57,6 +57,24 @@ fn the_analytic_action_maps_onto_the_drivers_targets() {
         let want = if thigh { 0.2 } else { 0.0 };
         assert!((lean - want).abs() < 1e-4, "joint {i} leans {lean}");
     }
+    // Rolled by 0.2 rad either way: every hip abducts 1.5 x 0.2 = 0.3 rad (left +, right -), nothing
+    // else moves.
+    for roll in [0.2f32, -0.2] {
+        let (s, c) = roll.sin_cos();
+        let rolled = mapped(&analytic_action(&driver, [0.5, 0.0, 0.0], [0.0, -s, -c]));
+        for i in 0..NUM_JOINTS {
+            let moved = rolled[i] - flat[i];
+            let want = match LEGS.iter().find(|&&l| joint_index(JointKind::Hip, l) == i) {
+                Some(l) if l.is_left() => 0.3,
+                Some(_) => -0.3,
+                None => 0.0,
+            };
+            assert!(
+                (moved - want).abs() < 1e-4,
+                "roll {roll}: joint {i} moves {moved}"
+            );
+        }
+    }
 }
 
 #[test]
