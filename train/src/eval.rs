@@ -167,8 +167,8 @@ pub fn evaluate(
     })
 }
 
-/// Evaluates the reference's analytic wheeled driver with its slope posture (thigh lean, hip abduction)
-/// ([`crate::algorithms::analytic_action`]): the baseline the wheeled warm start clones.
+/// Evaluates the reference's analytic wheeled driver with its slope posture (thigh lean, hip
+/// abduction; [`crate::algorithms::analytic_action`]): the baseline the wheeled warm start clones.
 pub fn evaluate_analytic_wheeled(
     model: RobotModel,
     episodes: usize,

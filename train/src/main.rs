@@ -67,7 +67,8 @@ enum Cmd {
         set: Vec<String>,
     },
     /// Start a wheeled teacher by cloning the analytic four-wheel-steering driver (REFERENCE 3.2)
-    /// with a slope posture (thigh lean, hip abduction), then write it as a PPO run at iteration 0 for `ppo --mode wheeled --resume`.
+    /// with a slope posture (thigh lean, hip abduction), then write it as a PPO run at iteration 0
+    /// for `ppo --mode wheeled --resume`.
     WarmStart {
         #[command(flatten)]
         warm: train::runners::WarmStart,

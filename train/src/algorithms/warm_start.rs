@@ -1,8 +1,8 @@
 //! Behaviour-cloning warm start of the wheeled teacher: before PPO, its actor learns to reproduce an
 //! analytic driver, the reference's gen-1 four-wheel steering (REFERENCE 3.2: per wheel
-//! `v = (vx - wz y, vy + wz x)`, steering `atan2`, speed `|v| / r`) plus a thigh lean of
-//! `sim::baseline::LEAN_PER_PITCH` times the base pitch and a hip abduction of
-//! `sim::baseline::ABDUCTION_PER_ROLL` times the base roll on slopes (`sim::baseline::add_slope_posture`).
+//! `v = (vx - wz y, vy + wz x)`, steering `atan2`, speed `|v| / r`) plus, on slopes, a thigh lean
+//! of `sim::baseline::LEAN_PER_PITCH` times the base pitch and a hip abduction of
+//! `sim::baseline::ABDUCTION_PER_ROLL` times the base roll (`sim::baseline::add_slope_posture`).
 //!
 //! Why: PPO from scratch rarely discovers steering the wheels a quarter turn for a lateral command
 //! (the lateral half of the command range), and the wheeled teacher it trained tracked at 0.26 m/s
