@@ -214,7 +214,10 @@ impl<'w> Controller<'w> {
 
         // 2. Checks of the frame.
         let latched = self.failsafe.latched().map(|d| d.action);
-        if let Some(valid) = &valid_frame {
+        let mut tick_stance = valid_frame
+            .as_ref()
+            .map(|v| stance::TickStance::new(v.frame()));
+        if let (Some(valid), Some(tick_stance)) = (&valid_frame, tick_stance.as_mut()) {
             let f = valid.frame();
             checks::check_attitude(f, &mut flags);
             let set = if self.modes.is_transforming() {
@@ -222,7 +225,7 @@ impl<'w> Controller<'w> {
             } else {
                 mode::support_set(self.modes.mode())
             };
-            self.margin_m = stance::evaluate(f, set).margin_m;
+            self.margin_m = tick_stance.margin_m(set);
             let at_rest = valid_command.is_some_and(|c| c.velocity() == [0.0; 3])
                 && planar_speed(f) < STILL_SPEED_M_S;
             let stance_expected = self.modes.mode() == LocomotionMode::Wheeled || at_rest;
@@ -243,7 +246,9 @@ impl<'w> Controller<'w> {
         let stopping = latched.is_some();
         let mut plan = None;
         let mut policy_targets = None;
-        if let (Some(valid), Some(cmd)) = (&valid_frame, valid_command) {
+        if let (Some(valid), Some(tick_stance), Some(cmd)) =
+            (&valid_frame, tick_stance.as_mut(), valid_command)
+        {
             let last = self
                 .pipeline
                 .last_targets()
@@ -256,7 +261,7 @@ impl<'w> Controller<'w> {
                 }
             } else {
                 self.modes
-                    .plan(now, valid.frame(), cmd.requested_mode(), &last)
+                    .plan(now, tick_stance, cmd.requested_mode(), &last)
             };
             if p == Plan::Aborted {
                 self.transform_aborted = true;

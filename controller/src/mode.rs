@@ -15,7 +15,7 @@ use crate::layout::{
     JointKind, LEGS, LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, WALKING_POSE_RAD,
     WHEELED_POSE_RAD, joint_index,
 };
-use crate::stance::{self, SupportSet};
+use crate::stance::{SupportSet, TickStance};
 use crate::time::{Duration, Instant};
 
 /// Base speed below which the robot counts as still, m/s (a slow walk is 0.3 m/s).
@@ -241,17 +241,18 @@ impl ModeManager {
         self.transform = None;
     }
 
-    /// One tick with a validated `frame`, the operator's `requested` mode and the targets sent last
-    /// tick. Never panics.
+    /// One tick with a validated frame and its margins (`stance`, shared with the controller's own
+    /// stance check), the operator's `requested` mode and the targets sent last tick. Never panics.
     pub fn plan(
         &mut self,
         now: Instant,
-        frame: &SensorFrame,
+        stance: &mut TickStance<'_>,
         requested: LocomotionMode,
         last_targets: &[f32; NUM_JOINTS],
     ) -> Plan {
+        let frame = stance.frame();
         if let Some(t) = self.transform {
-            return self.follow(now, frame, t, last_targets);
+            return self.follow(now, stance, t, last_targets);
         }
         let pending = self.can_switch && requested != self.mode;
         // No margin check here: a stepping robot may have two feet down, and settling puts all
@@ -270,7 +271,7 @@ impl ModeManager {
                 start_targets: *last_targets,
             };
             self.transform = Some(t);
-            return self.follow(now, frame, t, last_targets);
+            return self.follow(now, stance, t, last_targets);
         }
         Plan::Policy {
             mode: self.mode,
@@ -281,10 +282,11 @@ impl ModeManager {
     fn follow(
         &mut self,
         now: Instant,
-        frame: &SensorFrame,
+        stance: &mut TickStance<'_>,
         mut t: Transform,
         last_targets: &[f32; NUM_JOINTS],
     ) -> Plan {
+        let frame = stance.frame();
         let lagging = frame.joint_position_rad[..NUM_POSITION_JOINTS]
             .iter()
             .zip(&last_targets[..NUM_POSITION_JOINTS])
@@ -294,7 +296,7 @@ impl ModeManager {
         // delays the move, which needs the margin back. Once the legs move, a negative margin aborts.
         let moving = !matches!(t.phase, Phase::Settle { .. });
         // Evaluated only when it can abort: settling checks its own mode's contacts below.
-        let unsupported = moving && stance::evaluate(frame, SupportSet::Any).margin_m < 0.0;
+        let unsupported = moving && stance.margin_m(SupportSet::Any) < 0.0;
         if unsupported || lagging {
             self.cancel();
             return Plan::Aborted;
@@ -310,8 +312,7 @@ impl ModeManager {
         {
             // Blend done: hold the posture until the robot is still.
             let still = slow(frame, STILL_SPEED_M_S, STILL_ANGULAR_RATE_RAD_S)
-                && stance::evaluate(frame, support_set(self.mode)).margin_m
-                    >= MIN_TRANSFORM_MARGIN_M;
+                && stance.margin_m(support_set(self.mode)) >= MIN_TRANSFORM_MARGIN_M;
             let since = if still {
                 still_since.or(Some(now))
             } else {

@@ -39,6 +39,40 @@ pub struct Stance {
     pub contacts: u8,
 }
 
+/// One tick's validated frame with its support margins, each support set evaluated at most once: the
+/// controller's stance check and the mode manager's transformation checks share them.
+#[derive(Clone, Copy, Debug)]
+pub struct TickStance<'f> {
+    frame: &'f SensorFrame,
+    /// Margins already evaluated, m, in [`SupportSet`] order (feet, wheels, any).
+    margins_m: [Option<f32>; 3],
+}
+
+impl<'f> TickStance<'f> {
+    /// Nothing evaluated yet for `frame` (validated, as for [`evaluate`]).
+    pub fn new(frame: &'f SensorFrame) -> Self {
+        Self {
+            frame,
+            margins_m: [None; 3],
+        }
+    }
+
+    /// The frame.
+    pub fn frame(&self) -> &'f SensorFrame {
+        self.frame
+    }
+
+    /// The margin of the contacts of `set`, m ([`evaluate`]'s), evaluated on the first call.
+    pub fn margin_m(&mut self, set: SupportSet) -> f32 {
+        let slot = match set {
+            SupportSet::Feet => &mut self.margins_m[0],
+            SupportSet::Wheels => &mut self.margins_m[1],
+            SupportSet::Any => &mut self.margins_m[2],
+        };
+        *slot.get_or_insert_with(|| evaluate(self.frame, set).margin_m)
+    }
+}
+
 /// The stance of `frame` with the contacts of `set`, for the nominal centre of mass. The frame must
 /// have been validated (finite joint angles and gravity direction); a degenerate gravity direction
 /// gives [`NO_SUPPORT_MARGIN_M`].
@@ -50,5 +84,33 @@ pub fn evaluate(frame: &SensorFrame, set: SupportSet) -> Stance {
     Stance {
         margin_m: support_margin_m(&points[..n], NOMINAL_COM_M, up),
         contacts: n as u8,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layout::WALKING_POSE_RAD;
+    use crate::time::Instant;
+
+    #[test]
+    fn tick_stance_evaluates_each_set_once_and_as_evaluate_does() {
+        let mut frame = SensorFrame::resting(0, Instant::from_millis(0), WALKING_POSE_RAD);
+        frame.foot_contact_force_n = [300.0; 4];
+        let mut stance = TickStance::new(&frame);
+        assert_eq!(stance.margins_m, [None; 3]);
+        let feet = stance.margin_m(SupportSet::Feet);
+        assert_eq!(feet, evaluate(&frame, SupportSet::Feet).margin_m);
+        assert!(feet > 0.0, "standing on four feet: {feet}");
+        assert_eq!(stance.margins_m, [Some(feet), None, None]);
+        let any = stance.margin_m(SupportSet::Any);
+        assert_eq!(any, evaluate(&frame, SupportSet::Any).margin_m);
+        // No wheel touches: no support.
+        assert_eq!(stance.margin_m(SupportSet::Wheels), NO_SUPPORT_MARGIN_M);
+        assert_eq!(stance.margin_m(SupportSet::Feet), feet);
+        assert_eq!(
+            stance.margins_m,
+            [Some(feet), Some(NO_SUPPORT_MARGIN_M), Some(any)]
+        );
     }
 }
