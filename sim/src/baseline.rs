@@ -23,7 +23,8 @@ pub const MAX_LEAN_RAD: f32 = 0.5;
 /// episodes (`train eval --analytic-wheeled`), every fall a roll-over on the 0.36-0.4 slopes of level 9
 /// while crabbing across them; gains of 1, 1.5 and 2 gave 2, 0.5 and 0.5 % falls on 200 episodes of
 /// seed 2024 (0 % with 1.5 on seed 1000), at 0.141, 0.145 and 0.150 m/s of tracking against 0.136
-/// without. Abducting only the downhill legs left 3 % falls (seed 1000).
+/// without; with the roll read as [`pitch_roll_rad`] reads it, 1.5 gives 1 % and 0 %. Abducting only
+/// the downhill legs left 3 % falls (seed 1000).
 pub const ABDUCTION_PER_ROLL: f32 = 1.5;
 /// Largest abduction, rad.
 pub const MAX_ABDUCTION_RAD: f32 = 0.5;
