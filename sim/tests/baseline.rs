@@ -81,18 +81,22 @@ fn turns_on_the_spot() {
     assert!(moved < 0.1, "{moved}");
 }
 
-#[test]
-fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
+/// The pyramid at difficulty 1: slope 0.4 (21.8 degrees) from the tile border at 3.75 m up to the 2 m
+/// platform at the centre.
+fn steepest_pyramid() -> Terrain {
     let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
-    // Difficulty 1: slope 0.4 (21.8 degrees) from the tile border at 3.75 m up to the 2 m platform.
-    let tile = Tile::generate(
+    Terrain::single(Tile::generate(
         SubTerrain::PyramidSlope,
         1.0,
         [0.0, 0.0],
         &ROUGH_SET,
         &mut rng,
-    );
-    let (m, mut w) = world(Terrain::single(tile), -4.6, 0.0, 0.0);
+    ))
+}
+
+#[test]
+fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
+    let (m, mut w) = world(steepest_pyramid(), -4.6, 0.0, 0.0);
     let driver = WheeledBaseline::new(&m);
     let mut on_slope = Vec::new();
     for _ in 0..600 {
@@ -130,15 +134,7 @@ fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
 /// Crabs sideways at `vy_m_s` off the top platform of the steepest pyramid (slope 0.4) and down its
 /// side, with the slope posture's hip abduction (`abduct`) or without; the largest roll seen, rad.
 fn crab_down_the_steepest_side(vy_m_s: f32, abduct: bool) -> f32 {
-    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(1);
-    let tile = Tile::generate(
-        SubTerrain::PyramidSlope,
-        1.0,
-        [0.0, 0.0],
-        &ROUGH_SET,
-        &mut rng,
-    );
-    let (m, mut w) = world(Terrain::single(tile), 0.0, 0.0, 0.0);
+    let (m, mut w) = world(steepest_pyramid(), 0.0, 0.0, 0.0);
     let driver = WheeledBaseline::new(&m);
     let mut worst = 0.0f32;
     for _ in 0..250 {
