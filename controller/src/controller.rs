@@ -217,8 +217,8 @@ impl<'w> Controller<'w> {
         let mut tick_stance = valid_frame
             .as_ref()
             .map(|v| stance::TickStance::new(v.frame()));
-        if let (Some(valid), Some(tick_stance)) = (&valid_frame, tick_stance.as_mut()) {
-            let f = valid.frame();
+        if let Some(tick_stance) = tick_stance.as_mut() {
+            let f = tick_stance.frame();
             checks::check_attitude(f, &mut flags);
             let set = if self.modes.is_transforming() {
                 SupportSet::Any
