@@ -31,8 +31,8 @@ pub const MAX_ABDUCTION_RAD: f32 = 0.5;
 
 /// Adds the slope posture to joint targets `t`: the thighs lean by [`LEAN_PER_PITCH`] times the base
 /// pitch (rad, nose up positive) and every hip abducts by [`ABDUCTION_PER_ROLL`] times the magnitude of
-/// the base roll (rad).
-pub fn add_slope_posture(t: &mut [f32; NUM_JOINTS], pitch_rad: f32, roll_rad: f32) {
+/// the base roll (rad). Returns the thigh lean, rad.
+pub fn add_slope_posture(t: &mut [f32; NUM_JOINTS], pitch_rad: f32, roll_rad: f32) -> f32 {
     let lean = (LEAN_PER_PITCH * pitch_rad).clamp(-MAX_LEAN_RAD, MAX_LEAN_RAD);
     let abduction = (ABDUCTION_PER_ROLL * roll_rad.abs()).min(MAX_ABDUCTION_RAD);
     for leg in LEGS {
@@ -40,6 +40,7 @@ pub fn add_slope_posture(t: &mut [f32; NUM_JOINTS], pitch_rad: f32, roll_rad: f3
         // Abduction is positive on the left hips, negative on the right (the postures' convention).
         t[joint_index(JointKind::Hip, leg)] += if leg.is_left() { abduction } else { -abduction };
     }
+    lean
 }
 
 /// Base pitch (nose up positive) and roll, rad, from the projected gravity (unit, body frame).
@@ -116,15 +117,10 @@ impl WheeledBaseline {
         roll_rad: f32,
     ) -> ActuatorFrame {
         let mut t = self.targets(vx, vy, wz);
-        let before = t;
-        add_slope_posture(&mut t, pitch_rad, roll_rad);
+        let lean = add_slope_posture(&mut t, pitch_rad, roll_rad);
         for leg in LEGS {
-            let (thigh, calf) = (
-                joint_index(JointKind::Upper1, leg),
-                joint_index(JointKind::Lower, leg),
-            );
             // Keep the folded calves' absolute angle, or the lean swings the feet into the slope.
-            t[calf] -= t[thigh] - before[thigh];
+            t[joint_index(JointKind::Lower, leg)] -= lean;
         }
         actuator_frame(&t, LocomotionMode::Wheeled)
     }

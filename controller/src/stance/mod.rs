@@ -40,8 +40,9 @@ pub struct Stance {
 }
 
 /// One tick's validated frame with its support margins, each support set evaluated at most once: the
-/// controller's stance check and the mode manager's transformation checks share them.
-#[derive(Clone, Copy, Debug)]
+/// controller's stance check and the mode manager's transformation checks share them. Not `Copy`: a
+/// copy would cache apart from the original.
+#[derive(Clone, Debug)]
 pub struct TickStance<'f> {
     frame: &'f SensorFrame,
     /// Margins already evaluated, m, in [`SupportSet`] order (feet, wheels, any).

@@ -46,6 +46,7 @@ pub fn analytic_action(
 ) -> [f32; 16] {
     let mut t = driver.targets(command[0], command[1], command[2]);
     let (pitch_rad, roll_rad) = pitch_roll_rad(projected_gravity);
+    // The teacher's mapping holds the calves at the wheeled pose's; the lean is not folded into them.
     add_slope_posture(&mut t, pitch_rad, roll_rad);
     let mut a = [0.0; 16];
     for (i, &j) in WHEELED_POSITION_JOINTS.iter().enumerate() {
