@@ -56,6 +56,13 @@ enum Cmd {
         /// Most epochs of each DAgger round's training.
         #[arg(long, default_value_t = 50)]
         dagger_epochs: usize,
+        /// Start from this student policy file instead of a random network (its weights; Adam
+        /// starts afresh): continue a distillation with new data and more DAgger rounds. Give it a
+        /// lower learning rate than a fresh student's (`--set distill.learning_rate=1e-4`): Adam's
+        /// first steps move every weight by about one learning rate, and at 3e-4 they took the
+        /// shipped student's loss from 0.0015 to 0.007 on new data.
+        #[arg(long)]
+        init: Option<PathBuf>,
         /// Output folder (student.postcard, distill_log.csv).
         #[arg(long, default_value = "runs/distill")]
         out: PathBuf,
@@ -314,6 +321,7 @@ fn main() -> ExitCode {
             seed,
             dagger_rounds,
             dagger_epochs,
+            init,
             out,
             config,
             set,
@@ -338,7 +346,17 @@ fn main() -> ExitCode {
                 epochs: dagger_epochs,
             };
             return match distill(
-                model, &walking, &wheeled, envs, steps, epochs, seed, rounds, &out, cfg,
+                model,
+                &walking,
+                &wheeled,
+                envs,
+                steps,
+                epochs,
+                seed,
+                rounds,
+                init.as_deref(),
+                &out,
+                cfg,
             ) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
@@ -551,6 +569,30 @@ fn load_policy_file(path: &std::path::Path) -> Result<(Vec<u8>, Vec<f32>), Strin
     Ok((bytes, params))
 }
 
+/// The student network of the policy file at `path`, which must be a student of sizes `dims` (the
+/// distillation config's).
+fn initial_student(path: &std::path::Path, dims: &[usize]) -> Result<train::modules::Mlp, String> {
+    let (bytes, params) = load_policy_file(path)?;
+    let file = controller::policy::PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
+    let header = file.header();
+    if header.action_kind != controller::layout::ActionKind::Student {
+        return Err(format!(
+            "{} is a {:?} policy, expected a student",
+            path.display(),
+            header.action_kind
+        ));
+    }
+    if header.shape.dims() != dims {
+        return Err(format!(
+            "{} has layer sizes {:?}, the config's student {dims:?}",
+            path.display(),
+            header.shape.dims()
+        ));
+    }
+    train::modules::Mlp::from_params(dims, &params)
+        .ok_or_else(|| format!("{}: parameters do not fit its sizes", path.display()))
+}
+
 /// DAgger rounds after the first fit.
 #[derive(Clone, Copy, Debug)]
 struct DaggerRounds {
@@ -576,6 +618,7 @@ fn distill(
     epochs: usize,
     seed: u64,
     dagger: DaggerRounds,
+    init: Option<&std::path::Path>,
     out: &std::path::Path,
     cfg: train::algorithms::DistillConfig,
 ) -> Result<(), String> {
@@ -623,6 +666,15 @@ fn distill(
         ..cfg
     };
     let mut d = Distiller::new(STUDENT_OBS_DIM, STUDENT_ACTION_DIM, cfg);
+    if let Some(path) = init {
+        d.student = initial_student(path, &d.student.dims())?;
+        let all: Vec<usize> = (0..data.len()).collect();
+        println!(
+            "student starts from {} (loss {:.6} on the new data)",
+            path.display(),
+            d.loss(&data, &all)
+        );
+    }
     std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
     let print = |round: usize, l: &train::algorithms::EpochLog| {
         println!(

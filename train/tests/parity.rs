@@ -46,6 +46,23 @@ fn trainable_mlp_equals_controller_inference() {
 }
 
 #[test]
+fn policy_file_parameters_read_back_into_the_same_network() {
+    // Output widths off and on the 32-wide panel: a tail panel and full panels.
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for dims in [vec![277, 512, 256, 128, 20], vec![7, 33, 5]] {
+        let mlp = Mlp::new(&dims, 1.0, &mut rng);
+        let back = Mlp::from_params(&dims, &mlp.export_params()).unwrap();
+        assert_eq!(back, mlp, "{dims:?}");
+    }
+    let mlp = Mlp::new(&[7, 33, 5], 1.0, &mut rng);
+    let mut params = mlp.export_params();
+    assert!(Mlp::from_params(&[7, 33, 6], &params).is_none());
+    params.push(0.0);
+    assert!(Mlp::from_params(&[7, 33, 5], &params).is_none());
+    assert!(Mlp::from_params(&[7], &[]).is_none());
+}
+
+#[test]
 fn gradients_match_finite_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let mlp = Mlp::new(&[5, 7, 6, 4, 3], 1.0, &mut rng);

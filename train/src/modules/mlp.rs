@@ -133,6 +133,32 @@ impl Mlp {
         out
     }
 
+    /// The network of sizes `dims` whose parameters are `params` in the controller's policy-file
+    /// order (the inverse of [`Self::export_params`]), or `None` if the count does not fit `dims`.
+    pub fn from_params(dims: &[usize], params: &[f32]) -> Option<Self> {
+        let mut weights_t = Vec::new();
+        let mut biases = Vec::new();
+        let mut rest = params;
+        for d in dims.windows(2) {
+            let (n_in, n_out) = (d[0], d[1]);
+            let n_w = n_in.checked_mul(n_out)?;
+            if rest.len() < n_w + n_out {
+                return None;
+            }
+            let (packed, tail) = rest.split_at(n_w);
+            let (bias, tail) = tail.split_at(n_out);
+            rest = tail;
+            let mut row_major = vec![0.0; n_w];
+            if !controller::policy::unpack_linear(packed, n_in, n_out, &mut row_major) {
+                return None;
+            }
+            // Row-major out x in: W^T(i, o) is element (o, i).
+            weights_t.push(DMatrix::from_fn(n_in, n_out, |i, o| row_major[o * n_in + i]));
+            biases.push(DVector::from_column_slice(bias));
+        }
+        (rest.is_empty() && !weights_t.is_empty()).then_some(Self { weights_t, biases })
+    }
+
     /// Every parameter tensor as a mutable slice, per layer weights then bias (the order of
     /// [`MlpGrads::slices`] and [`Self::param_lengths`]).
     pub fn param_slices_mut(&mut self) -> Vec<&mut [f32]> {
