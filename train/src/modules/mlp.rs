@@ -153,7 +153,9 @@ impl Mlp {
                 return None;
             }
             // Row-major out x in: W^T(i, o) is element (o, i).
-            weights_t.push(DMatrix::from_fn(n_in, n_out, |i, o| row_major[o * n_in + i]));
+            weights_t.push(DMatrix::from_fn(n_in, n_out, |i, o| {
+                row_major[o * n_in + i]
+            }));
             biases.push(DVector::from_column_slice(bias));
         }
         (rest.is_empty() && !weights_t.is_empty()).then_some(Self { weights_t, biases })
