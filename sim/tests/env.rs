@@ -83,16 +83,62 @@ fn flailing_walker_falls_and_is_reset() {
 }
 
 #[test]
+fn a_termination_weight_prices_each_early_end_once() {
+    // The flailing walker of the test above, with a termination priced at -200 (times the 0.02 s
+    // step): each episode that ends early (a fall or a rejected frame) carries the price once in its
+    // `termination` term, and a time-out never.
+    let weight = -200.0;
+    let rewards = RewardWeights::WALKING.with("termination", weight).unwrap();
+    let mut env = VecEnv::new(
+        model(),
+        EnvConfig {
+            rewards,
+            ..EnvConfig::walking(4, 2)
+        },
+    );
+    let k = REWARD_TERMS
+        .iter()
+        .position(|t| *t == "termination")
+        .unwrap();
+    let mut falls = 0;
+    for step in 0..300 {
+        let a: Vec<f32> = (0..4 * 12)
+            .map(|k| 8.0 * ((k * 7 + step * 13) as f32).sin())
+            .collect();
+        for e in env.step(&a).episodes {
+            let expected = if e.timed_out() { 0.0 } else { weight * 0.02 };
+            assert!((e.terms[k] - expected).abs() < 1e-4, "{e:?}");
+            falls += usize::from(!e.timed_out());
+        }
+    }
+    assert!(falls > 0);
+}
+
+#[test]
+fn reward_weights_are_set_by_term_name() {
+    for (k, name) in REWARD_TERMS.iter().enumerate() {
+        let w = RewardWeights::WALKING.with(name, 7.0).unwrap().as_array();
+        assert_eq!(w[k], 7.0, "{name}");
+        let mut rest = RewardWeights::WALKING.as_array();
+        rest[k] = 7.0;
+        assert_eq!(w, rest, "{name} moved another term");
+    }
+    assert!(RewardWeights::WALKING.with("feet_air", 1.0).is_none());
+}
+
+#[test]
 fn reward_weights_match_the_reference() {
     let w = RewardWeights::WALKING.as_array();
     assert_eq!(
         w,
-        [1.0, 0.5, -2.0, -0.05, -1e-5, -2.5e-7, -0.01, 0.125, -1.0]
+        [
+            1.0, 0.5, -2.0, -0.05, -1e-5, -2.5e-7, -0.01, 0.125, -1.0, 0.0
+        ]
     );
     assert_eq!(REWARD_TERMS.len(), w.len());
     let wheeled = RewardWeights::WHEELED.as_array();
     assert_eq!(
-        &wheeled[7..],
+        &wheeled[7..9],
         &[0.0, 0.0],
         "walking-only terms off in wheeled mode (paper 4.4)"
     );

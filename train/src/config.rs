@@ -6,6 +6,10 @@
 
 use std::path::Path;
 
+use std::collections::BTreeMap;
+
+use sim::env::{REWARD_TERMS, RewardWeights};
+
 use crate::algorithms::{DistillConfig, PpoConfig};
 
 /// Everything a `train` run reads from its config file.
@@ -16,6 +20,10 @@ pub struct TrainConfig {
     pub ppo: PpoConfig,
     /// Distillation settings of `train distill` (REFERENCE 7.2 defaults).
     pub distill: DistillConfig,
+    /// Reward weights of `train ppo` that replace the mode's (REFERENCE 4), by term name
+    /// ([`REWARD_TERMS`]): `[rewards]` with `termination = -200.0`. Empty: the reference's weights.
+    /// `train eval` always reports the reference's reward.
+    pub rewards: BTreeMap<String, f32>,
 }
 
 impl TrainConfig {
@@ -41,8 +49,26 @@ impl TrainConfig {
         Ok(config)
     }
 
+    /// `defaults` (the mode's weights) with [`Self::rewards`] applied.
+    pub fn reward_weights(&self, defaults: RewardWeights) -> Result<RewardWeights, String> {
+        self.rewards
+            .iter()
+            .try_fold(defaults, |w, (name, &weight)| {
+                if !weight.is_finite() {
+                    return Err(format!("config: rewards.{name} must be finite"));
+                }
+                w.with(name, weight).ok_or_else(|| {
+                    format!(
+                        "config: rewards.{name} is not a reward term (terms: {})",
+                        REWARD_TERMS.join(", ")
+                    )
+                })
+            })
+    }
+
     /// Rejects values no run can use, with the key that holds them.
     pub fn validate(&self) -> Result<(), String> {
+        self.reward_weights(RewardWeights::WALKING)?;
         let p = &self.ppo;
         let checks: [(bool, &str); 12] = [
             (
@@ -184,6 +210,34 @@ mod tests {
     }
 
     #[test]
+    fn reward_weights_replace_the_modes_by_name() {
+        let c = TrainConfig::load(
+            None,
+            &[
+                "rewards.termination=-200.0".into(),
+                "rewards.feet_air_time=0.5".into(),
+            ],
+        )
+        .unwrap();
+        let w = c.reward_weights(RewardWeights::WHEELED).unwrap();
+        assert_eq!((w.termination, w.feet_air_time), (-200.0, 0.5));
+        assert_eq!(
+            w.track_lin_vel_xy_exp,
+            RewardWeights::WHEELED.track_lin_vel_xy_exp
+        );
+        assert_eq!(
+            TrainConfig::default()
+                .reward_weights(RewardWeights::WALKING)
+                .unwrap(),
+            RewardWeights::WALKING
+        );
+        let e = TrainConfig::load(None, &["rewards.feet=0.5".into()]).unwrap_err();
+        assert!(e.contains("rewards.feet is not a reward term"), "{e}");
+        let e = TrainConfig::load(None, &["rewards.termination=\"big\"".into()]).unwrap_err();
+        assert!(e.contains("config"), "{e}");
+    }
+
+    #[test]
     fn floats_are_written_short() {
         let text = TrainConfig::default().to_toml();
         assert!(text.contains("clip_param = 0.2\n"), "{text}");
@@ -191,7 +245,14 @@ mod tests {
 
     #[test]
     fn round_trips_through_toml() {
-        let c = TrainConfig::load(None, &["ppo.init_noise_std=0.3".into()]).unwrap();
+        let c = TrainConfig::load(
+            None,
+            &[
+                "ppo.init_noise_std=0.3".into(),
+                "rewards.termination=-200.0".into(),
+            ],
+        )
+        .unwrap();
         let text = c.to_toml();
         let back: TrainConfig = toml::from_str(&text).unwrap();
         assert_eq!(back, c);

@@ -274,7 +274,7 @@ mod tests {
             env: 0,
             steps: 10,
             return_: 0.0,
-            terms: [0.0; 9],
+            terms: [0.0; sim::env::NUM_REWARD_TERMS],
             cause: if timeout {
                 EndCause::TimeOut
             } else {

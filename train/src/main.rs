@@ -455,9 +455,16 @@ fn run_ppo(model: RobotModel, args: PpoArgs) -> ExitCode {
         eprintln!("error: --envs and --iterations must be positive");
         return ExitCode::FAILURE;
     }
-    let cfg = match mode {
+    let mut cfg = match mode {
         Mode::Walking => EnvConfig::walking(envs, seed),
         Mode::Wheeled => EnvConfig::wheeled(envs, seed),
+    };
+    cfg.rewards = match train_cfg.reward_weights(cfg.rewards) {
+        Ok(w) => w,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
     };
     let name = format!("{mode:?}").to_lowercase();
     let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{name}-seed{seed}")));

@@ -9,5 +9,5 @@ mod vec_env;
 
 pub use commands::{CommandConfig, CommandState};
 pub use curriculum::{Curriculum, CurriculumConfig};
-pub use rewards::{REWARD_TERMS, RewardTerms, RewardWeights};
+pub use rewards::{NUM_REWARD_TERMS, REWARD_TERMS, RewardTerms, RewardWeights};
 pub use vec_env::{EndCause, EnvConfig, EpisodeEnd, StepResult, VecEnv};

@@ -1,7 +1,10 @@
 //! The reward of REFERENCE 4 as named terms, each logged separately.
 
+/// Number of reward terms.
+pub const NUM_REWARD_TERMS: usize = 10;
+
 /// Names of the terms, in [`RewardTerms::as_array`] order.
-pub const REWARD_TERMS: [&str; 9] = [
+pub const REWARD_TERMS: [&str; NUM_REWARD_TERMS] = [
     "track_lin_vel_xy_exp",
     "track_ang_vel_z_exp",
     "lin_vel_z_l2",
@@ -11,6 +14,7 @@ pub const REWARD_TERMS: [&str; 9] = [
     "action_rate_l2",
     "feet_air_time",
     "undesired_contacts",
+    "termination",
 ];
 
 /// Weights (REFERENCE 4, Isaac Lab's `RewardsCfg`). The two walking terms are zeroed for wheeled mode
@@ -35,6 +39,11 @@ pub struct RewardWeights {
     pub feet_air_time: f32,
     /// Thigh contacts above 1 N, -1.0 each.
     pub undesired_contacts: f32,
+    /// A step that ends the episode other than by time-out: a fall or a frame the controller rejects
+    /// (Isaac Lab's `is_terminated`),
+    /// 0: the reference's `RewardsCfg` has no such term. A training option (`[rewards]` in a `train`
+    /// config) that prices a fall beyond the future reward it forfeits.
+    pub termination: f32,
 }
 
 impl RewardWeights {
@@ -49,6 +58,7 @@ impl RewardWeights {
         action_rate_l2: -0.01,
         feet_air_time: 0.125,
         undesired_contacts: -1.0,
+        termination: 0.0,
     };
     /// Wheeled mode: the walking terms off (paper section 4.4).
     pub const WHEELED: RewardWeights = RewardWeights {
@@ -58,7 +68,7 @@ impl RewardWeights {
     };
 
     /// The weights in [`REWARD_TERMS`] order.
-    pub fn as_array(&self) -> [f32; 9] {
+    pub fn as_array(&self) -> [f32; NUM_REWARD_TERMS] {
         [
             self.track_lin_vel_xy_exp,
             self.track_ang_vel_z_exp,
@@ -69,7 +79,28 @@ impl RewardWeights {
             self.action_rate_l2,
             self.feet_air_time,
             self.undesired_contacts,
+            self.termination,
         ]
+    }
+
+    /// These weights with the term `name` ([`REWARD_TERMS`]) set to `weight`, or `None` for a name
+    /// that is not a term.
+    pub fn with(mut self, name: &str, weight: f32) -> Option<Self> {
+        let slot = match name {
+            "track_lin_vel_xy_exp" => &mut self.track_lin_vel_xy_exp,
+            "track_ang_vel_z_exp" => &mut self.track_ang_vel_z_exp,
+            "lin_vel_z_l2" => &mut self.lin_vel_z_l2,
+            "ang_vel_xy_l2" => &mut self.ang_vel_xy_l2,
+            "dof_torques_l2" => &mut self.dof_torques_l2,
+            "dof_acc_l2" => &mut self.dof_acc_l2,
+            "action_rate_l2" => &mut self.action_rate_l2,
+            "feet_air_time" => &mut self.feet_air_time,
+            "undesired_contacts" => &mut self.undesired_contacts,
+            "termination" => &mut self.termination,
+            _ => return None,
+        };
+        *slot = weight;
+        Some(self)
     }
 }
 
@@ -77,12 +108,12 @@ impl RewardWeights {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RewardTerms {
     /// Values in [`REWARD_TERMS`] order.
-    pub values: [f32; 9],
+    pub values: [f32; NUM_REWARD_TERMS],
 }
 
 impl RewardTerms {
     /// The values.
-    pub fn as_array(&self) -> [f32; 9] {
+    pub fn as_array(&self) -> [f32; NUM_REWARD_TERMS] {
         self.values
     }
     /// `sum w_i f_i dt` (Isaac Lab scales by the step, REFERENCE 4).

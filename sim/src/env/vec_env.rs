@@ -122,7 +122,7 @@ pub struct EpisodeEnd {
     /// Sum of rewards.
     pub return_: f32,
     /// Sum of each weighted term, [`super::REWARD_TERMS`] order.
-    pub terms: [f32; 9],
+    pub terms: [f32; super::NUM_REWARD_TERMS],
     /// Why it ended.
     pub cause: EndCause,
     /// Curriculum level the episode ran at.
@@ -174,7 +174,7 @@ pub(super) struct Env {
     prev_raw: [f32; MAX_ACTION_DIM],
     air_time_s: [f32; NUM_LEGS],
     episode_return: f32,
-    episode_terms: [f32; 9],
+    episode_terms: [f32; super::NUM_REWARD_TERMS],
     track_sq: [f32; 2],
     obs: Vec<f32>,
     shadow_obs: Vec<f32>,
@@ -216,7 +216,7 @@ impl Env {
             prev_raw: [0.0; MAX_ACTION_DIM],
             air_time_s: [0.0; NUM_LEGS],
             episode_return: 0.0,
-            episode_terms: [0.0; 9],
+            episode_terms: [0.0; super::NUM_REWARD_TERMS],
             track_sq: [0.0; 2],
             obs: Vec::new(),
             shadow_obs: Vec::new(),
@@ -267,7 +267,7 @@ impl Env {
         self.prev_raw = [0.0; MAX_ACTION_DIM];
         self.air_time_s = [0.0; NUM_LEGS];
         self.episode_return = 0.0;
-        self.episode_terms = [0.0; 9];
+        self.episode_terms = [0.0; super::NUM_REWARD_TERMS];
         self.track_sq = [0.0; 2];
         // The first observation; a state so broken that its frame is rejected cannot occur at rest.
         let _ = self.observe(cfg);
@@ -360,6 +360,21 @@ impl Env {
                 self.air_time_s[l] += dt;
             }
         }
+        // Terminations (REFERENCE 5.2), a time-out and a rejected frame, ahead of the reward, whose
+        // `termination` term reads them.
+        let up = pose.rotation * Vector::Z;
+        let fall = if !self.world.is_finite() {
+            Some(EndCause::NonFinite)
+        } else if contacts.body_max_n > 1.0 {
+            Some(EndCause::BodyContact)
+        } else if up.z < cfg.max_tilt_rad.cos() {
+            Some(EndCause::Tilted)
+        } else {
+            None
+        };
+        let fell = fall.is_some();
+        let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
+        let rejected = !fell && !timeout && !self.observe(cfg);
         let track_err = (self.cmd[0] - v.x).powi(2) + (self.cmd[1] - v.y).powi(2);
         let yaw_err = (self.cmd[2] - w.z).powi(2);
         self.track_sq[0] += track_err;
@@ -377,6 +392,7 @@ impl Env {
                     .collect::<Vec<_>>()),
                 if moving { air } else { 0.0 },
                 if contacts.thigh_max_n > 1.0 { 1.0 } else { 0.0 },
+                if fell || rejected { 1.0 } else { 0.0 },
             ],
         };
         self.prev_raw = applied;
@@ -387,20 +403,6 @@ impl Env {
         let reward = terms.total(&cfg.rewards, dt);
         self.episode_return += reward;
 
-        // Terminations (REFERENCE 5.2) and time-out.
-        let up = pose.rotation * Vector::Z;
-        let fall = if !self.world.is_finite() {
-            Some(EndCause::NonFinite)
-        } else if contacts.body_max_n > 1.0 {
-            Some(EndCause::BodyContact)
-        } else if up.z < cfg.max_tilt_rad.cos() {
-            Some(EndCause::Tilted)
-        } else {
-            None
-        };
-        let fell = fall.is_some();
-        let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
-        let rejected = !fell && !timeout && !self.observe(cfg);
         let done = fell || timeout || rejected;
         let cause = match fall {
             Some(c) => c,

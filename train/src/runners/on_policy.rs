@@ -40,7 +40,7 @@ pub struct IterationLog {
     /// Their mean planar tracking RMS, m/s.
     pub tracking_rms_m_s: f32,
     /// Their mean weighted sum of each reward term, `REWARD_TERMS` order.
-    pub terms: [f32; 9],
+    pub terms: [f32; sim::env::NUM_REWARD_TERMS],
     /// The update's statistics.
     pub update: UpdateStats,
 }
@@ -323,7 +323,7 @@ impl OnPolicyRunner {
         let mut log = std::fs::File::create(&log_path)?;
         writeln!(log, "{header}")?;
         for row in &earlier {
-            writeln!(log, "{row}")?;
+            writeln!(log, "{}", widened(row, &earlier_header, &header))?;
         }
         let policy = dir.join("policy.postcard");
         let mut history: Vec<IterationLog> = earlier
@@ -389,6 +389,17 @@ fn rows_up_to(text: &str, last: usize) -> Vec<String> {
         })
         .map(str::to_string)
         .collect()
+}
+
+/// `row` of a log whose header was `old`, under the header `new`: a log written before columns
+/// joined the end of the header (the reward's `termination`) keeps its rows, those columns empty.
+fn widened(row: &str, old: &str, new: &str) -> String {
+    match new.strip_prefix(old) {
+        Some(added) if !old.is_empty() => {
+            format!("{row}{}", ",".repeat(added.matches(',').count()))
+        }
+        _ => row.to_string(),
+    }
 }
 
 /// The plotted figures of a `log.csv` row (`header` names its columns); `None` if malformed.
@@ -474,4 +485,17 @@ pub fn plot_history(dir: &Path, history: &[IterationLog]) -> std::io::Result<()>
             ("tracking RMS [m/s]".into(), series(&|h| h.tracking_rms_m_s)),
         ],
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::widened;
+
+    #[test]
+    fn an_older_log_gains_empty_columns() {
+        let (old, new) = ("iteration,a,b", "iteration,a,b,c,d");
+        assert_eq!(widened("7,1,2", old, new), "7,1,2,,");
+        assert_eq!(widened("7,1,2,3,4", new, new), "7,1,2,3,4");
+        assert_eq!(widened("7,1", "iteration,x", new), "7,1");
+    }
 }
