@@ -74,6 +74,9 @@ const GAP_TICKS: u32 = 15;
 /// A reset after the gap's safe stop.
 const RESET_AT: u32 = 180;
 
+/// Longest wall-clock wait for the firmware's watchdog frame on a dead link (a hang guard).
+const DEAD_LINK_WAIT: Duration = Duration::from_secs(600);
+
 fn default_policy() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/policy");
     let trained = dir.join("student.postcard");
@@ -253,7 +256,10 @@ fn run(cli: &Cli) -> Result<Report, String> {
 
     if cli.faults {
         // A dead link: send nothing; the firmware's watchdog must command a safe stop on its own.
-        match q.receive(Duration::from_secs(60)) {
+        // It acts after two SysTick periods of virtual time, about 336 M instructions of its polling
+        // loop: seconds of wall time on an idle host, minutes on a loaded one (measured: more than
+        // 60 s under `nice 10` beside two training runs), so this deadline only guards against a hang.
+        match q.receive(DEAD_LINK_WAIT) {
             Ok(FromFirmware::Watchdog { out }) => {
                 report.watchdog_safe_stop = Some(out.status.action >= Action::SafeStop);
                 report.injected.watchdog += 1;
