@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Builds hil/firmware for thumbv7em-none-eabihf into target/hil-firmware (ARCHITECTURE section 9).
 # Route A: rustup's thumbv7em target, if installed. Route B (always available): Debian's rustc-web
-# 1.96 with -Z build-std=core and ld.lld. TQW_POLICY=<file> embeds another policy.
-# `--self-test` builds the bench-only fault-path variant into target/hil-firmware-selftest.
+# 1.96 with -Z build-std=core and ld.lld. TQW_POLICY=<absolute path> embeds another policy (the
+# build runs in hil/firmware). `--self-test` builds the bench-only fault-path variant into
+# target/hil-firmware-selftest; TQW_FIRMWARE_DIR=<dir> builds into another target directory.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-export CARGO_TARGET_DIR="$PWD/target/hil-firmware"
+export CARGO_TARGET_DIR="${TQW_FIRMWARE_DIR:-$PWD/target/hil-firmware}"
 features=()
 if [ "${1:-}" = "--self-test" ]; then
     CARGO_TARGET_DIR="$PWD/target/hil-firmware-selftest"

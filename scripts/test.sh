@@ -50,6 +50,15 @@ step "firmware (hil/firmware) for thumbv7em-none-eabihf"
 step "processor in the loop: firmware under QEMU vs the host controller, bit for bit, with link faults"
 cargo run --release -q -p hil -- --ticks 300 --faults
 
+step "a firmware that embeds another policy is refused before its first tick"
+TQW_POLICY="$PWD/fixtures/policy/untrained_student.postcard" TQW_FIRMWARE_DIR="$PWD/target/hil-firmware-other" \
+  ./scripts/build_firmware.sh
+if cargo run --release -q -p hil -- --ticks 1 \
+    --elf target/hil-firmware-other/thumbv7em-none-eabihf/release/hil-firmware 2>target/hil-other.err; then
+  echo "the bench ran a firmware with another policy"; exit 1
+fi
+grep "embeds another policy" target/hil-other.err
+
 step "firmware fault path (self-test build: a deliberate HardFault answers torque-off)"
 ./scripts/build_firmware.sh --self-test
 cargo run --release -q -p hil -- --self-test-fault --elf target/hil-firmware-selftest/thumbv7em-none-eabihf/release/hil-firmware

@@ -245,6 +245,27 @@ fn each_corruption_has_its_own_error() {
 }
 
 #[test]
+fn the_stored_checksum_tells_files_apart_where_a_whole_file_crc_cannot() {
+    let (header, params) = walking();
+    let mut other = params.clone();
+    other[0] += 1.0;
+    let (a, b) = (
+        assemble(&header, &params, FORMAT_VERSION),
+        assemble(&header, &other, FORMAT_VERSION),
+    );
+    let (fa, fb) = (
+        PolicyFile::parse(&a).unwrap(),
+        PolicyFile::parse(&b).unwrap(),
+    );
+    assert_eq!(fa.checksum(), CRC32.checksum(&a[..a.len() - 4]));
+    assert_ne!(fa.checksum(), fb.checksum());
+    // The CRC-32 residue: over a message and its own CRC, every valid file gives the same value (the
+    // HIL bench once compared these, which never told two policies apart).
+    assert_eq!(CRC32.checksum(&a), 0x2144_DF1C);
+    assert_eq!(CRC32.checksum(&b), 0x2144_DF1C);
+}
+
+#[test]
 fn writer_refuses_what_the_reader_would_reject() {
     let (header, mut params) = walking();
     let mut buf = vec![0u8; encoded_len(&header).unwrap()];

@@ -258,6 +258,7 @@ pub(crate) const fn padding(header_len: usize) -> usize {
 pub struct PolicyFile<'a> {
     header: PolicyHeader,
     params_le: &'a [u8],
+    checksum: u32,
 }
 
 impl<'a> PolicyFile<'a> {
@@ -322,7 +323,19 @@ impl<'a> PolicyFile<'a> {
                 return Err(PolicyError::InvalidNormaliser);
             }
         }
-        Ok(Self { header, params_le })
+        Ok(Self {
+            header,
+            params_le,
+            checksum: stored,
+        })
+    }
+
+    /// The file's stored CRC-32 (of every byte before it): what identifies one policy file against
+    /// another, as the HIL bench checks that the firmware embeds the host's policy. A CRC-32 over
+    /// the whole file would not do: over a message followed by its own CRC it is the same residue,
+    /// 0x2144DF1C, for every valid file.
+    pub fn checksum(&self) -> u32 {
+        self.checksum
     }
 
     /// The checked header.

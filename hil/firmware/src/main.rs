@@ -64,10 +64,6 @@ fn policy_error_code(e: controller::policy::PolicyError) -> u8 {
     }
 }
 
-fn crc32(bytes: &[u8]) -> u32 {
-    crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(bytes)
-}
-
 #[entry]
 fn main() -> ! {
     stack::paint();
@@ -77,12 +73,12 @@ fn main() -> ! {
     let policy = PolicyFile::parse(bytes).and_then(|file| {
         let params = bytemuck::try_cast_slice::<u8, f32>(file.params_le_bytes())
             .map_err(|_| controller::policy::PolicyError::Truncated)?;
-        Ok((Policy::new(&file, params)?, params.len()))
+        Ok((Policy::new(&file, params)?, params.len(), file.checksum()))
     });
     let controller = match policy {
-        Ok((p, params)) => {
+        Ok((p, params, checksum)) => {
             send(&FromFirmware::Hello {
-                policy_crc: crc32(bytes),
+                policy_crc: checksum,
                 params: params as u32,
             });
             Controller::new(p)

@@ -146,7 +146,9 @@ fn run(cli: &Cli) -> Result<Report, String> {
         .map_err(|e| e.to_string())?
     {
         FromFirmware::Hello { policy_crc, .. } => {
-            let ours = crc32(&bytes);
+            let ours = controller::policy::PolicyFile::parse(&bytes)
+                .map_err(|e| e.to_string())?
+                .checksum();
             if policy_crc != ours {
                 return Err(format!(
                     "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
@@ -296,11 +298,6 @@ fn run(cli: &Cli) -> Result<Report, String> {
         other => return Err(format!("expected the report, got {other:?}")),
     }
     Ok(report)
-}
-
-/// CRC-32 (IEEE) of `bytes`, as the firmware reports its embedded policy's.
-fn crc32(bytes: &[u8]) -> u32 {
-    crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(bytes)
 }
 
 /// The student's multiply-accumulates per inference (257-512-256-128-20).

@@ -50,7 +50,7 @@ pub enum ToFirmware {
 pub enum FromFirmware {
     /// Sent once at boot, after the embedded policy passed its checks.
     Hello {
-        /// CRC-32 of the whole embedded policy file.
+        /// The embedded policy file's stored CRC-32 ([`controller::policy::PolicyFile::checksum`]).
         policy_crc: u32,
         /// Its parameter count.
         params: u32,
