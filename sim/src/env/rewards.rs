@@ -17,6 +17,9 @@ pub const REWARD_TERMS: [&str; NUM_REWARD_TERMS] = [
     "termination",
 ];
 
+/// Index of `termination` in [`REWARD_TERMS`].
+pub(crate) const TERMINATION_TERM: usize = 9;
+
 /// Weights (REFERENCE 4, Isaac Lab's `RewardsCfg`). The two walking terms are zeroed for wheeled mode
 /// as the paper says (section 4.4); the reference repository leaves them on.
 #[derive(Clone, Copy, Debug, PartialEq)]

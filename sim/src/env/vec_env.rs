@@ -360,8 +360,7 @@ impl Env {
                 self.air_time_s[l] += dt;
             }
         }
-        // Terminations (REFERENCE 5.2), a time-out and a rejected frame, ahead of the reward, whose
-        // `termination` term reads them.
+        // Terminations (REFERENCE 5.2), ahead of the reward, whose `termination` term reads them.
         let up = pose.rotation * Vector::Z;
         let fall = if !self.world.is_finite() {
             Some(EndCause::NonFinite)
@@ -373,8 +372,6 @@ impl Env {
             None
         };
         let fell = fall.is_some();
-        let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
-        let rejected = !fell && !timeout && !self.observe(cfg);
         let track_err = (self.cmd[0] - v.x).powi(2) + (self.cmd[1] - v.y).powi(2);
         let yaw_err = (self.cmd[2] - w.z).powi(2);
         self.track_sq[0] += track_err;
@@ -392,7 +389,7 @@ impl Env {
                     .collect::<Vec<_>>()),
                 if moving { air } else { 0.0 },
                 if contacts.thigh_max_n > 1.0 { 1.0 } else { 0.0 },
-                if fell || rejected { 1.0 } else { 0.0 },
+                if fell { 1.0 } else { 0.0 },
             ],
         };
         self.prev_raw = applied;
@@ -400,9 +397,19 @@ impl Env {
         for (k, (t, wgt)) in terms.values.iter().zip(weights).enumerate() {
             self.episode_terms[k] += t * wgt * dt;
         }
-        let reward = terms.total(&cfg.rewards, dt);
-        self.episode_return += reward;
+        let mut reward = terms.total(&cfg.rewards, dt);
 
+        // The next observation, after the reward: it moves the command on (heading control,
+        // resampling), and the reward tracks the command the action was chosen under.
+        let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
+        let rejected = !fell && !timeout && !self.observe(cfg);
+        if rejected {
+            // A rejected frame ends the episode as a fall does (`termination`).
+            let price = cfg.rewards.termination * dt;
+            self.episode_terms[super::rewards::TERMINATION_TERM] += price;
+            reward += price;
+        }
+        self.episode_return += reward;
         let done = fell || timeout || rejected;
         let cause = match fall {
             Some(c) => c,
