@@ -4,9 +4,8 @@
 //! Every field has the documented default of its struct, so a file names only what it changes;
 //! unknown keys and values of the wrong type are errors that name the key.
 
-use std::path::Path;
-
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use sim::env::{REWARD_TERMS, RewardWeights};
 
