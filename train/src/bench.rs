@@ -4,14 +4,13 @@
 
 use std::time::Instant;
 
-use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
 use crate::algorithms::{Ppo, PpoConfig};
-use crate::modules::Mlp;
+use crate::modules::{Batch, Mlp};
 
 /// Prints the three figures. `envs` environments collect the rollout; the update is timed on a
 /// rollout of `update_samples` transitions (the reference: 2048 envs x 24 steps = 49,152).
@@ -74,12 +73,12 @@ pub fn print_bench(model: RobotModel, envs: usize, update_samples: usize) {
     // Distillation cost per sample: the student network forward and backward on a batch of 10,000.
     let student = Mlp::new(&[257, 512, 256, 128, 20], 1.0, &mut rng);
     let batch = 10_000;
-    let x = DMatrix::from_fn(batch, 257, |_, _| rng.random_range(-1.0..1.0f32));
+    let x = Batch::from_fn(batch, 257, |_, _| rng.random_range(-1.0..1.0f32));
     let t = Instant::now();
     let reps = 3;
     for _ in 0..reps {
         let (y, tape) = student.forward_tape(&x);
-        let grads = student.backward(&tape, &y);
+        let grads = student.backward(&x, &tape, &y);
         std::hint::black_box(grads);
     }
     println!(

@@ -3,19 +3,18 @@
 //! under a student driver (DAgger) the teacher still labels every row.
 
 use controller::layout::{ActionKind, STUDENT_OBS_DIM};
-use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{Dataset, DistillConfig, Distiller, collect};
-use train::modules::Mlp;
+use train::modules::{Batch, Mlp};
 
 #[test]
 fn student_learns_a_teacher_function() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let teacher = Mlp::new(&[6, 16, 16, 16, 3], 1.0, &mut rng);
     let n = 4000;
-    let x = DMatrix::from_fn(n, 6, |_, _| rng.random_range(-1.0..1.0f32));
+    let x = Batch::from_fn(n, 6, |_, _| rng.random_range(-1.0..1.0f32));
     let y = teacher.forward(&x);
     let mut data = Dataset {
         obs_dim: 6,

@@ -3,10 +3,9 @@
 
 use controller::layout::{ActionKind, MAX_ACTION_DIM};
 use controller::policy::{Policy, PolicyFile, PolicyHeader, encode_policy, encoded_len};
-use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use train::modules::Mlp;
+use train::modules::{Batch, Mlp};
 
 /// Largest accepted |train - controller| on outputs of magnitude about 1: the two sum in different
 /// orders (gemm blocks against input order). Measured 1.2e-7 to 1.8e-7.
@@ -29,7 +28,7 @@ fn trainable_mlp_equals_controller_inference() {
         let file = PolicyFile::parse(&bytes).unwrap();
         let policy = Policy::new(&file, &params).unwrap();
         let batch = 16;
-        let x = DMatrix::from_fn(batch, dims[0], |_, _| rng.random_range(-2.0..2.0f32));
+        let x = Batch::from_fn(batch, dims[0], |_, _| rng.random_range(-2.0..2.0f32));
         let y = mlp.forward(&x);
         let mut worst = 0.0f32;
         for r in 0..batch {
@@ -66,12 +65,13 @@ fn policy_file_parameters_read_back_into_the_same_network() {
 fn gradients_match_finite_differences() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let mlp = Mlp::new(&[5, 7, 6, 4, 3], 1.0, &mut rng);
-    let x = DMatrix::from_fn(4, 5, |_, _| rng.random_range(-1.5..1.5f32));
-    let target = DMatrix::from_fn(4, 3, |_, _| rng.random_range(-1.0..1.0f32));
+    let x = Batch::from_fn(4, 5, |_, _| rng.random_range(-1.5..1.5f32));
+    let target = Batch::from_fn(4, 3, |_, _| rng.random_range(-1.0..1.0f32));
+    let minus_target = |y: &Batch| Batch::from_fn(4, 3, |r, c| y[(r, c)] - target[(r, c)]);
     // loss = 0.5 |y - target|^2, d loss / d y = y - target.
-    let loss = |m: &Mlp| 0.5 * (m.forward(&x) - &target).norm_squared();
+    let loss = |m: &Mlp| 0.5 * minus_target(&m.forward(&x)).norm_squared();
     let (y, tape) = mlp.forward_tape(&x);
-    let grads = mlp.backward(&tape, &(y - &target));
+    let grads = mlp.backward(&x, &tape, &minus_target(&y));
     let h = 1e-2;
     for l in 0..4 {
         for k in [0, mlp.weights_t[l].len() / 2, mlp.weights_t[l].len() - 1] {

@@ -7,7 +7,6 @@ use controller::layout::{
     ActionKind, LocomotionMode, MAX_ACTION_DIM, STUDENT_ACTION_DIM, STUDENT_OBS_DIM,
 };
 use controller::policy::Policy;
-use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -15,7 +14,7 @@ use rayon::prelude::*;
 use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
-use crate::modules::{Adam, Mlp};
+use crate::modules::{Adam, Batch, Mlp, MlpGrads, MlpTape, MlpWorkspace};
 
 /// Observation/label pairs, row-major.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -178,13 +177,37 @@ pub struct Distiller {
     pub student: Mlp,
     adam: Adam,
     rng: ChaCha8Rng,
+    work: Workspace,
 }
 
-/// `0.5 mean((y - t)^2)` and its gradient with respect to `y`.
-fn loss_and_grad(y: &DMatrix<f32>, t: &DMatrix<f32>) -> (f32, DMatrix<f32>) {
-    let d = y - t;
-    let n = d.len() as f32;
-    (0.5 * d.norm_squared() / n, d / n)
+/// One mini-batch's buffers, kept between mini-batches so that an epoch does not allocate.
+#[derive(Default)]
+struct Workspace {
+    x: Batch,
+    target: Batch,
+    y: Batch,
+    d_y: Batch,
+    tape: MlpTape,
+    backward: MlpWorkspace,
+    grads: Option<MlpGrads>,
+}
+
+/// `0.5 mean((y - t)^2)`, with its gradient with respect to `y` written to `d_y`.
+fn loss_and_grad(y: &Batch, t: &Batch, d_y: &mut Batch) -> f32 {
+    d_y.reshape(y.rows(), y.cols());
+    let n = y.as_slice().len() as f32;
+    let mut sum_sq = 0.0;
+    for ((d, y), t) in d_y
+        .as_mut_slice()
+        .iter_mut()
+        .zip(y.as_slice())
+        .zip(t.as_slice())
+    {
+        let e = y - t;
+        sum_sq += e * e;
+        *d = e / n;
+    }
+    0.5 * sum_sq / n
 }
 
 impl Distiller {
@@ -199,25 +222,19 @@ impl Distiller {
             student,
             adam,
             rng,
+            work: Workspace::default(),
         }
     }
 
-    fn rows(data: &Dataset, idx: &[usize]) -> (DMatrix<f32>, DMatrix<f32>) {
-        let x = DMatrix::from_fn(idx.len(), data.obs_dim, |r, c| {
-            data.obs[idx[r] * data.obs_dim + c]
-        });
-        let t = DMatrix::from_fn(idx.len(), data.act_dim, |r, c| {
-            data.act[idx[r] * data.act_dim + c]
-        });
-        (x, t)
-    }
-
     /// Loss over `idx` without training.
-    pub fn loss(&self, data: &Dataset, idx: &[usize]) -> f32 {
+    pub fn loss(&mut self, data: &Dataset, idx: &[usize]) -> f32 {
         let mut total = 0.0;
+        let w = &mut self.work;
         for chunk in idx.chunks(self.cfg.batch_size.max(1)) {
-            let (x, t) = Self::rows(data, chunk);
-            total += loss_and_grad(&self.student.forward(&x), &t).0 * chunk.len() as f32;
+            w.x.gather(&data.obs, data.obs_dim, chunk);
+            w.target.gather(&data.act, data.act_dim, chunk);
+            self.student.forward_into(&w.x, &mut w.tape, &mut w.y);
+            total += loss_and_grad(&w.y, &w.target, &mut w.d_y) * chunk.len() as f32;
         }
         total / idx.len().max(1) as f32
     }
@@ -227,15 +244,20 @@ impl Distiller {
         let mut order = idx.to_vec();
         order.shuffle(&mut self.rng);
         let mut total = 0.0;
+        let w = &mut self.work;
+        let grads = w
+            .grads
+            .get_or_insert_with(|| MlpGrads::zeros_like(&self.student));
         for chunk in order.chunks(self.cfg.batch_size.max(1)) {
-            let (x, t) = Self::rows(data, chunk);
-            let (y, tape) = self.student.forward_tape(&x);
-            let (loss, g) = loss_and_grad(&y, &t);
+            w.x.gather(&data.obs, data.obs_dim, chunk);
+            w.target.gather(&data.act, data.act_dim, chunk);
+            self.student.forward_into(&w.x, &mut w.tape, &mut w.y);
+            let loss = loss_and_grad(&w.y, &w.target, &mut w.d_y);
             total += loss * chunk.len() as f32;
-            let grads = self.student.backward(&tape, &g);
+            self.student
+                .backward_into(&w.x, &w.tape, &w.d_y, &mut w.backward, grads);
             let mut params = self.student.param_slices_mut();
-            let grads = grads.slices();
-            self.adam.step(&mut params, &grads);
+            self.adam.step(&mut params, &grads.slices());
         }
         total / order.len().max(1) as f32
     }

@@ -1,12 +1,12 @@
 //! Proximal policy optimisation (Schulman et al. 2017) as rsl_rl implements it, with its defaults
 //! (REFERENCE 7.1).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
-use crate::modules::{Adam, GaussianPolicy, Mlp, MlpGrads, MlpState};
+use crate::modules::{Adam, Batch, GaussianPolicy, Mlp, MlpGrads, MlpState, MlpTape, MlpWorkspace};
 use crate::storage::{RolloutStorage, compute_gae};
 
 /// PPO settings; defaults are rsl_rl's as the reference configures them (REFERENCE 7.1).
@@ -124,6 +124,25 @@ pub struct Ppo {
     /// of them follow their gradients): a critic warm-up for an actor that did not come from PPO.
     /// Runtime only, not in checkpoints.
     pub actor_frozen: bool,
+    work: Workspace,
+}
+
+/// A mini-batch's buffers, kept between mini-batches and iterations so that an update does not
+/// allocate its batches.
+#[derive(Clone, Debug, Default)]
+struct Workspace {
+    obs: Batch,
+    actions: Batch,
+    old_mean: Batch,
+    mean: Batch,
+    value: Batch,
+    d_mean: Batch,
+    d_value: Batch,
+    actor_tape: MlpTape,
+    critic_tape: MlpTape,
+    backward: MlpWorkspace,
+    actor_grads: Option<MlpGrads>,
+    critic_grads: Option<MlpGrads>,
 }
 
 /// The sampling stream used after `updates` updates: action noise and mini-batch shuffles draw from
@@ -135,8 +154,8 @@ fn sampling_rng(seed: u64, updates: u64) -> ChaCha8Rng {
     rng
 }
 
-fn rows(data: &[f32], n: usize, width: usize) -> DMatrix<f32> {
-    DMatrix::from_row_slice(n, width, &data[..n * width])
+fn rows(data: &[f32], n: usize, width: usize) -> Batch {
+    Batch::from_rows(data, n, width)
 }
 
 impl Ppo {
@@ -165,6 +184,7 @@ impl Ppo {
             updates: 0,
             storage,
             actor_frozen: false,
+            work: Workspace::default(),
         }
     }
 
@@ -275,6 +295,7 @@ impl Ppo {
             updates: c.updates,
             storage,
             actor_frozen: false,
+            work: Workspace::default(),
         })
     }
 
@@ -346,13 +367,17 @@ impl Ppo {
 
     fn minibatch_step(&mut self, idx: &[usize]) -> UpdateStats {
         let s = &self.storage;
+        let w = &mut self.work;
         let (od, ad, b) = (s.obs_dim, s.action_dim, idx.len());
-        let gather = |src: &[f32], w: usize| DMatrix::from_fn(b, w, |r, c| src[idx[r] * w + c]);
-        let x = gather(&s.obs, od);
-        let actions = gather(&s.actions, ad);
-        let old_mean = gather(&s.means, ad);
-        let (mean, tape_a) = self.actor.mean.forward_tape(&x);
-        let (value, tape_c) = self.critic.forward_tape(&x);
+        w.obs.gather(&s.obs, od, idx);
+        w.actions.gather(&s.actions, ad, idx);
+        w.old_mean.gather(&s.means, ad, idx);
+        self.actor
+            .mean
+            .forward_into(&w.obs, &mut w.actor_tape, &mut w.mean);
+        self.critic
+            .forward_into(&w.obs, &mut w.critic_tape, &mut w.value);
+        let (mean, actions, old_mean, value) = (&w.mean, &w.actions, &w.old_mean, &w.value);
         let log_std = self.actor.log_std.clone();
         let std = log_std.map(f32::exp);
 
@@ -381,11 +406,12 @@ impl Ppo {
             }
         }
 
-        let logp = self.actor.log_prob(&mean, &actions);
+        let logp = self.actor.log_prob(mean, actions);
         let eps = self.cfg.clip_param;
-        let mut d_mean = DMatrix::zeros(b, ad);
+        w.d_mean.reshape(b, ad);
+        w.d_value.reshape(b, 1);
+        let (d_mean, d_value) = (&mut w.d_mean, &mut w.d_value);
         let mut d_log_std = DVector::from_element(ad, -self.cfg.entropy_coef); // d(-c H)/d log std
-        let mut d_value = DMatrix::zeros(b, 1);
         let (mut surrogate, mut value_loss) = (0.0, 0.0);
         for (r, &i) in idx.iter().enumerate() {
             let adv = s.advantages[i];
@@ -419,8 +445,22 @@ impl Ppo {
             value_loss += loss;
             d_value[(r, 0)] = coef * grad;
         }
-        let mut g_actor = self.actor.mean.backward(&tape_a, &d_mean);
-        let mut g_critic = self.critic.backward(&tape_c, &d_value);
+        let g_actor = w
+            .actor_grads
+            .get_or_insert_with(|| MlpGrads::zeros_like(&self.actor.mean));
+        self.actor
+            .mean
+            .backward_into(&w.obs, &w.actor_tape, &w.d_mean, &mut w.backward, g_actor);
+        let g_critic = w
+            .critic_grads
+            .get_or_insert_with(|| MlpGrads::zeros_like(&self.critic));
+        self.critic.backward_into(
+            &w.obs,
+            &w.critic_tape,
+            &w.d_value,
+            &mut w.backward,
+            g_critic,
+        );
         // Clip the global gradient norm (actor, log std and critic together, as rsl_rl).
         let norm = (g_actor.norm_sq() + d_log_std.norm_squared() + g_critic.norm_sq()).sqrt();
         if norm > self.cfg.max_grad_norm {
@@ -429,7 +469,13 @@ impl Ppo {
             g_critic.scale(k);
             d_log_std *= k;
         }
-        self.apply(&g_actor, &d_log_std, &g_critic);
+        Self::apply(
+            &mut self.adam,
+            &mut self.actor,
+            &mut self.critic,
+            self.actor_frozen,
+            (g_actor, &d_log_std, g_critic),
+        );
         UpdateStats {
             value_loss: value_loss / b as f32,
             surrogate_loss: surrogate / b as f32,
@@ -440,17 +486,21 @@ impl Ppo {
         }
     }
 
-    fn apply(&mut self, ga: &MlpGrads, gs: &DVector<f32>, gc: &MlpGrads) {
+    fn apply(
+        adam: &mut Adam,
+        actor: &mut GaussianPolicy,
+        critic: &mut Mlp,
+        frozen: bool,
+        (ga, gs, gc): (&MlpGrads, &DVector<f32>, &MlpGrads),
+    ) {
         // Order: actor layers, log std, critic layers (as the Adam state was created).
-        let mut params = self.actor.mean.param_slices_mut();
-        params.push(self.actor.log_std.as_mut_slice());
-        params.extend(self.critic.param_slices_mut());
+        let mut params = actor.mean.param_slices_mut();
+        params.push(actor.log_std.as_mut_slice());
+        params.extend(critic.param_slices_mut());
         let mut grads = ga.slices();
         grads.push(gs.as_slice());
         let actor_tensors = grads.len();
         grads.extend(gc.slices());
-        let frozen = self.actor_frozen;
-        self.adam
-            .step_where(&mut params, &grads, |k| !frozen || k >= actor_tensors);
+        adam.step_where(&mut params, &grads, |k| !frozen || k >= actor_tensors);
     }
 }

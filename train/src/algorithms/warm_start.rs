@@ -16,7 +16,6 @@ use controller::layout::{
     ActionKind, JOINTS, JointKind, NUM_POSITION_JOINTS, NUM_WHEELS, WHEEL_SPEED_SCALE_RAD_S,
     WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_POSITION_JOINTS, WHEELED_STEERING_SCALE,
 };
-use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sim::baseline::{WheeledBaseline, add_slope_posture, pitch_roll_rad};
@@ -24,7 +23,7 @@ use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
 use super::distillation::Dataset;
-use crate::modules::{Mlp, standard_normal};
+use crate::modules::{Batch, Mlp, standard_normal};
 
 /// Offset of the projected gravity (body frame, unit) in the wheeled teacher's observation.
 fn projected_gravity_offset() -> usize {
@@ -100,8 +99,7 @@ pub fn collect_analytic(
         let mut actions = match driver {
             None => labels.clone(),
             Some(net) => net
-                .forward(&DMatrix::from_row_slice(num_envs, od, &obs))
-                .transpose()
+                .forward(&Batch::from_rows(&obs, num_envs, od))
                 .as_slice()
                 .to_vec(),
         };

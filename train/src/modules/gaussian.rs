@@ -1,9 +1,11 @@
 //! A diagonal Gaussian policy with a state-independent, learnable log standard deviation (rsl_rl's
 //! `noise_std_type = "log"`; REFERENCE 7.1: initial std 1.0).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 use rand::Rng;
 use rand::RngExt;
+
+use super::Batch;
 
 /// `ln(2 pi)`.
 pub const LOG_2PI: f32 = 1.837_877_1;
@@ -27,11 +29,11 @@ pub fn standard_normal(rng: &mut impl Rng) -> f32 {
 
 impl GaussianPolicy {
     /// Samples actions `mean + std * eps` for a batch of means (`batch x act`).
-    pub fn sample(&self, mean: &DMatrix<f32>, rng: &mut impl Rng) -> DMatrix<f32> {
+    pub fn sample(&self, mean: &Batch, rng: &mut impl Rng) -> Batch {
         let std = self.log_std.map(f32::exp);
         let mut a = mean.clone();
-        for r in 0..a.nrows() {
-            for c in 0..a.ncols() {
+        for r in 0..a.rows() {
+            for c in 0..a.cols() {
                 a[(r, c)] += std[c] * standard_normal(rng);
             }
         }
@@ -39,9 +41,9 @@ impl GaussianPolicy {
     }
 
     /// Log-probability of each row of `actions` under means `mean`.
-    pub fn log_prob(&self, mean: &DMatrix<f32>, actions: &DMatrix<f32>) -> DVector<f32> {
-        DVector::from_fn(mean.nrows(), |r, _| {
-            (0..mean.ncols())
+    pub fn log_prob(&self, mean: &Batch, actions: &Batch) -> DVector<f32> {
+        DVector::from_fn(mean.rows(), |r, _| {
+            (0..mean.cols())
                 .map(|c| {
                     let s = self.log_std[c];
                     let z = (actions[(r, c)] - mean[(r, c)]) * (-s).exp();

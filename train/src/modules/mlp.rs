@@ -1,12 +1,17 @@
-//! A trainable MLP on nalgebra matrices: batched forward with a tape, backward, and export in the
-//! controller's layout.
+//! A trainable MLP: batched forward with a tape, backward, and export in the controller's layout.
 //!
-//! Samples are rows (`batch x features`). Each layer keeps `W^T` (`in x out`) so that the forward
-//! pass is one gemm, `Z = A W^T + 1 b^T`; the activation is the controller's own ELU.
+//! Samples are rows of a [`Batch`]. Each layer keeps `W^T` (`in x out`, nalgebra's column-major)
+//! so that the forward pass is one product, `Z = A W^T + 1 b^T`; the activation is the controller's
+//! own ELU. The products are [`super::gemm`]'s: parallel over fixed blocks of rows, so the bits do
+//! not depend on the thread count. The `_into` forms reuse their buffers, so a training loop that
+//! keeps its [`MlpTape`], [`MlpWorkspace`] and [`MlpGrads`] allocates nothing per mini-batch.
 
 use controller::policy::elu;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, RngExt};
+
+use super::Batch;
+use super::gemm::{View, batch_gradients, matmul_rows};
 
 /// Parameters of an MLP with ELU hidden layers and a linear output.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,13 +31,27 @@ pub struct MlpGrads {
     pub biases: Vec<DVector<f32>>,
 }
 
-/// What the forward pass keeps for the backward pass.
-#[derive(Clone, Debug)]
+/// What the forward pass keeps for the backward pass: the activation after each hidden layer
+/// (ELU's derivative is read off it, `1` where it is positive and `elu(z) + 1` elsewhere, so the
+/// pre-activations need not be kept).
+#[derive(Clone, Debug, Default)]
 pub struct MlpTape {
-    /// Layer inputs: `inputs[0]` is the batch, `inputs[l]` the activation after layer `l - 1`.
-    inputs: Vec<DMatrix<f32>>,
-    /// Pre-activations of the hidden layers.
-    pre: Vec<DMatrix<f32>>,
+    hidden: Vec<Batch>,
+}
+
+/// The backward pass's scratch: the gradient flowing back through the layers and the partial sums
+/// of the weight gradients.
+#[derive(Clone, Debug, Default)]
+pub struct MlpWorkspace {
+    grad: Batch,
+    next: Batch,
+    partial_sums: Vec<f32>,
+}
+
+/// ELU's derivative from its output `a = elu(z)`: `1` for `z > 0` (where `a = z > 0`), else
+/// `exp(z) = a + 1`.
+fn elu_slope(a: f32) -> f32 {
+    if a > 0.0 { 1.0 } else { a + 1.0 }
 }
 
 impl Mlp {
@@ -66,52 +85,94 @@ impl Mlp {
     }
 
     /// Output for a batch (`batch x in` to `batch x out`).
-    pub fn forward(&self, x: &DMatrix<f32>) -> DMatrix<f32> {
+    pub fn forward(&self, x: &Batch) -> Batch {
         self.forward_tape(x).0
     }
 
     /// Output and the tape for [`Self::backward`].
-    pub fn forward_tape(&self, x: &DMatrix<f32>) -> (DMatrix<f32>, MlpTape) {
-        let mut inputs = vec![x.clone()];
-        let mut pre = Vec::new();
-        let last = self.weights_t.len() - 1;
-        let mut a = x.clone();
-        for (l, (wt, b)) in self.weights_t.iter().zip(&self.biases).enumerate() {
-            let mut z = &a * wt;
-            for mut row in z.row_iter_mut() {
-                row += b.transpose();
-            }
-            if l == last {
-                return (z, MlpTape { inputs, pre });
-            }
-            a = z.map(elu);
-            pre.push(z);
-            inputs.push(a.clone());
-        }
-        unreachable!("an MLP has at least one layer")
+    pub fn forward_tape(&self, x: &Batch) -> (Batch, MlpTape) {
+        let (mut out, mut tape) = (Batch::default(), MlpTape::default());
+        self.forward_into(x, &mut tape, &mut out);
+        (out, tape)
     }
 
-    /// Gradients of the parameters given `d loss / d output` (`batch x out`) and the forward tape.
-    pub fn backward(&self, tape: &MlpTape, d_out: &DMatrix<f32>) -> MlpGrads {
-        let n = self.weights_t.len();
-        let mut weights_t = vec![DMatrix::zeros(0, 0); n];
-        let mut biases = vec![DVector::zeros(0); n];
-        let mut g = d_out.clone();
-        for l in (0..n).rev() {
-            // An explicit transpose routes the product through the blocked sgemm kernel (nalgebra's
-            // `tr_mul` is a loop of dot products, measured 4x slower here).
-            weights_t[l] = tape.inputs[l].transpose() * &g;
-            biases[l] = g.row_sum().transpose();
-            if l > 0 {
-                let mut da = &g * self.weights_t[l].transpose();
-                // ELU'(z) = 1 for z > 0, exp(z) = elu(z) + 1 otherwise.
-                da.zip_apply(&tape.pre[l - 1], |d, z| {
-                    *d *= if z > 0.0 { 1.0 } else { elu(z) + 1.0 }
+    /// [`Self::forward_tape`] into reused buffers.
+    ///
+    /// # Panics
+    /// If `x` is not `in` wide.
+    pub fn forward_into(&self, x: &Batch, tape: &mut MlpTape, out: &mut Batch) {
+        let layers = self.weights_t.len();
+        tape.hidden.resize_with(layers - 1, Batch::default);
+        for (l, (wt, b)) in self.weights_t.iter().zip(&self.biases).enumerate() {
+            let (done, rest) = tape.hidden.split_at_mut(l);
+            let input = if l == 0 { x } else { &done[l - 1] };
+            let w = View::col_major(wt.as_slice(), wt.nrows(), wt.ncols());
+            let bias = b.as_slice();
+            if l + 1 == layers {
+                matmul_rows(input, w, out, |_, block| {
+                    for row in block.chunks_exact_mut(bias.len()) {
+                        row.iter_mut().zip(bias).for_each(|(z, b)| *z += b);
+                    }
                 });
-                g = da;
+            } else {
+                matmul_rows(input, w, &mut rest[0], |_, block| {
+                    for row in block.chunks_exact_mut(bias.len()) {
+                        row.iter_mut().zip(bias).for_each(|(z, b)| *z = elu(*z + b));
+                    }
+                });
             }
         }
-        MlpGrads { weights_t, biases }
+    }
+
+    /// Gradients of the parameters given the batch `x`, its forward tape and `d loss / d output`
+    /// (`batch x out`).
+    pub fn backward(&self, x: &Batch, tape: &MlpTape, d_out: &Batch) -> MlpGrads {
+        let mut grads = MlpGrads::zeros_like(self);
+        self.backward_into(x, tape, d_out, &mut MlpWorkspace::default(), &mut grads);
+        grads
+    }
+
+    /// [`Self::backward`] into reused buffers; `grads` must have this network's shapes
+    /// ([`MlpGrads::zeros_like`]).
+    ///
+    /// # Panics
+    /// If the shapes do not agree.
+    pub fn backward_into(
+        &self,
+        x: &Batch,
+        tape: &MlpTape,
+        d_out: &Batch,
+        ws: &mut MlpWorkspace,
+        grads: &mut MlpGrads,
+    ) {
+        let layers = self.weights_t.len();
+        assert_eq!(tape.hidden.len(), layers - 1, "a tape of another network");
+        ws.grad.clone_from(d_out);
+        for l in (0..layers).rev() {
+            let input = if l == 0 { x } else { &tape.hidden[l - 1] };
+            batch_gradients(
+                input,
+                &ws.grad,
+                grads.weights_t[l].as_mut_slice(),
+                grads.biases[l].as_mut_slice(),
+                &mut ws.partial_sums,
+            );
+            if l > 0 {
+                // dA = G W, then through ELU': dZ = dA * elu'(z), in the same pass.
+                let wt = &self.weights_t[l];
+                let w = View::col_major(wt.as_slice(), wt.nrows(), wt.ncols()).t();
+                let act = input.as_slice();
+                let width = input.cols();
+                matmul_rows(&ws.grad, w, &mut ws.next, |first, block| {
+                    let a = &act[first * width..first * width + block.len()];
+                    block
+                        .iter_mut()
+                        .zip(a)
+                        .for_each(|(d, &a)| *d *= elu_slope(a));
+                });
+                std::mem::swap(&mut ws.grad, &mut ws.next);
+            }
+        }
     }
 
     /// Parameters flattened in the controller's policy-file order: per layer the weights in 32-output
@@ -188,6 +249,18 @@ impl Mlp {
 }
 
 impl MlpGrads {
+    /// Zero gradients in the shapes of `mlp`'s parameters.
+    pub fn zeros_like(mlp: &Mlp) -> Self {
+        Self {
+            weights_t: mlp
+                .weights_t
+                .iter()
+                .map(|w| DMatrix::zeros(w.nrows(), w.ncols()))
+                .collect(),
+            biases: mlp.biases.iter().map(|b| DVector::zeros(b.len())).collect(),
+        }
+    }
+
     /// Every gradient as a slice, in [`Mlp::param_slices_mut`] order.
     pub fn slices(&self) -> Vec<&[f32]> {
         self.weights_t
