@@ -31,6 +31,7 @@ fn main() {
             solver_iterations: it,
             pgs_iterations: pgs,
             stabilization_iterations: stab,
+            ..PhysicsConfig::default()
         };
         let pd = pd_step_error(cfg, 0.5, 500.0, 5.0);
         let mut out = Vec::new();

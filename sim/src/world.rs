@@ -27,6 +27,13 @@ pub struct PhysicsConfig {
     pub pgs_iterations: usize,
     /// rapier `num_internal_stabilization_iterations`. Default 0.
     pub stabilization_iterations: usize,
+    /// Build the steering (`upper2`) and wheel joints as fixed joints: the walking-only robot, 18
+    /// degrees of freedom (6 of the base and 12 leg joints) instead of 26. In walking the steering
+    /// is held at 0 and the wheels are braked, so a walking teacher may train on it; the mass matrix
+    /// rapier rebuilds every step then has about half the entries. Those joints then read 0 and
+    /// take no command. Default false: evaluation, the course and every transformation use the
+    /// full robot.
+    pub locked_wheel_joints: bool,
 }
 
 impl PhysicsConfig {
@@ -38,6 +45,7 @@ impl PhysicsConfig {
         solver_iterations: 4,
         pgs_iterations: 1,
         stabilization_iterations: 1,
+        locked_wheel_joints: false,
     };
 }
 
@@ -54,6 +62,7 @@ impl Default for PhysicsConfig {
             solver_iterations: 1,
             pgs_iterations: 8,
             stabilization_iterations: 0,
+            locked_wheel_joints: false,
         }
     }
 }
@@ -121,7 +130,13 @@ impl SimWorld {
         p.num_internal_pgs_iterations = config.pgs_iterations;
         p.num_internal_stabilization_iterations = config.stabilization_iterations;
         terrain.insert(&mut physics);
-        let robot = build_robot(&mut physics, model, base_pose, masses);
+        let robot = build_robot(
+            &mut physics,
+            model,
+            base_pose,
+            masses,
+            config.locked_wheel_joints,
+        );
         set_robot_state(&mut physics, &robot, base_pose, q);
         let passenger_com_base = model.passenger.local_com;
         Self {

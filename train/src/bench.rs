@@ -1,6 +1,14 @@
-//! `cargo run --release -p train -- bench`: rollout samples/s, the environments' snapshot (size and
-//! time), PPO update time for the reference batch, and forward+backward samples/s of the student
-//! network (what distillation costs per sample).
+//! `cargo run --release -p train -- bench`: what bounds training, in the figures a long run reports.
+//!
+//! - end-to-end walking PPO iterations at 256 and 1,024 environments, with the rollout split into
+//!   the learner's part (actor and critic inference, sampling, storage) and the environments' step
+//!   (physics, sensors, rewards, resets), and the update apart;
+//! - the PPO update of the reference batch (2,048 envs x 24 steps = 49,152 transitions);
+//! - distillation: the student's forward, backward and Adam per sample;
+//! - the environments' snapshot that a checkpoint writes;
+//! - the thread count and the matrix kernel.
+//!
+//! Timed figures are medians of `repeats` runs; nothing here is asserted (tests assert behaviour).
 
 use std::time::Instant;
 
@@ -9,80 +17,206 @@ use rand_chacha::ChaCha8Rng;
 use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
-use crate::algorithms::{Ppo, PpoConfig};
-use crate::modules::{Batch, Mlp};
+use crate::algorithms::{Dataset, DistillConfig, Distiller, Ppo, PpoConfig};
+use crate::modules::gemm::{REDUCTION_BLOCK, ROW_BLOCK};
+use crate::runners::{CHECKPOINT_FILE, OnPolicyRunner, ResumeEnvs};
 
-/// Prints the three figures. `envs` environments collect the rollout; the update is timed on a
-/// rollout of `update_samples` transitions (the reference: 2048 envs x 24 steps = 49,152).
-pub fn print_bench(model: RobotModel, envs: usize, update_samples: usize) {
-    let cfg = EnvConfig::walking(envs, 1);
-    let mut env = VecEnv::new(model, cfg);
-    let (od, ad) = (env.obs_dim(), env.action_dim());
-    let mut ppo = Ppo::new(od, ad, envs, PpoConfig::default());
-    let t = Instant::now();
-    let steps = 24;
-    for _ in 0..steps {
-        let a = ppo.act(env.observations());
-        let r = env.step(&a);
-        ppo.process_env_step(&r.rewards, &r.dones, &r.timeouts);
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct BenchConfig {
+    /// A walking PPO run folder whose checkpoint drives the end-to-end figures (a policy that walks,
+    /// falls and resets as a long run's does); a fresh policy if it has none.
+    pub policy_run: std::path::PathBuf,
+    /// Environment counts of the end-to-end PPO figures.
+    pub envs: Vec<usize>,
+    /// Iterations per end-to-end figure (the first is a warm-up and not counted).
+    pub iterations: usize,
+    /// Transitions in the timed update (the reference: 2048 x 24).
+    pub update_samples: usize,
+    /// Repetitions of each timed figure (the median is printed).
+    pub repeats: usize,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The sgemm kernel `matrixmultiply` picks on this processor.
+fn kernel_name() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx") {
+            return "matrixmultiply sgemm, AVX2+FMA kernel";
+        }
+        if std::is_x86_feature_detected!("avx") {
+            return "matrixmultiply sgemm, AVX kernel";
+        }
     }
-    let rollout = (envs * steps) as f64 / t.elapsed().as_secs_f64();
+    "matrixmultiply sgemm, portable kernel"
+}
+
+/// One iteration's times, seconds.
+struct IterationTimes {
+    act_s: f64,
+    env_s: f64,
+    update_s: f64,
+}
+
+fn ppo_iteration(ppo: &mut Ppo, env: &mut VecEnv) -> IterationTimes {
+    let (mut act_s, mut env_s) = (0.0, 0.0);
+    for _ in 0..ppo.cfg.num_steps_per_env {
+        let t = Instant::now();
+        let actions = ppo.act(env.observations());
+        act_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let r = env.step(&actions);
+        env_s += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        ppo.process_env_step(&r.rewards, &r.dones, &r.timeouts);
+        act_s += t.elapsed().as_secs_f64();
+    }
+    let t = Instant::now();
+    let last = env.observations().to_vec();
+    ppo.compute_returns(&last);
+    ppo.update();
+    IterationTimes {
+        act_s,
+        env_s,
+        update_s: t.elapsed().as_secs_f64(),
+    }
+}
+
+/// Prints every figure.
+pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
     println!(
-        "rollout (walking, {envs} envs, {} threads, teacher 128-128-128): {rollout:.0} samples/s",
-        rayon::current_num_threads()
+        "threads: {} (RAYON_NUM_THREADS); kernel: {}, blocks of {ROW_BLOCK} rows ({REDUCTION_BLOCK} per partial sum)",
+        rayon::current_num_threads(),
+        kernel_name()
     );
 
-    // The environments' snapshot a checkpoint writes (an exact resume reads it back).
-    let t = Instant::now();
-    let snapshot = env.snapshot().expect("the environments serialise");
-    let save_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let restored = VecEnv::from_snapshot(env.model().clone(), env.config().clone(), &snapshot)
-        .expect("the snapshot restores");
-    let restore_s = t.elapsed().as_secs_f64();
-    assert_eq!(restored.observations(), env.observations());
+    let trained = cfg.policy_run.join(CHECKPOINT_FILE).exists();
     println!(
-        "environment snapshot ({envs} walking envs): {:.1} MB, written in {save_s:.2} s, restored in {restore_s:.2} s",
-        snapshot.len() as f64 / 1e6
+        "\nwalking PPO end to end (24 steps per env, teacher and critic 128-128-128), driven by {}:",
+        if trained {
+            format!("the checkpoint in {}", cfg.policy_run.display())
+        } else {
+            "a fresh policy (no checkpoint found)".to_string()
+        }
     );
+    println!(
+        "| robot | envs | samples/s | rollout s | of it learner (act) | of it environments | update s |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for &envs in &cfg.envs {
+        for locked in [false, true] {
+            let mut env_cfg = EnvConfig::walking(envs, 1);
+            env_cfg.physics.locked_wheel_joints = locked;
+            let (mut ppo, mut env) = if trained {
+                let r = OnPolicyRunner::resume(
+                    model.clone(),
+                    env_cfg,
+                    &cfg.policy_run,
+                    ResumeEnvs::Fresh,
+                )
+                .expect("the bench's policy run resumes");
+                (r.ppo, r.env)
+            } else {
+                let env = VecEnv::new(model.clone(), env_cfg);
+                let ppo = Ppo::new(env.obs_dim(), env.action_dim(), envs, PpoConfig::default());
+                (ppo, env)
+            };
+            let _warm_up = ppo_iteration(&mut ppo, &mut env);
+            let times: Vec<IterationTimes> = (1..cfg.iterations.max(2))
+                .map(|_| ppo_iteration(&mut ppo, &mut env))
+                .collect();
+            let m = |f: &dyn Fn(&IterationTimes) -> f64| median(times.iter().map(f).collect());
+            let (act, step, update) = (m(&|t| t.act_s), m(&|t| t.env_s), m(&|t| t.update_s));
+            let rollout = act + step;
+            println!(
+                "| {} | {envs} | {:.0} | {rollout:.2} | {act:.2} ({:.0} %) | {step:.2} | {update:.2} |",
+                if locked {
+                    "walking-only (18 DOF)"
+                } else {
+                    "full (26 DOF)"
+                },
+                (envs * 24) as f64 / (rollout + update),
+                100.0 * act / rollout
+            );
+            if !locked && envs == *cfg.envs.last().unwrap_or(&0) {
+                // The environments' snapshot a checkpoint writes (an exact resume reads it back).
+                let t = Instant::now();
+                let snapshot = env.snapshot().expect("the environments serialise");
+                let save_s = t.elapsed().as_secs_f64();
+                let t = Instant::now();
+                let restored =
+                    VecEnv::from_snapshot(env.model().clone(), env.config().clone(), &snapshot)
+                        .expect("the snapshot restores");
+                let restore_s = t.elapsed().as_secs_f64();
+                assert_eq!(restored.observations(), env.observations());
+                println!(
+                    "environment snapshot ({envs} walking envs): {:.1} MB, written in {save_s:.2} s, restored in {restore_s:.2} s",
+                    snapshot.len() as f64 / 1e6
+                );
+            }
+        }
+    }
 
     // The update on a synthetic rollout of the reference size.
-    let n_envs = update_samples / 24;
-    let mut big = Ppo::new(od, ad, n_envs, PpoConfig::default());
+    let probe = VecEnv::new(model, EnvConfig::walking(1, 1));
+    let (od, ad) = (probe.obs_dim(), probe.action_dim());
+    let n_envs = cfg.update_samples / 24;
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    for _ in 0..24 {
-        let obs: Vec<f32> = (0..n_envs * od)
+    let mut update_s = Vec::new();
+    for _ in 0..cfg.repeats.max(1) {
+        let mut big = Ppo::new(od, ad, n_envs, PpoConfig::default());
+        for _ in 0..24 {
+            let obs: Vec<f32> = (0..n_envs * od)
+                .map(|_| rng.random_range(-1.0..1.0))
+                .collect();
+            big.act(&obs);
+            let rewards: Vec<f32> = (0..n_envs).map(|_| rng.random_range(-0.1..0.1)).collect();
+            big.process_env_step(&rewards, &vec![false; n_envs], &vec![false; n_envs]);
+        }
+        let last: Vec<f32> = (0..n_envs * od)
             .map(|_| rng.random_range(-1.0..1.0))
             .collect();
-        big.act(&obs);
-        let rewards: Vec<f32> = (0..n_envs).map(|_| rng.random_range(-0.1..0.1)).collect();
-        big.process_env_step(&rewards, &vec![false; n_envs], &vec![false; n_envs]);
+        let t = Instant::now();
+        big.compute_returns(&last);
+        big.update();
+        update_s.push(t.elapsed().as_secs_f64());
     }
-    let last: Vec<f32> = (0..n_envs * od)
-        .map(|_| rng.random_range(-1.0..1.0))
-        .collect();
-    let t = Instant::now();
-    big.compute_returns(&last);
-    big.update();
     println!(
-        "PPO update ({} samples, 5 epochs x 4 mini-batches, actor and critic 128-128-128): {:.2} s",
+        "\nPPO update ({} samples, 5 epochs x 4 mini-batches, actor and critic 128-128-128): {:.2} s",
         n_envs * 24,
-        t.elapsed().as_secs_f64()
+        median(update_s)
     );
 
-    // Distillation cost per sample: the student network forward and backward on a batch of 10,000.
-    let student = Mlp::new(&[257, 512, 256, 128, 20], 1.0, &mut rng);
-    let batch = 10_000;
-    let x = Batch::from_fn(batch, 257, |_, _| rng.random_range(-1.0..1.0f32));
-    let t = Instant::now();
-    let reps = 3;
-    for _ in 0..reps {
-        let (y, tape) = student.forward_tape(&x);
-        let grads = student.backward(&x, &tape, &y);
-        std::hint::black_box(grads);
-    }
+    // Distillation per sample: the student's forward, backward and Adam step over batches of the
+    // reference's 10,000, on a synthetic set of 4 batches.
+    let (sd, sa, rows) = (257, 20, 40_000);
+    let data = Dataset {
+        obs_dim: sd,
+        act_dim: sa,
+        obs: (0..rows * sd)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect(),
+        act: (0..rows * sa)
+            .map(|_| rng.random_range(-1.0..1.0))
+            .collect(),
+    };
+    let all: Vec<usize> = (0..rows).collect();
+    let mut student = Distiller::new(sd, sa, DistillConfig::default());
+    student.train_epoch(&data, &all);
+    let epoch_s: Vec<f64> = (0..cfg.repeats.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            student.train_epoch(&data, &all);
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
     println!(
-        "student 257-512-256-128-20 forward + backward (batch {batch}): {:.0} samples/s",
-        (batch * reps) as f64 / t.elapsed().as_secs_f64()
+        "distillation (student 257-512-256-128-20, batch 10,000: forward + backward + Adam): {:.0} samples/s",
+        rows as f64 / median(epoch_s)
     );
 }

@@ -89,6 +89,10 @@ pub struct Diagnosis {
     /// slower) instead of the training's one 20 ms step per tick (a diagnosis).
     #[arg(long)]
     pub reference_physics: bool,
+    /// The walking-only robot (steering and wheel joints fixed, `train ppo --walking-only-model`)
+    /// instead of the full one: for checking that training on it is equivalent, never for results.
+    #[arg(long)]
+    pub walking_only_model: bool,
 }
 
 impl Diagnosis {
@@ -109,6 +113,7 @@ impl Diagnosis {
         if self.reference_physics {
             cfg.physics = sim::world::PhysicsConfig::REFERENCE_200HZ;
         }
+        cfg.physics.locked_wheel_joints |= self.walking_only_model;
     }
 }
 
@@ -317,6 +322,7 @@ mod tests {
                 yaw_rate_max: Some(0.0),
                 nominal_passenger: true,
                 reference_physics: true,
+                walking_only_model: false,
             },
         );
         assert_eq!(narrowed.commands.vx_m_s, [0.2, 0.4]);
@@ -330,5 +336,13 @@ mod tests {
         assert_eq!(narrowed.noise, training.noise);
         assert_eq!(reference.physics, training.physics);
         assert_eq!(narrowed.physics, sim::world::PhysicsConfig::REFERENCE_200HZ);
+        assert!(!reference.physics.locked_wheel_joints);
+        let locked = Diagnosis {
+            walking_only_model: true,
+            ..Diagnosis::default()
+        };
+        let locked = eval_config(kind, walking, 4, 7, &locked);
+        assert!(locked.physics.locked_wheel_joints);
+        assert_eq!(locked.physics.dt_s, training.physics.dt_s);
     }
 }

@@ -21,7 +21,7 @@ struct Cli {
     command: Cmd,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 enum Mode {
     Walking,
     Wheeled,
@@ -115,12 +115,21 @@ enum Cmd {
     /// Print rollout samples/s, the PPO update time for the reference batch, and the student's
     /// forward+backward samples/s.
     Bench {
-        /// Environments for the rollout measurement.
-        #[arg(long, default_value_t = 64)]
-        envs: usize,
+        /// Environment counts of the end-to-end walking PPO figures.
+        #[arg(long, value_delimiter = ',', default_values_t = [256, 1024])]
+        envs: Vec<usize>,
+        /// PPO iterations per environment count (the first is a warm-up, not counted).
+        #[arg(long, default_value_t = 3)]
+        iterations: usize,
         /// Transitions in the timed update (the reference: 2048 x 24).
         #[arg(long, default_value_t = 49_152)]
         update_samples: usize,
+        /// Repetitions of the update and distillation figures (medians are printed).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Walking PPO run whose checkpoint drives the end-to-end figures.
+        #[arg(long, default_value = "train/logs/walking-b1024")]
+        policy_run: PathBuf,
     },
     /// Export the teacher of a PPO checkpoint as a policy file (no training).
     Export {
@@ -204,6 +213,11 @@ struct PpoArgs {
     /// Override one config value, `section.key=value` (TOML value); repeatable.
     #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
     set: Vec<String>,
+    /// Walking only: train on the walking-only robot, whose steering and wheel joints are fixed
+    /// joints (18 degrees of freedom instead of 26; cheaper physics). Evaluation keeps the full
+    /// robot. An exact resume needs the run's own setting.
+    #[arg(long)]
+    walking_only_model: bool,
 }
 
 fn main() -> ExitCode {
@@ -303,13 +317,23 @@ fn main() -> ExitCode {
         }
         Cmd::Bench {
             envs,
+            iterations,
             update_samples,
+            repeats,
+            policy_run,
         } => {
-            if envs == 0 || update_samples < 24 {
+            if envs.contains(&0) || update_samples < 24 {
                 eprintln!("error: --envs must be positive and --update-samples at least 24");
                 return ExitCode::FAILURE;
             }
-            train::bench::print_bench(model, envs, update_samples);
+            let cfg = train::bench::BenchConfig {
+                policy_run,
+                envs,
+                iterations,
+                update_samples,
+                repeats,
+            };
+            train::bench::print_bench(model, &cfg);
             return ExitCode::SUCCESS;
         }
         Cmd::Distill {
@@ -435,7 +459,12 @@ fn run_ppo(model: RobotModel, args: PpoArgs) -> ExitCode {
         reset_action_std,
         config,
         set,
+        walking_only_model,
     } = args;
+    if walking_only_model && mode != Mode::Walking {
+        eprintln!("error: --walking-only-model is for --mode walking");
+        return ExitCode::FAILURE;
+    }
     let resume = resume.then_some((
         reset_action_std,
         if fresh_envs {
@@ -459,6 +488,7 @@ fn run_ppo(model: RobotModel, args: PpoArgs) -> ExitCode {
         Mode::Walking => EnvConfig::walking(envs, seed),
         Mode::Wheeled => EnvConfig::wheeled(envs, seed),
     };
+    cfg.physics.locked_wheel_joints = walking_only_model;
     cfg.rewards = match train_cfg.reward_weights(cfg.rewards) {
         Ok(w) => w,
         Err(e) => {

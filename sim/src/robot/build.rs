@@ -1,6 +1,6 @@
 //! Building the robot into a rapier3d multibody.
 
-use controller::layout::{JOINTS, LEGS, NUM_JOINTS, NUM_LEGS};
+use controller::layout::{JOINTS, JointKind, LEGS, NUM_JOINTS, NUM_LEGS};
 use rapier3d::math::{Pose, Vector};
 use rapier3d::prelude::*;
 
@@ -111,13 +111,20 @@ impl Default for MassRandomisation {
     }
 }
 
+/// Whether `kind` is a joint that the walking-only robot locks (`PhysicsConfig::locked_wheel_joints`).
+pub fn locked_in_walking_model(kind: JointKind) -> bool {
+    matches!(kind, JointKind::Upper2 | JointKind::Wheel)
+}
+
 /// Inserts the robot with its base at `base_pose` and every joint at zero. The multibody's root is the
-/// base; joints have no contacts; bodies never sleep.
+/// base; joints have no contacts; bodies never sleep. With `lock_wheel_joints` the steering and wheel
+/// joints are fixed joints at zero (the walking-only robot).
 pub fn build_robot(
     world: &mut PhysicsWorld,
     model: &RobotModel,
     base_pose: Pose,
     masses: MassRandomisation,
+    lock_wheel_joints: bool,
 ) -> RobotHandles {
     let mut bodies = Vec::with_capacity(model.bodies.len());
     let mut poses: Vec<Pose> = Vec::with_capacity(model.bodies.len());
@@ -168,6 +175,18 @@ pub fn build_robot(
         }
         if let (Some(p), Some(j)) = (body.parent, &body.joint) {
             let spec = &JOINTS[j.layout_index];
+            if lock_wheel_joints && locked_in_walking_model(spec.kind) {
+                let joint = FixedJointBuilder::new()
+                    .local_frame1(Pose::from_translation(j.origin_m))
+                    .contacts_enabled(false);
+                joints[j.layout_index] = world
+                    .multibody_joints
+                    .insert(bodies[p], handle, joint, true)
+                    .expect("a tree of revolute and fixed joints is a valid multibody");
+                bodies.push(handle);
+                poses.push(pose);
+                continue;
+            }
             let mut joint = RevoluteJointBuilder::new(j.axis)
                 .local_anchor1(j.origin_m)
                 .local_anchor2(Vector::ZERO)

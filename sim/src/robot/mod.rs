@@ -6,6 +6,7 @@ mod state;
 
 pub use build::{
     ColliderRole, MassRandomisation, ROBOT_GROUP, RobotHandles, TERRAIN_GROUP, build_robot,
+    locked_in_walking_model,
 };
 pub use model::{BodyModel, ColliderModel, JointModel, RobotModel, ShapeModel, default_urdf_path};
 pub use state::{apply_motors, joint_state, set_robot_state};

@@ -17,8 +17,10 @@ pub fn joint_state(
     for (i, h) in robot.joints.iter().enumerate() {
         if let Some((mb, link_id)) = world.multibody_joints.get(*h)
             && let Some(link) = mb.link(link_id)
+            && link.joint().ndofs() == 1
         {
-            // A revolute joint's one free axis is its local AngX: coordinate 3.
+            // A revolute joint's one free axis is its local AngX: coordinate 3. A locked joint (the
+            // walking-only robot) has none and reads 0.
             q[i] = link.joint().coords()[3];
             qd[i] = mb.joint_velocity(link)[0];
         }
@@ -56,6 +58,9 @@ pub fn apply_motors(
         let Some(link) = mb.link_mut(link_id) else {
             continue;
         };
+        if link.joint().ndofs() == 0 {
+            continue; // a locked joint of the walking-only robot takes no command
+        }
         let data = &mut link.joint.data;
         let (kp, kd) = if disabled[i] {
             (0.0, 0.0)
@@ -111,6 +116,7 @@ pub fn set_robot_state(
                 .multibody_joints
                 .get(*h)
                 .and_then(|(mb, l)| mb.link(l))
+                .filter(|l| l.joint().ndofs() == 1)
                 .map(|l| l.assembly_id())
         })
         .collect();
