@@ -48,6 +48,33 @@ pub struct MlpWorkspace {
     partial_sums: Vec<f32>,
 }
 
+/// `z = elu(z + b)` over rows as wide as `bias`: a hidden layer's epilogue. The controller's ELU is
+/// branch-free; compiled for AVX2 where the processor has it (at run time), it runs about twice as
+/// fast as the baseline SSE2 build, with the same bits: the same IEEE operations in the same
+/// order, only wider (Rust never fuses a multiply and an add on its own).
+fn bias_elu(block: &mut [f32], bias: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor was just found to have AVX2, the only feature the function enables.
+        unsafe { bias_elu_avx2(block, bias) };
+        return;
+    }
+    bias_elu_portable(block, bias);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn bias_elu_avx2(block: &mut [f32], bias: &[f32]) {
+    bias_elu_portable(block, bias);
+}
+
+#[inline(always)]
+fn bias_elu_portable(block: &mut [f32], bias: &[f32]) {
+    for row in block.chunks_exact_mut(bias.len()) {
+        row.iter_mut().zip(bias).for_each(|(z, b)| *z = elu(*z + b));
+    }
+}
+
 /// ELU's derivative from its output `a = elu(z)`: `1` for `z > 0` (where `a = z > 0`), else
 /// `exp(z) = a + 1`.
 fn elu_slope(a: f32) -> f32 {
@@ -115,11 +142,7 @@ impl Mlp {
                     }
                 });
             } else {
-                matmul_rows(input, w, &mut rest[0], |_, block| {
-                    for row in block.chunks_exact_mut(bias.len()) {
-                        row.iter_mut().zip(bias).for_each(|(z, b)| *z = elu(*z + b));
-                    }
-                });
+                matmul_rows(input, w, &mut rest[0], |_, block| bias_elu(block, bias));
             }
         }
     }
@@ -322,5 +345,35 @@ impl MlpState {
             biases.push(DVector::from_column_slice(b));
         }
         Some(Mlp { weights_t, biases })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_dispatched_epilogue_gives_the_portable_bits() {
+        // 4,089 values over [-96, 55] and 7 special ones: 512 rows of 8.
+        let special = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            1e-40,
+            -1e-40,
+            -87.5,
+        ];
+        let z: Vec<f32> = (0..4089)
+            .map(|i| (i as f32 - 2600.0) * 0.037)
+            .chain(special)
+            .collect();
+        assert_eq!(z.len() % 8, 0);
+        let bias: Vec<f32> = (0..8).map(|i| i as f32 * 0.1 - 0.35).collect();
+        let (mut fast, mut portable) = (z.clone(), z);
+        bias_elu(&mut fast, &bias);
+        bias_elu_portable(&mut portable, &bias);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&fast), bits(&portable));
     }
 }
