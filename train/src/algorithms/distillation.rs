@@ -190,6 +190,7 @@ struct Workspace {
     tape: MlpTape,
     backward: MlpWorkspace,
     grads: Option<MlpGrads>,
+    order: Vec<usize>,
 }
 
 /// `0.5 mean((y - t)^2)`, with its gradient with respect to `y` written to `d_y`.
@@ -241,10 +242,12 @@ impl Distiller {
 
     /// One shuffled pass over `idx`; returns the mean training loss.
     pub fn train_epoch(&mut self, data: &Dataset, idx: &[usize]) -> f32 {
-        let mut order = idx.to_vec();
-        order.shuffle(&mut self.rng);
-        let mut total = 0.0;
         let w = &mut self.work;
+        w.order.clear();
+        w.order.extend_from_slice(idx);
+        w.order.shuffle(&mut self.rng);
+        let order = std::mem::take(&mut w.order);
+        let mut total = 0.0;
         let grads = w
             .grads
             .get_or_insert_with(|| MlpGrads::zeros_like(&self.student));
@@ -259,7 +262,9 @@ impl Distiller {
             let mut params = self.student.param_slices_mut();
             self.adam.step(&mut params, &grads.slices());
         }
-        total / order.len().max(1) as f32
+        let mean = total / order.len().max(1) as f32;
+        w.order = order;
+        mean
     }
 
     /// Trains until the validation loss has not improved for `patience` epochs or `max_epochs`;

@@ -143,6 +143,8 @@ struct Workspace {
     backward: MlpWorkspace,
     actor_grads: Option<MlpGrads>,
     critic_grads: Option<MlpGrads>,
+    log_probs: Vec<f32>,
+    order: Vec<usize>,
 }
 
 /// The sampling stream used after `updates` updates: action noise and mini-batch shuffles draw from
@@ -342,8 +344,10 @@ impl Ppo {
         let batch = total / self.cfg.num_mini_batches.max(1);
         let mut stats = UpdateStats::default();
         let mut count = 0.0;
+        let mut order = std::mem::take(&mut self.work.order);
         for _ in 0..self.cfg.learning_epochs {
-            let mut order: Vec<usize> = (0..total).collect();
+            order.clear();
+            order.extend(0..total);
             order.shuffle(&mut self.rng);
             for chunk in order.chunks(batch.max(1)).take(self.cfg.num_mini_batches) {
                 let s = self.minibatch_step(chunk);
@@ -354,6 +358,7 @@ impl Ppo {
                 count += 1.0;
             }
         }
+        self.work.order = order;
         stats.value_loss /= count;
         stats.surrogate_loss /= count;
         stats.entropy /= count;
@@ -406,7 +411,8 @@ impl Ppo {
             }
         }
 
-        let logp = self.actor.log_prob(mean, actions);
+        self.actor.log_prob_into(mean, actions, &mut w.log_probs);
+        let logp = &w.log_probs;
         let eps = self.cfg.clip_param;
         w.d_mean.reshape(b, ad);
         w.d_value.reshape(b, 1);

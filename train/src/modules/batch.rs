@@ -54,6 +54,13 @@ impl Batch {
         self.data.resize(rows * cols, 0.0);
     }
 
+    /// Makes this a copy of `other`, keeping its allocation where it is large enough (the derived
+    /// `clone_from` would allocate anew).
+    pub fn copy_from(&mut self, other: &Batch) {
+        self.reshape(other.rows, other.cols);
+        self.data.copy_from_slice(&other.data);
+    }
+
     /// Makes this the rows `idx` of the row-major `src` (`cols` wide), in that order.
     ///
     /// # Panics

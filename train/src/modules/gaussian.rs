@@ -53,6 +53,20 @@ impl GaussianPolicy {
         })
     }
 
+    /// [`Self::log_prob`] into a reused buffer.
+    pub fn log_prob_into(&self, mean: &Batch, actions: &Batch, out: &mut Vec<f32>) {
+        out.clear();
+        out.extend((0..mean.rows()).map(|r| {
+            (0..mean.cols())
+                .map(|c| {
+                    let s = self.log_std[c];
+                    let z = (actions[(r, c)] - mean[(r, c)]) * (-s).exp();
+                    -0.5 * z * z - s - 0.5 * LOG_2PI
+                })
+                .sum::<f32>()
+        }));
+    }
+
     /// Entropy of the distribution (the same for every state).
     pub fn entropy(&self) -> f32 {
         self.log_std.iter().map(|s| s + 0.5 * (LOG_2PI + 1.0)).sum()

@@ -170,7 +170,7 @@ impl Mlp {
     ) {
         let layers = self.weights_t.len();
         assert_eq!(tape.hidden.len(), layers - 1, "a tape of another network");
-        ws.grad.clone_from(d_out);
+        ws.grad.copy_from(d_out);
         for l in (0..layers).rev() {
             let input = if l == 0 { x } else { &tape.hidden[l - 1] };
             batch_gradients(
