@@ -5,6 +5,7 @@
 pub mod baseline;
 pub mod bench;
 pub mod closed_loop;
+pub mod course_batch;
 pub mod env;
 pub mod error;
 pub mod passenger;

@@ -10,7 +10,7 @@ use sim::SimError;
 use sim::passenger::PassengerConfig;
 use sim::policy_io::{PolicyData, default_policy_path};
 use sim::robot::{RobotModel, default_urdf_path};
-use sim::scenario::{RunOptions, ScenarioKind, run_with_progress};
+use sim::scenario::{CourseEnd, RunOptions, ScenarioKind, run_with_progress};
 use sim::sensors::SensorNoise;
 use sim::world::PhysicsConfig;
 
@@ -28,6 +28,11 @@ struct Cli {
     /// Seed of every random choice (terrain, passenger, noise).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// The course over a batch of seeds, `A..B` (both included): prints how each run ended, where
+    /// the falls were, the progress and the goal times, and writes `batch.csv` and `batch.json`
+    /// (no traces; run one seed alone for its trace).
+    #[arg(long, conflicts_with = "seed")]
+    seeds: Option<String>,
     /// Policy file (default: fixtures/policy/student.postcard, or the untrained student while none is shipped).
     #[arg(long)]
     policy: Option<PathBuf>,
@@ -116,6 +121,9 @@ fn run(cli: Cli) -> Result<(), SimError> {
         .ok()
         .and_then(|v| v.as_str().map(String::from))
         .unwrap_or_default();
+    if let Some(seeds) = &cli.seeds {
+        return run_batch(&cli, &name, seeds, &model, &policy, &policy_path, &options);
+    }
     let out = cli
         .out
         .unwrap_or_else(|| PathBuf::from(format!("runs/{name}-seed{}", cli.seed)));
@@ -177,10 +185,16 @@ fn run(cli: Cli) -> Result<(), SimError> {
     ) {
         println!(
             "course        {p:.2} m along +y, {}",
-            if ok {
-                "goal reached"
-            } else {
-                "goal not reached"
+            match (ok, s.course_goal_time_s) {
+                (true, Some(t)) => format!("goal line crossed at {t:.2} s without a fall"),
+                _ => format!(
+                    "goal not reached ({})",
+                    match s.course_end {
+                        Some(CourseEnd::Fell) => "fell",
+                        Some(CourseEnd::Stopped) => "stopped in a latched safe stop",
+                        _ => "time limit",
+                    }
+                ),
             }
         );
         let m: Vec<String> = modes
@@ -199,5 +213,55 @@ fn run(cli: Cli) -> Result<(), SimError> {
         );
     }
     println!("run folder    {}", out.display());
+    Ok(())
+}
+
+/// `--seeds A..B`: the course over a batch of seeds.
+fn run_batch(
+    cli: &Cli,
+    name: &str,
+    seeds: &str,
+    model: &RobotModel,
+    policy: &PolicyData,
+    policy_path: &std::path::Path,
+    options: &RunOptions,
+) -> Result<(), SimError> {
+    if cli.scenario != ScenarioKind::Course {
+        return Err(SimError::Config("--seeds runs the course only".into()));
+    }
+    let range = sim::course_batch::parse_seeds(seeds).map_err(SimError::Config)?;
+    let out = cli.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "runs/{name}-seeds{}-{}",
+            range.start(),
+            range.end()
+        ))
+    });
+    let bar = ProgressBar::new(range.end() - range.start() + 1);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs ({elapsed})")
+            .expect("valid template"),
+    );
+    bar.set_message(format!("{name} seeds {seeds}"));
+    let started = std::time::Instant::now();
+    let batch = sim::course_batch::run_course_batch(model, policy, options, range, &|| bar.inc(1));
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&out).map_err(SimError::Io)?;
+    std::fs::write(out.join("batch.csv"), batch.to_csv()).map_err(SimError::Io)?;
+    std::fs::write(
+        out.join("batch.json"),
+        serde_json::to_string_pretty(&batch).map_err(|e| SimError::Config(e.to_string()))?,
+    )
+    .map_err(SimError::Io)?;
+    println!(
+        "{name} over seeds {seeds}, policy {}",
+        policy_path.display()
+    );
+    println!("{batch}");
+    println!(
+        "wall time            {:.1} s; run folder {}",
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
     Ok(())
 }

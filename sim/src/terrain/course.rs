@@ -74,6 +74,13 @@ const COLUMNS: [SubTerrain; 8] = [
     SubTerrain::PyramidStairs,
 ];
 
+/// The sub-terrain of the course column that holds `y` (tiles of 8 m centred at `-28 + 8 c`), or
+/// `None` off the course's ends.
+pub fn course_column_at(y_m: f32) -> Option<SubTerrain> {
+    let c = ((y_m - (COURSE_START_Y_M - 0.5 * TILE_SIZE_M)) / TILE_SIZE_M).floor();
+    (c >= 0.0 && (c as usize) < COLUMNS.len()).then(|| COLUMNS[c as usize])
+}
+
 /// The course at difficulty row `row` (0..=9; difficulty `(row + U(0, 1)) / 10` as Isaac Lab): one row
 /// of tiles centred at `x = -36 + 8 row`, columns at `y = -28 + 8 c`.
 pub fn course_terrain(row: u32, rng: &mut impl Rng) -> (Terrain, f32) {

@@ -1,0 +1,265 @@
+//! The long course over a batch of seeds (`cargo run --release -p sim -- --scenario course --seeds
+//! 1..50`): how each run ended, where the falls were, the progress and the goal times, and the
+//! table a reader compares policies by.
+
+use std::fmt;
+use std::ops::RangeInclusive;
+
+use controller::layout::LocomotionMode;
+use rayon::prelude::*;
+
+use crate::policy_io::PolicyData;
+use crate::robot::RobotModel;
+use crate::scenario::{CourseEnd, RunOptions, ScenarioKind, Summary, run};
+
+/// The course runs of a batch, in seed order.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct CourseBatch {
+    /// One summary per seed.
+    pub runs: Vec<Summary>,
+}
+
+/// Runs the course once per seed of `seeds` (in parallel; each run is seeded, so the results do
+/// not depend on the thread count), with `options` but for the seed.
+pub fn run_course_batch(
+    model: &RobotModel,
+    policy: &PolicyData,
+    options: &RunOptions,
+    seeds: RangeInclusive<u64>,
+    on_done: &(dyn Fn() + Sync),
+) -> CourseBatch {
+    let seeds: Vec<u64> = seeds.collect();
+    let runs = seeds
+        .par_iter()
+        .map(|&seed| {
+            let options = RunOptions { seed, ..*options };
+            let summary = run(ScenarioKind::Course, model, policy, &options).summary;
+            on_done();
+            summary
+        })
+        .collect();
+    CourseBatch { runs }
+}
+
+/// Parses `A..B` (both included; `A..=B` too) into a range of seeds.
+pub fn parse_seeds(text: &str) -> Result<RangeInclusive<u64>, String> {
+    let (a, b) = text
+        .split_once("..")
+        .ok_or_else(|| format!("seeds {text:?}: expected A..B"))?;
+    let b = b.strip_prefix('=').unwrap_or(b);
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u64>()
+            .map_err(|e| format!("seeds {text:?}: {e}"))
+    };
+    let (a, b) = (parse(a)?, parse(b)?);
+    if a > b {
+        return Err(format!("seeds {text:?}: the first is after the last"));
+    }
+    Ok(a..=b)
+}
+
+impl CourseBatch {
+    /// Runs that crossed the goal line without a fall.
+    pub fn successes(&self) -> usize {
+        self.count(CourseEnd::Goal)
+    }
+
+    /// Runs that ended as `end`.
+    pub fn count(&self, end: CourseEnd) -> usize {
+        self.runs
+            .iter()
+            .filter(|s| s.course_end == Some(end))
+            .count()
+    }
+
+    /// Falls per sub-terrain and mode, most first (ties by name).
+    pub fn falls_by_terrain(&self) -> Vec<(String, usize)> {
+        let mut by: Vec<(String, usize)> = Vec::new();
+        for s in self
+            .runs
+            .iter()
+            .filter(|s| s.course_end == Some(CourseEnd::Fell))
+        {
+            let name = format!(
+                "{} {}",
+                s.course_fall_terrain
+                    .map_or("off the course".to_string(), |t| format!("{t:?}")),
+                mode_name(s.course_fall_mode)
+            );
+            match by.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, c)) => *c += 1,
+                None => by.push((name, 1)),
+            }
+        }
+        by.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        by
+    }
+
+    /// Mean progress along the course, m.
+    pub fn mean_progress_m(&self) -> f32 {
+        let p: Vec<f32> = self
+            .runs
+            .iter()
+            .filter_map(|s| s.course_progress_m)
+            .collect();
+        p.iter().sum::<f32>() / p.len().max(1) as f32
+    }
+
+    /// Mean goal-crossing time of the successful runs, s (`None` without one).
+    pub fn mean_goal_time_s(&self) -> Option<f64> {
+        let t: Vec<f64> = self
+            .runs
+            .iter()
+            .filter(|s| s.course_end == Some(CourseEnd::Goal))
+            .filter_map(|s| s.course_goal_time_s)
+            .collect();
+        (!t.is_empty()).then(|| t.iter().sum::<f64>() / t.len() as f64)
+    }
+
+    /// One CSV row per run: seed, end, goal time, progress, fall time and terrain, simulated time.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from(
+            "seed,end,goal_time_s,progress_m,fall_time_s,fall_y_m,fall_terrain,fall_mode,fall_driven_by,time_s\n",
+        );
+        for s in &self.runs {
+            out.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{}\n",
+                s.seed,
+                end_name(s.course_end),
+                s.course_goal_time_s
+                    .map_or(String::new(), |t| format!("{t:.2}")),
+                s.course_progress_m
+                    .map_or(String::new(), |p| format!("{p:.2}")),
+                s.fall_time_s.map_or(String::new(), |t| format!("{t:.2}")),
+                s.course_fall_y_m
+                    .map_or(String::new(), |y| format!("{y:.2}")),
+                s.course_fall_terrain
+                    .map_or(String::new(), |t| format!("{t:?}")),
+                s.course_fall_mode
+                    .map_or("", |_| mode_name(s.course_fall_mode)),
+                s.course_fall_state
+                    .map_or("", |_| state_name(s.course_fall_state)),
+                s.time_s,
+            ));
+        }
+        out
+    }
+}
+
+fn mode_name(mode: Option<LocomotionMode>) -> &'static str {
+    match mode {
+        Some(LocomotionMode::Walking) => "walking",
+        Some(LocomotionMode::Wheeled) => "wheeled",
+        None => "-",
+    }
+}
+
+/// `TraceRow::state` in words.
+fn state_name(state: Option<u8>) -> &'static str {
+    match state {
+        Some(0) => "walking",
+        Some(1) => "wheeled",
+        Some(2) => "transforming",
+        Some(3) => "safe stop",
+        _ => "-",
+    }
+}
+
+fn end_name(end: Option<CourseEnd>) -> &'static str {
+    match end {
+        Some(CourseEnd::Goal) => "goal",
+        Some(CourseEnd::Fell) => "fell",
+        Some(CourseEnd::Stopped) => "stopped",
+        Some(CourseEnd::TimeLimit) => "time limit",
+        None => "-",
+    }
+}
+
+impl fmt::Display for CourseBatch {
+    /// The per-seed table, then the batch's figures.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "| seed | end | goal time s | progress m | fall: time s, y m, terrain, mode, driven by |"
+        )?;
+        writeln!(f, "|---|---|---|---|---|")?;
+        for s in &self.runs {
+            let fall = match s.fall_time_s {
+                Some(t) => format!(
+                    "{t:.1}, {:.1}, {}, {}, {}",
+                    s.course_fall_y_m.unwrap_or(f32::NAN),
+                    s.course_fall_terrain
+                        .map_or("off the course".into(), |k| format!("{k:?}")),
+                    mode_name(s.course_fall_mode),
+                    state_name(s.course_fall_state)
+                ),
+                None => "-".into(),
+            };
+            writeln!(
+                f,
+                "| {} | {} | {} | {:.1} | {fall} |",
+                s.seed,
+                end_name(s.course_end),
+                s.course_goal_time_s
+                    .map_or("-".into(), |t| format!("{t:.1}")),
+                s.course_progress_m.unwrap_or(0.0),
+            )?;
+        }
+        let n = self.runs.len();
+        writeln!(f)?;
+        writeln!(f, "goal without a fall  {} of {n}", self.successes())?;
+        let falls: Vec<String> = self
+            .falls_by_terrain()
+            .iter()
+            .map(|(t, c)| format!("{t} {c}"))
+            .collect();
+        writeln!(
+            f,
+            "falls                {}{}",
+            self.count(CourseEnd::Fell),
+            if falls.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", falls.join(", "))
+            }
+        )?;
+        writeln!(
+            f,
+            "stopped              {} (a latched safe stop)",
+            self.count(CourseEnd::Stopped)
+        )?;
+        writeln!(
+            f,
+            "time limit           {}",
+            self.count(CourseEnd::TimeLimit)
+        )?;
+        writeln!(
+            f,
+            "mean progress        {:.1} m of 64",
+            self.mean_progress_m()
+        )?;
+        write!(
+            f,
+            "mean goal time       {}",
+            self.mean_goal_time_s()
+                .map_or("- (no run reached the goal)".into(), |t| format!(
+                    "{t:.1} s"
+                ))
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seeds_parse_as_an_inclusive_range() {
+        assert_eq!(parse_seeds("1..50"), Ok(1..=50));
+        assert_eq!(parse_seeds("3..=3"), Ok(3..=3));
+        assert!(parse_seeds("5..2").is_err());
+        assert!(parse_seeds("7").is_err());
+        assert!(parse_seeds("a..b").is_err());
+    }
+}

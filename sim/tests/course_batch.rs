@@ -1,0 +1,93 @@
+//! The course's batch mode (`sim -- --scenario course --seeds A..B`) on two seeds with the shipped
+//! student: one summary per seed in seed order, each the same as the seed's single run, with an end
+//! that agrees with its figures (a goal is a crossing of the goal line without a fall, at a
+//! recorded time; a fall has its place), and the table and CSV that report them.
+
+use sim::course_batch::{parse_seeds, run_course_batch};
+use sim::policy_io::{PolicyData, fixture_policy};
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::scenario::{COURSE_TIME_LIMIT_S, CourseEnd, RunOptions, ScenarioKind, run};
+use sim::terrain::{COURSE_GOAL_Y_M, COURSE_START_Y_M};
+
+#[test]
+fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let policy = PolicyData::load(&fixture_policy("student.postcard")).unwrap();
+    let options = RunOptions::default();
+    // Seed 7 reached the goal with the student shipped on 2026-12-17, seed 1 did not; the test
+    // holds for any outcome.
+    let batch = run_course_batch(&model, &policy, &options, 6..=7, &|| {});
+    assert_eq!(
+        batch.runs.iter().map(|s| s.seed).collect::<Vec<_>>(),
+        [6, 7]
+    );
+    for s in &batch.runs {
+        let single = run(
+            ScenarioKind::Course,
+            &model,
+            &policy,
+            &RunOptions {
+                seed: s.seed,
+                ..options
+            },
+        );
+        // Debug text, because the per-area mode agreement is NaN for areas never reached.
+        assert_eq!(
+            format!("{s:?}"),
+            format!("{:?}", single.summary),
+            "seed {}",
+            s.seed
+        );
+        let end = s.course_end.expect("a course run ends somehow");
+        let last_y = single.rows.last().unwrap().base_m[1];
+        let progress = s.course_progress_m.expect("a course run has its progress");
+        assert!(
+            (progress - (last_y - single.rows[0].base_m[1])).abs() < 0.05,
+            "progress is along +y from the start"
+        );
+        assert!((single.rows[0].base_m[1] - COURSE_START_Y_M).abs() < 0.6);
+        assert!(s.time_s <= COURSE_TIME_LIMIT_S + 0.021);
+        match end {
+            CourseEnd::Goal => {
+                assert_eq!(s.course_success, Some(true));
+                assert!(!s.fell);
+                let t = s.course_goal_time_s.expect("a goal has its time");
+                assert!(
+                    (t - s.time_s).abs() <= 0.021,
+                    "the run ends at the crossing"
+                );
+                // The last row is the state before the crossing tick; the crossing is within a tick.
+                assert!(last_y > COURSE_GOAL_Y_M - 0.1, "y {last_y}");
+            }
+            CourseEnd::Fell => {
+                assert_eq!(s.course_success, Some(false));
+                assert!(s.fell && s.course_goal_time_s.is_none());
+                let y = s.course_fall_y_m.expect("a fall has its place");
+                assert!(y < COURSE_GOAL_Y_M);
+                assert!(s.course_fall_mode.is_some());
+            }
+            CourseEnd::Stopped | CourseEnd::TimeLimit => {
+                assert_eq!(s.course_success, Some(false));
+                assert!(!s.fell && s.course_goal_time_s.is_none());
+            }
+        }
+    }
+    let table = batch.to_string();
+    assert!(table.contains("goal without a fall"));
+    let rows = table
+        .lines()
+        .filter(|l| l.starts_with("| 6 |") || l.starts_with("| 7 |"));
+    assert_eq!(rows.count(), 2);
+    let csv = batch.to_csv();
+    assert_eq!(csv.lines().count(), 3);
+    assert!(csv.lines().all(|l| l.split(',').count() == 10));
+    assert_eq!(
+        batch.successes(),
+        batch
+            .runs
+            .iter()
+            .filter(|s| s.course_success == Some(true))
+            .count()
+    );
+    assert_eq!(parse_seeds("6..7"), Ok(6..=7));
+}
