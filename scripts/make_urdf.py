@@ -22,12 +22,10 @@ import math, os
 
 LEGS = [("FL", 1, 1), ("FR", 1, -1), ("RL", -1, 1), ("RR", -1, -1)]
 WHEEL_R, WHEEL_W = 0.10, 0.05
-# Reflected rotor inertia of the geared wheel hub motor about the spin axis, kg m^2 (about 1e-4 kg m^2
-# of rotor times a 20:1 reduction squared). Without it the bare 0.7 kg disc (0.0035 kg m^2) is 77 times
-# lighter than the quarter-robot it rolls, and rapier's multibody motor constraint (not warm-started)
-# cannot deliver its torque through the tyre within the solver iterations: the scripted climb of the
-# 0.4 slope ran at 0.431 m/s for 0.5 commanded; with it, 0.476 (sim/tests/baseline.rs).
-WHEEL_ROTOR_INERTIA = 0.0465
+# The wheel link is the bare 0.7 kg disc. The geared hub motor's reflected rotor inertia about the spin
+# axis is not a property of the link (URDF has no field for it, and folded into the link it broke the
+# inertia triangle inequality and added to every leg's swing inertia): the simulator puts it on the wheel
+# joint's degree of freedom as armature (sim/src/robot/build.rs, WHEEL_ROTOR_INERTIA_KGM2).
 
 
 def box_inertia(m, a, b, c):
@@ -97,7 +95,7 @@ for leg, sx, sy in LEGS:
     out.append(link(f"{leg}_upper2_link", inertial(0.3, (0, 0, 0), box_inertia(0.3, 0.06, 0.06, 0.06))))
     out.append(joint(f"{leg}_upper2", "revolute", f"{leg}_upper1_link", f"{leg}_upper2_link",
                      (-sx * 0.0085, sy * 0.0743, -0.35), (0, 0, 1), (-1.75, 1.75, 300, 30)))
-    iw = (0.7 * (3 * WHEEL_R**2 + WHEEL_W**2) / 12, 0.7 * WHEEL_R**2 / 2 + WHEEL_ROTOR_INERTIA,
+    iw = (0.7 * (3 * WHEEL_R**2 + WHEEL_W**2) / 12, 0.7 * WHEEL_R**2 / 2,
           0.7 * (3 * WHEEL_R**2 + WHEEL_W**2) / 12)
     out.append(link(f"{leg}_wheel_link", inertial(0.7, (0, 0, 0), iw)
                     + collision(f'<cylinder radius="{WHEEL_R}" length="{WHEEL_W}"/>', rpy=(math.pi / 2, 0, 0))))

@@ -303,3 +303,45 @@ fn every_joint_is_driven() {
         );
     }
 }
+
+#[test]
+fn every_link_inertia_is_physical_and_the_wheel_rotors_are_armature() {
+    // The triangle inequality of principal moments (MuJoCo refuses a model that breaks it): each
+    // moment at most the sum of the other two.
+    let m = model();
+    for body in &m.bodies {
+        let i = body.mass_properties.principal_inertia();
+        for k in 0..3 {
+            assert!(
+                i[k] <= i[(k + 1) % 3] + i[(k + 2) % 3] + 1e-7,
+                "{}: principal moments {i:?}",
+                body.name
+            );
+        }
+    }
+    // The rotor inertia is on each wheel's degree of freedom, nowhere else.
+    let w = SimWorld::new(
+        &m,
+        Terrain::flat(),
+        Pose::IDENTITY,
+        &posture(LocomotionMode::Wheeled),
+        MassRandomisation::default(),
+        PhysicsConfig::default(),
+    );
+    let (mb, _) = w.physics.multibody_joints.get(w.robot.joints[0]).unwrap();
+    let mut wheel_dofs = Vec::new();
+    for (i, j) in JOINTS.iter().enumerate() {
+        let (_, link) = w.physics.multibody_joints.get(w.robot.joints[i]).unwrap();
+        let dof = mb.link(link).unwrap().assembly_id();
+        let armature = mb.armature()[dof];
+        if j.kind == JointKind::Wheel {
+            assert_eq!(armature, sim::robot::WHEEL_ROTOR_INERTIA_KGM2, "{}", j.name);
+            wheel_dofs.push(dof);
+        } else {
+            assert_eq!(armature, 0.0, "{}", j.name);
+        }
+    }
+    let total: f32 = mb.armature().iter().sum();
+    assert!((total - 4.0 * sim::robot::WHEEL_ROTOR_INERTIA_KGM2).abs() < 1e-6);
+    assert_eq!(wheel_dofs.len(), 4);
+}

@@ -93,6 +93,16 @@ fn collider_of(c: &ColliderModel, wheel_as_ball: bool) -> ColliderBuilder {
         ))
 }
 
+/// Reflected rotor inertia of each geared wheel hub motor about its spin axis, kg m^2 (about 1e-4
+/// kg m^2 of rotor through a 20:1 reduction, squared), put on the wheel joint's degree of freedom as
+/// armature (MuJoCo's term; rapier 0.34+ `Multibody::armature_mut`), not into the wheel link, whose
+/// URDF inertia is the bare 0.7 kg disc's: folded into the link it broke the inertia triangle
+/// inequality and swung with every leg. Without it the disc is 77 times lighter than the
+/// quarter-robot it rolls, and rapier's multibody motor row (not warm-started) cannot deliver the
+/// wheel torque through the tyre within the solver iterations (the scripted climb of the 0.4 slope
+/// ran at 0.431 m/s for 0.5 commanded; `sim/tests/baseline.rs`).
+pub const WHEEL_ROTOR_INERTIA_KGM2: f32 = 0.0465;
+
 /// Mass changes for one episode (domain randomisation, REFERENCE 6).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MassRandomisation {
@@ -204,6 +214,20 @@ pub fn build_robot(
         }
         bodies.push(handle);
         poses.push(pose);
+    }
+    // The wheels' rotor inertia as armature on their degrees of freedom (a locked wheel has none).
+    for (i, spec) in JOINTS.iter().enumerate() {
+        if spec.kind != JointKind::Wheel {
+            continue;
+        }
+        if let Some((mb, link)) = world.multibody_joints.get_mut(joints[i])
+            && let Some(dof) = mb
+                .link(link)
+                .filter(|l| l.joint().ndofs() == 1)
+                .map(|l| l.assembly_id())
+        {
+            mb.armature_mut()[dof] = WHEEL_ROTOR_INERTIA_KGM2;
+        }
     }
     RobotHandles {
         base: bodies[0],

@@ -5,8 +5,8 @@ mod model;
 mod state;
 
 pub use build::{
-    ColliderRole, MassRandomisation, ROBOT_GROUP, RobotHandles, TERRAIN_GROUP, build_robot,
-    locked_in_walking_model,
+    ColliderRole, MassRandomisation, ROBOT_GROUP, RobotHandles, TERRAIN_GROUP,
+    WHEEL_ROTOR_INERTIA_KGM2, build_robot, locked_in_walking_model,
 };
 pub use model::{BodyModel, ColliderModel, JointModel, RobotModel, ShapeModel, default_urdf_path};
 pub use state::{apply_motors, joint_state, set_robot_state};
