@@ -13,7 +13,13 @@ use sim::terrain::Terrain;
 use sim::world::{PhysicsConfig, SimWorld};
 
 fn stand(model: &RobotModel, physics: PhysicsConfig) -> serde_json::Value {
-    let mut w = standing_world(model, Terrain::flat(), LocomotionMode::Walking, [0.0; 3], physics);
+    let mut w = standing_world(
+        model,
+        Terrain::flat(),
+        LocomotionMode::Walking,
+        [0.0; 3],
+        physics,
+    );
     let p0 = w.base_pose().translation;
     run(&mut w, 5.0);
     let p = w.base_pose().translation;
@@ -29,7 +35,13 @@ fn stand(model: &RobotModel, physics: PhysicsConfig) -> serde_json::Value {
 
 fn drop(model: &RobotModel, physics: PhysicsConfig) -> serde_json::Value {
     let q = posture(LocomotionMode::Walking);
-    let mut w = standing_world(model, Terrain::flat(), LocomotionMode::Walking, [0.0; 3], physics);
+    let mut w = standing_world(
+        model,
+        Terrain::flat(),
+        LocomotionMode::Walking,
+        [0.0; 3],
+        physics,
+    );
     let start = w.base_pose().translation + Vector::new(0.0, 0.0, 0.05);
     w.reset_robot(Pose::from_translation(start), &q);
     w.set_command(hold_frame(&q, LocomotionMode::Walking));
@@ -105,18 +117,7 @@ fn main() {
             })
         })
         .collect();
-    let settings = [
-        ("default 20 ms x 1, 1 it", PhysicsConfig::default()),
-        (
-            "5 ms x 4, 1 it",
-            PhysicsConfig {
-                dt_s: 0.005,
-                substeps: 4,
-                ..PhysicsConfig::default()
-            },
-        ),
-        ("200 Hz (5 ms x 4, 4 it)", PhysicsConfig::REFERENCE_200HZ),
-    ];
+    let settings = PhysicsConfig::compared();
     let rapier: serde_json::Map<String, serde_json::Value> = settings
         .iter()
         .map(|&(name, physics)| {

@@ -37,6 +37,37 @@ pub struct PhysicsConfig {
 }
 
 impl PhysicsConfig {
+    /// Four 5 ms physics steps per tick with rapier's one solver iteration: the step of
+    /// [`PhysicsConfig::REFERENCE_200HZ`] at a quarter of its mass-matrix rebuilds (issue 17's
+    /// middle setting; `sim/tests/actuation.rs`).
+    pub const STEPS_200HZ_ONE_ITERATION: PhysicsConfig = PhysicsConfig {
+        dt_s: 0.005,
+        substeps: 4,
+        solver_iterations: 1,
+        pgs_iterations: 8,
+        stabilization_iterations: 0,
+        locked_wheel_joints: false,
+    };
+
+    /// The settings the actuation measurements and the second-simulator check compare, by name:
+    /// the default, [`PhysicsConfig::STEPS_200HZ_ONE_ITERATION`] and the reference's 200 Hz.
+    pub fn compared() -> [(&'static str, PhysicsConfig); 3] {
+        [
+            ("default 20 ms x 1, 1 it", PhysicsConfig::default()),
+            ("5 ms x 4, 1 it", PhysicsConfig::STEPS_200HZ_ONE_ITERATION),
+            ("200 Hz (5 ms x 4, 4 it)", PhysicsConfig::REFERENCE_200HZ),
+        ]
+    }
+
+    /// Writes the step length and the solver settings into `world`'s integration parameters.
+    pub fn configure(&self, world: &mut PhysicsWorld) {
+        let p = &mut world.integration_parameters;
+        p.dt = self.dt_s;
+        p.num_solver_iterations = self.solver_iterations;
+        p.num_internal_pgs_iterations = self.pgs_iterations;
+        p.num_internal_stabilization_iterations = self.stabilization_iterations;
+    }
+
     /// The reference's 200 Hz physics with rapier's default solver: about 7 times slower than
     /// [`PhysicsConfig::default`], and measured to let the walking stance sink 1 cm in 8 s.
     pub const REFERENCE_200HZ: PhysicsConfig = PhysicsConfig {
@@ -124,11 +155,7 @@ impl SimWorld {
     ) -> Self {
         let mut physics = PhysicsWorld::new();
         physics.gravity = Vector::new(0.0, 0.0, -GRAVITY_M_S2);
-        let p = &mut physics.integration_parameters;
-        p.dt = config.dt_s;
-        p.num_solver_iterations = config.solver_iterations;
-        p.num_internal_pgs_iterations = config.pgs_iterations;
-        p.num_internal_stabilization_iterations = config.stabilization_iterations;
+        config.configure(&mut physics);
         terrain.insert(&mut physics);
         let robot = build_robot(
             &mut physics,

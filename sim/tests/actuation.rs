@@ -2,7 +2,9 @@
 //! measured first"): the effective stiffness of the PD drive under a static load, the effective
 //! damping and frequency of its step response, and how far a fast joint runs past its limit. One
 //! link on a revolute multibody joint, the robot's drive model (`MotorModel::ForceBased`, kp 500,
-//! kd 5: REFERENCE 1.5), no gravity. The printed table is in the README ("Actuation").
+//! kd 5: REFERENCE 1.5), no gravity, at `PhysicsConfig::compared()`: the default (one 20 ms step per
+//! tick, 1 solver iteration), four 5 ms steps with 1 iteration, and the reference's 200 Hz with 4.
+//! The printed table is in sim/README.md ("Actuation").
 
 use rapier3d::math::Vector;
 use rapier3d::prelude::*;
@@ -10,23 +12,6 @@ use sim::world::PhysicsConfig;
 
 const KP: f32 = 500.0;
 const KD: f32 = 5.0;
-
-/// The three settings the issue compares: the default (one 20 ms step per tick, 1 solver
-/// iteration), four 5 ms steps with 1 iteration, and the reference's 200 Hz with 4 iterations.
-fn settings() -> [(&'static str, PhysicsConfig); 3] {
-    [
-        ("default 20 ms x 1, 1 it", PhysicsConfig::default()),
-        (
-            "5 ms x 4, 1 it",
-            PhysicsConfig {
-                dt_s: 0.005,
-                substeps: 4,
-                ..PhysicsConfig::default()
-            },
-        ),
-        ("200 Hz (5 ms x 4, 4 it)", PhysicsConfig::REFERENCE_200HZ),
-    ]
-}
 
 struct Rig {
     world: PhysicsWorld,
@@ -53,11 +38,7 @@ impl Rig {
     ) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
-        let p = &mut world.integration_parameters;
-        p.dt = cfg.dt_s;
-        p.num_solver_iterations = cfg.solver_iterations;
-        p.num_internal_pgs_iterations = cfg.pgs_iterations;
-        p.num_internal_stabilization_iterations = cfg.stabilization_iterations;
+        cfg.configure(&mut world);
         let base = world.bodies.insert(RigidBodyBuilder::fixed());
         let link = world.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -192,7 +173,7 @@ fn limit_overshoot(cfg: PhysicsConfig, i_kgm2: f32, rate_rad_s: f32) -> (f32, f3
 
 #[test]
 fn the_drive_holds_its_nominal_stiffness_under_a_static_load_at_every_setting() {
-    for (name, cfg) in settings() {
+    for (name, cfg) in PhysicsConfig::compared() {
         // A calf-like link carrying 60 N m (a front foot's share of the load at the knee lever).
         let k = static_stiffness(cfg, 0.1, 60.0);
         println!("{name}: static stiffness {k:.1} N m/rad (kp {KP})");
@@ -206,7 +187,7 @@ fn the_drives_step_response_is_damped_more_at_the_long_step() {
     let mut rows = Vec::new();
     for i in [0.05f32, 0.5] {
         let (zeta_n, omega_n) = (KD / (2.0 * (KP * i).sqrt()), (KP / i).sqrt());
-        for (name, cfg) in settings() {
+        for (name, cfg) in PhysicsConfig::compared() {
             let (zeta, omega) = step_response(cfg, i);
             println!(
                 "I {i} kg m^2, {name}: damping ratio {zeta:.3} (nominal {zeta_n:.3}), natural frequency {omega:.1} rad/s (nominal {omega_n:.1})"
@@ -241,7 +222,7 @@ fn the_drives_step_response_is_damped_more_at_the_long_step() {
 
 #[test]
 fn a_fast_joint_runs_past_its_limit_by_about_a_steps_travel() {
-    for (name, cfg) in settings() {
+    for (name, cfg) in PhysicsConfig::compared() {
         for rate in [5.0f32, 20.0] {
             let (past, at_tick) = limit_overshoot(cfg, 0.05, rate);
             let per_step = rate * cfg.dt_s;

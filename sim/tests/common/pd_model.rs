@@ -4,12 +4,7 @@
 fn pd_step_error(cfg: PhysicsConfig, i_kgm2: f32, kp: f32, kd: f32) -> f32 {
     let mut world = PhysicsWorld::new();
     world.gravity = Vector::ZERO;
-    world.integration_parameters.dt = cfg.dt_s;
-    world.integration_parameters.num_solver_iterations = cfg.solver_iterations;
-    world.integration_parameters.num_internal_pgs_iterations = cfg.pgs_iterations;
-    world
-        .integration_parameters
-        .num_internal_stabilization_iterations = cfg.stabilization_iterations;
+    cfg.configure(&mut world);
     let base = world.bodies.insert(RigidBodyBuilder::fixed());
     let link = world.bodies.insert(
         RigidBodyBuilder::dynamic()
