@@ -1,0 +1,14 @@
+//! The privileged, model-based walking expert (issue 17; ARCHITECTURE "Experts, then learners"): it
+//! reads the true state of the world and writes exactly the walking teacher's action
+//! (`0.1 a + walking offsets` on hips, thighs and calves), so that a network can be cloned from it.
+//!
+//! Built so far: the leg kinematics it plans with ([`kinematics`]), the distribution of a body
+//! wrench over the stance feet ([`forces`]), and the standing balance that holds the walking stance
+//! with the legs' load folded into the position targets ([`StandingBalance`]). The gait, footholds
+//! and swing of walking come next.
+
+pub mod forces;
+pub mod kinematics;
+mod standing;
+
+pub use standing::{BalanceGains, BalanceTick, StandingBalance};
