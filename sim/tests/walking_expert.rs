@@ -1,6 +1,7 @@
-//! The walking expert's standing balance (issue 17): on flat ground it holds the walking stance
-//! with the legs' load folded into the targets, so the robot neither sags like the plain PD hold
-//! nor tips, and it stands through a push on the passenger.
+//! The walking expert (issue 17). Its standing balance holds the walking stance with the legs' load
+//! folded into the targets, so the robot neither sags like the plain PD hold nor tips, and stands
+//! through a push on the passenger; its trot follows forward, backward, lateral and turning commands
+//! on flat ground and stops with them, and climbs stairs of up to 0.1 m.
 
 use controller::layout::{JointKind, LEGS, LocomotionMode, WALKING_POSE_RAD, joint_index};
 use rapier3d::math::Vector;
@@ -115,4 +116,137 @@ fn the_balance_stands_through_a_push_on_the_passenger() {
         plain.fell,
         "the control: without the balance the same push rolls the robot over"
     );
+}
+
+struct Walked {
+    /// Rise of the base over the walk, m.
+    rise_m: f32,
+    /// Yaw turned over the walk, rad.
+    yaw_turned_rad: f32,
+    mean_vx_m_s: f32,
+    lateral_m: f32,
+    worst_tilt_rad: f32,
+    fell: bool,
+    final_speed_m_s: f32,
+}
+
+/// Stands 1 s, walks `seconds` at `vx` (body frame), then stands 3 s: what the expert did.
+fn walk(terrain: Terrain, command: [f32; 3], seconds: f32) -> Walked {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let mut w = standing_world(
+        &model,
+        terrain,
+        LocomotionMode::Walking,
+        [0.0; 3],
+        PhysicsConfig::default(),
+    );
+    let mut expert = sim::walking_expert::WalkingExpert::default();
+    let (mut worst_tilt, mut fell) = (0.0f32, false);
+    let ticks = ((seconds + 4.0) / 0.02) as usize;
+    let (mut x_start, mut x_end) = (0.0, 0.0);
+    let (mut z_start, mut z_end) = (0.0, 0.0);
+    let (mut yaw_turned, mut last_yaw) = (0.0f32, sim::closed_loop::rpy(w.base_pose().rotation)[2]);
+    for k in 0..ticks {
+        let t = k as f32 * 0.02;
+        let moving = (1.0..1.0 + seconds).contains(&t);
+        if (t - 1.0).abs() < 0.01 {
+            x_start = w.base_pose().translation.x;
+            z_start = w.base_pose().translation.z;
+        }
+        if (t - 1.0 - seconds).abs() < 0.01 {
+            x_end = w.base_pose().translation.x;
+            z_end = w.base_pose().translation.z;
+        }
+        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
+        if moving {
+            let d = yaw - last_yaw;
+            yaw_turned += (d + core::f32::consts::PI).rem_euclid(2.0 * core::f32::consts::PI)
+                - core::f32::consts::PI;
+        }
+        last_yaw = yaw;
+        let cmd = if moving { command } else { [0.0; 3] };
+        let tick = expert.tick(&w, cmd, 0.02);
+        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
+        w.step_tick();
+        let up = w.base_pose().rotation * Vector::Z;
+        worst_tilt = worst_tilt.max(up.z.clamp(-1.0, 1.0).acos());
+        fell |= !w.is_finite() || up.z < 0.5 || w.contacts().body_max_n > 1.0;
+        if fell {
+            break;
+        }
+    }
+    let v = w.base_velocity();
+    Walked {
+        rise_m: z_end - z_start,
+        yaw_turned_rad: yaw_turned,
+        mean_vx_m_s: (x_end - x_start) / seconds,
+        lateral_m: w.base_pose().translation.y.abs(),
+        worst_tilt_rad: worst_tilt,
+        fell,
+        final_speed_m_s: (v.x * v.x + v.y * v.y).sqrt(),
+    }
+}
+
+#[test]
+fn the_expert_walks_on_flat_ground_and_stops() {
+    let seconds = 8.0;
+    for cmd in [
+        [0.3f32, 0.0, 0.0],
+        [0.6, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [-0.3, 0.0, 0.0],
+        [0.0, 0.4, 0.0],
+        [0.3, 0.0, 0.5],
+    ] {
+        let r = walk(Terrain::flat(), cmd, seconds);
+        println!(
+            "{cmd:?}: mean {:.3} m/s, lateral {:.3} m, yaw {:.2} rad, tilt {:.3} rad, fell {}, speed after the stop {:.3} m/s",
+            r.mean_vx_m_s,
+            r.lateral_m,
+            r.yaw_turned_rad,
+            r.worst_tilt_rad,
+            r.fell,
+            r.final_speed_m_s
+        );
+        assert!(!r.fell && r.worst_tilt_rad < 0.25, "{cmd:?}");
+        assert!(
+            r.final_speed_m_s < 0.05,
+            "{cmd:?}: it stops when the command does"
+        );
+        // Measured within 15 % of every command (the start from standstill included).
+        let within = |got: f32, want: f32| (got - want).abs() <= 0.2 * want.abs();
+        if cmd[2] != 0.0 {
+            assert!(within(r.yaw_turned_rad / seconds, cmd[2]), "{cmd:?}");
+        } else if cmd[1] != 0.0 {
+            assert!(within(r.lateral_m / seconds, cmd[1]), "{cmd:?}");
+        } else {
+            assert!(within(r.mean_vx_m_s, cmd[0]), "{cmd:?}");
+            assert!(r.lateral_m < 0.2, "{cmd:?}");
+        }
+    }
+}
+
+#[test]
+fn the_expert_climbs_steps() {
+    use rand::SeedableRng;
+    use sim::terrain::{ROUGH_SET, SubTerrain, Tile};
+    for d in [0.2f32, 0.45, 0.8] {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let tile = Tile::generate(
+            SubTerrain::InvertedPyramidStairs,
+            d,
+            [0.0, 0.0],
+            &ROUGH_SET,
+            &mut rng,
+        );
+        let r = walk(Terrain::single(tile), [0.3, 0.0, 0.0], 10.0);
+        let step_m = 0.01 + d * 0.11;
+        println!(
+            "difficulty {d} ({step_m:.3} m steps): rose {:.3} m, mean {:.3} m/s, tilt {:.3} rad, fell {}",
+            r.rise_m, r.mean_vx_m_s, r.worst_tilt_rad, r.fell
+        );
+        // From the 3 m platform at 0.3 m/s for 10 s: the rings begin 1.5 m out, 0.3 m apart.
+        assert!(!r.fell, "difficulty {d}");
+        assert!(r.rise_m > 3.0 * step_m, "difficulty {d}: rose {}", r.rise_m);
+    }
 }

@@ -3,12 +3,15 @@
 //! (`0.1 a + walking offsets` on hips, thighs and calves), so that a network can be cloned from it.
 //!
 //! Built so far: the leg kinematics it plans with ([`kinematics`]), the distribution of a body
-//! wrench over the stance feet ([`forces`]), and the standing balance that holds the walking stance
-//! with the legs' load folded into the position targets ([`StandingBalance`]). The gait, footholds
-//! and swing of walking come next.
+//! wrench over the stance feet ([`forces`]), the standing balance that holds the walking stance
+//! with the legs' load folded into the position targets ([`StandingBalance`]), and a trot with
+//! Raibert footholds on the terrain's height ([`WalkingExpert`]). A slower high-duty gait for
+//! stairs and boxes, and footholds off step edges, come next.
 
 pub mod forces;
 pub mod kinematics;
 mod standing;
+mod walking;
 
 pub use standing::{BalanceGains, BalanceTick, StandingBalance};
+pub use walking::{GaitParams, WalkingExpert, WalkingTick};

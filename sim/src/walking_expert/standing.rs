@@ -77,6 +77,38 @@ pub struct BalanceTick {
     pub wrench: Wrench,
 }
 
+/// The robot's mass, kg, and centre of mass, world frame, from every body (the passenger and the
+/// chair included: the expert is privileged).
+pub(super) fn mass_and_com(world: &SimWorld) -> (f32, Vector) {
+    let (mut mass, mut moment) = (0.0f32, Vector::ZERO);
+    for h in &world.robot.bodies {
+        let b = &world.physics.bodies[*h];
+        mass += b.mass();
+        moment += b.center_of_mass() * b.mass();
+    }
+    (mass, moment / mass.max(1e-3))
+}
+
+/// Adds to `leg`'s targets the offsets that make its drives hold the ground reaction `force_n`
+/// (world frame) at rest: `tau = -J^T f` (f in the base frame), each torque within its effort
+/// limit, over the joint's kp, each offset within `max_offset_rad`.
+pub(super) fn fold_load(
+    world: &SimWorld,
+    q: &[f32; NUM_JOINTS],
+    leg: controller::layout::Leg,
+    force_n: [f32; 3],
+    max_offset_rad: f32,
+    targets: &mut [f32; NUM_JOINTS],
+) {
+    let f_base = world.base_pose().rotation.inverse() * Vector::from(force_n);
+    let tau = joint_torques_nm(&foot_jacobian(leg, q), (-f_base).to_array());
+    for (k, &j) in leg_joints(leg).iter().enumerate() {
+        let limit = JOINTS[j].effort_limit_nm;
+        let offset = tau[k].clamp(-limit, limit) / JOINTS[j].kp_nm_rad;
+        targets[j] += offset.clamp(-max_offset_rad, max_offset_rad);
+    }
+}
+
 impl StandingBalance {
     /// The joint targets for this tick: the walking posture's, steering 0 and wheels braked, with
     /// each leg's share of the balance wrench folded into its hip, thigh and calf.
@@ -88,14 +120,7 @@ impl StandingBalance {
         let w = world.base_angular_velocity();
         let [roll, pitch, _] = rpy(pose.rotation);
 
-        // The robot's mass and centre of mass, from every body (the passenger and chair included).
-        let (mut mass, mut moment) = (0.0f32, Vector::ZERO);
-        for h in &world.robot.bodies {
-            let b = &world.physics.bodies[*h];
-            mass += b.mass();
-            moment += b.center_of_mass() * b.mass();
-        }
-        let com = moment / mass.max(1e-3);
+        let (mass, com) = mass_and_com(world);
 
         // Base height over the mean foot height, against the posture's own.
         let feet_world: [Vector; 4] =
@@ -124,14 +149,7 @@ impl StandingBalance {
 
         let mut targets = WALKING_POSE_RAD;
         for (l, &leg) in LEGS.iter().enumerate() {
-            // The leg holds the reaction: tau = -J^T f, with f in the base frame.
-            let f_base = pose.rotation.inverse() * Vector::from(forces[l]);
-            let tau = joint_torques_nm(&foot_jacobian(leg, &q), (-f_base).to_array());
-            for (k, &j) in leg_joints(leg).iter().enumerate() {
-                let limit = JOINTS[j].effort_limit_nm;
-                let offset = tau[k].clamp(-limit, limit) / JOINTS[j].kp_nm_rad;
-                targets[j] += offset.clamp(-g.max_offset_rad, g.max_offset_rad);
-            }
+            fold_load(world, &q, leg, forces[l], g.max_offset_rad, &mut targets);
         }
         BalanceTick {
             targets,

@@ -1,0 +1,249 @@
+//! Walking: a trot whose stance legs carry the body by ground-reaction forces folded into their
+//! targets, and whose swing legs step to Raibert footholds on the terrain's height.
+//!
+//! - **Gait** (unitree_guide's trot, WALKING_EXPERT.md): a clock of [`GaitParams::period_s`], the
+//!   diagonal pairs half a cycle apart, each foot on the ground for [`GaitParams::duty`] of it, so
+//!   both pairs stand together twice a cycle. With a zero command the clock runs on to such a moment
+//!   and stops: the robot then stands on four feet ([`super::StandingBalance`]'s wrench).
+//! - **Stance**: the body wrench is the weight, PD on the height over the stance feet and on roll
+//!   and pitch, and the command's velocity and yaw rate tracked by force; it is spread over the
+//!   stance feet and folded into their targets (`q_IK + tau / kp`), where `q_IK` puts each foot
+//!   where it is in the base frame one tick ahead along the command.
+//! - **Swing**: from the lift-off point to a foothold under the hip at touch-down plus
+//!   `v T_stance / 2 + k (v - v_command)` (Raibert with velocity feedback), its height the terrain's
+//!   there; the apex clears the higher of lift-off and touch-down by [`GaitParams::step_height_m`]
+//!   (quad-sdk).
+
+use controller::layout::WALKING_POSE_RAD;
+use controller::layout::{LEGS, NUM_JOINTS, NUM_LEGS, WALKING_ACTION_SCALE, WALKING_JOINTS};
+use rapier3d::math::{Pose, Rotation, Vector};
+
+use super::forces::{Wrench, distribute};
+use super::kinematics::{foot_m, leg_joints, solve_foot};
+use super::standing::{BalanceGains, fold_load, mass_and_com};
+use crate::closed_loop::rpy;
+use crate::world::{GRAVITY_M_S2, SimWorld};
+
+/// The trot's timing and steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GaitParams {
+    /// Cycle, s (0.6).
+    pub period_s: f32,
+    /// Fraction of the cycle each foot is on the ground (0.6: both pairs stand for 0.1 of it, twice).
+    pub duty: f32,
+    /// Clearance of the swing apex above the higher of lift-off and touch-down, m (0.08).
+    pub step_height_m: f32,
+    /// Raibert's velocity feedback on the foothold, s (0.05).
+    pub velocity_feedback_s: f32,
+    /// Gain from the velocity error to the planar force, 1/s (3: about a third of a second).
+    pub velocity_gain_per_s: f32,
+    /// Gain from the yaw-rate error to the yaw torque, N m s/rad (80).
+    pub yaw_rate_gain_nm_s_rad: f32,
+    /// Commands below this speed (and yaw rate below a tenth of a rad/s) stand still, m/s (0.05).
+    pub stand_below_m_s: f32,
+    /// How many ticks ahead along the command the stance legs hold the base (2).
+    pub lead_ticks: f32,
+}
+
+impl Default for GaitParams {
+    fn default() -> Self {
+        Self {
+            period_s: 0.6,
+            duty: 0.6,
+            step_height_m: 0.08,
+            velocity_feedback_s: 0.05,
+            velocity_gain_per_s: 6.0,
+            yaw_rate_gain_nm_s_rad: 80.0,
+            stand_below_m_s: 0.05,
+            lead_ticks: 2.0,
+        }
+    }
+}
+
+/// Phase offsets of the trot: FL and RR together, FR and RL half a cycle later.
+const TROT_OFFSETS: [f32; NUM_LEGS] = [0.0, 0.5, 0.5, 0.0];
+
+/// The walking expert: a stateful controller (its gait clock and each swing's lift-off point), to
+/// be reset at every episode start.
+#[derive(Clone, Debug, Default)]
+pub struct WalkingExpert {
+    /// Balance gains (shared with the standing balance).
+    pub gains: BalanceGains,
+    /// Gait.
+    pub gait: GaitParams,
+    phase: f32,
+    stepping: bool,
+    swing_from: [Option<Vector>; NUM_LEGS],
+}
+
+/// What the expert decided in a tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WalkingTick {
+    /// Joint targets (rad; wheels rad/s).
+    pub targets: [f32; NUM_JOINTS],
+    /// Which feet are meant to be on the ground.
+    pub stance: [bool; NUM_LEGS],
+    /// The gait clock, 0..1.
+    pub phase: f32,
+}
+
+impl WalkingExpert {
+    /// Forgets the gait (a new episode).
+    pub fn reset(&mut self) {
+        self.phase = 0.0;
+        self.stepping = false;
+        self.swing_from = [None; NUM_LEGS];
+    }
+
+    fn leg_phase(&self, l: usize) -> f32 {
+        (self.phase + TROT_OFFSETS[l]).rem_euclid(1.0)
+    }
+
+    /// Whether every foot is in stance at the clock's current phase.
+    fn all_in_stance(&self) -> bool {
+        (0..NUM_LEGS).all(|l| self.leg_phase(l) < self.gait.duty)
+    }
+
+    /// The targets for a tick of `tick_s` under the command `(vx m/s, vy m/s, yaw rate rad/s)` in
+    /// the body frame.
+    pub fn tick(&mut self, world: &SimWorld, command: [f32; 3], tick_s: f32) -> WalkingTick {
+        let (gait, g) = (self.gait, self.gains);
+        let pose = world.base_pose();
+        let (q, _) = world.joint_state();
+        let v = world.base_velocity();
+        let w = world.base_angular_velocity();
+        let [roll, pitch, yaw] = rpy(pose.rotation);
+        let (mass, com) = mass_and_com(world);
+        let heading = Rotation::from_rotation_z(yaw);
+        let v_cmd = heading * Vector::new(command[0], command[1], 0.0);
+
+        // The clock: runs while the command moves, then on to a four-foot moment, where it stops.
+        let moving = v_cmd.length() > gait.stand_below_m_s || command[2].abs() > 0.1;
+        if moving {
+            self.stepping = true;
+        } else if self.stepping && self.all_in_stance() {
+            self.stepping = false;
+            self.swing_from = [None; NUM_LEGS];
+        }
+        if self.stepping {
+            self.phase = (self.phase + tick_s / gait.period_s).rem_euclid(1.0);
+        }
+        let swing_s = gait.period_s * (1.0 - gait.duty);
+        let stance: [bool; NUM_LEGS] =
+            core::array::from_fn(|l| !self.stepping || self.leg_phase(l) < gait.duty);
+
+        let feet_world: [Vector; NUM_LEGS] =
+            core::array::from_fn(|l| pose.transform_point(Vector::from(foot_m(LEGS[l], &q))));
+        let nominal_height_m = -LEGS
+            .iter()
+            .map(|&leg| foot_m(leg, &WALKING_POSE_RAD)[2])
+            .sum::<f32>()
+            / 4.0;
+        let stance_feet: Vec<usize> = (0..NUM_LEGS).filter(|&l| stance[l]).collect();
+        let ground_m = if stance_feet.is_empty() {
+            feet_world.iter().map(|p| p.z).sum::<f32>() / 4.0
+        } else {
+            stance_feet.iter().map(|&l| feet_world[l].z).sum::<f32>() / stance_feet.len() as f32
+        };
+        let height_error = ground_m + nominal_height_m - pose.translation.z;
+
+        // The stance wrench and its forces.
+        let planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * gait.velocity_gain_per_s)
+            - Vector::new(v.x, v.y, 0.0) * if moving { 0.0 } else { g.planar_damping_n_s_m };
+        let wrench = Wrench {
+            force_n: [
+                planar.x,
+                planar.y,
+                mass * GRAVITY_M_S2 + g.height_n_m * height_error - g.height_damping_n_s_m * v.z,
+            ],
+            torque_nm: [
+                -g.attitude_nm_rad * roll - g.attitude_damping_nm_s_rad * w.x,
+                -g.attitude_nm_rad * pitch - g.attitude_damping_nm_s_rad * w.y,
+                gait.yaw_rate_gain_nm_s_rad * (command[2] - w.z),
+            ],
+        };
+        let points: Vec<[f32; 3]> = stance_feet
+            .iter()
+            .map(|&l| (feet_world[l] - com).to_array())
+            .collect();
+        let forces = distribute(&wrench, &points, g.friction, g.min_normal_n);
+
+        // The base `lead_ticks` ahead along the command, level, at the stance height: where the
+        // stance feet are held from.
+        let lead_s = gait.lead_ticks * tick_s;
+        let ahead = Pose::from_parts(
+            Vector::new(
+                pose.translation.x + v_cmd.x * lead_s,
+                pose.translation.y + v_cmd.y * lead_s,
+                pose.translation.z + height_error,
+            ),
+            Rotation::from_rotation_z(yaw + command[2] * lead_s),
+        );
+        let mut targets = WALKING_POSE_RAD;
+        for (l, &leg) in LEGS.iter().enumerate() {
+            let foot_target_world = if stance[l] {
+                self.swing_from[l] = None;
+                feet_world[l]
+            } else {
+                let s = ((self.leg_phase(l) - gait.duty) / (1.0 - gait.duty)).clamp(0.0, 1.0);
+                let from = *self.swing_from[l].get_or_insert(feet_world[l]);
+                // Touch-down under the hip where the base will be then, plus Raibert's terms.
+                let remaining_s = (1.0 - s) * swing_s;
+                let neutral = foot_m(leg, &WALKING_POSE_RAD);
+                let yaw_then = yaw + command[2] * remaining_s;
+                let body_then = pose.translation + v_cmd * remaining_s;
+                let under_hip = body_then
+                    + Rotation::from_rotation_z(yaw_then)
+                        * Vector::new(neutral[0], neutral[1], 0.0);
+                let stance_s = gait.period_s * gait.duty;
+                let xy = under_hip
+                    + v_cmd * (0.5 * stance_s)
+                    + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
+                let radius = foot_radius_m(world, l);
+                let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
+                // One tick ahead along a smooth path with the apex over the higher end.
+                let s_next = (s + tick_s / swing_s).min(1.0);
+                let smooth = s_next * s_next * (3.0 - 2.0 * s_next);
+                let mut p = from + (to - from) * smooth;
+                let base_z = from.z + (to.z - from.z) * smooth;
+                let apex = gait.step_height_m + from.z.max(to.z) - base_z;
+                p.z = base_z + apex * (core::f32::consts::PI * s_next).sin();
+                p
+            };
+            let target_base = if stance[l] { ahead } else { pose };
+            let in_base = target_base.inverse_transform_point(foot_target_world);
+            let (solved, _) = solve_foot(leg, in_base.to_array(), &q);
+            for &j in &leg_joints(leg) {
+                targets[j] = solved[j];
+            }
+            if let Some(k) = stance_feet.iter().position(|&s| s == l) {
+                fold_load(world, &q, leg, forces[k], g.max_offset_rad, &mut targets);
+            }
+        }
+        WalkingTick {
+            targets,
+            stance,
+            phase: self.phase,
+        }
+    }
+
+    /// [`Self::tick`]'s targets as the walking teacher's raw action (hips, thighs, calves:
+    /// `(target - offset) / 0.1`); the controller clips it to +-10.
+    pub fn action(&mut self, world: &SimWorld, command: [f32; 3], tick_s: f32) -> [f32; 12] {
+        let t = self.tick(world, command, tick_s).targets;
+        core::array::from_fn(|i| {
+            let j = WALKING_JOINTS[i];
+            (t[j] - WALKING_POSE_RAD[j]) / WALKING_ACTION_SCALE
+        })
+    }
+}
+
+/// Radius of foot `l`'s ball collider, m (its centre stands this high over the ground).
+fn foot_radius_m(world: &SimWorld, l: usize) -> f32 {
+    world
+        .physics
+        .colliders
+        .get(world.robot.feet[l])
+        .and_then(|c| c.shape().as_ball().map(|b| b.radius))
+        .unwrap_or(0.0)
+}
