@@ -193,12 +193,50 @@ pub fn evaluate_analytic_wheeled(
     })
 }
 
+/// Evaluates the model-based walking expert (`sim::walking_expert::WalkingExpert`, privileged: it
+/// reads each environment's world) in the walking teacher's action space: what the walking
+/// teacher is to be cloned from.
+pub fn evaluate_walking_expert(
+    model: RobotModel,
+    episodes: usize,
+    seed: u64,
+    diagnosis: &Diagnosis,
+) -> EvalReport {
+    let cfg = eval_config(
+        ActionKind::Walking,
+        LocomotionMode::Walking,
+        episodes,
+        seed,
+        diagnosis,
+    );
+    let tick_s = cfg.physics.dt_s * cfg.physics.substeps as f32;
+    let mut experts = vec![sim::walking_expert::WalkingExpert::default(); cfg.num_envs];
+    // Each world's tick count: it starts again at 0 with each episode, which resets its expert.
+    let mut ticks = vec![u64::MAX; cfg.num_envs];
+    evaluate_actor(model, cfg, move |env| {
+        let commands = env.commands();
+        experts
+            .par_iter_mut()
+            .zip(ticks.par_iter_mut())
+            .enumerate()
+            .flat_map_iter(|(i, (expert, last))| {
+                let world = env.world(i);
+                if world.ticks() < *last {
+                    expert.reset();
+                }
+                *last = world.ticks();
+                expert.action(world, commands[i], tick_s).to_vec()
+            })
+            .collect()
+    })
+}
+
 /// Runs `act` (all environments' actions from their state) in the environments of `cfg` until each
 /// has finished its first episode, and reports those episodes.
 pub fn evaluate_actor(
     model: RobotModel,
     cfg: EnvConfig,
-    act: impl Fn(&VecEnv) -> Vec<f32>,
+    mut act: impl FnMut(&VecEnv) -> Vec<f32>,
 ) -> EvalReport {
     let kind = cfg.kind;
     let mut env = VecEnv::new(model, cfg);

@@ -93,12 +93,16 @@ enum Cmd {
     /// Evaluate a policy file over seeded episodes (controller inference, noise and disturbances on).
     Eval {
         /// Policy file.
-        #[arg(long, required_unless_present = "analytic_wheeled")]
+        #[arg(long, required_unless_present_any = ["analytic_wheeled", "walking_expert"])]
         policy: Option<PathBuf>,
         /// Evaluate the analytic wheeled driver (four-wheel steering with a slope posture, the warm
         /// start's baseline) instead of a policy file.
-        #[arg(long, conflicts_with = "policy")]
+        #[arg(long, conflicts_with_all = ["policy", "walking_expert"])]
         analytic_wheeled: bool,
+        /// Evaluate the model-based walking expert (a trot with forces folded into the targets and
+        /// footholds on the terrain; privileged) instead of a policy file.
+        #[arg(long, conflicts_with = "policy")]
+        walking_expert: bool,
         /// Episodes (one environment each).
         #[arg(long, default_value_t = 100)]
         episodes: usize,
@@ -392,11 +396,21 @@ fn main() -> ExitCode {
         Cmd::Eval {
             policy,
             analytic_wheeled,
+            walking_expert,
             episodes,
             mode,
             seed,
             diagnosis,
         } => {
+            if walking_expert {
+                let report =
+                    train::eval::evaluate_walking_expert(model, episodes.max(1), seed, &diagnosis);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report).expect("serialisable")
+                );
+                return ExitCode::SUCCESS;
+            }
             let policy = match (policy, analytic_wheeled) {
                 (Some(p), false) => p,
                 _ => {

@@ -485,6 +485,14 @@ impl VecEnv {
         }
     }
 
+    /// Environment `i`'s world (its true state: what a privileged expert reads).
+    ///
+    /// # Panics
+    /// If `i` is not below [`Self::num_envs`].
+    pub fn world(&self, i: usize) -> &crate::world::SimWorld {
+        &self.envs[i].world
+    }
+
     /// The configuration.
     pub fn config(&self) -> &EnvConfig {
         &self.cfg

@@ -15,7 +15,9 @@
 //!   (quad-sdk).
 
 use controller::layout::WALKING_POSE_RAD;
-use controller::layout::{LEGS, NUM_JOINTS, NUM_LEGS, WALKING_ACTION_SCALE, WALKING_JOINTS};
+use controller::layout::{
+    JOINTS, JointKind, LEGS, NUM_JOINTS, NUM_LEGS, WALKING_ACTION_SCALE, WALKING_JOINTS,
+};
 use rapier3d::math::{Pose, Rotation, Vector};
 
 use super::forces::{Wrench, distribute};
@@ -27,7 +29,9 @@ use crate::world::{GRAVITY_M_S2, SimWorld};
 /// The trot's timing and steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GaitParams {
-    /// Cycle, s (0.6).
+    /// Cycle, s (0.35). Measured on `train eval --walking-expert` (seed 1000): 0.7 s fell in 70 %,
+    /// 0.6 in 33 %, 0.5 in 14 %, 0.4 in 12 %, 0.35 in 11 %, 0.3 in 9 %; at 0.3 s the trot climbs
+    /// 0.1 m stairs worse and drifts off a straight line at 1 m/s (`sim/tests/walking_expert.rs`).
     pub period_s: f32,
     /// Fraction of the cycle each foot is on the ground (0.6: both pairs stand for 0.1 of it, twice).
     pub duty: f32,
@@ -43,12 +47,18 @@ pub struct GaitParams {
     pub stand_below_m_s: f32,
     /// How many ticks ahead along the command the stance legs hold the base (2).
     pub lead_ticks: f32,
+    /// Largest distance of a foothold from the neutral one under the hip, m (0.25; MIT's 0.3).
+    pub max_step_m: f32,
+    /// The command the trot follows, at most: forward and backward speed m/s, lateral speed m/s, yaw
+    /// rate rad/s ((1.0, 0.5, 0.8): what its steps reach; beyond, it walks at these and the tracking
+    /// error shows the rest).
+    pub max_command: [f32; 3],
 }
 
 impl Default for GaitParams {
     fn default() -> Self {
         Self {
-            period_s: 0.6,
+            period_s: 0.35,
             duty: 0.6,
             step_height_m: 0.08,
             velocity_feedback_s: 0.05,
@@ -56,6 +66,8 @@ impl Default for GaitParams {
             yaw_rate_gain_nm_s_rad: 80.0,
             stand_below_m_s: 0.05,
             lead_ticks: 2.0,
+            max_step_m: 0.25,
+            max_command: [1.0, 0.5, 0.8],
         }
     }
 }
@@ -115,6 +127,8 @@ impl WalkingExpert {
         let [roll, pitch, yaw] = rpy(pose.rotation);
         let (mass, com) = mass_and_com(world);
         let heading = Rotation::from_rotation_z(yaw);
+        let command: [f32; 3] =
+            core::array::from_fn(|k| command[k].clamp(-gait.max_command[k], gait.max_command[k]));
         let v_cmd = heading * Vector::new(command[0], command[1], 0.0);
 
         // The clock: runs while the command moves, then on to a four-foot moment, where it stops.
@@ -196,9 +210,9 @@ impl WalkingExpert {
                     + Rotation::from_rotation_z(yaw_then)
                         * Vector::new(neutral[0], neutral[1], 0.0);
                 let stance_s = gait.period_s * gait.duty;
-                let xy = under_hip
-                    + v_cmd * (0.5 * stance_s)
+                let raibert = v_cmd * (0.5 * stance_s)
                     + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
+                let xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
                 let radius = foot_radius_m(world, l);
                 let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
                 // One tick ahead along a smooth path with the apex over the higher end.
@@ -214,7 +228,7 @@ impl WalkingExpert {
             let in_base = target_base.inverse_transform_point(foot_target_world);
             let (solved, _) = solve_foot(leg, in_base.to_array(), &q);
             for &j in &leg_joints(leg) {
-                targets[j] = solved[j];
+                targets[j] = within_reach(j, solved[j]);
             }
             if let Some(k) = stance_feet.iter().position(|&s| s == l) {
                 fold_load(world, &q, leg, forces[k], g.max_offset_rad, &mut targets);
@@ -237,6 +251,25 @@ impl WalkingExpert {
         })
     }
 }
+
+/// Keeps a planned joint angle where the drive can hold it: inside the joint's limits by
+/// [`LIMIT_MARGIN_RAD`], and the calf bent by at least [`LEAST_CALF_BEND_RAD`] (a straight leg is
+/// singular, and a calf driven at its limit runs 0.15 rad past it at 50 Hz, `sim/tests/actuation.rs`,
+/// where the controller's frame check rejects it).
+fn within_reach(joint: usize, angle_rad: f32) -> f32 {
+    let spec = &JOINTS[joint];
+    let mut upper = spec.upper_rad - LIMIT_MARGIN_RAD;
+    if spec.kind == JointKind::Lower {
+        upper = upper.min(-LEAST_CALF_BEND_RAD);
+    }
+    angle_rad.clamp(spec.lower_rad + LIMIT_MARGIN_RAD, upper)
+}
+
+/// How far inside its limits a planned joint angle stays, rad.
+const LIMIT_MARGIN_RAD: f32 = 0.15;
+
+/// The least calf bend a plan uses, rad (the calf's limit is -0.43).
+const LEAST_CALF_BEND_RAD: f32 = 0.7;
 
 /// Radius of foot `l`'s ball collider, m (its centre stands this high over the ground).
 fn foot_radius_m(world: &SimWorld, l: usize) -> f32 {
