@@ -73,9 +73,9 @@ enum Cmd {
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         set: Vec<String>,
     },
-    /// Start a wheeled teacher by cloning the analytic four-wheel-steering driver (REFERENCE 3.2)
-    /// with a slope posture (thigh lean, hip abduction), then write it as a PPO run at iteration 0
-    /// for `ppo --mode wheeled --resume`.
+    /// Start a teacher by cloning a model-based expert (`--mode wheeled`: the analytic
+    /// four-wheel-steering driver of REFERENCE 3.2 with a slope posture; `--mode walking`: the
+    /// walking expert), then write it as a PPO run at iteration 0 for `ppo --mode <mode> --resume`.
     WarmStart {
         #[command(flatten)]
         warm: train::runners::WarmStart,
@@ -300,12 +300,12 @@ fn main() -> ExitCode {
             return match std::fs::create_dir_all(&out)
                 .and_then(|()| std::fs::write(out.join("config.toml"), cfg.to_toml()))
                 .map_err(|e| e.to_string())
-                .and_then(|()| {
-                    train::runners::warm_start_wheeled(model, &warm, cfg.ppo, cfg.distill, &out)
-                }) {
+                .and_then(|()| train::runners::warm_start(model, &warm, cfg.ppo, cfg.distill, &out))
+            {
                 Ok(_) => {
+                    let mode = format!("{:?}", warm.mode).to_lowercase();
                     println!(
-                        "wheeled teacher {} (iteration 0); fine-tune: train ppo --mode wheeled --resume --critic-warmup 50 --out {} --envs {} --seed {} --iterations N",
+                        "{mode} teacher {} (iteration 0); fine-tune: train ppo --mode {mode} --resume --critic-warmup 50 --out {} --envs {} --seed {} --iterations N",
                         out.join("policy.postcard").display(),
                         out.display(),
                         warm.envs,

@@ -10,7 +10,7 @@ use sim::baseline::WheeledBaseline;
 use sim::env::EnvConfig;
 use sim::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{DistillConfig, PpoConfig, analytic_action, collect_analytic};
-use train::runners::{OnPolicyRunner, ResumeEnvs, WarmStart, warm_start_wheeled};
+use train::runners::{Expert, OnPolicyRunner, ResumeEnvs, WarmStart, warm_start};
 
 fn model() -> RobotModel {
     RobotModel::from_urdf_file(&default_urdf_path()).unwrap()
@@ -92,13 +92,14 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
         epochs: 60,
         action_std: 0.2,
         seed: 3,
+        mode: Expert::Wheeled,
     };
     let fit = DistillConfig {
         batch_size: 64,
         learning_rate: 1e-3,
         ..DistillConfig::default()
     };
-    let logs = warm_start_wheeled(model(), &ws, PpoConfig::default(), fit, &dir).unwrap();
+    let logs = warm_start(model(), &ws, PpoConfig::default(), fit, &dir).unwrap();
     let (first, last) = (logs[0].1, logs.last().unwrap().1);
     assert!(
         last.validation_loss < 0.5 * first.validation_loss,
@@ -111,5 +112,52 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
     assert_eq!(runner.iteration(), 0);
     let std = runner.ppo.actor.log_std.map(f32::exp);
     assert!(std.iter().all(|s| (s - 0.2).abs() < 1e-6), "{std:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
+    // Under the expert: walking teacher rows (243 observations, 12 actions), finite labels.
+    let data = train::algorithms::collect_walking_expert(model(), None, 0.3, 8, 40, 5);
+    assert_eq!((data.len(), data.obs_dim, data.act_dim), (320, 243, 12));
+    assert!(data.act.iter().all(|a| a.is_finite()));
+    // The expert steps: its labels move the legs away from the posture (a zero action holds it).
+    let moving = data.act.iter().filter(|a| a.abs() > 0.5).count();
+    assert!(
+        moving > data.act.len() / 10,
+        "{moving} of {}",
+        data.act.len()
+    );
+    // The same labels again from the same seed (collection is deterministic).
+    let again = train::algorithms::collect_walking_expert(model(), None, 0.3, 8, 40, 5);
+    assert_eq!(data, again);
+
+    let dir = std::env::temp_dir().join(format!("tqw-warm-start-walking-{}", std::process::id()));
+    let ws = WarmStart {
+        envs: 8,
+        steps: 40,
+        noise_std: 0.3,
+        dagger_rounds: 1,
+        epochs: 60,
+        action_std: 0.2,
+        seed: 5,
+        mode: Expert::Walking,
+    };
+    let fit = DistillConfig {
+        batch_size: 64,
+        learning_rate: 1e-3,
+        ..DistillConfig::default()
+    };
+    let logs = warm_start(model(), &ws, PpoConfig::default(), fit, &dir).unwrap();
+    // On 320 rows (16 held out) the gait's phase, which the observation shows only in part,
+    // leaves much of the validation loss: the fit must learn, and hold out better than at start.
+    let (first, last) = (logs[0].1, logs.last().unwrap().1);
+    assert!(
+        last.train_loss < 0.5 * first.train_loss && last.validation_loss < first.validation_loss,
+        "the clone did not learn: {first:?} -> {last:?}"
+    );
+    let runner =
+        OnPolicyRunner::resume(model(), EnvConfig::walking(8, 5), &dir, ResumeEnvs::Exact).unwrap();
+    assert_eq!(runner.iteration(), 0);
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -6,4 +6,4 @@ mod warm_start;
 
 pub use distillation::{Dataset, DistillConfig, Distiller, EpochLog, collect};
 pub use ppo::{Ppo, PpoCheckpoint, PpoConfig, UpdateStats};
-pub use warm_start::{analytic_action, analytic_actions, collect_analytic};
+pub use warm_start::{analytic_action, analytic_actions, collect_analytic, collect_walking_expert};

@@ -114,3 +114,65 @@ pub fn collect_analytic(
     }
     data
 }
+
+/// Runs `num_envs` walking training environments for `steps` ticks and records each state's walking
+/// teacher observation with the model-based walking expert's action as its label
+/// (`sim::walking_expert::WalkingExpert`, privileged: it reads each world). The environments are
+/// driven by the expert, or by `driver` (the clone: DAgger), with Gaussian noise of `noise_std` on
+/// every raw action. Each environment's expert keeps its gait clock and resets with its episode,
+/// also while the clone drives: its label is what it would do in that state at that moment.
+pub fn collect_walking_expert(
+    model: RobotModel,
+    driver: Option<&Mlp>,
+    noise_std: f32,
+    num_envs: usize,
+    steps: usize,
+    seed: u64,
+) -> Dataset {
+    use rayon::prelude::*;
+    let cfg = EnvConfig::walking(num_envs, seed);
+    let tick_s = cfg.physics.dt_s * cfg.physics.substeps as f32;
+    let mut env = VecEnv::new(model, cfg);
+    let (od, ad) = (env.obs_dim(), env.action_dim());
+    let mut experts = vec![sim::walking_expert::WalkingExpert::default(); num_envs];
+    let mut ticks = vec![u64::MAX; num_envs];
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let mut data = Dataset {
+        obs_dim: od,
+        act_dim: ad,
+        ..Dataset::default()
+    };
+    for _ in 0..steps {
+        let obs = env.observations().to_vec();
+        let commands = env.commands();
+        let labels: Vec<f32> = experts
+            .par_iter_mut()
+            .zip(ticks.par_iter_mut())
+            .enumerate()
+            .flat_map_iter(|(i, (expert, last))| {
+                let world = env.world(i);
+                if world.ticks() < *last {
+                    expert.reset();
+                }
+                *last = world.ticks();
+                expert.action(world, commands[i], tick_s).to_vec()
+            })
+            .collect();
+        let mut actions = match driver {
+            None => labels.clone(),
+            Some(net) => net
+                .forward(&Batch::from_rows(&obs, num_envs, od))
+                .as_slice()
+                .to_vec(),
+        };
+        if noise_std > 0.0 {
+            actions
+                .iter_mut()
+                .for_each(|a| *a += noise_std * standard_normal(&mut rng));
+        }
+        data.obs.extend_from_slice(&obs);
+        data.act.extend_from_slice(&labels);
+        env.step(&actions);
+    }
+    data
+}

@@ -7,4 +7,4 @@ pub use on_policy::{
     CHECKPOINT_FILE, ENVS_FILE, IterationLog, OnPolicyRunner, ResumeEnvs, export_checkpoint,
     export_mlp, export_teacher, plot_history, write_fit_log,
 };
-pub use warm_start::{WarmStart, warm_start_wheeled};
+pub use warm_start::{Expert, WarmStart, warm_start};

@@ -1,7 +1,8 @@
-//! `train warm-start`: clones the analytic wheeled driver into a fresh wheeled teacher
-//! ([`crate::algorithms::collect_analytic`], with DAgger rounds), then writes it as a PPO run at
-//! iteration 0 (`checkpoint.postcard` with a fresh critic, `envs.postcard`, `policy.postcard`), so
-//! `train ppo --mode wheeled --resume` fine-tunes it.
+//! `train warm-start`: clones a model-based expert into a fresh teacher, with DAgger rounds: the
+//! analytic wheeled driver ([`crate::algorithms::collect_analytic`]) or the walking expert
+//! ([`crate::algorithms::collect_walking_expert`]); then writes it as a PPO run at iteration 0
+//! (`checkpoint.postcard` with a fresh critic, `envs.postcard`, `policy.postcard`), so
+//! `train ppo --mode <mode> --resume` fine-tunes it.
 
 use std::path::Path;
 
@@ -9,7 +10,46 @@ use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
 use super::on_policy::{OnPolicyRunner, write_fit_log};
-use crate::algorithms::{DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic};
+use crate::algorithms::{
+    Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic,
+    collect_walking_expert,
+};
+use crate::modules::Mlp;
+
+/// Which expert a warm start clones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Expert {
+    /// The analytic four-wheel steering with the slope posture, into a wheeled teacher.
+    Wheeled,
+    /// The model-based walking expert (`sim::walking_expert`), into a walking teacher.
+    Walking,
+}
+
+impl Expert {
+    fn collect(
+        self,
+        model: RobotModel,
+        driver: Option<&Mlp>,
+        ws: &WarmStart,
+        seed: u64,
+    ) -> Dataset {
+        match self {
+            Expert::Wheeled => {
+                collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
+            }
+            Expert::Walking => {
+                collect_walking_expert(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
+            }
+        }
+    }
+
+    fn env_config(self, envs: usize, seed: u64) -> EnvConfig {
+        match self {
+            Expert::Wheeled => EnvConfig::wheeled(envs, seed),
+            Expert::Walking => EnvConfig::walking(envs, seed),
+        }
+    }
+}
 
 /// What the warm start does (also the `train warm-start` options).
 #[derive(Clone, Debug, PartialEq, clap::Args)]
@@ -35,6 +75,9 @@ pub struct WarmStart {
     /// Seed of collection, fit and the PPO run (resume it with this `--seed`).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The expert to clone (and so the teacher's mode).
+    #[arg(long, value_enum, default_value = "wheeled")]
+    pub mode: Expert,
 }
 
 impl WarmStart {
@@ -53,17 +96,17 @@ impl WarmStart {
     }
 }
 
-/// Clones the analytic driver and writes the PPO run into `out`; returns the fit's (round, epoch)
+/// Clones `ws.mode`'s expert and writes the PPO run into `out`; returns the fit's (round, epoch)
 /// log. `ppo` sets the networks (the actor's hidden sizes are the clone's) and the fine-tune;
 /// `fit` the supervised training (its `hidden` is ignored).
-pub fn warm_start_wheeled(
+pub fn warm_start(
     model: RobotModel,
     ws: &WarmStart,
     ppo: PpoConfig,
     fit: DistillConfig,
     out: &Path,
 ) -> Result<Vec<(usize, EpochLog)>, String> {
-    let cfg = EnvConfig::wheeled(ws.envs, ws.seed);
+    let cfg = ws.mode.env_config(ws.envs, ws.seed);
     let (od, ad) = (cfg.kind.obs_dim(), cfg.kind.action_dim());
     let mut d = Distiller::new(
         od,
@@ -81,28 +124,20 @@ pub fn warm_start_wheeled(
             l.epoch, l.train_loss, l.validation_loss
         )
     };
-    let mut data = collect_analytic(
-        model.clone(),
-        None,
-        ws.noise_std,
-        ws.envs,
-        ws.steps,
-        ws.seed,
+    let mut data = ws.mode.collect(model.clone(), None, ws, ws.seed);
+    println!(
+        "collected {} samples under the {:?} expert",
+        data.len(),
+        ws.mode
     );
-    println!("collected {} samples under the analytic driver", data.len());
     let logs = d.fit_with_rounds(
         &mut data,
         ws.dagger_rounds,
         (ws.epochs / 3).max(1),
         |round, clone| {
-            let part = collect_analytic(
-                model.clone(),
-                Some(clone),
-                ws.noise_std,
-                ws.envs,
-                ws.steps,
-                ws.seed + round as u64,
-            );
+            let part = ws
+                .mode
+                .collect(model.clone(), Some(clone), ws, ws.seed + round as u64);
             println!(
                 "round {round}: {} samples with the clone driving",
                 part.len()
@@ -115,7 +150,7 @@ pub fn warm_start_wheeled(
     write_fit_log(
         out,
         "warm_start",
-        "Warm start: cloning the analytic driver (0.5 MSE)",
+        &format!("Warm start: cloning the {:?} expert (0.5 MSE)", ws.mode),
         &logs,
     )
     .map_err(|e| e.to_string())?;
