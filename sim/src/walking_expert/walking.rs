@@ -1,7 +1,7 @@
 //! Walking: a trot whose stance legs carry the body by ground-reaction forces folded into their
 //! targets, and whose swing legs step to Raibert footholds on the terrain's height.
 //!
-//! - **Gait** (unitree_guide's trot, WALKING_EXPERT.md): a clock of [`GaitParams::period_s`], the
+//! - **Gait** (as unitree_guide's trot): a clock of [`GaitParams::period_s`], the
 //!   diagonal pairs half a cycle apart, each foot on the ground for [`GaitParams::duty`] of it, so
 //!   both pairs stand together twice a cycle. With a zero command the clock runs on to such a moment
 //!   and stops: the robot then stands on four feet ([`super::StandingBalance`]'s wrench).
