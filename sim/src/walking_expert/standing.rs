@@ -4,10 +4,10 @@
 //! centre of mass from every body's mass), asks for a body wrench (the weight, plus PD on the base
 //! height over the feet, on roll and pitch, and damping of the planar and yaw motion), distributes
 //! it over the four feet ([`super::forces::distribute`]) and folds each leg's share into its
-//! position targets: `q_target = q_posture + tau / kp` with `tau = -J^T f` (as the field's stacks
-//! send `tau = J^T f` as a feed-forward, folded here for a controller that sends only PD targets; `sim/tests/actuation.rs` measured
-//! that the drive's stiffness at rest is exactly kp at every physics setting). Without it the
-//! 107 kg robot sags 3.8 cm on kp 500 and its calves give 0.13 rad.
+//! position targets: `q_target = q_posture + tau / kp` with `tau = -J^T f`. The field's stacks send
+//! `J^T f` as a feed-forward torque; a controller that sends only PD targets folds it in, and
+//! `sim/tests/actuation.rs` measured the drive's stiffness at rest to be exactly kp at every
+//! physics setting. Without it the 107 kg robot sags 3.8 cm on kp 500 and its calves give 0.13 rad.
 
 use controller::layout::{
     JOINTS, LEGS, LocomotionMode, NUM_JOINTS, WALKING_ACTION_SCALE, WALKING_JOINTS,
