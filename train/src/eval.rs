@@ -89,6 +89,11 @@ pub struct Diagnosis {
     /// slower) instead of the training's one 20 ms step per tick (a diagnosis).
     #[arg(long)]
     pub reference_physics: bool,
+    /// Four 5 ms physics steps per tick with one solver iteration
+    /// (`PhysicsConfig::STEPS_200HZ_ONE_ITERATION`, about 3-4 times the default's cost) instead of
+    /// the training's one 20 ms step (a diagnosis).
+    #[arg(long, conflicts_with = "reference_physics")]
+    pub steps_200hz_one_iteration: bool,
     /// The walking-only robot (steering and wheel joints fixed, `train ppo --walking-only-model`)
     /// instead of the full one: for checking that training on it is equivalent, never for results.
     #[arg(long)]
@@ -112,6 +117,9 @@ impl Diagnosis {
         }
         if self.reference_physics {
             cfg.physics = sim::world::PhysicsConfig::REFERENCE_200HZ;
+        }
+        if self.steps_200hz_one_iteration {
+            cfg.physics = sim::world::PhysicsConfig::STEPS_200HZ_ONE_ITERATION;
         }
         cfg.physics.locked_wheel_joints |= self.walking_only_model;
     }
@@ -360,6 +368,7 @@ mod tests {
                 yaw_rate_max: Some(0.0),
                 nominal_passenger: true,
                 reference_physics: true,
+                steps_200hz_one_iteration: false,
                 walking_only_model: false,
             },
         );
