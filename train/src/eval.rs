@@ -217,26 +217,8 @@ pub fn evaluate_walking_expert(
         seed,
         diagnosis,
     );
-    let tick_s = cfg.physics.dt_s * cfg.physics.substeps as f32;
-    let mut experts = vec![sim::walking_expert::WalkingExpert::default(); cfg.num_envs];
-    // Each world's tick count: it starts again at 0 with each episode, which resets its expert.
-    let mut ticks = vec![u64::MAX; cfg.num_envs];
-    evaluate_actor(model, cfg, move |env| {
-        let commands = env.commands();
-        experts
-            .par_iter_mut()
-            .zip(ticks.par_iter_mut())
-            .enumerate()
-            .flat_map_iter(|(i, (expert, last))| {
-                let world = env.world(i);
-                if world.ticks() < *last {
-                    expert.reset();
-                }
-                *last = world.ticks();
-                expert.action(world, commands[i], tick_s).to_vec()
-            })
-            .collect()
-    })
+    let mut experts = sim::walking_expert::WalkingExperts::new(cfg.num_envs);
+    evaluate_actor(model, cfg, move |env| experts.actions(env))
 }
 
 /// Runs `act` (all environments' actions from their state) in the environments of `cfg` until each

@@ -14,4 +14,4 @@ mod standing;
 mod walking;
 
 pub use standing::{BalanceGains, BalanceTick, StandingBalance};
-pub use walking::{GaitParams, WalkingExpert, WalkingTick};
+pub use walking::{GaitParams, WalkingExpert, WalkingExperts, WalkingTick};

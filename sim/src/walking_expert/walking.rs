@@ -271,6 +271,55 @@ const LIMIT_MARGIN_RAD: f32 = 0.15;
 /// The least calf bend a plan uses, rad (the calf's limit is -0.43).
 const LEAST_CALF_BEND_RAD: f32 = 0.7;
 
+/// One [`WalkingExpert`] per environment of a [`crate::env::VecEnv`], each reset when its
+/// environment starts an episode (its world's tick count starts again at 0).
+#[derive(Clone, Debug)]
+pub struct WalkingExperts {
+    experts: Vec<WalkingExpert>,
+    ticks: Vec<u64>,
+}
+
+impl WalkingExperts {
+    /// Fresh experts for `num_envs` environments.
+    pub fn new(num_envs: usize) -> Self {
+        Self {
+            experts: vec![WalkingExpert::default(); num_envs],
+            ticks: vec![u64::MAX; num_envs],
+        }
+    }
+
+    /// Every environment's walking teacher action (`num_envs x 12`), each from its expert under
+    /// the environment's command, in parallel (each expert reads only its own world, so the result
+    /// does not depend on the thread count).
+    ///
+    /// # Panics
+    /// If `env` has another number of environments.
+    pub fn actions(&mut self, env: &crate::env::VecEnv) -> Vec<f32> {
+        use rayon::prelude::*;
+        assert_eq!(
+            env.num_envs(),
+            self.experts.len(),
+            "one expert per environment"
+        );
+        let physics = env.config().physics;
+        let tick_s = physics.dt_s * physics.substeps as f32;
+        let commands = env.commands();
+        self.experts
+            .par_iter_mut()
+            .zip(self.ticks.par_iter_mut())
+            .enumerate()
+            .flat_map_iter(|(i, (expert, last))| {
+                let world = env.world(i);
+                if world.ticks() < *last {
+                    expert.reset();
+                }
+                *last = world.ticks();
+                expert.action(world, commands[i], tick_s).to_vec()
+            })
+            .collect()
+    }
+}
+
 /// Radius of foot `l`'s ball collider, m (its centre stands this high over the ground).
 fn foot_radius_m(world: &SimWorld, l: usize) -> f32 {
     world

@@ -85,8 +85,24 @@ pub fn collect_analytic(
     seed: u64,
 ) -> Dataset {
     let analytic = WheeledBaseline::new(&model);
-    let mut env = VecEnv::new(model, EnvConfig::wheeled(num_envs, seed));
-    let (od, ad) = (env.obs_dim(), env.action_dim());
+    let env = VecEnv::new(model, EnvConfig::wheeled(num_envs, seed));
+    collect_labelled(env, driver, noise_std, steps, seed, |env| {
+        analytic_actions(&analytic, env)
+    })
+}
+
+/// Steps `env` for `steps` ticks, recording each state's observation with `label(env)` (the
+/// expert's actions for every environment), driven by the labels or by `driver`'s, with Gaussian
+/// noise of `noise_std` on every raw action.
+fn collect_labelled(
+    mut env: VecEnv,
+    driver: Option<&Mlp>,
+    noise_std: f32,
+    steps: usize,
+    seed: u64,
+    mut label: impl FnMut(&VecEnv) -> Vec<f32>,
+) -> Dataset {
+    let (n, od, ad) = (env.num_envs(), env.obs_dim(), env.action_dim());
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut data = Dataset {
         obs_dim: od,
@@ -95,11 +111,11 @@ pub fn collect_analytic(
     };
     for _ in 0..steps {
         let obs = env.observations().to_vec();
-        let labels = analytic_actions(&analytic, &env);
+        let labels = label(&env);
         let mut actions = match driver {
             None => labels.clone(),
             Some(net) => net
-                .forward(&Batch::from_rows(&obs, num_envs, od))
+                .forward(&Batch::from_rows(&obs, n, od))
                 .as_slice()
                 .to_vec(),
         };
@@ -129,50 +145,9 @@ pub fn collect_walking_expert(
     steps: usize,
     seed: u64,
 ) -> Dataset {
-    use rayon::prelude::*;
-    let cfg = EnvConfig::walking(num_envs, seed);
-    let tick_s = cfg.physics.dt_s * cfg.physics.substeps as f32;
-    let mut env = VecEnv::new(model, cfg);
-    let (od, ad) = (env.obs_dim(), env.action_dim());
-    let mut experts = vec![sim::walking_expert::WalkingExpert::default(); num_envs];
-    let mut ticks = vec![u64::MAX; num_envs];
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
-    let mut data = Dataset {
-        obs_dim: od,
-        act_dim: ad,
-        ..Dataset::default()
-    };
-    for _ in 0..steps {
-        let obs = env.observations().to_vec();
-        let commands = env.commands();
-        let labels: Vec<f32> = experts
-            .par_iter_mut()
-            .zip(ticks.par_iter_mut())
-            .enumerate()
-            .flat_map_iter(|(i, (expert, last))| {
-                let world = env.world(i);
-                if world.ticks() < *last {
-                    expert.reset();
-                }
-                *last = world.ticks();
-                expert.action(world, commands[i], tick_s).to_vec()
-            })
-            .collect();
-        let mut actions = match driver {
-            None => labels.clone(),
-            Some(net) => net
-                .forward(&Batch::from_rows(&obs, num_envs, od))
-                .as_slice()
-                .to_vec(),
-        };
-        if noise_std > 0.0 {
-            actions
-                .iter_mut()
-                .for_each(|a| *a += noise_std * standard_normal(&mut rng));
-        }
-        data.obs.extend_from_slice(&obs);
-        data.act.extend_from_slice(&labels);
-        env.step(&actions);
-    }
-    data
+    let env = VecEnv::new(model, EnvConfig::walking(num_envs, seed));
+    let mut experts = sim::walking_expert::WalkingExperts::new(num_envs);
+    collect_labelled(env, driver, noise_std, steps, seed, |env| {
+        experts.actions(env)
+    })
 }
