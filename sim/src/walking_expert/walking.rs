@@ -107,6 +107,11 @@ impl WalkingExpert {
         self.swing_from = [None; NUM_LEGS];
     }
 
+    /// The gait clock, 0..1 (it stands still while the expert stands).
+    pub fn phase(&self) -> f32 {
+        self.phase
+    }
+
     fn leg_phase(&self, l: usize) -> f32 {
         (self.phase + TROT_OFFSETS[l]).rem_euclid(1.0)
     }
@@ -286,6 +291,11 @@ impl WalkingExperts {
             experts: vec![WalkingExpert::default(); num_envs],
             ticks: vec![u64::MAX; num_envs],
         }
+    }
+
+    /// Every environment's expert's gait clock, 0..1.
+    pub fn phases(&self) -> Vec<f32> {
+        self.experts.iter().map(WalkingExpert::phase).collect()
     }
 
     /// Every environment's walking teacher action (`num_envs x 12`), each from its expert under
