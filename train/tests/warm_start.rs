@@ -93,6 +93,7 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
         action_std: 0.2,
         seed: 3,
         mode: Expert::Wheeled,
+        expert_share: 0.0,
     };
     let fit = DistillConfig {
         batch_size: 64,
@@ -118,7 +119,7 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
 #[test]
 fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // Under the expert: walking teacher rows (243 observations, 12 actions), finite labels.
-    let data = train::algorithms::collect_walking_expert(model(), None, 0.3, 8, 40, 5);
+    let data = train::algorithms::collect_walking_expert(model(), None, 0.0, 0.3, 8, 40, 5);
     assert_eq!((data.len(), data.obs_dim, data.act_dim), (320, 243, 12));
     assert!(data.act.iter().all(|a| a.is_finite()));
     // The expert steps: its labels move the legs away from the posture (a zero action holds it).
@@ -129,7 +130,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         data.act.len()
     );
     // The same labels again from the same seed (collection is deterministic).
-    let again = train::algorithms::collect_walking_expert(model(), None, 0.3, 8, 40, 5);
+    let again = train::algorithms::collect_walking_expert(model(), None, 0.0, 0.3, 8, 40, 5);
     assert_eq!(data, again);
 
     let dir = std::env::temp_dir().join(format!("tqw-warm-start-walking-{}", std::process::id()));
@@ -142,6 +143,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         action_std: 0.2,
         seed: 5,
         mode: Expert::Walking,
+        expert_share: 0.5,
     };
     let fit = DistillConfig {
         batch_size: 64,

@@ -86,17 +86,20 @@ pub fn collect_analytic(
 ) -> Dataset {
     let analytic = WheeledBaseline::new(&model);
     let env = VecEnv::new(model, EnvConfig::wheeled(num_envs, seed));
-    collect_labelled(env, driver, noise_std, steps, seed, |env| {
+    collect_labelled(env, driver, 0.0, noise_std, steps, seed, |env| {
         analytic_actions(&analytic, env)
     })
 }
 
 /// Steps `env` for `steps` ticks, recording each state's observation with `label(env)` (the
 /// expert's actions for every environment), driven by the labels or by `driver`'s, with Gaussian
-/// noise of `noise_std` on every raw action.
+/// noise of `noise_std` on every raw action. With a driver, each raw action is
+/// `expert_share x label + (1 - expert_share) x driver's` (beta-DAgger, Ross et al. 2011, blended
+/// rather than switched: it keeps a clocked expert's legs in step with the gait being walked).
 fn collect_labelled(
     mut env: VecEnv,
     driver: Option<&Mlp>,
+    expert_share: f32,
     noise_std: f32,
     steps: usize,
     seed: u64,
@@ -117,7 +120,10 @@ fn collect_labelled(
             Some(net) => net
                 .forward(&Batch::from_rows(&obs, n, od))
                 .as_slice()
-                .to_vec(),
+                .iter()
+                .zip(&labels)
+                .map(|(c, e)| expert_share * e + (1.0 - expert_share) * c)
+                .collect(),
         };
         if noise_std > 0.0 {
             actions
@@ -134,12 +140,14 @@ fn collect_labelled(
 /// Runs `num_envs` walking training environments for `steps` ticks and records each state's walking
 /// teacher observation with the model-based walking expert's action as its label
 /// (`sim::walking_expert::WalkingExpert`, privileged: it reads each world). The environments are
-/// driven by the expert, or by `driver` (the clone: DAgger), with Gaussian noise of `noise_std` on
-/// every raw action. Each environment's expert keeps its gait clock and resets with its episode,
+/// driven by the expert, or by `driver` (the clone: DAgger) blended with the expert by
+/// `expert_share`, with Gaussian noise of `noise_std` on every raw action. Each environment's expert keeps its gait clock and resets with its episode,
 /// also while the clone drives: its label is what it would do in that state at that moment.
+#[allow(clippy::too_many_arguments)] // reason: the wheeled collector's arguments plus the blend
 pub fn collect_walking_expert(
     model: RobotModel,
     driver: Option<&Mlp>,
+    expert_share: f32,
     noise_std: f32,
     num_envs: usize,
     steps: usize,
@@ -147,7 +155,7 @@ pub fn collect_walking_expert(
 ) -> Dataset {
     let env = VecEnv::new(model, EnvConfig::walking(num_envs, seed));
     let mut experts = sim::walking_expert::WalkingExperts::new(num_envs);
-    collect_labelled(env, driver, noise_std, steps, seed, |env| {
+    collect_labelled(env, driver, expert_share, noise_std, steps, seed, |env| {
         experts.actions(env)
     })
 }

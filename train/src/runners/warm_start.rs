@@ -37,9 +37,15 @@ impl Expert {
             Expert::Wheeled => {
                 collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
             }
-            Expert::Walking => {
-                collect_walking_expert(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
-            }
+            Expert::Walking => collect_walking_expert(
+                model,
+                driver,
+                ws.expert_share,
+                ws.noise_std,
+                ws.envs,
+                ws.steps,
+                seed,
+            ),
         }
     }
 
@@ -78,6 +84,12 @@ pub struct WarmStart {
     /// The expert to clone (and so the teacher's mode).
     #[arg(long, value_enum, default_value = "wheeled")]
     pub mode: Expert,
+    /// Walking only: in the DAgger rounds each driving action is this share of the expert's plus
+    /// the rest of the clone's (0: the clone drives alone). The walking expert's gait clock runs on
+    /// time; a clone driving alone falls out of step with it, and the expert then labels a lift for
+    /// a loaded leg (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
+    #[arg(long, default_value_t = 0.0)]
+    pub expert_share: f32,
 }
 
 impl WarmStart {
@@ -88,6 +100,15 @@ impl WarmStart {
         }
         if !(self.noise_std.is_finite() && self.noise_std >= 0.0) {
             return Err(format!("--noise-std must be >= 0, got {}", self.noise_std));
+        }
+        if !(0.0..=1.0).contains(&self.expert_share) {
+            return Err(format!(
+                "--expert-share must be in 0..1, got {}",
+                self.expert_share
+            ));
+        }
+        if self.expert_share != 0.0 && self.mode != Expert::Walking {
+            return Err("--expert-share is for --mode walking".into());
         }
         if !(self.action_std.is_finite() && self.action_std > 0.0) {
             return Err(format!("--action-std must be > 0, got {}", self.action_std));
