@@ -89,6 +89,22 @@ pub(super) fn mass_and_com(world: &SimWorld) -> (f32, Vector) {
     (mass, moment / mass.max(1e-3))
 }
 
+/// Every foot centre in the world frame, m, at joint angles `q`.
+pub(super) fn feet_in_world(world: &SimWorld, q: &[f32; NUM_JOINTS]) -> [Vector; 4] {
+    let pose = world.base_pose();
+    core::array::from_fn(|l| pose.transform_point(Vector::from(foot_m(LEGS[l], q))))
+}
+
+/// The walking posture's base height over the mean foot centre height, m (the kinematic height,
+/// without sag).
+pub(super) fn posture_height_over_feet_m() -> f32 {
+    -LEGS
+        .iter()
+        .map(|&leg| foot_m(leg, &WALKING_POSE_RAD)[2])
+        .sum::<f32>()
+        / 4.0
+}
+
 /// Adds to `leg`'s targets the offsets that make its drives hold the ground reaction `force_n`
 /// (world frame) at rest: `tau = -J^T f` (f in the base frame), each torque within its effort
 /// limit, over the joint's kp, each offset within `max_offset_rad`.
@@ -123,13 +139,8 @@ impl StandingBalance {
         let (mass, com) = mass_and_com(world);
 
         // Base height over the mean foot height, against the posture's own.
-        let feet_world: [Vector; 4] =
-            core::array::from_fn(|l| pose.transform_point(Vector::from(foot_m(LEGS[l], &q))));
-        let nominal_m = -LEGS
-            .iter()
-            .map(|&leg| foot_m(leg, &WALKING_POSE_RAD)[2])
-            .sum::<f32>()
-            / 4.0;
+        let feet_world = feet_in_world(world, &q);
+        let nominal_m = posture_height_over_feet_m();
         let measured_m = pose.translation.z - feet_world.iter().map(|p| p.z).sum::<f32>() / 4.0;
         let wrench = Wrench {
             force_n: [

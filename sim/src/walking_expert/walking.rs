@@ -22,7 +22,9 @@ use rapier3d::math::{Pose, Rotation, Vector};
 
 use super::forces::{Wrench, distribute};
 use super::kinematics::{foot_m, leg_joints, solve_foot};
-use super::standing::{BalanceGains, fold_load, mass_and_com};
+use super::standing::{
+    BalanceGains, feet_in_world, fold_load, mass_and_com, posture_height_over_feet_m,
+};
 use crate::closed_loop::rpy;
 use crate::world::{GRAVITY_M_S2, SimWorld};
 
@@ -151,13 +153,8 @@ impl WalkingExpert {
         let stance: [bool; NUM_LEGS] =
             core::array::from_fn(|l| !self.stepping || self.leg_phase(l) < gait.duty);
 
-        let feet_world: [Vector; NUM_LEGS] =
-            core::array::from_fn(|l| pose.transform_point(Vector::from(foot_m(LEGS[l], &q))));
-        let nominal_height_m = -LEGS
-            .iter()
-            .map(|&leg| foot_m(leg, &WALKING_POSE_RAD)[2])
-            .sum::<f32>()
-            / 4.0;
+        let feet_world = feet_in_world(world, &q);
+        let nominal_height_m = posture_height_over_feet_m();
         let stance_feet: Vec<usize> = (0..NUM_LEGS).filter(|&l| stance[l]).collect();
         let ground_m = if stance_feet.is_empty() {
             feet_world.iter().map(|p| p.z).sum::<f32>() / 4.0
