@@ -1,6 +1,6 @@
 //! The 20-joint table: names, order, kinds, legs, limits and drive gains.
 
-/// Number of leg joints (five per leg; the chair is rigid, ARCHITECTURE.md section 4).
+/// Number of leg joints (five per leg; the chair is rigid: docs/design.md, "Layout contract").
 pub const NUM_JOINTS: usize = 20;
 /// Number of legs.
 pub const NUM_LEGS: usize = 4;
@@ -262,7 +262,7 @@ const fn build_joints() -> [JointSpec; NUM_JOINTS] {
     out
 }
 
-/// The joint table in layout order (ARCHITECTURE.md section 4).
+/// The joint table in layout order (docs/design.md, "Layout contract").
 pub const JOINTS: [JointSpec; NUM_JOINTS] = build_joints();
 
 #[cfg(test)]

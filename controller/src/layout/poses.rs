@@ -100,7 +100,7 @@ pub const WHEELED_ACTION_JOINTS: [usize; 16] = concat([
 ]);
 
 /// The student's joint-position observation joints: the 16 non-wheel joints (a wheel angle carries no
-/// information; ARCHITECTURE.md section 4).
+/// information; docs/design.md, "Layout contract").
 pub const STUDENT_JOINT_POS_JOINTS: [usize; 16] = concat([
     block(JointKind::Hip),
     block(JointKind::Upper1),

@@ -68,7 +68,7 @@ fn collider_of(c: &ColliderModel, wheel_as_ball: bool) -> ColliderBuilder {
         ShapeModel::Ball { radius } => ColliderBuilder::ball(radius),
         // Wheels are balls of the wheel radius: the wheel joint still only spins about its axis, so
         // the contact rolls like a wheel; a ball contact is cheaper and smoother than a cylinder's
-        // rim edge (ARCHITECTURE.md section 11).
+        // rim edge (docs/design.md, "Simulation choices").
         ShapeModel::Cylinder { radius, .. } if wheel_as_ball => ColliderBuilder::ball(radius),
         // rapier's capsule/cylinder axis is y; the URDF's is z.
         ShapeModel::Cylinder {
