@@ -9,7 +9,8 @@
 //! SensorFrame -> validate -> observe -> policy (MLP) -> actuate -> ActuatorFrame
 //! ```
 //!
-//! Modules: [`layout`] (the contract shared with `sim` and `train`), [`time`], [`frame`], [`policy`],
+//! Modules: [`layout`] (the contract shared with `sim` and `train`), [`time`], [`frame`], [`gait`]
+//! (the trot clock the walking policies observe), [`policy`],
 //! [`observe`] (pre-processing), [`actuate`] (post-processing), [`Pipeline`] (the two around any
 //! policy, with the state kept between ticks), and [`Controller`] (the pipeline around the MLP).
 #![cfg_attr(not(test), no_std)]
@@ -20,6 +21,7 @@ pub mod actuate;
 mod controller;
 pub mod failsafe;
 pub mod frame;
+pub mod gait;
 pub mod layout;
 pub mod mode;
 pub mod observe;

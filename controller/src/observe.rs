@@ -3,10 +3,12 @@
 //!
 //! This is the paper's "pre-process" (section 4.5): each teacher sees only its own joints, relative
 //! to its own posture, and its own previous action; the student sees the 16 non-wheel joints relative
-//! to the intermediate pose, its 20-d previous action and the mode one-hot. Observations are
+//! to the intermediate pose, its 20-d previous action and the mode one-hot; the walking teacher and
+//! the student see the gait clock ([`crate::gait`]). Observations are
 //! noise-free here; simulators add the reference noise to the sensor frame.
 
 use crate::frame::{ValidCommand, ValidFrame};
+use crate::gait::GaitClock;
 use crate::layout::{
     ActionKind, HEIGHT_SCAN_CLIP_M, HEIGHT_SCAN_OFFSET_M, INTERMEDIATE_POSE_RAD, LocomotionMode,
     MAX_ACTION_DIM, MAX_OBS_DIM, STUDENT_JOINT_POS_JOINTS, WALKING_JOINTS, WALKING_POSE_RAD,
@@ -47,6 +49,8 @@ pub struct ObsInputs<'a> {
     pub last_action: &'a [f32; MAX_ACTION_DIM],
     /// Mode for the student's one-hot (ignored by the teachers, which each know one mode).
     pub mode: LocomotionMode,
+    /// The trot clock of this tick (observed by the walking teacher and the student).
+    pub gait: &'a GaitClock,
 }
 
 /// Builds the observation of a `kind` policy. Every input is checked finite and bounded, so the output
@@ -80,6 +84,9 @@ pub fn build(kind: ActionKind, inputs: &ObsInputs<'_>) -> Observation {
             .iter()
             .map(|h| (h - HEIGHT_SCAN_OFFSET_M).clamp(-HEIGHT_SCAN_CLIP_M, HEIGHT_SCAN_CLIP_M)),
     );
+    if kind != ActionKind::Wheeled {
+        obs.push(inputs.gait.observation());
+    }
     if kind == ActionKind::Student {
         obs.push(inputs.mode.one_hot());
     }

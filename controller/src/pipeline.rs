@@ -8,6 +8,7 @@ use crate::frame::{
     ActuatorFrame, Command, CommandError, FrameError, FrameLimits, FrameStamp, SensorFrame, Status,
     StepFault, ValidCommand, ValidFrame, VelocityLimits,
 };
+use crate::gait::GaitClock;
 use crate::layout::{
     ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
     WALKING_POSE_RAD, WHEELED_POSE_RAD,
@@ -29,6 +30,8 @@ pub struct Pipeline {
     last_targets: Option<[f32; NUM_JOINTS]>,
     /// Mode of the current tick.
     mode: LocomotionMode,
+    /// The trot clock, stepped by every walking observation and reset in wheeled mode.
+    gait: GaitClock,
     /// Sequence number of the frame being processed.
     seq: u32,
 }
@@ -53,6 +56,7 @@ impl Pipeline {
             last_action: [0.0; MAX_ACTION_DIM],
             last_targets: None,
             mode: fixed_mode(kind).unwrap_or(LocomotionMode::Wheeled),
+            gait: GaitClock::new(),
             seq: 0,
         }
     }
@@ -79,6 +83,11 @@ impl Pipeline {
     /// Mode of the current tick.
     pub fn mode(&self) -> LocomotionMode {
         self.mode
+    }
+
+    /// The trot clock of the current tick (standing at its start outside walking).
+    pub fn gait_clock(&self) -> GaitClock {
+        self.gait
     }
 
     /// The policy's previous raw (clipped) action.
@@ -138,7 +147,8 @@ impl Pipeline {
     }
 
     /// The observation of a validated frame and command, with the policy acting in `mode` (a teacher
-    /// always acts in its own mode, whatever `mode` says).
+    /// always acts in its own mode, whatever `mode` says). A tick of this: the gait clock steps under
+    /// the command in walking, and stands at its start otherwise.
     pub fn observation(
         &mut self,
         frame: &ValidFrame<'_>,
@@ -146,6 +156,10 @@ impl Pipeline {
         mode: LocomotionMode,
     ) -> Observation {
         self.mode = fixed_mode(self.kind).unwrap_or(mode);
+        match self.mode {
+            LocomotionMode::Walking => self.gait.advance(command.velocity()),
+            LocomotionMode::Wheeled => self.gait = GaitClock::new(),
+        }
         observe::build(
             self.kind,
             &ObsInputs {
@@ -153,6 +167,7 @@ impl Pipeline {
                 command,
                 last_action: &self.last_action,
                 mode: self.mode,
+                gait: &self.gait,
             },
         )
     }
@@ -174,9 +189,11 @@ impl Pipeline {
 
     /// Hands the robot to the policy in `mode` at that mode's posture, as a transformation ends: the
     /// rate limiter starts from the posture and the previous action is the posture's (the student's
-    /// absolute targets with zero wheels; zero for a teacher, whose offsets are its posture).
+    /// absolute targets with zero wheels; zero for a teacher, whose offsets are its posture), and the
+    /// gait clock starts again, standing.
     pub fn enter_mode(&mut self, mode: LocomotionMode) {
         self.mode = fixed_mode(self.kind).unwrap_or(mode);
+        self.gait = GaitClock::new();
         let pose = nominal_pose(self.mode);
         self.last_targets = Some(pose);
         self.last_action = [0.0; MAX_ACTION_DIM];

@@ -22,6 +22,8 @@ fn main() {
         (0.01, 2, 1, 1, 0),
         (0.01, 2, 2, 1, 0),
         (0.005, 4, 1, 1, 0),
+        (0.005, 4, 1, 8, 0),
+        (0.005, 4, 4, 1, 1),
     ];
     println!("dt  sub it pgs stab | ticks/s | PD err | walk z drift | wheel drift");
     for (dt, sub, it, pgs, stab) in cfgs {

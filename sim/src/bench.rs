@@ -209,6 +209,7 @@ pub fn print_bench(model: &RobotModel, student: &PolicyData) {
     );
     let settings = [
         ("default", PhysicsConfig::default()),
+        ("20 ms", PhysicsConfig::ONE_STEP_20MS),
         ("200 Hz", PhysicsConfig::REFERENCE_200HZ),
     ];
     for (name, physics) in settings {

@@ -17,9 +17,9 @@ pub const GRAVITY_M_S2: f32 = 9.81;
 /// Physics settings. The control tick is `dt_s * substeps` and must be 20 ms (50 Hz policy).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PhysicsConfig {
-    /// Physics step, s. Default 0.02 (the reference uses 0.005 with 4 steps per tick, REFERENCE 5.1).
+    /// Physics step, s. Default 0.005, four per tick (the reference's step, REFERENCE 5.1).
     pub dt_s: f32,
-    /// Physics steps per control tick. Default 1.
+    /// Physics steps per control tick. Default 4.
     pub substeps: u32,
     /// rapier `num_solver_iterations` (solver substeps). Default 1.
     pub solver_iterations: usize,
@@ -37,9 +37,13 @@ pub struct PhysicsConfig {
 }
 
 impl PhysicsConfig {
-    /// Four 5 ms physics steps per tick with rapier's one solver iteration: the step of
-    /// [`PhysicsConfig::REFERENCE_200HZ`] at a quarter of its mass-matrix rebuilds (issue 17's
-    /// middle setting; `sim/tests/actuation.rs`).
+    /// Four 5 ms physics steps per tick with rapier's one solver iteration (8 internal PGS
+    /// iterations, no stabilisation pass): the default. It has the step of
+    /// [`PhysicsConfig::REFERENCE_200HZ`] at a quarter of its mass-matrix rebuilds. Chosen by
+    /// measurement (`docs/design.md`, "Physics setting"): the walking expert falls in 0 % / 4.5 %
+    /// of `train eval` episodes here and 2 % at 200 Hz, against 11 % at
+    /// [`PhysicsConfig::ONE_STEP_20MS`]; a joint pushed into its limit ends 0.14 rad past it here
+    /// and 0.155 rad there (`sim/tests/actuation.rs`). It costs about 3 times the 20 ms step.
     pub const STEPS_200HZ_ONE_ITERATION: PhysicsConfig = PhysicsConfig {
         dt_s: 0.005,
         substeps: 4,
@@ -49,12 +53,27 @@ impl PhysicsConfig {
         locked_wheel_joints: false,
     };
 
+    /// One 20 ms physics step per control tick, one solver iteration with 8 internal PGS iterations,
+    /// no stabilisation pass: the default until the walking expert measured it. rapier rebuilds the
+    /// 26-DOF mass matrix once per step and solver iteration, which is most of the cost, so this runs
+    /// about 3 times faster than the default; but its implicit drive damps joints up to 2.6 times
+    /// their nominal kd and the walking expert falls 11 % of episodes at it, beyond the binomial
+    /// noise of the 200 Hz figure (`docs/design.md`, "Physics setting").
+    pub const ONE_STEP_20MS: PhysicsConfig = PhysicsConfig {
+        dt_s: 0.02,
+        substeps: 1,
+        solver_iterations: 1,
+        pgs_iterations: 8,
+        stabilization_iterations: 0,
+        locked_wheel_joints: false,
+    };
+
     /// The settings the actuation measurements and the second-simulator check compare, by name:
-    /// the default, [`PhysicsConfig::STEPS_200HZ_ONE_ITERATION`] and the reference's 200 Hz.
+    /// [`PhysicsConfig::ONE_STEP_20MS`], the default and the reference's 200 Hz.
     pub fn compared() -> [(&'static str, PhysicsConfig); 3] {
         [
-            ("default 20 ms x 1, 1 it", PhysicsConfig::default()),
-            ("5 ms x 4, 1 it", PhysicsConfig::STEPS_200HZ_ONE_ITERATION),
+            ("20 ms x 1, 1 it", PhysicsConfig::ONE_STEP_20MS),
+            ("default 5 ms x 4, 1 it", PhysicsConfig::default()),
             ("200 Hz (5 ms x 4, 4 it)", PhysicsConfig::REFERENCE_200HZ),
         ]
     }
@@ -68,8 +87,8 @@ impl PhysicsConfig {
         p.num_internal_stabilization_iterations = self.stabilization_iterations;
     }
 
-    /// The reference's 200 Hz physics with rapier's default solver: about 7 times slower than
-    /// [`PhysicsConfig::default`], and measured to let the walking stance sink 1 cm in 8 s.
+    /// The reference's 200 Hz physics with rapier's default solver: about 2.5 times slower than
+    /// the default, and measured to let the walking stance sink 1 cm in 8 s.
     pub const REFERENCE_200HZ: PhysicsConfig = PhysicsConfig {
         dt_s: 0.005,
         substeps: 4,
@@ -81,20 +100,9 @@ impl PhysicsConfig {
 }
 
 impl Default for PhysicsConfig {
-    /// One 20 ms physics step per control tick, one solver iteration with 8 internal PGS iterations, no
-    /// stabilisation pass. Chosen by measurement (sim/README.md): rapier rebuilds the 26-DOF mass matrix
-    /// once per step and solver iteration, which is 70 % of the cost, so this runs about 2,500 ticks/s
-    /// per core; both postures then stand steady (walking 0 mm foot penetration, forces equal to the
-    /// weight), and the validation tests pass at it.
+    /// [`PhysicsConfig::STEPS_200HZ_ONE_ITERATION`].
     fn default() -> Self {
-        Self {
-            dt_s: 0.02,
-            substeps: 1,
-            solver_iterations: 1,
-            pgs_iterations: 8,
-            stabilization_iterations: 0,
-            locked_wheel_joints: false,
-        }
+        Self::STEPS_200HZ_ONE_ITERATION
     }
 }
 

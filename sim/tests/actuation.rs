@@ -2,8 +2,8 @@
 //! measured first"): the effective stiffness of the PD drive under a static load, the effective
 //! damping and frequency of its step response, and how far a fast joint runs past its limit. One
 //! link on a revolute multibody joint, the robot's drive model (`MotorModel::ForceBased`, kp 500,
-//! kd 5: REFERENCE 1.5), no gravity, at `PhysicsConfig::compared()`: the default (one 20 ms step per
-//! tick, 1 solver iteration), four 5 ms steps with 1 iteration, and the reference's 200 Hz with 4.
+//! kd 5: REFERENCE 1.5), no gravity, at `PhysicsConfig::compared()`: one 20 ms step per tick with 1 solver
+//! iteration, the default (four 5 ms steps with 1 iteration), and the reference's 200 Hz with 4.
 //! The printed table is in sim/README.md ("Actuation").
 
 use rapier3d::math::Vector;
@@ -196,7 +196,7 @@ fn the_drives_step_response_is_damped_more_at_the_long_step() {
         }
     }
     for &(i, name, zeta, zeta_n, omega, omega_n) in &rows {
-        if name.starts_with("200 Hz") || name.starts_with("5 ms") {
+        if !name.starts_with("20 ms") {
             // 5 ms steps: omega dt <= 0.5 for these links; the drive is near the nominal PD, closest
             // with the reference's 4 solver iterations (measured: +0.02 to +0.06 in zeta; with 1
             // iteration +0.08 to +0.16).

@@ -126,12 +126,16 @@ fn pd_step_response_matches_the_analytic_second_order_system() {
     // A hip-like load: 0.5 kg m^2, kp 500, kd 5 (REFERENCE 1.5): natural frequency 5 Hz, damping 0.16.
     let fine = pd_step_error(PhysicsConfig::REFERENCE_200HZ, 0.5, 500.0, 5.0);
     let default = pd_step_error(PhysicsConfig::default(), 0.5, 500.0, 5.0);
-    println!("PD step max error / step: 200 Hz {fine:.3}, default 50 Hz {default:.3}");
+    let long = pd_step_error(PhysicsConfig::ONE_STEP_20MS, 0.5, 500.0, 5.0);
+    println!(
+        "PD step max error / step: 200 Hz {fine:.3}, default 5 ms x 4 {default:.3}, 20 ms {long:.3}"
+    );
     // Measured 0.051 at 200 Hz with rapier's 4 solver substeps: the drive is the analytic PD.
     assert!(fine < 0.06, "200 Hz: {fine}");
-    // Measured 0.372 at the default 20 ms step: the implicit drive over-damps a 5 Hz joint mode
-    // (omega dt = 0.63). This is the price of the default's speed; sim/README.md tabulates it.
-    assert!(default < 0.40, "50 Hz: {default}");
+    // Measured 0.372 at one 20 ms step: the implicit drive over-damps a 5 Hz joint mode
+    // (omega dt = 0.63); sim/README.md tabulates it. The default's four 5 ms steps come closer.
+    assert!(long < 0.40, "20 ms: {long}");
+    assert!(default < long, "default {default} against 20 ms {long}");
 }
 
 struct StandResult {

@@ -97,7 +97,7 @@ fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
 /// The scripted run's output hash with the shipped untrained student. It changes only if the
 /// controller's arithmetic, layout or fixture changes; the firmware must reproduce it too.
 /// After an intended change, print it with `cargo test -p tqw-tests --test controller_step -- --nocapture`.
-const SCRIPTED_HASH: u64 = 0xd374_5c93_0dc9_9951;
+const SCRIPTED_HASH: u64 = 0x97d5_884d_44c1_1727;
 
 #[test]
 fn same_inputs_same_bits() {
@@ -261,4 +261,42 @@ fn teachers_also_stay_within_limits_on_hostile_input() {
             assert_within_limits(&c.step(f.time, Some(&f), &cmd));
         }
     }
+}
+
+/// The pipeline's trot clock: a walking observation steps it under a moving command, a standing
+/// command stops it at a four-foot moment, wheeled mode keeps it at its start, and a hand-over into
+/// walking starts it again; the observation carries it.
+#[test]
+fn the_pipeline_steps_the_gait_clock_only_in_walking() {
+    use controller::Pipeline;
+    use controller::gait::GaitClock;
+    use controller::layout::{ActionKind, STUDENT_OBS_DIM};
+    let mut pipeline = Pipeline::new(ActionKind::Student);
+    let mut reference = GaitClock::new();
+    let walk = |mode, vx| Command {
+        vx_m_s: vx,
+        ..Command::idle(mode)
+    };
+    for tick in 0..40u32 {
+        let (frame, _) = scripted(tick);
+        let (mode, vx) = match tick {
+            0..10 => (LocomotionMode::Wheeled, 0.5),
+            10..30 => (LocomotionMode::Walking, 0.5),
+            _ => (LocomotionMode::Walking, 0.0),
+        };
+        let obs = pipeline.observe(&frame, &walk(mode, vx)).expect("valid");
+        if mode == LocomotionMode::Walking {
+            reference.advance([vx, 0.0, 0.0]);
+        }
+        assert_eq!(pipeline.gait_clock(), reference, "tick {tick}");
+        let clock = &obs.as_slice()[STUDENT_OBS_DIM - 5..STUDENT_OBS_DIM - 2];
+        assert_eq!(clock, reference.observation(), "tick {tick}");
+        pipeline.act(&[0.0; controller::layout::MAX_ACTION_DIM]);
+    }
+    assert!(
+        !pipeline.gait_clock().stepping(),
+        "stopped by the zero command"
+    );
+    pipeline.enter_mode(LocomotionMode::Walking);
+    assert_eq!(pipeline.gait_clock(), GaitClock::new());
 }

@@ -2,6 +2,7 @@
 
 use controller::actuate::{clip_to_soft_limits, map_action, max_step_per_tick, rate_limit};
 use controller::frame::{Command, SensorFrame, VelocityLimits};
+use controller::gait::GaitClock;
 use controller::layout::*;
 use controller::observe::{ObsInputs, build};
 use controller::time::Instant;
@@ -40,6 +41,11 @@ fn observe(kind: ActionKind, mode: LocomotionMode) -> Vec<f32> {
     };
     let cmd = cmd.check(&VelocityLimits::DEFAULT).expect("valid command");
     let last: [f32; MAX_ACTION_DIM] = core::array::from_fn(|i| -(i as f32) - 1.0);
+    // Three ticks of a trot: the clock reads (sin 60 deg, cos 60 deg, stepping).
+    let mut gait = GaitClock::new();
+    for _ in 0..3 {
+        gait.advance([0.5, 0.0, 0.0]);
+    }
     build(
         kind,
         &ObsInputs {
@@ -47,6 +53,7 @@ fn observe(kind: ActionKind, mode: LocomotionMode) -> Vec<f32> {
             command: &cmd,
             last_action: &last,
             mode,
+            gait: &gait,
         },
     )
     .as_slice()
@@ -89,8 +96,15 @@ fn check_common(obs: &[f32], joint_pos: &[usize], pose: &[f32; NUM_JOINTS], acti
 #[test]
 fn walking_teacher_observation_order() {
     let obs = observe(ActionKind::Walking, LocomotionMode::Walking);
-    assert_eq!(obs.len(), 243);
+    assert_eq!(obs.len(), 246);
     check_common(&obs, &WALKING_JOINTS, &WALKING_POSE_RAD, 12);
+    check_gait_clock(&obs[243..246]);
+}
+
+fn check_gait_clock(clock: &[f32]) {
+    assert!(close(clock[0], 0.866_025_4), "gait_clock sin: {}", clock[0]);
+    assert!(close(clock[1], 0.5), "gait_clock cos: {}", clock[1]);
+    assert_eq!(clock[2], 1.0, "gait_clock stepping");
 }
 
 #[test]
@@ -103,11 +117,12 @@ fn wheeled_teacher_observation_order() {
 #[test]
 fn student_observation_order_and_mode_one_hot() {
     let obs = observe(ActionKind::Student, LocomotionMode::Wheeled);
-    assert_eq!(obs.len(), 257);
+    assert_eq!(obs.len(), 260);
     check_common(&obs, &STUDENT_JOINT_POS_JOINTS, &INTERMEDIATE_POSE_RAD, 20);
-    assert_eq!(&obs[255..], &[1.0, 0.0], "wheeled one-hot at the end");
+    check_gait_clock(&obs[255..258]);
+    assert_eq!(&obs[258..], &[1.0, 0.0], "wheeled one-hot at the end");
     let obs = observe(ActionKind::Student, LocomotionMode::Walking);
-    assert_eq!(&obs[255..], &[0.0, 1.0], "walking one-hot at the end");
+    assert_eq!(&obs[258..], &[0.0, 1.0], "walking one-hot at the end");
 }
 
 #[test]

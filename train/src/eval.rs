@@ -85,15 +85,14 @@ pub struct Diagnosis {
     /// The nominal 50 kg passenger, no added base mass and no disturbance forces (a diagnosis).
     #[arg(long)]
     pub nominal_passenger: bool,
-    /// The reference's 200 Hz physics (4 steps of 5 ms per tick with 4 solver iterations, about 7 times
-    /// slower) instead of the training's one 20 ms step per tick (a diagnosis).
+    /// The reference's 200 Hz physics (4 steps of 5 ms per tick with 4 solver iterations, about 2.5
+    /// times slower) instead of the default's one solver iteration (a diagnosis).
     #[arg(long)]
     pub reference_physics: bool,
-    /// Four 5 ms physics steps per tick with one solver iteration
-    /// (`PhysicsConfig::STEPS_200HZ_ONE_ITERATION`, about 3-4 times the default's cost) instead of
-    /// the training's one 20 ms step (a diagnosis).
+    /// One 20 ms physics step per tick (`PhysicsConfig::ONE_STEP_20MS`, the default until the
+    /// walking expert measured it, about 3 times cheaper) instead of four of 5 ms (a diagnosis).
     #[arg(long, conflicts_with = "reference_physics")]
-    pub steps_200hz_one_iteration: bool,
+    pub one_step_20ms: bool,
     /// The walking-only robot (steering and wheel joints fixed, `train ppo --walking-only-model`)
     /// instead of the full one: for checking that training on it is equivalent, never for results.
     #[arg(long)]
@@ -118,8 +117,8 @@ impl Diagnosis {
         if self.reference_physics {
             cfg.physics = sim::world::PhysicsConfig::REFERENCE_200HZ;
         }
-        if self.steps_200hz_one_iteration {
-            cfg.physics = sim::world::PhysicsConfig::STEPS_200HZ_ONE_ITERATION;
+        if self.one_step_20ms {
+            cfg.physics = sim::world::PhysicsConfig::ONE_STEP_20MS;
         }
         cfg.physics.locked_wheel_joints |= self.walking_only_model;
     }
@@ -350,7 +349,7 @@ mod tests {
                 yaw_rate_max: Some(0.0),
                 nominal_passenger: true,
                 reference_physics: true,
-                steps_200hz_one_iteration: false,
+                one_step_20ms: false,
                 walking_only_model: false,
             },
         );

@@ -118,9 +118,9 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
 
 #[test]
 fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
-    // Under the expert: walking teacher rows (243 observations, 12 actions), finite labels.
+    // Under the expert: walking teacher rows (246 observations, 12 actions), finite labels.
     let data = train::algorithms::collect_walking_expert(model(), None, 0.0, 0.3, 8, 40, 5);
-    assert_eq!((data.len(), data.obs_dim, data.act_dim), (320, 243, 12));
+    assert_eq!((data.len(), data.obs_dim, data.act_dim), (320, 246, 12));
     assert!(data.act.iter().all(|a| a.is_finite()));
     // The expert steps: its labels move the legs away from the posture (a zero action holds it).
     let moving = data.act.iter().filter(|a| a.abs() > 0.5).count();
@@ -151,8 +151,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         ..DistillConfig::default()
     };
     let logs = warm_start(model(), &ws, PpoConfig::default(), fit, &dir).unwrap();
-    // On 320 rows (16 held out) the gait's phase, which the observation shows only in part,
-    // leaves much of the validation loss: the fit must learn, and hold out better than at start.
+    // On 320 rows (16 held out) the fit must learn, and hold out better than at start.
     let (first, last) = (logs[0].1, logs.last().unwrap().1);
     assert!(
         last.train_loss < 0.5 * first.train_loss && last.validation_loss < first.validation_loss,

@@ -48,10 +48,13 @@ const PROJECTED_GRAVITY: ObsTerm = term("projected_gravity", 3);
 const VELOCITY_COMMANDS: ObsTerm = term("velocity_commands", 3);
 const JOINT_VEL: ObsTerm = term("joint_vel", NUM_JOINTS);
 const HEIGHT_SCAN: ObsTerm = term("height_scan", HEIGHT_SCAN_LEN);
+/// The trot clock ([`crate::gait::GaitClock::observation`]): `(sin, cos)` of its phase and whether it
+/// steps. Not in the reference (its teacher keeps no clock); `docs/design.md`, "Gait clock".
+const GAIT_CLOCK: ObsTerm = term("gait_clock", crate::gait::GAIT_OBS_DIM);
 
 /// Walking teacher: joint positions of its 12 controlled joints relative to the walking pose, joint
-/// velocities of all 20 joints, its own previous raw 12-d action.
-pub const WALKING_TERMS: [ObsTerm; 8] = [
+/// velocities of all 20 joints, its own previous raw 12-d action, and the gait clock at the end.
+pub const WALKING_TERMS: [ObsTerm; 9] = [
     BASE_LIN_VEL,
     BASE_ANG_VEL,
     PROJECTED_GRAVITY,
@@ -60,6 +63,7 @@ pub const WALKING_TERMS: [ObsTerm; 8] = [
     JOINT_VEL,
     term("actions", 12),
     HEIGHT_SCAN,
+    GAIT_CLOCK,
 ];
 
 /// Wheeled teacher: joint positions of its 12 position-controlled joints relative to the wheeled pose,
@@ -76,9 +80,10 @@ pub const WHEELED_TERMS: [ObsTerm; 8] = [
 ];
 
 /// Student: joint positions of the 16 non-wheel joints relative to the intermediate pose, joint
-/// velocities of all 20, its previous raw 20-d action, and the mode one-hot at the end
-/// (REFERENCE 2.1 and 2.5, over this robot's 20 joints).
-pub const STUDENT_TERMS: [ObsTerm; 9] = [
+/// velocities of all 20, its previous raw 20-d action, the gait clock (standing at its start in
+/// wheeled mode), and the mode one-hot at the end (REFERENCE 2.1 and 2.5, over this robot's 20
+/// joints).
+pub const STUDENT_TERMS: [ObsTerm; 10] = [
     BASE_LIN_VEL,
     BASE_ANG_VEL,
     PROJECTED_GRAVITY,
@@ -87,6 +92,7 @@ pub const STUDENT_TERMS: [ObsTerm; 9] = [
     JOINT_VEL,
     term("actions", 20),
     HEIGHT_SCAN,
+    GAIT_CLOCK,
     term("mode", 2),
 ];
 
@@ -100,11 +106,11 @@ const fn total(terms: &[ObsTerm]) -> usize {
     s
 }
 
-/// Walking teacher observation size (243).
+/// Walking teacher observation size (246).
 pub const WALKING_OBS_DIM: usize = total(&WALKING_TERMS);
 /// Wheeled teacher observation size (247).
 pub const WHEELED_OBS_DIM: usize = total(&WHEELED_TERMS);
-/// Student observation size (257).
+/// Student observation size (260).
 pub const STUDENT_OBS_DIM: usize = total(&STUDENT_TERMS);
 /// Walking teacher action size.
 pub const WALKING_ACTION_DIM: usize = 12;
@@ -117,7 +123,7 @@ pub const MAX_OBS_DIM: usize = STUDENT_OBS_DIM;
 /// Largest action of any kind.
 pub const MAX_ACTION_DIM: usize = STUDENT_ACTION_DIM;
 
-const _: () = assert!(WALKING_OBS_DIM == 243 && WHEELED_OBS_DIM == 247 && STUDENT_OBS_DIM == 257);
+const _: () = assert!(WALKING_OBS_DIM == 246 && WHEELED_OBS_DIM == 247 && STUDENT_OBS_DIM == 260);
 const _: () = assert!(MAX_OBS_DIM >= WALKING_OBS_DIM && MAX_OBS_DIM >= WHEELED_OBS_DIM);
 
 /// Which policy a file holds, and so which observation layout and action mapping it uses.
@@ -162,7 +168,8 @@ impl ActionKind {
 }
 
 /// Version of the layout contract; bump it on any change of joint order, term order or sizes.
-pub const LAYOUT_VERSION: u16 = 1;
+/// 2: the gait clock in the walking teacher's and the student's observations.
+pub const LAYOUT_VERSION: u16 = 2;
 
 const fn fnv1a(mut h: u32, bytes: &[u8]) -> u32 {
     let mut i = 0;

@@ -493,6 +493,15 @@ impl VecEnv {
         &self.envs[i].world
     }
 
+    /// Environment `i`'s trot clock of this tick, as its acting pipeline stepped it (what a walking
+    /// policy observes, and what a walking expert steps by).
+    ///
+    /// # Panics
+    /// If `i` is not below [`Self::num_envs`].
+    pub fn gait_clock(&self, i: usize) -> controller::gait::GaitClock {
+        self.envs[i].pipeline.gait_clock()
+    }
+
     /// The configuration.
     pub fn config(&self) -> &EnvConfig {
         &self.cfg

@@ -1,10 +1,12 @@
 //! Walking: a trot whose stance legs carry the body by ground-reaction forces folded into their
 //! targets, and whose swing legs step to Raibert footholds on the terrain's height.
 //!
-//! - **Gait** (as unitree_guide's trot): a clock of [`GaitParams::period_s`], the
-//!   diagonal pairs half a cycle apart, each foot on the ground for [`GaitParams::duty`] of it, so
-//!   both pairs stand together twice a cycle. With a zero command the clock runs on to such a moment
-//!   and stops: the robot then stands on four feet ([`super::StandingBalance`]'s wrench).
+//! - **Gait** (as unitree_guide's trot): the controller's trot clock ([`controller::gait`]), the
+//!   diagonal pairs half a cycle apart, each foot on the ground for 11 of its 18 ticks, so both
+//!   pairs stand together twice a cycle. With a zero command the clock runs on to such a moment and
+//!   stops: the robot then stands on four feet ([`super::StandingBalance`]'s wrench). The expert
+//!   steps by the clock the policy observes, so its labels follow the gait being walked whoever
+//!   drives.
 //! - **Stance**: the body wrench is the weight, PD on the height over the stance feet and on roll
 //!   and pitch, and the command's velocity and yaw rate tracked by force; it is spread over the
 //!   stance feet and folded into their targets (`q_IK + tau / kp`), where `q_IK` puts each foot
@@ -14,6 +16,7 @@
 //!   there; the apex clears the higher of lift-off and touch-down by [`GaitParams::step_height_m`]
 //!   (quad-sdk).
 
+use controller::gait::{GaitClock, PERIOD_TICKS, STANCE_TICKS};
 use controller::layout::WALKING_POSE_RAD;
 use controller::layout::{
     JOINTS, JointKind, LEGS, NUM_JOINTS, NUM_LEGS, WALKING_ACTION_SCALE, WALKING_JOINTS,
@@ -28,15 +31,12 @@ use super::standing::{
 use crate::closed_loop::rpy;
 use crate::world::{GRAVITY_M_S2, SimWorld};
 
-/// The trot's timing and steps.
+/// The trot's steps (its timing is the controller's trot clock, [`controller::gait`]: the cycle was
+/// chosen on `train eval --walking-expert`, seed 1000, at one 20 ms physics step: a 0.7 s cycle fell
+/// in 70 %, 0.6 in 33 %, 0.5 in 14 %, 0.4 in 12 %, 0.35 in 11 %, 0.3 in 9 %; at 0.3 s the trot climbs
+/// 0.1 m stairs worse and drifts off a straight line at 1 m/s, `sim/tests/walking_expert.rs`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GaitParams {
-    /// Cycle, s (0.35). Measured on `train eval --walking-expert` (seed 1000): 0.7 s fell in 70 %,
-    /// 0.6 in 33 %, 0.5 in 14 %, 0.4 in 12 %, 0.35 in 11 %, 0.3 in 9 %; at 0.3 s the trot climbs
-    /// 0.1 m stairs worse and drifts off a straight line at 1 m/s (`sim/tests/walking_expert.rs`).
-    pub period_s: f32,
-    /// Fraction of the cycle each foot is on the ground (0.6: both pairs stand for 0.1 of it, twice).
-    pub duty: f32,
     /// Clearance of the swing apex above the higher of lift-off and touch-down, m (0.08).
     pub step_height_m: f32,
     /// Raibert's velocity feedback on the foothold, s (0.05).
@@ -45,8 +45,6 @@ pub struct GaitParams {
     pub velocity_gain_per_s: f32,
     /// Gain from the yaw-rate error to the yaw torque, N m s/rad (80).
     pub yaw_rate_gain_nm_s_rad: f32,
-    /// Commands below this speed (and yaw rate below a tenth of a rad/s) stand still, m/s (0.05).
-    pub stand_below_m_s: f32,
     /// How many ticks ahead along the command the stance legs hold the base (2).
     pub lead_ticks: f32,
     /// Largest distance of a foothold from the neutral one under the hip, m (0.25; MIT's 0.3).
@@ -60,13 +58,10 @@ pub struct GaitParams {
 impl Default for GaitParams {
     fn default() -> Self {
         Self {
-            period_s: 0.35,
-            duty: 0.6,
             step_height_m: 0.08,
             velocity_feedback_s: 0.05,
             velocity_gain_per_s: 6.0,
             yaw_rate_gain_nm_s_rad: 80.0,
-            stand_below_m_s: 0.05,
             lead_ticks: 2.0,
             max_step_m: 0.25,
             max_command: [1.0, 0.5, 0.8],
@@ -74,8 +69,14 @@ impl Default for GaitParams {
     }
 }
 
-/// Phase offsets of the trot: FL and RR together, FR and RL half a cycle later.
-const TROT_OFFSETS: [f32; NUM_LEGS] = [0.0, 0.5, 0.5, 0.0];
+/// The trot's cycle, s.
+const PERIOD_S: f32 = PERIOD_TICKS as f32 * CONTROL_TICK_S;
+
+/// A swing's length, s.
+const SWING_S: f32 = (PERIOD_TICKS - STANCE_TICKS) as f32 * CONTROL_TICK_S;
+
+/// The policy tick the trot clock counts, s.
+const CONTROL_TICK_S: f32 = 0.02;
 
 /// The walking expert: a stateful controller (its gait clock and each swing's lift-off point), to
 /// be reset at every episode start.
@@ -85,8 +86,7 @@ pub struct WalkingExpert {
     pub gains: BalanceGains,
     /// Gait.
     pub gait: GaitParams,
-    phase: f32,
-    stepping: bool,
+    clock: GaitClock,
     swing_from: [Option<Vector>; NUM_LEGS],
 }
 
@@ -97,35 +97,39 @@ pub struct WalkingTick {
     pub targets: [f32; NUM_JOINTS],
     /// Which feet are meant to be on the ground.
     pub stance: [bool; NUM_LEGS],
-    /// The gait clock, 0..1.
-    pub phase: f32,
+    /// The gait clock the tick was planned by.
+    pub clock: GaitClock,
 }
 
 impl WalkingExpert {
     /// Forgets the gait (a new episode).
     pub fn reset(&mut self) {
-        self.phase = 0.0;
-        self.stepping = false;
+        self.clock = GaitClock::new();
         self.swing_from = [None; NUM_LEGS];
     }
 
-    /// The gait clock, 0..1 (it stands still while the expert stands).
-    pub fn phase(&self) -> f32 {
-        self.phase
-    }
-
-    fn leg_phase(&self, l: usize) -> f32 {
-        (self.phase + TROT_OFFSETS[l]).rem_euclid(1.0)
-    }
-
-    /// Whether every foot is in stance at the clock's current phase.
-    fn all_in_stance(&self) -> bool {
-        (0..NUM_LEGS).all(|l| self.leg_phase(l) < self.gait.duty)
+    /// The gait clock of the last tick.
+    pub fn clock(&self) -> GaitClock {
+        self.clock
     }
 
     /// The targets for a tick of `tick_s` under the command `(vx m/s, vy m/s, yaw rate rad/s)` in
-    /// the body frame.
+    /// the body frame, stepping the expert's own trot clock as a controller's pipeline would.
     pub fn tick(&mut self, world: &SimWorld, command: [f32; 3], tick_s: f32) -> WalkingTick {
+        let mut clock = self.clock;
+        clock.advance(command);
+        self.follow(world, command, clock, tick_s)
+    }
+
+    /// The targets for a tick of `tick_s` under the command, stepping by `clock`: the trot clock of
+    /// this tick, as the controller's pipeline stepped it ([`controller::Pipeline::gait_clock`]).
+    pub fn follow(
+        &mut self,
+        world: &SimWorld,
+        command: [f32; 3],
+        clock: GaitClock,
+        tick_s: f32,
+    ) -> WalkingTick {
         let (gait, g) = (self.gait, self.gains);
         let pose = world.base_pose();
         let (q, _) = world.joint_state();
@@ -139,19 +143,9 @@ impl WalkingExpert {
         let v_cmd = heading * Vector::new(command[0], command[1], 0.0);
 
         // The clock: runs while the command moves, then on to a four-foot moment, where it stops.
-        let moving = v_cmd.length() > gait.stand_below_m_s || command[2].abs() > 0.1;
-        if moving {
-            self.stepping = true;
-        } else if self.stepping && self.all_in_stance() {
-            self.stepping = false;
-            self.swing_from = [None; NUM_LEGS];
-        }
-        if self.stepping {
-            self.phase = (self.phase + tick_s / gait.period_s).rem_euclid(1.0);
-        }
-        let swing_s = gait.period_s * (1.0 - gait.duty);
-        let stance: [bool; NUM_LEGS] =
-            core::array::from_fn(|l| !self.stepping || self.leg_phase(l) < gait.duty);
+        let moving = GaitClock::commands_motion(command);
+        self.clock = clock;
+        let stance: [bool; NUM_LEGS] = core::array::from_fn(|l| clock.in_stance(l));
 
         let feet_world = feet_in_world(world, &q);
         let nominal_height_m = posture_height_over_feet_m();
@@ -201,24 +195,24 @@ impl WalkingExpert {
                 self.swing_from[l] = None;
                 feet_world[l]
             } else {
-                let s = ((self.leg_phase(l) - gait.duty) / (1.0 - gait.duty)).clamp(0.0, 1.0);
+                let (s, per_tick) = clock.swing_progress(l);
                 let from = *self.swing_from[l].get_or_insert(feet_world[l]);
                 // Touch-down under the hip where the base will be then, plus Raibert's terms.
-                let remaining_s = (1.0 - s) * swing_s;
+                let remaining_s = (1.0 - s) * SWING_S;
                 let neutral = foot_m(leg, &WALKING_POSE_RAD);
                 let yaw_then = yaw + command[2] * remaining_s;
                 let body_then = pose.translation + v_cmd * remaining_s;
                 let under_hip = body_then
                     + Rotation::from_rotation_z(yaw_then)
                         * Vector::new(neutral[0], neutral[1], 0.0);
-                let stance_s = gait.period_s * gait.duty;
+                let stance_s = PERIOD_S - SWING_S;
                 let raibert = v_cmd * (0.5 * stance_s)
                     + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
                 let xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
                 let radius = foot_radius_m(world, l);
                 let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
                 // One tick ahead along a smooth path with the apex over the higher end.
-                let s_next = (s + tick_s / swing_s).min(1.0);
+                let s_next = (s + per_tick).min(1.0);
                 let smooth = s_next * s_next * (3.0 - 2.0 * s_next);
                 let mut p = from + (to - from) * smooth;
                 let base_z = from.z + (to.z - from.z) * smooth;
@@ -239,14 +233,20 @@ impl WalkingExpert {
         WalkingTick {
             targets,
             stance,
-            phase: self.phase,
+            clock,
         }
     }
 
-    /// [`Self::tick`]'s targets as the walking teacher's raw action (hips, thighs, calves:
+    /// [`Self::follow`]'s targets as the walking teacher's raw action (hips, thighs, calves:
     /// `(target - offset) / 0.1`); the controller clips it to +-10.
-    pub fn action(&mut self, world: &SimWorld, command: [f32; 3], tick_s: f32) -> [f32; 12] {
-        let t = self.tick(world, command, tick_s).targets;
+    pub fn action(
+        &mut self,
+        world: &SimWorld,
+        command: [f32; 3],
+        clock: GaitClock,
+        tick_s: f32,
+    ) -> [f32; 12] {
+        let t = self.follow(world, command, clock, tick_s).targets;
         core::array::from_fn(|i| {
             let j = WALKING_JOINTS[i];
             (t[j] - WALKING_POSE_RAD[j]) / WALKING_ACTION_SCALE
@@ -290,14 +290,10 @@ impl WalkingExperts {
         }
     }
 
-    /// Every environment's expert's gait clock, 0..1.
-    pub fn phases(&self) -> Vec<f32> {
-        self.experts.iter().map(WalkingExpert::phase).collect()
-    }
-
     /// Every environment's walking teacher action (`num_envs x 12`), each from its expert under
-    /// the environment's command, in parallel (each expert reads only its own world, so the result
-    /// does not depend on the thread count).
+    /// the environment's command and by its pipeline's trot clock ([`crate::env::VecEnv::gait_clock`]),
+    /// in parallel (each expert reads only its own world, so the result does not depend on the
+    /// thread count).
     ///
     /// # Panics
     /// If `env` has another number of environments.
@@ -321,7 +317,9 @@ impl WalkingExperts {
                     expert.reset();
                 }
                 *last = world.ticks();
-                expert.action(world, commands[i], tick_s).to_vec()
+                expert
+                    .action(world, commands[i], env.gait_clock(i), tick_s)
+                    .to_vec()
             })
             .collect()
     }

@@ -95,7 +95,7 @@ pub fn collect_analytic(
 /// expert's actions for every environment), driven by the labels or by `driver`'s, with Gaussian
 /// noise of `noise_std` on every raw action. With a driver, each raw action is
 /// `expert_share x label + (1 - expert_share) x driver's` (beta-DAgger, Ross et al. 2011, blended
-/// rather than switched: it keeps a clocked expert's legs in step with the gait being walked).
+/// rather than switched: it keeps the robot near the expert's own states).
 fn collect_labelled(
     mut env: VecEnv,
     driver: Option<&Mlp>,
@@ -141,8 +141,10 @@ fn collect_labelled(
 /// teacher observation with the model-based walking expert's action as its label
 /// (`sim::walking_expert::WalkingExpert`, privileged: it reads each world). The environments are
 /// driven by the expert, or by `driver` (the clone: DAgger) blended with the expert by
-/// `expert_share`, with Gaussian noise of `noise_std` on every raw action. Each environment's expert keeps its gait clock and resets with its episode,
-/// also while the clone drives: its label is what it would do in that state at that moment.
+/// /// `expert_share`, with Gaussian noise of `noise_std` on every raw action. Each environment's expert
+/// steps by its environment's trot clock (the one the clone observes, `controller::gait`) and resets
+/// with its episode, also while the clone drives: its label is what it would do in that state at that
+/// moment of the gait.
 #[allow(clippy::too_many_arguments)] // reason: the wheeled collector's arguments plus the blend
 pub fn collect_walking_expert(
     model: RobotModel,

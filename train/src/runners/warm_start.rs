@@ -85,9 +85,9 @@ pub struct WarmStart {
     #[arg(long, value_enum, default_value = "wheeled")]
     pub mode: Expert,
     /// Walking only: in the DAgger rounds each driving action is this share of the expert's plus
-    /// the rest of the clone's (0: the clone drives alone). The walking expert's gait clock runs on
-    /// time; a clone driving alone falls out of step with it, and the expert then labels a lift for
-    /// a loaded leg (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
+    /// the rest of the clone's (0: the clone drives alone). Before the clone observed the trot clock
+    /// (`controller::gait`), a clone driving alone fell out of step with the expert's gait
+    /// (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
     #[arg(long, default_value_t = 0.0)]
     pub expert_share: f32,
 }

@@ -1,0 +1,246 @@
+//! The gait clock: a deterministic trot phase that the walking policies observe and that the
+//! simulator's walking expert steps by (`docs/design.md`, "Gait clock").
+//!
+//! A trot puts each diagonal pair of feet down for [`STANCE_TICKS`] of a [`PERIOD_TICKS`] cycle, the
+//! pairs half a cycle apart, so both pairs stand together for two ticks twice a cycle. The clock
+//! counts whole control ticks, so it has no rounding drift and gives the same bits on every target:
+//! it runs while the command moves the robot, and when the command stops it runs on to the next
+//! moment at which all four feet stand, and stops there. A policy observes it as
+//! [`GaitClock::observation`]; a walking expert that plans its steps by the same clock labels the
+//! gait the policy is walking, whoever drives (DAgger needs that).
+//!
+//! The clock knows nothing of the robot's state: it follows the command and time alone.
+
+use crate::layout::NUM_LEGS;
+
+/// Control ticks in one trot cycle: 18, 0.36 s at the 50 Hz policy rate. The walking expert fell in
+/// 70 % of `train eval` episodes at a 0.7 s cycle, 14 % at 0.5 s, 11 % at 0.35 s and 9 % at 0.3 s,
+/// where it climbed stairs worse (`sim::walking_expert::GaitParams`); 0.36 s is the whole number of
+/// ticks nearest 0.35 s.
+pub const PERIOD_TICKS: u8 = 18;
+
+/// Ticks of a cycle each foot is on the ground: 11 of 18, a duty factor of 0.61 (unitree_guide's
+/// trot stands 0.5; 0.6 gives the expert's stance legs a moment of four-foot support at each switch).
+pub const STANCE_TICKS: u8 = 11;
+
+/// Where in the cycle each leg (FL, FR, RL, RR) starts its stance, in ticks: the diagonal pairs FL+RR
+/// and FR+RL half a cycle apart.
+pub const LEG_OFFSET_TICKS: [u8; NUM_LEGS] = [0, 9, 9, 0];
+
+/// A command slower than this, m/s, with a yaw rate below [`STAND_BELOW_RAD_S`], stands still.
+pub const STAND_BELOW_M_S: f32 = 0.05;
+
+/// See [`STAND_BELOW_M_S`]; rad/s.
+pub const STAND_BELOW_RAD_S: f32 = 0.1;
+
+/// Entries of [`GaitClock::observation`].
+pub const GAIT_OBS_DIM: usize = 3;
+
+/// `(sin, cos)` of `2 pi k / 18` for each tick `k` of the cycle (checked against `std` in a test):
+/// a table, so the observation needs no floating-point transcendental and is exact on every target.
+const PHASE_SIN_COS: [[f32; 2]; PERIOD_TICKS as usize] = [
+    [0.0, 1.0],
+    [0.342_020_14, 0.939_692_6],
+    [0.642_787_6, 0.766_044_4],
+    [0.866_025_4, 0.5],
+    [0.984_807_8, 0.173_648_18],
+    [0.984_807_8, -0.173_648_18],
+    [0.866_025_4, -0.5],
+    [0.642_787_6, -0.766_044_4],
+    [0.342_020_14, -0.939_692_6],
+    [0.0, -1.0],
+    [-0.342_020_14, -0.939_692_6],
+    [-0.642_787_6, -0.766_044_4],
+    [-0.866_025_4, -0.5],
+    [-0.984_807_8, -0.173_648_18],
+    [-0.984_807_8, 0.173_648_18],
+    [-0.866_025_4, 0.5],
+    [-0.642_787_6, 0.766_044_4],
+    [-0.342_020_14, 0.939_692_6],
+];
+
+/// The trot clock: which tick of the cycle it is, and whether the gait is stepping.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct GaitClock {
+    tick: u8,
+    stepping: bool,
+}
+
+impl GaitClock {
+    /// A clock at the start of its cycle, standing.
+    pub const fn new() -> Self {
+        Self {
+            tick: 0,
+            stepping: false,
+        }
+    }
+
+    /// Whether a body-frame velocity command `(vx m/s, vy m/s, yaw rate rad/s)` asks the gait to step.
+    pub fn commands_motion(command: [f32; 3]) -> bool {
+        let [vx, vy, yaw_rate] = command;
+        vx * vx + vy * vy > STAND_BELOW_M_S * STAND_BELOW_M_S || yaw_rate.abs() > STAND_BELOW_RAD_S
+    }
+
+    /// One control tick under `command` (see [`Self::commands_motion`]): a moving command steps the
+    /// clock; a standing one steps it on to the next four-foot moment, where it stops.
+    pub fn advance(&mut self, command: [f32; 3]) {
+        if Self::commands_motion(command) {
+            self.stepping = true;
+        } else if self.stepping && self.all_in_stance() {
+            self.stepping = false;
+        }
+        if self.stepping {
+            self.tick = (self.tick + 1) % PERIOD_TICKS;
+        }
+    }
+
+    /// The tick of the cycle, `0..PERIOD_TICKS`.
+    pub fn tick(&self) -> u8 {
+        self.tick
+    }
+
+    /// Whether the gait is stepping (it stands on four feet otherwise).
+    pub fn stepping(&self) -> bool {
+        self.stepping
+    }
+
+    /// The cycle's phase, `tick / PERIOD_TICKS` in `[0, 1)`.
+    pub fn phase(&self) -> f32 {
+        f32::from(self.tick) / f32::from(PERIOD_TICKS)
+    }
+
+    /// Leg `leg`'s tick in its own cycle, which starts with its stance (`0..PERIOD_TICKS`).
+    pub fn leg_tick(&self, leg: usize) -> u8 {
+        let offset = LEG_OFFSET_TICKS.get(leg).copied().unwrap_or(0);
+        (self.tick + offset) % PERIOD_TICKS
+    }
+
+    /// Whether leg `leg` is meant to be on the ground now: always while standing, and for the first
+    /// [`STANCE_TICKS`] of its cycle while stepping.
+    pub fn in_stance(&self, leg: usize) -> bool {
+        !self.stepping || self.leg_tick(leg) < STANCE_TICKS
+    }
+
+    /// How far leg `leg`'s swing has come at the start of this tick, `0..1` (0 outside swing), and the
+    /// fraction one tick adds.
+    pub fn swing_progress(&self, leg: usize) -> (f32, f32) {
+        let swing_ticks = f32::from(PERIOD_TICKS - STANCE_TICKS);
+        let into = self.leg_tick(leg).saturating_sub(STANCE_TICKS);
+        if self.in_stance(leg) {
+            (0.0, 1.0 / swing_ticks)
+        } else {
+            (f32::from(into) / swing_ticks, 1.0 / swing_ticks)
+        }
+    }
+
+    fn all_in_stance(&self) -> bool {
+        (0..NUM_LEGS).all(|l| self.leg_tick(l) < STANCE_TICKS)
+    }
+
+    /// What a policy observes: `(sin, cos)` of the phase and 1 while stepping, 0 while standing.
+    pub fn observation(&self) -> [f32; GAIT_OBS_DIM] {
+        let [s, c] = PHASE_SIN_COS
+            .get(usize::from(self.tick))
+            .copied()
+            .unwrap_or([0.0, 1.0]);
+        [s, c, if self.stepping { 1.0 } else { 0.0 }]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const WALK: [f32; 3] = [0.5, 0.0, 0.0];
+    const STAND: [f32; 3] = [0.0; 3];
+
+    #[test]
+    fn the_table_is_the_phase_s_sine_and_cosine() {
+        for (k, [s, c]) in PHASE_SIN_COS.iter().enumerate() {
+            let a = 2.0 * core::f64::consts::PI * k as f64 / f64::from(PERIOD_TICKS);
+            assert!((f64::from(*s) - a.sin()).abs() < 1e-7, "sin at {k}");
+            assert!((f64::from(*c) - a.cos()).abs() < 1e-7, "cos at {k}");
+        }
+    }
+
+    #[test]
+    fn a_standing_clock_does_not_move() {
+        let mut clock = GaitClock::new();
+        for _ in 0..100 {
+            clock.advance(STAND);
+        }
+        assert_eq!(clock, GaitClock::new());
+        assert!((0..NUM_LEGS).all(|l| clock.in_stance(l)));
+        assert_eq!(clock.observation(), [0.0, 1.0, 0.0]);
+    }
+
+    #[test]
+    fn a_trot_swings_the_diagonals_in_turn_with_four_foot_moments_between() {
+        let mut clock = GaitClock::new();
+        let mut pattern = [[false; NUM_LEGS]; PERIOD_TICKS as usize];
+        for p in pattern.iter_mut() {
+            clock.advance(WALK);
+            *p = core::array::from_fn(|l| clock.in_stance(l));
+        }
+        assert_eq!(clock.tick(), 0, "one cycle is {PERIOD_TICKS} ticks");
+        for p in pattern {
+            // The diagonals move together, and never both in the air.
+            assert_eq!(p[0], p[3]);
+            assert_eq!(p[1], p[2]);
+            assert!(p[0] || p[1]);
+        }
+        let swings = pattern.iter().filter(|p| !p[0]).count();
+        assert_eq!(swings, usize::from(PERIOD_TICKS - STANCE_TICKS));
+        let four_foot = pattern.iter().filter(|p| p.iter().all(|&s| s)).count();
+        assert_eq!(four_foot, usize::from(2 * STANCE_TICKS - PERIOD_TICKS));
+    }
+
+    #[test]
+    fn a_stop_runs_on_to_four_feet_and_stands_there() {
+        let mut clock = GaitClock::new();
+        for _ in 0..5 {
+            clock.advance(WALK);
+        }
+        assert!(!clock.in_stance(1), "FR swings at tick 5");
+        let mut ticks = 0;
+        while clock.stepping() {
+            clock.advance(STAND);
+            ticks += 1;
+            assert!(ticks < PERIOD_TICKS, "it stops within a cycle");
+        }
+        assert!((0..NUM_LEGS).all(|l| clock.in_stance(l)));
+        let stopped = clock;
+        clock.advance(STAND);
+        assert_eq!(clock, stopped, "it stays stopped");
+        clock.advance(WALK);
+        assert!(clock.stepping(), "and steps again with the command");
+    }
+
+    #[test]
+    fn a_swing_runs_from_zero_to_one_over_its_ticks() {
+        let mut clock = GaitClock::new();
+        let mut seen = [0.0f32; 8];
+        let mut n = 0;
+        for _ in 0..PERIOD_TICKS {
+            clock.advance(WALK);
+            if !clock.in_stance(0) {
+                let (s, ds) = clock.swing_progress(0);
+                seen[n] = s + ds;
+                n += 1;
+            }
+        }
+        assert_eq!(n, usize::from(PERIOD_TICKS - STANCE_TICKS));
+        assert!(
+            (seen[n - 1] - 1.0).abs() < 1e-6,
+            "touch-down at the swing's last tick"
+        );
+        assert!(seen[..n].windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn slow_commands_stand_and_turning_steps() {
+        assert!(!GaitClock::commands_motion([0.04, 0.0, 0.05]));
+        assert!(GaitClock::commands_motion([0.04, 0.04, 0.0]));
+        assert!(GaitClock::commands_motion([0.0, 0.0, -0.2]));
+    }
+}

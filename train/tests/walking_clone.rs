@@ -1,0 +1,57 @@
+//! The shipped walking teacher is the walking expert's clone (issue 17, "the clone reproduces the
+//! expert on held-out states"): on states it never trained on (the expert driving, from a seed no
+//! collection used), the controller's MLP gives the expert's actions within a stated error.
+
+use controller::layout::{ACTION_CLIP, ActionKind, MAX_ACTION_DIM, WALKING_ACTION_DIM};
+use controller::policy::{Policy, PolicyFile};
+use sim::robot::{RobotModel, default_urdf_path};
+use train::algorithms::collect_walking_expert;
+
+/// The largest RMS error, raw action units (`0.1 rad` each), over all held-out rows and joints that
+/// the shipped clone may have against the expert. Measured 0.126 for `fixtures/policy/walking.postcard`
+/// (`train/logs/walking-ws-clock`) against labels of RMS 1.46: the clone's fit error on its own
+/// validation rows (0.5 MSE 0.008, RMS 0.13) on fresh states.
+const CLONE_RMS_BOUND: f32 = 0.2;
+
+#[test]
+fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    // 16 environments x 100 ticks, no action noise, seed 9,999 (the shipped clone used seed 41).
+    let data = collect_walking_expert(model, None, 0.0, 0.0, 16, 100, 9_999);
+    let bytes = std::fs::read(sim::policy_io::fixture_policy("walking.postcard")).unwrap();
+    let file = PolicyFile::parse(&bytes).unwrap();
+    let mut params = vec![0.0; file.param_count()];
+    file.read_params(&mut params).unwrap();
+    let policy = Policy::new(&file, &params).unwrap();
+    assert_eq!(policy.kind(), ActionKind::Walking);
+
+    let (mut err_sq, mut label_sq, mut n) = (0.0f64, 0.0f64, 0usize);
+    for (obs, label) in data
+        .obs
+        .chunks(data.obs_dim)
+        .zip(data.act.chunks(WALKING_ACTION_DIM))
+    {
+        let mut raw = [0.0; MAX_ACTION_DIM];
+        assert!(policy.infer(obs, &mut raw));
+        for (a, l) in raw.iter().zip(label) {
+            let (a, l) = (
+                a.clamp(-ACTION_CLIP, ACTION_CLIP),
+                l.clamp(-ACTION_CLIP, ACTION_CLIP),
+            );
+            err_sq += f64::from((a - l) * (a - l));
+            label_sq += f64::from(l * l);
+            n += 1;
+        }
+    }
+    let rms = (err_sq / n as f64).sqrt() as f32;
+    let label_rms = (label_sq / n as f64).sqrt() as f32;
+    println!(
+        "clone against expert on {} held-out rows: RMS error {rms:.3} (labels' RMS {label_rms:.3})",
+        data.len()
+    );
+    assert!(rms < CLONE_RMS_BOUND, "RMS error {rms} against the expert");
+    assert!(
+        rms < 0.2 * label_rms,
+        "the labels carry the gait: {label_rms}"
+    );
+}
