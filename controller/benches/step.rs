@@ -1,5 +1,5 @@
 //! `cargo bench -p controller`: latency of `Controller::step` and of the MLP alone, and the MLP's
-//! throughput, for the paper-size student (257-512-256-128-20) and the teacher size (128-128-128).
+//! throughput, for the paper-size student (260-512-256-128-20) and the teacher size (128-128-128).
 //!
 //! Each figure is the median (and 99th percentile) of single-call timings after a warm-up; the
 //! weights are the untrained fixtures' (seeded), which time exactly like trained ones.

@@ -96,19 +96,20 @@ fn free_fall_follows_the_integrator_exactly() {
     // The base frame's origin: with the drives off and no ground, nothing moves the links relative to
     // each other, so every point of the robot falls alike.
     let z0 = w.base_pose().translation.z;
-    let dt = cfg.dt_s * cfg.substeps as f32;
+    let (h, steps_per_tick) = (cfg.dt_s, cfg.substeps);
     let mut worst_discrete = 0.0f32;
     for n in 1..=50u32 {
         w.step_tick();
         let z = w.base_pose().translation.z;
-        // Symplectic Euler: v_n = -g n dt, z_n = z_0 - g dt^2 n (n + 1) / 2.
-        let discrete = z0 - GRAVITY_M_S2 * dt * dt * (n * (n + 1)) as f32 / 2.0;
+        // Symplectic Euler over k physics steps of h: v_k = -g k h, z_k = z_0 - g h^2 k (k + 1) / 2.
+        let k = n * steps_per_tick;
+        let discrete = z0 - GRAVITY_M_S2 * h * h * (k * (k + 1)) as f32 / 2.0;
         worst_discrete = worst_discrete.max((z - discrete).abs());
-        // Against the continuous solution the integrator is ahead by g dt t / 2.
-        let t = n as f32 * dt;
+        // Against the continuous solution the integrator is ahead by g h t / 2.
+        let t = k as f32 * h;
         let continuous = z0 - 0.5 * GRAVITY_M_S2 * t * t;
         assert!(
-            (z - continuous).abs() <= 0.5 * GRAVITY_M_S2 * dt * t + 1e-3,
+            (z - continuous).abs() <= 0.5 * GRAVITY_M_S2 * h * t + 1e-3,
             "t {t}"
         );
     }

@@ -47,7 +47,7 @@ fn tipping_slope(
         if w.contacts().body_max_n > 1.0 || up.z < 0.3f32.cos() {
             return tilt_rad.tan();
         }
-        tilt_rad += TILT_RATE_RAD_S * cfg.dt_s;
+        tilt_rad += TILT_RATE_RAD_S * cfg.dt_s * cfg.substeps as f32;
     }
     f32::INFINITY
 }
@@ -94,7 +94,8 @@ fn postures_tip_where_their_support_ends() {
             s[0], s[1], s[2], s[3]
         );
     }
-    // Measured: wheeled 0.497 / 0.500 across, 0.420 / 0.384 along. The steepest curriculum slope
+    // Measured at the default four 5 ms steps: wheeled 0.472 / 0.471 across, 0.412 / 0.376 along
+    // (0.497 / 0.500 and 0.420 / 0.384 at one 20 ms step, whose drive damps more). The steepest curriculum slope
     // (0.4) leaves it a little margin across and almost none nose up: with a 60 kg passenger, the
     // disturbances and the accelerations of driving, levels 8-9 are at the edge of what it can stand.
     assert!(
@@ -105,7 +106,7 @@ fn postures_tip_where_their_support_ends() {
         wheeled[2..].iter().all(|&s| (0.35..0.45).contains(&s)),
         "{wheeled:?}"
     );
-    // Measured: the reference's walking posture (hips 0) 0.158 / 0.159 across, 0.324 / 0.347 along.
+    // Measured: the reference's walking posture (hips 0) 0.136 / 0.136 across, 0.317 / 0.331 along.
     // Its feet stand 0.38 m apart (the B2's hip spacing) under a centre of mass 0.8 m up: a 9 degree
     // side slope tips it even on four feet, whereas the sub-terrains reach 0.4.
     assert!(
@@ -116,8 +117,8 @@ fn postures_tip_where_their_support_ends() {
         reference[2..].iter().all(|&s| (0.28..0.4).contains(&s)),
         "{reference:?}"
     );
-    // Measured: this project's walking posture (hips 0.1) 0.243 across, about 1.5 times the reference's; hips 0.2
-    // would give 0.332. Along the slope the hips change nothing.
+    // Measured: this project's walking posture (hips 0.1) 0.233 across, about 1.7 times the reference's; hips 0.2
+    // would give 0.329. Along the slope the hips change nothing.
     assert!(
         walking[..2].iter().all(|&s| s > 1.4 * reference[0]),
         "{walking:?}"

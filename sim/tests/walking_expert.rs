@@ -102,12 +102,13 @@ fn the_balance_holds_the_walking_stance_without_the_sag() {
 
 #[test]
 fn the_balance_stands_through_a_push_on_the_passenger() {
-    // 200 N sideways for 0.5 s on the passenger's centre of mass, about 0.9 m up (measured: the
-    // balance tilts 0.12 rad and stands, the plain PD hold rolls over; at 300 N both roll over, as a
-    // stance that does not step must).
-    let (expert, plain) = (stand(true, 200.0), stand(false, 200.0));
+    // 175 N sideways for 0.5 s on the passenger's centre of mass, about 0.9 m up (measured: the
+    // balance tilts 0.094 rad and stands, the plain PD hold rolls over from 150 N on; at 200 N both
+    // roll over, as a stance that does not step must; at the old 20 ms step, whose drive damped more,
+    // the balance stood 200 N).
+    let (expert, plain) = (stand(true, 175.0), stand(false, 175.0));
     println!(
-        "200 N: the balance tilts {:.3} rad (fell {}), the plain PD hold {:.3} rad (fell {})",
+        "175 N: the balance tilts {:.3} rad (fell {}), the plain PD hold {:.3} rad (fell {})",
         expert.worst_tilt_rad, expert.fell, plain.worst_tilt_rad, plain.fell
     );
     assert!(!expert.fell);
@@ -250,3 +251,4 @@ fn the_expert_climbs_steps() {
         assert!(r.rise_m > 3.0 * step_m, "difficulty {d}: rose {}", r.rise_m);
     }
 }
+

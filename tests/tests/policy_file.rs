@@ -237,7 +237,7 @@ fn each_corruption_has_its_own_error() {
         ..header
     };
     let mut p = untrained_params(&normalised, 3);
-    p[243 + 5] = 0.0; // a std of zero
+    p[controller::layout::WALKING_OBS_DIM + 5] = 0.0; // a std of zero (the stds follow the means)
     assert_eq!(
         parse(&assemble(&normalised, &p, FORMAT_VERSION)),
         Some(PolicyError::InvalidNormaliser)

@@ -194,7 +194,11 @@ pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
 
     // Distillation per sample: the student's forward, backward and Adam step over batches of the
     // reference's 10,000, on a synthetic set of 4 batches.
-    let (sd, sa, rows) = (257, 20, 40_000);
+    let (sd, sa, rows) = (
+        controller::layout::STUDENT_OBS_DIM,
+        controller::layout::STUDENT_ACTION_DIM,
+        40_000,
+    );
     let data = Dataset {
         obs_dim: sd,
         act_dim: sa,
@@ -216,7 +220,7 @@ pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
         })
         .collect();
     println!(
-        "distillation (student 257-512-256-128-20, batch 10,000: forward + backward + Adam): {:.0} samples/s",
+        "distillation (student 260-512-256-128-20, batch 10,000: forward + backward + Adam): {:.0} samples/s",
         rows as f64 / median(epoch_s)
     );
 }

@@ -7,11 +7,11 @@ use crate::layout::{
     WALKING_OBS_DIM, WHEELED_ACTION_DIM, WHEELED_OBS_DIM,
 };
 
-/// The walking teacher: 243 -> 128 -> 128 -> 128 -> 12.
+/// The walking teacher: 246 -> 128 -> 128 -> 128 -> 12.
 pub type WalkingMlp<'w> = Mlp<'w, WALKING_OBS_DIM, 128, 128, 128, WALKING_ACTION_DIM>;
 /// The wheeled teacher: 247 -> 128 -> 128 -> 128 -> 16.
 pub type WheeledMlp<'w> = Mlp<'w, WHEELED_OBS_DIM, 128, 128, 128, WHEELED_ACTION_DIM>;
-/// The mode-conditioned student: 257 -> 512 -> 256 -> 128 -> 20.
+/// The mode-conditioned student: 260 -> 512 -> 256 -> 128 -> 20.
 pub type StudentMlp<'w> = Mlp<'w, STUDENT_OBS_DIM, 512, 256, 128, STUDENT_ACTION_DIM>;
 
 // The file header's shape table and the compiled types must agree; a mismatch fails the build.

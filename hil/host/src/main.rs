@@ -300,7 +300,7 @@ fn run(cli: &Cli) -> Result<Report, String> {
     Ok(report)
 }
 
-/// The student's multiply-accumulates per inference (257-512-256-128-20).
+/// The student's multiply-accumulates per inference (260-512-256-128-20).
 fn student_macs() -> u64 {
     let d =
         controller::policy::NetworkShape::for_kind(controller::layout::ActionKind::Student).dims();

@@ -30,7 +30,7 @@ pub struct Dataset {
 }
 
 impl Dataset {
-    /// An empty set for the student (257 in, 20 out).
+    /// An empty set for the student (260 in, 20 out).
     pub fn student() -> Self {
         Self {
             obs_dim: STUDENT_OBS_DIM,
