@@ -252,3 +252,35 @@ fn the_expert_climbs_steps() {
     }
 }
 
+#[test]
+fn footholds_on_an_edge_move_to_flat_ground_nearby() {
+    use rand::SeedableRng;
+    use sim::terrain::{ROUGH_SET, SubTerrain, Tile};
+    use sim::walking_expert::foothold::{SEARCH_RADIUS_M, off_edges, relief_m};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let stairs = Terrain::single(Tile::generate(
+        SubTerrain::PyramidStairs,
+        0.9,
+        [0.0, 0.0],
+        &ROUGH_SET,
+        &mut rng,
+    ));
+    // Walk out from the platform along x until the height drops: a step edge.
+    let mut x = 0.0f32;
+    while (stairs.height_at(x + 0.01, 0.0) - stairs.height_at(x, 0.0)).abs() < 0.05 {
+        x += 0.01;
+        assert!(x < 3.0, "no edge found");
+    }
+    assert!(relief_m(&stairs, x, 0.0) > 0.05, "on the edge");
+    let (fx, fy) = off_edges(&stairs, x, 0.0);
+    let moved = ((fx - x).powi(2) + fy.powi(2)).sqrt();
+    assert!(
+        moved > 0.0 && moved <= SEARCH_RADIUS_M + 1e-4,
+        "moved {moved}"
+    );
+    assert!(relief_m(&stairs, fx, fy) <= 0.015, "onto flat ground");
+    assert_eq!(off_edges(&stairs, x, 0.0), (fx, fy), "deterministic");
+    // A foothold on flat ground stays where it is.
+    assert_eq!(off_edges(&stairs, 0.0, 0.0), (0.0, 0.0));
+    assert_eq!(off_edges(&Terrain::flat(), 0.37, -0.2), (0.37, -0.2));
+}

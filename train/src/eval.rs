@@ -97,6 +97,10 @@ pub struct Diagnosis {
     /// instead of the full one: for checking that training on it is equivalent, never for results.
     #[arg(long)]
     pub walking_only_model: bool,
+    /// With `--walking-expert`: the expert moves footholds off step and box edges
+    /// (`sim::walking_expert::foothold`; a trial, not in the shipped walking teacher's clone).
+    #[arg(long)]
+    pub expert_avoid_edges: bool,
 }
 
 impl Diagnosis {
@@ -216,7 +220,11 @@ pub fn evaluate_walking_expert(
         seed,
         diagnosis,
     );
-    let mut experts = sim::walking_expert::WalkingExperts::new(cfg.num_envs);
+    let gait = sim::walking_expert::GaitParams {
+        avoid_edges: diagnosis.expert_avoid_edges,
+        ..Default::default()
+    };
+    let mut experts = sim::walking_expert::WalkingExperts::with_gait(cfg.num_envs, gait);
     evaluate_actor(model, cfg, move |env| experts.actions(env))
 }
 
@@ -350,6 +358,7 @@ mod tests {
                 nominal_passenger: true,
                 reference_physics: true,
                 one_step_20ms: false,
+                expert_avoid_edges: false,
                 walking_only_model: false,
             },
         );

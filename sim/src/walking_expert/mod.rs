@@ -5,9 +5,10 @@
 //! Built so far: the leg kinematics it plans with ([`kinematics`]), the distribution of a body
 //! wrench over the stance feet ([`forces`]), the standing balance that holds the walking stance
 //! with the legs' load folded into the position targets ([`StandingBalance`]), and a trot with
-//! Raibert footholds on the terrain's height ([`WalkingExpert`]). A slower high-duty gait for
-//! stairs and boxes, and footholds off step edges, come next.
+//! Raibert footholds on the terrain's height ([`WalkingExpert`]), moved off step and box edges
+//! ([`foothold`]). A slower high-duty gait for stairs and boxes comes next.
 
+pub mod foothold;
 pub mod forces;
 pub mod kinematics;
 mod standing;

@@ -23,6 +23,7 @@ use controller::layout::{
 };
 use rapier3d::math::{Pose, Rotation, Vector};
 
+use super::foothold::off_edges;
 use super::forces::{Wrench, distribute};
 use super::kinematics::{foot_m, leg_joints, solve_foot};
 use super::standing::{
@@ -53,6 +54,11 @@ pub struct GaitParams {
     /// rate rad/s ((1.0, 0.5, 0.8): what its steps reach; beyond, it walks at these and the tracking
     /// error shows the rest).
     pub max_command: [f32; 3],
+    /// Move footholds that land on a step's or a box's edge to flat ground nearby
+    /// ([`super::foothold::off_edges`]). Default false: the shipped walking teacher was cloned without
+    /// it. Measured (`train eval --walking-expert --expert-avoid-edges`): 1 % / 2 % falls on seeds
+    /// 1000 / 2024 with it, 0 % / 3.5 % without; the stairs' falls go from 3 to 1 of 153 episodes.
+    pub avoid_edges: bool,
 }
 
 impl Default for GaitParams {
@@ -65,6 +71,7 @@ impl Default for GaitParams {
             lead_ticks: 2.0,
             max_step_m: 0.25,
             max_command: [1.0, 0.5, 0.8],
+            avoid_edges: false,
         }
     }
 }
@@ -208,7 +215,10 @@ impl WalkingExpert {
                 let stance_s = PERIOD_S - SWING_S;
                 let raibert = v_cmd * (0.5 * stance_s)
                     + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
-                let xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
+                let mut xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
+                if gait.avoid_edges {
+                    (xy.x, xy.y) = off_edges(&world.terrain, xy.x, xy.y);
+                }
                 let radius = foot_radius_m(world, l);
                 let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
                 // One tick ahead along a smooth path with the apex over the higher end.
@@ -284,8 +294,17 @@ pub struct WalkingExperts {
 impl WalkingExperts {
     /// Fresh experts for `num_envs` environments.
     pub fn new(num_envs: usize) -> Self {
+        Self::with_gait(num_envs, GaitParams::default())
+    }
+
+    /// Fresh experts for `num_envs` environments, each with the gait `gait`.
+    pub fn with_gait(num_envs: usize, gait: GaitParams) -> Self {
+        let expert = WalkingExpert {
+            gait,
+            ..WalkingExpert::default()
+        };
         Self {
-            experts: vec![WalkingExpert::default(); num_envs],
+            experts: vec![expert; num_envs],
             ticks: vec![u64::MAX; num_envs],
         }
     }
