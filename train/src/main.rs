@@ -132,7 +132,7 @@ enum Cmd {
         #[arg(long, default_value_t = 3)]
         repeats: usize,
         /// Walking PPO run whose checkpoint drives the end-to-end figures.
-        #[arg(long, default_value = "train/logs/walking-b1024")]
+        #[arg(long, default_value = "train/logs/walking-ws-clock-d0")]
         policy_run: PathBuf,
     },
     /// Export the teacher of a PPO checkpoint as a policy file (no training).
