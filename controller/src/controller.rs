@@ -3,8 +3,7 @@
 use crate::failsafe::checks::{self, Persistence};
 use crate::failsafe::{Action, Condition, Decision, Failsafe, FaultFlags};
 use crate::frame::{
-    ActuatorFrame, Command, FrameLimits, SensorFrame, Status, StepFault, ValidCommand,
-    VelocityLimits,
+    ActuatorFrame, Command, FrameLimits, SensorFrame, Status, StepFault, VelocityLimits,
 };
 use crate::layout::{
     ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
@@ -12,6 +11,7 @@ use crate::layout::{
 use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
 use crate::policy::Policy;
+use crate::ramp::CommandRamp;
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
 use crate::time::{Duration, Instant};
 
@@ -60,6 +60,7 @@ pub struct Controller<'w> {
     transform_aborted: bool,
     margin_m: f32,
     now: Instant,
+    ramp: CommandRamp,
 }
 
 impl<'w> Controller<'w> {
@@ -98,6 +99,7 @@ impl<'w> Controller<'w> {
             transform_aborted: false,
             margin_m: 0.0,
             now: Instant::ZERO,
+            ramp: CommandRamp::new(),
         }
     }
 
@@ -268,7 +270,8 @@ impl<'w> Controller<'w> {
                 flags.raise(Condition::TransformAborted);
             }
             if let (Plan::Policy { mode, hold_still }, Some(policy)) = (p, &self.policy) {
-                let cmd = if hold_still { zero_velocity(cmd) } else { cmd };
+                let target = if hold_still { [0.0; 3] } else { cmd.velocity() };
+                let cmd = cmd.with_velocity(self.ramp.step(target));
                 let obs = self.pipeline.observation(valid, &cmd, mode);
                 let mut raw = [0.0; MAX_ACTION_DIM];
                 let ran = policy.infer(obs.as_slice(), &mut raw);
@@ -312,6 +315,8 @@ impl<'w> Controller<'w> {
                     }),
                     _,
                 ) => {
+                    // A transformation starts and ends at rest: the command ramps up from zero after.
+                    self.ramp.reset();
                     let out = with_posture_damping(self.pipeline.drive(targets));
                     if moving {
                         with_rolling_wheels(out)
@@ -356,6 +361,7 @@ impl<'w> Controller<'w> {
     /// current mode. A stop being carried out continues until the fail-safe releases it.
     fn restart(&mut self) {
         self.pipeline.reset();
+        self.ramp.reset();
         self.modes.cancel();
         self.tracking.clear();
         self.saturation.clear();
@@ -461,8 +467,4 @@ fn with_rolling_wheels(mut out: ActuatorFrame) -> ActuatorFrame {
 fn planar_speed(frame: &SensorFrame) -> f32 {
     let v = frame.base_linear_velocity_m_s;
     libm::sqrtf(v[0] * v[0] + v[1] * v[1])
-}
-
-fn zero_velocity(cmd: ValidCommand) -> ValidCommand {
-    cmd.with_velocity([0.0; 3])
 }

@@ -27,6 +27,7 @@ pub mod mode;
 pub mod observe;
 pub mod pipeline;
 pub mod policy;
+pub mod ramp;
 pub mod stance;
 pub mod time;
 

@@ -163,7 +163,7 @@ struct Transform {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Plan {
     /// Run the policy in `mode`; with `hold_still` the velocity command is replaced by zero (a
-    /// request is pending).
+    /// request is pending), which [`crate::Controller`] ramps down to ([`crate::ramp`]).
     Policy {
         /// Mode of the policy's one-hot.
         mode: LocomotionMode,
