@@ -33,6 +33,12 @@ pub const STAND_BELOW_M_S: f32 = 0.05;
 /// See [`STAND_BELOW_M_S`]; rad/s.
 pub const STAND_BELOW_RAD_S: f32 = 0.1;
 
+/// With a standing command, the clock steps while the base moves faster than this, m/s.
+pub const RECOVER_ABOVE_M_S: f32 = 0.25;
+
+/// With a standing command, a stepping clock stops only once the base is slower than this, m/s.
+pub const STILL_BELOW_M_S: f32 = 0.1;
+
 /// Entries of [`GaitClock::observation`].
 pub const GAIT_OBS_DIM: usize = 3;
 
@@ -84,9 +90,16 @@ impl GaitClock {
     /// One control tick under `command` (see [`Self::commands_motion`]): a moving command steps the
     /// clock; a standing one steps it on to the next four-foot moment, where it stops.
     pub fn advance(&mut self, command: [f32; 3]) {
-        if Self::commands_motion(command) {
+        self.advance_recovering(command, 0.0);
+    }
+
+    /// [`Self::advance`], and with a standing command the clock also steps while the base moves
+    /// faster than [`RECOVER_ABOVE_M_S`] (a push: the feet must step to catch it), and stops only
+    /// once it is slower than [`STILL_BELOW_M_S`] at a four-foot moment.
+    pub fn advance_recovering(&mut self, command: [f32; 3], planar_speed_m_s: f32) {
+        if Self::commands_motion(command) || planar_speed_m_s > RECOVER_ABOVE_M_S {
             self.stepping = true;
-        } else if self.stepping && self.all_in_stance() {
+        } else if self.stepping && self.all_in_stance() && planar_speed_m_s < STILL_BELOW_M_S {
             self.stepping = false;
         }
         if self.stepping {
@@ -235,6 +248,32 @@ mod tests {
             "touch-down at the swing's last tick"
         );
         assert!(seen[..n].windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn a_pushed_standing_clock_steps_until_the_base_is_still() {
+        let mut clock = GaitClock::new();
+        clock.advance_recovering(STAND, 0.2);
+        assert!(!clock.stepping(), "a slow drift does not step");
+        clock.advance_recovering(STAND, 0.4);
+        assert!(clock.stepping(), "a push steps");
+        for _ in 0..3 * PERIOD_TICKS {
+            clock.advance_recovering(STAND, 0.15);
+        }
+        assert!(
+            clock.stepping(),
+            "still moving: it keeps stepping at a four-foot moment"
+        );
+        let mut ticks = 0;
+        while clock.stepping() {
+            clock.advance_recovering(STAND, 0.05);
+            ticks += 1;
+            assert!(ticks <= PERIOD_TICKS);
+        }
+        assert!(
+            (0..NUM_LEGS).all(|l| clock.in_stance(l)),
+            "it stops on four feet"
+        );
     }
 
     #[test]

@@ -157,7 +157,11 @@ impl Pipeline {
     ) -> Observation {
         self.mode = fixed_mode(self.kind).unwrap_or(mode);
         match self.mode {
-            LocomotionMode::Walking => self.gait.advance(command.velocity()),
+            LocomotionMode::Walking => {
+                let v = frame.frame().base_linear_velocity_m_s;
+                let speed = libm::sqrtf(v[0] * v[0] + v[1] * v[1]);
+                self.gait.advance_recovering(command.velocity(), speed)
+            }
             LocomotionMode::Wheeled => self.gait = GaitClock::new(),
         }
         observe::build(

@@ -264,7 +264,8 @@ fn teachers_also_stay_within_limits_on_hostile_input() {
 }
 
 /// The pipeline's trot clock: a walking observation steps it under a moving command, a standing
-/// command stops it at a four-foot moment, wheeled mode keeps it at its start, and a hand-over into
+/// command stops it at a four-foot moment, a push on a standing robot (the frame's base velocity)
+/// steps it again until the base is still, wheeled mode keeps it at its start, and a hand-over into
 /// walking starts it again; the observation carries it.
 #[test]
 fn the_pipeline_steps_the_gait_clock_only_in_walking() {
@@ -277,26 +278,35 @@ fn the_pipeline_steps_the_gait_clock_only_in_walking() {
         vx_m_s: vx,
         ..Command::idle(mode)
     };
-    for tick in 0..40u32 {
-        let (frame, _) = scripted(tick);
-        let (mode, vx) = match tick {
-            0..10 => (LocomotionMode::Wheeled, 0.5),
-            10..30 => (LocomotionMode::Walking, 0.5),
-            _ => (LocomotionMode::Walking, 0.0),
+    let mut was_pushed = false;
+    for tick in 0..80u32 {
+        let (mut frame, _) = scripted(tick);
+        let (mode, vx, speed) = match tick {
+            0..10 => (LocomotionMode::Wheeled, 0.5, 0.0),
+            10..30 => (LocomotionMode::Walking, 0.5, 0.0),
+            30..50 => (LocomotionMode::Walking, 0.0, 0.0),
+            50..55 => (LocomotionMode::Walking, 0.0, 0.4),
+            _ => (LocomotionMode::Walking, 0.0, 0.0),
         };
+        frame.base_linear_velocity_m_s = [speed, 0.0, 0.0];
         let obs = pipeline.observe(&frame, &walk(mode, vx)).expect("valid");
         if mode == LocomotionMode::Walking {
-            reference.advance([vx, 0.0, 0.0]);
+            reference.advance_recovering([vx, 0.0, 0.0], speed);
         }
         assert_eq!(pipeline.gait_clock(), reference, "tick {tick}");
         let clock = &obs.as_slice()[STUDENT_OBS_DIM - 5..STUDENT_OBS_DIM - 2];
         assert_eq!(clock, reference.observation(), "tick {tick}");
+        if tick == 49 {
+            assert!(
+                !pipeline.gait_clock().stepping(),
+                "stopped by the zero command"
+            );
+        }
+        was_pushed |= (50..55).contains(&tick) && pipeline.gait_clock().stepping();
         pipeline.act(&[0.0; controller::layout::MAX_ACTION_DIM]);
     }
-    assert!(
-        !pipeline.gait_clock().stepping(),
-        "stopped by the zero command"
-    );
+    assert!(was_pushed, "a push steps the standing clock");
+    assert!(!pipeline.gait_clock().stepping(), "and it stops once still");
     pipeline.enter_mode(LocomotionMode::Walking);
     assert_eq!(pipeline.gait_clock(), GaitClock::new());
 }

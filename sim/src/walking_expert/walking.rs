@@ -124,7 +124,8 @@ impl WalkingExpert {
     /// the body frame, stepping the expert's own trot clock as a controller's pipeline would.
     pub fn tick(&mut self, world: &SimWorld, command: [f32; 3], tick_s: f32) -> WalkingTick {
         let mut clock = self.clock;
-        clock.advance(command);
+        let v = world.base_velocity();
+        clock.advance_recovering(command, (v.x * v.x + v.y * v.y).sqrt());
         self.follow(world, command, clock, tick_s)
     }
 
