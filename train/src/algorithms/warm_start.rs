@@ -155,8 +155,33 @@ pub fn collect_walking_expert(
     steps: usize,
     seed: u64,
 ) -> Dataset {
+    let gait = sim::walking_expert::GaitParams::default();
+    collect_walking_expert_with(
+        model,
+        &gait,
+        driver,
+        expert_share,
+        noise_std,
+        num_envs,
+        steps,
+        seed,
+    )
+}
+
+/// [`collect_walking_expert`] with the expert's gait settings `gait`.
+#[allow(clippy::too_many_arguments)] // reason: the wheeled collector's arguments plus the blend
+pub fn collect_walking_expert_with(
+    model: RobotModel,
+    gait: &sim::walking_expert::GaitParams,
+    driver: Option<&Mlp>,
+    expert_share: f32,
+    noise_std: f32,
+    num_envs: usize,
+    steps: usize,
+    seed: u64,
+) -> Dataset {
     let env = VecEnv::new(model, EnvConfig::walking(num_envs, seed));
-    let mut experts = sim::walking_expert::WalkingExperts::new(num_envs);
+    let mut experts = sim::walking_expert::WalkingExperts::with_gait(num_envs, *gait);
     collect_labelled(env, driver, expert_share, noise_std, steps, seed, |env| {
         experts.actions(env)
     })

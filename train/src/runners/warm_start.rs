@@ -12,7 +12,7 @@ use sim::robot::RobotModel;
 use super::on_policy::{OnPolicyRunner, write_fit_log};
 use crate::algorithms::{
     Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic,
-    collect_walking_expert,
+    collect_walking_expert_with,
 };
 use crate::modules::Mlp;
 
@@ -37,8 +37,12 @@ impl Expert {
             Expert::Wheeled => {
                 collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
             }
-            Expert::Walking => collect_walking_expert(
+            Expert::Walking => collect_walking_expert_with(
                 model,
+                &sim::walking_expert::GaitParams {
+                    avoid_edges: ws.expert_avoid_edges,
+                    ..Default::default()
+                },
                 driver,
                 ws.expert_share,
                 ws.noise_std,
@@ -90,6 +94,10 @@ pub struct WarmStart {
     /// (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
     #[arg(long, default_value_t = 0.0)]
     pub expert_share: f32,
+    /// Walking only: the expert moves footholds off step and box edges
+    /// (`sim::walking_expert::foothold`; the shipped clone was made without it).
+    #[arg(long)]
+    pub expert_avoid_edges: bool,
 }
 
 impl WarmStart {
@@ -106,6 +114,9 @@ impl WarmStart {
                 "--expert-share must be in 0..1, got {}",
                 self.expert_share
             ));
+        }
+        if self.expert_avoid_edges && self.mode != Expert::Walking {
+            return Err("--expert-avoid-edges is for --mode walking".into());
         }
         if self.expert_share != 0.0 && self.mode != Expert::Walking {
             return Err("--expert-share is for --mode walking".into());
