@@ -120,7 +120,16 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
 #[test]
 fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // Under the expert: walking teacher rows (246 observations, 12 actions), finite labels.
-    let data = train::algorithms::collect_walking_expert(model(), None, 0.0, 0.3, 8, 40, 5);
+    let data = train::algorithms::collect_walking_expert(
+        model(),
+        &Default::default(),
+        None,
+        0.0,
+        0.3,
+        8,
+        40,
+        5,
+    );
     assert_eq!((data.len(), data.obs_dim, data.act_dim), (320, 246, 12));
     assert!(data.act.iter().all(|a| a.is_finite()));
     // The expert steps: its labels move the legs away from the posture (a zero action holds it).
@@ -131,7 +140,16 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         data.act.len()
     );
     // The same labels again from the same seed (collection is deterministic).
-    let again = train::algorithms::collect_walking_expert(model(), None, 0.0, 0.3, 8, 40, 5);
+    let again = train::algorithms::collect_walking_expert(
+        model(),
+        &Default::default(),
+        None,
+        0.0,
+        0.3,
+        8,
+        40,
+        5,
+    );
     assert_eq!(data, again);
 
     let dir = std::env::temp_dir().join(format!("tqw-warm-start-walking-{}", std::process::id()));

@@ -6,7 +6,4 @@ mod warm_start;
 
 pub use distillation::{Dataset, DistillConfig, Distiller, EpochLog, collect};
 pub use ppo::{Ppo, PpoCheckpoint, PpoConfig, UpdateStats};
-pub use warm_start::{
-    analytic_action, analytic_actions, collect_analytic, collect_walking_expert,
-    collect_walking_expert_with,
-};
+pub use warm_start::{analytic_action, analytic_actions, collect_analytic, collect_walking_expert};

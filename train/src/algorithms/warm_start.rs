@@ -140,37 +140,13 @@ fn collect_labelled(
 /// Runs `num_envs` walking training environments for `steps` ticks and records each state's walking
 /// teacher observation with the model-based walking expert's action as its label
 /// (`sim::walking_expert::WalkingExpert`, privileged: it reads each world). The environments are
-/// driven by the expert, or by `driver` (the clone: DAgger) blended with the expert by
-/// /// `expert_share`, with Gaussian noise of `noise_std` on every raw action. Each environment's expert
-/// steps by its environment's trot clock (the one the clone observes, `controller::gait`) and resets
-/// with its episode, also while the clone drives: its label is what it would do in that state at that
-/// moment of the gait.
-#[allow(clippy::too_many_arguments)] // reason: the wheeled collector's arguments plus the blend
+/// driven by the expert (with the gait settings `gait`), or by `driver` (the clone: DAgger) blended
+/// with the expert by `expert_share`, with Gaussian noise of `noise_std` on every raw action. Each
+/// environment's expert steps by its environment's trot clock (the one the clone observes,
+/// `controller::gait`) and resets with its episode, also while the clone drives: its label is what it
+/// would do in that state at that moment of the gait.
+#[allow(clippy::too_many_arguments)] // reason: the wheeled collector's arguments plus the blend and gait
 pub fn collect_walking_expert(
-    model: RobotModel,
-    driver: Option<&Mlp>,
-    expert_share: f32,
-    noise_std: f32,
-    num_envs: usize,
-    steps: usize,
-    seed: u64,
-) -> Dataset {
-    let gait = sim::walking_expert::GaitParams::default();
-    collect_walking_expert_with(
-        model,
-        &gait,
-        driver,
-        expert_share,
-        noise_std,
-        num_envs,
-        steps,
-        seed,
-    )
-}
-
-/// [`collect_walking_expert`] with the expert's gait settings `gait`.
-#[allow(clippy::too_many_arguments)] // reason: the wheeled collector's arguments plus the blend
-pub fn collect_walking_expert_with(
     model: RobotModel,
     gait: &sim::walking_expert::GaitParams,
     driver: Option<&Mlp>,

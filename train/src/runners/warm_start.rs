@@ -12,7 +12,7 @@ use sim::robot::RobotModel;
 use super::on_policy::{OnPolicyRunner, write_fit_log};
 use crate::algorithms::{
     Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic,
-    collect_walking_expert_with,
+    collect_walking_expert,
 };
 use crate::modules::Mlp;
 
@@ -37,7 +37,7 @@ impl Expert {
             Expert::Wheeled => {
                 collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
             }
-            Expert::Walking => collect_walking_expert_with(
+            Expert::Walking => collect_walking_expert(
                 model,
                 &sim::walking_expert::GaitParams {
                     avoid_edges: ws.expert_avoid_edges,
