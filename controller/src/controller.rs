@@ -229,7 +229,7 @@ impl<'w> Controller<'w> {
             };
             self.margin_m = tick_stance.margin_m(set);
             let at_rest = valid_command.is_some_and(|c| c.velocity() == [0.0; 3])
-                && planar_speed(f) < STILL_SPEED_M_S;
+                && f.planar_speed_m_s() < STILL_SPEED_M_S;
             let stance_expected = self.modes.mode() == LocomotionMode::Wheeled || at_rest;
             if !self.modes.is_transforming() && stance_expected && self.margin_m < 0.0 {
                 flags.raise(Condition::StanceMargin);
@@ -408,7 +408,7 @@ impl<'w> Controller<'w> {
                 .now
                 .checked_since(since)
                 .is_some_and(|d| d.total_micros() >= SAFE_STOP_BRAKE_TIME.total_micros());
-            let still = frame.is_some_and(|f| planar_speed(&f) < STILL_SPEED_M_S);
+            let still = frame.is_some_and(|f| f.planar_speed_m_s() < STILL_SPEED_M_S);
             match policy_targets {
                 Some(raw) if policy_trusted && !braked_long && !still => {
                     return self.pipeline.act(&raw);
@@ -462,9 +462,4 @@ fn with_rolling_wheels(mut out: ActuatorFrame) -> ActuatorFrame {
         }
     }
     out
-}
-
-fn planar_speed(frame: &SensorFrame) -> f32 {
-    let v = frame.base_linear_velocity_m_s;
-    libm::sqrtf(v[0] * v[0] + v[1] * v[1])
 }

@@ -157,11 +157,9 @@ impl Pipeline {
     ) -> Observation {
         self.mode = fixed_mode(self.kind).unwrap_or(mode);
         match self.mode {
-            LocomotionMode::Walking => {
-                let v = frame.frame().base_linear_velocity_m_s;
-                let speed = libm::sqrtf(v[0] * v[0] + v[1] * v[1]);
-                self.gait.advance_recovering(command.velocity(), speed)
-            }
+            LocomotionMode::Walking => self
+                .gait
+                .advance_recovering(command.velocity(), frame.frame().planar_speed_m_s()),
             LocomotionMode::Wheeled => self.gait = GaitClock::new(),
         }
         observe::build(

@@ -50,6 +50,12 @@ pub const STANDARD_GRAVITY_M_S2: f32 = 9.806_65;
 pub const MAX_SENSOR_WIRE_LEN: usize = 247 * 4 + 5 + 10;
 
 impl SensorFrame {
+    /// The base's horizontal speed in the body frame, m/s.
+    pub fn planar_speed_m_s(&self) -> f32 {
+        let v = self.base_linear_velocity_m_s;
+        libm::sqrtf(v[0] * v[0] + v[1] * v[1])
+    }
+
     /// A frame of the robot at rest, upright on flat ground: the given joint positions, zero
     /// velocities, the accelerometer reading +1 g, and every height-scan point at
     /// [`HEIGHT_SCAN_OFFSET_M`] below the base (so the height observation is zero). For tests, start-up
