@@ -31,7 +31,7 @@ impl CommandRamp {
     /// One control tick towards `target` (`vx m/s, vy m/s, yaw rate rad/s`, finite): the command
     /// to act on now.
     pub fn step(&mut self, target: [f32; 3]) -> [f32; 3] {
-        let dt_s = CONTROL_PERIOD.total_micros() as f32 * 1e-6;
+        let dt_s = CONTROL_PERIOD.total_micros() as f32 / 1.0e6;
         let limits = [
             LINEAR_ACCEL_LIMIT_M_S2 * dt_s,
             LINEAR_ACCEL_LIMIT_M_S2 * dt_s,

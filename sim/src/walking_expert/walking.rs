@@ -82,8 +82,9 @@ const PERIOD_S: f32 = PERIOD_TICKS as f32 * CONTROL_TICK_S;
 /// A swing's length, s.
 const SWING_S: f32 = (PERIOD_TICKS - STANCE_TICKS) as f32 * CONTROL_TICK_S;
 
-/// The policy tick the trot clock counts, s.
-const CONTROL_TICK_S: f32 = 0.02;
+/// The policy tick the trot clock counts, s (the controller's period; a division of whole numbers,
+/// so exactly `0.02_f32`).
+const CONTROL_TICK_S: f32 = controller::time::CONTROL_PERIOD.total_micros() as f32 / 1.0e6;
 
 /// The walking expert: a stateful controller (its gait clock and each swing's lift-off point), to
 /// be reset at every episode start.
