@@ -45,7 +45,8 @@ struct Cli {
     /// Nominal 50 kg passenger without disturbances.
     #[arg(long)]
     nominal_passenger: bool,
-    /// Use the reference's 200 Hz physics instead of the default 50 Hz.
+    /// Use the reference's 200 Hz physics (four 5 ms steps with 4 solver iterations) instead of the
+    /// default's four 5 ms steps with one.
     #[arg(long)]
     reference_physics: bool,
     /// Keep running after a fall.

@@ -97,10 +97,13 @@ pub struct Diagnosis {
     /// instead of the full one: for checking that training on it is equivalent, never for results.
     #[arg(long)]
     pub walking_only_model: bool,
-    /// With `--walking-expert`: the expert moves footholds off step and box edges
-    /// (`sim::walking_expert::foothold`; a trial, not in the shipped walking teacher's clone).
-    #[arg(long)]
-    pub expert_avoid_edges: bool,
+    /// With `--walking-expert`: its terrain refinements to switch off.
+    #[command(flatten)]
+    pub expert: crate::expert::ExpertOptions,
+    /// Evaluate on these sub-terrains only, episode `i` on the `i % n`-th (a diagnosis; default:
+    /// the mode's training sub-terrains), e.g. `--terrains boxes`.
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    pub terrains: Vec<sim::terrain::SubTerrain>,
 }
 
 impl Diagnosis {
@@ -125,6 +128,9 @@ impl Diagnosis {
             cfg.physics = sim::world::PhysicsConfig::ONE_STEP_20MS;
         }
         cfg.physics.locked_wheel_joints |= self.walking_only_model;
+        if !self.terrains.is_empty() {
+            cfg.curriculum.kinds = self.terrains.clone();
+        }
     }
 }
 
@@ -220,10 +226,7 @@ pub fn evaluate_walking_expert(
         seed,
         diagnosis,
     );
-    let gait = sim::walking_expert::GaitParams {
-        avoid_edges: diagnosis.expert_avoid_edges,
-        ..Default::default()
-    };
+    let gait = diagnosis.expert.gait();
     let mut experts = sim::walking_expert::WalkingExperts::with_gait(cfg.num_envs, gait);
     evaluate_actor(model, cfg, move |env| experts.actions(env))
 }
@@ -358,7 +361,8 @@ mod tests {
                 nominal_passenger: true,
                 reference_physics: true,
                 one_step_20ms: false,
-                expert_avoid_edges: false,
+                expert: Default::default(),
+                terrains: vec![],
                 walking_only_model: false,
             },
         );

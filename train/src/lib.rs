@@ -10,6 +10,7 @@ pub mod bench;
 pub mod config;
 pub mod env;
 pub mod eval;
+pub mod expert;
 pub mod modules;
 pub mod provenance;
 pub mod runners;

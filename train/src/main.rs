@@ -32,8 +32,15 @@ enum Cmd {
     /// Distil a walking and a wheeled teacher into the mode-conditioned student.
     Distill {
         /// Walking teacher policy file.
-        #[arg(long)]
-        walking: PathBuf,
+        #[arg(long, required_unless_present = "walking_expert")]
+        walking: Option<PathBuf>,
+        /// Label the walking states with the model-based walking expert (`sim::walking_expert`,
+        /// privileged), the source the walking teacher was cloned from, instead of a walking teacher.
+        #[arg(long, conflicts_with = "walking")]
+        walking_expert: bool,
+        /// With `--walking-expert`: its terrain refinements to switch off.
+        #[command(flatten)]
+        expert: train::expert::ExpertOptions,
         /// Wheeled teacher policy file.
         #[arg(long)]
         wheeled: PathBuf,
@@ -342,6 +349,8 @@ fn main() -> ExitCode {
         }
         Cmd::Distill {
             walking,
+            walking_expert,
+            expert,
             wheeled,
             envs,
             steps,
@@ -372,6 +381,10 @@ fn main() -> ExitCode {
             let rounds = DaggerRounds {
                 rounds: dagger_rounds,
                 epochs: dagger_epochs,
+            };
+            let walking = match (walking, walking_expert) {
+                (Some(path), false) => WalkingLabels::Teacher(path),
+                _ => WalkingLabels::Expert(expert.gait()),
             };
             return match distill(
                 model,
@@ -659,10 +672,18 @@ fn policy_of<'a>(
     controller::policy::Policy::new(file, params).map_err(|e| e.to_string())
 }
 
+/// Who labels the student's walking states.
+enum WalkingLabels {
+    /// A walking teacher policy file.
+    Teacher(PathBuf),
+    /// The model-based walking expert with these gait settings.
+    Expert(sim::walking_expert::GaitParams),
+}
+
 #[allow(clippy::too_many_arguments)] // reason: the CLI's flat argument list, used once
 fn distill(
     model: RobotModel,
-    walking: &std::path::Path,
+    walking: &WalkingLabels,
     wheeled: &std::path::Path,
     envs: usize,
     steps: usize,
@@ -675,12 +696,15 @@ fn distill(
 ) -> Result<(), String> {
     use controller::layout::{ActionKind, STUDENT_ACTION_DIM, STUDENT_OBS_DIM};
     use controller::policy::PolicyFile;
-    use train::algorithms::{Dataset, DistillConfig, Distiller, collect};
+    use train::algorithms::{
+        Dataset, DistillConfig, Distiller, collect, collect_walking_expert_labels,
+    };
     let mut loaded = Vec::new();
-    for (path, kind) in [
-        (walking, ActionKind::Walking),
-        (wheeled, ActionKind::Wheeled),
-    ] {
+    let mut teacher_files = vec![(wheeled, ActionKind::Wheeled)];
+    if let WalkingLabels::Teacher(path) = walking {
+        teacher_files.insert(0, (path.as_path(), ActionKind::Walking));
+    }
+    for (path, kind) in teacher_files {
         let (bytes, params) = load_policy_file(path)?;
         let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
         if file.header().action_kind != kind {
@@ -702,6 +726,11 @@ fn distill(
         .map(|(f, (_, p))| policy_of(f, p))
         .collect::<Result<Vec<_>, _>>()?;
     let mut data = Dataset::student();
+    if let WalkingLabels::Expert(gait) = walking {
+        let part = collect_walking_expert_labels(model.clone(), gait, None, envs, steps, seed);
+        println!("collected {} samples under the walking expert", part.len());
+        data.extend(&part);
+    }
     for teacher in &teachers {
         let part = collect(model.clone(), teacher, None, envs, steps, seed);
         println!(
@@ -744,6 +773,21 @@ fn distill(
             let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
             let student = policy_of(&file, &params)?;
             let mut rows = Dataset::student();
+            if let WalkingLabels::Expert(gait) = walking {
+                let part = collect_walking_expert_labels(
+                    model.clone(),
+                    gait,
+                    Some(&student),
+                    envs,
+                    steps,
+                    seed + round as u64,
+                );
+                println!(
+                    "round {round}: {} samples with the student driving, the walking expert labelling",
+                    part.len()
+                );
+                rows.extend(&part);
+            }
             for teacher in &teachers {
                 let part = collect(
                     model.clone(),

@@ -1,12 +1,16 @@
 //! Distillation: the student learns a teacher function from data, the best validation student is
 //! kept, and collection under a teacher gives student-layout observations with the mode one-hot;
-//! under a student driver (DAgger) the teacher still labels every row.
+//! under a student driver (DAgger) the teacher still labels every row; the walking expert can label
+//! the student's walking rows in a teacher's place.
 
 use controller::layout::{ActionKind, STUDENT_OBS_DIM};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::robot::{RobotModel, default_urdf_path};
-use train::algorithms::{Dataset, DistillConfig, Distiller, collect};
+use train::algorithms::{
+    Dataset, DistillConfig, Distiller, collect, collect_walking_expert,
+    collect_walking_expert_labels,
+};
 use train::modules::{Batch, Mlp};
 
 #[test]
@@ -105,4 +109,48 @@ fn under_a_student_driver_the_teacher_labels_the_rows() {
     for a in driven.act.chunks(20) {
         assert!(a[8..12].iter().chain(&a[16..]).all(|&x| x == 0.0), "{a:?}");
     }
+}
+
+#[test]
+fn the_walking_expert_labels_student_rows_as_it_labels_its_clone() {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let gait = sim::walking_expert::GaitParams::default();
+    let rows = collect_walking_expert_labels(model.clone(), &gait, None, 3, 6, 2);
+    assert_eq!(rows.len(), 18);
+    assert_eq!(
+        rows,
+        collect_walking_expert_labels(model.clone(), &gait, None, 3, 6, 2)
+    );
+    for row in rows.obs.chunks(STUDENT_OBS_DIM) {
+        assert_eq!(&row[STUDENT_OBS_DIM - 2..], &[0.0, 1.0], "walking one-hot");
+    }
+    // The same episodes with the expert driving: its teacher-space labels, mapped to joint targets
+    // (0.1 a + the walking pose), are the student's labels, wheels braked and steering straight.
+    let clone_rows = collect_walking_expert(model.clone(), &gait, None, 0.0, 0.0, 3, 6, 2);
+    for (student, teacher) in rows.act.chunks(20).zip(clone_rows.act.chunks(12)) {
+        let mut raw = [0.0; controller::layout::MAX_ACTION_DIM];
+        raw[..12].copy_from_slice(teacher);
+        let clipped = controller::actuate::clip_raw(&raw).unwrap();
+        let expected = controller::actuate::as_student_action(
+            ActionKind::Walking,
+            controller::layout::LocomotionMode::Walking,
+            &clipped,
+        );
+        assert_eq!(student, &expected[..]);
+        assert!(
+            student[8..12]
+                .iter()
+                .chain(&student[16..])
+                .all(|&x| x == 0.0)
+        );
+    }
+    // Under a student driver the expert still labels every row, from the states the student reaches.
+    let (sb, sp) = fixture("untrained_student.postcard");
+    let sf = controller::policy::PolicyFile::parse(&sb).unwrap();
+    let student = controller::policy::Policy::new(&sf, &sp).unwrap();
+    let driven = collect_walking_expert_labels(model, &gait, Some(&student), 3, 6, 2);
+    assert_eq!(driven.len(), 18);
+    let first = 3 * STUDENT_OBS_DIM;
+    assert_eq!(driven.obs[..first], rows.obs[..first]);
+    assert_ne!(driven.obs[first..], rows.obs[first..]);
 }

@@ -19,7 +19,13 @@ fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     // 16 environments x 200 ticks (4 s each, from the standing start), no action noise, seed 9,999
     // (the shipped clone's collections used seed 41).
-    let data = collect_walking_expert(model, &Default::default(), None, 0.0, 0.0, 16, 200, 9_999);
+    // The expert's gait as the shipped clone was made with it (before the terrain refinements).
+    let gait = sim::walking_expert::GaitParams {
+        avoid_edges: false,
+        clear_path: false,
+        ..Default::default()
+    };
+    let data = collect_walking_expert(model, &gait, None, 0.0, 0.0, 16, 200, 9_999);
     let bytes = std::fs::read(sim::policy_io::fixture_policy("walking.postcard")).unwrap();
     let file = PolicyFile::parse(&bytes).unwrap();
     let mut params = vec![0.0; file.param_count()];

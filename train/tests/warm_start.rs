@@ -94,7 +94,7 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
         seed: 3,
         mode: Expert::Wheeled,
         expert_share: 0.0,
-        expert_avoid_edges: false,
+        expert: Default::default(),
     };
     let fit = DistillConfig {
         batch_size: 64,
@@ -163,7 +163,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         seed: 5,
         mode: Expert::Walking,
         expert_share: 0.5,
-        expert_avoid_edges: true,
+        expert: Default::default(),
     };
     let fit = DistillConfig {
         batch_size: 64,

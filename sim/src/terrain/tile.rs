@@ -11,7 +11,9 @@ pub const GRID_RESOLUTION_M: f32 = 0.1;
 const HALF: f32 = TILE_SIZE_M / 2.0;
 
 /// The reference's sub-terrains, plus flat ground.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 pub enum SubTerrain {
     /// Flat ground at height 0.
     Flat,

@@ -55,10 +55,16 @@ pub struct GaitParams {
     /// error shows the rest).
     pub max_command: [f32; 3],
     /// Move footholds that land on a step's or a box's edge to flat ground nearby
-    /// ([`super::foothold::off_edges`]). Default false: the shipped walking teacher was cloned without
-    /// it. Measured (`train eval --walking-expert --expert-avoid-edges`): 1 % / 2 % falls on seeds
-    /// 1000 / 2024 with it, 0 % / 3.5 % without; the stairs' falls go from 3 to 1 of 153 episodes.
+    /// ([`super::foothold::off_edges`]; true).
     pub avoid_edges: bool,
+    /// Lift the swing apex over the highest ground between lift-off and touch-down (a box between
+    /// two lower cells), not only over the higher end (true).
+    ///
+    /// Measured with [`Self::avoid_edges`] on boxes alone (`train eval --walking-expert --terrains
+    /// boxes`, 100 episodes each of seeds 1000 / 2024): neither 8 % (60 episodes) / 9 % falls, edges
+    /// only - / 6 %, path only 3 % / 4 %, both 0 % / 0 %. Both on all six sub-terrains: 1 % / 0.5 %
+    /// (100 / 200 episodes), against 0 % / 3 % with neither.
+    pub clear_path: bool,
 }
 
 impl Default for GaitParams {
@@ -71,7 +77,8 @@ impl Default for GaitParams {
             lead_ticks: 2.0,
             max_step_m: 0.25,
             max_command: [1.0, 0.5, 0.8],
-            avoid_edges: false,
+            avoid_edges: true,
+            clear_path: true,
         }
     }
 }
@@ -228,7 +235,12 @@ impl WalkingExpert {
                 let smooth = s_next * s_next * (3.0 - 2.0 * s_next);
                 let mut p = from + (to - from) * smooth;
                 let base_z = from.z + (to.z - from.z) * smooth;
-                let apex = gait.step_height_m + from.z.max(to.z) - base_z;
+                let top = if gait.clear_path {
+                    highest_along(world, from, to, radius).max(from.z.max(to.z))
+                } else {
+                    from.z.max(to.z)
+                };
+                let apex = gait.step_height_m + top - base_z;
                 p.z = base_z + apex * (core::f32::consts::PI * s_next).sin();
                 p
             };
@@ -345,6 +357,23 @@ impl WalkingExperts {
             .collect()
     }
 }
+
+/// The highest foot-centre height over the ground on the straight line from `from` to `to` (the
+/// terrain sampled every [`PATH_SAMPLE_M`], plus the foot's `radius_m`), m.
+fn highest_along(world: &SimWorld, from: Vector, to: Vector, radius_m: f32) -> f32 {
+    let length = ((to.x - from.x).powi(2) + (to.y - from.y).powi(2)).sqrt();
+    let samples = (length / PATH_SAMPLE_M).ceil().max(1.0) as usize;
+    (0..=samples)
+        .map(|k| {
+            let p = from + (to - from) * (k as f32 / samples as f32);
+            world.terrain.height_at(p.x, p.y) + radius_m
+        })
+        .fold(f32::NEG_INFINITY, f32::max)
+}
+
+/// Spacing of the terrain samples along a swing, m (a fraction of the 0.45 m box cell and of the
+/// 0.3 m stair step).
+const PATH_SAMPLE_M: f32 = 0.05;
 
 /// Radius of foot `l`'s ball collider, m (its centre stands this high over the ground).
 fn foot_radius_m(world: &SimWorld, l: usize) -> f32 {

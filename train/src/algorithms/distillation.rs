@@ -124,6 +124,70 @@ pub fn collect(
     data
 }
 
+/// [`collect`] in walking mode with the model-based walking expert as the labeller instead of a
+/// walking teacher (`sim::walking_expert`, privileged: it reads each world, with the gait `gait`):
+/// the student learns walking from the expert the walking teacher was cloned from, not from the
+/// clone's copy of it. The expert drives, or `driver` (a student policy: DAgger); each environment's
+/// expert steps by the acting pipeline's trot clock and resets with its episode.
+pub fn collect_walking_expert_labels(
+    model: RobotModel,
+    gait: &sim::walking_expert::GaitParams,
+    driver: Option<&Policy<'_>>,
+    num_envs: usize,
+    steps: usize,
+    seed: u64,
+) -> Dataset {
+    let mut cfg = EnvConfig::walking(num_envs, seed);
+    if driver.is_some() {
+        cfg.kind = ActionKind::Student;
+        cfg.mode = LocomotionMode::Walking;
+    } else {
+        cfg.shadow = Some(ActionKind::Student);
+    }
+    let mut env = VecEnv::new(model, cfg);
+    let mut experts = sim::walking_expert::WalkingExperts::with_gait(num_envs, *gait);
+    let (od, ad) = (env.obs_dim(), env.action_dim());
+    let walking_dim = ActionKind::Walking.action_dim();
+    let mut data = Dataset::student();
+    for _ in 0..steps {
+        let raw = experts.actions(&env);
+        let labels: Vec<[f32; MAX_ACTION_DIM]> = raw
+            .chunks(walking_dim)
+            .map(|a| {
+                let mut full = [0.0; MAX_ACTION_DIM];
+                full[..walking_dim].copy_from_slice(a);
+                clip_raw(&full).unwrap_or([0.0; MAX_ACTION_DIM])
+            })
+            .collect();
+        for a in &labels {
+            data.act.extend(as_student_action(
+                ActionKind::Walking,
+                LocomotionMode::Walking,
+                a,
+            ));
+        }
+        let actions = match driver {
+            None => {
+                data.obs.extend_from_slice(env.shadow_observations());
+                raw
+            }
+            Some(student) => {
+                data.obs.extend_from_slice(env.observations());
+                env.observations()
+                    .par_chunks(od)
+                    .flat_map_iter(|o| {
+                        let mut out = [0.0; MAX_ACTION_DIM];
+                        student.infer(o, &mut out);
+                        out.into_iter().take(ad)
+                    })
+                    .collect()
+            }
+        };
+        env.step(&actions);
+    }
+    data
+}
+
 /// Distillation settings (REFERENCE 7.2).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -4,6 +4,8 @@ mod distillation;
 mod ppo;
 mod warm_start;
 
-pub use distillation::{Dataset, DistillConfig, Distiller, EpochLog, collect};
+pub use distillation::{
+    Dataset, DistillConfig, Distiller, EpochLog, collect, collect_walking_expert_labels,
+};
 pub use ppo::{Ppo, PpoCheckpoint, PpoConfig, UpdateStats};
 pub use warm_start::{analytic_action, analytic_actions, collect_analytic, collect_walking_expert};

@@ -39,10 +39,7 @@ impl Expert {
             }
             Expert::Walking => collect_walking_expert(
                 model,
-                &sim::walking_expert::GaitParams {
-                    avoid_edges: ws.expert_avoid_edges,
-                    ..Default::default()
-                },
+                &ws.expert.gait(),
                 driver,
                 ws.expert_share,
                 ws.noise_std,
@@ -94,10 +91,9 @@ pub struct WarmStart {
     /// (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
     #[arg(long, default_value_t = 0.0)]
     pub expert_share: f32,
-    /// Walking only: the expert moves footholds off step and box edges
-    /// (`sim::walking_expert::foothold`; the shipped clone was made without it).
-    #[arg(long)]
-    pub expert_avoid_edges: bool,
+    /// Walking only: the expert's terrain refinements to switch off.
+    #[command(flatten)]
+    pub expert: crate::expert::ExpertOptions,
 }
 
 impl WarmStart {
@@ -115,8 +111,11 @@ impl WarmStart {
                 self.expert_share
             ));
         }
-        if self.expert_avoid_edges && self.mode != Expert::Walking {
-            return Err("--expert-avoid-edges is for --mode walking".into());
+        if self.expert.any() && self.mode != Expert::Walking {
+            return Err(
+                "--expert-footholds-on-edges and --expert-apex-over-ends are for --mode walking"
+                    .into(),
+            );
         }
         if self.expert_share != 0.0 && self.mode != Expert::Walking {
             return Err("--expert-share is for --mode walking".into());
