@@ -1,7 +1,7 @@
 //! The walking expert (issue 17). Its standing balance holds the walking stance with the legs' load
 //! folded into the targets, so the robot neither sags like the plain PD hold nor tips, and stands
 //! through a push on the passenger; its trot follows forward, backward, lateral and turning commands
-//! on flat ground and stops with them, and climbs stairs of up to 0.1 m.
+//! on flat ground and stops with them, climbs stairs of up to 0.1 m, and crosses the highest boxes.
 
 use controller::layout::{JointKind, LEGS, LocomotionMode, WALKING_POSE_RAD, joint_index};
 use rapier3d::math::Vector;
@@ -253,6 +253,33 @@ fn the_expert_climbs_steps() {
 }
 
 #[test]
+fn the_expert_crosses_the_highest_boxes() {
+    use rand::SeedableRng;
+    use sim::terrain::{ROUGH_SET, SubTerrain, Tile};
+    // Boxes of +-0.115 m (difficulty 0.95), from the 2 m platform out over the grid at 0.5 and
+    // 1.0 m/s, forward and diagonally: with its swings over the highest ground on their way and its
+    // footholds off the edges (`GaitParams` defaults), it never falls.
+    for (seed, command) in [
+        (1u64, [0.5f32, 0.0, 0.0]),
+        (2, [1.0, 0.0, 0.0]),
+        (3, [0.7, 0.4, 0.0]),
+        (4, [0.5, 0.0, 0.3]),
+    ] {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let tile = Tile::generate(SubTerrain::Boxes, 0.95, [0.0, 0.0], &ROUGH_SET, &mut rng);
+        let r = walk(Terrain::single(tile), command, 6.0);
+        println!(
+            "seed {seed}, {command:?}: mean {:.3} m/s, tilt {:.3} rad, fell {}",
+            r.mean_vx_m_s, r.worst_tilt_rad, r.fell
+        );
+        assert!(!r.fell, "seed {seed}, {command:?}");
+        if command[2] == 0.0 {
+            assert!(r.mean_vx_m_s > 0.5 * command[0], "seed {seed}: it went on");
+        }
+    }
+}
+
+#[test]
 fn footholds_on_an_edge_move_to_flat_ground_nearby() {
     use rand::SeedableRng;
     use sim::terrain::{ROUGH_SET, SubTerrain, Tile};
@@ -283,4 +310,24 @@ fn footholds_on_an_edge_move_to_flat_ground_nearby() {
     // A foothold on flat ground stays where it is.
     assert_eq!(off_edges(&stairs, 0.0, 0.0), (0.0, 0.0));
     assert_eq!(off_edges(&Terrain::flat(), 0.37, -0.2), (0.37, -0.2));
+    // On random rough's bumps a foothold moves only onto flat ground, and stays where none is near.
+    let rough = Terrain::single(Tile::generate(
+        SubTerrain::RandomRough,
+        0.5,
+        [0.0, 0.0],
+        &ROUGH_SET,
+        &mut rng,
+    ));
+    let (mut stayed, mut moved) = (0, 0);
+    for i in 0..40 {
+        let (x, y) = (-2.0 + 0.1037 * i as f32, 0.61);
+        let (fx, fy) = off_edges(&rough, x, y);
+        if (fx, fy) == (x, y) {
+            stayed += 1;
+        } else {
+            assert!(relief_m(&rough, fx, fy) <= 0.015, "moved onto flat ground");
+            moved += 1;
+        }
+    }
+    assert!(stayed > 0 && moved > 0, "stayed {stayed}, moved {moved}");
 }

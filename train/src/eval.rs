@@ -104,6 +104,9 @@ pub struct Diagnosis {
     /// the mode's training sub-terrains), e.g. `--terrains boxes`.
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
     pub terrains: Vec<sim::terrain::SubTerrain>,
+    /// Exact sensors, without the reference's noise (a diagnosis; the course scenario's default).
+    #[arg(long)]
+    pub no_noise: bool,
 }
 
 impl Diagnosis {
@@ -128,6 +131,9 @@ impl Diagnosis {
             cfg.physics = sim::world::PhysicsConfig::ONE_STEP_20MS;
         }
         cfg.physics.locked_wheel_joints |= self.walking_only_model;
+        if self.no_noise {
+            cfg.noise = sim::sensors::SensorNoise::NONE;
+        }
         if !self.terrains.is_empty() {
             cfg.curriculum.kinds = self.terrains.clone();
         }
@@ -363,6 +369,7 @@ mod tests {
                 one_step_20ms: false,
                 expert: Default::default(),
                 terrains: vec![],
+                no_noise: false,
                 walking_only_model: false,
             },
         );

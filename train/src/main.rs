@@ -41,6 +41,11 @@ enum Cmd {
         /// With `--walking-expert`: its terrain refinements to switch off.
         #[command(flatten)]
         expert: train::expert::ExpertOptions,
+        /// With `--walking-expert`: collect the walking rows on these sub-terrains, environment `i`
+        /// on the `i % n`-th (repeat one to weight it; default: the six training sub-terrains once
+        /// each).
+        #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., requires = "walking_expert")]
+        walking_terrains: Vec<sim::terrain::SubTerrain>,
         /// Wheeled teacher policy file.
         #[arg(long)]
         wheeled: PathBuf,
@@ -351,6 +356,7 @@ fn main() -> ExitCode {
             walking,
             walking_expert,
             expert,
+            walking_terrains,
             wheeled,
             envs,
             steps,
@@ -384,7 +390,7 @@ fn main() -> ExitCode {
             };
             let walking = match (walking, walking_expert) {
                 (Some(path), false) => WalkingLabels::Teacher(path),
-                _ => WalkingLabels::Expert(expert.gait()),
+                _ => WalkingLabels::Expert(expert.gait(), walking_terrains),
             };
             return match distill(
                 model,
@@ -676,8 +682,12 @@ fn policy_of<'a>(
 enum WalkingLabels {
     /// A walking teacher policy file.
     Teacher(PathBuf),
-    /// The model-based walking expert with these gait settings.
-    Expert(sim::walking_expert::GaitParams),
+    /// The model-based walking expert with these gait settings, on these sub-terrains (none: the
+    /// training's).
+    Expert(
+        sim::walking_expert::GaitParams,
+        Vec<sim::terrain::SubTerrain>,
+    ),
 }
 
 #[allow(clippy::too_many_arguments)] // reason: the CLI's flat argument list, used once
@@ -726,8 +736,18 @@ fn distill(
         .map(|(f, (_, p))| policy_of(f, p))
         .collect::<Result<Vec<_>, _>>()?;
     let mut data = Dataset::student();
-    if let WalkingLabels::Expert(gait) = walking {
-        let part = collect_walking_expert_labels(model.clone(), gait, None, envs, steps, seed);
+    let walking_envs = |seed: u64| {
+        let mut cfg = sim::env::EnvConfig::walking(envs, seed);
+        if let WalkingLabels::Expert(_, kinds) = walking
+            && !kinds.is_empty()
+        {
+            cfg.curriculum.kinds = kinds.clone();
+        }
+        cfg
+    };
+    if let WalkingLabels::Expert(gait, _) = walking {
+        let part =
+            collect_walking_expert_labels(model.clone(), walking_envs(seed), gait, None, steps);
         println!("collected {} samples under the walking expert", part.len());
         data.extend(&part);
     }
@@ -773,14 +793,13 @@ fn distill(
             let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
             let student = policy_of(&file, &params)?;
             let mut rows = Dataset::student();
-            if let WalkingLabels::Expert(gait) = walking {
+            if let WalkingLabels::Expert(gait, _) = walking {
                 let part = collect_walking_expert_labels(
                     model.clone(),
+                    walking_envs(seed + round as u64),
                     gait,
                     Some(&student),
-                    envs,
                     steps,
-                    seed + round as u64,
                 );
                 println!(
                     "round {round}: {} samples with the student driving, the walking expert labelling",

@@ -6,6 +6,7 @@
 use controller::layout::{ActionKind, STUDENT_OBS_DIM};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use sim::env::EnvConfig;
 use sim::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{
     Dataset, DistillConfig, Distiller, collect, collect_walking_expert,
@@ -115,18 +116,27 @@ fn under_a_student_driver_the_teacher_labels_the_rows() {
 fn the_walking_expert_labels_student_rows_as_it_labels_its_clone() {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let gait = sim::walking_expert::GaitParams::default();
-    let rows = collect_walking_expert_labels(model.clone(), &gait, None, 3, 6, 2);
+    let rows =
+        collect_walking_expert_labels(model.clone(), EnvConfig::walking(3, 2), &gait, None, 6);
     assert_eq!(rows.len(), 18);
     assert_eq!(
         rows,
-        collect_walking_expert_labels(model.clone(), &gait, None, 3, 6, 2)
+        collect_walking_expert_labels(model.clone(), EnvConfig::walking(3, 2), &gait, None, 6)
     );
     for row in rows.obs.chunks(STUDENT_OBS_DIM) {
         assert_eq!(&row[STUDENT_OBS_DIM - 2..], &[0.0, 1.0], "walking one-hot");
     }
     // The same episodes with the expert driving: its teacher-space labels, mapped to joint targets
     // (0.1 a + the walking pose), are the student's labels, wheels braked and steering straight.
-    let clone_rows = collect_walking_expert(model.clone(), &gait, None, 0.0, 0.0, 3, 6, 2);
+    let clone_rows = collect_walking_expert(
+        model.clone(),
+        EnvConfig::walking(3, 2),
+        &gait,
+        None,
+        0.0,
+        0.0,
+        6,
+    );
     for (student, teacher) in rows.act.chunks(20).zip(clone_rows.act.chunks(12)) {
         let mut raw = [0.0; controller::layout::MAX_ACTION_DIM];
         raw[..12].copy_from_slice(teacher);
@@ -148,7 +158,8 @@ fn the_walking_expert_labels_student_rows_as_it_labels_its_clone() {
     let (sb, sp) = fixture("untrained_student.postcard");
     let sf = controller::policy::PolicyFile::parse(&sb).unwrap();
     let student = controller::policy::Policy::new(&sf, &sp).unwrap();
-    let driven = collect_walking_expert_labels(model, &gait, Some(&student), 3, 6, 2);
+    let driven =
+        collect_walking_expert_labels(model, EnvConfig::walking(3, 2), &gait, Some(&student), 6);
     assert_eq!(driven.len(), 18);
     let first = 3 * STUDENT_OBS_DIM;
     assert_eq!(driven.obs[..first], rows.obs[..first]);

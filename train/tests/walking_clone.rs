@@ -25,7 +25,15 @@ fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
         clear_path: false,
         ..Default::default()
     };
-    let data = collect_walking_expert(model, &gait, None, 0.0, 0.0, 16, 200, 9_999);
+    let data = collect_walking_expert(
+        model,
+        sim::env::EnvConfig::walking(16, 9_999),
+        &gait,
+        None,
+        0.0,
+        0.0,
+        200,
+    );
     let bytes = std::fs::read(sim::policy_io::fixture_policy("walking.postcard")).unwrap();
     let file = PolicyFile::parse(&bytes).unwrap();
     let mut params = vec![0.0; file.param_count()];

@@ -95,6 +95,7 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
         mode: Expert::Wheeled,
         expert_share: 0.0,
         expert: Default::default(),
+        terrains: vec![],
     };
     let fit = DistillConfig {
         batch_size: 64,
@@ -122,13 +123,12 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // Under the expert: walking teacher rows (246 observations, 12 actions), finite labels.
     let data = train::algorithms::collect_walking_expert(
         model(),
+        sim::env::EnvConfig::walking(8, 5),
         &Default::default(),
         None,
         0.0,
         0.3,
-        8,
         40,
-        5,
     );
     assert_eq!((data.len(), data.obs_dim, data.act_dim), (320, 246, 12));
     assert!(data.act.iter().all(|a| a.is_finite()));
@@ -142,13 +142,12 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // The same labels again from the same seed (collection is deterministic).
     let again = train::algorithms::collect_walking_expert(
         model(),
+        sim::env::EnvConfig::walking(8, 5),
         &Default::default(),
         None,
         0.0,
         0.3,
-        8,
         40,
-        5,
     );
     assert_eq!(data, again);
 
@@ -164,6 +163,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         mode: Expert::Walking,
         expert_share: 0.5,
         expert: Default::default(),
+        terrains: vec![],
     };
     let fit = DistillConfig {
         batch_size: 64,

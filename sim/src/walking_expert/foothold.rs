@@ -37,17 +37,16 @@ pub fn relief_m(terrain: &Terrain, x: f32, y: f32) -> f32 {
 }
 
 /// The foothold for a planned `(x, y)`: itself unless it is on an edge; then the nearest spot within
-/// [`SEARCH_RADIUS_M`] that is flat, or, with none, the one of least relief. Candidates lie on a fixed
-/// grid visited in a fixed order, and ties go to the first, so the result is deterministic.
+/// [`SEARCH_RADIUS_M`] that is flat, or, with none (ground rough everywhere, such as random rough's
+/// noise, where a move would only jump between bumps), itself. Candidates lie on a fixed grid visited
+/// in a fixed order, and ties go to the first, so the result is deterministic.
 pub fn off_edges(terrain: &Terrain, x: f32, y: f32) -> (f32, f32) {
     if relief_m(terrain, x, y) <= EDGE_RELIEF_M {
         return (x, y);
     }
     let n = (SEARCH_RADIUS_M / SEARCH_STEP_M).round() as i32;
-    // (flat?, relief or distance^2 as the ranking, x, y): a flat candidate ranks by its distance, the
-    // rest by their relief.
+    // (distance^2, x, y) of the nearest flat candidate.
     let mut best_flat: Option<(f32, f32, f32)> = None;
-    let mut least_relief: Option<(f32, f32, f32)> = None;
     for i in -n..=n {
         for j in -n..=n {
             let (dx, dy) = (i as f32 * SEARCH_STEP_M, j as f32 * SEARCH_STEP_M);
@@ -56,17 +55,12 @@ pub fn off_edges(terrain: &Terrain, x: f32, y: f32) -> (f32, f32) {
                 continue;
             }
             let (cx, cy) = (x + dx, y + dy);
-            let r = relief_m(terrain, cx, cy);
-            if r <= FLAT_RELIEF_M {
-                if best_flat.is_none_or(|(b, _, _)| d2 < b) {
-                    best_flat = Some((d2, cx, cy));
-                }
-            } else if least_relief.is_none_or(|(b, _, _)| r < b) {
-                least_relief = Some((r, cx, cy));
+            if relief_m(terrain, cx, cy) <= FLAT_RELIEF_M
+                && best_flat.is_none_or(|(b, _, _)| d2 < b)
+            {
+                best_flat = Some((d2, cx, cy));
             }
         }
     }
-    best_flat
-        .or(least_relief)
-        .map_or((x, y), |(_, bx, by)| (bx, by))
+    best_flat.map_or((x, y), |(_, bx, by)| (bx, by))
 }

@@ -127,17 +127,17 @@ pub fn collect(
 /// [`collect`] in walking mode with the model-based walking expert as the labeller instead of a
 /// walking teacher (`sim::walking_expert`, privileged: it reads each world, with the gait `gait`):
 /// the student learns walking from the expert the walking teacher was cloned from, not from the
-/// clone's copy of it. The expert drives, or `driver` (a student policy: DAgger); each environment's
+/// clone's copy of it. The environments are `cfg`'s (`EnvConfig::walking`, perhaps on other
+/// sub-terrains). The expert drives, or `driver` (a student policy: DAgger); each environment's
 /// expert steps by the acting pipeline's trot clock and resets with its episode.
 pub fn collect_walking_expert_labels(
     model: RobotModel,
+    mut cfg: EnvConfig,
     gait: &sim::walking_expert::GaitParams,
     driver: Option<&Policy<'_>>,
-    num_envs: usize,
     steps: usize,
-    seed: u64,
 ) -> Dataset {
-    let mut cfg = EnvConfig::walking(num_envs, seed);
+    let num_envs = cfg.num_envs;
     if driver.is_some() {
         cfg.kind = ActionKind::Student;
         cfg.mode = LocomotionMode::Walking;

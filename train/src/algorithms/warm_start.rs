@@ -137,26 +137,26 @@ fn collect_labelled(
     data
 }
 
-/// Runs `num_envs` walking training environments for `steps` ticks and records each state's walking
-/// teacher observation with the model-based walking expert's action as its label
+/// Runs the walking training environments of `cfg` (`EnvConfig::walking`, perhaps on other
+/// sub-terrains) for `steps` ticks and records each state's walking teacher observation with the model-based walking expert's action as its label
 /// (`sim::walking_expert::WalkingExpert`, privileged: it reads each world). The environments are
 /// driven by the expert (with the gait settings `gait`), or by `driver` (the clone: DAgger) blended
 /// with the expert by `expert_share`, with Gaussian noise of `noise_std` on every raw action. Each
 /// environment's expert steps by its environment's trot clock (the one the clone observes,
 /// `controller::gait`) and resets with its episode, also while the clone drives: its label is what it
 /// would do in that state at that moment of the gait.
-#[allow(clippy::too_many_arguments)] // reason: the wheeled collector's arguments plus the blend and gait
+/// The action noise is seeded from `cfg.seed`.
 pub fn collect_walking_expert(
     model: RobotModel,
+    cfg: EnvConfig,
     gait: &sim::walking_expert::GaitParams,
     driver: Option<&Mlp>,
     expert_share: f32,
     noise_std: f32,
-    num_envs: usize,
     steps: usize,
-    seed: u64,
 ) -> Dataset {
-    let env = VecEnv::new(model, EnvConfig::walking(num_envs, seed));
+    let (num_envs, seed) = (cfg.num_envs, cfg.seed);
+    let env = VecEnv::new(model, cfg);
     let mut experts = sim::walking_expert::WalkingExperts::with_gait(num_envs, *gait);
     collect_labelled(env, driver, expert_share, noise_std, steps, seed, |env| {
         experts.actions(env)

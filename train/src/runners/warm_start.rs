@@ -37,16 +37,21 @@ impl Expert {
             Expert::Wheeled => {
                 collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
             }
-            Expert::Walking => collect_walking_expert(
-                model,
-                &ws.expert.gait(),
-                driver,
-                ws.expert_share,
-                ws.noise_std,
-                ws.envs,
-                ws.steps,
-                seed,
-            ),
+            Expert::Walking => {
+                let mut cfg = self.env_config(ws.envs, seed);
+                if !ws.terrains.is_empty() {
+                    cfg.curriculum.kinds = ws.terrains.clone();
+                }
+                collect_walking_expert(
+                    model,
+                    cfg,
+                    &ws.expert.gait(),
+                    driver,
+                    ws.expert_share,
+                    ws.noise_std,
+                    ws.steps,
+                )
+            }
         }
     }
 
@@ -91,6 +96,11 @@ pub struct WarmStart {
     /// (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
     #[arg(long, default_value_t = 0.0)]
     pub expert_share: f32,
+    /// Walking only: collect on these sub-terrains, environment `i` on the `i % n`-th (repeat one to
+    /// weight it: `--terrains pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,...`;
+    /// default: the six training sub-terrains once each).
+    #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
+    pub terrains: Vec<sim::terrain::SubTerrain>,
     /// Walking only: the expert's terrain refinements to switch off.
     #[command(flatten)]
     pub expert: crate::expert::ExpertOptions,
@@ -110,6 +120,9 @@ impl WarmStart {
                 "--expert-share must be in 0..1, got {}",
                 self.expert_share
             ));
+        }
+        if !self.terrains.is_empty() && self.mode != Expert::Walking {
+            return Err("--terrains is for --mode walking".into());
         }
         if self.expert.any() && self.mode != Expert::Walking {
             return Err(
