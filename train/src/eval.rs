@@ -163,9 +163,7 @@ pub fn eval_config(
         ActionKind::Student => mode,
     };
     diagnosis.apply(&mut cfg);
-    cfg.curriculum.enabled = false;
-    cfg.curriculum.max_initial_level = cfg.curriculum.levels - 1;
-    cfg
+    cfg.at_every_level()
 }
 
 /// Evaluates `policy` (its kind picks the environment; a student is run in `mode`) with

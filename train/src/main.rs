@@ -737,7 +737,7 @@ fn distill(
         .collect::<Result<Vec<_>, _>>()?;
     let mut data = Dataset::student();
     let walking_envs = |seed: u64| {
-        let mut cfg = sim::env::EnvConfig::walking(envs, seed);
+        let mut cfg = sim::env::EnvConfig::walking(envs, seed).at_every_level();
         if let WalkingLabels::Expert(_, kinds) = walking
             && !kinds.is_empty()
         {

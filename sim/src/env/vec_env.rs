@@ -84,6 +84,16 @@ impl EnvConfig {
         }
     }
 
+    /// The same environments at fixed levels spread evenly over all of them, `(level + U(0, 1)) /
+    /// levels` each, instead of a curriculum that starts at levels 0-5 and moves only as episodes end:
+    /// what an evaluation measures on, and what a collection of cloning data must cover (an 8 s
+    /// collection ends no episode, so under the curriculum it never reaches levels 6-9).
+    pub fn at_every_level(mut self) -> Self {
+        self.curriculum.enabled = false;
+        self.curriculum.max_initial_level = self.curriculum.levels - 1;
+        self
+    }
+
     /// The wheeled teacher's environment: the two pyramid slopes with the curriculum.
     pub fn wheeled(num_envs: usize, seed: u64) -> Self {
         Self {

@@ -53,8 +53,8 @@ impl Dataset {
     }
 }
 
-/// Runs `teacher` (a walking or wheeled teacher) in its mode's training environments for `steps`
-/// ticks of `num_envs` environments and records, per tick, the student's observation and the
+/// Runs `teacher` (a walking or wheeled teacher) in its mode's training environments, spread over all
+/// ten levels ([`EnvConfig::at_every_level`]), for `steps` ticks of `num_envs` environments and records, per tick, the student's observation and the
 /// teacher's action as a student label. Actions are deterministic means through the controller's
 /// inference (as the reference collects with its export wrappers): the teacher's own, or with
 /// `driver` (a student policy) the student's, while the teacher still labels every state from its
@@ -68,10 +68,11 @@ pub fn collect(
     seed: u64,
 ) -> Dataset {
     let kind = teacher.kind();
-    let (mut cfg, mode) = match kind {
+    let (cfg, mode) = match kind {
         ActionKind::Walking => (EnvConfig::walking(num_envs, seed), LocomotionMode::Walking),
         _ => (EnvConfig::wheeled(num_envs, seed), LocomotionMode::Wheeled),
     };
+    let mut cfg = cfg.at_every_level();
     if driver.is_some() {
         cfg.kind = ActionKind::Student;
         cfg.mode = mode;

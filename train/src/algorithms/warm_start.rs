@@ -72,8 +72,9 @@ pub fn analytic_actions(driver: &WheeledBaseline, env: &VecEnv) -> Vec<f32> {
         .collect()
 }
 
-/// Runs `num_envs` wheeled training environments for `steps` ticks and records each state's teacher
-/// observation with the analytic driver's action as its label. The environments are driven by the
+/// Runs `num_envs` wheeled training environments, spread over all ten levels
+/// ([`EnvConfig::at_every_level`]), for `steps` ticks and records each state's teacher observation
+/// with the analytic driver's action as its label. The environments are driven by the
 /// analytic driver, or by `driver` (a network being cloned: DAgger, so the data covers the states
 /// it reaches), with Gaussian noise of `noise_std` added to every raw action (more states).
 pub fn collect_analytic(
@@ -85,7 +86,7 @@ pub fn collect_analytic(
     seed: u64,
 ) -> Dataset {
     let analytic = WheeledBaseline::new(&model);
-    let env = VecEnv::new(model, EnvConfig::wheeled(num_envs, seed));
+    let env = VecEnv::new(model, EnvConfig::wheeled(num_envs, seed).at_every_level());
     collect_labelled(env, driver, 0.0, noise_std, steps, seed, |env| {
         analytic_actions(&analytic, env)
     })

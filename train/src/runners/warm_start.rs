@@ -38,7 +38,7 @@ impl Expert {
                 collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
             }
             Expert::Walking => {
-                let mut cfg = self.env_config(ws.envs, seed);
+                let mut cfg = self.env_config(ws.envs, seed).at_every_level();
                 if !ws.terrains.is_empty() {
                     cfg.curriculum.kinds = ws.terrains.clone();
                 }
