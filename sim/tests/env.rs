@@ -145,6 +145,21 @@ fn reward_weights_match_the_reference() {
 }
 
 #[test]
+fn at_every_level_spreads_fixed_levels_over_all_ten() {
+    // The cloning collections' and the evaluation's environments: levels 6-9 too, which the
+    // curriculum's start (0-5) never reaches within a collection, and no curriculum moving them.
+    let cfg = EnvConfig::walking(60, 3).at_every_level();
+    assert!(!cfg.curriculum.enabled);
+    let env = VecEnv::new(model(), cfg);
+    let levels = env.levels();
+    assert!(levels.iter().all(|&l| l < 10));
+    let high = levels.iter().filter(|&&l| l >= 6).count();
+    assert!((15..=35).contains(&high), "{high} of 60 at levels 6-9");
+    let training = VecEnv::new(model(), EnvConfig::walking(60, 3));
+    assert!(training.levels().iter().all(|&l| l <= 5));
+}
+
+#[test]
 fn curriculum_promotes_demotes_and_wraps() {
     use rand::SeedableRng;
     let cfg = CurriculumConfig::walking();

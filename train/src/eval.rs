@@ -390,5 +390,15 @@ mod tests {
         let locked = eval_config(kind, walking, 4, 7, &locked);
         assert!(locked.physics.locked_wheel_joints);
         assert_eq!(locked.physics.dt_s, training.physics.dt_s);
+        let boxes_exact = Diagnosis {
+            terrains: vec![SubTerrain::Boxes],
+            no_noise: true,
+            ..Diagnosis::default()
+        };
+        let boxes_exact = eval_config(kind, walking, 4, 7, &boxes_exact);
+        assert_eq!(boxes_exact.curriculum.kinds, vec![SubTerrain::Boxes]);
+        assert_eq!(boxes_exact.noise, sim::sensors::SensorNoise::NONE);
+        assert_eq!(reference.curriculum.kinds, training.curriculum.kinds);
+        assert_eq!(reference.curriculum.max_initial_level, 9);
     }
 }

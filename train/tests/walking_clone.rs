@@ -8,26 +8,21 @@ use sim::robot::{RobotModel, default_urdf_path};
 use train::algorithms::collect_walking_expert;
 
 /// The largest RMS error, raw action units (`0.1 rad` of joint target each), over all held-out rows
-/// and joints that the shipped clone may have against the expert. Measured 0.247 (0.025 rad) for
-/// `fixtures/policy/walking.postcard` (`train/logs/walking-ws-clock-d0`) against labels of RMS 1.84:
-/// below the clone's fit error on its own validation rows (0.5 MSE 0.060, RMS 0.35), which include
-/// the states its own driving reached.
-const CLONE_RMS_BOUND: f32 = 0.3;
+/// and joints that the shipped clone may have against the expert. Measured 0.313 (0.031 rad) for
+/// `fixtures/policy/walking.postcard` (`train/logs/walking-ws-levels`) against labels of RMS 2.04, on
+/// states spread over all ten levels as its collections were: below the clone's fit error on its own
+/// validation rows (0.5 MSE 0.086, RMS 0.42), which include the states its own driving reached.
+const CLONE_RMS_BOUND: f32 = 0.35;
 
 #[test]
 fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    // 16 environments x 200 ticks (4 s each, from the standing start), no action noise, seed 9,999
-    // (the shipped clone's collections used seed 41).
-    // The expert's gait as the shipped clone was made with it (before the terrain refinements).
-    let gait = sim::walking_expert::GaitParams {
-        avoid_edges: false,
-        clear_path: false,
-        ..Default::default()
-    };
+    // 16 environments x 200 ticks (4 s each, from the standing start, at levels spread over all ten),
+    // no action noise, seed 9,999 (the shipped clone's collections used seed 41).
+    let gait = sim::walking_expert::GaitParams::default();
     let data = collect_walking_expert(
         model,
-        sim::env::EnvConfig::walking(16, 9_999),
+        sim::env::EnvConfig::walking(16, 9_999).at_every_level(),
         &gait,
         None,
         0.0,
