@@ -1,59 +1,58 @@
 #!/usr/bin/env bash
-# Distils a student from two teachers, evaluates all three (train eval, 100 seeded episodes),
-# and ships them to fixtures/policy/{walking,wheeled,student}.postcard with a provenance JSON each.
-#   scripts/ship_policies.sh WALKING WHEELED [distill-epochs] [dagger-rounds]
-# Each teacher is a run folder (its final checkpoint is exported in this build's policy format) or a
-# run folder's chosen policy file (`runs/<run>/snapshots/policy-<it>.postcard`, or the
-# `policy.postcard` of a `train warm-start` folder). Resumed runs' and warm starts' provenance
-# commands need editing afterwards (see train/logs/README.md).
+# Makes the three shipped policies with the current recipe, evaluates them (train eval, seeds 1000 and
+# 2024) and ships them to fixtures/policy/{walking,wheeled,student}.postcard with a provenance JSON each
+# and their run folders' small files in train/logs/. About 70 min on 2 cores:
+#   - the walking teacher: the walking expert cloned, 4 DAgger rounds (about 12 min);
+#   - the wheeled teacher: the analytic driver cloned, 4 DAgger rounds (about 14 min);
+#   - the student: walking rows labelled by the walking expert, wheeled rows by the wheeled teacher,
+#     4 DAgger rounds with the student driving (about 40 min).
+#   scripts/ship_policies.sh [suffix]     (run folders runs/{walking-ws,wheeled-ws,distill}-<suffix>)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-distill=runs/distill-seed5
+suffix=${1:-ship}
 train=target/release/train
 cargo build --release -q -p train
 
-# teacher <arg> <mode>: prints the run folder and leaves <folder>/teacher.postcard.
-teacher() {
-    if [ -f "$1" ]; then
-        local run
-        run=$(dirname "$1")
-        [ "$(basename "$run")" = snapshots ] && run=$(dirname "$run")
-        cp "$1" "$run/teacher.postcard"
-        echo "$run"
-    else
-        "$train" export --checkpoint "$1/checkpoint.postcard" --mode "$2" --out "$1/teacher.postcard" >&2
-        echo "$1"
-    fi
+walking=runs/walking-ws-$suffix
+wheeled=runs/wheeled-ws-$suffix
+distill=runs/distill-$suffix
+walking_cmd="warm-start --mode walking --seed 41 --dagger-rounds 4 --expert-share 0.0 --out $walking --config train/configs/walking.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
+wheeled_cmd="warm-start --seed 31 --dagger-rounds 4 --out $wheeled --config train/configs/wheeled.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
+distill_cmd="distill --walking-expert --wheeled $wheeled/policy.postcard --envs 128 --steps 500 --epochs 200 --seed 5 --dagger-rounds 4 --dagger-epochs 60 --config train/configs/distill.toml --out $distill"
+
+# shellcheck disable=SC2086 # the commands are word lists
+"$train" $walking_cmd
+# shellcheck disable=SC2086
+"$train" $wheeled_cmd
+# shellcheck disable=SC2086
+"$train" $distill_cmd
+
+evaluate() { # evaluate <policy> <out-prefix> [--mode M]
+    "$train" eval --policy "$1" --episodes 100 --seed 1000 "${@:3}" > "$2.json"
+    "$train" eval --policy "$1" --episodes 200 --seed 2024 "${@:3}" > "$2_seed2024.json"
 }
-walking=$(teacher "$1" walking)
-wheeled=$(teacher "$2" wheeled)
-epochs=${3:-200}
-rounds=${4:-3}
-
-"$train" distill --walking "$walking/teacher.postcard" --wheeled "$wheeled/teacher.postcard" \
-    --envs 128 --steps 500 --epochs "$epochs" --seed 5 --dagger-rounds "$rounds" --dagger-epochs 60 \
-    --config train/configs/distill.toml --out "$distill"
-
-"$train" eval --policy "$walking/teacher.postcard" --episodes 100 > "$walking/eval.json"
-"$train" eval --policy "$wheeled/teacher.postcard" --episodes 100 > "$wheeled/eval.json"
-"$train" eval --policy "$distill/student.postcard" --episodes 100 --mode walking > "$distill/eval_walking.json"
-"$train" eval --policy "$distill/student.postcard" --episodes 100 --mode wheeled > "$distill/eval_wheeled.json"
+evaluate "$walking/policy.postcard" "$walking/eval"
+evaluate "$wheeled/policy.postcard" "$wheeled/eval"
+evaluate "$distill/student.postcard" "$distill/eval_walking" --mode walking
+evaluate "$distill/student.postcard" "$distill/eval_wheeled" --mode wheeled
 
 dest=fixtures/policy
-cp "$walking/teacher.postcard" "$dest/walking.postcard"
-cp "$wheeled/teacher.postcard" "$dest/wheeled.postcard"
+cp "$walking/policy.postcard" "$dest/walking.postcard"
+cp "$wheeled/policy.postcard" "$dest/wheeled.postcard"
 cp "$distill/student.postcard" "$dest/student.postcard"
-iters() { tail -1 "$1/log.csv" | cut -d, -f1; }
-"$train" provenance --policy "$dest/walking.postcard" --run "$walking" --eval "$walking/eval.json" --out "$dest/walking.json" \
-    --command "cargo run --release -p train -- ppo --mode walking --envs 256 --iterations $(iters "$walking") --seed ${walking##*seed} --config train/configs/walking.toml --out $walking"
-"$train" provenance --policy "$dest/wheeled.postcard" --run "$wheeled" --eval "$wheeled/eval.json" --out "$dest/wheeled.json" \
-    --command "cargo run --release -p train -- ppo --mode wheeled --envs 256 --iterations $(iters "$wheeled") --seed ${wheeled##*seed} --config train/configs/wheeled.toml --out $wheeled"
-"$train" provenance --policy "$dest/student.postcard" --run "$distill" --eval "$distill/eval_walking.json" --eval "$distill/eval_wheeled.json" --out "$dest/student.json" \
-    --command "cargo run --release -p train -- distill --walking $dest/walking.postcard --wheeled $dest/wheeled.postcard --envs 128 --steps 500 --epochs $epochs --seed 5 --dagger-rounds $rounds --dagger-epochs 60 --config train/configs/distill.toml --out $distill"
+"$train" provenance --policy "$dest/walking.postcard" --run "$walking" --out "$dest/walking.json" \
+    --eval "$walking/eval.json" --eval "$walking/eval_seed2024.json" \
+    --command "cargo run --release -p train -- $walking_cmd"
+"$train" provenance --policy "$dest/wheeled.postcard" --run "$wheeled" --out "$dest/wheeled.json" \
+    --eval "$wheeled/eval.json" --eval "$wheeled/eval_seed2024.json" \
+    --command "cargo run --release -p train -- $wheeled_cmd"
+"$train" provenance --policy "$dest/student.postcard" --run "$distill" --out "$dest/student.json" \
+    --eval "$distill/eval_walking.json" --eval "$distill/eval_walking_seed2024.json" \
+    --eval "$distill/eval_wheeled.json" --eval "$distill/eval_wheeled_seed2024.json" \
+    --command "cargo run --release -p train -- ${distill_cmd/$wheeled\/policy.postcard/$dest/wheeled.postcard}"
 
 for run in "$walking" "$wheeled" "$distill"; do
     mkdir -p "train/logs/$(basename "$run")"
-    cp "$run"/*.csv "$run"/*.svg "$run"/*.json "train/logs/$(basename "$run")/" 2>/dev/null || true
-    cp "$run"/config.toml "train/logs/$(basename "$run")/" 2>/dev/null || true
+    cp "$run"/*.csv "$run"/*.svg "$run"/*.json "$run"/config.toml "train/logs/$(basename "$run")/" 2>/dev/null || true
 done
 echo "shipped: $dest/{walking,wheeled,student}.postcard with provenance"
