@@ -134,9 +134,7 @@ impl Diagnosis {
         if self.no_noise {
             cfg.noise = sim::sensors::SensorNoise::NONE;
         }
-        if !self.terrains.is_empty() {
-            cfg.curriculum.kinds = self.terrains.clone();
-        }
+        *cfg = cfg.clone().on_terrains(&self.terrains);
     }
 }
 

@@ -737,13 +737,11 @@ fn distill(
         .collect::<Result<Vec<_>, _>>()?;
     let mut data = Dataset::student();
     let walking_envs = |seed: u64| {
-        let mut cfg = sim::env::EnvConfig::walking(envs, seed).at_every_level();
-        if let WalkingLabels::Expert(_, kinds) = walking
-            && !kinds.is_empty()
-        {
-            cfg.curriculum.kinds = kinds.clone();
+        let cfg = sim::env::EnvConfig::walking(envs, seed).at_every_level();
+        match walking {
+            WalkingLabels::Expert(_, kinds) => cfg.on_terrains(kinds),
+            WalkingLabels::Teacher(_) => cfg,
         }
-        cfg
     };
     if let WalkingLabels::Expert(gait, _) = walking {
         let part =

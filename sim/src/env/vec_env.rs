@@ -94,6 +94,15 @@ impl EnvConfig {
         self
     }
 
+    /// The same environments on `kinds` only, environment `i` on the `i % n`-th (repeat one to
+    /// weight it); an empty `kinds` keeps the mode's own.
+    pub fn on_terrains(mut self, kinds: &[SubTerrain]) -> Self {
+        if !kinds.is_empty() {
+            self.curriculum.kinds = kinds.to_vec();
+        }
+        self
+    }
+
     /// The wheeled teacher's environment: the two pyramid slopes with the curriculum.
     pub fn wheeled(num_envs: usize, seed: u64) -> Self {
         Self {

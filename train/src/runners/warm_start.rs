@@ -38,10 +38,10 @@ impl Expert {
                 collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
             }
             Expert::Walking => {
-                let mut cfg = self.env_config(ws.envs, seed).at_every_level();
-                if !ws.terrains.is_empty() {
-                    cfg.curriculum.kinds = ws.terrains.clone();
-                }
+                let cfg = self
+                    .env_config(ws.envs, seed)
+                    .at_every_level()
+                    .on_terrains(&ws.terrains);
                 collect_walking_expert(
                     model,
                     cfg,
