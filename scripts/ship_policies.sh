@@ -16,7 +16,7 @@ cargo build --release -q -p train
 walking=runs/walking-ws-$suffix
 wheeled=runs/wheeled-ws-$suffix
 distill=runs/distill-$suffix
-walking_cmd="warm-start --mode walking --seed 41 --dagger-rounds 4 --expert-share 0.0 --out $walking --config train/configs/walking.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
+walking_cmd="warm-start --mode walking --seed 41 --dagger-rounds 4 --expert-share 0.0 --terrains pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope --out $walking --config train/configs/walking.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
 wheeled_cmd="warm-start --seed 31 --dagger-rounds 4 --out $wheeled --config train/configs/wheeled.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
 distill_cmd="distill --walking-expert --wheeled $wheeled/policy.postcard --envs 128 --steps 500 --epochs 200 --seed 5 --dagger-rounds 4 --dagger-epochs 60 --config train/configs/distill.toml --out $distill"
 

@@ -8,8 +8,8 @@ use sim::robot::{RobotModel, default_urdf_path};
 use train::algorithms::collect_walking_expert;
 
 /// The largest RMS error, raw action units (`0.1 rad` of joint target each), over all held-out rows
-/// and joints that the shipped clone may have against the expert. Measured 0.313 (0.031 rad) for
-/// `fixtures/policy/walking.postcard` (`train/logs/walking-ws-levels`) against labels of RMS 2.04, on
+/// and joints that the shipped clone may have against the expert. Measured 0.312 (0.031 rad) for
+/// `fixtures/policy/walking.postcard` (`train/logs/walking-ws-box3`) against labels of RMS 2.04, on
 /// states spread over all ten levels as its collections were: below the clone's fit error on its own
 /// validation rows (0.5 MSE 0.086, RMS 0.42), which include the states its own driving reached.
 const CLONE_RMS_BOUND: f32 = 0.35;
