@@ -388,6 +388,12 @@ fn main() -> ExitCode {
                 rounds: dagger_rounds,
                 epochs: dagger_epochs,
             };
+            if expert.any() && !walking_expert {
+                eprintln!(
+                    "error: --expert-footholds-on-edges and --expert-apex-over-ends need --walking-expert"
+                );
+                return ExitCode::FAILURE;
+            }
             let walking = match (walking, walking_expert) {
                 (Some(path), false) => WalkingLabels::Teacher(path),
                 _ => WalkingLabels::Expert(expert.gait(), walking_terrains),
@@ -421,6 +427,12 @@ fn main() -> ExitCode {
             seed,
             diagnosis,
         } => {
+            if diagnosis.expert.any() && !walking_expert {
+                eprintln!(
+                    "error: --expert-footholds-on-edges and --expert-apex-over-ends need --walking-expert"
+                );
+                return ExitCode::FAILURE;
+            }
             if walking_expert {
                 let report =
                     train::eval::evaluate_walking_expert(model, episodes.max(1), seed, &diagnosis);
