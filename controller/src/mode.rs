@@ -36,7 +36,10 @@ pub const SETTLE_TIMEOUT: Duration = Duration::from_millis(3000);
 /// Least stance margin of the current mode's contacts for a transformation to start, m: a fifth of
 /// the smaller half-width of the support rectangle (about 0.25 m), room for the passenger's offset.
 pub const MIN_TRANSFORM_MARGIN_M: f32 = 0.05;
-/// Duration of the settle phase's blend from the last targets to the current mode's posture.
+/// Duration of the settle phase's blend from the last targets to the current mode's posture. Short on
+/// purpose: the blend freezes the policy's balancing. On the course, blending a walking robot's hips
+/// back from 0.4-0.8 rad at 0.5 rad/s instead (up to 1.6 s) tipped over 23 of 50 runs at the stop
+/// before a wheeled area, against 8 with this blend (`train/logs/README.md`, eleventh session).
 pub const SETTLE_TIME: Duration = Duration::from_millis(200);
 /// Duration of the move phase between the walking posture and the crossover pose. The feet carry the
 /// robot and slide 0.1 m (the walking posture's feet are 0.76 m apart front to rear, the crossover
@@ -255,14 +258,17 @@ impl ModeManager {
             return self.follow(now, stance, t, last_targets);
         }
         let pending = self.can_switch && requested != self.mode;
-        // No margin check here: a stepping robot may have two feet down, and settling puts all
-        // four down; the move itself waits for the margin.
+        // The settle freezes the policy's balancing, so it starts only from a stance that holds the
+        // robot up on its own: the current mode's touching contacts with the centre of mass at least
+        // `MIN_TRANSFORM_MARGIN_M` inside. A stepping robot (two feet down) waits, under its policy,
+        // for a tick with its feet down (`docs/design.md`, "Transformation").
         if pending
             && slow(
                 frame,
                 SETTLE_START_SPEED_M_S,
                 SETTLE_START_ANGULAR_RATE_RAD_S,
             )
+            && stance.margin_m(support_set(self.mode)) >= MIN_TRANSFORM_MARGIN_M
         {
             let t = Transform {
                 to: other(self.mode),

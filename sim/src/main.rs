@@ -52,12 +52,29 @@ struct Cli {
     /// Keep running after a fall.
     #[arg(long)]
     keep_going: bool,
+    /// The course's speed towards the goal in its walking areas, m/s (wheeled areas keep the
+    /// reference's 1.0).
+    #[arg(long, default_value_t = sim::scenario::COURSE_SPEED_M_S, value_parser = walking_speed)]
+    course_walking_speed: f32,
 }
 
 #[derive(Subcommand, Debug)]
 enum Cmd {
     /// Print physics and policy steps per second.
     Bench,
+}
+
+/// A course walking speed: finite, above zero and at most the reference's 1 m/s.
+fn walking_speed(text: &str) -> Result<f32, String> {
+    let v: f32 = text.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && v > 0.0 && v <= sim::scenario::COURSE_SPEED_M_S {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} m/s: must be above 0 and at most {} m/s",
+            sim::scenario::COURSE_SPEED_M_S
+        ))
+    }
 }
 
 fn main() -> ExitCode {
@@ -117,6 +134,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             PhysicsConfig::default()
         },
         stop_on_fall: !cli.keep_going,
+        course_walking_speed_m_s: cli.course_walking_speed,
     };
     let name = serde_json::to_value(cli.scenario)
         .ok()

@@ -74,7 +74,13 @@ pub struct RunOptions {
     pub physics: PhysicsConfig,
     /// Stop at the first fall.
     pub stop_on_fall: bool,
+    /// The course's speed towards the goal in its walking areas, m/s (the reference's 1.0 in
+    /// every area: [`COURSE_SPEED_M_S`]). Wheeled areas always go at [`COURSE_SPEED_M_S`].
+    pub course_walking_speed_m_s: f32,
 }
+
+/// The course's goal-tracking speed, m/s (REFERENCE 5.6, `max_speed`).
+pub const COURSE_SPEED_M_S: f32 = 1.0;
 
 impl Default for RunOptions {
     /// Seed 1, no sensor noise (evaluation), the reference passenger randomisation and disturbances.
@@ -85,6 +91,7 @@ impl Default for RunOptions {
             passenger: PassengerConfig::REFERENCE,
             physics: PhysicsConfig::default(),
             stop_on_fall: true,
+            course_walking_speed_m_s: COURSE_SPEED_M_S,
         }
     }
 }
@@ -220,6 +227,13 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
 /// the new mode and is no longer transforming, and at least 2 more s have passed (the reference
 /// teleports; here the mode manager's transformation takes its time). A controller that cannot
 /// switch (a single-mode teacher) goes on after [`CourseSwitcher::GIVE_UP_S`].
+///
+/// One departure from the reference: the robot stops [`CourseSwitcher::WALKING_LEAD_M`] earlier
+/// before a walking area. The reference's thresholds into walking areas lie on the rough tiles'
+/// edges, and its transformation is an instant reset on the spot; here the stop takes about 0.5 m
+/// (the command ramp) and the unfolding legs reach ahead of the base, so stopping at the threshold
+/// put the front feet on the first boxes and the stance check aborted the transformation
+/// (`docs/design.md`, "The long course").
 #[derive(Clone, Copy, Debug)]
 struct CourseSwitcher {
     next: usize,
@@ -232,6 +246,18 @@ impl CourseSwitcher {
     const TOLERANCE_M: f32 = 1.0;
     /// Longest wait at a threshold, s.
     const GIVE_UP_S: f64 = 12.0;
+    /// How much earlier the robot stops before a walking area than the reference's threshold, m.
+    const WALKING_LEAD_M: f32 = 1.0;
+
+    /// Where the robot stops for switch `next`: the threshold, [`Self::WALKING_LEAD_M`] short of
+    /// it before a walking area; `None` after the last.
+    fn stop_line_m(next: usize) -> Option<f32> {
+        let area = COURSE_AREAS.get(next + 1)?;
+        Some(match area.mode {
+            LocomotionMode::Walking => area.y_start_m - Self::WALKING_LEAD_M,
+            LocomotionMode::Wheeled => area.y_start_m,
+        })
+    }
 
     fn update(
         &mut self,
@@ -239,11 +265,10 @@ impl CourseSwitcher {
         y: f32,
         status: Option<controller::frame::Status>,
     ) -> (bool, LocomotionMode) {
-        let thresholds: Vec<f32> = COURSE_AREAS.iter().skip(1).map(|a| a.y_start_m).collect();
         match self.stopped_at_s {
             None => {
-                if let Some(&th) = thresholds.get(self.next)
-                    && (y - th).abs() <= Self::TOLERANCE_M
+                if let Some(line) = Self::stop_line_m(self.next)
+                    && (y - line).abs() <= Self::TOLERANCE_M
                 {
                     self.stopped_at_s = Some(t);
                 }
@@ -346,17 +371,21 @@ pub fn run_with_progress(
                 ..Command::idle(LocomotionMode::Walking)
             },
             ScenarioKind::Course => {
-                // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame, yaw rate
-                // 1.5 x heading error clipped to 2 rad/s.
+                // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame (walking
+                // areas: `course_walking_speed_m_s`), yaw rate 1.5 x heading error clipped to 2 rad/s.
                 let goal = [s.course_row_x.unwrap_or(0.0), COURSE_GOAL_Y_M];
                 let (dx, dy) = (goal[0] - p.x, goal[1] - p.y);
                 let yaw = crate::closed_loop::rpy(pose.rotation)[2];
                 let heading = dy.atan2(dx);
                 let dir_body = wrap(heading - yaw);
                 let (stop, mode) = switcher.update(t, p.y, cl.last_output.map(|o| o.status));
+                let speed_m_s = match mode {
+                    LocomotionMode::Walking => options.course_walking_speed_m_s,
+                    LocomotionMode::Wheeled => COURSE_SPEED_M_S,
+                };
                 Command {
-                    vx_m_s: dir_body.cos(),
-                    vy_m_s: dir_body.sin(),
+                    vx_m_s: speed_m_s * dir_body.cos(),
+                    vy_m_s: speed_m_s * dir_body.sin(),
                     yaw_rate_rad_s: (1.5 * dir_body).clamp(-2.0, 2.0),
                     requested_mode: mode,
                     stop,
@@ -530,7 +559,7 @@ mod tests {
 
     #[test]
     fn course_switcher_stops_toggles_and_waits_for_the_mode_manager() {
-        let first = COURSE_AREAS[1].y_start_m;
+        let first = CourseSwitcher::stop_line_m(0).unwrap();
         let mut s = CourseSwitcher {
             next: 0,
             stopped_at_s: None,
@@ -568,6 +597,32 @@ mod tests {
             (false, new)
         );
         assert_eq!(s.next, 1);
+    }
+
+    #[test]
+    fn course_switcher_stops_short_of_walking_areas_only() {
+        assert_eq!(COURSE_AREAS[1].mode, LocomotionMode::Walking);
+        assert_eq!(COURSE_AREAS[2].mode, LocomotionMode::Wheeled);
+        let walking = COURSE_AREAS[1].y_start_m;
+        let wheeled = COURSE_AREAS[2].y_start_m;
+        let mut s = CourseSwitcher {
+            next: 0,
+            stopped_at_s: None,
+            mode: LocomotionMode::Wheeled,
+        };
+        let before = status(
+            LocomotionMode::Wheeled,
+            ModeState::of(LocomotionMode::Wheeled),
+        );
+        // 1.9 m short of the walking area: already stopped (the reference would go on to 1 m).
+        assert!(s.update(0.0, walking - 1.9, before).0);
+        assert_eq!(
+            CourseSwitcher::stop_line_m(0),
+            Some(walking - CourseSwitcher::WALKING_LEAD_M)
+        );
+        // Before a wheeled area the stop line is the reference's threshold.
+        assert_eq!(CourseSwitcher::stop_line_m(1), Some(wheeled));
+        assert_eq!(CourseSwitcher::stop_line_m(COURSE_AREAS.len() - 1), None);
     }
 
     #[test]

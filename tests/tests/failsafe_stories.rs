@@ -532,3 +532,25 @@ fn a_teacher_ignores_mode_requests() {
     assert_eq!(out.status.mode, WHEELED);
     assert_eq!(out.status.state, ModeState::Wheeled);
 }
+
+#[test]
+fn a_mode_request_waits_for_a_stance_that_holds_the_robot_up() {
+    let p = student();
+    let mut s = Story::new(p.controller().with_initial_mode(WALKING), WALKING_POSE_RAD);
+    s.run_for(ms(100), &idle(WALKING));
+    // Two diagonal feet down (a trot's stance): the centre of mass sits on the line between them,
+    // so freezing the policy's balancing now would tip the robot. The request waits, the policy
+    // still running with the command held at zero.
+    s.edit = Box::new(|f| {
+        f.foot_contact_force_n = [2.0 * CORNER_LOAD_N, 0.0, 0.0, 2.0 * CORNER_LOAD_N];
+        f.wheel_contact_force_n = [0.0; NUM_LEGS];
+    });
+    let out = s.run_for(ms(1000), &idle(WHEELED));
+    assert_eq!(out.status.state, ModeState::Walking);
+    assert_eq!(out.status.mode, WALKING);
+    assert!(out.status.action <= Action::Warn, "{:?}", out.status);
+    // All four feet down: the transformation starts.
+    s.edit = Box::new(|f| f.wheel_contact_force_n = [0.0; NUM_LEGS]);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(out.status.state, ModeState::Transforming);
+}
