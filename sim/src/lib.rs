@@ -16,6 +16,7 @@ pub mod robot;
 pub mod scenario;
 pub mod sensors;
 pub mod spawn;
+pub mod sway;
 pub mod terrain;
 pub mod walking_expert;
 pub mod world;

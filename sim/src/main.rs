@@ -62,6 +62,18 @@ struct Cli {
 enum Cmd {
     /// Print physics and policy steps per second.
     Bench,
+    /// The passenger's sway in each mode on the two slopes (the paper's section 6.3): Welch spectra
+    /// per axis, dominant frequencies, ISO 2631-1 ride comfort; writes sway.csv, sway.md, sway.json,
+    /// the spectra's plots and report.md (default folder runs/sway).
+    Sway {
+        /// Environments (first episodes, at most 20 s each) per mode.
+        #[arg(long, default_value_t = 100)]
+        envs: usize,
+        /// Measure the shipped walking and wheeled teachers, as the reference did, instead of the
+        /// student (or of `--policy`).
+        #[arg(long)]
+        teachers: bool,
+    },
 }
 
 /// A course walking speed: finite, above zero and at most the reference's 1 m/s.
@@ -109,6 +121,9 @@ fn run(cli: Cli) -> Result<(), SimError> {
             ))?,
         );
         return Ok(());
+    }
+    if let Some(Cmd::Sway { envs, teachers }) = cli.command {
+        return run_sway(&cli, &model, &policy, envs, teachers);
     }
     if untrained {
         eprintln!(
@@ -236,6 +251,55 @@ fn run(cli: Cli) -> Result<(), SimError> {
 }
 
 /// `--seeds A..B`: the course over a batch of seeds.
+/// `sim sway`: one mode per teacher (`--teachers`), or both modes of a student.
+fn run_sway(
+    cli: &Cli,
+    model: &RobotModel,
+    policy: &PolicyData,
+    envs: usize,
+    teachers: bool,
+) -> Result<(), SimError> {
+    use controller::layout::{ActionKind, LocomotionMode};
+    let cfg = sim::sway::SwayConfig::reference(envs, cli.seed);
+    let fixture = |name: &str| PolicyData::load(&sim::policy_io::fixture_policy(name));
+    let (walking, wheeled) = if teachers {
+        (fixture("walking.postcard")?, fixture("wheeled.postcard")?)
+    } else {
+        (policy.clone(), policy.clone())
+    };
+    let mut runs = Vec::new();
+    for (mode, data) in [
+        (LocomotionMode::Walking, &walking),
+        (LocomotionMode::Wheeled, &wheeled),
+    ] {
+        let p = data.policy();
+        let fits = match p.kind() {
+            ActionKind::Student => true,
+            ActionKind::Walking => mode == LocomotionMode::Walking,
+            ActionKind::Wheeled => mode == LocomotionMode::Wheeled,
+        };
+        if !fits {
+            continue;
+        }
+        let started = std::time::Instant::now();
+        let tracks = sim::sway::collect(model, &p, mode, &cfg);
+        eprintln!(
+            "{mode:?}: {} episodes in {:.1} s",
+            tracks.len(),
+            started.elapsed().as_secs_f64()
+        );
+        runs.push(sim::sway::analyse(mode, &tracks, &cfg));
+    }
+    let out = cli
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs/sway"));
+    sim::sway::write_report(&out, &runs)?;
+    print!("{}", sim::sway::markdown_table(&runs));
+    println!("run folder {} (report.md)", out.display());
+    Ok(())
+}
+
 fn run_batch(
     cli: &Cli,
     name: &str,

@@ -145,7 +145,10 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
     s
 }
 
-/// Writes an SVG line plot of `series` (name, points) to `path`.
+/// One line of a plot: its legend name, its colour and its points.
+pub type ColouredSeries = (String, RGBAColor, Vec<(f64, f64)>);
+
+/// Writes an SVG line plot of `series` (name, points) to `path`, one palette colour each.
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -153,11 +156,27 @@ pub fn line_plot(
     y_label: &str,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> Result<(), Box<dyn std::error::Error>> {
+    let coloured: Vec<ColouredSeries> = series
+        .iter()
+        .enumerate()
+        .map(|(i, (name, points))| (name.clone(), Palette99::pick(i).to_rgba(), points.clone()))
+        .collect();
+    coloured_line_plot(path, title, x_label, y_label, &coloured)
+}
+
+/// Writes an SVG line plot of `series` (name, colour, points) to `path`.
+pub fn coloured_line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[ColouredSeries],
+) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
     root.fill(&WHITE)?;
     let pts = series
         .iter()
-        .flat_map(|(_, p)| p.iter())
+        .flat_map(|(_, _, p)| p.iter())
         .filter(|(x, y)| x.is_finite() && y.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
@@ -193,8 +212,8 @@ pub fn line_plot(
         .x_desc(x_label)
         .y_desc(y_label)
         .draw()?;
-    for (i, (name, points)) in series.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+    for (name, color, points) in series {
+        let color = *color;
         chart
             .draw_series(LineSeries::new(
                 points.iter().copied(),

@@ -1,0 +1,44 @@
+//! `sim sway` end to end on a few environments: the shipped student's passenger tracks in both
+//! modes, their figures, and the same bits from the same seed.
+
+use controller::layout::LocomotionMode;
+use sim::policy_io::{PolicyData, fixture_policy};
+use sim::robot::{RobotModel, default_urdf_path};
+use sim::sway::{SwayConfig, analyse, collect, markdown_table, spectra_csv};
+
+#[test]
+fn sway_figures_are_finite_and_repeat_bit_for_bit() {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let policy = PolicyData::load(&fixture_policy("student.postcard")).unwrap();
+    let cfg = SwayConfig::reference(2, 7);
+    let run = || {
+        [LocomotionMode::Walking, LocomotionMode::Wheeled].map(|mode| {
+            let tracks = collect(&model, &policy.policy(), mode, &cfg);
+            assert_eq!(tracks.len(), 2);
+            for t in &tracks {
+                // Each first episode: at most 20 s at 50 Hz, and long enough for a spectrum.
+                assert!(
+                    (100..=1000).contains(&t.position_m.len()),
+                    "{}",
+                    t.position_m.len()
+                );
+                assert_eq!(t.position_m.len(), t.orientation.len());
+            }
+            analyse(mode, &tracks, &cfg)
+        })
+    };
+    let a = run();
+    for m in &a {
+        for f in [&m.world, &m.seat] {
+            assert!(f.vibration_total_m_s2.is_finite() && f.vibration_total_m_s2 > 0.0);
+            for (axis, s) in f.axes.iter().zip(&f.spectra) {
+                assert_eq!(s.density.len(), cfg.grid_points);
+                assert!((0.0..=cfg.grid_max_hz).contains(&axis.dominant_hz));
+                assert!(axis.band_power_m2_s4.is_finite() && axis.band_power_m2_s4 > 0.0);
+            }
+        }
+    }
+    let b = run();
+    assert_eq!(spectra_csv(&a), spectra_csv(&b));
+    assert_eq!(markdown_table(&a), markdown_table(&b));
+}
