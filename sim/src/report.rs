@@ -232,3 +232,33 @@ pub fn coloured_line_plot(
     root.present()?;
     Ok(())
 }
+
+/// Renders the SVG file `svg` to the PNG file `png` at twice its size (fonts from the system,
+/// DejaVu Sans where installed; where no font is, the labels are left out).
+pub fn svg_to_png(svg: &Path, png: &Path) -> Result<(), SimError> {
+    let other = |e: String| SimError::Io(std::io::Error::other(e));
+    let data = std::fs::read(svg).map_err(SimError::Io)?;
+    let mut options = resvg::usvg::Options::default();
+    let fonts = options.fontdb_mut();
+    fonts.load_system_fonts();
+    // plotters asks for "sans-serif"; fontdb maps it to Arial unless told otherwise.
+    let sans = fonts
+        .faces()
+        .find(|f| f.families.iter().any(|(name, _)| name == "DejaVu Sans"))
+        .or_else(|| fonts.faces().next())
+        .and_then(|f| f.families.first().map(|(name, _)| name.clone()));
+    if let Some(family) = sans {
+        fonts.set_sans_serif_family(family);
+    }
+    let tree = resvg::usvg::Tree::from_data(&data, &options).map_err(|e| other(e.to_string()))?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(2 * size.width(), 2 * size.height())
+        .ok_or_else(|| other(format!("{}: empty image", svg.display())))?;
+    pixmap.fill(resvg::tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        resvg::tiny_skia::Transform::from_scale(2.0, 2.0),
+        &mut pixmap.as_mut(),
+    );
+    pixmap.save_png(png).map_err(|e| other(e.to_string()))
+}

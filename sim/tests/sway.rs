@@ -4,7 +4,7 @@
 use controller::layout::LocomotionMode;
 use sim::policy_io::{PolicyData, fixture_policy};
 use sim::robot::{RobotModel, default_urdf_path};
-use sim::sway::{SwayConfig, analyse, collect, markdown_table, spectra_csv};
+use sim::sway::{SwayConfig, analyse, collect, markdown_table, spectra_csv, write_report};
 
 #[test]
 fn sway_figures_are_finite_and_repeat_bit_for_bit() {
@@ -41,4 +41,21 @@ fn sway_figures_are_finite_and_repeat_bit_for_bit() {
     let b = run();
     assert_eq!(spectra_csv(&a), spectra_csv(&b));
     assert_eq!(markdown_table(&a), markdown_table(&b));
+    // The report folder: tables, data and both plot formats.
+    let dir = std::env::temp_dir().join(format!("tqw-sway-{}", std::process::id()));
+    write_report(&dir, &a).unwrap();
+    for name in [
+        "report.md",
+        "sway.csv",
+        "sway.md",
+        "sway.json",
+        "psd_world_z.svg",
+        "psd_seat_x.png",
+    ] {
+        let len = std::fs::metadata(dir.join(name)).unwrap().len();
+        assert!(len > 100, "{name}: {len} bytes");
+    }
+    let png = std::fs::read(dir.join("psd_world_x.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -336,7 +336,7 @@ pub fn spectra_csv(modes: &[ModeSway]) -> String {
 }
 
 /// Writes `sway.csv`, `sway.md`, `sway.json`, one plot per frame and axis
-/// (`psd_{world,seat}_{x,y,z}.svg`, walking red, wheeled blue) and `report.md` into `dir`.
+/// (`psd_{world,seat}_{x,y,z}.svg` and `.png`, walking red, wheeled blue) and `report.md` into `dir`.
 pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), crate::SimError> {
     use plotters::style::RGBAColor;
     std::fs::create_dir_all(dir).map_err(crate::SimError::Io)?;
@@ -388,6 +388,8 @@ pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), crate::SimErro
                 &series,
             )
             .map_err(|e| crate::SimError::Io(std::io::Error::other(e.to_string())))?;
+            let png = name.replace(".svg", ".png");
+            crate::report::svg_to_png(&dir.join(&name), &dir.join(&png))?;
             let _ = writeln!(plots, "![{frame} {axis}]({name})");
         }
     }
