@@ -17,6 +17,9 @@ use crate::scenario::{CourseEnd, RunOptions, ScenarioKind, Summary, run};
 pub struct CourseBatch {
     /// One summary per seed.
     pub runs: Vec<Summary>,
+    /// Per run, its progress along +y from the start at every whole second until it ended, m.
+    #[serde(skip)]
+    pub progress_by_second_m: Vec<Vec<f32>>,
 }
 
 /// Runs the course once per seed of `seeds` (in parallel; each run is seeded, so the results do
@@ -29,16 +32,29 @@ pub fn run_course_batch(
     on_done: &(dyn Fn() + Sync),
 ) -> CourseBatch {
     let seeds: Vec<u64> = seeds.collect();
-    let runs = seeds
+    let (runs, progress_by_second_m) = seeds
         .par_iter()
         .map(|&seed| {
             let options = RunOptions { seed, ..*options };
-            let summary = run(ScenarioKind::Course, model, policy, &options).summary;
+            let result = run(ScenarioKind::Course, model, policy, &options);
+            let start_y = result.rows.first().map_or(0.0, |r| r.base_m[1]);
+            let ticks_per_second = (1.0
+                / (f64::from(options.physics.dt_s) * f64::from(options.physics.substeps)))
+            .round() as usize;
+            let progress = result
+                .rows
+                .iter()
+                .step_by(ticks_per_second.max(1))
+                .map(|r| r.base_m[1] - start_y)
+                .collect();
             on_done();
-            summary
+            (result.summary, progress)
         })
-        .collect();
-    CourseBatch { runs }
+        .unzip();
+    CourseBatch {
+        runs,
+        progress_by_second_m,
+    }
 }
 
 /// Parses `A..B` (both included; `A..=B` too) into a range of seeds.

@@ -17,6 +17,7 @@ pub mod scenario;
 pub mod sensors;
 pub mod spawn;
 pub mod sway;
+pub mod table5;
 pub mod terrain;
 pub mod walking_expert;
 pub mod world;

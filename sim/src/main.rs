@@ -74,6 +74,14 @@ enum Cmd {
         #[arg(long)]
         teachers: bool,
     },
+    /// The paper's Table 5: the long course walking only, walking + wheeled at 1.0 m/s, with the
+    /// wheeled mode accelerated, and with both accelerated (1.5 m/s), over seeds 1..=runs each;
+    /// writes table5.md, table5.csv, progress.svg/.png and report.md (default folder runs/table5).
+    Table5 {
+        /// Runs (seeds 1..=runs) per scenario.
+        #[arg(long, default_value_t = 100)]
+        runs: u64,
+    },
 }
 
 /// A course walking speed: finite, above zero and at most the reference's 1 m/s.
@@ -149,8 +157,14 @@ fn run(cli: Cli) -> Result<(), SimError> {
             PhysicsConfig::default()
         },
         stop_on_fall: !cli.keep_going,
-        course_walking_speed_m_s: cli.course_walking_speed,
+        course: sim::scenario::CourseOptions {
+            walking_speed_m_s: cli.course_walking_speed,
+            ..sim::scenario::CourseOptions::REFERENCE
+        },
     };
+    if let Some(Cmd::Table5 { runs }) = cli.command {
+        return run_table5(&cli, &model, &policy, &policy_path, &options, runs);
+    }
     let name = serde_json::to_value(cli.scenario)
         .ok()
         .and_then(|v| v.as_str().map(String::from))
@@ -251,6 +265,40 @@ fn run(cli: Cli) -> Result<(), SimError> {
 }
 
 /// `--seeds A..B`: the course over a batch of seeds.
+/// `sim table5`: the four course scenarios over seeds `1..=runs`.
+fn run_table5(
+    cli: &Cli,
+    model: &RobotModel,
+    policy: &PolicyData,
+    policy_path: &std::path::Path,
+    options: &RunOptions,
+    runs: u64,
+) -> Result<(), SimError> {
+    if runs == 0 {
+        return Err(SimError::Config("--runs must be at least 1".into()));
+    }
+    let out = cli
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs/table5"));
+    let bar = ProgressBar::new(4 * runs);
+    bar.set_style(
+        ProgressStyle::with_template("table5 [{bar:40}] {pos}/{len} runs ({elapsed})")
+            .expect("valid template"),
+    );
+    let started = std::time::Instant::now();
+    let results = sim::table5::run_table5(model, policy, options, 1..=runs, &|| bar.inc(1));
+    bar.finish_and_clear();
+    sim::table5::write_report(&out, &results, policy_path)?;
+    print!("{}", sim::table5::markdown(&results));
+    println!(
+        "wall time {:.1} s; run folder {} (report.md)",
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}
+
 /// `sim sway`: one mode per teacher (`--teachers`), or both modes of a student.
 fn run_sway(
     cli: &Cli,

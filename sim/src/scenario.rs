@@ -74,13 +74,34 @@ pub struct RunOptions {
     pub physics: PhysicsConfig,
     /// Stop at the first fall.
     pub stop_on_fall: bool,
-    /// The course's speed towards the goal in its walking areas, m/s (the reference's 1.0 in
-    /// every area: [`COURSE_SPEED_M_S`]). Wheeled areas always go at [`COURSE_SPEED_M_S`].
-    pub course_walking_speed_m_s: f32,
+    /// How the course is driven (the reference's way by default).
+    pub course: CourseOptions,
 }
 
 /// The course's goal-tracking speed, m/s (REFERENCE 5.6, `max_speed`).
 pub const COURSE_SPEED_M_S: f32 = 1.0;
+
+/// How the long course is driven: the speeds towards the goal per mode, and whether the robot
+/// switches modes at all (the paper's Table 5 scenarios vary these).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CourseOptions {
+    /// Speed towards the goal while walking, m/s.
+    pub walking_speed_m_s: f32,
+    /// Speed towards the goal while rolling, m/s.
+    pub wheeled_speed_m_s: f32,
+    /// Start walking and never switch (the robot still stops at each threshold, as the reference's
+    /// walking-only run does).
+    pub walking_only: bool,
+}
+
+impl CourseOptions {
+    /// The reference's course: both modes at [`COURSE_SPEED_M_S`], switching at the thresholds.
+    pub const REFERENCE: CourseOptions = CourseOptions {
+        walking_speed_m_s: COURSE_SPEED_M_S,
+        wheeled_speed_m_s: COURSE_SPEED_M_S,
+        walking_only: false,
+    };
+}
 
 impl Default for RunOptions {
     /// Seed 1, no sensor noise (evaluation), the reference passenger randomisation and disturbances.
@@ -91,7 +112,7 @@ impl Default for RunOptions {
             passenger: PassengerConfig::REFERENCE,
             physics: PhysicsConfig::default(),
             stop_on_fall: true,
-            course_walking_speed_m_s: COURSE_SPEED_M_S,
+            course: CourseOptions::REFERENCE,
         }
     }
 }
@@ -239,6 +260,8 @@ struct CourseSwitcher {
     next: usize,
     stopped_at_s: Option<f64>,
     mode: LocomotionMode,
+    /// Every area is walked ([`CourseOptions::walking_only`]).
+    walking_only: bool,
 }
 
 impl CourseSwitcher {
@@ -249,13 +272,35 @@ impl CourseSwitcher {
     /// How much earlier the robot stops before a walking area than the reference's threshold, m.
     const WALKING_LEAD_M: f32 = 1.0;
 
+    /// A switcher at the course's start, in `mode`.
+    fn new(mode: LocomotionMode, walking_only: bool) -> Self {
+        Self {
+            next: 0,
+            stopped_at_s: None,
+            mode,
+            walking_only,
+        }
+    }
+
+    /// The mode driven in area `area` of [`COURSE_AREAS`].
+    fn area_mode(&self, area: usize) -> LocomotionMode {
+        if self.walking_only {
+            LocomotionMode::Walking
+        } else {
+            COURSE_AREAS[area].mode
+        }
+    }
+
     /// Where the robot stops for switch `next`: the threshold, [`Self::WALKING_LEAD_M`] short of
-    /// it before a walking area; `None` after the last.
-    fn stop_line_m(next: usize) -> Option<f32> {
+    /// it before a transformation into walking; `None` after the last.
+    fn stop_line_m(&self, next: usize) -> Option<f32> {
         let area = COURSE_AREAS.get(next + 1)?;
-        Some(match area.mode {
-            LocomotionMode::Walking => area.y_start_m - Self::WALKING_LEAD_M,
-            LocomotionMode::Wheeled => area.y_start_m,
+        let transforms_to_walking = self.area_mode(next + 1) == LocomotionMode::Walking
+            && self.area_mode(next) != LocomotionMode::Walking;
+        Some(if transforms_to_walking {
+            area.y_start_m - Self::WALKING_LEAD_M
+        } else {
+            area.y_start_m
         })
     }
 
@@ -267,15 +312,16 @@ impl CourseSwitcher {
     ) -> (bool, LocomotionMode) {
         match self.stopped_at_s {
             None => {
-                if let Some(line) = Self::stop_line_m(self.next)
+                if let Some(line) = self.stop_line_m(self.next)
                     && (y - line).abs() <= Self::TOLERANCE_M
                 {
                     self.stopped_at_s = Some(t);
                 }
             }
             Some(t0) => {
-                if t - t0 >= Self::PAUSE_S && self.mode != COURSE_AREAS[self.next + 1].mode {
-                    self.mode = COURSE_AREAS[self.next + 1].mode;
+                let next_mode = self.area_mode(self.next + 1);
+                if t - t0 >= Self::PAUSE_S && self.mode != next_mode {
+                    self.mode = next_mode;
                 }
                 let switched = status.is_some_and(|st| {
                     st.mode == self.mode && st.state != controller::mode::ModeState::Transforming
@@ -313,7 +359,11 @@ pub fn run_with_progress(
     progress: &mut dyn FnMut(usize, usize),
 ) -> RunResult {
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-    let s = setup(kind, &mut rng);
+    let mut s = setup(kind, &mut rng);
+    let walking_only = kind == ScenarioKind::Course && options.course.walking_only;
+    if walking_only {
+        s.mode = LocomotionMode::Walking;
+    }
     let masses = options.passenger.draw_masses(&mut rng);
     let q = posture(s.mode);
     let mut world = SimWorld::new(
@@ -336,11 +386,7 @@ pub fn run_with_progress(
     let ticks = (s.duration_s
         / (f64::from(options.physics.dt_s) * f64::from(options.physics.substeps)))
     .round() as usize;
-    let mut switcher = CourseSwitcher {
-        next: 0,
-        stopped_at_s: None,
-        mode: s.mode,
-    };
+    let mut switcher = CourseSwitcher::new(s.mode, walking_only);
     let mut rows = Vec::with_capacity(ticks);
     let mut fall_time = None;
     let mut course_end = None;
@@ -371,8 +417,8 @@ pub fn run_with_progress(
                 ..Command::idle(LocomotionMode::Walking)
             },
             ScenarioKind::Course => {
-                // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame (walking
-                // areas: `course_walking_speed_m_s`), yaw rate 1.5 x heading error clipped to 2 rad/s.
+                // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame (or the
+                // mode's speed of `options.course`), yaw rate 1.5 x heading error clipped to 2 rad/s.
                 let goal = [s.course_row_x.unwrap_or(0.0), COURSE_GOAL_Y_M];
                 let (dx, dy) = (goal[0] - p.x, goal[1] - p.y);
                 let yaw = crate::closed_loop::rpy(pose.rotation)[2];
@@ -380,8 +426,8 @@ pub fn run_with_progress(
                 let dir_body = wrap(heading - yaw);
                 let (stop, mode) = switcher.update(t, p.y, cl.last_output.map(|o| o.status));
                 let speed_m_s = match mode {
-                    LocomotionMode::Walking => options.course_walking_speed_m_s,
-                    LocomotionMode::Wheeled => COURSE_SPEED_M_S,
+                    LocomotionMode::Walking => options.course.walking_speed_m_s,
+                    LocomotionMode::Wheeled => options.course.wheeled_speed_m_s,
                 };
                 Command {
                     vx_m_s: speed_m_s * dir_body.cos(),
@@ -559,12 +605,8 @@ mod tests {
 
     #[test]
     fn course_switcher_stops_toggles_and_waits_for_the_mode_manager() {
-        let first = CourseSwitcher::stop_line_m(0).unwrap();
-        let mut s = CourseSwitcher {
-            next: 0,
-            stopped_at_s: None,
-            mode: COURSE_AREAS[0].mode,
-        };
+        let mut s = CourseSwitcher::new(COURSE_AREAS[0].mode, false);
+        let first = s.stop_line_m(0).unwrap();
         let before = status(COURSE_AREAS[0].mode, ModeState::of(COURSE_AREAS[0].mode));
         // Far from the threshold: go.
         assert_eq!(
@@ -605,11 +647,7 @@ mod tests {
         assert_eq!(COURSE_AREAS[2].mode, LocomotionMode::Wheeled);
         let walking = COURSE_AREAS[1].y_start_m;
         let wheeled = COURSE_AREAS[2].y_start_m;
-        let mut s = CourseSwitcher {
-            next: 0,
-            stopped_at_s: None,
-            mode: LocomotionMode::Wheeled,
-        };
+        let mut s = CourseSwitcher::new(LocomotionMode::Wheeled, false);
         let before = status(
             LocomotionMode::Wheeled,
             ModeState::of(LocomotionMode::Wheeled),
@@ -617,22 +655,35 @@ mod tests {
         // 1.9 m short of the walking area: already stopped (the reference would go on to 1 m).
         assert!(s.update(0.0, walking - 1.9, before).0);
         assert_eq!(
-            CourseSwitcher::stop_line_m(0),
+            s.stop_line_m(0),
             Some(walking - CourseSwitcher::WALKING_LEAD_M)
         );
         // Before a wheeled area the stop line is the reference's threshold.
-        assert_eq!(CourseSwitcher::stop_line_m(1), Some(wheeled));
-        assert_eq!(CourseSwitcher::stop_line_m(COURSE_AREAS.len() - 1), None);
+        assert_eq!(s.stop_line_m(1), Some(wheeled));
+        assert_eq!(s.stop_line_m(COURSE_AREAS.len() - 1), None);
+        // Walking everywhere: no transformation, so the reference's thresholds, and no toggle.
+        let mut w = CourseSwitcher::new(LocomotionMode::Walking, true);
+        assert_eq!(w.stop_line_m(0), Some(walking));
+        let walking_status = status(
+            LocomotionMode::Walking,
+            ModeState::of(LocomotionMode::Walking),
+        );
+        assert!(w.update(0.0, walking - 0.5, walking_status).0);
+        assert_eq!(
+            w.update(3.0, walking - 0.5, walking_status),
+            (true, LocomotionMode::Walking)
+        );
+        assert_eq!(
+            w.update(4.0, walking - 0.5, walking_status),
+            (false, LocomotionMode::Walking)
+        );
+        assert_eq!(w.next, 1);
     }
 
     #[test]
     fn course_switcher_gives_up_on_a_controller_that_cannot_switch() {
-        let first = COURSE_AREAS[1].y_start_m;
-        let mut s = CourseSwitcher {
-            next: 0,
-            stopped_at_s: None,
-            mode: COURSE_AREAS[0].mode,
-        };
+        let mut s = CourseSwitcher::new(COURSE_AREAS[0].mode, false);
+        let first = s.stop_line_m(0).unwrap();
         let stuck = status(COURSE_AREAS[0].mode, ModeState::of(COURSE_AREAS[0].mode));
         s.update(0.0, first, stuck);
         assert!(s.update(11.9, first, stuck).0, "still waiting");
