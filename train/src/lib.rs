@@ -15,3 +15,4 @@ pub mod modules;
 pub mod provenance;
 pub mod runners;
 pub mod storage;
+pub mod table4;

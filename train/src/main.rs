@@ -102,6 +102,29 @@ enum Cmd {
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         set: Vec<String>,
     },
+    /// The paper's Table 4: the shipped walking and wheeled teachers and the student in each mode,
+    /// evaluated on the same seeds; reward sums, tracking and falls beside the paper's figures.
+    /// Writes table4.md, table4.json and report.md (default folder runs/table4).
+    Table4 {
+        /// Episodes per policy and mode.
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1000)]
+        seed: u64,
+        /// Walking teacher (default: fixtures/policy/walking.postcard).
+        #[arg(long)]
+        walking: Option<PathBuf>,
+        /// Wheeled teacher (default: fixtures/policy/wheeled.postcard).
+        #[arg(long)]
+        wheeled: Option<PathBuf>,
+        /// Student (default: fixtures/policy/student.postcard).
+        #[arg(long)]
+        student: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "runs/table4")]
+        out: PathBuf,
+    },
     /// Evaluate a policy file over seeded episodes (controller inference, noise and disturbances on).
     Eval {
         /// Policy file.
@@ -418,6 +441,28 @@ fn main() -> ExitCode {
                 }
             };
         }
+        Cmd::Table4 {
+            episodes,
+            seed,
+            walking,
+            wheeled,
+            student,
+            out,
+        } => {
+            return match run_table4(
+                &model,
+                [walking, wheeled, student],
+                episodes.max(1),
+                seed,
+                &out,
+            ) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            };
+        }
         Cmd::Eval {
             policy,
             analytic_wheeled,
@@ -643,6 +688,56 @@ fn read_params(bytes: &[u8]) -> Result<Vec<f32>, String> {
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).map_err(|e| e.to_string())?;
     Ok(params)
+}
+
+/// `train table4`: the three policies (`None`: the shipped one) on the same seeds, and the report.
+fn run_table4(
+    model: &RobotModel,
+    paths: [Option<PathBuf>; 3],
+    episodes: usize,
+    seed: u64,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    let names = ["walking.postcard", "wheeled.postcard", "student.postcard"];
+    let paths: Vec<PathBuf> = paths
+        .into_iter()
+        .zip(names)
+        .map(|(p, name)| p.unwrap_or_else(|| sim::policy_io::fixture_policy(name)))
+        .collect();
+    let loaded = paths
+        .iter()
+        .map(|p| train::table4::LoadedPolicy::load(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let started = std::time::Instant::now();
+    let rows = train::table4::table4(model, &loaded[0], &loaded[1], &loaded[2], episodes, seed);
+    let table = train::table4::markdown(&rows);
+    let io = |e: std::io::Error| format!("{}: {e}", out.display());
+    std::fs::create_dir_all(out).map_err(io)?;
+    std::fs::write(out.join("table4.md"), &table).map_err(io)?;
+    std::fs::write(
+        out.join("table4.json"),
+        serde_json::to_string_pretty(&rows).expect("serialisable"),
+    )
+    .map_err(io)?;
+    let report = format!(
+        "# The paper's Table 4\n\nEach mode's teacher (individual) and the student in that mode \
+         (distilled), {episodes} episodes each on the same environments (seed {seed}; all ten levels, \
+         noise, passenger randomisation and disturbances on). Rewards are episode sums with this \
+         repository's reward terms, which follow the reference's (`docs/design.md`); the paper's \
+         figures are for its robot and simulator.\n\nPolicies: {}, {}, {}.\n\n{table}\n\
+         Data: `table4.json` (the full evaluations).\n",
+        paths[0].display(),
+        paths[1].display(),
+        paths[2].display(),
+    );
+    std::fs::write(out.join("report.md"), report).map_err(io)?;
+    print!("{table}");
+    println!(
+        "wall time {:.1} s; run folder {} (report.md)",
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
 }
 
 fn load_policy_file(path: &std::path::Path) -> Result<(Vec<u8>, Vec<f32>), String> {
