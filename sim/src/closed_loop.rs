@@ -75,8 +75,10 @@ pub struct ClosedLoop<'p> {
     seq: u32,
     /// Replaces the sensor frame before the controller sees it (fault injection).
     pub frame_filter: Option<FrameFilter>,
-    /// The last frame the controller saw.
+    /// The last frame read from the sensors (after the frame filter).
     pub last_frame: Option<SensorFrame>,
+    /// Whether [`Self::last_frame`] reached the controller (the frame filter may drop it).
+    pub last_delivered: bool,
     /// The last output.
     pub last_output: Option<ActuatorFrame>,
     /// An extra force on the passenger's centre of mass, world frame, N, added to the passenger
@@ -103,6 +105,7 @@ impl<'p> ClosedLoop<'p> {
             seq: 0,
             frame_filter: None,
             last_frame: None,
+            last_delivered: false,
             last_output: None,
             push_n: Vector::ZERO,
         }
@@ -155,6 +158,7 @@ impl<'p> ClosedLoop<'p> {
             body_contact_n: c.body_max_n,
         };
         self.last_frame = Some(frame);
+        self.last_delivered = delivered;
         self.last_output = Some(out);
         self.world.step_tick();
         row

@@ -74,6 +74,14 @@ enum Cmd {
         #[arg(long)]
         teachers: bool,
     },
+    /// Check the golden traces (fixtures/golden) against the controller and the closed loop, or
+    /// with `--bless` record them anew with the shipped student and print what changed (committing
+    /// the new files is the reviewer's act).
+    Golden {
+        /// Record and write the traces instead of checking them.
+        #[arg(long)]
+        bless: bool,
+    },
     /// The paper's Table 5: the long course walking only, walking + wheeled at 1.0 m/s, with the
     /// wheeled mode accelerated, and with both accelerated (1.5 m/s), over seeds 1..=runs each;
     /// writes table5.md, table5.csv, progress.svg/.png and report.md (default folder runs/table5).
@@ -129,6 +137,9 @@ fn run(cli: Cli) -> Result<(), SimError> {
             ))?,
         );
         return Ok(());
+    }
+    if let Some(Cmd::Golden { bless }) = cli.command {
+        return run_golden(&model, bless);
     }
     if let Some(Cmd::Sway { envs, teachers }) = cli.command {
         return run_sway(&cli, &model, &policy, envs, teachers);
@@ -265,6 +276,56 @@ fn run(cli: Cli) -> Result<(), SimError> {
 }
 
 /// `--seeds A..B`: the course over a batch of seeds.
+/// `sim golden [--bless]`.
+fn run_golden(model: &RobotModel, bless: bool) -> Result<(), SimError> {
+    use sim::golden::{
+        STORIES, compare_outputs, compare_recordings, golden_dir, load, record, replay_controller,
+        save, summary, trace_path,
+    };
+    let path = sim::policy_io::fixture_policy("student.postcard");
+    let bytes = std::fs::read(&path).map_err(SimError::PolicyIo)?;
+    let policy = PolicyData::from_bytes(bytes.clone())?;
+    let dir = golden_dir();
+    std::fs::create_dir_all(&dir).map_err(SimError::Io)?;
+    let mut failures = 0;
+    for story in STORIES {
+        let file = trace_path(&dir, story);
+        let old = load(&file);
+        let new = record(model, &policy, &bytes, story);
+        if bless {
+            let change = match &old {
+                Ok(old) => compare_recordings(old, &new)
+                    .map_or("unchanged".to_string(), |d| format!("CHANGED\n{d}")),
+                Err(e) => format!("new ({e})"),
+            };
+            save(&file, &new).map_err(SimError::Config)?;
+            println!("{}: {}; {change}", story.name(), summary(&new));
+            continue;
+        }
+        let old = old.map_err(SimError::Config)?;
+        let controller_only = compare_outputs(&old, &replay_controller(&old, &policy));
+        let closed_loop = compare_recordings(&old, &new);
+        for (what, d) in [
+            ("controller only", &controller_only),
+            ("closed loop", &closed_loop),
+        ] {
+            match d {
+                None => println!("{} ({what}): matches bit for bit", story.name()),
+                Some(d) => {
+                    failures += 1;
+                    println!("{} ({what}): MISMATCH\n{d}", story.name());
+                }
+            }
+        }
+    }
+    if failures > 0 {
+        return Err(SimError::Config(format!(
+            "{failures} golden replays differ; if the change is intended, `sim golden --bless`"
+        )));
+    }
+    Ok(())
+}
+
 /// `sim table5`: the four course scenarios over seeds `1..=runs`.
 fn run_table5(
     cli: &Cli,
