@@ -50,6 +50,9 @@ step "firmware (hil/firmware) for thumbv7em-none-eabihf"
 step "processor in the loop: firmware under QEMU vs the host controller, bit for bit, with link faults"
 cargo run --release -q -p hil -- --ticks 300 --faults
 
+step "a golden trace (fixtures/golden/to_walking) through the firmware, bit for bit"
+cargo run --release -q -p hil -- --golden fixtures/golden/to_walking.postcard
+
 step "a firmware that embeds another policy is refused before its first tick"
 TQW_POLICY="$PWD/fixtures/policy/untrained_student.postcard" TQW_FIRMWARE_DIR="$PWD/target/hil-firmware-other" \
   ./scripts/build_firmware.sh

@@ -58,6 +58,11 @@ struct Cli {
     /// the torque-off output.
     #[arg(long)]
     self_test_fault: bool,
+    /// Replay this controller-only golden trace (`fixtures/golden/*.postcard`, one that starts
+    /// wheeled, the firmware's initial mode) through the firmware instead of the sim scenario: every
+    /// output must equal the trace's bit for bit.
+    #[arg(long, conflicts_with_all = ["faults", "self_test_fault"])]
+    golden: Option<PathBuf>,
 }
 
 /// The fault plan: which tick gets which injection.
@@ -389,6 +394,69 @@ fn print_report(
     );
 }
 
+/// Replays the golden trace at `path` through the firmware; returns the ticks compared and the
+/// first mismatching tick.
+fn replay_golden(cli: &Cli, path: &std::path::Path) -> Result<(usize, Option<usize>), String> {
+    let trace = sim::golden::load(path)?;
+    if trace.initial_mode != LocomotionMode::Wheeled {
+        return Err(format!(
+            "{}: starts {:?}; the firmware's controller starts wheeled",
+            path.display(),
+            trace.initial_mode
+        ));
+    }
+    let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
+    let bytes =
+        std::fs::read(&policy_path).map_err(|e| format!("{}: {e}", policy_path.display()))?;
+    if trace.policy_crc != sim::golden::crc32(&bytes) {
+        return Err(format!(
+            "{} was recorded with another policy than {}; `cargo run -p sim -- golden --bless`",
+            path.display(),
+            policy_path.display()
+        ));
+    }
+    let ours = controller::policy::PolicyFile::parse(&bytes)
+        .map_err(|e| e.to_string())?
+        .checksum();
+    let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
+    match q
+        .receive(Duration::from_secs(30))
+        .map_err(|e| e.to_string())?
+    {
+        FromFirmware::Hello { policy_crc, .. } if policy_crc == ours => {}
+        FromFirmware::Hello { policy_crc, .. } => {
+            return Err(format!(
+                "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
+                policy_path.display()
+            ));
+        }
+        other => return Err(format!("expected Hello, got {other:?}")),
+    }
+    let mut first_mismatch = None;
+    for (k, t) in trace.ticks.iter().enumerate() {
+        let seq = k as u32;
+        q.send(&ToFirmware::Tick {
+            seq,
+            now_us: t.now_us,
+            frame: t.frame,
+            command: t.command,
+        })
+        .map_err(|e| e.to_string())?;
+        match q
+            .receive(Duration::from_secs(30))
+            .map_err(|e| e.to_string())?
+        {
+            FromFirmware::Tick { seq: s, out, .. } if s == seq => {
+                if bytes_of(&out) != bytes_of(&t.output) {
+                    first_mismatch.get_or_insert(k);
+                }
+            }
+            other => return Err(format!("tick {k}: expected its answer, got {other:?}")),
+        }
+    }
+    Ok((trace.ticks.len(), first_mismatch))
+}
+
 /// Triggers the `self-test` firmware's HardFault and checks its answer.
 fn self_test_fault(cli: &Cli) -> Result<(), String> {
     let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
@@ -434,6 +502,28 @@ fn main() -> ExitCode {
     if cli.self_test_fault {
         return match self_test_fault(&cli) {
             Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    if let Some(path) = &cli.golden {
+        return match replay_golden(&cli, path) {
+            Ok((n, None)) => {
+                println!(
+                    "golden trace        {}: {n} ticks through the firmware, bit for bit",
+                    path.display()
+                );
+                ExitCode::SUCCESS
+            }
+            Ok((n, Some(k))) => {
+                eprintln!(
+                    "golden trace {}: MISMATCH at tick {k} of {n}; `cargo run -p sim -- golden` names the field",
+                    path.display()
+                );
+                ExitCode::FAILURE
+            }
             Err(e) => {
                 eprintln!("error: {e}");
                 ExitCode::FAILURE
