@@ -294,8 +294,16 @@ fn run_golden(model: &RobotModel, bless: bool) -> Result<(), SimError> {
         let new = record(model, &policy, &bytes, story);
         if bless {
             let change = match &old {
-                Ok(old) => compare_recordings(old, &new)
-                    .map_or("unchanged".to_string(), |d| format!("CHANGED\n{d}")),
+                Ok(old) => {
+                    let policy_note = if old.policy_crc == new.policy_crc {
+                        ""
+                    } else {
+                        " (recorded with another student before)"
+                    };
+                    compare_recordings(old, &new).map_or("unchanged".to_string(), |d| {
+                        format!("CHANGED{policy_note}\n{d}")
+                    })
+                }
                 Err(e) => format!("new ({e})"),
             };
             save(&file, &new).map_err(SimError::Config)?;
