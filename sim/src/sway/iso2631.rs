@@ -94,18 +94,12 @@ impl Weighting {
         let mut spectrum = fft.make_output_vec();
         fft.process(&mut input, &mut spectrum)
             .expect("buffers made by this plan");
-        let last = spectrum.len() - 1;
         let sum: f64 = spectrum
             .iter()
             .enumerate()
             .map(|(k, c)| {
-                let both_sides = if k == 0 || (n.is_multiple_of(2) && k == last) {
-                    1.0
-                } else {
-                    2.0
-                };
                 let g = self.gain(k as f64 * fs_hz / n as f64);
-                both_sides * c.norm_sqr() * g * g
+                super::spectrum::one_sided_factor(k, n) * c.norm_sqr() * g * g
             })
             .sum();
         (sum / (n as f64 * n as f64)).sqrt()

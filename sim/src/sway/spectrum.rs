@@ -154,23 +154,26 @@ impl Welch {
             segments += 1;
             start += step;
         }
-        let last = sum.len() - 1;
         let density = sum
             .iter()
             .enumerate()
-            .map(|(k, s)| {
-                let one_sided = if k == 0 || (n.is_multiple_of(2) && k == last) {
-                    1.0
-                } else {
-                    2.0
-                };
-                one_sided * scale * s / segments as f64
-            })
+            .map(|(k, s)| one_sided_factor(k, n) * scale * s / segments as f64)
             .collect();
         Spectrum {
             df_hz: fs_hz / n as f64,
             density,
         }
+    }
+}
+
+/// The factor that folds bin `k` of a real `n`-point transform's `n / 2 + 1` bins into a one-sided
+/// spectrum: 2 for every bin whose mirror image holds the same power, 1 for 0 Hz and, for an even
+/// `n`, the Nyquist bin.
+pub fn one_sided_factor(k: usize, n: usize) -> f64 {
+    if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+        1.0
+    } else {
+        2.0
     }
 }
 
