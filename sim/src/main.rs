@@ -26,7 +26,7 @@ struct Cli {
     #[arg(long, value_enum, default_value = "course")]
     scenario: ScenarioKind,
     /// Seed of every random choice (terrain, passenger, noise).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, global = true)]
     seed: u64,
     /// The course over a batch of seeds, `A..B` (both included): prints how each run ended, where
     /// the falls were, the progress and the goal times, and writes `batch.csv` and `batch.json`
@@ -34,10 +34,10 @@ struct Cli {
     #[arg(long, conflicts_with = "seed")]
     seeds: Option<String>,
     /// Policy file (default: fixtures/policy/student.postcard, or the untrained student while none is shipped).
-    #[arg(long)]
+    #[arg(long, global = true)]
     policy: Option<PathBuf>,
-    /// Run folder (default: runs/<scenario>-seed<seed>).
-    #[arg(long)]
+    /// Run folder (default: runs/<scenario>-seed<seed>, or the subcommand's).
+    #[arg(long, global = true)]
     out: Option<PathBuf>,
     /// Add the reference's sensor noise (off by default, as in evaluation).
     #[arg(long)]
