@@ -42,8 +42,8 @@ struct Cli {
     /// Add the reference's sensor noise (off by default, as in evaluation).
     #[arg(long)]
     noise: bool,
-    /// Nominal 50 kg passenger without disturbances.
-    #[arg(long)]
+    /// Nominal 50 kg passenger without disturbances (also for `sway`).
+    #[arg(long, global = true)]
     nominal_passenger: bool,
     /// Use the reference's 200 Hz physics (four 5 ms steps with 4 solver iterations) instead of the
     /// default's four 5 ms steps with one.
@@ -377,7 +377,14 @@ fn run_sway(
     teachers: bool,
 ) -> Result<(), SimError> {
     use controller::layout::{ActionKind, LocomotionMode};
-    let cfg = sim::sway::SwayConfig::reference(envs, cli.seed);
+    let cfg = sim::sway::SwayConfig {
+        passenger: if cli.nominal_passenger {
+            PassengerConfig::NOMINAL
+        } else {
+            PassengerConfig::REFERENCE
+        },
+        ..sim::sway::SwayConfig::reference(envs, cli.seed)
+    };
     let fixture = |name: &str| PolicyData::load(&sim::policy_io::fixture_policy(name));
     let (walking, wheeled) = if teachers {
         (fixture("walking.postcard")?, fixture("wheeled.postcard")?)

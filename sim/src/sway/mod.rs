@@ -33,6 +33,8 @@ pub struct SwayConfig {
     pub grid_points: usize,
     /// Top of the common grid, Hz (the reference: 10, or the lowest Nyquist frequency if lower).
     pub grid_max_hz: f64,
+    /// Passenger randomisation and disturbances (the reference's by default).
+    pub passenger: crate::passenger::PassengerConfig,
 }
 
 impl SwayConfig {
@@ -44,6 +46,7 @@ impl SwayConfig {
             segment: 500,
             grid_points: 1024,
             grid_max_hz: 10.0,
+            passenger: crate::passenger::PassengerConfig::REFERENCE,
         }
     }
 }
@@ -128,6 +131,7 @@ pub fn collect(
     .at_every_level();
     env_cfg.kind = policy.kind();
     env_cfg.mode = mode;
+    env_cfg.passenger = cfg.passenger;
     let mut env = VecEnv::new(model.clone(), env_cfg);
     let n = env.num_envs();
     let mut tracks = vec![Track::default(); n];
