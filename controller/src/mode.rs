@@ -1,8 +1,9 @@
 //! The mode manager: walking, wheeled, the transformation between them, and the safe-stop state.
 //!
 //! The reference teleports the robot between postures (REFERENCE 5.6); a real robot cannot. Here a
-//! mode request first holds the velocity command at zero; once the robot is slow the controller takes
-//! the joints over: it settles into the current mode's posture (with damping, wheels braked) and
+//! mode request first holds the velocity command at zero; once the robot is slow and its contacts hold
+//! the centre of mass [`MIN_TRANSFORM_MARGIN_M`] inside their polygon, the controller takes the joints
+//! over: it settles into the current mode's posture (with damping, wheels braked) and
 //! waits until the robot is still and statically supported; then the joints follow a timed
 //! minimum-jerk trajectory through the crossover pose, where feet and wheels both reach the ground,
 //! to the other posture. Every tick the stance margin of the touching contacts and the joints'
