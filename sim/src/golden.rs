@@ -215,7 +215,7 @@ pub fn record(
             let output = cl.last_output.expect("a tick has an output");
             GoldenTick {
                 now_us,
-                frame: cl.last_delivered.then_some(()).and(cl.last_frame),
+                frame: cl.last_frame.filter(|_| cl.last_delivered),
                 command,
                 output,
                 output_crc: output_crc(&output),
