@@ -275,7 +275,6 @@ fn run(cli: Cli) -> Result<(), SimError> {
     Ok(())
 }
 
-/// `--seeds A..B`: the course over a batch of seeds.
 /// `sim golden [--bless]`.
 fn run_golden(model: &RobotModel, bless: bool) -> Result<(), SimError> {
     use sim::golden::{
@@ -424,6 +423,7 @@ fn run_sway(
     Ok(())
 }
 
+/// `--seeds A..B`: the course over a batch of seeds.
 fn run_batch(
     cli: &Cli,
     name: &str,

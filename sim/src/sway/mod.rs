@@ -248,6 +248,7 @@ fn frame_sway(accelerations: &[[Vec<f64>; 3]], cfg: &SwayConfig) -> FrameSway {
             .sum::<f64>()
             / spectra.len().max(1) as f64;
         let weighting = if k == 2 { iso2631::W_K } else { iso2631::W_D };
+        // Collected before the sum: a rayon sum's order follows the thread split, this one's does not.
         let mean_square = accelerations
             .par_iter()
             .map(|a| weighting.weighted_rms(&a[k], SAMPLE_RATE_HZ).powi(2))
