@@ -133,15 +133,34 @@ impl CourseBatch {
         (!t.is_empty()).then(|| t.iter().sum::<f64>() / t.len() as f64)
     }
 
-    /// One CSV row per run: seed, end, goal time, progress, fall time and terrain, simulated time.
+    /// Per difficulty row of the course (0-9: difficulty 0-0.1, ..., 0.9-1), the runs that reached
+    /// the goal and the runs in all.
+    pub fn goals_by_row(&self) -> [(usize, usize); 10] {
+        let mut rows = [(0, 0); 10];
+        for s in &self.runs {
+            if let Some(d) = s.course_difficulty {
+                let row = ((d * 10.0) as usize).min(9);
+                rows[row].1 += 1;
+                if s.course_end == Some(CourseEnd::Goal) {
+                    rows[row].0 += 1;
+                }
+            }
+        }
+        rows
+    }
+
+    /// One CSV row per run: seed, the course's difficulty, end, goal time, progress, fall time and
+    /// terrain, simulated time.
     pub fn to_csv(&self) -> String {
         let mut out = String::from(
-            "seed,end,goal_time_s,progress_m,fall_time_s,fall_y_m,fall_terrain,fall_mode,fall_driven_by,time_s\n",
+            "seed,difficulty,end,goal_time_s,progress_m,fall_time_s,fall_y_m,fall_terrain,fall_mode,fall_driven_by,time_s\n",
         );
         for s in &self.runs {
             out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{}\n",
                 s.seed,
+                s.course_difficulty
+                    .map_or(String::new(), |d| format!("{d:.3}")),
                 end_name(s.course_end),
                 s.course_goal_time_s
                     .map_or(String::new(), |t| format!("{t:.2}")),
@@ -197,9 +216,9 @@ impl fmt::Display for CourseBatch {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "| seed | end | goal time s | progress m | fall: time s, y m, terrain, mode, driven by |"
+            "| seed | difficulty | end | goal time s | progress m | fall: time s, y m, terrain, mode, driven by |"
         )?;
-        writeln!(f, "|---|---|---|---|---|")?;
+        writeln!(f, "|---|---|---|---|---|---|")?;
         for s in &self.runs {
             let fall = match s.fall_time_s {
                 Some(t) => format!(
@@ -214,8 +233,10 @@ impl fmt::Display for CourseBatch {
             };
             writeln!(
                 f,
-                "| {} | {} | {} | {:.1} | {fall} |",
+                "| {} | {} | {} | {} | {:.1} | {fall} |",
                 s.seed,
+                s.course_difficulty
+                    .map_or("-".into(), |d| format!("{d:.2}")),
                 end_name(s.course_end),
                 s.course_goal_time_s
                     .map_or("-".into(), |t| format!("{t:.1}")),
@@ -249,6 +270,16 @@ impl fmt::Display for CourseBatch {
             f,
             "time limit           {}",
             self.count(CourseEnd::TimeLimit)
+        )?;
+        let by_row: Vec<String> = self
+            .goals_by_row()
+            .iter()
+            .map(|&(goals, runs)| format!("{goals}/{runs}"))
+            .collect();
+        writeln!(
+            f,
+            "goals by difficulty  {} (rows 0-9: difficulty 0-0.1, ..., 0.9-1)",
+            by_row.join(" ")
         )?;
         writeln!(
             f,

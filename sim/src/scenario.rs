@@ -146,6 +146,8 @@ pub struct Summary {
     pub action_ticks: [u32; 5],
     /// Transformations the mode manager completed.
     pub transformations: u32,
+    /// For the course: the difficulty of its row of tiles (0-1; every walking area has it).
+    pub course_difficulty: Option<f32>,
     /// For the course: progress along +y from the start, m (the goal line is 64 m on).
     pub course_progress_m: Option<f32>,
     /// For the course: whether it succeeded (crossed the goal line without a fall).
@@ -183,6 +185,7 @@ struct Setup {
     mode: LocomotionMode,
     duration_s: f64,
     course_row_x: Option<f32>,
+    course_difficulty: Option<f32>,
 }
 
 fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
@@ -192,6 +195,7 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
         mode,
         duration_s,
         course_row_x: None,
+        course_difficulty: None,
     };
     match kind {
         ScenarioKind::Stand => flat(LocomotionMode::Walking, 10.0),
@@ -209,6 +213,7 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
             mode: LocomotionMode::Wheeled,
             duration_s: 20.0,
             course_row_x: None,
+            course_difficulty: None,
         },
         ScenarioKind::Stairs => {
             // Step height 0.01 + d 0.11 = 0.10 m at d = 0.818.
@@ -225,11 +230,12 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
                 mode: LocomotionMode::Walking,
                 duration_s: 20.0,
                 course_row_x: None,
+                course_difficulty: None,
             }
         }
         ScenarioKind::Course => {
             let row = rand::RngExt::random_range(rng, 0..10u32);
-            let (terrain, x) = course_terrain(row, rng);
+            let (terrain, x, difficulty) = course_terrain(row, rng);
             let jitter = |rng: &mut ChaCha8Rng| rand::RngExt::random_range(rng, -0.5f32..0.5);
             let (dx, dy) = (jitter(rng), jitter(rng));
             Setup {
@@ -238,6 +244,7 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
                 mode: LocomotionMode::Wheeled,
                 duration_s: COURSE_TIME_LIMIT_S,
                 course_row_x: Some(x),
+                course_difficulty: Some(difficulty),
             }
         }
     }
@@ -474,6 +481,7 @@ pub fn run_with_progress(
         masses.passenger_kg,
     );
     if kind == ScenarioKind::Course {
+        summary.course_difficulty = s.course_difficulty;
         summary.course_success = Some(course_end == Some(CourseEnd::Goal));
         summary.course_end = course_end;
         summary.course_goal_time_s = goal_time;
@@ -577,6 +585,7 @@ fn summarise(
             rows.iter().filter(|r| usize::from(r.action) == a).count() as u32
         }),
         transformations: rows.windows(2).filter(|w| w[0].mode != w[1].mode).count() as u32,
+        course_difficulty: None,
         course_progress_m: progress,
         course_success: success,
         course_end: None,

@@ -80,7 +80,16 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
     assert_eq!(rows.count(), 2);
     let csv = batch.to_csv();
     assert_eq!(csv.lines().count(), 3);
-    assert!(csv.lines().all(|l| l.split(',').count() == 10));
+    assert!(csv.lines().all(|l| l.split(',').count() == 11));
+    for s in &batch.runs {
+        let d = s
+            .course_difficulty
+            .expect("a course run has its difficulty");
+        assert!((0.0..1.0).contains(&d), "difficulty {d}");
+    }
+    let by_row = batch.goals_by_row();
+    assert_eq!(by_row.iter().map(|r| r.1).sum::<usize>(), 2);
+    assert_eq!(by_row.iter().map(|r| r.0).sum::<usize>(), batch.successes());
     assert_eq!(
         batch.successes(),
         batch

@@ -82,8 +82,9 @@ pub fn course_column_at(y_m: f32) -> Option<SubTerrain> {
 }
 
 /// The course at difficulty row `row` (0..=9; difficulty `(row + U(0, 1)) / 10` as Isaac Lab): one row
-/// of tiles centred at `x = -36 + 8 row`, columns at `y = -28 + 8 c`.
-pub fn course_terrain(row: u32, rng: &mut impl Rng) -> (Terrain, f32) {
+/// of tiles centred at `x = -36 + 8 row`, columns at `y = -28 + 8 c`. Returns the terrain, the row's
+/// centre `x` (m) and its difficulty (0-1).
+pub fn course_terrain(row: u32, rng: &mut impl Rng) -> (Terrain, f32, f32) {
     let row = row.min(9);
     let x = -36.0 + TILE_SIZE_M * row as f32;
     let difficulty = (row as f32 + rand::RngExt::random_range(rng, 0.0..1.0f32)) / 10.0;
@@ -100,5 +101,5 @@ pub fn course_terrain(row: u32, rng: &mut impl Rng) -> (Terrain, f32) {
             )
         })
         .collect();
-    (Terrain { tiles }, x)
+    (Terrain { tiles }, x, difficulty)
 }
