@@ -175,3 +175,46 @@ fn curriculum_promotes_demotes_and_wraps() {
     top.update(&cfg, 5.0, 1.0, 20.0, &mut rng);
     assert!(top.level < 10, "beyond the top: a random level");
 }
+
+#[test]
+fn a_faster_command_range_commands_past_the_reference_speed() {
+    // The reference samples forward commands in 0..1 m/s; a teacher cloned for the accelerated
+    // course samples up to its own maximum, and never past it.
+    let fastest = |cfg: EnvConfig| {
+        let env = VecEnv::new(model(), cfg);
+        env.commands().iter().map(|c| c[0]).fold(0.0f32, f32::max)
+    };
+    let reference = fastest(EnvConfig::wheeled(64, 3));
+    let faster = fastest(EnvConfig::wheeled(64, 3).with_max_forward_speed(1.5));
+    assert!(reference <= 1.0, "reference {reference}");
+    assert!(faster > 1.0 && faster <= 1.5, "faster {faster}");
+}
+
+#[test]
+fn the_covering_terrain_set_spans_both_sets() {
+    use sim::terrain::{COURSE_SET, ROUGH_SET, TerrainSetName};
+    let both = TerrainSetName::Both.set();
+    for (b, r, c) in [
+        (
+            both.step_height_m,
+            ROUGH_SET.step_height_m,
+            COURSE_SET.step_height_m,
+        ),
+        (
+            both.box_height_m,
+            ROUGH_SET.box_height_m,
+            COURSE_SET.box_height_m,
+        ),
+        (
+            both.rough_noise_m,
+            ROUGH_SET.rough_noise_m,
+            COURSE_SET.rough_noise_m,
+        ),
+        (both.slope, ROUGH_SET.slope, COURSE_SET.slope),
+    ] {
+        assert_eq!(b, [r[0].min(c[0]), r[1].max(c[1])]);
+    }
+    assert_eq!(both.step_height_m, [0.01, 0.15]);
+    assert_eq!(TerrainSetName::Rough.set(), ROUGH_SET);
+    assert_eq!(TerrainSetName::Course.set(), COURSE_SET);
+}

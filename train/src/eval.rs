@@ -107,6 +107,10 @@ pub struct Diagnosis {
     /// Exact sensors, without the reference's noise (a diagnosis; the course scenario's default).
     #[arg(long)]
     pub no_noise: bool,
+    /// The sub-terrains' parameter ranges (a diagnosis; default: the training's, `rough`):
+    /// `course` is the long course's (stairs to 0.15 m, boxes to 0.10 m, no slopes).
+    #[arg(long, value_enum)]
+    pub terrain_set: Option<sim::terrain::TerrainSetName>,
 }
 
 impl Diagnosis {
@@ -133,6 +137,9 @@ impl Diagnosis {
         cfg.physics.locked_wheel_joints |= self.walking_only_model;
         if self.no_noise {
             cfg.noise = sim::sensors::SensorNoise::NONE;
+        }
+        if let Some(set) = self.terrain_set {
+            cfg.terrain_set = set.set();
         }
         *cfg = cfg.clone().on_terrains(&self.terrains);
     }

@@ -46,9 +46,18 @@ enum Cmd {
         /// each).
         #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., requires = "walking_expert")]
         walking_terrains: Vec<sim::terrain::SubTerrain>,
+        /// With `--walking-expert`: the walking sub-terrains' parameter ranges (`both`: the
+        /// training's and the long course's taller stairs in one curriculum).
+        #[arg(long, value_enum, default_value = "rough", requires = "walking_expert")]
+        walking_terrain_set: sim::terrain::TerrainSetName,
         /// Wheeled teacher policy file.
         #[arg(long)]
         wheeled: PathBuf,
+        /// The fastest forward command of the wheeled collections, m/s (default: the reference's
+        /// 1.0; the shipped student is distilled to the long course's accelerated 1.5, as its
+        /// wheeled teacher was cloned: `warm-start --max-forward-speed`).
+        #[arg(long = "wheeled-max-forward-speed", value_name = "M_S")]
+        wheeled_max_forward_speed_m_s: Option<f32>,
         /// Environments per teacher during collection.
         #[arg(long, default_value_t = 128)]
         envs: usize,
@@ -380,7 +389,9 @@ fn main() -> ExitCode {
             walking_expert,
             expert,
             walking_terrains,
+            walking_terrain_set,
             wheeled,
+            wheeled_max_forward_speed_m_s,
             envs,
             steps,
             epochs,
@@ -411,20 +422,31 @@ fn main() -> ExitCode {
                 rounds: dagger_rounds,
                 epochs: dagger_epochs,
             };
+            if let Some(v) = wheeled_max_forward_speed_m_s
+                && !(v.is_finite() && v > 0.0)
+            {
+                eprintln!("error: --wheeled-max-forward-speed must be > 0 m/s, got {v}");
+                return ExitCode::FAILURE;
+            }
             if expert.any() && !walking_expert {
-                eprintln!(
-                    "error: --expert-footholds-on-edges and --expert-apex-over-ends need --walking-expert"
-                );
+                eprintln!("error: the --expert-* options need --walking-expert");
                 return ExitCode::FAILURE;
             }
             let walking = match (walking, walking_expert) {
                 (Some(path), false) => WalkingLabels::Teacher(path),
-                _ => WalkingLabels::Expert(expert.gait(), walking_terrains),
+                _ => WalkingLabels::Expert {
+                    gait: expert.gait(),
+                    terrains: walking_terrains,
+                    terrain_set: walking_terrain_set.set(),
+                },
             };
             return match distill(
                 model,
                 &walking,
-                &wheeled,
+                &WheeledLabels {
+                    teacher: &wheeled,
+                    max_forward_speed_m_s: wheeled_max_forward_speed_m_s,
+                },
                 envs,
                 steps,
                 epochs,
@@ -473,9 +495,7 @@ fn main() -> ExitCode {
             diagnosis,
         } => {
             if diagnosis.expert.any() && !walking_expert {
-                eprintln!(
-                    "error: --expert-footholds-on-edges and --expert-apex-over-ends need --walking-expert"
-                );
+                eprintln!("error: the --expert-* options need --walking-expert");
                 return ExitCode::FAILURE;
             }
             if walking_expert {
@@ -789,19 +809,30 @@ fn policy_of<'a>(
 enum WalkingLabels {
     /// A walking teacher policy file.
     Teacher(PathBuf),
-    /// The model-based walking expert with these gait settings, on these sub-terrains (none: the
-    /// training's).
-    Expert(
-        sim::walking_expert::GaitParams,
-        Vec<sim::terrain::SubTerrain>,
-    ),
+    /// The model-based walking expert.
+    Expert {
+        /// Its gait settings.
+        gait: sim::walking_expert::GaitParams,
+        /// The sub-terrains it walks on (none: the training's).
+        terrains: Vec<sim::terrain::SubTerrain>,
+        /// Their parameter ranges.
+        terrain_set: sim::terrain::TerrainSet,
+    },
+}
+
+/// Who labels the student's wheeled states, and under which commands.
+struct WheeledLabels<'a> {
+    /// The wheeled teacher policy file.
+    teacher: &'a std::path::Path,
+    /// The fastest forward command, m/s (none: the reference's).
+    max_forward_speed_m_s: Option<f32>,
 }
 
 #[allow(clippy::too_many_arguments)] // reason: the CLI's flat argument list, used once
 fn distill(
     model: RobotModel,
     walking: &WalkingLabels,
-    wheeled: &std::path::Path,
+    wheeled: &WheeledLabels<'_>,
     envs: usize,
     steps: usize,
     epochs: usize,
@@ -814,10 +845,11 @@ fn distill(
     use controller::layout::{ActionKind, STUDENT_ACTION_DIM, STUDENT_OBS_DIM};
     use controller::policy::PolicyFile;
     use train::algorithms::{
-        Dataset, DistillConfig, Distiller, collect, collect_walking_expert_labels,
+        Dataset, DistillConfig, Distiller, collect_in, collect_walking_expert_labels,
+        teacher_env_config,
     };
     let mut loaded = Vec::new();
-    let mut teacher_files = vec![(wheeled, ActionKind::Wheeled)];
+    let mut teacher_files = vec![(wheeled.teacher, ActionKind::Wheeled)];
     if let WalkingLabels::Teacher(path) = walking {
         teacher_files.insert(0, (path.as_path(), ActionKind::Walking));
     }
@@ -846,18 +878,39 @@ fn distill(
     let walking_envs = |seed: u64| {
         let cfg = sim::env::EnvConfig::walking(envs, seed).at_every_level();
         match walking {
-            WalkingLabels::Expert(_, kinds) => cfg.on_terrains(kinds),
+            WalkingLabels::Expert {
+                terrains,
+                terrain_set,
+                ..
+            } => sim::env::EnvConfig {
+                terrain_set: *terrain_set,
+                ..cfg.on_terrains(terrains)
+            },
             WalkingLabels::Teacher(_) => cfg,
         }
     };
-    if let WalkingLabels::Expert(gait, _) = walking {
+    if let WalkingLabels::Expert { gait, .. } = walking {
         let part =
             collect_walking_expert_labels(model.clone(), walking_envs(seed), gait, None, steps);
         println!("collected {} samples under the walking expert", part.len());
         data.extend(&part);
     }
+    // A teacher's own environments, the wheeled ones perhaps with faster commands.
+    let teacher_envs = |kind: ActionKind, seed: u64| {
+        let cfg = teacher_env_config(kind, envs, seed);
+        match (kind, wheeled.max_forward_speed_m_s) {
+            (ActionKind::Wheeled, Some(v)) => cfg.with_max_forward_speed(v),
+            _ => cfg,
+        }
+    };
     for teacher in &teachers {
-        let part = collect(model.clone(), teacher, None, envs, steps, seed);
+        let part = collect_in(
+            model.clone(),
+            teacher,
+            None,
+            teacher_envs(teacher.kind(), seed),
+            steps,
+        );
         println!(
             "collected {} samples under the {:?} teacher",
             part.len(),
@@ -898,7 +951,7 @@ fn distill(
             let file = PolicyFile::parse(&bytes).map_err(|e| e.to_string())?;
             let student = policy_of(&file, &params)?;
             let mut rows = Dataset::student();
-            if let WalkingLabels::Expert(gait, _) = walking {
+            if let WalkingLabels::Expert { gait, .. } = walking {
                 let part = collect_walking_expert_labels(
                     model.clone(),
                     walking_envs(seed + round as u64),
@@ -913,13 +966,12 @@ fn distill(
                 rows.extend(&part);
             }
             for teacher in &teachers {
-                let part = collect(
+                let part = collect_in(
                     model.clone(),
                     teacher,
                     Some(&student),
-                    envs,
+                    teacher_envs(teacher.kind(), seed + round as u64),
                     steps,
-                    seed + round as u64,
                 );
                 println!(
                     "round {round}: {} samples with the student driving in {:?} mode",

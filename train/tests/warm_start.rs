@@ -96,6 +96,7 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
         expert_share: 0.0,
         expert: Default::default(),
         terrains: vec![],
+        max_forward_speed_m_s: None,
     };
     let fit = DistillConfig {
         batch_size: 64,
@@ -164,6 +165,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         expert_share: 0.5,
         expert: Default::default(),
         terrains: vec![],
+        max_forward_speed_m_s: None,
     };
     let fit = DistillConfig {
         batch_size: 64,

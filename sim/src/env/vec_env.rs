@@ -94,6 +94,14 @@ impl EnvConfig {
         self
     }
 
+    /// The same environments with forward speed commands up to `max_m_s` (m/s) instead of the
+    /// reference's 1.0: for a teacher that must follow the long course's accelerated wheeled runs
+    /// (`docs/design.md`, "The long course").
+    pub fn with_max_forward_speed(mut self, max_m_s: f32) -> Self {
+        self.commands.vx_m_s[1] = max_m_s;
+        self
+    }
+
     /// The same environments on `kinds` only, environment `i` on the `i % n`-th (repeat one to
     /// weight it); an empty `kinds` keeps the mode's own.
     pub fn on_terrains(mut self, kinds: &[SubTerrain]) -> Self {

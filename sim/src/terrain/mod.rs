@@ -11,5 +11,7 @@ pub use course::{
     COURSE_AREAS, COURSE_GOAL_Y_M, COURSE_START_Y_M, CourseArea, course_column_at, course_terrain,
 };
 pub use grid::HeightGrid;
-pub use tile::{COURSE_SET, ROUGH_SET, SubTerrain, TILE_SIZE_M, TerrainSet, Tile, TileGeometry};
+pub use tile::{
+    COURSE_SET, ROUGH_SET, SubTerrain, TILE_SIZE_M, TerrainSet, TerrainSetName, Tile, TileGeometry,
+};
 pub use world::{Column, Terrain};

@@ -74,6 +74,45 @@ pub const COURSE_SET: TerrainSet = TerrainSet {
     slope: [0.0, 0.0],
 };
 
+/// A named [`TerrainSet`], as a command line chooses one.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+pub enum TerrainSetName {
+    /// [`ROUGH_SET`]: the training's.
+    Rough,
+    /// [`COURSE_SET`]: the long course's.
+    Course,
+    /// Both at once ([`TerrainSet::covering`]): every range from the lower of the two ends to the
+    /// higher, so one curriculum spans the training's slopes and noise and the course's taller
+    /// stairs.
+    Both,
+}
+
+impl TerrainSetName {
+    /// The parameter ranges it names.
+    pub fn set(self) -> TerrainSet {
+        match self {
+            Self::Rough => ROUGH_SET,
+            Self::Course => COURSE_SET,
+            Self::Both => TerrainSet::covering(&ROUGH_SET, &COURSE_SET),
+        }
+    }
+}
+
+impl TerrainSet {
+    /// The set whose every range covers both `a`'s and `b`'s: from the lower start to the higher end.
+    pub fn covering(a: &TerrainSet, b: &TerrainSet) -> TerrainSet {
+        let cover = |x: [f32; 2], y: [f32; 2]| [x[0].min(y[0]), x[1].max(y[1])];
+        TerrainSet {
+            step_height_m: cover(a.step_height_m, b.step_height_m),
+            box_height_m: cover(a.box_height_m, b.box_height_m),
+            rough_noise_m: cover(a.rough_noise_m, b.rough_noise_m),
+            slope: cover(a.slope, b.slope),
+        }
+    }
+}
+
 // Geometry constants, all from REFERENCE 5.5 (Isaac Lab defaults unless noted).
 const STAIR_STEP_WIDTH_M: f32 = 0.3;
 const STAIR_PLATFORM_M: f32 = 3.0;

@@ -54,11 +54,9 @@ impl Dataset {
 }
 
 /// Runs `teacher` (a walking or wheeled teacher) in its mode's training environments, spread over all
-/// ten levels ([`EnvConfig::at_every_level`]), for `steps` ticks of `num_envs` environments and records, per tick, the student's observation and the
-/// teacher's action as a student label. Actions are deterministic means through the controller's
-/// inference (as the reference collects with its export wrappers): the teacher's own, or with
-/// `driver` (a student policy) the student's, while the teacher still labels every state from its
-/// own observation (DAgger: the data then covers the states the student reaches).
+/// ten levels ([`EnvConfig::at_every_level`]), for `steps` ticks of `num_envs` environments and
+/// records, per tick, the student's observation and the teacher's action as a student label: [`collect_in`]
+/// with [`teacher_env_config`].
 pub fn collect(
     model: RobotModel,
     teacher: &Policy<'_>,
@@ -67,12 +65,37 @@ pub fn collect(
     steps: usize,
     seed: u64,
 ) -> Dataset {
+    let cfg = teacher_env_config(teacher.kind(), num_envs, seed);
+    collect_in(model, teacher, driver, cfg, steps)
+}
+
+/// The training environments of a `kind` teacher's mode (walking, or else wheeled), spread over all
+/// ten levels: where [`collect`] runs it.
+pub fn teacher_env_config(kind: ActionKind, num_envs: usize, seed: u64) -> EnvConfig {
+    match kind {
+        ActionKind::Walking => EnvConfig::walking(num_envs, seed),
+        _ => EnvConfig::wheeled(num_envs, seed),
+    }
+    .at_every_level()
+}
+
+/// [`collect`] in the environments of `cfg` (its mode's, perhaps with other commands or terrains):
+/// actions are deterministic means through the controller's
+/// inference (as the reference collects with its export wrappers): the teacher's own, or with
+/// `driver` (a student policy) the student's, while the teacher still labels every state from its
+/// own observation (DAgger: the data then covers the states the student reaches).
+pub fn collect_in(
+    model: RobotModel,
+    teacher: &Policy<'_>,
+    driver: Option<&Policy<'_>>,
+    mut cfg: EnvConfig,
+    steps: usize,
+) -> Dataset {
     let kind = teacher.kind();
-    let (cfg, mode) = match kind {
-        ActionKind::Walking => (EnvConfig::walking(num_envs, seed), LocomotionMode::Walking),
-        _ => (EnvConfig::wheeled(num_envs, seed), LocomotionMode::Wheeled),
+    let mode = match kind {
+        ActionKind::Walking => LocomotionMode::Walking,
+        _ => LocomotionMode::Wheeled,
     };
-    let mut cfg = cfg.at_every_level();
     if driver.is_some() {
         cfg.kind = ActionKind::Student;
         cfg.mode = mode;

@@ -5,7 +5,11 @@ mod ppo;
 mod warm_start;
 
 pub use distillation::{
-    Dataset, DistillConfig, Distiller, EpochLog, collect, collect_walking_expert_labels,
+    Dataset, DistillConfig, Distiller, EpochLog, collect, collect_in,
+    collect_walking_expert_labels, teacher_env_config,
 };
 pub use ppo::{Ppo, PpoCheckpoint, PpoConfig, UpdateStats};
-pub use warm_start::{analytic_action, analytic_actions, collect_analytic, collect_walking_expert};
+pub use warm_start::{
+    analytic_action, analytic_actions, collect_analytic, collect_analytic_in,
+    collect_walking_expert,
+};

@@ -85,8 +85,22 @@ pub fn collect_analytic(
     steps: usize,
     seed: u64,
 ) -> Dataset {
+    let cfg = EnvConfig::wheeled(num_envs, seed).at_every_level();
+    collect_analytic_in(model, cfg, driver, noise_std, steps)
+}
+
+/// [`collect_analytic`] in the wheeled environments of `cfg` (perhaps with other commands), seeded
+/// from its seed.
+pub fn collect_analytic_in(
+    model: RobotModel,
+    cfg: EnvConfig,
+    driver: Option<&Mlp>,
+    noise_std: f32,
+    steps: usize,
+) -> Dataset {
+    let seed = cfg.seed;
     let analytic = WheeledBaseline::new(&model);
-    let env = VecEnv::new(model, EnvConfig::wheeled(num_envs, seed).at_every_level());
+    let env = VecEnv::new(model, cfg);
     collect_labelled(env, driver, 0.0, noise_std, steps, seed, |env| {
         analytic_actions(&analytic, env)
     })

@@ -11,7 +11,7 @@ use sim::robot::RobotModel;
 
 use super::on_policy::{OnPolicyRunner, write_fit_log};
 use crate::algorithms::{
-    Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic,
+    Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic_in,
     collect_walking_expert,
 };
 use crate::modules::Mlp;
@@ -33,32 +33,30 @@ impl Expert {
         ws: &WarmStart,
         seed: u64,
     ) -> Dataset {
+        let cfg = self.env_config(ws, seed).at_every_level();
         match self {
-            Expert::Wheeled => {
-                collect_analytic(model, driver, ws.noise_std, ws.envs, ws.steps, seed)
-            }
-            Expert::Walking => {
-                let cfg = self
-                    .env_config(ws.envs, seed)
-                    .at_every_level()
-                    .on_terrains(&ws.terrains);
-                collect_walking_expert(
-                    model,
-                    cfg,
-                    &ws.expert.gait(),
-                    driver,
-                    ws.expert_share,
-                    ws.noise_std,
-                    ws.steps,
-                )
-            }
+            Expert::Wheeled => collect_analytic_in(model, cfg, driver, ws.noise_std, ws.steps),
+            Expert::Walking => collect_walking_expert(
+                model,
+                cfg.on_terrains(&ws.terrains),
+                &ws.expert.gait(),
+                driver,
+                ws.expert_share,
+                ws.noise_std,
+                ws.steps,
+            ),
         }
     }
 
-    fn env_config(self, envs: usize, seed: u64) -> EnvConfig {
-        match self {
-            Expert::Wheeled => EnvConfig::wheeled(envs, seed),
-            Expert::Walking => EnvConfig::walking(envs, seed),
+    /// The environments of this expert's mode for `ws`, seeded from `seed`.
+    fn env_config(self, ws: &WarmStart, seed: u64) -> EnvConfig {
+        let cfg = match self {
+            Expert::Wheeled => EnvConfig::wheeled(ws.envs, seed),
+            Expert::Walking => EnvConfig::walking(ws.envs, seed),
+        };
+        match ws.max_forward_speed_m_s {
+            Some(v) => cfg.with_max_forward_speed(v),
+            None => cfg,
         }
     }
 }
@@ -104,6 +102,11 @@ pub struct WarmStart {
     /// Walking only: the expert's terrain refinements to switch off.
     #[command(flatten)]
     pub expert: crate::expert::ExpertOptions,
+    /// The fastest forward command of the collection and of the PPO run it prepares, m/s (default:
+    /// the reference's 1.0). The wheeled teacher is cloned up to the long course's accelerated
+    /// wheeled speed, 1.5 (`sim::table5::ACCELERATED_SPEED_M_S`).
+    #[arg(long = "max-forward-speed", value_name = "M_S")]
+    pub max_forward_speed_m_s: Option<f32>,
 }
 
 impl WarmStart {
@@ -121,14 +124,16 @@ impl WarmStart {
                 self.expert_share
             ));
         }
+        if let Some(v) = self.max_forward_speed_m_s
+            && !(v.is_finite() && v > 0.0)
+        {
+            return Err(format!("--max-forward-speed must be > 0 m/s, got {v}"));
+        }
         if !self.terrains.is_empty() && self.mode != Expert::Walking {
             return Err("--terrains is for --mode walking".into());
         }
         if self.expert.any() && self.mode != Expert::Walking {
-            return Err(
-                "--expert-footholds-on-edges and --expert-apex-over-ends are for --mode walking"
-                    .into(),
-            );
+            return Err("the --expert-* options are for --mode walking".into());
         }
         if self.expert_share != 0.0 && self.mode != Expert::Walking {
             return Err("--expert-share is for --mode walking".into());
@@ -150,7 +155,7 @@ pub fn warm_start(
     fit: DistillConfig,
     out: &Path,
 ) -> Result<Vec<(usize, EpochLog)>, String> {
-    let cfg = ws.mode.env_config(ws.envs, ws.seed);
+    let cfg = ws.mode.env_config(ws, ws.seed);
     let (od, ad) = (cfg.kind.obs_dim(), cfg.kind.action_dim());
     let mut d = Distiller::new(
         od,
