@@ -1,11 +1,11 @@
 //! The walking expert's options as `train eval --walking-expert`, `train warm-start --mode walking`
 //! and `train distill --walking-expert` take them: which of [`sim::walking_expert::GaitParams`]'s
-//! terrain refinements to switch off (a diagnosis, or to reproduce a run made before them).
+//! terrain refinements to switch off or tune (a diagnosis, or to reproduce a run made before them).
 
 use sim::walking_expert::GaitParams;
 
 /// Switches for the walking expert's terrain refinements (both on by default).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::Args)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
 pub struct ExpertOptions {
     /// The walking expert keeps footholds that land on step and box edges instead of moving them
     /// to flat ground nearby (`sim::walking_expert::foothold`; before 2026-12-18's tenth session).
@@ -15,6 +15,11 @@ pub struct ExpertOptions {
     /// over the highest ground between them (before 2026-12-18's tenth session).
     #[arg(long)]
     pub expert_apex_over_ends: bool,
+    /// How much of the terrain's slope the walking expert's base pitches to (`GaitParams::
+    /// terrain_pitch_gain`; default 0.5, 0 keeps the base level as before 2026-12-19's twelfth
+    /// session).
+    #[arg(long, value_name = "GAIN")]
+    pub expert_terrain_pitch_gain: Option<f32>,
 }
 
 impl ExpertOptions {
@@ -23,12 +28,17 @@ impl ExpertOptions {
         GaitParams {
             avoid_edges: !self.expert_footholds_on_edges,
             clear_path: !self.expert_apex_over_ends,
+            terrain_pitch_gain: self
+                .expert_terrain_pitch_gain
+                .unwrap_or(GaitParams::default().terrain_pitch_gain),
             ..GaitParams::default()
         }
     }
 
     /// Whether any refinement is switched off.
     pub fn any(&self) -> bool {
-        self.expert_footholds_on_edges || self.expert_apex_over_ends
+        self.expert_footholds_on_edges
+            || self.expert_apex_over_ends
+            || self.expert_terrain_pitch_gain.is_some()
     }
 }

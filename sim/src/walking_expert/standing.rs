@@ -13,7 +13,7 @@ use controller::layout::{
     JOINTS, LEGS, LocomotionMode, NUM_JOINTS, WALKING_ACTION_SCALE, WALKING_JOINTS,
     WALKING_POSE_RAD,
 };
-use rapier3d::math::Vector;
+use rapier3d::math::{Rotation, Vector};
 
 use super::forces::{Wrench, distribute};
 use super::kinematics::{foot_jacobian, foot_m, joint_torques_nm, leg_joints};
@@ -125,6 +125,23 @@ pub(super) fn fold_load(
     }
 }
 
+/// The roll and pitch torque (world frame, N m) that turns the base towards `pitch_target_rad`
+/// nose-down and level in roll: a spring on the tilt and a damper on the angular velocity
+/// `w_rad_s` (world). Roll and pitch (Z-Y-X) are angles about the heading's own x and y axes, so
+/// the spring's torque is turned by the yaw into the world frame.
+pub(crate) fn attitude_torque_nm(
+    g: &BalanceGains,
+    [roll, pitch, yaw]: [f32; 3],
+    pitch_target_rad: f32,
+    w_rad_s: Vector,
+) -> [f32; 2] {
+    let tilt = Rotation::from_rotation_z(yaw) * Vector::new(roll, pitch - pitch_target_rad, 0.0);
+    [
+        -g.attitude_nm_rad * tilt.x - g.attitude_damping_nm_s_rad * w_rad_s.x,
+        -g.attitude_nm_rad * tilt.y - g.attitude_damping_nm_s_rad * w_rad_s.y,
+    ]
+}
+
 impl StandingBalance {
     /// The joint targets for this tick: the walking posture's, steering 0 and wheels braked, with
     /// each leg's share of the balance wrench folded into its hip, thigh and calf.
@@ -134,7 +151,8 @@ impl StandingBalance {
         let (q, _) = world.joint_state();
         let v = world.base_velocity();
         let w = world.base_angular_velocity();
-        let [roll, pitch, _] = rpy(pose.rotation);
+        let rpy_rad = rpy(pose.rotation);
+        let [tilt_x, tilt_y] = attitude_torque_nm(g, rpy_rad, 0.0, w);
 
         let (mass, com) = mass_and_com(world);
 
@@ -149,11 +167,7 @@ impl StandingBalance {
                 mass * GRAVITY_M_S2 + g.height_n_m * (nominal_m - measured_m)
                     - g.height_damping_n_s_m * v.z,
             ],
-            torque_nm: [
-                -g.attitude_nm_rad * roll - g.attitude_damping_nm_s_rad * w.x,
-                -g.attitude_nm_rad * pitch - g.attitude_damping_nm_s_rad * w.y,
-                -g.yaw_damping_nm_s_rad * w.z,
-            ],
+            torque_nm: [tilt_x, tilt_y, -g.yaw_damping_nm_s_rad * w.z],
         };
         let points: Vec<[f32; 3]> = feet_world.iter().map(|p| (*p - com).to_array()).collect();
         let forces = distribute(&wrench, &points, g.friction, g.min_normal_n);

@@ -27,7 +27,8 @@ use super::foothold::off_edges;
 use super::forces::{Wrench, distribute};
 use super::kinematics::{foot_m, leg_joints, solve_foot};
 use super::standing::{
-    BalanceGains, feet_in_world, fold_load, mass_and_com, posture_height_over_feet_m,
+    BalanceGains, attitude_torque_nm, feet_in_world, fold_load, mass_and_com,
+    posture_height_over_feet_m,
 };
 use crate::closed_loop::rpy;
 use crate::world::{GRAVITY_M_S2, SimWorld};
@@ -65,6 +66,14 @@ pub struct GaitParams {
     /// only - / 6 %, path only 3 % / 4 %, both 0 % / 0 %. Both on all six sub-terrains: 1 % / 0.5 %
     /// (100 / 200 episodes), against 0 % / 3 % with neither.
     pub clear_path: bool,
+    /// How much of the terrain's slope under the body, along the heading, the base pitches to
+    /// (0: level; 1: parallel to the hips' ground line), so that on a flight of stairs the front
+    /// legs reach the lower steps and the hind legs the higher ones (MIT Cheetah's body orientation
+    /// from the terrain's plane; 0.5).
+    pub terrain_pitch_gain: f32,
+    /// The most the base pitches to follow the terrain, rad (0.3: the fail-safe warns above 0.3
+    /// of tilt).
+    pub max_terrain_pitch_rad: f32,
 }
 
 impl Default for GaitParams {
@@ -79,6 +88,8 @@ impl Default for GaitParams {
             max_command: [1.0, 0.5, 0.8],
             avoid_edges: true,
             clear_path: true,
+            terrain_pitch_gain: 0.5,
+            max_terrain_pitch_rad: 0.3,
         }
     }
 }
@@ -151,9 +162,14 @@ impl WalkingExpert {
         let (q, _) = world.joint_state();
         let v = world.base_velocity();
         let w = world.base_angular_velocity();
-        let [roll, pitch, yaw] = rpy(pose.rotation);
+        let rpy_rad = rpy(pose.rotation);
+        let yaw = rpy_rad[2];
         let (mass, com) = mass_and_com(world);
         let heading = Rotation::from_rotation_z(yaw);
+        let pitch_target_rad = (gait.terrain_pitch_gain
+            * terrain_pitch_rad(world, pose.translation, heading))
+        .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_rad);
+        let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
         let command: [f32; 3] =
             core::array::from_fn(|k| command[k].clamp(-gait.max_command[k], gait.max_command[k]));
         let v_cmd = heading * Vector::new(command[0], command[1], 0.0);
@@ -183,8 +199,8 @@ impl WalkingExpert {
                 mass * GRAVITY_M_S2 + g.height_n_m * height_error - g.height_damping_n_s_m * v.z,
             ],
             torque_nm: [
-                -g.attitude_nm_rad * roll - g.attitude_damping_nm_s_rad * w.x,
-                -g.attitude_nm_rad * pitch - g.attitude_damping_nm_s_rad * w.y,
+                tilt_x,
+                tilt_y,
                 gait.yaw_rate_gain_nm_s_rad * (command[2] - w.z),
             ],
         };
@@ -194,8 +210,8 @@ impl WalkingExpert {
             .collect();
         let forces = distribute(&wrench, &points, g.friction, g.min_normal_n);
 
-        // The base `lead_ticks` ahead along the command, level, at the stance height: where the
-        // stance feet are held from.
+        // The base `lead_ticks` ahead along the command, at the stance height, level in roll and
+        // pitched with the terrain: where the stance feet are held from.
         let lead_s = gait.lead_ticks * tick_s;
         let ahead = Pose::from_parts(
             Vector::new(
@@ -203,7 +219,8 @@ impl WalkingExpert {
                 pose.translation.y + v_cmd.y * lead_s,
                 pose.translation.z + height_error,
             ),
-            Rotation::from_rotation_z(yaw + command[2] * lead_s),
+            Rotation::from_rotation_z(yaw + command[2] * lead_s)
+                * Rotation::from_rotation_y(pitch_target_rad),
         );
         let mut targets = WALKING_POSE_RAD;
         for (l, &leg) in LEGS.iter().enumerate() {
@@ -276,6 +293,26 @@ impl WalkingExpert {
             (t[j] - WALKING_POSE_RAD[j]) / WALKING_ACTION_SCALE
         })
     }
+}
+
+/// The ground's slope under the body along `heading`, as a nose-down pitch, rad: the mean terrain
+/// height under the hind hips' line against the front hips' (each sampled at both sides and 0.15 m
+/// either way along the heading), over the distance between the lines.
+fn terrain_pitch_rad(world: &SimWorld, base: Vector, heading: Rotation) -> f32 {
+    let front = foot_m(LEGS[0], &WALKING_POSE_RAD);
+    let rear = foot_m(LEGS[2], &WALKING_POSE_RAD);
+    let mean_height = |x_m: f32| {
+        let mut sum = 0.0;
+        for y_m in [-front[1].abs(), front[1].abs()] {
+            for dx_m in [-0.15, 0.0, 0.15] {
+                let p = base + heading * Vector::new(x_m + dx_m, y_m, 0.0);
+                sum += world.terrain.height_at(p.x, p.y);
+            }
+        }
+        sum / 6.0
+    };
+    let run_m = front[0] - rear[0];
+    ((mean_height(rear[0]) - mean_height(front[0])) / run_m).atan()
 }
 
 /// Keeps a planned joint angle where the drive can hold it: inside the joint's limits by
