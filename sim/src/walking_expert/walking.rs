@@ -71,6 +71,10 @@ pub struct GaitParams {
     /// legs reach the lower steps and the hind legs the higher ones (MIT Cheetah's body orientation
     /// from the terrain's plane; 0.5).
     pub terrain_pitch_gain: f32,
+    /// The slope the base does not follow, rad (0.1): the pitch is the gain times the slope beyond
+    /// it, so the cells of a boxes field (their hip lines' heights differ by a few cm) leave the
+    /// base level and only stairs and slopes pitch it.
+    pub terrain_pitch_deadband_rad: f32,
     /// The most the base pitches to follow the terrain, rad (0.3: the fail-safe warns above 0.3
     /// of tilt).
     pub max_terrain_pitch_rad: f32,
@@ -89,6 +93,7 @@ impl Default for GaitParams {
             avoid_edges: true,
             clear_path: true,
             terrain_pitch_gain: 0.5,
+            terrain_pitch_deadband_rad: 0.1,
             max_terrain_pitch_rad: 0.3,
         }
     }
@@ -166,9 +171,14 @@ impl WalkingExpert {
         let yaw = rpy_rad[2];
         let (mass, com) = mass_and_com(world);
         let heading = Rotation::from_rotation_z(yaw);
-        let pitch_target_rad = (gait.terrain_pitch_gain
-            * terrain_pitch_rad(world, pose.translation, heading))
-        .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_rad);
+        let slope_rad = terrain_pitch_rad(world, pose.translation, heading);
+        let beyond_rad = slope_rad
+            - slope_rad.clamp(
+                -gait.terrain_pitch_deadband_rad,
+                gait.terrain_pitch_deadband_rad,
+            );
+        let pitch_target_rad = (gait.terrain_pitch_gain * beyond_rad)
+            .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_rad);
         let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
         let command: [f32; 3] =
             core::array::from_fn(|k| command[k].clamp(-gait.max_command[k], gait.max_command[k]));
