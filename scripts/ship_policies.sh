@@ -1,14 +1,22 @@
 #!/usr/bin/env bash
 # Makes the three shipped policies with the current recipe, evaluates them (train eval, seeds 1000 and
 # 2024) and ships them to fixtures/policy/{walking,wheeled,student}.postcard with a provenance JSON each
-# and their run folders' small files in train/logs/. About 105 min on 2 cores:
-#   - the walking teacher: the walking expert cloned, 4 DAgger rounds (about 12 min);
-#   - the wheeled teacher: the analytic driver cloned, 4 DAgger rounds (about 14 min);
-#   - the student: walking rows labelled by the walking expert (boxes in 3 of 8 walking environments),
-#     wheeled rows by the wheeled teacher, 4 DAgger rounds with the student driving (about 40 min), then
-#     continued from that student at a tenth of the learning rate for 3 more rounds of 100 epochs on
-#     new data (about 35 min).
-#   scripts/ship_policies.sh [suffix]     (run folders runs/{walking-ws,wheeled-ws,distill}-<suffix>)
+# and their run folders' small files in train/logs/. About 2.5 h on 2 cores:
+#   - the walking teacher: the walking expert cloned, 4 DAgger rounds (about 13 min);
+#   - the wheeled teacher: the analytic driver cloned with forward commands up to 1.5 m/s (the long
+#     course's accelerated wheeled runs), 4 DAgger rounds (about 20 min);
+#   - the student, in four steps, each continuing the last (`--init`) on new data:
+#     1. walking rows labelled by the walking expert (boxes in 3 of 8 walking environments), wheeled
+#        rows by the wheeled teacher, 4 DAgger rounds with the student driving (about 40 min);
+#     2. 3 more DAgger rounds of 100 epochs at a tenth of the learning rate (about 35 min);
+#     3. the same with the walking rows over the training's and the long course's terrain sets in one
+#        curriculum (`--walking-terrain-set both`: stairs to 0.15 m), inverted stairs and boxes
+#        weighted (about 25 min);
+#     4. the same with pyramid stairs weighted too and the wheeled rows up to 1.5 m/s (about 25 min).
+#   The shipped student's steps 1-3 ran with the walking expert before its heading-frame attitude fix
+#   and terrain pitch, and step 3 with the previous wheeled teacher (fixtures/policy/student.json has
+#   the commands as run); this script runs every step with the current code, so its student differs.
+#   scripts/ship_policies.sh [suffix]     (run folders runs/{walking-ws,wheeled-ws,distill}-<suffix>*)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 suffix=${1:-ship}
@@ -18,21 +26,29 @@ cargo build --release -q -p train
 walking=runs/walking-ws-$suffix
 wheeled=runs/wheeled-ws-$suffix
 distill=runs/distill-$suffix
-distill_first=runs/distill-$suffix-first
+distill_1=runs/distill-$suffix-1
+distill_2=runs/distill-$suffix-2
+distill_3=runs/distill-$suffix-3
 walking_cmd="warm-start --mode walking --seed 41 --dagger-rounds 4 --expert-share 0.0 --terrains pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope --out $walking --config train/configs/walking.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
-wheeled_cmd="warm-start --seed 31 --dagger-rounds 4 --out $wheeled --config train/configs/wheeled.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
-walking_terrains="pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope"
-distill_first_cmd="distill --walking-expert --walking-terrains $walking_terrains --wheeled $wheeled/policy.postcard --envs 128 --steps 500 --epochs 200 --seed 5 --dagger-rounds 4 --dagger-epochs 60 --config train/configs/distill.toml --out $distill_first"
-distill_cmd="distill --walking-expert --walking-terrains $walking_terrains --wheeled $wheeled/policy.postcard --init $distill_first/student.postcard --envs 128 --steps 500 --epochs 100 --seed 6 --dagger-rounds 3 --dagger-epochs 100 --config train/configs/distill.toml --set distill.learning_rate=1e-4 --out $distill"
+wheeled_cmd="warm-start --seed 31 --dagger-rounds 4 --max-forward-speed 1.5 --out $wheeled --config train/configs/wheeled.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
+terrains_1="pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope"
+terrains_3="pyramid-stairs,inverted-pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope"
+terrains_4="pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope"
+common="--walking-expert --wheeled $wheeled/policy.postcard --wheeled-max-forward-speed 1.5 --envs 128 --steps 500 --config train/configs/distill.toml"
+continued="--epochs 100 --dagger-rounds 3 --dagger-epochs 100 --set distill.learning_rate=1e-4"
+distill_1_cmd="distill $common --walking-terrains $terrains_1 --epochs 200 --seed 5 --dagger-rounds 4 --dagger-epochs 60 --out $distill_1"
+distill_2_cmd="distill $common --walking-terrains $terrains_1 --init $distill_1/student.postcard $continued --seed 6 --out $distill_2"
+distill_3_cmd="distill $common --walking-terrains $terrains_3 --walking-terrain-set both --init $distill_2/student.postcard $continued --seed 8 --out $distill_3"
+distill_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --init $distill_3/student.postcard $continued --seed 9 --out $distill"
 
 # shellcheck disable=SC2086 # the commands are word lists
 "$train" $walking_cmd
 # shellcheck disable=SC2086
 "$train" $wheeled_cmd
-# shellcheck disable=SC2086
-"$train" $distill_first_cmd
-# shellcheck disable=SC2086
-"$train" $distill_cmd
+for cmd in "$distill_1_cmd" "$distill_2_cmd" "$distill_3_cmd" "$distill_cmd"; do
+    # shellcheck disable=SC2086
+    "$train" $cmd
+done
 
 evaluate() { # evaluate <policy> <out-prefix> [--mode M]
     "$train" eval --policy "$1" --episodes 100 --seed 1000 "${@:3}" > "$2.json"
@@ -56,9 +72,11 @@ cp "$distill/student.postcard" "$dest/student.postcard"
 "$train" provenance --policy "$dest/student.postcard" --run "$distill" --out "$dest/student.json" \
     --eval "$distill/eval_walking.json" --eval "$distill/eval_walking_seed2024.json" \
     --eval "$distill/eval_wheeled.json" --eval "$distill/eval_wheeled_seed2024.json" \
-    --command "cargo run --release -p train -- ${distill_first_cmd//$wheeled\/policy.postcard/$dest/wheeled.postcard} && cargo run --release -p train -- ${distill_cmd//$wheeled\/policy.postcard/$dest/wheeled.postcard}"
+    --command "$(for cmd in "$distill_1_cmd" "$distill_2_cmd" "$distill_3_cmd" "$distill_cmd"; do
+        printf 'cargo run --release -p train -- %s && ' "${cmd//$wheeled\/policy.postcard/$dest/wheeled.postcard}"
+    done | sed 's/ && $//')"
 
-for run in "$walking" "$wheeled" "$distill_first" "$distill"; do
+for run in "$walking" "$wheeled" "$distill_1" "$distill_2" "$distill_3" "$distill"; do
     mkdir -p "train/logs/$(basename "$run")"
     cp "$run"/*.csv "$run"/*.svg "$run"/*.json "$run"/config.toml "train/logs/$(basename "$run")/" 2>/dev/null || true
 done

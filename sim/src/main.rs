@@ -52,9 +52,9 @@ struct Cli {
     /// Keep running after a fall.
     #[arg(long)]
     keep_going: bool,
-    /// The course's speed towards the goal in its walking areas, m/s (wheeled areas keep the
-    /// reference's 1.0).
-    #[arg(long, default_value_t = sim::scenario::COURSE_SPEED_M_S, value_parser = walking_speed)]
+    /// The course's speed towards the goal in its walking areas, m/s (the reference's is 1.0;
+    /// wheeled areas keep it). `table5` uses the paper's speeds instead.
+    #[arg(long, default_value_t = sim::scenario::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
     course_walking_speed: f32,
 }
 
@@ -170,7 +170,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
         stop_on_fall: !cli.keep_going,
         course: sim::scenario::CourseOptions {
             walking_speed_m_s: cli.course_walking_speed,
-            ..sim::scenario::CourseOptions::REFERENCE
+            ..sim::scenario::CourseOptions::CAREFUL_WALKING
         },
     };
     if let Some(Cmd::Table5 { runs }) = cli.command {

@@ -81,6 +81,12 @@ pub struct RunOptions {
 /// The course's goal-tracking speed, m/s (REFERENCE 5.6, `max_speed`).
 pub const COURSE_SPEED_M_S: f32 = 1.0;
 
+/// The speed towards the goal in the course's walking areas that `sim --scenario course` uses by
+/// default, m/s: half the reference's. The paper puts "no fall" above speed, and the walking expert
+/// on the course's stairs and boxes falls in 3.3 % of episodes at 1.0 m/s and 1.7 % at 0.5
+/// (`docs/design.md`, "The long course").
+pub const COURSE_WALKING_SPEED_M_S: f32 = 0.5;
+
 /// How the long course is driven: the speeds towards the goal per mode, and whether the robot
 /// switches modes at all (the paper's Table 5 scenarios vary these).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,10 +107,18 @@ impl CourseOptions {
         wheeled_speed_m_s: COURSE_SPEED_M_S,
         walking_only: false,
     };
+
+    /// The product's course: walking areas at [`COURSE_WALKING_SPEED_M_S`], wheeled areas at the
+    /// reference's [`COURSE_SPEED_M_S`], switching at the thresholds.
+    pub const CAREFUL_WALKING: CourseOptions = CourseOptions {
+        walking_speed_m_s: COURSE_WALKING_SPEED_M_S,
+        ..CourseOptions::REFERENCE
+    };
 }
 
 impl Default for RunOptions {
-    /// Seed 1, no sensor noise (evaluation), the reference passenger randomisation and disturbances.
+    /// Seed 1, no sensor noise (evaluation), the reference passenger randomisation and disturbances,
+    /// the course with its walking areas at [`COURSE_WALKING_SPEED_M_S`].
     fn default() -> Self {
         Self {
             seed: 1,
@@ -112,7 +126,7 @@ impl Default for RunOptions {
             passenger: PassengerConfig::REFERENCE,
             physics: PhysicsConfig::default(),
             stop_on_fall: true,
-            course: CourseOptions::REFERENCE,
+            course: CourseOptions::CAREFUL_WALKING,
         }
     }
 }
