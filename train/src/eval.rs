@@ -374,8 +374,11 @@ mod tests {
                 terrains: vec![],
                 no_noise: false,
                 walking_only_model: false,
+                terrain_set: Some(sim::terrain::TerrainSetName::Course),
             },
         );
+        assert_eq!(narrowed.terrain_set, sim::terrain::COURSE_SET);
+        assert_eq!(reference.terrain_set, sim::terrain::ROUGH_SET);
         assert_eq!(narrowed.commands.vx_m_s, [0.2, 0.4]);
         assert_eq!(narrowed.commands.vy_m_s, [-0.3, 0.3]);
         assert_eq!(narrowed.commands.yaw_rate_rad_s, 0.0);
