@@ -55,8 +55,8 @@ impl Dataset {
 
 /// Runs `teacher` (a walking or wheeled teacher) in its mode's training environments, spread over all
 /// ten levels ([`EnvConfig::at_every_level`]), for `steps` ticks of `num_envs` environments and
-/// records, per tick, the student's observation and the teacher's action as a student label: [`collect_in`]
-/// with [`teacher_env_config`].
+/// records, per tick, the student's observation and the teacher's action as a student label:
+/// [`collect_in`] with [`teacher_env_config`].
 pub fn collect(
     model: RobotModel,
     teacher: &Policy<'_>,
@@ -79,8 +79,8 @@ pub fn teacher_env_config(kind: ActionKind, num_envs: usize, seed: u64) -> EnvCo
     .at_every_level()
 }
 
-/// [`collect`] in the environments of `cfg` (its mode's, perhaps with other commands or terrains):
-/// actions are deterministic means through the controller's
+/// [`collect`] in the environments of `cfg` (the teacher's mode's, [`teacher_env_config`], perhaps
+/// with other commands or terrains): actions are deterministic means through the controller's
 /// inference (as the reference collects with its export wrappers): the teacher's own, or with
 /// `driver` (a student policy) the student's, while the teacher still labels every state from its
 /// own observation (DAgger: the data then covers the states the student reaches).
@@ -92,13 +92,9 @@ pub fn collect_in(
     steps: usize,
 ) -> Dataset {
     let kind = teacher.kind();
-    let mode = match kind {
-        ActionKind::Walking => LocomotionMode::Walking,
-        _ => LocomotionMode::Wheeled,
-    };
+    let mode = cfg.mode;
     if driver.is_some() {
         cfg.kind = ActionKind::Student;
-        cfg.mode = mode;
         cfg.shadow = Some(kind);
     } else {
         cfg.shadow = Some(ActionKind::Student);
