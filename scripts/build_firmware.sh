@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds hil/firmware for thumbv7em-none-eabihf into target/hil-firmware (ARCHITECTURE section 9).
+# Builds hil/firmware for thumbv7em-none-eabihf into target/hil-firmware (ARCHITECTURE 9, docs/architecture.md).
 # Route A: rustup's thumbv7em target, if installed. Route B (always available): Debian's rustc-web
 # 1.96 with -Z build-std=core and ld.lld. TQW_POLICY=<absolute path> embeds another policy (the
 # build runs in hil/firmware). `--self-test` builds the bench-only fault-path variant into

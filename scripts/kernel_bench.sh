@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Compares sgemm kernels on the learner's shapes (issue 16; README "Training throughput"): nalgebra's
+# Compares sgemm kernels on the learner's shapes (train/README.md, "Where the time goes"): nalgebra's
 # product, matrixmultiply on one thread and with its own threading, the gemm crate on 1 and 2
 # threads, and train's fixed blocks on rayon. The crate is not a workspace member, so gemm never
 # enters the project's dependency graph.

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Writes fixtures/quadruped_wheelchair.urdf: the transformable quadruped wheelchair.
 
-Sources (REFERENCE.md section A and the paper, section 3.2.1):
+Sources (REFERENCE 1.1 and 1.3 in docs/reference.md, after the paper):
 - B2 joint origins, axes and limits: hip (+-0.3285, +-0.072, 0) axis x, -0.87..0.87, 200 N m, 23 rad/s;
   thigh (upper1) (0, +-0.11973, 0) axis y, -0.94..4.69, 200 N m, 23 rad/s; calf (lower) (0, 0, -0.35)
   axis y, -2.82..-0.43, 320 N m, 14 rad/s; foot sphere r 0.032 at (0, 0, -0.35) from the calf.

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A second simulator as a check on rapier (issue 17; not part of the build or the tests).
+"""A second simulator as a check on rapier (sim/README.md, "A second simulator as a check"; not part of the build or the tests).
 
 Loads fixtures/quadruped_wheelchair.urdf in MuJoCo with a floating base, the same PD drives (position
 actuators with the layout's kp and kd, the wheels as velocity servos, effort limits, the wheel rotors as

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# End-to-end walking PPO throughput of a real run (issue 16): continues the shipped walking teacher's
+# End-to-end walking PPO throughput of a real run (train/README.md, "Throughput figures"): continues the shipped walking teacher's
 # checkpoint (train/logs/walking-ws-clock-d0: the expert's clone, a policy that walks, falls and resets
 # as a fine-tune would see it) on fresh environments for a few iterations, at each environment count, and prints the
 # rollout, update and samples/s that log.csv records (medians over the iterations after the first).

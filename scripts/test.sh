@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test of the project (the README's test command; .ci/run calls exactly this).
 # Installs what it needs when missing: Debian's rustc-web/cargo-web/rust-web-src and lld (the
-# Cortex-M4F route of ARCHITECTURE.md section 9), qemu-system-arm (the processor-in-the-loop bench),
+# Cortex-M4F route of ARCHITECTURE 9 in docs/architecture.md), qemu-system-arm (the processor-in-the-loop bench),
 # and rustup's rustfmt and clippy.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -25,6 +25,9 @@ done
 
 step "format"
 cargo fmt --all -- --check
+
+step "citations (every cited section of docs/ exists)"
+scripts/check_citations.sh
 
 step "clippy (host, all targets)"
 cargo clippy --workspace --all-targets --release -- -D warnings

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""PyTorch's rate for the distillation step on this machine (issue 16's reference): the student
+"""PyTorch's rate for the distillation step on this machine (the reference figure of train/README.md): the student
 257-512-256-128-20 with ELU, 0.5 MSE against random labels, Adam, forward + backward + step, samples/s
 on 1 and 2 threads for batches of 4,096 and 10,000 (medians of 5 steps after 3 warm-ups).
 Not part of the build or the tests: `pip install torch`, then `python3 scripts/torch_student_bench.py`,

@@ -1,4 +1,4 @@
-//! The rapier side of the second-simulator check (`scripts/mujoco_check.py`; issue 17): prints, as
+//! The rapier side of the second-simulator check (`scripts/mujoco_check.py`): prints, as
 //! JSON, the robot's drive table (posture, gains, effort limits, armature) and three measurements
 //! at each physics setting: the walking stance after 5 s (base height, front-left calf sag, drift),
 //! a drop of the standing robot from 5 cm (lowest base height, height after 3 s), and a 0.2 rad step

@@ -1,6 +1,6 @@
-//! The actuation as rapier applies it, measured at each physics setting (issue 17, "the actuation,
-//! measured first"): the effective stiffness of the PD drive under a static load, the effective
-//! damping and frequency of its step response, and how far a fast joint runs past its limit. One
+//! The actuation as rapier applies it, measured at each physics setting (sim/README.md,
+//! "Actuation as rapier applies it"): the effective stiffness of the PD drive under a static load,
+//! the effective damping and frequency of its step response, and how far a fast joint runs past its limit. One
 //! link on a revolute multibody joint, the robot's drive model (`MotorModel::ForceBased`, kp 500,
 //! kd 5: REFERENCE 1.5), no gravity, at `PhysicsConfig::compared()`: one 20 ms step per tick with 1 solver
 //! iteration, the default (four 5 ms steps with 1 iteration), and the reference's 200 Hz with 4.

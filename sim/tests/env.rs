@@ -160,6 +160,21 @@ fn at_every_level_spreads_fixed_levels_over_all_ten() {
 }
 
 #[test]
+fn at_levels_keeps_every_environment_in_its_range() {
+    // The hard rows of a cloning collection and an evaluation of the long course's hardest tiles.
+    let cfg = EnvConfig::walking(40, 3).at_levels(7, 9);
+    assert!(!cfg.curriculum.enabled);
+    let levels = VecEnv::new(model(), cfg).levels();
+    assert!(levels.iter().all(|l| (7..=9).contains(l)), "{levels:?}");
+    for l in 7..=9 {
+        assert!(levels.contains(&l), "level {l} missing from {levels:?}");
+    }
+    // A range past the top is clamped to the levels that exist.
+    let top = VecEnv::new(model(), EnvConfig::walking(8, 3).at_levels(12, 20)).levels();
+    assert!(top.iter().all(|&l| l == 9), "{top:?}");
+}
+
+#[test]
 fn curriculum_promotes_demotes_and_wraps() {
     use rand::SeedableRng;
     let cfg = CurriculumConfig::walking();

@@ -1,5 +1,5 @@
 //! How steep a slope each posture stands on, across it and along it: the physical limit behind the
-//! teachers' falls on the steepest curriculum levels (issue 4). Gravity is tilted slowly (0.05 rad/s)
+//! teachers' falls on the steepest curriculum levels. Gravity is tilted slowly (0.05 rad/s)
 //! under the robot standing on flat ground in its posture with the nominal 50 kg passenger, held by the
 //! posture's PD servos with the wheels braked, until the base leans 0.3 rad off the ground or a body
 //! part touches it; the slope is `tan` of the tilt at that moment.

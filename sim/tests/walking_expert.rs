@@ -1,4 +1,4 @@
-//! The walking expert (issue 17). Its standing balance holds the walking stance with the legs' load
+//! The walking expert. Its standing balance holds the walking stance with the legs' load
 //! folded into the targets, so the robot neither sags like the plain PD hold nor tips, and stands
 //! through a push on the passenger; its trot follows forward, backward, lateral and turning commands
 //! on flat ground and stops with them, climbs stairs of up to 0.1 m and out of the long course's

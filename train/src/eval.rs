@@ -111,6 +111,15 @@ pub struct Diagnosis {
     /// `course` is the long course's (stairs to 0.15 m, boxes to 0.10 m, no slopes).
     #[arg(long, value_enum)]
     pub terrain_set: Option<sim::terrain::TerrainSetName>,
+    /// Draw the episodes' levels from `LO..=HI` only (a diagnosis; default: all ten, 0..=9), e.g.
+    /// `--levels 7 9` for the tiles of the long course's hardest rows.
+    #[arg(long, num_args = 2, value_names = ["LO", "HI"])]
+    pub levels: Option<Vec<u32>>,
+    /// End an episode as a fall when the base tilts more than this, rad (a diagnosis; default: the
+    /// training's 1.0). The controller's fail-safe latches a safe stop at 0.6 rad, which the
+    /// evaluation, running the policy without it, does not otherwise see.
+    #[arg(long, value_name = "RAD")]
+    pub max_tilt: Option<f32>,
 }
 
 impl Diagnosis {
@@ -137,6 +146,9 @@ impl Diagnosis {
         cfg.physics.locked_wheel_joints |= self.walking_only_model;
         if self.no_noise {
             cfg.noise = sim::sensors::SensorNoise::NONE;
+        }
+        if let Some(t) = self.max_tilt {
+            cfg.max_tilt_rad = t;
         }
         if let Some(set) = self.terrain_set {
             cfg.terrain_set = set.set();
@@ -168,7 +180,10 @@ pub fn eval_config(
         ActionKind::Student => mode,
     };
     diagnosis.apply(&mut cfg);
-    cfg.at_every_level()
+    match diagnosis.levels.as_deref() {
+        Some(&[lo, hi]) => cfg.at_levels(lo.min(hi), lo.max(hi)),
+        _ => cfg.at_every_level(),
+    }
 }
 
 /// Evaluates `policy` (its kind picks the environment; a student is run in `mode`) with
@@ -408,5 +423,22 @@ mod tests {
         assert_eq!(boxes_exact.noise, sim::sensors::SensorNoise::NONE);
         assert_eq!(reference.curriculum.kinds, training.curriculum.kinds);
         assert_eq!(reference.curriculum.max_initial_level, 9);
+        assert_eq!(reference.curriculum.min_initial_level, 0);
+        assert_eq!(reference.max_tilt_rad, training.max_tilt_rad);
+        let hardest = Diagnosis {
+            levels: Some(vec![9, 7]),
+            max_tilt: Some(0.6),
+            ..Diagnosis::default()
+        };
+        let hardest = eval_config(kind, walking, 4, 7, &hardest);
+        assert_eq!(
+            [
+                hardest.curriculum.min_initial_level,
+                hardest.curriculum.max_initial_level
+            ],
+            [7, 9]
+        );
+        assert!(!hardest.curriculum.enabled);
+        assert_eq!(hardest.max_tilt_rad, 0.6);
     }
 }

@@ -50,6 +50,15 @@ enum Cmd {
         /// training's and the long course's taller stairs in one curriculum).
         #[arg(long, value_enum, default_value = "rough", requires = "walking_expert")]
         walking_terrain_set: sim::terrain::TerrainSetName,
+        /// With `--walking-expert`: also collect as many walking rows again at levels `LO..=HI`
+        /// only (on `--walking-hard-terrains`), in the first collection and in every DAgger round:
+        /// more of the data where the clone departs from the expert, the long course's tallest
+        /// stairs (`--walking-hard-levels 7 9`).
+        #[arg(long, num_args = 2, value_names = ["LO", "HI"], requires = "walking_expert")]
+        walking_hard_levels: Option<Vec<u32>>,
+        /// The sub-terrains of `--walking-hard-levels`' rows (default: `--walking-terrains`').
+        #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., requires = "walking_hard_levels")]
+        walking_hard_terrains: Vec<sim::terrain::SubTerrain>,
         /// Wheeled teacher policy file.
         #[arg(long)]
         wheeled: PathBuf,
@@ -390,6 +399,8 @@ fn main() -> ExitCode {
             expert,
             walking_terrains,
             walking_terrain_set,
+            walking_hard_levels,
+            walking_hard_terrains,
             wheeled,
             wheeled_max_forward_speed_m_s,
             envs,
@@ -436,6 +447,14 @@ fn main() -> ExitCode {
                 (Some(path), false) => WalkingLabels::Teacher(path),
                 _ => WalkingLabels::Expert {
                     gait: expert.gait(),
+                    hard: walking_hard_levels.as_deref().map(|l| HardRows {
+                        levels: [l[0].min(l[1]), l[0].max(l[1])],
+                        terrains: if walking_hard_terrains.is_empty() {
+                            walking_terrains.clone()
+                        } else {
+                            walking_hard_terrains
+                        },
+                    }),
                     terrains: walking_terrains,
                     terrain_set: walking_terrain_set.set(),
                 },
@@ -817,7 +836,17 @@ enum WalkingLabels {
         terrains: Vec<sim::terrain::SubTerrain>,
         /// Their parameter ranges.
         terrain_set: sim::terrain::TerrainSet,
+        /// Extra rows at the hardest levels, if any.
+        hard: Option<HardRows>,
     },
+}
+
+/// An extra walking collection at a few levels only (`distill --walking-hard-levels`).
+struct HardRows {
+    /// The levels, `[lo, hi]` (both included).
+    levels: [u32; 2],
+    /// The sub-terrains (none: the training's).
+    terrains: Vec<sim::terrain::SubTerrain>,
 }
 
 /// Who labels the student's wheeled states, and under which commands.
@@ -875,25 +904,37 @@ fn distill(
         .map(|(f, (_, p))| policy_of(f, p))
         .collect::<Result<Vec<_>, _>>()?;
     let mut data = Dataset::student();
-    let walking_envs = |seed: u64| {
+    // The walking collections' environments: all levels, and the hard rows' if asked for.
+    let walking_envs = |seed: u64| -> Vec<sim::env::EnvConfig> {
         let cfg = sim::env::EnvConfig::walking(envs, seed).at_every_level();
         match walking {
             WalkingLabels::Expert {
                 terrains,
                 terrain_set,
+                hard,
                 ..
-            } => sim::env::EnvConfig {
-                terrain_set: *terrain_set,
-                ..cfg.on_terrains(terrains)
-            },
-            WalkingLabels::Teacher(_) => cfg,
+            } => {
+                let all = sim::env::EnvConfig {
+                    terrain_set: *terrain_set,
+                    ..cfg.clone().on_terrains(terrains)
+                };
+                let hard = hard.as_ref().map(|h| sim::env::EnvConfig {
+                    terrain_set: *terrain_set,
+                    ..sim::env::EnvConfig::walking(envs, seed ^ 0x4a2d_0000)
+                        .on_terrains(&h.terrains)
+                        .at_levels(h.levels[0], h.levels[1])
+                });
+                std::iter::once(all).chain(hard).collect()
+            }
+            WalkingLabels::Teacher(_) => vec![cfg],
         }
     };
     if let WalkingLabels::Expert { gait, .. } = walking {
-        let part =
-            collect_walking_expert_labels(model.clone(), walking_envs(seed), gait, None, steps);
-        println!("collected {} samples under the walking expert", part.len());
-        data.extend(&part);
+        for cfg in walking_envs(seed) {
+            let part = collect_walking_expert_labels(model.clone(), cfg, gait, None, steps);
+            println!("collected {} samples under the walking expert", part.len());
+            data.extend(&part);
+        }
     }
     // A teacher's own environments, the wheeled ones perhaps with faster commands.
     let teacher_envs = |kind: ActionKind, seed: u64| {
@@ -952,18 +993,21 @@ fn distill(
             let student = policy_of(&file, &params)?;
             let mut rows = Dataset::student();
             if let WalkingLabels::Expert { gait, .. } = walking {
-                let part = collect_walking_expert_labels(
-                    model.clone(),
-                    walking_envs(seed + round as u64),
-                    gait,
-                    Some(&student),
-                    steps,
-                );
-                println!(
-                    "round {round}: {} samples with the student driving, the walking expert labelling",
-                    part.len()
-                );
-                rows.extend(&part);
+                for cfg in walking_envs(seed + round as u64) {
+                    let part = collect_walking_expert_labels(
+                        model.clone(),
+                        cfg,
+                        gait,
+                        Some(&student),
+                        steps,
+                    );
+                    println!(
+                        "round {round}: {} samples with the student driving, the walking expert \
+                         labelling",
+                        part.len()
+                    );
+                    rows.extend(&part);
+                }
             }
             for teacher in &teachers {
                 let part = collect_in(

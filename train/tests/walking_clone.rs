@@ -1,6 +1,6 @@
-//! The shipped walking teacher is the walking expert's clone (issue 17, "the clone reproduces the
-//! expert on held-out states"): on states it never trained on (the expert driving, from a seed no
-//! collection used), the controller's MLP gives the expert's actions within a stated error.
+//! The shipped walking teacher is the walking expert's clone: on states it never trained on (the
+//! expert driving, from a seed no collection used), the controller's MLP gives the expert's actions
+//! within a stated error.
 
 use controller::layout::{ACTION_CLIP, ActionKind, MAX_ACTION_DIM, WALKING_ACTION_DIM};
 use controller::policy::{Policy, PolicyFile};

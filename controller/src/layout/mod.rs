@@ -2,7 +2,7 @@
 //! limits, gains, and the observation and action layouts.
 //!
 //! Everything here is `const` data. Every number from the paper or the reference implementation names
-//! its source (`REFERENCE.md` section) beside it; every number this project chose says why.
+//! its source (a "REFERENCE n.m" section of `docs/reference.md`) beside it; every number this project chose says why.
 
 mod joints;
 mod obs;

@@ -12,7 +12,9 @@ pub struct CurriculumConfig {
     pub kinds: Vec<SubTerrain>,
     /// Number of levels (10 rows in the reference).
     pub levels: u32,
-    /// Initial levels are drawn from `0..=max_initial_level` (5).
+    /// Initial levels are drawn from `min_initial_level..=max_initial_level` (0 and 5).
+    pub min_initial_level: u32,
+    /// See [`Self::min_initial_level`].
     pub max_initial_level: u32,
     /// Whether levels change at all.
     pub enabled: bool,
@@ -24,6 +26,7 @@ impl CurriculumConfig {
         Self {
             kinds: SubTerrain::TRAINING.to_vec(),
             levels: 10,
+            min_initial_level: 0,
             max_initial_level: 5,
             enabled: true,
         }
@@ -33,6 +36,7 @@ impl CurriculumConfig {
         Self {
             kinds: vec![SubTerrain::PyramidSlope, SubTerrain::InvertedPyramidSlope],
             levels: 10,
+            min_initial_level: 0,
             max_initial_level: 5,
             enabled: true,
         }
@@ -49,8 +53,9 @@ pub struct Curriculum {
 impl Curriculum {
     /// A random initial level.
     pub fn initial(cfg: &CurriculumConfig, rng: &mut impl Rng) -> Self {
+        let hi = cfg.max_initial_level.min(cfg.levels - 1);
         Self {
-            level: rng.random_range(0..=cfg.max_initial_level.min(cfg.levels - 1)),
+            level: rng.random_range(cfg.min_initial_level.min(hi)..=hi),
         }
     }
 

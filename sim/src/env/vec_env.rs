@@ -94,6 +94,17 @@ impl EnvConfig {
         self
     }
 
+    /// The same environments at fixed levels drawn from `lo..=hi` only (clamped to the levels that
+    /// exist), as [`Self::at_every_level`] spreads them over all: to measure, or to collect cloning
+    /// data, where the hardest tiles are.
+    pub fn at_levels(mut self, lo: u32, hi: u32) -> Self {
+        self = self.at_every_level();
+        let top = self.curriculum.levels - 1;
+        self.curriculum.max_initial_level = hi.min(top);
+        self.curriculum.min_initial_level = lo.min(hi).min(top);
+        self
+    }
+
     /// The same environments with forward speed commands up to `max_m_s` (m/s) instead of the
     /// reference's 1.0: for a teacher that must follow the long course's accelerated wheeled runs
     /// (`docs/design.md`, "The long course").

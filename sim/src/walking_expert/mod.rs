@@ -1,4 +1,4 @@
-//! The privileged, model-based walking expert (issue 17; ARCHITECTURE "Experts, then learners"): it
+//! The privileged, model-based walking expert (ARCHITECTURE 7, "Experts, then learners"): it
 //! reads the true state of the world and writes exactly the walking teacher's action
 //! (`0.1 a + walking offsets` on hips, thighs and calves), so that a network can be cloned from it.
 //!

@@ -6,7 +6,7 @@
 //!
 //! Why: PPO from scratch rarely discovers steering the wheels a quarter turn for a lateral command
 //! (the lateral half of the command range), and the wheeled teacher it trained tracked at 0.26 m/s
-//! where the analytic driver alone tracks at 0.14 (issue 4's note has the figures). The result is
+//! where the analytic driver alone tracks at 0.14 (train/logs/README.md has the figures). The result is
 //! still a plain 128-128-128 MLP in the teacher's own action space, so the controller, the policy
 //! file and the distillation do not change. PPO can fine-tune it (`train ppo --resume
 //! --critic-warmup N`); the fine-tunes measured so far held or lost its figures
