@@ -3,7 +3,7 @@
 use crate::failsafe::checks::{self, Persistence};
 use crate::failsafe::{Action, Condition, Decision, Failsafe, FaultFlags};
 use crate::frame::{
-    ActuatorFrame, Command, FrameLimits, SensorFrame, Status, StepFault, VelocityLimits,
+    ActuatorFrame, Command, FrameLimits, SensorFrame, ValidCommand, ValidFrame, VelocityLimits,
 };
 use crate::layout::{
     ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
@@ -13,6 +13,7 @@ use crate::pipeline::Pipeline;
 use crate::policy::Policy;
 use crate::ramp::CommandRamp;
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
+use crate::status::{Status, StepFault};
 use crate::time::{Duration, Instant};
 
 /// Leg-joint damping in [`Action::Damp`], N m s/rad: four times the walking gain (5), so a fallen
@@ -40,6 +41,18 @@ enum StopPhase {
     /// The posture is held, wheels braked: the mode's posture, or the frozen targets of an aborted
     /// transformation.
     Holding { targets: [f32; NUM_JOINTS] },
+}
+
+/// This tick's checked inputs: each `None` when missing or rejected.
+struct Inputs<'f> {
+    command: Option<ValidCommand>,
+    frame: Option<ValidFrame<'f>>,
+}
+
+/// What the tick has found so far: the conditions raised, and the input or output fault to report.
+struct Findings {
+    flags: FaultFlags,
+    fault: Option<StepFault>,
 }
 
 /// The whole on-robot control state: the policy (borrowed parameters), the [`Pipeline`] around it,
@@ -156,10 +169,10 @@ impl<'w> Controller<'w> {
     /// sensor frame (`None` when none arrived) and the operator's command. Deterministic,
     /// allocation-free and panic-free for every input.
     ///
-    /// Phases: validate the frame and the command; run the checks (attitude, stance, tracking);
-    /// let the mode manager plan (policy, transformation trajectory, abort); run the policy if the
-    /// plan wants it (zero velocity while a request is pending or a stop brakes) and check its
-    /// output; let the fail-safe decide; carry the decision out:
+    /// Phases, in order: `read_inputs` (validate the command and the frame), `run_checks`
+    /// (attitude, stance, tracking), `plan` (the mode manager: policy, transformation trajectory,
+    /// abort), `infer` (the policy if the plan runs it, and its output's checks), the fail-safe's
+    /// decision, and `actuate` (carry it out):
     ///
     /// | action | output |
     /// |---|---|
@@ -178,128 +191,180 @@ impl<'w> Controller<'w> {
     ) -> ActuatorFrame {
         self.now = now;
         // A reset restarts the pipeline first, so this tick's frame is judged as a first frame; it
-        // releases a latched stop only if this tick's conditions allow (step 4). Ignored while a
+        // releases a latched stop only if this tick's conditions allow (`decide`). Ignored while a
         // transformation runs: the policy cannot take over from a pose between the postures.
         if command.reset && !self.modes.is_transforming() {
             self.restart();
         }
-        let mut flags = FaultFlags {
-            invalid_policy: self.policy.is_none(),
-            transform_aborted: self.transform_aborted,
-            ..FaultFlags::default()
+        let mut found = Findings {
+            flags: FaultFlags {
+                invalid_policy: self.policy.is_none(),
+                transform_aborted: self.transform_aborted,
+                ..FaultFlags::default()
+            },
+            fault: None,
         };
-        let mut fault = None;
+        let inputs = self.read_inputs(frame, command, &mut found);
+        let latched = self.failsafe.latched().map(|d| d.action);
+        let mut tick_stance = self.run_checks(&inputs, latched, &mut found);
+        let plan = match tick_stance.as_mut() {
+            Some(tick_stance) => self.plan(&inputs, tick_stance, latched, &mut found),
+            None => None,
+        };
+        let policy_targets = self.infer(&inputs, plan, &mut found);
+        let decision = self.failsafe.update(now, &found.flags, command.reset);
+        let mut out = self.actuate(&decision, &inputs, plan, policy_targets, found.fault);
+        out.status = self.status(&decision, found.fault);
+        out
+    }
 
-        // 1. Inputs.
-        let valid_command = match self.pipeline.validate_command(command) {
+    /// Phase 1: validate the command and the frame; a rejected or missing one raises its condition.
+    fn read_inputs<'f>(
+        &mut self,
+        frame: Option<&'f SensorFrame>,
+        command: &Command,
+        found: &mut Findings,
+    ) -> Inputs<'f> {
+        let command = match self.pipeline.validate_command(command) {
             Ok(c) => Some(c),
             Err(e) => {
-                flags.command_rejected = true;
-                fault = Some(StepFault::Command(e));
+                found.flags.command_rejected = true;
+                found.fault = Some(StepFault::Command(e));
                 None
             }
         };
-        let valid_frame = match frame {
+        let frame = match frame {
             None => {
-                flags.frame_missing = true;
+                found.flags.frame_missing = true;
                 None
             }
             Some(f) => match self.pipeline.validate(f) {
                 Ok(v) => Some(v),
                 Err(e) => {
-                    flags.frame_rejected = true;
-                    fault = Some(StepFault::Frame(e));
+                    found.flags.frame_rejected = true;
+                    found.fault = Some(StepFault::Frame(e));
                     None
                 }
             },
         };
+        Inputs { command, frame }
+    }
 
-        // 2. Checks of the frame.
-        let latched = self.failsafe.latched().map(|d| d.action);
-        let mut tick_stance = valid_frame
-            .as_ref()
-            .map(|v| stance::TickStance::new(v.frame()));
-        if let Some(tick_stance) = tick_stance.as_mut() {
-            let f = tick_stance.frame();
-            checks::check_attitude(f, &mut flags);
-            let set = if self.modes.is_transforming() {
-                SupportSet::Any
-            } else {
-                mode::support_set(self.modes.mode())
-            };
-            self.margin_m = tick_stance.margin_m(set);
-            let at_rest = valid_command.is_some_and(|c| c.velocity() == [0.0; 3])
-                && f.planar_speed_m_s() < STILL_SPEED_M_S;
-            let stance_expected = self.modes.mode() == LocomotionMode::Wheeled || at_rest;
-            if !self.modes.is_transforming() && stance_expected && self.margin_m < 0.0 {
-                flags.raise(Condition::StanceMargin);
-            }
-            let tracked = !self.modes.is_transforming() && latched != Some(Action::Damp);
-            let lagging = tracked
-                && self.pipeline.last_targets().is_some_and(|t| {
-                    checks::tracking_error_present(f, t, checks::TRACKING_ERROR_LIMIT_RAD)
-                });
-            if self.tracking.update(now, lagging) {
-                flags.raise(Condition::TrackingError);
-            }
+    /// Phase 2: the checks of a valid frame (attitude, stance, joint tracking). Returns the tick's
+    /// stance for the mode manager, `None` without a valid frame.
+    fn run_checks<'f>(
+        &mut self,
+        inputs: &Inputs<'f>,
+        latched: Option<Action>,
+        found: &mut Findings,
+    ) -> Option<stance::TickStance<'f>> {
+        let mut tick_stance = stance::TickStance::new(inputs.frame?);
+        let valid = tick_stance.valid_frame();
+        checks::check_attitude(&valid, &mut found.flags);
+        let transforming = self.modes.is_transforming();
+        let set = if transforming {
+            SupportSet::Any
+        } else {
+            mode::support_set(self.modes.mode())
+        };
+        self.margin_m = tick_stance.margin_m(set);
+        let at_rest = inputs.command.is_some_and(|c| c.velocity() == [0.0; 3])
+            && valid.frame().planar_speed_m_s() < STILL_SPEED_M_S;
+        let support_expected =
+            !transforming && (self.modes.mode() == LocomotionMode::Wheeled || at_rest);
+        checks::check_stance(self.margin_m, support_expected, &mut found.flags);
+        let tracked = !transforming && latched != Some(Action::Damp);
+        let lagging = tracked
+            && self.pipeline.last_targets().is_some_and(|t| {
+                checks::tracking_error_present(&valid, t, checks::TRACKING_ERROR_LIMIT_RAD)
+            });
+        if self.tracking.update(self.now, lagging) {
+            found.flags.raise(Condition::TrackingError);
         }
+        Some(tick_stance)
+    }
 
-        // 3. The mode manager's plan, and the policy if the plan wants it.
-        let stopping = latched.is_some();
-        let mut plan = None;
-        let mut policy_targets = None;
-        if let (Some(valid), Some(tick_stance), Some(cmd)) =
-            (&valid_frame, tick_stance.as_mut(), valid_command)
-        {
-            let last = self
-                .pipeline
-                .last_targets()
-                .copied()
-                .unwrap_or_else(|| mode::posture(self.modes.mode()));
-            let p = if stopping {
-                Plan::Policy {
-                    mode: self.modes.mode(),
-                    hold_still: true,
-                }
-            } else {
-                self.modes
-                    .plan(now, tick_stance, cmd.requested_mode(), &last)
-            };
-            if p == Plan::Aborted {
-                self.transform_aborted = true;
-                flags.raise(Condition::TransformAborted);
+    /// Phase 3: the mode manager's plan (the policy, a transformation's trajectory, or an abort);
+    /// while a stop is latched, the policy at zero velocity. `None` without a valid command.
+    fn plan(
+        &mut self,
+        inputs: &Inputs<'_>,
+        tick_stance: &mut stance::TickStance<'_>,
+        latched: Option<Action>,
+        found: &mut Findings,
+    ) -> Option<Plan> {
+        let command = inputs.command?;
+        let last = self
+            .pipeline
+            .last_targets()
+            .copied()
+            .unwrap_or_else(|| mode::posture(self.modes.mode()));
+        let plan = if latched.is_some() {
+            Plan::Policy {
+                mode: self.modes.mode(),
+                hold_still: true,
             }
-            if let (Plan::Policy { mode, hold_still }, Some(policy)) = (p, &self.policy) {
-                let target = if hold_still { [0.0; 3] } else { cmd.velocity() };
-                let cmd = cmd.with_velocity(self.ramp.step(target));
-                let obs = self.pipeline.observation(valid, &cmd, mode);
-                let mut raw = [0.0; MAX_ACTION_DIM];
-                let ran = policy.infer(obs.as_slice(), &mut raw);
-                if !ran || raw.iter().any(|a| !a.is_finite()) {
-                    flags.raise(Condition::PolicyNonFinite);
-                    fault = Some(StepFault::PolicyOutput);
-                } else {
-                    let saturated = checks::saturation_present(&raw, policy.kind().action_dim());
-                    if self.saturation.update(now, saturated) {
-                        flags.raise(Condition::PolicySaturated);
-                    }
-                    policy_targets = Some(raw);
-                }
-            }
-            plan = Some(p);
+        } else {
+            self.modes
+                .plan(self.now, tick_stance, command.requested_mode(), &last)
+        };
+        if plan == Plan::Aborted {
+            self.transform_aborted = true;
+            found.flags.raise(Condition::TransformAborted);
         }
+        Some(plan)
+    }
 
-        // 4. The fail-safe's decision.
-        let decision = self.failsafe.update(now, &flags, command.reset);
+    /// Phase 4: the policy, if the plan runs it (at zero velocity while a request is pending or a
+    /// stop brakes), and the checks of its output. Returns its raw action when it is finite.
+    fn infer(
+        &mut self,
+        inputs: &Inputs<'_>,
+        plan: Option<Plan>,
+        found: &mut Findings,
+    ) -> Option<[f32; MAX_ACTION_DIM]> {
+        let (Some(Plan::Policy { mode, hold_still }), Some(policy), Some(valid), Some(command)) =
+            (plan, &self.policy, &inputs.frame, inputs.command)
+        else {
+            return None;
+        };
+        let target = if hold_still {
+            [0.0; 3]
+        } else {
+            command.velocity()
+        };
+        let command = command.with_velocity(self.ramp.step(target));
+        let obs = self.pipeline.observation(valid, &command, mode);
+        let mut raw = [0.0; MAX_ACTION_DIM];
+        let ran = policy.infer(obs.as_slice(), &mut raw);
+        if !ran || raw.iter().any(|a| !a.is_finite()) {
+            found.flags.raise(Condition::PolicyNonFinite);
+            found.fault = Some(StepFault::PolicyOutput);
+            return None;
+        }
+        let saturated = checks::saturation_present(&raw, policy.kind().action_dim());
+        if self.saturation.update(self.now, saturated) {
+            found.flags.raise(Condition::PolicySaturated);
+        }
+        Some(raw)
+    }
 
-        // 5. Carry it out.
-        let mut out = match decision.action {
+    /// Phase 6 (after the fail-safe's decision, phase 5): carry the decision out.
+    fn actuate(
+        &mut self,
+        decision: &Decision,
+        inputs: &Inputs<'_>,
+        plan: Option<Plan>,
+        policy_targets: Option<[f32; MAX_ACTION_DIM]>,
+        fault: Option<StepFault>,
+    ) -> ActuatorFrame {
+        let out = match decision.action {
             Action::Damp => {
                 self.modes.cancel();
                 self.damp()
             }
             Action::SafeStop => {
-                self.safe_stop(&decision, valid_frame.map(|v| *v.frame()), policy_targets)
+                self.safe_stop(decision, inputs.frame.map(|v| *v.frame()), policy_targets)
             }
             Action::Hold => {
                 if self.modes.is_transforming() {
@@ -336,7 +401,12 @@ impl<'w> Controller<'w> {
         if decision.action < Action::SafeStop {
             self.stop = StopPhase::Off;
         }
-        out.status = Status {
+        out
+    }
+
+    /// The status word of the tick's output.
+    fn status(&self, decision: &Decision, fault: Option<StepFault>) -> Status {
+        Status {
             mode: self.modes.mode(),
             state: if decision.action >= Action::SafeStop {
                 ModeState::SafeStop
@@ -353,8 +423,7 @@ impl<'w> Controller<'w> {
                 NO_SUPPORT_MARGIN_M
             },
             fault,
-        };
-        out
+        }
     }
 
     /// On a reset request: start the pipeline and the checks' timers over, as at start-up, in the

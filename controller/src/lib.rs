@@ -6,13 +6,19 @@
 //! and on a Cortex-M4F (no `std` maths, fixed accumulation order; see [`policy`]).
 //!
 //! ```text
-//! SensorFrame -> validate -> observe -> policy (MLP) -> actuate -> ActuatorFrame
+//! SensorFrame, Command -> validate -> checks (attitude, stance, tracking) -> mode plan
+//!     -> observe -> policy (MLP), when the plan runs it -> fail-safe decision
+//!     -> actuate: policy action | transformation trajectory | hold | safe stop | damp
+//!     -> ActuatorFrame + status word
 //! ```
 //!
-//! Modules: [`layout`] (the contract shared with `sim` and `train`), [`time`], [`frame`], [`gait`]
-//! (the trot clock the walking policies observe), [`policy`],
-//! [`observe`] (pre-processing), [`actuate`] (post-processing), [`Pipeline`] (the two around any
-//! policy, with the state kept between ticks), and [`Controller`] (the pipeline around the MLP).
+//! Modules: [`layout`] (the contract shared with `sim` and `train`), [`time`], [`frame`] (the wire
+//! types and their validation), [`status`] (the status word), [`gait`] (the trot clock the walking
+//! policies observe), [`ramp`] (the command ramp), [`policy`], [`observe`] (pre-processing),
+//! [`actuate`] (post-processing), [`Pipeline`] (the two around any policy, with the state kept
+//! between ticks), [`stance`] (the support-polygon check), [`mode`] (the mode manager and the
+//! transformation), [`failsafe`] (conditions, actions, latches), and [`Controller`] (all of them
+//! around the MLP, phase by phase).
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
@@ -29,6 +35,7 @@ pub mod pipeline;
 pub mod policy;
 pub mod ramp;
 pub mod stance;
+pub mod status;
 pub mod time;
 
 pub use controller::{

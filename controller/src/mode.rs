@@ -11,6 +11,7 @@
 //! aborts into a safe stop (while settling, a negative margin only holds the move back).
 //! The policy's mode one-hot switches when the trajectory has finished.
 
+use crate::failsafe::checks;
 use crate::frame::SensorFrame;
 use crate::layout::{
     JointKind, LEGS, LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, WALKING_POSE_RAD,
@@ -92,9 +93,6 @@ const fn crossover_pose() -> [f32; NUM_JOINTS] {
     }
     q
 }
-/// A joint further than this from its trajectory target aborts the transformation, rad.
-pub const TRANSFORM_TRACKING_LIMIT_RAD: f32 = 0.5;
-
 /// What the status word reports as the controller's state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
@@ -203,9 +201,8 @@ pub struct ModeManager {
 /// Whether the base moves horizontally slower than `speed_m_s` and turns slower than
 /// `angular_rate_rad_s`.
 fn slow(frame: &SensorFrame, speed_m_s: f32, angular_rate_rad_s: f32) -> bool {
-    let v = frame.base_linear_velocity_m_s;
     let w = frame.imu.angular_velocity_rad_s;
-    libm::sqrtf(v[0] * v[0] + v[1] * v[1]) < speed_m_s
+    frame.planar_speed_m_s() < speed_m_s
         && libm::sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) < angular_rate_rad_s
 }
 
@@ -294,10 +291,11 @@ impl ModeManager {
         last_targets: &[f32; NUM_JOINTS],
     ) -> Plan {
         let frame = stance.frame();
-        let lagging = frame.joint_position_rad[..NUM_POSITION_JOINTS]
-            .iter()
-            .zip(&last_targets[..NUM_POSITION_JOINTS])
-            .any(|(q, target)| (q - target).abs() > TRANSFORM_TRACKING_LIMIT_RAD);
+        let lagging = checks::tracking_error_present(
+            &stance.valid_frame(),
+            last_targets,
+            checks::TRACKING_ERROR_LIMIT_RAD,
+        );
         // While settling the robot stands in its current mode's posture with braked wheels, as a
         // safe stop would hold it; a wheel or foot that lifts there (the policy was turning) only
         // delays the move, which needs the margin back. Once the legs move, a negative margin aborts.

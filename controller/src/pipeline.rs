@@ -5,8 +5,8 @@
 
 use crate::actuate;
 use crate::frame::{
-    ActuatorFrame, Command, CommandError, FrameError, FrameLimits, FrameStamp, SensorFrame, Status,
-    StepFault, ValidCommand, ValidFrame, VelocityLimits,
+    ActuatorFrame, Command, CommandError, FrameError, FrameLimits, FrameStamp, SensorFrame,
+    ValidCommand, ValidFrame, VelocityLimits,
 };
 use crate::gait::GaitClock;
 use crate::layout::{
@@ -14,6 +14,7 @@ use crate::layout::{
     WALKING_POSE_RAD, WHEELED_POSE_RAD,
 };
 use crate::observe::{self, ObsInputs, Observation};
+use crate::status::{Status, StepFault};
 
 /// Pre- and post-processing for one policy kind, with everything kept between ticks. Serialisable,
 /// so a simulator's snapshot can hold it (an exact training resume).

@@ -174,8 +174,9 @@ impl<'p> ClosedLoop<'p> {
 }
 
 /// A small number per fault kind for the trace (0 is no fault).
-pub fn fault_code(f: controller::frame::StepFault) -> u8 {
-    use controller::frame::{FrameError, StepFault};
+pub fn fault_code(f: controller::status::StepFault) -> u8 {
+    use controller::frame::FrameError;
+    use controller::status::StepFault;
     match f {
         StepFault::Frame(FrameError::NonFinite(_)) => 1,
         StepFault::Frame(FrameError::OutOfRange(_)) => 2,

@@ -329,7 +329,7 @@ impl CourseSwitcher {
         &mut self,
         t: f64,
         y: f32,
-        status: Option<controller::frame::Status>,
+        status: Option<controller::status::Status>,
     ) -> (bool, LocomotionMode) {
         match self.stopped_at_s {
             None => {
@@ -616,8 +616,8 @@ fn summarise(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use controller::frame::Status;
     use controller::mode::ModeState;
+    use controller::status::Status;
 
     fn status(mode: LocomotionMode, state: ModeState) -> Option<Status> {
         Some(Status {

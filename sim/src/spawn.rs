@@ -1,9 +1,10 @@
 //! Placing the robot on the ground in a posture, and the hold command for a posture.
 
-use controller::frame::{ActuatorFrame, Status};
+use controller::frame::ActuatorFrame;
 use controller::layout::{
     JOINTS, LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, WALKING_POSE_RAD, WHEELED_POSE_RAD,
 };
+use controller::status::Status;
 use rapier3d::math::{Pose, Rotation, Vector};
 
 use crate::world::SimWorld;

@@ -2,10 +2,11 @@
 //! bit-for-bit deterministic.
 
 use controller::Controller;
-use controller::frame::{ActuatorFrame, Command, FrameError, SensorFrame, StepFault};
+use controller::frame::{ActuatorFrame, Command, FrameError, SensorFrame};
 use controller::layout::{
     INTERMEDIATE_POSE_RAD, JOINTS, LocomotionMode, NUM_POSITION_JOINTS, WHEELED_POSE_RAD,
 };
+use controller::status::StepFault;
 use controller::time::{CONTROL_PERIOD, Instant};
 use proptest::prelude::*;
 use tqw_tests::LoadedPolicy;

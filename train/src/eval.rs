@@ -390,6 +390,8 @@ mod tests {
                 no_noise: false,
                 walking_only_model: false,
                 terrain_set: Some(sim::terrain::TerrainSetName::Course),
+                levels: None,
+                max_tilt: None,
             },
         );
         assert_eq!(narrowed.terrain_set, sim::terrain::COURSE_SET);

@@ -2,7 +2,7 @@
 //! Each check reads one thing; the ones that need persistence keep their own timer.
 
 use super::{Condition, FaultFlags};
-use crate::frame::SensorFrame;
+use crate::frame::{SensorFrame, ValidFrame};
 use crate::layout::{ACTION_CLIP, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS};
 use crate::time::{Duration, Instant};
 
@@ -41,7 +41,8 @@ pub fn cos_tilt(frame: &SensorFrame) -> f32 {
 }
 
 /// Tilt and angular-rate checks of a validated frame.
-pub fn check_attitude(frame: &SensorFrame, flags: &mut FaultFlags) {
+pub fn check_attitude(frame: &ValidFrame<'_>, flags: &mut FaultFlags) {
+    let frame = frame.frame();
     let c = cos_tilt(frame);
     if c < libm::cosf(TILT_WARN_RAD) {
         flags.raise(Condition::TiltHigh);
@@ -92,13 +93,23 @@ impl Persistence {
     }
 }
 
-/// Whether any position joint is further than [`TRACKING_ERROR_LIMIT_RAD`] from `targets_rad`.
+/// The stance check: a negative support margin (`margin_m`, m) where static support is expected
+/// (`support_expected`: wheeled mode, or at rest, and no transformation running) raises
+/// [`Condition::StanceMargin`].
+pub fn check_stance(margin_m: f32, support_expected: bool, flags: &mut FaultFlags) {
+    if support_expected && margin_m < 0.0 {
+        flags.raise(Condition::StanceMargin);
+    }
+}
+
+/// Whether any position joint of a validated frame is further than `limit_rad` from `targets_rad`
+/// (the fail-safe's [`TRACKING_ERROR_LIMIT_RAD`], which a transformation's abort uses too).
 pub fn tracking_error_present(
-    frame: &SensorFrame,
+    frame: &ValidFrame<'_>,
     targets_rad: &[f32; NUM_JOINTS],
     limit_rad: f32,
 ) -> bool {
-    frame.joint_position_rad[..NUM_POSITION_JOINTS]
+    frame.frame().joint_position_rad[..NUM_POSITION_JOINTS]
         .iter()
         .zip(&targets_rad[..NUM_POSITION_JOINTS])
         .any(|(q, t)| (q - t).abs() > limit_rad)
@@ -131,7 +142,10 @@ mod tests {
             (1.2, [true, true, true]),
         ] {
             let mut flags = FaultFlags::default();
-            check_attitude(&tilted(angle), &mut flags);
+            let frame = tilted(angle);
+            let valid = ValidFrame::new(&frame, None, &crate::frame::FrameLimits::DEFAULT)
+                .expect("a tilted resting frame is valid");
+            check_attitude(&valid, &mut flags);
             assert_eq!(
                 [flags.tilt_high, flags.tilt_excessive, flags.fallen],
                 expect,

@@ -1,6 +1,5 @@
 //! The sensor frame: everything the robot measures in one control tick.
 
-use super::validate::{FrameError, FrameStamp, ValidFrame};
 use super::wire::{self, WireError};
 use crate::layout::{HEIGHT_SCAN_NX, HEIGHT_SCAN_NY, HEIGHT_SCAN_OFFSET_M, NUM_JOINTS, NUM_LEGS};
 use crate::time::Instant;
@@ -86,18 +85,5 @@ impl SensorFrame {
     /// Decodes a frame from exactly `bytes`. Never panics; the result is not yet validated.
     pub fn from_wire(bytes: &[u8]) -> Result<Self, WireError> {
         wire::decode(bytes)
-    }
-
-    /// The frame's sequence number and time.
-    pub fn stamp(&self) -> FrameStamp {
-        FrameStamp {
-            seq: self.seq,
-            time: self.time,
-        }
-    }
-
-    /// Validates the frame with the default limits: see [`ValidFrame::new`].
-    pub fn check(&self, previous: Option<FrameStamp>) -> Result<ValidFrame<'_>, FrameError> {
-        ValidFrame::new(self, previous, &super::validate::FrameLimits::DEFAULT)
     }
 }

@@ -236,6 +236,21 @@ impl<'a> ValidFrame<'a> {
     }
 }
 
+impl SensorFrame {
+    /// The frame's sequence number and time.
+    pub fn stamp(&self) -> FrameStamp {
+        FrameStamp {
+            seq: self.seq,
+            time: self.time,
+        }
+    }
+
+    /// Validates the frame with the default limits: see [`ValidFrame::new`].
+    pub fn check(&self, previous: Option<FrameStamp>) -> Result<ValidFrame<'_>, FrameError> {
+        ValidFrame::new(self, previous, &FrameLimits::DEFAULT)
+    }
+}
+
 const _: () = assert!(NUM_JOINTS == JOINTS.len());
 
 #[cfg(test)]

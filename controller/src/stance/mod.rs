@@ -16,7 +16,7 @@ pub use kinematics::{
 };
 pub use polygon::{MAX_CONTACTS, NO_SUPPORT_MARGIN_M, support_margin_m};
 
-use crate::frame::SensorFrame;
+use crate::frame::{SensorFrame, ValidFrame};
 
 /// Which contacts count as support.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -44,23 +44,28 @@ pub struct Stance {
 /// copy would cache apart from the original.
 #[derive(Clone, Debug)]
 pub struct TickStance<'f> {
-    frame: &'f SensorFrame,
+    frame: ValidFrame<'f>,
     /// Margins already evaluated, m, in [`SupportSet`] order (feet, wheels, any).
     margins_m: [Option<f32>; 3],
 }
 
 impl<'f> TickStance<'f> {
-    /// Nothing evaluated yet for `frame` (validated, as for [`evaluate`]).
-    pub fn new(frame: &'f SensorFrame) -> Self {
+    /// Nothing evaluated yet for `frame`: only a validated frame has a stance.
+    pub fn new(frame: ValidFrame<'f>) -> Self {
         Self {
             frame,
             margins_m: [None; 3],
         }
     }
 
-    /// The frame.
-    pub fn frame(&self) -> &'f SensorFrame {
+    /// The validated frame.
+    pub fn valid_frame(&self) -> ValidFrame<'f> {
         self.frame
+    }
+
+    /// The frame's values.
+    pub fn frame(&self) -> &'f SensorFrame {
+        self.frame.frame()
     }
 
     /// The margin of the contacts of `set`, m ([`evaluate`]'s), evaluated on the first call.
@@ -70,7 +75,7 @@ impl<'f> TickStance<'f> {
             SupportSet::Wheels => &mut self.margins_m[1],
             SupportSet::Any => &mut self.margins_m[2],
         };
-        *slot.get_or_insert_with(|| evaluate(self.frame, set).margin_m)
+        *slot.get_or_insert_with(|| evaluate(self.frame.frame(), set).margin_m)
     }
 }
 
@@ -91,6 +96,7 @@ pub fn evaluate(frame: &SensorFrame, set: SupportSet) -> Stance {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frame::FrameLimits;
     use crate::layout::WALKING_POSE_RAD;
     use crate::time::Instant;
 
@@ -98,7 +104,8 @@ mod tests {
     fn tick_stance_evaluates_each_set_once_and_as_evaluate_does() {
         let mut frame = SensorFrame::resting(0, Instant::from_millis(0), WALKING_POSE_RAD);
         frame.foot_contact_force_n = [300.0; 4];
-        let mut stance = TickStance::new(&frame);
+        let valid = ValidFrame::new(&frame, None, &FrameLimits::DEFAULT).expect("a resting frame");
+        let mut stance = TickStance::new(valid);
         assert_eq!(stance.margins_m, [None; 3]);
         let feet = stance.margin_m(SupportSet::Feet);
         assert_eq!(feet, evaluate(&frame, SupportSet::Feet).margin_m);

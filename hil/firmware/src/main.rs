@@ -15,7 +15,8 @@ mod systick;
 mod uart;
 
 use controller::Controller;
-use controller::frame::{ActuatorFrame, Command, Status};
+use controller::frame::{ActuatorFrame, Command};
+use controller::status::Status;
 use controller::layout::{JOINTS, LocomotionMode, NUM_POSITION_JOINTS, NUM_WHEELS};
 use controller::policy::{Policy, PolicyFile};
 use controller::time::{Duration, Instant};
