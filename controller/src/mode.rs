@@ -72,8 +72,8 @@ const CROSSOVER_THIGH_REAR_RAD: f32 = 0.4;
 const CROSSOVER_CALF_ABS_RAD: f32 = -1.346;
 
 /// The pose between the postures where feet and wheels both reach the ground: thighs at
-/// [`CROSSOVER_THIGH_FRONT_RAD`] / [`CROSSOVER_THIGH_REAR_RAD`], calves at the absolute angle
-/// [`CROSSOVER_CALF_ABS_RAD`], hips and steering as in the wheeled posture (the wider track for the
+/// `CROSSOVER_THIGH_FRONT_RAD` / `CROSSOVER_THIGH_REAR_RAD`, calves at the absolute angle
+/// `CROSSOVER_CALF_ABS_RAD` (-1.346 rad), hips and steering as in the wheeled posture (the wider track for the
 /// moment the wheels land). Every transformation stops here (zero joint velocity), so support passes
 /// between feet and wheels slowly.
 pub const CROSSOVER_POSE_RAD: [f32; NUM_JOINTS] = crossover_pose();
