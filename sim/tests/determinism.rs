@@ -2,20 +2,12 @@
 //! same observations and rewards with 1 and with 2 threads.
 
 use sim::env::{EnvConfig, VecEnv};
+use sim::fingerprint::fnv1a as fnv;
 use sim::policy_io::{PolicyData, fixture_policy};
 use sim::report::trace_csv;
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::scenario::{RunOptions, ScenarioKind, run};
 use sim::sensors::SensorNoise;
-
-fn fnv(bytes: impl IntoIterator<Item = u8>) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
 
 #[test]
 fn a_scenario_twice_gives_the_same_trace() {

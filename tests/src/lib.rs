@@ -8,6 +8,8 @@ pub mod strategies;
 
 use std::path::PathBuf;
 
+use controller::frame::ActuatorFrame;
+use controller::layout::{JOINTS, NUM_POSITION_JOINTS};
 use controller::policy::{PolicyError, PolicyFile};
 
 /// Path of a file under the repository's `fixtures/` folder.
@@ -34,6 +36,12 @@ impl LoadedPolicy {
         Ok(Self { bytes, params })
     }
 
+    /// The untrained student of `fixtures/policy/` (random weights in the student's shape): what
+    /// the controller's tests run, so that they do not change when a trained policy is shipped.
+    pub fn untrained_student() -> Self {
+        Self::fixture("policy/untrained_student.postcard")
+    }
+
     /// Reads and parses a fixture policy, e.g. `"policy/untrained_student.postcard"`.
     pub fn fixture(rel: &str) -> Self {
         let bytes = std::fs::read(fixture_path(rel)).expect("fixture readable");
@@ -47,4 +55,28 @@ impl LoadedPolicy {
             controller::policy::Policy::new(&file, &self.params).expect("params match"),
         )
     }
+}
+
+/// Asserts what every controller output must be, whatever the input: each position target finite
+/// and inside its joint's soft limits, each wheel target finite and inside its velocity limit, every
+/// gain finite and non-negative, and the status word's stance margin finite.
+pub fn assert_output_within_limits(out: &ActuatorFrame) {
+    for (i, t) in out.position_target_rad.iter().enumerate() {
+        let (lo, hi) = JOINTS[i].soft_limits_rad();
+        assert!(
+            t.is_finite() && (lo..=hi).contains(t),
+            "joint {i} target {t} outside [{lo}, {hi}]"
+        );
+    }
+    for (w, v) in out.wheel_velocity_target_rad_s.iter().enumerate() {
+        let lim = JOINTS[NUM_POSITION_JOINTS + w].velocity_limit_rad_s;
+        assert!(v.is_finite() && v.abs() <= lim, "wheel {w} target {v}");
+    }
+    assert!(
+        out.kp_nm_rad
+            .iter()
+            .chain(&out.kd_nm_s_rad)
+            .all(|g| g.is_finite() && *g >= 0.0)
+    );
+    assert!(out.status.stance_margin_m.is_finite());
 }

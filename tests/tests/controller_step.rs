@@ -4,36 +4,16 @@
 use controller::Controller;
 use controller::frame::{ActuatorFrame, Command, FrameError, SensorFrame};
 use controller::layout::{
-    INTERMEDIATE_POSE_RAD, JOINTS, LocomotionMode, NUM_POSITION_JOINTS, WHEELED_POSE_RAD,
+    INTERMEDIATE_POSE_RAD, LocomotionMode, NUM_POSITION_JOINTS, WHEELED_POSE_RAD,
 };
 use controller::status::StepFault;
 use controller::time::{CONTROL_PERIOD, Instant};
 use proptest::prelude::*;
-use tqw_tests::LoadedPolicy;
 use tqw_tests::strategies::{command, sensor_frame};
+use tqw_tests::{LoadedPolicy, assert_output_within_limits};
 
 fn student() -> LoadedPolicy {
-    LoadedPolicy::fixture("policy/untrained_student.postcard")
-}
-
-fn assert_within_limits(out: &ActuatorFrame) {
-    for (i, t) in out.position_target_rad.iter().enumerate() {
-        let (lo, hi) = JOINTS[i].soft_limits_rad();
-        assert!(
-            t.is_finite() && (lo..=hi).contains(t),
-            "joint {i} target {t} outside [{lo}, {hi}]"
-        );
-    }
-    for (w, v) in out.wheel_velocity_target_rad_s.iter().enumerate() {
-        let lim = JOINTS[NUM_POSITION_JOINTS + w].velocity_limit_rad_s;
-        assert!(v.is_finite() && v.abs() <= lim, "wheel {w} target {v}");
-    }
-    assert!(
-        out.kp_nm_rad
-            .iter()
-            .chain(&out.kd_nm_s_rad)
-            .all(|g| g.is_finite() && *g >= 0.0)
-    );
+    LoadedPolicy::untrained_student()
 }
 
 /// A deterministic input sequence: a robot at rest in the intermediate pose with slowly varying
@@ -85,14 +65,11 @@ fn run_scripted(loaded: &LoadedPolicy, ticks: u32) -> Vec<ActuatorFrame> {
 
 fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
     // FNV-1a over the postcard encoding: bit-exact, independent of std's hasher.
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for o in outputs {
-        for b in postcard::to_allocvec(o).unwrap() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    h
+    sim::fingerprint::fnv1a(
+        outputs
+            .iter()
+            .flat_map(|o| postcard::to_allocvec(o).expect("an actuator frame encodes")),
+    )
 }
 
 /// The scripted run's output hash with the shipped untrained student. It changes only if the
@@ -110,7 +87,7 @@ fn same_inputs_same_bits() {
         a.iter().all(|o| o.status.fault.is_none()),
         "scripted frames are all valid"
     );
-    a.iter().for_each(assert_within_limits);
+    a.iter().for_each(assert_output_within_limits);
     let h = hash_outputs(&a);
     println!("scripted output hash: {h:#018x}");
     assert_eq!(
@@ -198,7 +175,7 @@ fn hold_before_any_output_uses_the_mode_posture() {
         &out.position_target_rad[..],
         &WHEELED_POSE_RAD[..NUM_POSITION_JOINTS]
     );
-    assert_within_limits(&out);
+    assert_output_within_limits(&out);
 }
 
 #[test]
@@ -237,7 +214,7 @@ proptest! {
             let mut c = kind_file.controller();
             for (f, cmd) in frames.iter().chain(&hostile) {
                 let out = c.step(f.time, Some(f), cmd);
-                assert_within_limits(&out);
+                assert_output_within_limits(&out);
                 prop_assert_eq!(out.seq, f.seq);
                 let any_nonfinite = f.joint_position_rad.iter().chain(&f.joint_velocity_rad_s).chain(f.height_scan_m.as_flattened()).any(|v| !v.is_finite());
                 if any_nonfinite {
@@ -259,7 +236,7 @@ fn teachers_also_stay_within_limits_on_hostile_input() {
         let strat = (sensor_frame(3), command(3));
         for _ in 0..300 {
             let (f, cmd) = strat.new_tree(&mut runner).unwrap().current();
-            assert_within_limits(&c.step(f.time, Some(&f), &cmd));
+            assert_output_within_limits(&c.step(f.time, Some(&f), &cmd));
         }
     }
 }

@@ -3,16 +3,15 @@
 //! finite and inside the limits whatever arrives (or does not).
 
 use controller::failsafe::Action;
-use controller::frame::{ActuatorFrame, Command, SensorFrame};
-use controller::layout::{JOINTS, NUM_POSITION_JOINTS};
+use controller::frame::{Command, SensorFrame};
 use controller::mode::{ModeState, SETTLE_START_SPEED_M_S, STILL_SPEED_M_S};
 use controller::time::{CONTROL_PERIOD, Instant};
 use proptest::prelude::*;
-use tqw_tests::LoadedPolicy;
 use tqw_tests::strategies::{command, sensor_frame};
+use tqw_tests::{LoadedPolicy, assert_output_within_limits};
 
 fn student() -> LoadedPolicy {
-    LoadedPolicy::fixture("policy/untrained_student.postcard")
+    LoadedPolicy::untrained_student()
 }
 
 /// Tick `k`'s time on a regular clock.
@@ -32,24 +31,6 @@ fn stream_frame(mut f: SensorFrame, k: usize, upright: bool) -> SensorFrame {
         f.wheel_contact_force_n = [262.0; 4];
     }
     f
-}
-
-fn assert_sane(out: &ActuatorFrame) {
-    for (i, t) in out.position_target_rad.iter().enumerate() {
-        let (lo, hi) = JOINTS[i].soft_limits_rad();
-        assert!(t.is_finite() && (lo..=hi).contains(t), "joint {i}: {t}");
-    }
-    for (w, v) in out.wheel_velocity_target_rad_s.iter().enumerate() {
-        let lim = JOINTS[NUM_POSITION_JOINTS + w].velocity_limit_rad_s;
-        assert!(v.is_finite() && v.abs() <= lim, "wheel {w}: {v}");
-    }
-    assert!(
-        out.kp_nm_rad
-            .iter()
-            .chain(&out.kd_nm_s_rad)
-            .all(|g| g.is_finite() && *g >= 0.0)
-    );
-    assert!(out.status.stance_margin_m.is_finite());
 }
 
 proptest! {
@@ -118,7 +99,7 @@ proptest! {
         for (f, cmd, delivered, dt) in ticks {
             now += dt;
             let out = c.step(Instant::from_micros(now), delivered.then_some(&f), &cmd);
-            assert_sane(&out);
+            assert_output_within_limits(&out);
         }
     }
 }

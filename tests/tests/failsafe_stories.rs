@@ -90,7 +90,7 @@ fn assert_near(a: &[f32], b: &[f32], tol: f32) {
 }
 
 fn student() -> LoadedPolicy {
-    LoadedPolicy::fixture("policy/untrained_student.postcard")
+    LoadedPolicy::untrained_student()
 }
 
 /// The untrained student with every layer parameter (not the normaliser) multiplied by `gain`, as a

@@ -26,18 +26,11 @@ struct SnapshotHeader {
     num_envs: u32,
 }
 
-/// 64-bit FNV-1a: a fingerprint, not a defence against a crafted file.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(*b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
-
 fn header(model: &RobotModel, cfg: &EnvConfig, num_envs: usize) -> SnapshotHeader {
     SnapshotHeader {
         version: SNAPSHOT_VERSION,
         config: format!("{cfg:?}"),
-        model: fnv1a(format!("{model:?}").as_bytes()),
+        model: crate::fingerprint::fnv1a(format!("{model:?}").into_bytes()),
         num_envs: num_envs as u32,
     }
 }
