@@ -9,5 +9,7 @@ mod vec_env;
 
 pub use commands::{CommandConfig, CommandState};
 pub use curriculum::{Curriculum, CurriculumConfig};
-pub use rewards::{NUM_REWARD_TERMS, REWARD_TERMS, RewardTerms, RewardWeights};
+pub use rewards::{
+    NUM_REWARD_TERMS, REWARD_TERMS, RewardInputs, RewardTerm, RewardTerms, RewardWeights,
+};
 pub use vec_env::{EndCause, EnvConfig, EpisodeEnd, StepResult, VecEnv};

@@ -17,8 +17,39 @@ pub const REWARD_TERMS: [&str; NUM_REWARD_TERMS] = [
     "termination",
 ];
 
-/// Index of `termination` in [`REWARD_TERMS`].
-pub(crate) const TERMINATION_TERM: usize = 9;
+/// One term of the reward; its discriminant is its index in [`REWARD_TERMS`] and in every per-term
+/// array (`EpisodeEnd::terms`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub enum RewardTerm {
+    /// `track_lin_vel_xy_exp`.
+    TrackLinVelXyExp = 0,
+    /// `track_ang_vel_z_exp`.
+    TrackAngVelZExp = 1,
+    /// `lin_vel_z_l2`.
+    LinVelZL2 = 2,
+    /// `ang_vel_xy_l2`.
+    AngVelXyL2 = 3,
+    /// `dof_torques_l2`.
+    DofTorquesL2 = 4,
+    /// `dof_acc_l2`.
+    DofAccL2 = 5,
+    /// `action_rate_l2`.
+    ActionRateL2 = 6,
+    /// `feet_air_time`.
+    FeetAirTime = 7,
+    /// `undesired_contacts`.
+    UndesiredContacts = 8,
+    /// `termination`.
+    Termination = 9,
+}
+
+impl RewardTerm {
+    /// Its name, as in [`REWARD_TERMS`] and a `[rewards]` config section.
+    pub const fn name(self) -> &'static str {
+        REWARD_TERMS[self as usize]
+    }
+}
 
 /// Weights (REFERENCE 4, Isaac Lab's `RewardsCfg`). The two walking terms are zeroed for wheeled mode
 /// as the paper says (section 4.4); the reference repository leaves them on.
@@ -107,21 +138,114 @@ impl RewardWeights {
     }
 }
 
-/// The unweighted value of each term for one step.
+/// What one step's reward is computed from, in the body frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RewardInputs<'a> {
+    /// `|cmd_xy - v_xy|^2`, (m/s)^2.
+    pub lin_vel_error_sq: f32,
+    /// `(cmd_wz - w_z)^2`, (rad/s)^2.
+    pub yaw_rate_error_sq: f32,
+    /// Base linear velocity, m/s.
+    pub lin_vel_m_s: [f32; 3],
+    /// Base angular velocity, rad/s.
+    pub ang_vel_rad_s: [f32; 3],
+    /// Joint torques, N m.
+    pub torques_nm: &'a [f32],
+    /// Joint accelerations, rad/s^2.
+    pub joint_acc_rad_s2: &'a [f32],
+    /// This step's and the previous step's raw actions.
+    pub action: &'a [f32],
+    /// See [`Self::action`].
+    pub previous_action: &'a [f32],
+    /// `sum (t_air - 0.5 s)` over the feet that touched down this step, s.
+    pub air_time_s: f32,
+    /// Whether the command moves (`|cmd_xy| > 0.1 m/s`): the air time counts only then.
+    pub commanded_motion: bool,
+    /// Whether a thigh pushed on anything with more than 1 N.
+    pub thigh_contact: bool,
+    /// Whether the step ended the episode in a fall.
+    pub fell: bool,
+}
+
+/// The unweighted value of each term for one step, by name.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RewardTerms {
-    /// Values in [`REWARD_TERMS`] order.
-    pub values: [f32; NUM_REWARD_TERMS],
+    /// `exp(-|cmd_xy - v_xy|^2 / 0.25)`.
+    pub track_lin_vel_xy_exp: f32,
+    /// `exp(-(cmd_wz - w_z)^2 / 0.25)`.
+    pub track_ang_vel_z_exp: f32,
+    /// `v_z^2`.
+    pub lin_vel_z_l2: f32,
+    /// `w_x^2 + w_y^2`.
+    pub ang_vel_xy_l2: f32,
+    /// `sum tau^2`.
+    pub dof_torques_l2: f32,
+    /// `sum qdd^2`.
+    pub dof_acc_l2: f32,
+    /// `|a_t - a_{t-1}|^2`.
+    pub action_rate_l2: f32,
+    /// The air time of the feet that touched down, while the command moves.
+    pub feet_air_time: f32,
+    /// 1 while a thigh touches.
+    pub undesired_contacts: f32,
+    /// 1 on the step that falls.
+    pub termination: f32,
 }
 
 impl RewardTerms {
-    /// The values.
-    pub fn as_array(&self) -> [f32; NUM_REWARD_TERMS] {
-        self.values
+    /// Each term of REFERENCE 4 from `s`.
+    pub fn compute(s: &RewardInputs<'_>) -> Self {
+        let [_, _, v_z] = s.lin_vel_m_s;
+        let [w_x, w_y, _] = s.ang_vel_rad_s;
+        let one_if = |b: bool| if b { 1.0 } else { 0.0 };
+        Self {
+            track_lin_vel_xy_exp: (-s.lin_vel_error_sq / 0.25).exp(),
+            track_ang_vel_z_exp: (-s.yaw_rate_error_sq / 0.25).exp(),
+            lin_vel_z_l2: v_z * v_z,
+            ang_vel_xy_l2: w_x * w_x + w_y * w_y,
+            dof_torques_l2: sq(s.torques_nm),
+            dof_acc_l2: sq(s.joint_acc_rad_s2),
+            action_rate_l2: s
+                .action
+                .iter()
+                .zip(s.previous_action)
+                .map(|(a, p)| (a - p) * (a - p))
+                .sum(),
+            feet_air_time: if s.commanded_motion {
+                s.air_time_s
+            } else {
+                0.0
+            },
+            undesired_contacts: one_if(s.thigh_contact),
+            termination: one_if(s.fell),
+        }
     }
-    /// `sum w_i f_i dt` (Isaac Lab scales by the step, REFERENCE 4).
+
+    /// The values in [`REWARD_TERMS`] order.
+    pub fn as_array(&self) -> [f32; NUM_REWARD_TERMS] {
+        [
+            self.track_lin_vel_xy_exp,
+            self.track_ang_vel_z_exp,
+            self.lin_vel_z_l2,
+            self.ang_vel_xy_l2,
+            self.dof_torques_l2,
+            self.dof_acc_l2,
+            self.action_rate_l2,
+            self.feet_air_time,
+            self.undesired_contacts,
+            self.termination,
+        ]
+    }
+
+    /// Each term's share of the step's reward, `w_i f_i dt`, in [`REWARD_TERMS`] order.
+    pub fn weighted(&self, w: &RewardWeights, dt_s: f32) -> [f32; NUM_REWARD_TERMS] {
+        let (values, weights) = (self.as_array(), w.as_array());
+        core::array::from_fn(|k| values[k] * weights[k] * dt_s)
+    }
+
+    /// The step's reward, `sum w_i f_i dt` (Isaac Lab scales by the step, REFERENCE 4).
     pub fn total(&self, w: &RewardWeights, dt_s: f32) -> f32 {
-        self.values
+        self.as_array()
             .iter()
             .zip(w.as_array())
             .map(|(v, w)| v * w)

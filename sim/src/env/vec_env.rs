@@ -17,7 +17,7 @@ use rayon::prelude::*;
 
 use super::commands::{CommandConfig, CommandState};
 use super::curriculum::{Curriculum, CurriculumConfig};
-use super::rewards::{RewardTerms, RewardWeights, sq};
+use super::rewards::{RewardInputs, RewardTerm, RewardTerms, RewardWeights};
 use crate::closed_loop::rpy;
 use crate::passenger::{PassengerConfig, PassengerDisturbance};
 use crate::robot::RobotModel;
@@ -342,12 +342,7 @@ impl Env {
         ok
     }
 
-    fn step(
-        &mut self,
-        model: &RobotModel,
-        cfg: &EnvConfig,
-        action: &[f32],
-    ) -> (f32, bool, bool, Option<EpisodeEnd>) {
+    fn step(&mut self, model: &RobotModel, cfg: &EnvConfig, action: &[f32]) -> StepOutcome {
         let mut raw = [0.0; MAX_ACTION_DIM];
         for (r, a) in raw.iter_mut().zip(action) {
             *r = *a;
@@ -374,15 +369,7 @@ impl Env {
         let w = inv * self.world.base_angular_velocity();
         let (q, qd) = self.world.joint_state();
         let dt = cfg.physics.dt_s * cfg.physics.substeps as f32;
-        let targets = out.targets();
-        let torques: [f32; NUM_JOINTS] = core::array::from_fn(|i| {
-            let tau = if i < NUM_POSITION_JOINTS {
-                out.kp_nm_rad[i] * (targets[i] - q[i]) - out.kd_nm_s_rad[i] * qd[i]
-            } else {
-                out.kd_nm_s_rad[i] * (targets[i] - qd[i])
-            };
-            tau.clamp(-JOINTS[i].effort_limit_nm, JOINTS[i].effort_limit_nm)
-        });
+        let torques = pd_torques_nm(&out, &q, &qd);
         let acc: [f32; NUM_JOINTS] = core::array::from_fn(|i| (qd[i] - self.prev_qd[i]) / dt);
         self.prev_qd = qd;
         let contacts = *self.world.contacts();
@@ -399,41 +386,33 @@ impl Env {
             }
         }
         // Terminations (REFERENCE 5.2), ahead of the reward, whose `termination` term reads them.
-        let up = pose.rotation * Vector::Z;
-        let fall = if !self.world.is_finite() {
-            Some(EndCause::NonFinite)
-        } else if contacts.body_max_n > 1.0 {
-            Some(EndCause::BodyContact)
-        } else if up.z < cfg.max_tilt_rad.cos() {
-            Some(EndCause::Tilted)
-        } else {
-            None
-        };
+        let fall = fall_cause(&self.world, cfg.max_tilt_rad);
         let fell = fall.is_some();
         let track_err = (self.cmd[0] - v.x).powi(2) + (self.cmd[1] - v.y).powi(2);
         let yaw_err = (self.cmd[2] - w.z).powi(2);
         self.track_sq[0] += track_err;
         self.track_sq[1] += yaw_err;
-        let terms = RewardTerms {
-            values: [
-                (-track_err / 0.25).exp(),
-                (-yaw_err / 0.25).exp(),
-                v.z * v.z,
-                w.x * w.x + w.y * w.y,
-                sq(&torques),
-                sq(&acc),
-                sq(&(0..MAX_ACTION_DIM)
-                    .map(|i| applied[i] - self.prev_raw[i])
-                    .collect::<Vec<_>>()),
-                if moving { air } else { 0.0 },
-                if contacts.thigh_max_n > 1.0 { 1.0 } else { 0.0 },
-                if fell { 1.0 } else { 0.0 },
-            ],
-        };
+        let terms = RewardTerms::compute(&RewardInputs {
+            lin_vel_error_sq: track_err,
+            yaw_rate_error_sq: yaw_err,
+            lin_vel_m_s: v.to_array(),
+            ang_vel_rad_s: w.to_array(),
+            torques_nm: &torques,
+            joint_acc_rad_s2: &acc,
+            action: &applied,
+            previous_action: &self.prev_raw,
+            air_time_s: air,
+            commanded_motion: moving,
+            thigh_contact: contacts.thigh_max_n > 1.0,
+            fell,
+        });
         self.prev_raw = applied;
-        let weights = cfg.rewards.as_array();
-        for (k, (t, wgt)) in terms.values.iter().zip(weights).enumerate() {
-            self.episode_terms[k] += t * wgt * dt;
+        for (sum, share) in self
+            .episode_terms
+            .iter_mut()
+            .zip(terms.weighted(&cfg.rewards, dt))
+        {
+            *sum += share;
         }
         let mut reward = terms.total(&cfg.rewards, dt);
 
@@ -444,7 +423,7 @@ impl Env {
         if rejected {
             // A rejected frame ends the episode as a fall does (`termination`).
             let price = cfg.rewards.termination * dt;
-            self.episode_terms[super::rewards::TERMINATION_TERM] += price;
+            self.episode_terms[RewardTerm::Termination as usize] += price;
             reward += price;
         }
         self.episode_return += reward;
@@ -478,8 +457,58 @@ impl Env {
             );
             self.reset(model, cfg);
         }
-        (reward, done, timeout, end)
+        StepOutcome {
+            reward,
+            done,
+            timeout,
+            end,
+        }
     }
+}
+
+/// The PD torque each joint's drive applies to reach the output's targets from `q` / `qd`, clipped
+/// to its effort limit, N m (what the torque penalty prices).
+fn pd_torques_nm(
+    out: &controller::frame::ActuatorFrame,
+    q: &[f32; NUM_JOINTS],
+    qd: &[f32; NUM_JOINTS],
+) -> [f32; NUM_JOINTS] {
+    let targets = out.targets();
+    core::array::from_fn(|i| {
+        let tau = if i < NUM_POSITION_JOINTS {
+            out.kp_nm_rad[i] * (targets[i] - q[i]) - out.kd_nm_s_rad[i] * qd[i]
+        } else {
+            out.kd_nm_s_rad[i] * (targets[i] - qd[i])
+        };
+        tau.clamp(-JOINTS[i].effort_limit_nm, JOINTS[i].effort_limit_nm)
+    })
+}
+
+/// Whether and how the robot fell (REFERENCE 5.2): a non-finite state, a body part other than
+/// feet and wheels pushing with more than 1 N, or a tilt beyond `max_tilt_rad`.
+fn fall_cause(world: &SimWorld, max_tilt_rad: f32) -> Option<EndCause> {
+    let up = world.base_pose().rotation * Vector::Z;
+    if !world.is_finite() {
+        Some(EndCause::NonFinite)
+    } else if world.contacts().body_max_n > 1.0 {
+        Some(EndCause::BodyContact)
+    } else if up.z < max_tilt_rad.cos() {
+        Some(EndCause::Tilted)
+    } else {
+        None
+    }
+}
+
+/// What one environment's step gave.
+struct StepOutcome {
+    /// The step's reward.
+    reward: f32,
+    /// Whether the episode ended (and the environment was reset).
+    done: bool,
+    /// Whether it ended by running its full length (bootstrap it).
+    timeout: bool,
+    /// The episode's statistics, when it ended.
+    end: Option<EpisodeEnd>,
 }
 
 /// N environments.
@@ -607,7 +636,7 @@ impl VecEnv {
             "actions must be num_envs x action_dim"
         );
         let (model, cfg) = (&self.model, &self.cfg);
-        let results: Vec<(f32, bool, bool, Option<EpisodeEnd>)> = self
+        let results: Vec<StepOutcome> = self
             .envs
             .par_iter_mut()
             .zip(actions.par_chunks(adim))
@@ -615,11 +644,11 @@ impl VecEnv {
             .collect();
         self.gather();
         let mut out = StepResult::default();
-        for (r, d, t, end) in results {
-            out.rewards.push(r);
-            out.dones.push(d);
-            out.timeouts.push(t);
-            out.episodes.extend(end);
+        for o in results {
+            out.rewards.push(o.reward);
+            out.dones.push(o.done);
+            out.timeouts.push(o.timeout);
+            out.episodes.extend(o.end);
         }
         out
     }
