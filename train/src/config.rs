@@ -9,6 +9,7 @@ use std::path::Path;
 
 use sim::env::{REWARD_TERMS, RewardWeights};
 
+use crate::TrainError;
 use crate::algorithms::{DistillConfig, PpoConfig};
 
 /// Everything a `train` run reads from its config file.
@@ -28,13 +29,12 @@ pub struct TrainConfig {
 impl TrainConfig {
     /// Loads `file` (or the defaults when `None`) and applies `overrides`, each `section.key=value`
     /// with a TOML value (`ppo.actor_hidden=[256,256]`, `ppo.desired_kl=0.02`).
-    pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<Self, String> {
+    pub fn load(file: Option<&Path>, overrides: &[String]) -> Result<Self, TrainError> {
         let mut table = match file {
             Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                let text = std::fs::read_to_string(path).map_err(TrainError::io(path))?;
                 text.parse::<toml::Table>()
-                    .map_err(|e| format!("{}: {e}", path.display()))?
+                    .map_err(|e| TrainError::malformed(path, e))?
             }
             None => toml::Table::new(),
         };
@@ -43,30 +43,32 @@ impl TrainConfig {
         }
         let config: TrainConfig = toml::Value::Table(table)
             .try_into()
-            .map_err(|e: toml::de::Error| format!("config: {}", e.message()))?;
+            .map_err(|e: toml::de::Error| TrainError::Config(format!("config: {}", e.message())))?;
         config.validate()?;
         Ok(config)
     }
 
     /// `defaults` (the mode's weights) with [`Self::rewards`] applied.
-    pub fn reward_weights(&self, defaults: RewardWeights) -> Result<RewardWeights, String> {
+    pub fn reward_weights(&self, defaults: RewardWeights) -> Result<RewardWeights, TrainError> {
         self.rewards
             .iter()
             .try_fold(defaults, |w, (name, &weight)| {
                 if !weight.is_finite() {
-                    return Err(format!("config: rewards.{name} must be finite"));
+                    return Err(TrainError::Config(format!(
+                        "config: rewards.{name} must be finite"
+                    )));
                 }
                 w.with(name, weight).ok_or_else(|| {
-                    format!(
+                    TrainError::Config(format!(
                         "config: rewards.{name} is not a reward term (terms: {})",
                         REWARD_TERMS.join(", ")
-                    )
+                    ))
                 })
             })
     }
 
     /// Rejects values no run can use, with the key that holds them.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), TrainError> {
         self.reward_weights(RewardWeights::WALKING)?;
         let p = &self.ppo;
         let checks: [(bool, &str); 12] = [
@@ -111,7 +113,7 @@ impl TrainConfig {
             ),
         ];
         match checks.iter().find(|(ok, _)| !ok) {
-            Some((_, why)) => Err(format!("config: {why}")),
+            Some((_, why)) => Err(TrainError::Config(format!("config: {why}"))),
             None => Ok(()),
         }
     }
@@ -139,14 +141,10 @@ impl TrainConfig {
     }
 }
 
-fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), String> {
-    let (key, value) = item
-        .split_once('=')
-        .ok_or_else(|| format!("--set {item}: expected section.key=value"))?;
-    let (section, field) = key
-        .trim()
-        .split_once('.')
-        .ok_or_else(|| format!("--set {item}: expected section.key=value"))?;
+fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), TrainError> {
+    let bad = || TrainError::Config(format!("--set {item}: expected section.key=value"));
+    let (key, value) = item.split_once('=').ok_or_else(bad)?;
+    let (section, field) = key.trim().split_once('.').ok_or_else(bad)?;
     // A TOML value; a bare word that does not parse as one is taken as a string.
     let parsed = format!("v = {}", value.trim())
         .parse::<toml::Table>()
@@ -161,7 +159,9 @@ fn apply_override(table: &mut toml::Table, item: &str) -> Result<(), String> {
             t.insert(field.to_owned(), parsed);
             Ok(())
         }
-        _ => Err(format!("--set {item}: {section} is not a section")),
+        _ => Err(TrainError::Config(format!(
+            "--set {item}: {section} is not a section"
+        ))),
     }
 }
 
@@ -198,13 +198,21 @@ mod tests {
 
     #[test]
     fn bad_keys_and_values_are_named() {
-        let e = TrainConfig::load(None, &["ppo.entropy=0.1".into()]).unwrap_err();
+        let e = TrainConfig::load(None, &["ppo.entropy=0.1".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("entropy"), "{e}");
-        let e = TrainConfig::load(None, &["ppo.gamma=\"high\"".into()]).unwrap_err();
+        let e = TrainConfig::load(None, &["ppo.gamma=\"high\"".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("config"), "{e}");
-        let e = TrainConfig::load(None, &["ppo.gamma=1.5".into()]).unwrap_err();
+        let e = TrainConfig::load(None, &["ppo.gamma=1.5".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("ppo.gamma"), "{e}");
-        let e = TrainConfig::load(None, &["gamma=0.9".into()]).unwrap_err();
+        let e = TrainConfig::load(None, &["gamma=0.9".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("section.key"), "{e}");
     }
 
@@ -230,9 +238,13 @@ mod tests {
                 .unwrap(),
             RewardWeights::WALKING
         );
-        let e = TrainConfig::load(None, &["rewards.feet=0.5".into()]).unwrap_err();
+        let e = TrainConfig::load(None, &["rewards.feet=0.5".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("rewards.feet is not a reward term"), "{e}");
-        let e = TrainConfig::load(None, &["rewards.termination=\"big\"".into()]).unwrap_err();
+        let e = TrainConfig::load(None, &["rewards.termination=\"big\"".into()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("config"), "{e}");
     }
 

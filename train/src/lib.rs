@@ -7,8 +7,10 @@
 
 pub mod algorithms;
 pub mod bench;
+pub mod cli;
 pub mod config;
 pub mod env;
+pub mod error;
 pub mod eval;
 pub mod expert;
 pub mod modules;
@@ -16,3 +18,5 @@ pub mod provenance;
 pub mod runners;
 pub mod storage;
 pub mod table4;
+
+pub use error::TrainError;

@@ -2,6 +2,8 @@
 
 use std::path::Path;
 
+use crate::TrainError;
+
 /// Everything a reader needs to trust and reproduce a policy file.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Provenance {
@@ -75,8 +77,8 @@ pub fn collect(
     run: &Path,
     command: &str,
     evaluations: &[std::path::PathBuf],
-) -> Result<Provenance, String> {
-    let read = |p: &Path| std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()));
+) -> Result<Provenance, TrainError> {
+    let read = |p: &Path| std::fs::read_to_string(p).map_err(TrainError::io(p));
     let log = read(&run.join("log.csv"))
         .or_else(|_| read(&run.join("distill_log.csv")))
         .or_else(|_| read(&run.join("warm_start_log.csv")))?;
@@ -89,8 +91,7 @@ pub fn collect(
     let evaluations = evaluations
         .iter()
         .map(|p| {
-            read(p)
-                .and_then(|t| serde_json::from_str(&t).map_err(|e| format!("{}: {e}", p.display())))
+            read(p).and_then(|t| serde_json::from_str(&t).map_err(|e| TrainError::malformed(p, e)))
         })
         .collect::<Result<Vec<_>, _>>()?;
     let revision = std::process::Command::new("git")

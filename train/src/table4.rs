@@ -27,13 +27,14 @@ pub struct LoadedPolicy {
 
 impl LoadedPolicy {
     /// Reads and checks the policy file at `path`.
-    pub fn load(path: &std::path::Path) -> Result<Self, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let file = controller::policy::PolicyFile::parse(&bytes)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn load(path: &std::path::Path) -> Result<Self, crate::TrainError> {
+        use crate::TrainError;
+        let bytes = std::fs::read(path).map_err(TrainError::io(path))?;
+        let file =
+            controller::policy::PolicyFile::parse(&bytes).map_err(TrainError::policy(path))?;
         let mut params = vec![0.0; file.param_count()];
         file.read_params(&mut params)
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(TrainError::policy(path))?;
         Ok(Self { bytes, params })
     }
 }

@@ -122,7 +122,8 @@ fn an_exact_resume_under_other_environment_settings_is_refused() {
     };
     let err = OnPolicyRunner::resume(model(), other_seed.clone(), &dir, ResumeEnvs::Exact)
         .err()
-        .expect("another seed is refused");
+        .expect("another seed is refused")
+        .to_string();
     assert!(
         err.contains("configuration") && err.contains("fresh"),
         "{err}"
@@ -133,7 +134,8 @@ fn an_exact_resume_under_other_environment_settings_is_refused() {
     std::fs::remove_file(dir.join(ENVS_FILE)).unwrap();
     let err = OnPolicyRunner::resume(model(), env_config(), &dir, ResumeEnvs::Exact)
         .err()
-        .expect("a missing snapshot is refused");
+        .expect("a missing snapshot is refused")
+        .to_string();
     assert!(err.contains(ENVS_FILE), "{err}");
     let _ = std::fs::remove_dir_all(dir);
 }

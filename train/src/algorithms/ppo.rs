@@ -305,13 +305,13 @@ impl Ppo {
     /// shapes may change; the checkpoint's seed is kept, so the sampling stream stays the
     /// checkpoint's. The learning rate restarts at `cfg.learning_rate` only when it differs from the
     /// checkpoint's initial one (otherwise the adapted rate carries on). Call between iterations.
-    pub fn reconfigure(&mut self, cfg: PpoConfig) -> Result<(), String> {
+    pub fn reconfigure(&mut self, cfg: PpoConfig) -> Result<(), crate::TrainError> {
         if cfg.actor_hidden != self.cfg.actor_hidden || cfg.critic_hidden != self.cfg.critic_hidden
         {
-            return Err(format!(
+            return Err(crate::TrainError::Mismatch(format!(
                 "the checkpoint's networks are actor {:?} critic {:?}, the config asks for {:?} {:?}",
                 self.cfg.actor_hidden, self.cfg.critic_hidden, cfg.actor_hidden, cfg.critic_hidden
-            ));
+            )));
         }
         if cfg.learning_rate != self.cfg.learning_rate {
             self.adam.lr = cfg.learning_rate;

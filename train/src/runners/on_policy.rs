@@ -10,6 +10,7 @@ use controller::policy::{PolicyHeader, encode_policy, encoded_len};
 use sim::env::{EnvConfig, EpisodeEnd, REWARD_TERMS, VecEnv};
 use sim::robot::RobotModel;
 
+use crate::TrainError;
 use crate::algorithms::{Ppo, UpdateStats};
 
 /// One iteration's figures (one CSV row).
@@ -75,16 +76,16 @@ struct RunnerCheckpoint {
 
 /// Re-exports the teacher of a runner checkpoint as a policy file of `kind` in this build's format,
 /// without training (for a checkpoint written by an older build whose policy file format changed).
-pub fn export_checkpoint(path: &Path, kind: ActionKind) -> Result<Vec<u8>, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn export_checkpoint(path: &Path, kind: ActionKind) -> Result<Vec<u8>, TrainError> {
+    let bytes = std::fs::read(path).map_err(TrainError::io(path))?;
     let c: RunnerCheckpoint =
-        postcard::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        postcard::from_bytes(&bytes).map_err(|e| TrainError::malformed(path, e))?;
     let mean = c
         .ppo
         .actor
         .to_mlp()
-        .ok_or_else(|| format!("{}: inconsistent checkpoint", path.display()))?;
-    export_mlp(&mean, kind).map_err(|e| e.to_string())
+        .ok_or_else(|| TrainError::malformed(path, "inconsistent checkpoint"))?;
+    export_mlp(&mean, kind).map_err(TrainError::policy(path))
 }
 
 /// A PPO learner on the simulator.
@@ -211,38 +212,38 @@ impl OnPolicyRunner {
         cfg: EnvConfig,
         dir: &Path,
         envs: ResumeEnvs,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, TrainError> {
         let path = dir.join(CHECKPOINT_FILE);
-        let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let bytes = std::fs::read(&path).map_err(TrainError::io(&path))?;
         let c: RunnerCheckpoint =
-            postcard::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            postcard::from_bytes(&bytes).map_err(|e| TrainError::malformed(&path, e))?;
         let env = match envs {
             ResumeEnvs::Fresh => VecEnv::new(model, cfg),
             ResumeEnvs::Exact => {
                 let path = dir.join(ENVS_FILE);
                 let hint = "(or resume with fresh environments)";
-                let bytes =
-                    std::fs::read(&path).map_err(|e| format!("{}: {e} {hint}", path.display()))?;
+                let bytes = std::fs::read(&path)
+                    .map_err(|e| TrainError::malformed(&path, format!("{e} {hint}")))?;
                 let (iteration, snapshot) = postcard::take_from_bytes::<u64>(&bytes)
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                    .map_err(|e| TrainError::malformed(&path, e))?;
                 if iteration != c.iteration as u64 {
-                    return Err(format!(
+                    return Err(TrainError::Mismatch(format!(
                         "{} is from iteration {iteration}, the checkpoint from {} {hint}",
                         path.display(),
                         c.iteration
-                    ));
+                    )));
                 }
                 VecEnv::from_snapshot(model, cfg, snapshot)
-                    .map_err(|e| format!("{}: {e} {hint}", path.display()))?
+                    .map_err(|e| TrainError::malformed(&path, format!("{e} {hint}")))?
             }
         };
         let ppo = Ppo::restore(&c.ppo, env.num_envs())
-            .ok_or_else(|| format!("{}: inconsistent checkpoint", path.display()))?;
+            .ok_or_else(|| TrainError::malformed(&path, "inconsistent checkpoint"))?;
         if ppo.storage.obs_dim != env.obs_dim() || ppo.storage.action_dim != env.action_dim() {
-            return Err(format!(
+            return Err(TrainError::Mismatch(format!(
                 "{}: checkpoint made for another environment",
                 path.display()
-            ));
+            )));
         }
         let kind = env.config().kind;
         Ok(Self {

@@ -10,6 +10,7 @@ use sim::env::{EnvConfig, VecEnv};
 use sim::robot::RobotModel;
 
 use super::on_policy::{OnPolicyRunner, write_fit_log};
+use crate::TrainError;
 use crate::algorithms::{
     Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic_in,
     collect_walking_expert,
@@ -111,7 +112,11 @@ pub struct WarmStart {
 
 impl WarmStart {
     /// Checks the settings.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), TrainError> {
+        self.check().map_err(TrainError::Usage)
+    }
+
+    fn check(&self) -> Result<(), String> {
         if self.envs == 0 || self.steps == 0 || self.epochs == 0 {
             return Err("--envs, --steps and --epochs must be positive".into());
         }
@@ -154,7 +159,7 @@ pub fn warm_start(
     ppo: PpoConfig,
     fit: DistillConfig,
     out: &Path,
-) -> Result<Vec<(usize, EpochLog)>, String> {
+) -> Result<Vec<(usize, EpochLog)>, TrainError> {
     let cfg = ws.mode.env_config(ws, ws.seed);
     let (od, ad) = (cfg.kind.obs_dim(), cfg.kind.action_dim());
     let mut d = Distiller::new(
@@ -191,18 +196,18 @@ pub fn warm_start(
                 "round {round}: {} samples with the clone driving",
                 part.len()
             );
-            Ok::<_, String>(part)
+            Ok::<_, TrainError>(part)
         },
         print,
     )?;
-    std::fs::create_dir_all(out).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(out).map_err(TrainError::io(out))?;
     write_fit_log(
         out,
         "warm_start",
         &format!("Warm start: cloning the {:?} expert (0.5 MSE)", ws.mode),
         &logs,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(TrainError::io(out))?;
     let env = VecEnv::new(model, cfg);
     let mut learner = Ppo::new(
         od,
@@ -216,9 +221,8 @@ pub fn warm_start(
     learner.actor.mean = d.student;
     learner.set_action_std(ws.action_std);
     let runner = OnPolicyRunner::new(env, learner);
-    runner.save_checkpoint(out).map_err(|e| e.to_string())?;
-    runner
-        .export(&out.join("policy.postcard"))
-        .map_err(|e| e.to_string())?;
+    runner.save_checkpoint(out).map_err(TrainError::io(out))?;
+    let policy = out.join("policy.postcard");
+    runner.export(&policy).map_err(TrainError::io(&policy))?;
     Ok(logs)
 }

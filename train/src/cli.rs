@@ -1,0 +1,106 @@
+//! `train`'s command line: one `cmd_*` per subcommand, each returning `Result<(), TrainError>`;
+//! `main` prints the error once.
+
+mod bench;
+mod distill;
+mod eval;
+mod export;
+mod policy_files;
+mod ppo;
+mod table4;
+mod warm_start;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use controller::layout::{ActionKind, LocomotionMode};
+use sim::robot::{RobotModel, default_urdf_path};
+
+use crate::TrainError;
+
+pub use bench::BenchArgs;
+pub use distill::DistillArgs;
+pub use eval::EvalArgs;
+pub use export::{ExportArgs, ProvenanceArgs};
+pub use ppo::PpoArgs;
+pub use table4::Table4Args;
+pub use warm_start::WarmStartArgs;
+
+/// The command line.
+#[derive(Parser, Debug)]
+#[command(
+    name = "train",
+    about = "PPO teachers and mode-conditioned distillation for the tqw controller"
+)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Cmd,
+}
+
+/// A locomotion mode on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Mode {
+    /// Walking.
+    Walking,
+    /// Wheeled.
+    Wheeled,
+}
+
+impl Mode {
+    /// The controller's mode.
+    pub fn locomotion(self) -> LocomotionMode {
+        match self {
+            Mode::Walking => LocomotionMode::Walking,
+            Mode::Wheeled => LocomotionMode::Wheeled,
+        }
+    }
+
+    /// The teacher of this mode.
+    pub fn teacher(self) -> ActionKind {
+        match self {
+            Mode::Walking => ActionKind::Walking,
+            Mode::Wheeled => ActionKind::Wheeled,
+        }
+    }
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Cmd {
+    /// Distil a walking and a wheeled teacher into the mode-conditioned student.
+    Distill(DistillArgs),
+    /// Start a teacher by cloning a model-based expert (`--mode wheeled`: the analytic
+    /// four-wheel-steering driver of REFERENCE 3.2 with a slope posture; `--mode walking`: the
+    /// walking expert), then write it as a PPO run at iteration 0 for `ppo --mode <mode> --resume`.
+    WarmStart(WarmStartArgs),
+    /// The paper's Table 4: the shipped walking and wheeled teachers and the student in each mode,
+    /// evaluated on the same seeds; reward sums, tracking and falls beside the paper's figures.
+    /// Writes table4.md, table4.json and report.md (default folder runs/table4).
+    Table4(Table4Args),
+    /// Evaluate a policy file over seeded episodes (controller inference, noise and disturbances on).
+    Eval(EvalArgs),
+    /// Print rollout samples/s, the PPO update time for the reference batch, and the student's
+    /// forward+backward samples/s.
+    Bench(BenchArgs),
+    /// Export the teacher of a PPO checkpoint as a policy file (no training).
+    Export(ExportArgs),
+    /// Write the provenance JSON of a policy file from its run folder and evaluations.
+    Provenance(ProvenanceArgs),
+    /// Train a teacher with PPO.
+    Ppo(PpoArgs),
+}
+
+/// Runs the subcommand of `cli`.
+pub fn run(cli: Cli) -> Result<(), TrainError> {
+    let urdf = default_urdf_path();
+    let model = RobotModel::from_urdf_file(&urdf).map_err(|e| TrainError::malformed(&urdf, e))?;
+    match cli.command {
+        Cmd::Distill(a) => distill::cmd_distill(model, a),
+        Cmd::WarmStart(a) => warm_start::cmd_warm_start(model, a),
+        Cmd::Table4(a) => table4::cmd_table4(&model, a),
+        Cmd::Eval(a) => eval::cmd_eval(model, a),
+        Cmd::Bench(a) => bench::cmd_bench(model, a),
+        Cmd::Export(a) => export::cmd_export(a),
+        Cmd::Provenance(a) => export::cmd_provenance(a),
+        Cmd::Ppo(a) => ppo::cmd_ppo(model, a),
+    }
+}

@@ -1,0 +1,192 @@
+//! `train ppo`: a teacher trained with PPO, new or resumed.
+
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use sim::env::{EnvConfig, VecEnv};
+use sim::robot::RobotModel;
+
+use super::Mode;
+use crate::TrainError;
+use crate::algorithms::{Ppo, PpoConfig};
+use crate::config::TrainConfig;
+use crate::runners::{CHECKPOINT_FILE, OnPolicyRunner, ResumeEnvs};
+
+/// `train ppo`'s options.
+#[derive(clap::Args, Debug)]
+pub struct PpoArgs {
+    /// Which teacher.
+    #[arg(long, value_enum)]
+    pub mode: Mode,
+    /// Parallel environments.
+    #[arg(long, default_value_t = 128)]
+    pub envs: usize,
+    /// PPO iterations.
+    #[arg(long, default_value_t = 300)]
+    pub iterations: usize,
+    /// Export the policy every this many iterations.
+    #[arg(long, default_value_t = 50)]
+    pub save_interval: usize,
+    /// Seed of environments and learner.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default runs/train-<mode>-seed<seed>.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue the run in `<out>` from its last save (`checkpoint.postcard` and the environments'
+    /// `envs.postcard`): with the run's own `--mode`, `--envs` and `--seed` it goes on bit for bit
+    /// as if it had never stopped (`--iterations` more). The checkpoint's PPO settings carry on
+    /// unless `--config` or `--set` is given, which replace them (the network shapes must match).
+    #[arg(long)]
+    pub resume: bool,
+    /// On resume, start new environments from `--seed` instead of restoring the saved ones (after
+    /// a change to the environment, or from a checkpoint saved without them): the learner
+    /// continues, on other episodes.
+    #[arg(long, requires = "resume")]
+    pub fresh_envs: bool,
+    /// The first this many of the iterations train only the critic (the actor and its noise stay):
+    /// for an actor that did not come from this run's PPO, such as `warm-start`'s clone. Not
+    /// recorded in the checkpoint: a run stopped during its warm-up resumes exactly with the
+    /// warm-up iterations it had left (stopped at iteration 25 of a 50-iteration warm-up:
+    /// `--resume --critic-warmup 25`).
+    #[arg(long, default_value_t = 0)]
+    pub critic_warmup: usize,
+    /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
+    #[arg(long, requires = "resume")]
+    pub reset_action_std: Option<f32>,
+    /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one config value, `section.key=value` (TOML value); repeatable.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Walking only: train on the walking-only robot, whose steering and wheel joints are fixed
+    /// joints (18 degrees of freedom instead of 26; cheaper physics). Evaluation keeps the full
+    /// robot. An exact resume needs the run's own setting.
+    #[arg(long)]
+    pub walking_only_model: bool,
+}
+
+/// `train ppo`: a new run, or the run in `--out` resumed.
+pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
+    let PpoArgs {
+        mode,
+        envs,
+        iterations,
+        save_interval,
+        seed,
+        out,
+        resume,
+        fresh_envs,
+        critic_warmup,
+        reset_action_std,
+        config,
+        set,
+        walking_only_model,
+    } = args;
+    if walking_only_model && mode != Mode::Walking {
+        return Err(TrainError::Usage(
+            "--walking-only-model is for --mode walking".into(),
+        ));
+    }
+    let resume = resume.then_some((
+        reset_action_std,
+        if fresh_envs {
+            ResumeEnvs::Fresh
+        } else {
+            ResumeEnvs::Exact
+        },
+    ));
+    let train_cfg = TrainConfig::load(config.as_deref(), &set)?;
+    if envs == 0 || iterations == 0 {
+        return Err(TrainError::Usage(
+            "--envs and --iterations must be positive".into(),
+        ));
+    }
+    let mut cfg = match mode {
+        Mode::Walking => EnvConfig::walking(envs, seed),
+        Mode::Wheeled => EnvConfig::wheeled(envs, seed),
+    };
+    cfg.physics.locked_wheel_joints = walking_only_model;
+    cfg.rewards = train_cfg.reward_weights(cfg.rewards)?;
+    let name = format!("{mode:?}").to_lowercase();
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{name}-seed{seed}")));
+    let checkpoint = out.join(CHECKPOINT_FILE);
+    let mut runner = match resume {
+        Some((reset_std, envs)) => {
+            let mut r = OnPolicyRunner::resume(model, cfg, &out, envs).map_err(|e| {
+                let hint = if envs == ResumeEnvs::Exact {
+                    "\nhint: an exact resume needs the run's own --mode, --envs and --seed; \
+                     --fresh-envs starts new environments instead"
+                } else {
+                    ""
+                };
+                TrainError::Mismatch(format!("resuming: {e}{hint}"))
+            })?;
+            if config.is_some() || !set.is_empty() {
+                r.ppo.reconfigure(train_cfg.ppo.clone()).map_err(|e| {
+                    TrainError::Mismatch(format!("resuming from {}: {e}", checkpoint.display()))
+                })?;
+            }
+            if let Some(std) = reset_std {
+                if !(std.is_finite() && std > 0.0) {
+                    return Err(TrainError::Usage(format!(
+                        "--reset-action-std must be positive, got {std}"
+                    )));
+                }
+                r.ppo.set_action_std(std);
+            }
+            r
+        }
+        None => {
+            let env = VecEnv::new(model, cfg);
+            let ppo = Ppo::new(
+                env.obs_dim(),
+                env.action_dim(),
+                env.num_envs(),
+                PpoConfig {
+                    seed,
+                    ..train_cfg.ppo.clone()
+                },
+            );
+            OnPolicyRunner::new(env, ppo)
+        }
+    };
+    // The settings this run actually uses (a resumed run's come from its checkpoint unless replaced).
+    let effective = TrainConfig {
+        ppo: runner.ppo.cfg.clone(),
+        ..train_cfg
+    };
+    std::fs::create_dir_all(&out)
+        .and_then(|()| std::fs::write(out.join("config.toml"), effective.to_toml()))
+        .map_err(TrainError::io(&out))?;
+    let bar = ProgressBar::new(iterations as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} it {msg}")
+            .expect("valid template"),
+    );
+    bar.set_prefix(format!("ppo {name}"));
+    let start = runner.iteration();
+    let progress = |it: &crate::runners::IterationLog| {
+        bar.set_position((it.iteration - start) as u64);
+        bar.set_message(format!(
+            "return {:.2} reward/step {:.4} level {:.2} track {:.2} m/s std {:.2} {:.0} samples/s",
+            it.mean_return,
+            it.mean_step_reward,
+            it.mean_level,
+            it.tracking_rms_m_s,
+            it.update.action_std,
+            it.samples_per_s
+        ));
+    };
+    let result =
+        runner.learn_with_critic_warmup(critic_warmup, iterations, save_interval, &out, progress);
+    bar.finish();
+    let policy = result.map_err(TrainError::io(&out))?;
+    println!(
+        "policy {} and log {}",
+        policy.display(),
+        out.join("log.csv").display()
+    );
+    Ok(())
+}

@@ -1,0 +1,53 @@
+//! `train warm-start`: a teacher cloned from a model-based expert, as a PPO run at iteration 0.
+
+use std::path::PathBuf;
+
+use sim::robot::RobotModel;
+
+use crate::TrainError;
+use crate::algorithms::DistillConfig;
+use crate::config::TrainConfig;
+
+/// `train warm-start`'s options.
+#[derive(clap::Args, Debug)]
+pub struct WarmStartArgs {
+    #[command(flatten)]
+    pub warm: crate::runners::WarmStart,
+    /// Output folder: the PPO run (checkpoint.postcard, envs.postcard, policy.postcard) and
+    /// warm_start_log.csv.
+    #[arg(long, default_value = "runs/wheeled-warm-start")]
+    pub out: PathBuf,
+    /// TOML config file (`[ppo]` for the networks and the fine-tune, `[distill]` for the fit).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override one config value, `section.key=value` (TOML value); repeatable.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// `train warm-start`: clones the expert and writes the run, its effective config included.
+pub fn cmd_warm_start(model: RobotModel, a: WarmStartArgs) -> Result<(), TrainError> {
+    let mut cfg = TrainConfig::load(a.config.as_deref(), &a.set)?;
+    a.warm.validate()?;
+    // The fit's settings as the warm start runs them: the clone's sizes are the actor's.
+    cfg.distill = DistillConfig {
+        hidden: cfg.ppo.actor_hidden.clone(),
+        max_epochs: a.warm.epochs,
+        seed: a.warm.seed,
+        ..cfg.distill
+    };
+    std::fs::create_dir_all(&a.out).map_err(TrainError::io(&a.out))?;
+    let saved = a.out.join("config.toml");
+    std::fs::write(&saved, cfg.to_toml()).map_err(TrainError::io(&saved))?;
+    crate::runners::warm_start(model, &a.warm, cfg.ppo, cfg.distill, &a.out)?;
+    let mode = format!("{:?}", a.warm.mode).to_lowercase();
+    println!(
+        "{mode} teacher {} (iteration 0); fine-tune: train ppo --mode {mode} --resume \
+         --critic-warmup 50 --out {} --envs {} --seed {} --iterations N",
+        a.out.join("policy.postcard").display(),
+        a.out.display(),
+        a.warm.envs,
+        a.warm.seed
+    );
+    Ok(())
+}
