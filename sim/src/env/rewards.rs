@@ -51,10 +51,12 @@ impl RewardTerm {
     }
 }
 
-/// Weights (REFERENCE 4, Isaac Lab's `RewardsCfg`). The two walking terms are zeroed for wheeled mode
-/// as the paper says (section 4.4); the reference repository leaves them on.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RewardWeights {
+/// One number per reward term (REFERENCE 4, Isaac Lab's `RewardsCfg`): a step's unweighted values
+/// ([`RewardTerms::compute`]) or the weights ([`RewardWeights`], the same type). The weights below
+/// are the walking mode's; the two walking terms are zeroed for wheeled mode as the paper says
+/// (section 4.4), where the reference repository leaves them on.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RewardTerms {
     /// Linear velocity tracking, +1.0, `exp(-|cmd_xy - v_xy|^2 / 0.25)`.
     pub track_lin_vel_xy_exp: f32,
     /// Yaw-rate tracking, +0.5, `exp(-(cmd_wz - w_z)^2 / 0.25)`.
@@ -74,13 +76,16 @@ pub struct RewardWeights {
     /// Thigh contacts above 1 N, -1.0 each.
     pub undesired_contacts: f32,
     /// A step that ends the episode other than by time-out: a fall or a frame the controller rejects
-    /// (Isaac Lab's `is_terminated`),
-    /// 0: the reference's `RewardsCfg` has no such term. A training option (`[rewards]` in a `train`
-    /// config) that prices a fall beyond the future reward it forfeits.
+    /// (Isaac Lab's `is_terminated`), 1 on that step. Weight 0: the reference's `RewardsCfg` has no
+    /// such term; a training option (`[rewards]` in a `train` config) that prices a fall beyond the
+    /// future reward it forfeits.
     pub termination: f32,
 }
 
-impl RewardWeights {
+/// The reward's weights: one per term, the same type as a step's values.
+pub type RewardWeights = RewardTerms;
+
+impl RewardTerms {
     /// Walking mode.
     pub const WALKING: RewardWeights = RewardWeights {
         track_lin_vel_xy_exp: 1.0,
@@ -101,7 +106,7 @@ impl RewardWeights {
         ..Self::WALKING
     };
 
-    /// The weights in [`REWARD_TERMS`] order.
+    /// The numbers in [`REWARD_TERMS`] order.
     pub fn as_array(&self) -> [f32; NUM_REWARD_TERMS] {
         [
             self.track_lin_vel_xy_exp,
@@ -117,7 +122,7 @@ impl RewardWeights {
         ]
     }
 
-    /// These weights with the term `name` ([`REWARD_TERMS`]) set to `weight`, or `None` for a name
+    /// These numbers with the term `name` ([`REWARD_TERMS`]) set to `weight`, or `None` for a name
     /// that is not a term.
     pub fn with(mut self, name: &str, weight: f32) -> Option<Self> {
         let slot = match name {
@@ -167,31 +172,6 @@ pub struct RewardInputs<'a> {
     pub fell: bool,
 }
 
-/// The unweighted value of each term for one step, by name.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RewardTerms {
-    /// `exp(-|cmd_xy - v_xy|^2 / 0.25)`.
-    pub track_lin_vel_xy_exp: f32,
-    /// `exp(-(cmd_wz - w_z)^2 / 0.25)`.
-    pub track_ang_vel_z_exp: f32,
-    /// `v_z^2`.
-    pub lin_vel_z_l2: f32,
-    /// `w_x^2 + w_y^2`.
-    pub ang_vel_xy_l2: f32,
-    /// `sum tau^2`.
-    pub dof_torques_l2: f32,
-    /// `sum qdd^2`.
-    pub dof_acc_l2: f32,
-    /// `|a_t - a_{t-1}|^2`.
-    pub action_rate_l2: f32,
-    /// The air time of the feet that touched down, while the command moves.
-    pub feet_air_time: f32,
-    /// 1 while a thigh touches.
-    pub undesired_contacts: f32,
-    /// 1 on the step that falls.
-    pub termination: f32,
-}
-
 impl RewardTerms {
     /// Each term of REFERENCE 4 from `s`.
     pub fn compute(s: &RewardInputs<'_>) -> Self {
@@ -219,22 +199,6 @@ impl RewardTerms {
             undesired_contacts: one_if(s.thigh_contact),
             termination: one_if(s.fell),
         }
-    }
-
-    /// The values in [`REWARD_TERMS`] order.
-    pub fn as_array(&self) -> [f32; NUM_REWARD_TERMS] {
-        [
-            self.track_lin_vel_xy_exp,
-            self.track_ang_vel_z_exp,
-            self.lin_vel_z_l2,
-            self.ang_vel_xy_l2,
-            self.dof_torques_l2,
-            self.dof_acc_l2,
-            self.action_rate_l2,
-            self.feet_air_time,
-            self.undesired_contacts,
-            self.termination,
-        ]
     }
 
     /// Each term's share of the step's reward, `w_i f_i dt`, in [`REWARD_TERMS`] order.
