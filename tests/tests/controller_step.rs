@@ -199,8 +199,52 @@ fn controller_size_is_fixed_and_small() {
     assert!(size <= 1024, "{size}");
 }
 
+/// The `k`-th float of `f` in field order (IMU, base velocity, joints, contacts, height scan) and
+/// the field it belongs to, or `None` past the last.
+fn float_of(f: &mut SensorFrame, k: usize) -> Option<(&mut f32, controller::frame::Field)> {
+    use controller::frame::Field;
+    let fields: [(&mut [f32], Field); 9] = [
+        (&mut f.imu.angular_velocity_rad_s, Field::AngularVelocity),
+        (
+            &mut f.imu.linear_acceleration_m_s2,
+            Field::LinearAcceleration,
+        ),
+        (&mut f.imu.projected_gravity, Field::ProjectedGravity),
+        (&mut f.base_linear_velocity_m_s, Field::BaseVelocity),
+        (&mut f.joint_position_rad, Field::JointPosition),
+        (&mut f.joint_velocity_rad_s, Field::JointVelocity),
+        (&mut f.foot_contact_force_n, Field::FootContactForce),
+        (&mut f.wheel_contact_force_n, Field::WheelContactForce),
+        (f.height_scan_m.as_flattened_mut(), Field::HeightScan),
+    ];
+    let mut k = k;
+    for (values, field) in fields {
+        if k < values.len() {
+            return Some((&mut values[k], field));
+        }
+        k -= values.len();
+    }
+    None
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// A valid frame with exactly one float made non-finite, anywhere: the controller names that
+    /// field in a typed fault and holds, for every policy kind.
+    #[test]
+    fn one_non_finite_float_anywhere_is_named(
+        k in 0usize..(3 * 4 + 2 * 20 + 2 * 4 + 187),
+        bad in prop_oneof![Just(f32::NAN), Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
+    ) {
+        let (mut f, cmd) = scripted(1);
+        let (value, field) = float_of(&mut f, k).expect("k is inside the frame");
+        *value = bad;
+        let loaded = student();
+        let out = loaded.controller().step(f.time, Some(&f), &cmd);
+        prop_assert_eq!(out.status.fault, Some(StepFault::Frame(FrameError::NonFinite(field))));
+        assert_output_within_limits(&out);
+    }
 
     /// Any sequence of frames and commands, garbage included: no panic, finite targets inside the soft
     /// limits and the wheel limit, and a fault reported whenever the frame is invalid.
@@ -209,16 +253,34 @@ proptest! {
         frames in proptest::collection::vec((sensor_frame(20), command(20)), 1..12),
         hostile in proptest::collection::vec((sensor_frame(1), command(1)), 0..4),
     ) {
-        let loaded = student();
-        for kind_file in [&loaded] {
-            let mut c = kind_file.controller();
+        let policies = [
+            student(),
+            LoadedPolicy::fixture("policy/untrained_walking.postcard"),
+            LoadedPolicy::fixture("policy/untrained_wheeled.postcard"),
+        ];
+        for policy in &policies {
+            let mut c = policy.controller();
             for (f, cmd) in frames.iter().chain(&hostile) {
                 let out = c.step(f.time, Some(f), cmd);
                 assert_output_within_limits(&out);
                 prop_assert_eq!(out.seq, f.seq);
-                let any_nonfinite = f.joint_position_rad.iter().chain(&f.joint_velocity_rad_s).chain(f.height_scan_m.as_flattened()).any(|v| !v.is_finite());
+                // Every float of the frame and the command: one non-finite value is a fault.
+                let any_nonfinite = f
+                    .imu
+                    .angular_velocity_rad_s
+                    .iter()
+                    .chain(&f.imu.linear_acceleration_m_s2)
+                    .chain(&f.imu.projected_gravity)
+                    .chain(&f.base_linear_velocity_m_s)
+                    .chain(&f.joint_position_rad)
+                    .chain(&f.joint_velocity_rad_s)
+                    .chain(&f.foot_contact_force_n)
+                    .chain(&f.wheel_contact_force_n)
+                    .chain(f.height_scan_m.as_flattened())
+                    .chain(&[cmd.vx_m_s, cmd.vy_m_s, cmd.yaw_rate_rad_s])
+                    .any(|v| !v.is_finite());
                 if any_nonfinite {
-                    prop_assert!(out.status.fault.is_some());
+                    prop_assert!(out.status.fault.is_some(), "{:?}", out.status);
                 }
             }
         }

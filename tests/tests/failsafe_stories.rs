@@ -188,8 +188,12 @@ fn nan_imu_holds_at_once_and_stops_after_the_hold_delay() {
     );
     let out = s.run_for(HOLD_DELAY, &idle(WHEELED));
     assert_eq!(out.status.action, Action::SafeStop);
-    // Without a valid frame the stop holds the posture: no policy runs on garbage.
-    assert!(out.position_target_rad.iter().all(|t| t.is_finite()));
+    // Without a valid frame the stop holds the posture (no policy runs on garbage): the targets
+    // move to the wheeled posture at the rate limit and stay there, wheels braked.
+    let held = s.run_for(ms(2000), &idle(WHEELED));
+    assert_eq!(held.status.action, Action::SafeStop);
+    assert_near(&held.position_target_rad, &WHEELED_POSE_RAD, 1e-6);
+    assert_eq!(held.wheel_velocity_target_rad_s, [0.0; 4]);
 }
 
 #[test]
@@ -363,11 +367,18 @@ fn a_saturated_policy_warns() {
     // Weights scaled so the outputs sit at the action clip but stay finite.
     let p = scaled_student(1.0e3);
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
-    let out = s.run_for(checks::SATURATION_TIME + ms(40), &idle(WHEELED));
-    assert!(out.status.action >= Action::Warn, "{:?}", out.status);
-    let saturated_seen =
-        out.status.reason == Some(Condition::PolicySaturated) || out.status.action > Action::Warn;
-    assert!(saturated_seen, "{:?}", out.status);
+    // Before the persistence time nothing is raised; after it, a warning for saturation only.
+    let early = s.run_for(checks::SATURATION_TIME - ms(100), &idle(WHEELED));
+    assert_eq!(early.status.action, Action::None, "{:?}", early.status);
+    let out = s.run_for(ms(140), &idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::Warn, Some(Condition::PolicySaturated)),
+        "{:?}",
+        out.status
+    );
+    // A warning does not stop the policy: its (clipped) action still drives the joints.
+    assert_eq!(out.status.state, ModeState::Wheeled);
 }
 
 #[test]
@@ -414,10 +425,27 @@ fn a_safe_stop_lets_a_healthy_policy_brake_then_holds_the_posture() {
     s.edit = Box::new(spin);
     let stop = s.tick(&idle(WHEELED));
     assert_eq!(stop.status.action, Action::SafeStop);
-    // Still rolling: the policy brakes (at zero velocity command) for up to the brake time.
+    // Still rolling: the policy brakes (at zero velocity command) for up to the brake time. Its
+    // action drives the joints then, so the targets are the policy's, not the posture's, and the
+    // wheels are not simply braked.
     s.edit = Box::new(|f| f.base_linear_velocity_m_s = [0.8, 0.0, 0.0]);
     let braking = s.run_for(SAFE_STOP_BRAKE_TIME - ms(100), &idle(WHEELED));
     assert_eq!(braking.status.state, ModeState::SafeStop);
+    assert_eq!(
+        braking.kp_nm_rad, stop.kp_nm_rad,
+        "the policy's gains while braking"
+    );
+    let off_posture = braking
+        .position_target_rad
+        .iter()
+        .zip(&WHEELED_POSE_RAD)
+        .take(NUM_POSITION_JOINTS)
+        .any(|(t, p)| (t - p).abs() > 1e-3);
+    assert!(
+        off_posture || braking.wheel_velocity_target_rad_s != [0.0; 4],
+        "braking must run the policy, not hold the posture: {:?}",
+        braking.position_target_rad
+    );
     // After the brake time the posture is held with braked wheels, rolling or not.
     let held = s.run_for(ms(2000), &idle(WHEELED));
     assert_eq!(held.wheel_velocity_target_rad_s, [0.0; 4]);

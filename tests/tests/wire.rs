@@ -53,6 +53,34 @@ proptest! {
         let _ = Command::from_wire(&bytes);
         let _ = ActuatorFrame::from_wire(&bytes);
     }
+
+    /// Valid encodings with a few bytes overwritten (random bytes alone rarely get past the first
+    /// field): whatever still decodes re-encodes to exactly the bytes it came from, so the wire
+    /// form has one encoding per value and a decoder cannot be fooled into reading two values
+    /// from one frame.
+    #[test]
+    fn whatever_decodes_re_encodes_to_the_same_bytes(
+        f in sensor_frame(2),
+        c in command(2),
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..4),
+    ) {
+        let mut sensor = postcard::to_allocvec(&f).unwrap();
+        let mut cmd = postcard::to_allocvec(&c).unwrap();
+        for (at, byte) in &edits {
+            let i = at.index(sensor.len());
+            sensor[i] = *byte;
+            let j = at.index(cmd.len());
+            cmd[j] = *byte;
+        }
+        if let Ok(back) = SensorFrame::from_wire(&sensor) {
+            let mut buf = [0u8; MAX_SENSOR_WIRE_LEN];
+            prop_assert_eq!(back.to_wire(&mut buf).unwrap(), &sensor[..]);
+        }
+        if let Ok(back) = Command::from_wire(&cmd) {
+            let mut buf = [0u8; MAX_COMMAND_WIRE_LEN];
+            prop_assert_eq!(back.to_wire(&mut buf).unwrap(), &cmd[..]);
+        }
+    }
 }
 
 #[test]
