@@ -46,7 +46,13 @@ fn main() {
                 if verbose && k % 5 == 0 && r > 1.0 && r < 3.5 {
                     println!(
                         "   t {:.2} r {:.2} z {:.2} roll {:+.2} pitch {:+.2} tilt {:.2} stance {:?} v {:.2}",
-                        k as f32 * 0.02, r, p.z, rpy[0], rpy[1], tilt, tick.stance.map(u8::from),
+                        k as f32 * 0.02,
+                        r,
+                        p.z,
+                        rpy[0],
+                        rpy[1],
+                        tilt,
+                        tick.stance.map(u8::from),
                         w.base_velocity().length()
                     );
                 }
@@ -61,10 +67,19 @@ fn main() {
                             let h = w.terrain.height_at(pw.x, pw.y);
                             // Distance to the next lower step's edge along x (edges at 1.5 + 0.3 k).
                             let edge = (pw.x - 1.5).rem_euclid(0.3);
-                            format!("x {:.3} z-h {:+.3} to-edge {:.3}", pw.x, pw.z - h, 0.3 - edge)
+                            format!(
+                                "x {:.3} z-h {:+.3} to-edge {:.3}",
+                                pw.x,
+                                pw.z - h,
+                                0.3 - edge
+                            )
                         })
                         .collect();
-                    println!("      k {k} stance {:?} {}", tick.stance.map(u8::from), feet.join(" | "));
+                    println!(
+                        "      k {k} stance {:?} {}",
+                        tick.stance.map(u8::from),
+                        feet.join(" | ")
+                    );
                 }
                 if tilt > worst.0 {
                     worst = (tilt, r, rpy[1]);

@@ -136,3 +136,26 @@ fn a_distillation_gives_the_same_bits_on_one_and_two_threads() {
     assert_eq!(one.1.len(), 3);
     assert_eq!(one, two);
 }
+
+#[test]
+fn an_evaluation_gives_the_same_report_on_one_and_two_threads() {
+    // The shipped student walking, 4 episodes: every figure of the report, bit for bit.
+    let evaluate = || {
+        let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+        let bytes = std::fs::read(sim::policy_io::fixture_policy("student.postcard")).unwrap();
+        let file = controller::policy::PolicyFile::parse(&bytes).unwrap();
+        let mut params = vec![0.0; file.param_count()];
+        file.read_params(&mut params).unwrap();
+        let report = train::eval::evaluate(
+            model,
+            &bytes,
+            &params,
+            controller::layout::LocomotionMode::Walking,
+            4,
+            5,
+            &train::eval::Diagnosis::default(),
+        );
+        serde_json::to_string(&report).unwrap()
+    };
+    assert_eq!(on_threads(1, evaluate), on_threads(2, evaluate));
+}
