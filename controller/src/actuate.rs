@@ -106,11 +106,18 @@ pub fn as_student_action(
     out
 }
 
-/// Clamps position targets to the soft joint limits (wheels are already clipped by [`map_action`]).
-pub fn clip_to_soft_limits(targets: &mut [f32; NUM_JOINTS]) {
-    for (t, j) in targets.iter_mut().zip(&JOINTS).take(NUM_POSITION_JOINTS) {
-        let (lo, hi) = j.soft_limits_rad();
-        *t = t.clamp(lo, hi);
+/// Clips position targets to their joints' soft limits and wheel speed targets to the wheels'
+/// velocity limit: every target the controller sends passes through here, a bumpless start from a
+/// measured wheel speed included (validation allows up to twice the limit; [`map_action`] clips the
+/// policies' own).
+pub fn clip_to_limits(targets: &mut [f32; NUM_JOINTS]) {
+    for (t, j) in targets.iter_mut().zip(&JOINTS) {
+        *t = if j.is_position() {
+            let (lo, hi) = j.soft_limits_rad();
+            t.clamp(lo, hi)
+        } else {
+            t.clamp(-j.velocity_limit_rad_s, j.velocity_limit_rad_s)
+        };
     }
 }
 

@@ -183,7 +183,7 @@ impl Pipeline {
     /// Sends `targets` instead of a policy action (a transformation's trajectory, a safe stop's
     /// posture): soft limits and the rate limit apply; the previous action is kept.
     pub fn drive(&mut self, mut targets: [f32; NUM_JOINTS]) -> ActuatorFrame {
-        actuate::clip_to_soft_limits(&mut targets);
+        actuate::clip_to_limits(&mut targets);
         let previous = self.last_targets.unwrap_or_else(|| nominal_pose(self.mode));
         actuate::rate_limit(&mut targets, &previous);
         self.last_targets = Some(targets);
@@ -212,7 +212,7 @@ impl Pipeline {
             return self.hold(StepFault::PolicyOutput);
         };
         let mut targets = actuate::map_action(self.kind, self.mode, &action);
-        actuate::clip_to_soft_limits(&mut targets);
+        actuate::clip_to_limits(&mut targets);
         let previous = self.last_targets.unwrap_or_else(|| nominal_pose(self.mode));
         actuate::rate_limit(&mut targets, &previous);
         self.last_action = action;
@@ -250,12 +250,12 @@ impl Pipeline {
     }
 }
 
-/// The rate limiter's reference on the first tick: where the joints are (positions clipped to the soft
-/// limits) and how fast the wheels turn. Only called with a validated frame.
+/// The rate limiter's reference on the first tick: where the joints are and how fast the wheels turn,
+/// clipped to the limits every output keeps. Only called with a validated frame.
 fn measured_targets(frame: &SensorFrame) -> [f32; NUM_JOINTS] {
     let mut t = frame.joint_position_rad;
     t[NUM_POSITION_JOINTS..].copy_from_slice(&frame.joint_velocity_rad_s[NUM_POSITION_JOINTS..]);
-    actuate::clip_to_soft_limits(&mut t);
+    actuate::clip_to_limits(&mut t);
     t
 }
 

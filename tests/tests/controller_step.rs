@@ -179,6 +179,33 @@ fn hold_before_any_output_uses_the_mode_posture() {
 }
 
 #[test]
+fn a_first_tick_on_fast_wheels_stays_inside_the_wheel_limit() {
+    // Validation accepts wheel speeds up to twice the limit; the rate limiter starts from the
+    // measured speed (a bumpless start), which must be clipped before it is sent. Found by the
+    // random-input campaign (`random_campaign`) with the shipped walking teacher.
+    use controller::layout::{JOINTS, NUM_POSITION_JOINTS};
+    let limit = JOINTS[NUM_POSITION_JOINTS].velocity_limit_rad_s;
+    for name in [
+        "untrained_walking",
+        "untrained_wheeled",
+        "untrained_student",
+    ] {
+        let loaded = LoadedPolicy::fixture(&format!("policy/{name}.postcard"));
+        let mut c = loaded.controller();
+        let (mut f, cmd) = scripted(0);
+        f.joint_velocity_rad_s[NUM_POSITION_JOINTS..].copy_from_slice(&[
+            1.8 * limit,
+            -1.8 * limit,
+            0.0,
+            1.5 * limit,
+        ]);
+        let out = c.step(f.time, Some(&f), &cmd);
+        assert_eq!(out.status.fault, None, "{name}: the frame is valid");
+        assert_output_within_limits(&out);
+    }
+}
+
+#[test]
 fn reset_forgets_history() {
     let loaded = student();
     let mut c = loaded.controller();

@@ -1,6 +1,6 @@
 //! Pins the observation concatenation order and the action post-processing with hand-computed cases.
 
-use controller::actuate::{clip_to_soft_limits, map_action, max_step_per_tick, rate_limit};
+use controller::actuate::{clip_to_limits, map_action, max_step_per_tick, rate_limit};
 use controller::frame::{Command, SensorFrame, VelocityLimits};
 use controller::gait::GaitClock;
 use controller::layout::*;
@@ -184,7 +184,7 @@ fn student_action_mapping_is_absolute_and_brakes_wheels_when_walking() {
 #[test]
 fn soft_limits_and_rate_limit() {
     let mut t = [10.0; NUM_JOINTS];
-    clip_to_soft_limits(&mut t);
+    clip_to_limits(&mut t);
     assert!(close(t[0], 0.783), "hip soft upper = 0.87 * 0.9");
     assert!(close(t[12], -0.5495), "calf soft upper");
     assert_eq!(t[16], 10.0, "wheels untouched by the soft limits");

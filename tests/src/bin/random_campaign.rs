@@ -185,6 +185,22 @@ fn run_episodes(policies: &[LoadedPolicy], seed: u64, first: u64, count: u64) ->
                 }
                 Ok(out) => {
                     let (non_finite, outside) = violations(&out);
+                    if std::env::var("CAMPAIGN_EPISODE").ok() == Some(e.to_string()) {
+                        eprintln!(
+                            "tick {} delivered {delivered} reset {} {:?} {:?} {:?} {:?} steer {:?} wheels {:?}",
+                            found.ticks,
+                            cmd.reset,
+                            out.status.state,
+                            out.status.action,
+                            out.status.reason,
+                            out.status.fault,
+                            &out.position_target_rad[8..12],
+                            out.wheel_velocity_target_rad_s
+                        );
+                    }
+                    if (non_finite || outside) && std::env::var_os("CAMPAIGN_VERBOSE").is_some() {
+                        eprintln!("episode {e} policy {}: {out:?}", e % policies.len() as u64);
+                    }
                     found.non_finite += u64::from(non_finite);
                     found.out_of_limits += u64::from(outside);
                     found.faults_reported += u64::from(out.status.fault.is_some());
