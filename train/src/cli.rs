@@ -36,6 +36,30 @@ pub struct Cli {
     pub command: Cmd,
 }
 
+/// The config options every training subcommand takes.
+#[derive(clap::Args, Debug)]
+pub struct ConfigArgs {
+    /// TOML config file (sections `[ppo]`, `[distill]`, `[rewards]`; every key optional, see
+    /// train/configs/).
+    #[arg(long)]
+    pub config: Option<std::path::PathBuf>,
+    /// Override one config value, `section.key=value` (TOML value); repeatable.
+    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl ConfigArgs {
+    /// The config file (or the defaults) with the overrides applied.
+    pub fn load(&self) -> Result<crate::config::TrainConfig, TrainError> {
+        crate::config::TrainConfig::load(self.config.as_deref(), &self.set)
+    }
+
+    /// Whether any setting was given (a resumed run keeps its checkpoint's otherwise).
+    pub fn given(&self) -> bool {
+        self.config.is_some() || !self.set.is_empty()
+    }
+}
+
 /// A locomotion mode on the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Mode {

@@ -118,6 +118,13 @@ impl TrainConfig {
         }
     }
 
+    /// Writes the config as `dir/config.toml` (creating `dir`): the settings the run in `dir` uses.
+    pub fn save_in(&self, dir: &Path) -> Result<(), TrainError> {
+        std::fs::create_dir_all(dir).map_err(TrainError::io(dir))?;
+        let path = dir.join("config.toml");
+        std::fs::write(&path, self.to_toml()).map_err(TrainError::io(&path))
+    }
+
     /// The config as TOML text, for a run folder's provenance. Floats are written as the shortest
     /// decimal that reads back as the same f32 (`0.2`, not `0.20000000298023224`).
     pub fn to_toml(&self) -> String {

@@ -13,7 +13,6 @@ use crate::algorithms::{
     Dataset, DistillConfig, Distiller, collect_in, collect_walking_expert_labels,
     teacher_env_config,
 };
-use crate::config::TrainConfig;
 
 /// `train distill`'s options.
 #[derive(clap::Args, Debug)]
@@ -83,17 +82,14 @@ pub struct DistillArgs {
     /// Output folder (student.postcard, distill_log.csv).
     #[arg(long, default_value = "runs/distill")]
     pub out: PathBuf,
-    /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Override one config value, `section.key=value` (TOML value); repeatable.
-    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
-    pub set: Vec<String>,
+    /// The config file and overrides.
+    #[command(flatten)]
+    pub config: super::ConfigArgs,
 }
 
 /// `train distill`: folds the options into the config, saves it, and distils.
 pub fn cmd_distill(model: RobotModel, a: DistillArgs) -> Result<(), TrainError> {
-    let mut cfg = TrainConfig::load(a.config.as_deref(), &a.set)?;
+    let mut cfg = a.config.load()?;
     if let Some(v) = a.wheeled_max_forward_speed_m_s
         && !(v.is_finite() && v > 0.0)
     {
@@ -112,9 +108,7 @@ pub fn cmd_distill(model: RobotModel, a: DistillArgs) -> Result<(), TrainError> 
         seed: a.seed,
         ..cfg.distill
     };
-    std::fs::create_dir_all(&a.out).map_err(TrainError::io(&a.out))?;
-    let saved = a.out.join("config.toml");
-    std::fs::write(&saved, cfg.to_toml()).map_err(TrainError::io(&saved))?;
+    cfg.save_in(&a.out)?;
     let rounds = DaggerRounds {
         rounds: a.dagger_rounds,
         epochs: a.dagger_epochs,

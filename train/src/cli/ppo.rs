@@ -54,12 +54,9 @@ pub struct PpoArgs {
     /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
     #[arg(long, requires = "resume")]
     pub reset_action_std: Option<f32>,
-    /// TOML config file (sections `[ppo]`, `[distill]`; every key optional, see train/configs/).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Override one config value, `section.key=value` (TOML value); repeatable.
-    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
-    pub set: Vec<String>,
+    /// The config file and overrides.
+    #[command(flatten)]
+    pub config: super::ConfigArgs,
     /// Walking only: train on the walking-only robot, whose steering and wheel joints are fixed
     /// joints (18 degrees of freedom instead of 26; cheaper physics). Evaluation keeps the full
     /// robot. An exact resume needs the run's own setting.
@@ -81,7 +78,6 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
         critic_warmup,
         reset_action_std,
         config,
-        set,
         walking_only_model,
     } = args;
     if walking_only_model && mode != Mode::Walking {
@@ -97,7 +93,7 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
             ResumeEnvs::Exact
         },
     ));
-    let train_cfg = TrainConfig::load(config.as_deref(), &set)?;
+    let train_cfg = config.load()?;
     if envs == 0 || iterations == 0 {
         return Err(TrainError::Usage(
             "--envs and --iterations must be positive".into(),
@@ -123,7 +119,7 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
                 };
                 TrainError::Mismatch(format!("resuming: {e}{hint}"))
             })?;
-            if config.is_some() || !set.is_empty() {
+            if config.given() {
                 r.ppo.reconfigure(train_cfg.ppo.clone()).map_err(|e| {
                     TrainError::Mismatch(format!("resuming from {}: {e}", checkpoint.display()))
                 })?;
@@ -157,9 +153,7 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
         ppo: runner.ppo.cfg.clone(),
         ..train_cfg
     };
-    std::fs::create_dir_all(&out)
-        .and_then(|()| std::fs::write(out.join("config.toml"), effective.to_toml()))
-        .map_err(TrainError::io(&out))?;
+    effective.save_in(&out)?;
     let bar = ProgressBar::new(iterations as u64);
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} it {msg}")

@@ -6,7 +6,6 @@ use sim::robot::RobotModel;
 
 use crate::TrainError;
 use crate::algorithms::DistillConfig;
-use crate::config::TrainConfig;
 
 /// `train warm-start`'s options.
 #[derive(clap::Args, Debug)]
@@ -17,17 +16,14 @@ pub struct WarmStartArgs {
     /// warm_start_log.csv.
     #[arg(long, default_value = "runs/wheeled-warm-start")]
     pub out: PathBuf,
-    /// TOML config file (`[ppo]` for the networks and the fine-tune, `[distill]` for the fit).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Override one config value, `section.key=value` (TOML value); repeatable.
-    #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
-    pub set: Vec<String>,
+    /// The config file and overrides.
+    #[command(flatten)]
+    pub config: super::ConfigArgs,
 }
 
 /// `train warm-start`: clones the expert and writes the run, its effective config included.
 pub fn cmd_warm_start(model: RobotModel, a: WarmStartArgs) -> Result<(), TrainError> {
-    let mut cfg = TrainConfig::load(a.config.as_deref(), &a.set)?;
+    let mut cfg = a.config.load()?;
     a.warm.validate()?;
     // The fit's settings as the warm start runs them: the clone's sizes are the actor's.
     cfg.distill = DistillConfig {
@@ -36,9 +32,7 @@ pub fn cmd_warm_start(model: RobotModel, a: WarmStartArgs) -> Result<(), TrainEr
         seed: a.warm.seed,
         ..cfg.distill
     };
-    std::fs::create_dir_all(&a.out).map_err(TrainError::io(&a.out))?;
-    let saved = a.out.join("config.toml");
-    std::fs::write(&saved, cfg.to_toml()).map_err(TrainError::io(&saved))?;
+    cfg.save_in(&a.out)?;
     crate::runners::warm_start(model, &a.warm, cfg.ppo, cfg.distill, &a.out)?;
     let mode = format!("{:?}", a.warm.mode).to_lowercase();
     println!(
