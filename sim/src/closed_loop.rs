@@ -168,8 +168,44 @@ impl<'p> ClosedLoop<'p> {
     /// more than 1 N (REFERENCE 5.2), the base tilts more than 1 rad, or the state left the finite
     /// numbers.
     pub fn fallen(&self) -> bool {
+        self.fall_cause().is_some()
+    }
+
+    /// Why [`Self::fallen`] holds, the first of its tests that does; `None` while upright.
+    pub fn fall_cause(&self) -> Option<FallCause> {
         let up = self.world.base_pose().rotation * Vector::Z;
-        !self.world.is_finite() || self.world.contacts().body_max_n > 1.0 || up.z < 1.0f32.cos()
+        if !self.world.is_finite() {
+            Some(FallCause::NonFinite)
+        } else if self.world.contacts().body_max_n > 1.0 {
+            Some(FallCause::BodyContact)
+        } else if up.z < 1.0f32.cos() {
+            Some(FallCause::Tilt)
+        } else {
+            None
+        }
+    }
+}
+
+/// What made [`ClosedLoop::fallen`] true.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FallCause {
+    /// The simulated state is no longer finite.
+    NonFinite,
+    /// The base, chair, passenger or a thigh touched the ground with more than 1 N.
+    BodyContact,
+    /// The base tilted more than 1 rad from upright.
+    Tilt,
+}
+
+impl FallCause {
+    /// The cause in words, for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            FallCause::NonFinite => "non-finite state",
+            FallCause::BodyContact => "body contact",
+            FallCause::Tilt => "tilt over 1 rad",
+        }
     }
 }
 

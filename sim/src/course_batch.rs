@@ -8,6 +8,7 @@ use std::ops::RangeInclusive;
 use controller::layout::LocomotionMode;
 use rayon::prelude::*;
 
+use crate::closed_loop::FallCause;
 use crate::policy_io::PolicyData;
 use crate::robot::RobotModel;
 use crate::scenario::{CourseEnd, RunOptions, ScenarioKind, Summary, run};
@@ -149,15 +150,63 @@ impl CourseBatch {
         rows
     }
 
+    /// Falls per cause (the first test of the fall check that held), most first.
+    pub fn falls_by_cause(&self) -> Vec<(FallCause, usize)> {
+        let mut by: Vec<(FallCause, usize)> = Vec::new();
+        for cause in self.runs.iter().filter_map(|s| s.fall_cause) {
+            match by.iter_mut().find(|(c, _)| *c == cause) {
+                Some((_, n)) => *n += 1,
+                None => by.push((cause, 1)),
+            }
+        }
+        by.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+        by
+    }
+
+    /// The goal times of the successful runs at the median, the 90th percentile and the maximum, s
+    /// (nearest rank; `None` without a successful run).
+    pub fn goal_time_quantiles_s(&self) -> Option<[f64; 3]> {
+        let mut t: Vec<f64> = self
+            .runs
+            .iter()
+            .filter(|s| s.course_end == Some(CourseEnd::Goal))
+            .filter_map(|s| s.course_goal_time_s)
+            .collect();
+        t.sort_by(f64::total_cmp);
+        let rank = |q: f64| t[((q * t.len() as f64).ceil() as usize).clamp(1, t.len()) - 1];
+        (!t.is_empty()).then(|| [rank(0.5), rank(0.9), rank(1.0)])
+    }
+
+    /// The `n` worst runs, to replay with `--seed`: the runs that did not reach the goal, least
+    /// progress first, then the slowest goals (ties by seed).
+    pub fn worst_runs(&self, n: usize) -> Vec<&Summary> {
+        let mut runs: Vec<&Summary> = self.runs.iter().collect();
+        let key = |s: &Summary| {
+            let goal = s.course_end == Some(CourseEnd::Goal);
+            let score = if goal {
+                -s.course_goal_time_s.unwrap_or(0.0)
+            } else {
+                f64::from(s.course_progress_m.unwrap_or(0.0)) - 1e6
+            };
+            (score, s.seed)
+        };
+        runs.sort_by(|a, b| {
+            let (ka, kb) = (key(a), key(b));
+            ka.0.total_cmp(&kb.0).then(ka.1.cmp(&kb.1))
+        });
+        runs.truncate(n);
+        runs
+    }
+
     /// One CSV row per run: seed, the course's difficulty, end, goal time, progress, fall time and
     /// terrain, simulated time.
     pub fn to_csv(&self) -> String {
         let mut out = String::from(
-            "seed,difficulty,end,goal_time_s,progress_m,fall_time_s,fall_y_m,fall_terrain,fall_mode,fall_driven_by,time_s\n",
+            "seed,difficulty,end,goal_time_s,progress_m,fall_time_s,fall_y_m,fall_terrain,fall_mode,fall_driven_by,fall_cause,time_s\n",
         );
         for s in &self.runs {
             out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 s.seed,
                 s.course_difficulty
                     .map_or(String::new(), |d| format!("{d:.3}")),
@@ -175,6 +224,7 @@ impl CourseBatch {
                     .map_or("", |_| mode_name(s.course_fall_mode)),
                 s.course_fall_state
                     .map_or("", |_| state_name(s.course_fall_state)),
+                s.fall_cause.map_or("", FallCause::name),
                 s.time_s,
             ));
         }
@@ -211,9 +261,43 @@ fn end_name(end: Option<CourseEnd>) -> &'static str {
     }
 }
 
+/// How a run ended, for the worst-runs list.
+fn ending(s: &Summary) -> String {
+    match s.course_end {
+        Some(CourseEnd::Goal) => format!("goal at {:.1} s", s.course_goal_time_s.unwrap_or(0.0)),
+        Some(CourseEnd::Fell) => format!(
+            "fell at {:.1} s, {}, {} ({})",
+            s.fall_time_s.unwrap_or(0.0),
+            s.course_fall_terrain
+                .map_or("off the course".into(), |k| format!("{k:?}")),
+            mode_name(s.course_fall_mode),
+            s.fall_cause.map_or("-", FallCause::name)
+        ),
+        other => end_name(other).into(),
+    }
+}
+
+impl CourseBatch {
+    /// The batch's figures without the per-seed table.
+    pub fn figures(&self) -> BatchFigures<'_> {
+        BatchFigures(self)
+    }
+}
+
+/// [`CourseBatch::figures`]'s display.
+pub struct BatchFigures<'a>(&'a CourseBatch);
+
 impl fmt::Display for CourseBatch {
     /// The per-seed table, then the batch's figures.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.write_seed_table(f)?;
+        writeln!(f)?;
+        write!(f, "{}", self.figures())
+    }
+}
+
+impl CourseBatch {
+    fn write_seed_table(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
             "| seed | difficulty | end | goal time s | progress m | fall: time s, y m, terrain, mode, driven by |"
@@ -243,10 +327,16 @@ impl fmt::Display for CourseBatch {
                 s.course_progress_m.unwrap_or(0.0),
             )?;
         }
-        let n = self.runs.len();
-        writeln!(f)?;
-        writeln!(f, "goal without a fall  {} of {n}", self.successes())?;
-        let falls: Vec<String> = self
+        Ok(())
+    }
+}
+
+impl fmt::Display for BatchFigures<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let batch = self.0;
+        let n = batch.runs.len();
+        writeln!(f, "goal without a fall  {} of {n}", batch.successes())?;
+        let falls: Vec<String> = batch
             .falls_by_terrain()
             .iter()
             .map(|(t, c)| format!("{t} {c}"))
@@ -254,24 +344,32 @@ impl fmt::Display for CourseBatch {
         writeln!(
             f,
             "falls                {}{}",
-            self.count(CourseEnd::Fell),
+            batch.count(CourseEnd::Fell),
             if falls.is_empty() {
                 String::new()
             } else {
                 format!(" ({})", falls.join(", "))
             }
         )?;
+        let causes: Vec<String> = batch
+            .falls_by_cause()
+            .iter()
+            .map(|(c, n)| format!("{} {n}", c.name()))
+            .collect();
+        if !causes.is_empty() {
+            writeln!(f, "falls by cause       {}", causes.join(", "))?;
+        }
         writeln!(
             f,
             "stopped              {} (a latched safe stop)",
-            self.count(CourseEnd::Stopped)
+            batch.count(CourseEnd::Stopped)
         )?;
         writeln!(
             f,
             "time limit           {}",
-            self.count(CourseEnd::TimeLimit)
+            batch.count(CourseEnd::TimeLimit)
         )?;
-        let by_row: Vec<String> = self
+        let by_row: Vec<String> = batch
             .goals_by_row()
             .iter()
             .map(|&(goals, runs)| format!("{goals}/{runs}"))
@@ -284,18 +382,41 @@ impl fmt::Display for CourseBatch {
         writeln!(
             f,
             "mean progress        {:.1} m of 64",
-            self.mean_progress_m()
+            batch.mean_progress_m()
         )?;
-        write!(
+        writeln!(
             f,
             "mean goal time       {}",
-            self.mean_goal_time_s()
+            batch
+                .mean_goal_time_s()
                 .map_or("- (no run reached the goal)".into(), |t| format!(
                     "{t:.1} s"
                 ))
-        )
+        )?;
+        if let Some([median, p90, max]) = batch.goal_time_quantiles_s() {
+            writeln!(
+                f,
+                "goal time            median {median:.1} s, 90th percentile {p90:.1} s, max {max:.1} s"
+            )?;
+        }
+        let worst: Vec<String> = batch
+            .worst_runs(WORST_LISTED)
+            .iter()
+            .map(|s| {
+                format!(
+                    "  seed {} (difficulty {:.2}): {}",
+                    s.seed,
+                    s.course_difficulty.unwrap_or(0.0),
+                    ending(s)
+                )
+            })
+            .collect();
+        write!(f, "worst runs (replay with --seed N)\n{}", worst.join("\n"))
     }
 }
+
+/// How many runs [`BatchFigures`] lists as the worst.
+pub const WORST_LISTED: usize = 10;
 
 #[cfg(test)]
 mod tests {

@@ -29,8 +29,8 @@ struct Cli {
     #[arg(long, default_value_t = 1, global = true)]
     seed: u64,
     /// The course over a batch of seeds, `A..B` (both included): prints how each run ended, where
-    /// the falls were, the progress and the goal times, and writes `batch.csv` and `batch.json`
-    /// (no traces; run one seed alone for its trace).
+    /// the falls were and why, the progress, the goal times and the worst seeds, and writes
+    /// `batch.md`, `batch.csv` and `batch.json` (no traces; run one seed alone for its trace).
     #[arg(long, conflicts_with = "seed")]
     seeds: Option<String>,
     /// Policy file (default: fixtures/policy/student.postcard, or the untrained student while none is shipped).
@@ -424,6 +424,9 @@ fn run_sway(
 }
 
 /// `--seeds A..B`: the course over a batch of seeds.
+/// The largest batch whose per-seed table is printed as well as written to `batch.md`.
+const PRINTED_SEED_TABLE_MAX: usize = 100;
+
 fn run_batch(
     cli: &Cli,
     name: &str,
@@ -460,11 +463,18 @@ fn run_batch(
         serde_json::to_string_pretty(&batch).map_err(|e| SimError::Config(e.to_string()))?,
     )
     .map_err(SimError::Io)?;
-    println!(
+    let heading = format!(
         "{name} over seeds {seeds}, policy {}",
         policy_path.display()
     );
-    println!("{batch}");
+    std::fs::write(out.join("batch.md"), format!("{heading}\n\n{batch}\n"))
+        .map_err(SimError::Io)?;
+    println!("{heading}");
+    if batch.runs.len() <= PRINTED_SEED_TABLE_MAX {
+        println!("{batch}");
+    } else {
+        println!("(the per-seed table is in batch.md)\n{}", batch.figures());
+    }
     println!(
         "wall time            {:.1} s; run folder {}",
         started.elapsed().as_secs_f64(),

@@ -146,6 +146,8 @@ pub struct Summary {
     pub displacement_m: f32,
     /// Whether the robot fell.
     pub fell: bool,
+    /// Why it fell, the first test of [`ClosedLoop::fallen`] that held.
+    pub fall_cause: Option<crate::closed_loop::FallCause>,
     /// Time of the fall, s.
     pub fall_time_s: Option<f64>,
     /// Mean planar speed, m/s.
@@ -410,6 +412,7 @@ pub fn run_with_progress(
     let mut switcher = CourseSwitcher::new(s.mode, walking_only);
     let mut rows = Vec::with_capacity(ticks);
     let mut fall_time = None;
+    let mut fall_cause = None;
     let mut course_end = None;
     let mut goal_time = None;
     let mut stopped_ticks = 0usize;
@@ -463,8 +466,11 @@ pub fn run_with_progress(
         let row = cl.tick(&command);
         let stopped = row.action >= controller::failsafe::Action::SafeStop as u8;
         rows.push(row);
-        if fall_time.is_none() && cl.fallen() {
+        if fall_time.is_none()
+            && let Some(cause) = cl.fall_cause()
+        {
             fall_time = Some(cl.world.time_s());
+            fall_cause = Some(cause);
             course_end.get_or_insert(CourseEnd::Fell);
             if options.stop_on_fall {
                 break;
@@ -494,6 +500,7 @@ pub fn run_with_progress(
         s.course_row_x.map(|_| s.start[1]),
         masses.passenger_kg,
     );
+    summary.fall_cause = fall_cause;
     if kind == ScenarioKind::Course {
         summary.course_difficulty = s.course_difficulty;
         summary.course_success = Some(course_end == Some(CourseEnd::Goal));
@@ -586,6 +593,7 @@ fn summarise(
         distance_m: distance,
         displacement_m: displacement,
         fell: fall_time_s.is_some(),
+        fall_cause: None,
         fall_time_s,
         mean_speed_m_s: if time_s > 0.0 {
             distance / time_s as f32
