@@ -10,7 +10,7 @@ use crate::layout::{
 };
 use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
-use crate::policy::Policy;
+use crate::policy::{Policy, PolicyError};
 use crate::ramp::CommandRamp;
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
 use crate::status::{Status, StepFault};
@@ -68,7 +68,6 @@ pub struct Controller<'w> {
     modes: ModeManager,
     failsafe: Failsafe,
     tracking: Persistence,
-    saturation: Persistence,
     stop: StopPhase,
     transform_aborted: bool,
     margin_m: f32,
@@ -107,7 +106,6 @@ impl<'w> Controller<'w> {
             modes: ModeManager::new(mode, can_switch),
             failsafe: Failsafe::new(),
             tracking: Persistence::new(checks::TRACKING_ERROR_TIME),
-            saturation: Persistence::new(checks::SATURATION_TIME),
             stop: StopPhase::Off,
             transform_aborted: false,
             margin_m: 0.0,
@@ -143,6 +141,21 @@ impl<'w> Controller<'w> {
     /// The policy being run, if one is loaded.
     pub fn policy(&self) -> Option<&Policy<'w>> {
         self.policy.as_ref()
+    }
+
+    /// Swaps in `policy` for the next tick and keeps everything else: the mode, the fail-safe (a
+    /// latched stop stays latched), the previous action and the checks' timers. For weights
+    /// updated at run time and for fault injection (a policy whose output saturates). The new
+    /// policy must be of the running one's kind ([`PolicyError::ShapeMismatch`] otherwise, and
+    /// nothing changes); a controller built without a policy takes none.
+    pub fn replace_policy(&mut self, policy: Policy<'w>) -> Result<(), PolicyError> {
+        match &self.policy {
+            Some(running) if running.kind() == policy.kind() => {
+                self.policy = Some(policy);
+                Ok(())
+            }
+            _ => Err(PolicyError::ShapeMismatch),
+        }
     }
 
     /// The pre- and post-processing state.
@@ -342,9 +355,12 @@ impl<'w> Controller<'w> {
             found.fault = Some(StepFault::PolicyOutput);
             return None;
         }
-        let saturated = checks::saturation_present(&raw, policy.kind().action_dim());
-        if self.saturation.update(self.now, saturated) {
+        // An output pinned at the clip is not applied either: a healthy policy's raw actions are of
+        // order one, and one tick of bang-bang targets already throws the legs about.
+        if checks::saturation_present(&raw, policy.kind().action_dim()) {
             found.flags.raise(Condition::PolicySaturated);
+            found.fault = Some(StepFault::PolicyOutput);
+            return None;
         }
         Some(raw)
     }
@@ -433,7 +449,6 @@ impl<'w> Controller<'w> {
         self.ramp.reset();
         self.modes.cancel();
         self.tracking.clear();
-        self.saturation.clear();
         self.transform_aborted = false;
     }
 

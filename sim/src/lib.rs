@@ -8,6 +8,7 @@ pub mod closed_loop;
 pub mod course_batch;
 pub mod env;
 pub mod error;
+pub mod faults;
 pub mod fingerprint;
 pub mod golden;
 pub mod passenger;

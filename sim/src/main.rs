@@ -90,6 +90,16 @@ enum Cmd {
         #[arg(long, default_value_t = 100)]
         runs: u64,
     },
+    /// Fault injection in closed loop: every fault kind (IMU NaN, IMU bias, frozen frames, link
+    /// loss, a push, torque loss, a stuck joint, a saturated policy, a corrupted command) at a
+    /// random tick while walking, rolling and transforming, with the passenger randomised; writes
+    /// faults.md, faults.csv (per trial), faults_summary.csv and faults.json (default folder
+    /// runs/faults). Needs a student policy.
+    Faults {
+        /// Trials per fault kind and activity.
+        #[arg(long, default_value_t = 100)]
+        trials: u32,
+    },
 }
 
 /// A course walking speed: finite, above zero and at most the reference's 1 m/s.
@@ -140,6 +150,9 @@ fn run(cli: Cli) -> Result<(), SimError> {
     }
     if let Some(Cmd::Golden { bless }) = cli.command {
         return run_golden(&model, bless);
+    }
+    if let Some(Cmd::Faults { trials }) = cli.command {
+        return run_faults(&cli, &model, &policy, &policy_path, trials);
     }
     if let Some(Cmd::Sway { envs, teachers }) = cli.command {
         return run_sway(&cli, &model, &policy, envs, teachers);
@@ -424,6 +437,56 @@ fn run_sway(
 }
 
 /// `--seeds A..B`: the course over a batch of seeds.
+fn run_faults(
+    cli: &Cli,
+    model: &RobotModel,
+    policy: &PolicyData,
+    policy_path: &std::path::Path,
+    trials: u32,
+) -> Result<(), SimError> {
+    if policy.policy().kind() != controller::layout::ActionKind::Student {
+        return Err(SimError::Config(
+            "faults needs a student policy: the trials walk, roll and transform".into(),
+        ));
+    }
+    let out = cli
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs/faults"));
+    let total = trials as u64
+        * sim::faults::FaultKind::ALL.len() as u64
+        * sim::faults::Activity::ALL.len() as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("faults [{bar:40}] {pos}/{len} trials ({elapsed})")
+            .expect("valid template"),
+    );
+    let started = std::time::Instant::now();
+    let campaign = sim::faults::run_campaign(model, policy, trials, cli.seed, &|| bar.inc(1));
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&out).map_err(SimError::Io)?;
+    let md = format!(
+        "Policy {}.\n\n{}",
+        policy_path.display(),
+        campaign.to_markdown()
+    );
+    std::fs::write(out.join("faults.md"), &md).map_err(SimError::Io)?;
+    std::fs::write(out.join("faults.csv"), campaign.to_csv()).map_err(SimError::Io)?;
+    std::fs::write(out.join("faults_summary.csv"), campaign.summary_csv()).map_err(SimError::Io)?;
+    std::fs::write(
+        out.join("faults.json"),
+        serde_json::to_string_pretty(&campaign).map_err(|e| SimError::Config(e.to_string()))?,
+    )
+    .map_err(SimError::Io)?;
+    println!("{md}");
+    println!(
+        "wall time {:.1} s; run folder {}",
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}
+
 /// The largest batch whose per-seed table is printed as well as written to `batch.md`.
 const PRINTED_SEED_TABLE_MAX: usize = 100;
 

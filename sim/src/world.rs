@@ -6,8 +6,8 @@ use rapier3d::math::{Pose, Vector};
 use rapier3d::prelude::*;
 
 use crate::robot::{
-    MassRandomisation, RobotHandles, RobotModel, apply_motors, build_robot, joint_state,
-    set_robot_state,
+    JointFault, MassRandomisation, RobotHandles, RobotModel, apply_motors, build_robot,
+    joint_state, set_robot_state,
 };
 use crate::terrain::Terrain;
 
@@ -140,8 +140,8 @@ pub struct SimWorld {
     pub terrain: Terrain,
     config: PhysicsConfig,
     command: Option<ActuatorFrame>,
-    /// Joints whose drive is off (fault injection: "a joint losing torque").
-    pub disabled_joints: [bool; NUM_JOINTS],
+    /// Drive failures per joint (fault injection: a joint losing torque, a jammed joint).
+    pub joint_faults: [JointFault; NUM_JOINTS],
     /// Disturbance on the passenger.
     pub disturbance: Disturbance,
     passenger_com_base: Vector,
@@ -180,7 +180,7 @@ impl SimWorld {
             terrain,
             config,
             command: None,
-            disabled_joints: [false; NUM_JOINTS],
+            joint_faults: [JointFault::Healthy; NUM_JOINTS],
             disturbance: Disturbance::default(),
             passenger_com_base,
             ticks: 0,
@@ -279,7 +279,7 @@ impl SimWorld {
         let dt = self.config.dt_s;
         for _ in 0..self.config.substeps {
             if let Some(cmd) = &self.command {
-                apply_motors(&mut self.physics, &self.robot, cmd, &self.disabled_joints);
+                apply_motors(&mut self.physics, &self.robot, cmd, &self.joint_faults);
             }
             let point = self.passenger_position();
             let base = &mut self.physics.bodies[self.robot.base];

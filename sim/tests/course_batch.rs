@@ -65,8 +65,10 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
                 let y = s.course_fall_y_m.expect("a fall has its place");
                 assert!(y < COURSE_GOAL_Y_M);
                 assert!(s.course_fall_mode.is_some());
+                assert!(s.fall_cause.is_some(), "a fall has its cause");
             }
             CourseEnd::Stopped | CourseEnd::TimeLimit => {
+                assert!(s.fall_cause.is_none());
                 assert_eq!(s.course_success, Some(false));
                 assert!(!s.fell && s.course_goal_time_s.is_none());
             }
@@ -80,7 +82,12 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
     assert_eq!(rows.count(), 2);
     let csv = batch.to_csv();
     assert_eq!(csv.lines().count(), 3);
-    assert!(csv.lines().all(|l| l.split(',').count() == 11));
+    assert!(csv.lines().all(|l| l.split(',').count() == 12));
+    let figures = batch.figures().to_string();
+    assert!(
+        figures.contains("worst runs") && figures.contains("seed 6") && figures.contains("seed 7")
+    );
+    assert_eq!(batch.worst_runs(1).len(), 1);
     for s in &batch.runs {
         let d = s
             .course_difficulty
@@ -99,4 +106,26 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
             .count()
     );
     assert_eq!(parse_seeds("6..7"), Ok(6..=7));
+}
+
+#[test]
+fn a_batch_gives_the_same_bytes_on_one_and_two_threads() {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let policy = PolicyData::load(&fixture_policy("student.postcard")).unwrap();
+    let options = RunOptions::default();
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run_course_batch(&model, &policy, &options, 4..=5, &|| {}))
+    };
+    let (one, two) = (on(1), on(2));
+    assert_eq!(one.to_csv(), two.to_csv());
+    assert_eq!(one.to_string(), two.to_string());
+    assert_eq!(
+        serde_json::to_string(&one).unwrap(),
+        serde_json::to_string(&two).unwrap()
+    );
+    assert_eq!(one.progress_by_second_m, two.progress_by_second_m);
 }

@@ -252,7 +252,7 @@ fn a_joint_losing_torque_stops_the_robot_after_the_tracking_time_without_a_fall(
     let (model, policy) = setup();
     let mut cl = resting(&model, &policy, WHEELED, 7);
     // The front-left calf's drive dies; the folded calf swings down under gravity.
-    cl.world.disabled_joints[12] = true;
+    cl.world.joint_faults[12] = sim::robot::JointFault::NoTorque;
     let rows = run(&mut cl, 3.0, &Command::idle(WHEELED));
     let limit = controller::failsafe::checks::TRACKING_ERROR_LIMIT_RAD;
     let lag = first_tick_with(&rows, |r| (r.q[12] - r.targets[12]).abs() > limit)

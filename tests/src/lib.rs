@@ -50,10 +50,13 @@ impl LoadedPolicy {
 
     /// A ready controller over this policy.
     pub fn controller(&self) -> controller::Controller<'_> {
+        controller::Controller::new(self.policy())
+    }
+
+    /// The policy, borrowing the parameters.
+    pub fn policy(&self) -> controller::policy::Policy<'_> {
         let file = PolicyFile::parse(&self.bytes).expect("valid");
-        controller::Controller::new(
-            controller::policy::Policy::new(&file, &self.params).expect("params match"),
-        )
+        controller::policy::Policy::new(&file, &self.params).expect("params match")
     }
 }
 

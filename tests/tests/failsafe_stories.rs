@@ -363,22 +363,70 @@ fn a_policy_that_overflows_holds_then_stops() {
 }
 
 #[test]
-fn a_saturated_policy_warns() {
+fn a_saturated_policy_holds_at_once_then_stops_in_the_posture() {
     // Weights scaled so the outputs sit at the action clip but stay finite.
     let p = scaled_student(1.0e3);
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
-    // Before the persistence time nothing is raised; after it, a warning for saturation only.
-    let early = s.run_for(checks::SATURATION_TIME - ms(100), &idle(WHEELED));
-    assert_eq!(early.status.action, Action::None, "{:?}", early.status);
-    let out = s.run_for(ms(140), &idle(WHEELED));
+    // The first saturated output is not applied: Hold, on the posture the robot started in.
+    let out = s.tick(&idle(WHEELED));
     assert_eq!(
         (out.status.action, out.status.reason),
-        (Action::Warn, Some(Condition::PolicySaturated)),
+        (Action::Hold, Some(Condition::PolicySaturated)),
         "{:?}",
         out.status
     );
-    // A warning does not stop the policy: its (clipped) action still drives the joints.
+    assert_near(&out.position_target_rad, &WHEELED_POSE_RAD, 1e-6);
+    // Still saturated when the hold delay has run out: a latched stop that holds the posture (the
+    // policy does not brake).
+    let out = s.run_for(HOLD_DELAY, &idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::PolicySaturated))
+    );
+    assert_near(&out.position_target_rad, &WHEELED_POSE_RAD, 1e-6);
+    assert!(out.wheel_velocity_target_rad_s.iter().all(|w| *w == 0.0));
+}
+
+#[test]
+fn a_policy_swapped_in_mid_run_keeps_the_state_and_its_saturation_is_caught() {
+    let healthy = student();
+    let saturated = scaled_student(1.0e3);
+    let mut s = Story::new(healthy.controller(), WHEELED_POSE_RAD);
+    let before = s.run_for(ms(500), &idle(WHEELED));
+    let last_action = s.c.last_action()[..4].to_vec();
+    assert!(s.c.replace_policy(saturated.policy()).is_ok());
+    // Nothing restarts: the previous action is still the healthy policy's.
+    assert_eq!(s.c.last_action()[..4], last_action[..]);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::Hold, Some(Condition::PolicySaturated))
+    );
     assert_eq!(out.status.state, ModeState::Wheeled);
+    // Hold keeps the healthy policy's last targets.
+    assert_near(&out.position_target_rad, &before.position_target_rad, 1e-6);
+    // The healthy weights back within the hold delay: the policy drives again, nothing latched.
+    assert!(s.c.replace_policy(healthy.policy()).is_ok());
+    let out = s.run_for(ms(100), &idle(WHEELED));
+    assert_eq!(out.status.action, Action::None, "{:?}", out.status);
+}
+
+#[test]
+fn a_policy_of_another_kind_is_not_swapped_in() {
+    let healthy = student();
+    let teacher = LoadedPolicy::fixture("policy/untrained_wheeled.postcard");
+    let mut c = healthy.controller();
+    assert_eq!(
+        c.replace_policy(teacher.policy()),
+        Err(controller::policy::PolicyError::ShapeMismatch)
+    );
+    assert_eq!(
+        c.policy().map(|p| p.kind()),
+        Some(controller::layout::ActionKind::Student)
+    );
+    let mut empty = Controller::without_policy(WALKING);
+    assert!(empty.replace_policy(healthy.policy()).is_err());
+    assert!(empty.policy().is_none());
 }
 
 #[test]

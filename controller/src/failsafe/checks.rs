@@ -27,10 +27,10 @@ pub const ANGULAR_RATE_STOP_RAD_S: f32 = 4.0;
 pub const TRACKING_ERROR_LIMIT_RAD: f32 = 0.5;
 /// ... for at least this long: longer than a swing phase's transient (about 0.3 s).
 pub const TRACKING_ERROR_TIME: Duration = Duration::from_millis(500);
-/// Share of the policy's outputs at the action clip that counts as saturated: half of them.
+/// Share of the policy's outputs at the action clip that counts as saturated: half of them. The
+/// check needs no persistence time: a trained policy's raw actions are of order one against the
+/// clip's 10, and a saturated output is rejected in its tick like a non-finite one.
 pub const SATURATION_FRACTION: f32 = 0.5;
-/// ... for at least this long.
-pub const SATURATION_TIME: Duration = Duration::from_millis(500);
 
 /// The cosine of the tilt in `frame` (1 upright, 0 on its side, below 0 upside down); 1 for a
 /// degenerate gravity vector, which validation rejects before this is called.

@@ -31,7 +31,8 @@ pub enum Condition {
     TrackingError = 9,
     /// The policy produced a non-finite output.
     PolicyNonFinite = 10,
-    /// The policy's output sat at the action clip for [`super::checks::SATURATION_TIME`].
+    /// At least [`super::checks::SATURATION_FRACTION`] of the policy's outputs sit at the action
+    /// clip; that output is not applied.
     PolicySaturated = 11,
     /// No valid policy is loaded.
     InvalidPolicy = 12,

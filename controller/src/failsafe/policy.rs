@@ -41,10 +41,11 @@ pub const fn rule_for(condition: Condition) -> Rule {
         Condition::CommandRejected => rule(Action::SafeStop, true),
         // A joint not following for half a second is broken or blocked (its check already waited).
         Condition::TrackingError => rule(Action::SafeStop, false),
-        // One bad inference may be numerical; a second run of them is a broken policy.
+        // One bad inference may be numerical; a run of them is a broken policy. The same for an
+        // output pinned at the clip: in closed loop, a policy left to drive so for 0.5 s tipped
+        // the robot over in 5 of 6 trials (`sim -- faults`), before any warning was due.
         Condition::PolicyNonFinite => rule(Action::SafeStop, true),
-        // Bang-bang output: the policy is outside what it was trained for.
-        Condition::PolicySaturated => rule(Action::Warn, false),
+        Condition::PolicySaturated => rule(Action::SafeStop, true),
         // Nothing to run.
         Condition::InvalidPolicy => rule(Action::SafeStop, false),
         // The mode manager gave up a transformation mid-way.

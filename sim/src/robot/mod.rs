@@ -9,4 +9,4 @@ pub use build::{
     WHEEL_ROTOR_INERTIA_KGM2, build_robot, locked_in_walking_model,
 };
 pub use model::{BodyModel, ColliderModel, JointModel, RobotModel, ShapeModel, default_urdf_path};
-pub use state::{apply_motors, joint_state, set_robot_state};
+pub use state::{JointFault, apply_motors, joint_state, set_robot_state};

@@ -46,7 +46,7 @@ pub fn apply_motors(
     world: &mut PhysicsWorld,
     robot: &RobotHandles,
     cmd: &ActuatorFrame,
-    disabled: &[bool; NUM_JOINTS],
+    faults: &[JointFault; NUM_JOINTS],
 ) {
     let (q, qd) = joint_state(world, robot);
     let targets = cmd.targets();
@@ -62,11 +62,32 @@ pub fn apply_motors(
             continue; // a locked joint of the walking-only robot takes no command
         }
         let data = &mut link.joint.data;
-        let (kp, kd) = if disabled[i] {
-            (0.0, 0.0)
-        } else {
-            (cmd.kp_nm_rad[i], cmd.kd_nm_s_rad[i])
-        };
+        match faults[i] {
+            JointFault::Healthy => {}
+            // A dead drive gives no torque at all (zero gains alone leave rapier's motor stiff).
+            JointFault::NoTorque => {
+                data.set_motor_max_force(JointAxis::AngX, 0.0);
+                continue;
+            }
+            JointFault::Stuck { at_rad } => {
+                if i < NUM_POSITION_JOINTS {
+                    data.set_motor_position(
+                        JointAxis::AngX,
+                        at_rad,
+                        STUCK_KP_NM_RAD,
+                        STUCK_KD_NM_S_RAD,
+                    );
+                } else {
+                    data.set_motor_velocity(JointAxis::AngX, 0.0, STUCK_KD_NM_S_RAD);
+                }
+                data.set_motor_max_force(
+                    JointAxis::AngX,
+                    STUCK_EFFORT_FACTOR * spec.effort_limit_nm,
+                );
+                continue;
+            }
+        }
+        let (kp, kd) = (cmd.kp_nm_rad[i], cmd.kd_nm_s_rad[i]);
         if i < NUM_POSITION_JOINTS {
             let push = kp * (targets[i] - q[i]) - kd * qd[i];
             let limit = dc_motor_limit(
@@ -76,8 +97,7 @@ pub fn apply_motors(
                 push >= 0.0,
             );
             data.set_motor_position(JointAxis::AngX, targets[i], kp, kd);
-            // A dead drive gives no torque at all (zero gains alone leave rapier's motor stiff).
-            data.set_motor_max_force(JointAxis::AngX, if disabled[i] { 0.0 } else { limit });
+            data.set_motor_max_force(JointAxis::AngX, limit);
         } else {
             let push = kd * (targets[i] - qd[i]);
             let limit = dc_motor_limit(
@@ -87,11 +107,34 @@ pub fn apply_motors(
                 push >= 0.0,
             );
             data.set_motor_velocity(JointAxis::AngX, targets[i], kd);
-            let limit = if disabled[i] { 0.0 } else { limit };
             data.set_motor_max_force(JointAxis::AngX, limit);
         }
     }
 }
+
+/// A joint's drive failure, injected into the simulation (the controller is not told).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum JointFault {
+    /// The drive follows its commands.
+    #[default]
+    Healthy,
+    /// The drive gives no torque: the joint swings freely (a dead motor or a cut cable).
+    NoTorque,
+    /// The joint is jammed at `at_rad` (a seized gearbox or an engaged brake), a wheel at standstill,
+    /// holding up to [`STUCK_EFFORT_FACTOR`] times its effort limit whatever it is commanded.
+    Stuck {
+        /// Where the joint is held, rad (ignored for a wheel).
+        at_rad: f32,
+    },
+}
+
+/// Stiffness of a jammed joint, N m/rad: ten times the stiffest drive's
+/// (`controller::layout::JOINTS`).
+pub const STUCK_KP_NM_RAD: f32 = 10_000.0;
+/// Damping of a jammed joint, N m s/rad.
+pub const STUCK_KD_NM_S_RAD: f32 = 100.0;
+/// A jammed joint holds up to this many times its drive's effort limit.
+pub const STUCK_EFFORT_FACTOR: f32 = 5.0;
 
 /// Puts the robot at `base_pose` with joint angles `q`, every velocity zero (a direct state write:
 /// the cheap episode reset).

@@ -1,0 +1,304 @@
+//! A fault campaign's tables: per fault kind and activity the detection latency, the fail-safe's
+//! action against the table's, the time to standstill and the falls; the pushes' falls against
+//! their impulse; the targets; the per-trial CSV.
+
+use std::fmt::Write as _;
+
+use controller::failsafe::Action;
+
+use super::campaign::FaultCampaign;
+use super::trial::{Activity, FaultKind, TrialOutcome};
+
+/// The push impulse bins of the push table, N s (lower edges; the last bin is open).
+pub const PUSH_IMPULSE_BINS_N_S: [f32; 5] = [20.0, 40.0, 60.0, 80.0, 100.0];
+
+/// Share of trials of each fault kind but the push that must end without a fall.
+pub const NO_FALL_TARGET: f64 = 0.99;
+
+/// The figures of one fault kind in one activity.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CellSummary {
+    /// The fault.
+    pub kind: FaultKind,
+    /// The activity.
+    pub activity: Activity,
+    /// Trials run.
+    pub trials: usize,
+    /// Trials whose fault struck while the controller was transforming.
+    pub during_transformation: usize,
+    /// Trials whose fault was reported by its expected condition (for the faults without one: that
+    /// drew any action).
+    pub detected: usize,
+    /// Detection latency over the detected trials, ticks: median and maximum.
+    pub latency_ticks: Option<(u32, u32)>,
+    /// Detected trials where the fail-safe did what its table says (faults with an expectation).
+    pub as_expected: Option<usize>,
+    /// Trials that ended in a latched stop.
+    pub stopped: usize,
+    /// Time from the stop to standstill over the trials that stopped and came to rest, s: median
+    /// and maximum.
+    pub standstill_s: Option<(f64, f64)>,
+    /// Trials that ended in a fall.
+    pub falls: usize,
+}
+
+impl FaultCampaign {
+    /// The trials of `kind` in `activity`.
+    pub fn cell(&self, kind: FaultKind, activity: Activity) -> impl Iterator<Item = &TrialOutcome> {
+        self.trials
+            .iter()
+            .filter(move |t| t.kind == kind && t.activity == activity)
+    }
+
+    /// One summary per fault kind and activity, in table order.
+    pub fn summaries(&self) -> Vec<CellSummary> {
+        FaultKind::ALL
+            .iter()
+            .flat_map(|&kind| Activity::ALL.iter().map(move |&a| (kind, a)))
+            .map(|(kind, activity)| {
+                let cell: Vec<&TrialOutcome> = self.cell(kind, activity).collect();
+                let mut latency: Vec<u32> =
+                    cell.iter().filter_map(|t| t.detected_after_ticks).collect();
+                latency.sort_unstable();
+                let mut standstill: Vec<f64> =
+                    cell.iter().filter_map(|t| t.standstill_after_s).collect();
+                standstill.sort_by(f64::total_cmp);
+                CellSummary {
+                    kind,
+                    activity,
+                    trials: cell.len(),
+                    during_transformation: cell.iter().filter(|t| t.during_transformation).count(),
+                    detected: latency.len(),
+                    latency_ticks: median_max(&latency),
+                    as_expected: kind.expected().map(|_| {
+                        cell.iter()
+                            .filter(|t| t.action_as_expected == Some(true))
+                            .count()
+                    }),
+                    stopped: cell.iter().filter(|t| t.latched.is_some()).count(),
+                    standstill_s: median_max(&standstill),
+                    falls: cell.iter().filter(|t| t.fall.is_some()).count(),
+                }
+            })
+            .collect()
+    }
+
+    /// Per activity and push impulse bin: falls and trials.
+    pub fn push_falls_by_impulse(&self) -> Vec<(Activity, [(usize, usize); 5])> {
+        Activity::ALL
+            .iter()
+            .map(|&a| {
+                let mut bins = [(0, 0); 5];
+                for t in self.cell(FaultKind::Push, a) {
+                    let impulse = t.push_impulse_n_s.unwrap_or(0.0);
+                    let bin = PUSH_IMPULSE_BINS_N_S
+                        .iter()
+                        .rposition(|&lo| impulse >= lo)
+                        .unwrap_or(0);
+                    bins[bin].1 += 1;
+                    if t.fall.is_some() {
+                        bins[bin].0 += 1;
+                    }
+                }
+                (a, bins)
+            })
+            .collect()
+    }
+
+    /// The campaign's tables and targets in Markdown.
+    pub fn to_markdown(&self) -> String {
+        let mut md = String::new();
+        let _ = writeln!(
+            md,
+            "Fault injection, {} trials per fault and activity, seed {}.\n",
+            self.trials_per_cell, self.seed
+        );
+        md.push_str(
+            "| fault | activity | expected | detected | latency ticks (median / max) | action as expected | stopped | standstill s (median / max) | falls |\n",
+        );
+        md.push_str("|---|---|---|---|---|---|---|---|---|\n");
+        for c in self.summaries() {
+            let expected = c
+                .kind
+                .expected()
+                .map_or("no stop (none or a warning)".into(), |e| {
+                    let mut s = format!("{:?}", e.condition);
+                    if let Some(alt) = e.alternative {
+                        let _ = write!(s, " or {alt:?}");
+                    }
+                    let _ = write!(s, ": {:?}", e.first_action);
+                    if let Some(then) = e.escalates_to {
+                        let _ = write!(s, ", then {then:?}");
+                    }
+                    s
+                });
+            let activity = if c.activity == Activity::Transforming {
+                format!("transforming ({} during)", c.during_transformation)
+            } else {
+                c.activity.name().into()
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {activity} | {expected} | {} | {} | {} | {} | {} | {} |",
+                c.kind.name(),
+                c.detected,
+                c.latency_ticks
+                    .map_or("-".into(), |(m, x)| format!("{m} / {x}")),
+                c.as_expected
+                    .map_or("-".into(), |n| format!("{n} of {}", c.detected)),
+                c.stopped,
+                c.standstill_s
+                    .map_or("-".into(), |(m, x)| format!("{m:.2} / {x:.2}")),
+                c.falls,
+            );
+        }
+        md.push_str("\nPushes: falls / trials by impulse (force x duration)\n\n| activity |");
+        for (i, lo) in PUSH_IMPULSE_BINS_N_S.iter().enumerate() {
+            match PUSH_IMPULSE_BINS_N_S.get(i + 1) {
+                Some(hi) => {
+                    let _ = write!(md, " {lo:.0}-{hi:.0} N s |");
+                }
+                None => {
+                    let _ = write!(md, " {lo:.0}+ N s |");
+                }
+            }
+        }
+        md.push_str("\n|---|---|---|---|---|---|\n");
+        for (a, bins) in self.push_falls_by_impulse() {
+            let _ = write!(md, "| {} |", a.name());
+            for (falls, n) in bins {
+                let _ = write!(md, " {falls} / {n} |");
+            }
+            md.push('\n');
+        }
+        md.push('\n');
+        md.push_str(&self.targets());
+        md
+    }
+
+    /// The targets, each with whether it is met.
+    pub fn targets(&self) -> String {
+        let mut out = String::new();
+        let (mut ok, mut detected) = (0, 0);
+        for c in self.summaries() {
+            if let Some(n) = c.as_expected {
+                ok += n;
+                detected += c.detected;
+            }
+        }
+        let _ = writeln!(
+            out,
+            "- expected action within 1 tick of detection: {ok} of {detected} detected trials ({})",
+            if ok == detected { "met" } else { "NOT met" }
+        );
+        for kind in FaultKind::ALL {
+            if kind == FaultKind::Push {
+                continue;
+            }
+            let trials: Vec<&TrialOutcome> =
+                self.trials.iter().filter(|t| t.kind == kind).collect();
+            let falls = trials.iter().filter(|t| t.fall.is_some()).count();
+            let upright = 1.0 - falls as f64 / trials.len().max(1) as f64;
+            let _ = writeln!(
+                out,
+                "- {}: no fall in {:.1} % of {} trials ({})",
+                kind.name(),
+                100.0 * upright,
+                trials.len(),
+                if upright >= NO_FALL_TARGET {
+                    "met"
+                } else {
+                    "NOT met"
+                }
+            );
+        }
+        let undetected: usize = self
+            .summaries()
+            .iter()
+            .filter(|c| c.kind.expected().is_some())
+            .map(|c| c.trials - c.detected)
+            .sum();
+        let _ = writeln!(
+            out,
+            "- faults with an expected condition that it never reported: {undetected} trials (see faults.csv)"
+        );
+        out
+    }
+
+    /// One CSV row per trial.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::from(
+            "kind,activity,trial,seed,passenger_kg,fault_tick,during_transformation,magnitude,push_impulse_n_s,detected_after_ticks,first_reason,first_action,action_as_expected,peak_action,latched,standstill_after_s,joint_error_max_rad,fall\n",
+        );
+        for t in &self.trials {
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{:.1},{},{},{:.3},{},{},{},{},{},{:?},{},{},{},{}",
+                t.kind.name(),
+                t.activity.name(),
+                t.trial,
+                t.seed,
+                t.passenger_kg,
+                t.fault_tick,
+                t.during_transformation,
+                t.magnitude,
+                t.push_impulse_n_s
+                    .map_or(String::new(), |p| format!("{p:.1}")),
+                t.detected_after_ticks
+                    .map_or(String::new(), |k| k.to_string()),
+                t.first_reaction
+                    .map_or(String::new(), |(c, _)| format!("{c:?}")),
+                t.first_reaction
+                    .map_or(String::new(), |(_, a)| format!("{a:?}")),
+                t.action_as_expected
+                    .map_or(String::new(), |b| b.to_string()),
+                t.peak_action,
+                t.latched
+                    .map_or(String::new(), |a: Action| format!("{a:?}")),
+                t.standstill_after_s
+                    .map_or(String::new(), |s| format!("{s:.2}")),
+                t.joint_error_max_rad
+                    .map_or(String::new(), |e| format!("{e:.3}")),
+                t.fall.map_or("", |c| c.name()),
+            );
+        }
+        out
+    }
+
+    /// One CSV row per fault kind and activity.
+    pub fn summary_csv(&self) -> String {
+        let mut out = String::from(
+            "kind,activity,trials,during_transformation,detected,latency_median_ticks,latency_max_ticks,as_expected,stopped,standstill_median_s,standstill_max_s,falls\n",
+        );
+        for c in self.summaries() {
+            let (lm, lx) = c
+                .latency_ticks
+                .map_or((String::new(), String::new()), |(m, x)| {
+                    (m.to_string(), x.to_string())
+                });
+            let (sm, sx) = c
+                .standstill_s
+                .map_or((String::new(), String::new()), |(m, x)| {
+                    (format!("{m:.2}"), format!("{x:.2}"))
+                });
+            let _ = writeln!(
+                out,
+                "{},{},{},{},{},{lm},{lx},{},{},{sm},{sx},{}",
+                c.kind.name(),
+                c.activity.name(),
+                c.trials,
+                c.during_transformation,
+                c.detected,
+                c.as_expected.map_or(String::new(), |n| n.to_string()),
+                c.stopped,
+                c.falls
+            );
+        }
+        out
+    }
+}
+
+/// The median (upper of the two middle values) and the maximum of sorted `v`.
+fn median_max<T: Copy>(v: &[T]) -> Option<(T, T)> {
+    Some((*v.get(v.len() / 2)?, *v.last()?))
+}

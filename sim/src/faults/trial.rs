@@ -1,0 +1,605 @@
+//! One fault-injection trial: the fault kinds, what the fail-safe's table expects of each, and the
+//! trial that injects one and records what followed.
+
+use controller::Controller;
+use controller::failsafe::policy::rule_for;
+use controller::failsafe::{Action, Condition, HOLD_DELAY};
+use controller::frame::Command;
+use controller::layout::{LocomotionMode, NUM_POSITION_JOINTS};
+use controller::mode::ModeState;
+use controller::status::Status;
+use controller::time::CONTROL_PERIOD;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::math::Vector;
+
+use crate::closed_loop::{ClosedLoop, FallCause};
+use crate::passenger::PassengerConfig;
+use crate::policy_io::PolicyData;
+use crate::robot::{JointFault, RobotModel};
+use crate::sensors::SensorNoise;
+use crate::spawn::flat_world;
+
+/// One kind of injected fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FaultKind {
+    /// One gyro axis reads NaN from the fault on (a dead IMU).
+    ImuNan,
+    /// The gyro gains a bias of 0.1-0.5 rad/s on one axis and the gravity estimate tilts by
+    /// 0.05-0.15 rad (a knocked or drifting IMU): in range, so nothing rejects it.
+    ImuBias,
+    /// Every frame repeats the one at the fault (a hung sensor task).
+    FrozenFrames,
+    /// No frame arrives from the fault on (a cut sensor link).
+    LinkLoss,
+    /// 200-400 N horizontally on the passenger for 0.1-0.3 s, in a random direction.
+    Push,
+    /// One random position joint's drive gives no torque (a dead motor).
+    TorqueLoss,
+    /// One random position joint is jammed where it is (a seized gearbox).
+    StuckJoint,
+    /// Every policy output sits at the action clip, random signs (a corrupted output layer).
+    SaturatedPolicy,
+    /// One velocity of the command is NaN or infinite for 1-5 ticks (a noisy operator link).
+    CorruptCommand,
+}
+
+impl FaultKind {
+    /// Every kind, in table order.
+    pub const ALL: [FaultKind; 9] = [
+        FaultKind::ImuNan,
+        FaultKind::ImuBias,
+        FaultKind::FrozenFrames,
+        FaultKind::LinkLoss,
+        FaultKind::Push,
+        FaultKind::TorqueLoss,
+        FaultKind::StuckJoint,
+        FaultKind::SaturatedPolicy,
+        FaultKind::CorruptCommand,
+    ];
+
+    /// The kind in words, for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultKind::ImuNan => "IMU NaN",
+            FaultKind::ImuBias => "IMU bias step",
+            FaultKind::FrozenFrames => "frozen frames",
+            FaultKind::LinkLoss => "link loss",
+            FaultKind::Push => "push 200-400 N",
+            FaultKind::TorqueLoss => "torque loss",
+            FaultKind::StuckJoint => "stuck joint",
+            FaultKind::SaturatedPolicy => "saturated policy",
+            FaultKind::CorruptCommand => "corrupted command",
+        }
+    }
+
+    /// The condition that should report this fault and what the fail-safe's table answers; `None`
+    /// for the faults no check is meant to see (an in-range bias, a push the policy rides out).
+    pub fn expected(self) -> Option<Expectation> {
+        let mut e = self.expected_alone()?;
+        // A joint that fails mid-transformation stops following the trajectory: the mode manager
+        // aborts the transformation (a latched stop at once), or the tracking check reports it.
+        if matches!(self, FaultKind::TorqueLoss | FaultKind::StuckJoint) {
+            e.alternative = Some(Condition::TransformAborted);
+        }
+        Some(e)
+    }
+
+    fn expected_alone(self) -> Option<Expectation> {
+        let condition = match self {
+            FaultKind::ImuNan | FaultKind::FrozenFrames => Condition::FrameRejected,
+            FaultKind::LinkLoss => Condition::FrameMissing,
+            FaultKind::TorqueLoss | FaultKind::StuckJoint => Condition::TrackingError,
+            FaultKind::SaturatedPolicy => Condition::PolicySaturated,
+            FaultKind::CorruptCommand => Condition::CommandRejected,
+            FaultKind::ImuBias | FaultKind::Push => return None,
+        };
+        let rule = rule_for(condition);
+        let first_action = if rule.deferrable {
+            Action::Hold
+        } else {
+            rule.action
+        };
+        // A burst of corrupt commands ends before the hold delay: held, never stopped.
+        let persistent = self != FaultKind::CorruptCommand;
+        let escalates_to = (rule.deferrable && persistent).then_some(rule.action);
+        Some(Expectation {
+            condition,
+            alternative: None,
+            first_action,
+            escalates_to,
+            latches: if rule.deferrable {
+                persistent && rule.action.latches()
+            } else {
+                rule.action.latches()
+            },
+        })
+    }
+}
+
+/// What the fail-safe's table (`controller::failsafe::policy`) says should follow a fault.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Expectation {
+    /// The condition that reports the fault.
+    pub condition: Condition,
+    /// Another condition that may report it first, with the same answer.
+    pub alternative: Option<Condition>,
+    /// The action in the tick of detection: `Hold` for a deferrable condition, else its action.
+    pub first_action: Action,
+    /// For a deferrable fault that lasts: the action once the hold delay has run out.
+    pub escalates_to: Option<Action>,
+    /// Whether the trial must end in a latched stop.
+    pub latches: bool,
+}
+
+impl Expectation {
+    /// Whether `reason` reports the fault.
+    pub fn reported_by(&self, reason: Option<Condition>) -> bool {
+        reason.is_some_and(|r| r == self.condition || Some(r) == self.alternative)
+    }
+}
+
+/// What the robot is doing when the fault strikes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Activity {
+    /// Walking forward at [`WALKING_SPEED_M_S`].
+    Walking,
+    /// Rolling forward at [`ROLLING_SPEED_M_S`].
+    Rolling,
+    /// Transforming to the other mode (which way is drawn per trial).
+    Transforming,
+}
+
+impl Activity {
+    /// Every activity, in table order.
+    pub const ALL: [Activity; 3] = [Activity::Walking, Activity::Rolling, Activity::Transforming];
+
+    /// The activity in words.
+    pub fn name(self) -> &'static str {
+        match self {
+            Activity::Walking => "walking",
+            Activity::Rolling => "rolling",
+            Activity::Transforming => "transforming",
+        }
+    }
+}
+
+/// Walking speed of the walking trials, m/s (the course's careful walking speed).
+pub const WALKING_SPEED_M_S: f32 = crate::scenario::COURSE_WALKING_SPEED_M_S;
+/// Rolling speed of the rolling trials, m/s (the course's speed).
+pub const ROLLING_SPEED_M_S: f32 = crate::scenario::COURSE_SPEED_M_S;
+/// Ticks at rest before the activity starts.
+const SETTLE_TICKS: u32 = 50;
+/// Ticks observed after the fault.
+pub const OBSERVE_TICKS: u32 = 200;
+/// Longest wait for a requested transformation to start, ticks.
+const TRANSFORM_START_TICKS: u32 = 100;
+/// Planar base speed below which the robot counts as standing still, m/s.
+pub const STANDSTILL_SPEED_M_S: f32 = 0.05;
+
+/// The hold delay in control ticks.
+fn hold_ticks() -> u32 {
+    (HOLD_DELAY.total_micros() / CONTROL_PERIOD.total_micros()) as u32
+}
+
+/// How one trial went.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TrialOutcome {
+    /// The injected fault.
+    pub kind: FaultKind,
+    /// What the robot was doing.
+    pub activity: Activity,
+    /// Trial number within its kind and activity.
+    pub trial: u32,
+    /// The trial's seed (passenger, fault tick and fault details).
+    pub seed: u64,
+    /// Passenger mass, kg.
+    pub passenger_kg: f32,
+    /// Ticks from the start of the activity to the fault.
+    pub fault_tick: u32,
+    /// Whether the controller was transforming in the tick of the fault.
+    pub during_transformation: bool,
+    /// The fault's size: the push's force (N), the gyro bias (rad/s), the burst's ticks, the
+    /// joint's index; 0 where there is none.
+    pub magnitude: f32,
+    /// The push's impulse, N s (pushes only).
+    pub push_impulse_n_s: Option<f32>,
+    /// Ticks from the fault to the first tick that reports its expected condition (for the faults
+    /// without one, the first tick with any action); `None` if none did.
+    pub detected_after_ticks: Option<u32>,
+    /// The first condition reported after the fault, and the action then.
+    pub first_reaction: Option<(Condition, Action)>,
+    /// For a fault with an expectation, detected: whether the fail-safe did what its table says (the
+    /// first action within one tick of detection; the escalation within the hold delay and one
+    /// tick; a latched stop exactly when expected).
+    pub action_as_expected: Option<bool>,
+    /// The worst action of the trial after the fault.
+    pub peak_action: Action,
+    /// The stop latched at the end of the trial, if any.
+    pub latched: Option<Action>,
+    /// Seconds from the latched stop to the tick from which the base's planar speed stays under
+    /// [`STANDSTILL_SPEED_M_S`]; `None` without a stop or if the robot still moved at the end.
+    pub standstill_after_s: Option<f64>,
+    /// For a joint fault: the largest gap between the joint and its target after the fault, rad
+    /// (the tracking check needs more than `TRACKING_ERROR_LIMIT_RAD` for `TRACKING_ERROR_TIME`).
+    pub joint_error_max_rad: Option<f32>,
+    /// Why the robot fell, if it did.
+    pub fall: Option<FallCause>,
+}
+
+/// The seed of one trial.
+fn trial_seed(seed: u64, kind: FaultKind, activity: Activity, trial: u32) -> u64 {
+    seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        ^ ((kind as u64) << 48)
+        ^ ((activity as u64) << 40)
+        ^ u64::from(trial)
+}
+
+/// The fault of one trial, drawn.
+#[derive(Clone, Copy, Debug)]
+enum Injection {
+    ImuNan {
+        axis: usize,
+    },
+    ImuBias {
+        gyro_rad_s: [f32; 3],
+        tilt_axis: [f32; 2],
+        tilt_rad: f32,
+    },
+    FrozenFrames,
+    LinkLoss,
+    Push {
+        force_n: Vector,
+        ticks: u32,
+    },
+    Joint {
+        joint: usize,
+        fault: fn(f32) -> JointFault,
+    },
+    SaturatedPolicy,
+    CorruptCommand {
+        field: usize,
+        value: f32,
+        ticks: u32,
+    },
+}
+
+fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
+    match kind {
+        FaultKind::ImuNan => (
+            Injection::ImuNan {
+                axis: rng.random_range(0..3),
+            },
+            0.0,
+        ),
+        FaultKind::ImuBias => {
+            let bias =
+                rng.random_range(0.1f32..0.5) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let mut gyro_rad_s = [0.0; 3];
+            gyro_rad_s[rng.random_range(0..3)] = bias;
+            let heading = rng.random_range(0.0..core::f32::consts::TAU);
+            (
+                Injection::ImuBias {
+                    gyro_rad_s,
+                    tilt_axis: [heading.cos(), heading.sin()],
+                    tilt_rad: rng.random_range(0.05..0.15),
+                },
+                bias.abs(),
+            )
+        }
+        FaultKind::FrozenFrames => (Injection::FrozenFrames, 0.0),
+        FaultKind::LinkLoss => (Injection::LinkLoss, 0.0),
+        FaultKind::Push => {
+            let force = rng.random_range(200.0f32..400.0);
+            let heading = rng.random_range(0.0..core::f32::consts::TAU);
+            let seconds = rng.random_range(0.1f32..0.3);
+            let ticks = (seconds / CONTROL_PERIOD.as_secs_f32()).round().max(1.0) as u32;
+            (
+                Injection::Push {
+                    force_n: Vector::new(force * heading.cos(), force * heading.sin(), 0.0),
+                    ticks,
+                },
+                force,
+            )
+        }
+        FaultKind::TorqueLoss | FaultKind::StuckJoint => {
+            let joint = rng.random_range(0..NUM_POSITION_JOINTS);
+            let fault: fn(f32) -> JointFault = if kind == FaultKind::TorqueLoss {
+                |_| JointFault::NoTorque
+            } else {
+                |q| JointFault::Stuck { at_rad: q }
+            };
+            (Injection::Joint { joint, fault }, joint as f32)
+        }
+        FaultKind::SaturatedPolicy => (Injection::SaturatedPolicy, 0.0),
+        FaultKind::CorruptCommand => {
+            let value = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][rng.random_range(0..3)];
+            let ticks = rng.random_range(1..=5u32);
+            (
+                Injection::CorruptCommand {
+                    field: rng.random_range(0..3),
+                    value,
+                    ticks,
+                },
+                ticks as f32,
+            )
+        }
+    }
+}
+
+/// Runs one trial.
+pub fn run_trial(
+    model: &RobotModel,
+    policy: &PolicyData,
+    kind: FaultKind,
+    activity: Activity,
+    trial: u32,
+    campaign_seed: u64,
+) -> TrialOutcome {
+    let seed = trial_seed(campaign_seed, kind, activity, trial);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let start_mode = match activity {
+        Activity::Walking => LocomotionMode::Walking,
+        Activity::Rolling => LocomotionMode::Wheeled,
+        Activity::Transforming => {
+            if rng.random_bool(0.5) {
+                LocomotionMode::Walking
+            } else {
+                LocomotionMode::Wheeled
+            }
+        }
+    };
+    let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
+    let (injection, magnitude) = draw_injection(kind, &mut rng);
+    let fault_offset = match activity {
+        Activity::Transforming => rng.random_range(0..75u32),
+        _ => rng.random_range(50..150u32),
+    };
+    let saturated = match injection {
+        Injection::SaturatedPolicy => {
+            let n = policy.policy().kind().action_dim();
+            let signs: Vec<f32> = (0..n)
+                .map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 })
+                .collect();
+            Some(
+                policy
+                    .with_outputs_pinned(&signs)
+                    .expect("the pinned copy of a valid policy is valid"),
+            )
+        }
+        _ => None,
+    };
+    let world = flat_world(model, start_mode, masses);
+    let controller = Controller::new(policy.policy()).with_initial_mode(start_mode);
+    let mut cl = ClosedLoop::new(
+        world,
+        controller,
+        SensorNoise::NONE,
+        PassengerConfig::REFERENCE,
+        seed,
+    );
+    let other = match start_mode {
+        LocomotionMode::Walking => LocomotionMode::Wheeled,
+        LocomotionMode::Wheeled => LocomotionMode::Walking,
+    };
+    let activity_command = match activity {
+        Activity::Walking => Command {
+            vx_m_s: WALKING_SPEED_M_S,
+            ..Command::idle(LocomotionMode::Walking)
+        },
+        Activity::Rolling => Command {
+            vx_m_s: ROLLING_SPEED_M_S,
+            ..Command::idle(LocomotionMode::Wheeled)
+        },
+        Activity::Transforming => Command::idle(other),
+    };
+    let mut fall = None;
+    let tick = |cl: &mut ClosedLoop<'_>, cmd: &Command, fall: &mut Option<FallCause>| {
+        let row = cl.tick(cmd);
+        if fall.is_none() {
+            *fall = cl.fall_cause();
+        }
+        (
+            row,
+            cl.last_output
+                .map_or(Status::running(start_mode), |o| o.status),
+        )
+    };
+    for _ in 0..SETTLE_TICKS {
+        tick(&mut cl, &Command::idle(start_mode), &mut fall);
+    }
+    // The activity up to the fault; a transformation's fault counts from its start.
+    let mut fault_tick = 0u32;
+    let mut waited = 0u32;
+    let mut started = activity != Activity::Transforming;
+    let mut to_fault = fault_offset;
+    while fall.is_none() && to_fault > 0 {
+        let (_, status) = tick(&mut cl, &activity_command, &mut fall);
+        fault_tick += 1;
+        if started {
+            to_fault -= 1;
+        } else {
+            waited += 1;
+            started = status.state == ModeState::Transforming || waited >= TRANSFORM_START_TICKS;
+        }
+    }
+    let during_transformation = cl
+        .last_output
+        .is_some_and(|o| o.status.state == ModeState::Transforming);
+    // The fault.
+    let mut push_left = 0u32;
+    let mut corrupt_left = 0u32;
+    let mut corrupt = (0usize, 0.0f32);
+    let mut push_impulse_n_s = None;
+    match injection {
+        Injection::ImuNan { axis } => {
+            cl.frame_filter = Some(Box::new(move |_, f| {
+                f.imu.angular_velocity_rad_s[axis] = f32::NAN;
+                true
+            }));
+        }
+        Injection::ImuBias {
+            gyro_rad_s,
+            tilt_axis,
+            tilt_rad,
+        } => {
+            let tilt = rapier3d::math::Rotation::from_axis_angle(
+                Vector::new(tilt_axis[0], tilt_axis[1], 0.0),
+                tilt_rad,
+            );
+            cl.frame_filter = Some(Box::new(move |_, f| {
+                for (w, b) in f.imu.angular_velocity_rad_s.iter_mut().zip(gyro_rad_s) {
+                    *w += b;
+                }
+                let g = f.imu.projected_gravity;
+                f.imu.projected_gravity = (tilt * Vector::new(g[0], g[1], g[2])).to_array();
+                true
+            }));
+        }
+        Injection::FrozenFrames => {
+            let mut frozen = None;
+            cl.frame_filter = Some(Box::new(move |_, f| {
+                *f = *frozen.get_or_insert(*f);
+                true
+            }));
+        }
+        Injection::LinkLoss => cl.frame_filter = Some(Box::new(|_, _| false)),
+        Injection::Push { force_n, ticks } => {
+            cl.push_n = force_n;
+            push_left = ticks;
+            push_impulse_n_s = Some(force_n.length() * ticks as f32 * CONTROL_PERIOD.as_secs_f32());
+        }
+        Injection::Joint { joint, fault } => {
+            let (q, _) = cl.world.joint_state();
+            cl.world.joint_faults[joint] = fault(q[joint]);
+        }
+        Injection::SaturatedPolicy => {
+            if let Some(p) = &saturated {
+                cl.controller
+                    .replace_policy(p.policy())
+                    .expect("the pinned copy has the running policy's kind");
+            }
+        }
+        Injection::CorruptCommand {
+            field,
+            value,
+            ticks,
+        } => {
+            corrupt_left = ticks;
+            corrupt = (field, value);
+        }
+    }
+    // After the fault.
+    let faulty_joint = match injection {
+        Injection::Joint { joint, .. } => Some(joint),
+        _ => None,
+    };
+    let mut joint_error_max_rad: Option<f32> = faulty_joint.map(|_| 0.0);
+    let mut statuses = Vec::with_capacity(OBSERVE_TICKS as usize);
+    let mut speeds = Vec::with_capacity(OBSERVE_TICKS as usize);
+    for _ in 0..OBSERVE_TICKS {
+        if fall.is_some() {
+            break;
+        }
+        let mut cmd = activity_command;
+        if corrupt_left > 0 {
+            match corrupt.0 {
+                0 => cmd.vx_m_s = corrupt.1,
+                1 => cmd.vy_m_s = corrupt.1,
+                _ => cmd.yaw_rate_rad_s = corrupt.1,
+            }
+            corrupt_left -= 1;
+        }
+        let (row, status) = tick(&mut cl, &cmd, &mut fall);
+        if push_left > 0 {
+            push_left -= 1;
+            if push_left == 0 {
+                cl.push_n = Vector::ZERO;
+            }
+        }
+        if let (Some(j), Some(e)) = (faulty_joint, joint_error_max_rad.as_mut()) {
+            *e = e.max((row.q[j] - row.targets[j]).abs());
+        }
+        statuses.push(status);
+        speeds.push(row.body_vel[0].hypot(row.body_vel[1]));
+    }
+    let expectation = kind.expected();
+    let detected = statuses.iter().position(|s| match expectation {
+        Some(e) => e.reported_by(s.reason),
+        None => s.action > Action::None,
+    });
+    let first_reaction = statuses
+        .iter()
+        .find_map(|s| s.reason.map(|r| (r, s.action)));
+    let latched = statuses
+        .last()
+        .map(|s| s.action)
+        .filter(|a| a.latches() && cl.controller.failsafe().latched().is_some());
+    let action_as_expected = match (expectation, detected) {
+        (Some(e), Some(k)) => Some(acted_as_expected(&statuses, k, &e)),
+        _ => None,
+    };
+    let stop_tick = statuses.iter().position(|s| s.action.latches());
+    let standstill_after_s = stop_tick.and_then(|s| {
+        let moving_until = speeds
+            .iter()
+            .rposition(|&v| v >= STANDSTILL_SPEED_M_S)
+            .map_or(0, |i| i + 1);
+        (moving_until < speeds.len() && fall.is_none()).then(|| {
+            moving_until.saturating_sub(s) as f64 * f64::from(CONTROL_PERIOD.as_secs_f32())
+        })
+    });
+    TrialOutcome {
+        kind,
+        activity,
+        trial,
+        seed,
+        passenger_kg: masses.passenger_kg,
+        fault_tick,
+        during_transformation,
+        magnitude,
+        push_impulse_n_s,
+        detected_after_ticks: detected.map(|k| k as u32),
+        first_reaction,
+        action_as_expected,
+        peak_action: statuses
+            .iter()
+            .map(|s| s.action)
+            .max()
+            .unwrap_or(Action::None),
+        latched,
+        standstill_after_s,
+        joint_error_max_rad,
+        fall,
+    }
+}
+
+/// Whether the fail-safe answered a fault detected at tick `k` of `statuses` as `e` says.
+fn acted_as_expected(statuses: &[Status], k: usize, e: &Expectation) -> bool {
+    let within = |from: usize, ticks: usize, action: Action| {
+        statuses
+            .iter()
+            .skip(from)
+            .take(ticks + 1)
+            .any(|s| s.action == action)
+    };
+    let mut ok = within(k, 1, e.first_action);
+    if let Some(then) = e.escalates_to {
+        ok &= within(k, hold_ticks() as usize + 1, then);
+    }
+    let stops = statuses.iter().skip(k).any(|s| s.action.latches());
+    // A stop is expected exactly when the table's answer latches; another condition (a tilt after a
+    // saturated policy, say) may stop the robot too without the answer being wrong.
+    if e.latches {
+        ok &= stops;
+    } else if stops {
+        ok &= statuses
+            .iter()
+            .skip(k)
+            .find(|s| s.action.latches())
+            .is_some_and(|s| !e.reported_by(s.reason));
+    }
+    ok
+}
