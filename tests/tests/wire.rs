@@ -106,3 +106,31 @@ fn errors_are_typed() {
         Some(WireError::Malformed)
     );
 }
+
+/// Found by the `wire` fuzz target: postcard's decoder reads an overlong varint (0x81 0x00 for 1) as
+/// the shorter one's value, so one frame had two wire forms. Decoding now rejects every encoding
+/// but the canonical one.
+#[test]
+fn an_overlong_varint_is_not_the_frame_s_encoding() {
+    let f = SensorFrame::resting(1, Instant::from_micros(20_000), INTERMEDIATE_POSE_RAD);
+    let mut buf = [0u8; MAX_SENSOR_WIRE_LEN];
+    let canonical = f.to_wire(&mut buf).unwrap().to_vec();
+    assert_eq!(canonical[0], 0x01, "seq 1 is one varint byte");
+    let overlong = [&[0x81, 0x00][..], &canonical[1..]].concat();
+    assert_eq!(
+        SensorFrame::from_wire(&overlong),
+        Err(WireError::NonCanonical)
+    );
+    assert_eq!(
+        SensorFrame::from_wire(&canonical).map(|g| bits(&g)),
+        Ok(bits(&f))
+    );
+    let c = Command::idle(controller::layout::LocomotionMode::Walking);
+    let mut buf = [0u8; MAX_COMMAND_WIRE_LEN];
+    let canonical = c.to_wire(&mut buf).unwrap().to_vec();
+    // The mode is a varint enum tag (1 for walking): 0x81 0x00 is it, overlong.
+    let tag = canonical.len() - 3;
+    assert_eq!(canonical[tag], 0x01);
+    let overlong = [&canonical[..tag], &[0x81, 0x00][..], &canonical[tag + 1..]].concat();
+    assert_eq!(Command::from_wire(&overlong), Err(WireError::NonCanonical));
+}
