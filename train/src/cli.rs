@@ -5,6 +5,7 @@ mod bench;
 mod distill;
 mod eval;
 mod export;
+mod export_onnx;
 mod policy_files;
 mod ppo;
 mod table4;
@@ -20,6 +21,7 @@ pub use bench::BenchArgs;
 pub use distill::DistillArgs;
 pub use eval::EvalArgs;
 pub use export::{ExportArgs, ProvenanceArgs};
+pub use export_onnx::ExportOnnxArgs;
 pub use ppo::PpoArgs;
 pub use table4::Table4Args;
 pub use warm_start::WarmStartArgs;
@@ -107,6 +109,10 @@ pub enum Cmd {
     Bench(BenchArgs),
     /// Export the teacher of a PPO checkpoint as a policy file (no training).
     Export(ExportArgs),
+    /// Export a policy file as an ONNX model (Gemm + Elu, the normaliser as Sub and Div nodes), with
+    /// the controller's contract (joint names, observation terms, default pose, offsets, scales,
+    /// mode one-hot) as metadata properties.
+    ExportOnnx(ExportOnnxArgs),
     /// Write the provenance JSON of a policy file from its run folder and evaluations.
     Provenance(ProvenanceArgs),
     /// Train a teacher with PPO.
@@ -124,6 +130,7 @@ pub fn run(cli: Cli) -> Result<(), TrainError> {
         Cmd::Eval(a) => eval::cmd_eval(model, a),
         Cmd::Bench(a) => bench::cmd_bench(model, a),
         Cmd::Export(a) => export::cmd_export(a),
+        Cmd::ExportOnnx(a) => export_onnx::cmd_export_onnx(a),
         Cmd::Provenance(a) => export::cmd_provenance(a),
         Cmd::Ppo(a) => ppo::cmd_ppo(model, a),
     }

@@ -14,6 +14,7 @@ pub mod error;
 pub mod eval;
 pub mod expert;
 pub mod modules;
+pub mod onnx;
 pub mod provenance;
 pub mod runners;
 pub mod storage;

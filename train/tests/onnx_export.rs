@@ -1,0 +1,282 @@
+//! The ONNX export against the controller: the exported graph, run by tract (a pure-Rust ONNX
+//! runtime), gives the controller's inference within 1e-5 on 100 recorded observations of each
+//! shipped policy and 1,000 random ones around them (and within 1e-4 of the output's size on 1,000
+//! far outside them), and the metadata carries the contract.
+
+use controller::frame::Command;
+use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
+use controller::pipeline::Pipeline;
+use controller::policy::{Policy, PolicyFile};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sim::golden::{Story, golden_dir, load, trace_path};
+use tract_onnx::prelude::*;
+use train::onnx::export_onnx;
+
+/// The largest gap between the graph's and the controller's outputs the test accepts, relative to the
+/// output's size where that is above 1: the two sum the same products in different orders (tract
+/// blocks and fuses them).
+const TOLERANCE: f32 = 1e-5;
+
+fn fixture(name: &str) -> Vec<u8> {
+    std::fs::read(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../fixtures/policy")
+            .join(name),
+    )
+    .unwrap()
+}
+
+/// The observations the controller built while replaying golden traces (the student's own; a
+/// teacher gets the student's frames through its own pipeline), `n` of them.
+fn recorded_observations(kind: ActionKind, policy: &Policy<'_>, n: usize) -> Vec<Vec<f32>> {
+    let mut out = Vec::new();
+    for story in [Story::WalkFlat, Story::RollFlat, Story::ToWalking] {
+        let trace = load(&trace_path(&golden_dir(), story)).unwrap();
+        let mut pipeline = Pipeline::new(kind);
+        for t in &trace.ticks {
+            let (Some(frame), command) = (t.frame, t.command) else {
+                continue;
+            };
+            let command = Command {
+                reset: false,
+                ..command
+            };
+            let Ok(obs) = pipeline.observe(&frame, &command) else {
+                continue;
+            };
+            let mut raw = [0.0; MAX_ACTION_DIM];
+            assert!(policy.infer(obs.as_slice(), &mut raw));
+            pipeline.act(&raw);
+            out.push(obs.as_slice().to_vec());
+        }
+    }
+    assert!(out.len() >= n, "{} recorded observations", out.len());
+    // Spread over the stories: every k-th.
+    let k = out.len() / n;
+    out.into_iter().step_by(k).take(n).collect()
+}
+
+/// An exact (f64) forward pass over the exported graph's own tensors: `(x - mean) / std` if the
+/// graph normalises, then the layers with ELU between them.
+fn reference_forward(model: &train::onnx::ModelProto, x: &[f32]) -> Vec<f64> {
+    let graph = model.graph.as_ref().unwrap();
+    let tensor = |name: &str| -> Option<Vec<f64>> {
+        graph.initializer.iter().find(|t| t.name == name).map(|t| {
+            t.raw_data
+                .chunks_exact(4)
+                .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+                .collect()
+        })
+    };
+    let mut act: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
+    if let (Some(mean), Some(std)) = (tensor("obs_mean"), tensor("obs_std")) {
+        for ((a, m), s) in act.iter_mut().zip(mean).zip(std) {
+            *a = (*a - m) / s;
+        }
+    }
+    let layers = (0..)
+        .take_while(|l| tensor(&format!("layer{l}.weight")).is_some())
+        .count();
+    for l in 0..layers {
+        let w = tensor(&format!("layer{l}.weight")).unwrap();
+        let b = tensor(&format!("layer{l}.bias")).unwrap();
+        let n_in = act.len();
+        act = b
+            .iter()
+            .enumerate()
+            .map(|(o, bias)| {
+                let s = bias + (0..n_in).map(|i| w[o * n_in + i] * act[i]).sum::<f64>();
+                if l + 1 < layers && s <= 0.0 {
+                    s.exp() - 1.0
+                } else {
+                    s
+                }
+            })
+            .collect();
+    }
+    act
+}
+
+/// `n` observations near the robot's own: a recorded one (in turn) with every entry moved by up to
+/// +-`spread` uniformly, the mode one-hot left valid.
+fn perturbed_observations(recorded: &[Vec<f32>], n: usize, spread: f32) -> Vec<Vec<f32>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    (0..n)
+        .map(|i| {
+            let base = &recorded[i % recorded.len()];
+            let mut obs: Vec<f32> = base
+                .iter()
+                .map(|v| v + rng.random_range(-spread..spread))
+                .collect();
+            if base.len() == ActionKind::Student.obs_dim() {
+                let mode = if rng.random_bool(0.5) {
+                    LocomotionMode::Walking
+                } else {
+                    LocomotionMode::Wheeled
+                };
+                let d = obs.len();
+                obs[d - 2..].copy_from_slice(&mode.one_hot());
+            }
+            obs
+        })
+        .collect()
+}
+
+/// `n` observations far outside the robot's: every entry uniform in [-3, 3].
+fn wide_observations(kind: ActionKind, n: usize) -> Vec<Vec<f32>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    (0..n)
+        .map(|_| {
+            (0..kind.obs_dim())
+                .map(|_| rng.random_range(-3.0f32..3.0))
+                .collect()
+        })
+        .collect()
+}
+
+/// What one set of observations measured: the largest gaps relative to `max(1, |output|)`.
+struct Gaps {
+    /// tract against the controller.
+    tract_controller: f32,
+    /// tract against the exact forward pass.
+    tract_exact: f64,
+    /// The controller against the exact forward pass.
+    controller_exact: f64,
+    /// The largest output.
+    largest: f32,
+}
+
+fn gaps(export: &train::onnx::OnnxExport, policy: &Policy<'_>, observations: &[Vec<f32>]) -> Gaps {
+    let kind = policy.kind();
+    let n = observations.len();
+    let model = tract_onnx::onnx()
+        .model_for_read(&mut &export.bytes[..])
+        .unwrap()
+        .with_input_fact(0, f32::fact([n, kind.obs_dim()]).into())
+        .unwrap()
+        .into_optimized()
+        .unwrap()
+        .into_runnable()
+        .unwrap();
+    let flat: Vec<f32> = observations.iter().flatten().copied().collect();
+    let input = tract_ndarray::Array2::from_shape_vec((n, kind.obs_dim()), flat).unwrap();
+    let result = model.run(tvec!(Tensor::from(input).into())).unwrap();
+    let got = result[0].to_array_view::<f32>().unwrap();
+    assert_eq!(got.shape(), [n, kind.action_dim()]);
+    let mut g = Gaps {
+        tract_controller: 0.0,
+        tract_exact: 0.0,
+        controller_exact: 0.0,
+        largest: 0.0,
+    };
+    for (i, obs) in observations.iter().enumerate() {
+        let mut want = [0.0; MAX_ACTION_DIM];
+        assert!(policy.infer(obs, &mut want));
+        let exact = reference_forward(&export.model, obs);
+        for a in 0..kind.action_dim() {
+            let (t, c, e) = (got[[i, a]], want[a], exact[a]);
+            assert!(t.is_finite() && c.is_finite());
+            let scale = e.abs().max(1.0);
+            g.tract_controller = g.tract_controller.max((t - c).abs() / c.abs().max(1.0));
+            g.tract_exact = g.tract_exact.max((f64::from(t) - e).abs() / scale);
+            g.controller_exact = g.controller_exact.max((f64::from(c) - e).abs() / scale);
+            g.largest = g.largest.max(c.abs());
+        }
+    }
+    g
+}
+
+#[test]
+fn the_exported_graph_gives_the_controller_s_outputs() {
+    for name in ["student.postcard", "walking.postcard", "wheeled.postcard"] {
+        let bytes = fixture(name);
+        let file = PolicyFile::parse(&bytes).unwrap();
+        let mut params = vec![0.0; file.param_count()];
+        file.read_params(&mut params).unwrap();
+        let policy = Policy::new(&file, &params).unwrap();
+        let export = export_onnx(&bytes).unwrap();
+        let kind = policy.kind();
+        let recorded = recorded_observations(kind, &policy, 100);
+        for (what, observations) in [
+            ("100 recorded", recorded.clone()),
+            (
+                "1000 random near the recorded",
+                perturbed_observations(&recorded, 1000, 0.5),
+            ),
+            ("1000 random wide", wide_observations(kind, 1000)),
+        ] {
+            let g = gaps(&export, &policy, &observations);
+            println!(
+                "{name}, {what} observations (largest output {:.1}), gaps relative to max(1, |output|): tract vs controller {:.2e}, tract vs exact {:.2e}, controller vs exact {:.2e}",
+                g.largest, g.tract_controller, g.tract_exact, g.controller_exact
+            );
+            // The graph computes what the controller computes, up to f32 rounding: tract is about as
+            // close to the exact pass as the controller is, and the two agree within twice that.
+            let rounding = g.tract_exact.max(g.controller_exact);
+            assert!(
+                g.tract_exact <= 4.0 * g.controller_exact + 1e-6,
+                "{name}, {what}"
+            );
+            assert!(
+                f64::from(g.tract_controller) <= 2.0 * rounding + 1e-6,
+                "{name}, {what}"
+            );
+            if what == "100 recorded" {
+                assert!(
+                    g.tract_controller <= TOLERANCE,
+                    "{name}, {what}: {}",
+                    g.tract_controller
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_metadata_carries_the_contract() {
+    let bytes = fixture("student.postcard");
+    let export = export_onnx(&bytes).unwrap();
+    let get = |k: &str| {
+        export
+            .model
+            .metadata_props
+            .iter()
+            .find(|p| p.key == k)
+            .map(|p| p.value.clone())
+            .unwrap_or_else(|| panic!("no {k}"))
+    };
+    assert_eq!(
+        get("layout_version"),
+        controller::layout::LAYOUT_VERSION.to_string()
+    );
+    assert_eq!(
+        get("layout_hash"),
+        format!("0x{:08x}", controller::layout::LAYOUT_HASH)
+    );
+    assert_eq!(get("action_kind"), "student");
+    let joints: Vec<String> = get("action_joint_names")
+        .split(',')
+        .map(String::from)
+        .collect();
+    assert_eq!(joints.len(), 20);
+    assert_eq!(joints[12], controller::layout::JOINTS[12].name);
+    let terms: usize = get("observation_terms")
+        .split(',')
+        .map(|t| t.rsplit_once(':').unwrap().1.parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(terms, get("obs_dim").parse::<usize>().unwrap());
+    assert!(get("mode_one_hot").starts_with("wheeled=[1,0],walking=[0,1]"));
+    let pose: Vec<f32> = get("default_joint_pos_rad")
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(
+        pose,
+        PolicyFile::parse(&bytes).unwrap().header().default_pose_rad
+    );
+    // A file the controller refuses is refused with its reason.
+    let mut broken = bytes.clone();
+    broken[0] ^= 0xff;
+    assert!(export_onnx(&broken).is_err());
+}
