@@ -7,7 +7,7 @@
 #   scripts/fuzz.sh smoke [SECONDS]          every target for SECONDS (default 8) from a copy of its
 #                                            corpus; fails on a crash (what CI runs)
 #   scripts/fuzz.sh minimise TARGET          merge fuzz/corpus/TARGET and target/fuzz/work/TARGET into
-#                                            a minimal fuzz/corpus/TARGET (libFuzzer's -merge=1)
+#                                            the smallest fuzz/corpus/TARGET with the same edge coverage
 #
 # Targets: policy_file, wire, hil_link, controller_step. A crash leaves its input in
 # target/fuzz/artifacts/TARGET/; replay it with `scripts/fuzz.sh run TARGET 0 FILE`, and add it to
@@ -65,9 +65,14 @@ case "$cmd" in
   minimise)
     target=${2:?target}; known "$target"; build
     merged=$(mktemp -d)
-    "$BIN/$target" -merge=1 -max_len="$(max_len "$target")" "$merged" "fuzz/corpus/$target" "target/fuzz/work/$target"
+    # Edge coverage only (no hit counts, no comparison operands): the smallest set that reaches every
+    # edge the corpus and the work folder reach. Named inputs (seed-*, found-*) are kept as they are.
+    "$BIN/$target" -set_cover_merge=1 -use_counters=0 -use_cmp=0 -max_len="$(max_len "$target")" \
+      "$merged" "fuzz/corpus/$target" "target/fuzz/work/$target"
+    find "$merged" -size +64k -delete   # the repository keeps no full-size policy files but the seed
+    cp fuzz/corpus/"$target"/seed-* fuzz/corpus/"$target"/found-* "$merged"/ 2>/dev/null || true
     rm -rf "fuzz/corpus/$target"; mv "$merged" "fuzz/corpus/$target"
-    ls "fuzz/corpus/$target" | wc -l
+    echo "$(ls "fuzz/corpus/$target" | wc -l) inputs in fuzz/corpus/$target"
     ;;
   *) sed -n '2,18p' "$0"; exit 2 ;;
 esac

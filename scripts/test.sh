@@ -38,6 +38,9 @@ cargo test --workspace --release
 step "random-input campaign against Controller::step (a smoke run; the README's figure is 10^7 steps)"
 cargo run --release -q -p tqw-tests --bin random_campaign -- --steps 200000 --seed 1
 
+step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
+scripts/fuzz.sh smoke 8
+
 step "no_std proof on the host (staticlib with its own panic handler)"
 CARGO_TARGET_DIR=target/nostd-check cargo build --release --manifest-path controller/nostd-check/Cargo.toml
 

@@ -101,7 +101,7 @@ impl CourseBatch {
             let name = format!(
                 "{} {}",
                 s.course_fall_terrain
-                    .map_or("off the course".to_string(), |t| format!("{t:?}")),
+                    .map_or("past the tiles".to_string(), |t| format!("{t:?}")),
                 mode_name(s.course_fall_mode)
             );
             match by.iter_mut().find(|(n, _)| *n == name) {
@@ -269,7 +269,7 @@ fn ending(s: &Summary) -> String {
             "fell at {:.1} s, {}, {} ({})",
             s.fall_time_s.unwrap_or(0.0),
             s.course_fall_terrain
-                .map_or("off the course".into(), |k| format!("{k:?}")),
+                .map_or("past the tiles".into(), |k| format!("{k:?}")),
             mode_name(s.course_fall_mode),
             s.fall_cause.map_or("-", FallCause::name)
         ),
@@ -309,7 +309,7 @@ impl CourseBatch {
                     "{t:.1}, {:.1}, {}, {}, {}",
                     s.course_fall_y_m.unwrap_or(f32::NAN),
                     s.course_fall_terrain
-                        .map_or("off the course".into(), |k| format!("{k:?}")),
+                        .map_or("past the tiles".into(), |k| format!("{k:?}")),
                     mode_name(s.course_fall_mode),
                     state_name(s.course_fall_state)
                 ),
