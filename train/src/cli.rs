@@ -6,6 +6,7 @@ mod distill;
 mod eval;
 mod export;
 mod export_onnx;
+mod import;
 mod policy_files;
 mod ppo;
 mod table4;
@@ -22,6 +23,7 @@ pub use distill::DistillArgs;
 pub use eval::EvalArgs;
 pub use export::{ExportArgs, ProvenanceArgs};
 pub use export_onnx::ExportOnnxArgs;
+pub use import::ImportArgs;
 pub use ppo::PpoArgs;
 pub use table4::Table4Args;
 pub use warm_start::WarmStartArgs;
@@ -113,6 +115,10 @@ pub enum Cmd {
     /// the controller's contract (joint names, observation terms, default pose, offsets, scales,
     /// mode one-hot) as metadata properties.
     ExportOnnx(ExportOnnxArgs),
+    /// Import an rsl_rl / Isaac Lab checkpoint (PyTorch's zip format, read without Python) as a
+    /// policy file, mapped onto the controller's contract by a layout file; writes a parity report
+    /// against the checkpoint's own forward pass beside it.
+    Import(ImportArgs),
     /// Write the provenance JSON of a policy file from its run folder and evaluations.
     Provenance(ProvenanceArgs),
     /// Train a teacher with PPO.
@@ -131,6 +137,7 @@ pub fn run(cli: Cli) -> Result<(), TrainError> {
         Cmd::Bench(a) => bench::cmd_bench(model, a),
         Cmd::Export(a) => export::cmd_export(a),
         Cmd::ExportOnnx(a) => export_onnx::cmd_export_onnx(a),
+        Cmd::Import(a) => import::cmd_import(a),
         Cmd::Provenance(a) => export::cmd_provenance(a),
         Cmd::Ppo(a) => ppo::cmd_ppo(model, a),
     }

@@ -13,6 +13,7 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod expert;
+pub mod import;
 pub mod modules;
 pub mod onnx;
 pub mod provenance;

@@ -1,0 +1,58 @@
+//! `train import`: an rsl_rl / Isaac Lab checkpoint as a policy file, with its parity report.
+
+use std::path::PathBuf;
+
+use crate::TrainError;
+use crate::import::{ImportLayout, import_actor, parity, read_actor};
+
+/// Observations the parity report compares.
+pub const PARITY_OBSERVATIONS: usize = 1000;
+
+/// `train import`'s options.
+#[derive(clap::Args, Debug)]
+pub struct ImportArgs {
+    /// The rsl_rl checkpoint (`model_N.pt`, PyTorch's zip format).
+    #[arg(long = "rsl-rl")]
+    pub rsl_rl: PathBuf,
+    /// The layout file mapping its observations and actions onto the controller's (TOML).
+    #[arg(long)]
+    pub layout: PathBuf,
+    /// Output policy file; the parity report goes beside it (`<out>.parity.json`).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `train import`: reads, converts, writes, and reports the parity.
+pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
+    let text = std::fs::read_to_string(&a.layout).map_err(TrainError::io(&a.layout))?;
+    let layout = ImportLayout::parse(&text)
+        .and_then(|l| l.check())
+        .map_err(|e| TrainError::malformed(&a.layout, e))?;
+    let actor = read_actor(&a.rsl_rl)?;
+    let imported =
+        import_actor(&actor, &layout).map_err(|e| TrainError::malformed(&a.rsl_rl, e))?;
+    std::fs::write(&a.out, &imported.bytes).map_err(TrainError::io(&a.out))?;
+    let report = parity(&actor, &layout, &imported, PARITY_OBSERVATIONS, 1);
+    let report_path = PathBuf::from(format!("{}.parity.json", a.out.display()));
+    let json = serde_json::to_string_pretty(&report).expect("a report serialises");
+    std::fs::write(&report_path, json + "\n").map_err(TrainError::io(&report_path))?;
+    println!(
+        "policy {} ({:?}, normaliser {}), from {}",
+        a.out.display(),
+        layout.kind,
+        if actor.normaliser.is_some() {
+            "in the file"
+        } else {
+            "none"
+        },
+        a.rsl_rl.display()
+    );
+    println!(
+        "parity over {} observations: max |imported - checkpoint| {:.2e} (largest action {:.2}); {}",
+        report.observations,
+        report.max_abs_error,
+        report.max_output,
+        report_path.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,12 @@
+//! Import of rsl_rl / Isaac Lab checkpoints (`train import --rsl-rl model_N.pt --layout import.toml`):
+//! the actor's tensors read from PyTorch's format without Python, mapped onto the controller's
+//! observation and action contract by a layout file, written as a policy file, with a parity report
+//! against a forward pass over the checkpoint's own tensors (`docs/design.md`, "Checkpoint import").
+
+mod checkpoint;
+mod convert;
+mod layout;
+
+pub use checkpoint::{Actor, LinearLayer, read_actor};
+pub use convert::{Imported, ParityReport, import_actor, parity};
+pub use layout::{CheckedLayout, ImportLayout, ObsEntry};
