@@ -1,18 +1,16 @@
 //! Prints a transformation's trace (wheeled -> walking -> wheeled) with the posture student:
 //! `cargo run --release -p sim --example transform -- SEED`.
 
-use controller::Controller;
 use controller::frame::Command;
 use controller::layout::LocomotionMode;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sim::closed_loop::ClosedLoop;
 use sim::passenger::PassengerConfig;
 use sim::policy_io::PolicyData;
 use sim::posture_policy::posture_student_bytes;
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::sensors::SensorNoise;
-use sim::spawn::flat_world;
+use sim::spawn::flat_closed_loop;
 
 fn main() {
     let seed: u64 = std::env::args()
@@ -23,13 +21,12 @@ fn main() {
     let policy = PolicyData::from_bytes(posture_student_bytes()).expect("posture student");
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
-    let world = flat_world(&model, LocomotionMode::Wheeled, masses);
-    let controller = Controller::new(policy.policy());
-    let mut cl = ClosedLoop::new(
-        world,
-        controller,
+    let mut cl = flat_closed_loop(
+        &model,
+        &policy,
+        LocomotionMode::Wheeled,
+        masses,
         SensorNoise::NONE,
-        PassengerConfig::REFERENCE,
         seed,
     );
     println!("passenger {:.1} kg", masses.passenger_kg);

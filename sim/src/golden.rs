@@ -20,16 +20,12 @@ use std::path::{Path, PathBuf};
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::layout::LocomotionMode;
 use controller::time::Instant;
-use rapier3d::math::Pose;
 
-use crate::closed_loop::ClosedLoop;
 use crate::passenger::PassengerConfig;
 use crate::policy_io::PolicyData;
 use crate::robot::RobotModel;
 use crate::sensors::SensorNoise;
-use crate::spawn::{place_on_ground, posture};
-use crate::terrain::Terrain;
-use crate::world::{PhysicsConfig, SimWorld};
+use crate::spawn::flat_closed_loop;
 
 /// Version of the stored form; a trace of another version is rejected, not misread.
 pub const GOLDEN_FORMAT_VERSION: u32 = 1;
@@ -181,22 +177,13 @@ pub fn record(
     story: Story,
 ) -> GoldenTrace {
     let mode = story.start_mode();
-    let q = posture(mode);
-    let mut world = SimWorld::new(
+    let masses = PassengerConfig::REFERENCE.draw_masses(&mut rand_seed(STORY_SEED));
+    let mut cl = flat_closed_loop(
         model,
-        Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        PassengerConfig::REFERENCE.draw_masses(&mut rand_seed(STORY_SEED)),
-        PhysicsConfig::default(),
-    );
-    place_on_ground(&mut world, 0.0, 0.0, 0.0, &q);
-    let controller = controller::Controller::new(policy.policy()).with_initial_mode(mode);
-    let mut cl = ClosedLoop::new(
-        world,
-        controller,
+        policy,
+        mode,
+        masses,
         SensorNoise::REFERENCE,
-        PassengerConfig::REFERENCE,
         STORY_SEED,
     );
     if story == Story::NanImuWalk {

@@ -124,3 +124,23 @@ pub fn flat_world(
     place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
     w
 }
+
+/// The controller running `policy` from `mode` (a student starts there; a teacher stays in its own)
+/// in closed loop with [`flat_world`]: the given passenger masses, the reference's passenger
+/// disturbance, `noise` on the sensors, every random stream seeded from `seed`.
+pub fn flat_closed_loop<'p>(
+    model: &crate::robot::RobotModel,
+    policy: &'p crate::policy_io::PolicyData,
+    mode: LocomotionMode,
+    masses: crate::robot::MassRandomisation,
+    noise: crate::sensors::SensorNoise,
+    seed: u64,
+) -> crate::closed_loop::ClosedLoop<'p> {
+    crate::closed_loop::ClosedLoop::new(
+        flat_world(model, mode, masses),
+        controller::Controller::new(policy.policy()).with_initial_mode(mode),
+        noise,
+        crate::passenger::PassengerConfig::REFERENCE,
+        seed,
+    )
+}

@@ -3,7 +3,6 @@
 //! losing torque). The policy is the posture student (`sim::posture_policy`), so these results do
 //! not depend on training.
 
-use controller::Controller;
 use controller::failsafe::{Action, Condition};
 use controller::frame::Command;
 use controller::layout::LocomotionMode;
@@ -17,7 +16,7 @@ use sim::policy_io::PolicyData;
 use sim::posture_policy::posture_student_bytes;
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::sensors::SensorNoise;
-use sim::spawn::flat_world;
+use sim::spawn::flat_closed_loop;
 
 const WHEELED: LocomotionMode = LocomotionMode::Wheeled;
 const WALKING: LocomotionMode = LocomotionMode::Walking;
@@ -30,15 +29,7 @@ fn closed_loop<'p>(
 ) -> ClosedLoop<'p> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
-    let world = flat_world(model, mode, masses);
-    let controller = Controller::new(policy.policy()).with_initial_mode(mode);
-    ClosedLoop::new(
-        world,
-        controller,
-        SensorNoise::NONE,
-        PassengerConfig::REFERENCE,
-        seed,
-    )
+    flat_closed_loop(model, policy, mode, masses, SensorNoise::NONE, seed)
 }
 
 fn setup() -> (RobotModel, PolicyData) {

@@ -1,7 +1,6 @@
 //! One fault-injection trial: the fault kinds, what the fail-safe's table expects of each, and the
 //! trial that injects one and records what followed.
 
-use controller::Controller;
 use controller::failsafe::policy::rule_for;
 use controller::failsafe::{Action, Condition, HOLD_DELAY};
 use controller::frame::Command;
@@ -18,7 +17,7 @@ use crate::passenger::PassengerConfig;
 use crate::policy_io::PolicyData;
 use crate::robot::{JointFault, RobotModel};
 use crate::sensors::SensorNoise;
-use crate::spawn::flat_world;
+use crate::spawn::flat_closed_loop;
 
 /// One kind of injected fault.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
@@ -371,15 +370,7 @@ pub fn run_trial(
         }
         _ => None,
     };
-    let world = flat_world(model, start_mode, masses);
-    let controller = Controller::new(policy.policy()).with_initial_mode(start_mode);
-    let mut cl = ClosedLoop::new(
-        world,
-        controller,
-        SensorNoise::NONE,
-        PassengerConfig::REFERENCE,
-        seed,
-    );
+    let mut cl = flat_closed_loop(model, policy, start_mode, masses, SensorNoise::NONE, seed);
     let other = match start_mode {
         LocomotionMode::Walking => LocomotionMode::Wheeled,
         LocomotionMode::Wheeled => LocomotionMode::Walking,
