@@ -2,7 +2,7 @@
 # Runs every test of the project (the README's test command; .ci/run calls exactly this).
 # Installs what it needs when missing: Debian's rustc-web/cargo-web/rust-web-src and lld (the
 # Cortex-M4F route of ARCHITECTURE 9 in docs/architecture.md), qemu-system-arm (the processor-in-the-loop bench),
-# and rustup's rustfmt and clippy.
+# python3-venv, rustup's rustfmt and clippy, and in a venv under target/ maturin and pytest from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -11,7 +11,7 @@ step() { printf '\n==> %s\n' "$*"; }
 as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
 
 missing=()
-for pkg in rustc-web cargo-web rust-web-src lld qemu-system-arm; do
+for pkg in rustc-web cargo-web rust-web-src lld qemu-system-arm python3-venv; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -40,6 +40,14 @@ cargo run --release -q -p tqw-tests --bin random_campaign -- --steps 200000 --se
 
 step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
 scripts/fuzz.sh smoke 8
+
+step "Python package (python/): a policy loaded in Python gives the Rust controller's bits (pytest)"
+[ -x target/pyvenv/bin/python ] || python3 -m venv target/pyvenv
+target/pyvenv/bin/pip install -q "maturin>=1.5,<2" pytest
+cargo fmt --manifest-path python/Cargo.toml -- --check
+VIRTUAL_ENV="$PWD/target/pyvenv" CARGO_TARGET_DIR="$PWD/target/python" \
+  target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
+target/pyvenv/bin/python -m pytest -q python/tests
 
 step "no_std proof on the host (staticlib with its own panic handler)"
 CARGO_TARGET_DIR=target/nostd-check cargo build --release --manifest-path controller/nostd-check/Cargo.toml

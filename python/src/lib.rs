@@ -1,0 +1,116 @@
+//! The `tqw._tqw` extension module: the controller on the wire forms of its frames, and the golden
+//! traces' ticks for tests.
+
+use controller::frame::{ActuatorFrame, Command, MAX_ACTUATOR_WIRE_LEN, SensorFrame};
+use controller::time::Instant;
+use pyo3::exceptions::{PyIOError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use sim::policy_io::PolicyData;
+
+/// A controller over a policy file: `step(now_us, frame, command)` with postcard wire bytes in and
+/// out, the same bits as `controller::Controller::step`.
+#[pyclass(unsendable)]
+struct Controller {
+    // The controller borrows the policy's parameters; both live as long as this object.
+    policy: &'static PolicyData,
+    inner: controller::Controller<'static>,
+}
+
+#[pymethods]
+impl Controller {
+    /// Loads and checks the policy file at `policy_path`.
+    #[new]
+    fn new(policy_path: &str) -> PyResult<Self> {
+        let policy = PolicyData::load(std::path::Path::new(policy_path))
+            .map_err(|e| PyIOError::new_err(format!("{policy_path}: {e}")))?;
+        // Leaked once per controller so that the controller can borrow it for 'static.
+        let policy: &'static PolicyData = Box::leak(Box::new(policy));
+        Ok(Self {
+            policy,
+            inner: controller::Controller::new(policy.policy()),
+        })
+    }
+
+    /// Starts the student in `mode` ("walking" or "wheeled") instead of wheeled.
+    fn with_initial_mode(&mut self, mode: &str) -> PyResult<()> {
+        let mode = match mode {
+            "walking" => controller::layout::LocomotionMode::Walking,
+            "wheeled" => controller::layout::LocomotionMode::Wheeled,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "mode {other:?}: walking or wheeled"
+                )));
+            }
+        };
+        self.inner = controller::Controller::new(self.policy.policy()).with_initial_mode(mode);
+        Ok(())
+    }
+
+    /// One tick: the controller's clock in microseconds, the sensor frame's wire bytes (`None` when
+    /// no frame arrived) and the command's; returns the actuator frame's wire bytes.
+    #[pyo3(signature = (now_us, frame, command))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        now_us: u64,
+        frame: Option<&[u8]>,
+        command: &[u8],
+    ) -> PyResult<Bound<'py, PyBytes>> {
+        let frame = frame
+            .map(SensorFrame::from_wire)
+            .transpose()
+            .map_err(|e| PyValueError::new_err(format!("sensor frame: {e}")))?;
+        let command = Command::from_wire(command)
+            .map_err(|e| PyValueError::new_err(format!("command: {e}")))?;
+        let out = self
+            .inner
+            .step(Instant::from_micros(now_us), frame.as_ref(), &command);
+        Ok(PyBytes::new(py, &wire(&out)))
+    }
+}
+
+fn wire(out: &ActuatorFrame) -> Vec<u8> {
+    let mut buf = [0u8; MAX_ACTUATOR_WIRE_LEN];
+    out.to_wire(&mut buf)
+        .map(|b| b.to_vec())
+        .unwrap_or_default()
+}
+
+/// The ticks of the golden trace at `path`: `(initial_mode, [(now_us, frame bytes or None, command
+/// bytes, output bytes)])`, for tests that replay it.
+#[pyfunction]
+#[allow(clippy::type_complexity)] // reason: a plain tuple list is what Python receives
+fn golden_ticks(path: &str) -> PyResult<(String, Vec<(u64, Option<Vec<u8>>, Vec<u8>, Vec<u8>)>)> {
+    let trace = sim::golden::load(std::path::Path::new(path)).map_err(PyIOError::new_err)?;
+    let mode = match trace.initial_mode {
+        controller::layout::LocomotionMode::Walking => "walking",
+        controller::layout::LocomotionMode::Wheeled => "wheeled",
+    };
+    let ticks = trace
+        .ticks
+        .iter()
+        .map(|t| {
+            let frame = t.frame.map(|f| {
+                let mut buf = [0u8; controller::frame::MAX_SENSOR_WIRE_LEN];
+                f.to_wire(&mut buf).map(|b| b.to_vec()).unwrap_or_default()
+            });
+            let mut buf = [0u8; controller::frame::MAX_COMMAND_WIRE_LEN];
+            let command = t
+                .command
+                .to_wire(&mut buf)
+                .map(|b| b.to_vec())
+                .unwrap_or_default();
+            (t.now_us, frame, command, wire(&t.output))
+        })
+        .collect();
+    Ok((mode.into(), ticks))
+}
+
+/// The module.
+#[pymodule]
+fn _tqw(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Controller>()?;
+    m.add_function(wrap_pyfunction!(golden_ticks, m)?)?;
+    Ok(())
+}
