@@ -255,7 +255,8 @@ enum Injection {
     },
     Joint {
         joint: usize,
-        fault: fn(f32) -> JointFault,
+        /// Jammed where it is (else: no torque).
+        stuck: bool,
     },
     SaturatedPolicy,
     CorruptCommand {
@@ -305,12 +306,8 @@ fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
         }
         FaultKind::TorqueLoss | FaultKind::StuckJoint => {
             let joint = rng.random_range(0..NUM_POSITION_JOINTS);
-            let fault: fn(f32) -> JointFault = if kind == FaultKind::TorqueLoss {
-                |_| JointFault::NoTorque
-            } else {
-                |q| JointFault::Stuck { at_rad: q }
-            };
-            (Injection::Joint { joint, fault }, joint as f32)
+            let stuck = kind == FaultKind::StuckJoint;
+            (Injection::Joint { joint, stuck }, joint as f32)
         }
         FaultKind::SaturatedPolicy => (Injection::SaturatedPolicy, 0.0),
         FaultKind::CorruptCommand => {
@@ -462,9 +459,13 @@ pub fn run_trial(
             push_left = ticks;
             push_impulse_n_s = Some(force_n.length() * ticks as f32 * CONTROL_PERIOD.as_secs_f32());
         }
-        Injection::Joint { joint, fault } => {
+        Injection::Joint { joint, stuck } => {
             let (q, _) = cl.world.joint_state();
-            cl.world.joint_faults[joint] = fault(q[joint]);
+            cl.world.joint_faults[joint] = if stuck {
+                JointFault::Stuck { at_rad: q[joint] }
+            } else {
+                JointFault::NoTorque
+            };
         }
         Injection::SaturatedPolicy => {
             if let Some(p) = &saturated {

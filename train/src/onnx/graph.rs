@@ -112,7 +112,7 @@ pub fn export_onnx(policy_bytes: &[u8]) -> Result<OnnxExport, PolicyError> {
     }
     let graph = GraphProto {
         node,
-        name: format!("tqw_{}", metadata_kind(&header)),
+        name: format!("tqw_{}", super::metadata::kind_name(header.action_kind)),
         initializer,
         doc_string: "tqw policy: obs -> actions (the MLP's raw output; see the metadata)".into(),
         input: vec![value_info(INPUT_NAME, obs_dim)],
@@ -134,10 +134,6 @@ pub fn export_onnx(policy_bytes: &[u8]) -> Result<OnnxExport, PolicyError> {
     };
     let bytes = model.encode_to_vec();
     Ok(OnnxExport { model, bytes })
-}
-
-fn metadata_kind(header: &controller::policy::PolicyHeader) -> &'static str {
-    super::metadata::kind_name(header.action_kind)
 }
 
 fn tensor(name: &str, dims: &[usize], values: &[f32]) -> TensorProto {
