@@ -233,3 +233,37 @@ fn the_covering_terrain_set_spans_both_sets() {
     assert_eq!(TerrainSetName::Rough.set(), ROUGH_SET);
     assert_eq!(TerrainSetName::Course.set(), COURSE_SET);
 }
+
+#[test]
+fn an_ended_episode_hands_over_the_observation_it_ended_on() {
+    // Episodes of 10 steps under one constant action: at step 10 every environment times out and is
+    // reset. The observation it ended on still feeds that action back (the `actions` term), the reset
+    // one starts from zero.
+    let mut cfg = EnvConfig::walking(3, 4);
+    cfg.episode_s = 0.19; // 10 ticks of 20 ms, short of the rounding of 10 x 0.02
+    cfg.curriculum.max_initial_level = 0;
+    let mut env = VecEnv::new(model(), cfg);
+    let (obs_dim, action_dim) = (env.obs_dim(), env.action_dim());
+    let offset: usize = ActionKind::Walking
+        .terms()
+        .iter()
+        .take_while(|t| t.name != "actions")
+        .map(|t| t.dim)
+        .sum();
+    let action = [0.25f32; 3 * 12];
+    for _ in 1..10 {
+        let r = env.step(&action);
+        assert!(r.episodes.is_empty() && r.final_observations.is_empty());
+    }
+    let r = env.step(&action);
+    assert_eq!(r.episodes.len(), 3);
+    assert!(r.episodes.iter().all(|e| e.timed_out()));
+    assert_eq!(r.final_observations.len(), 3 * obs_dim);
+    for (k, e) in r.episodes.iter().enumerate() {
+        let last = &r.final_observations[k * obs_dim..(k + 1) * obs_dim];
+        let first = &env.observations()[e.env * obs_dim..(e.env + 1) * obs_dim];
+        assert!(last.iter().all(|x| x.is_finite()));
+        assert_eq!(&last[offset..offset + action_dim], &[0.25; 12]);
+        assert_eq!(&first[offset..offset + action_dim], &[0.0; 12]);
+    }
+}

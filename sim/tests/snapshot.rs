@@ -32,7 +32,10 @@ fn bits(v: &[f32]) -> Vec<u32> {
 }
 
 fn same(a: &StepResult, b: &StepResult) -> bool {
-    bits(&a.rewards) == bits(&b.rewards) && a.dones == b.dones && a.timeouts == b.timeouts
+    bits(&a.rewards) == bits(&b.rewards)
+        && a.dones == b.dones
+        && a.timeouts == b.timeouts
+        && bits(&a.final_observations) == bits(&b.final_observations)
 }
 
 #[test]

@@ -2,7 +2,9 @@
 //!
 //! Shapes: observations are `num_envs x obs_dim` row-major ([`VecEnv::observations`]); actions
 //! `num_envs x action_dim`; rewards, dones and time-outs `num_envs`. An environment that ends is reset
-//! inside `step`, and its row of observations is then the new episode's first.
+//! inside `step`, and its row of observations is then the new episode's first; the observation the
+//! episode ended on is kept in [`StepResult::final_observations`] (what a value function bootstraps a
+//! time-out from, and what gymnasium's same-step autoreset hands over as `final_obs`).
 
 use controller::Pipeline;
 use controller::actuate::as_student_action;
@@ -191,6 +193,11 @@ pub struct StepResult {
     pub timeouts: Vec<bool>,
     /// Episodes that ended this step.
     pub episodes: Vec<EpisodeEnd>,
+    /// The observation each ended episode ended on, `episodes.len() x obs_dim`: row `k` belongs to
+    /// `episodes[k]`. Its sensor noise comes from a stream of its own, so keeping it changes no
+    /// other draw. Where the last frame was rejected, the row is the episode's last accepted
+    /// observation.
+    pub final_observations: Vec<f32>,
 }
 
 /// One environment's whole state (a [`VecEnv::snapshot`] holds one per environment).
@@ -455,6 +462,12 @@ impl Env {
                 cfg.episode_s,
                 &mut self.rng,
             );
+            if !rejected {
+                self.observe_final(cfg);
+            }
+        }
+        let final_obs = done.then(|| self.obs.clone());
+        if done {
             self.reset(model, cfg);
         }
         StepOutcome {
@@ -462,9 +475,28 @@ impl Env {
             done,
             timeout,
             end,
+            final_obs,
         }
     }
+
+    /// The observation of the state an episode ended in, into `self.obs`, without touching any state
+    /// the episode after it depends on: the sensor noise is drawn from a stream of its own, the frame
+    /// counter is put back, and [`Self::reset`] replaces the command and the pipelines. A frame the
+    /// pipeline rejects leaves the last accepted observation.
+    fn observe_final(&mut self, cfg: &EnvConfig) {
+        let mut side = self.rng.clone();
+        side.set_stream(FINAL_OBSERVATION_STREAM | self.index as u64);
+        let main = core::mem::replace(&mut self.rng, side);
+        let (seq, cmd) = (self.seq, self.cmd);
+        let _ = self.observe(cfg);
+        self.rng = main;
+        (self.seq, self.cmd) = (seq, cmd);
+    }
 }
+
+/// The high bit marks the random stream of the final observations, apart from every environment's own
+/// (`index + 1`, [`env_rng`]).
+const FINAL_OBSERVATION_STREAM: u64 = 1 << 63;
 
 /// The PD torque each joint's drive applies to reach the output's targets from `q` / `qd`, clipped
 /// to its effort limit, N m (what the torque penalty prices).
@@ -509,6 +541,8 @@ struct StepOutcome {
     timeout: bool,
     /// The episode's statistics, when it ended.
     end: Option<EpisodeEnd>,
+    /// The observation it ended on, when it ended.
+    final_obs: Option<Vec<f32>>,
 }
 
 /// N environments.
@@ -649,6 +683,9 @@ impl VecEnv {
             out.dones.push(o.done);
             out.timeouts.push(o.timeout);
             out.episodes.extend(o.end);
+            if let Some(f) = o.final_obs {
+                out.final_observations.extend(f);
+            }
         }
         out
     }
