@@ -2,7 +2,8 @@
 # Runs every test of the project (the README's test command; .ci/run calls exactly this).
 # Installs what it needs when missing: Debian's rustc-web/cargo-web/rust-web-src and lld (the
 # Cortex-M4F route of ARCHITECTURE 9 in docs/architecture.md), qemu-system-arm (the processor-in-the-loop bench),
-# python3-venv, rustup's rustfmt and clippy, and in a venv under target/ maturin and pytest from PyPI.
+# python3-venv, rustup's rustfmt and clippy, and in a venv under target/ maturin, pytest, numpy,
+# gymnasium and ray from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -41,10 +42,12 @@ cargo run --release -q -p tqw-tests --bin random_campaign -- --steps 200000 --se
 step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
 scripts/fuzz.sh smoke 8
 
-step "Python package (python/): a policy loaded in Python gives the Rust controller's bits (pytest)"
+step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, Ray rollouts (pytest)"
 [ -x target/pyvenv/bin/python ] || python3 -m venv target/pyvenv
-target/pyvenv/bin/pip install -q "maturin>=1.5,<2" pytest
+target/pyvenv/bin/pip install -q "maturin>=1.5,<2" pytest "numpy>=1.24" "gymnasium>=1.1" "ray>=2.9"
 cargo fmt --manifest-path python/Cargo.toml -- --check
+CARGO_TARGET_DIR="$PWD/target/python" PYO3_PYTHON="$PWD/target/pyvenv/bin/python" \
+  cargo clippy --release --manifest-path python/Cargo.toml --all-targets -- -D warnings
 VIRTUAL_ENV="$PWD/target/pyvenv" CARGO_TARGET_DIR="$PWD/target/python" \
   target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
 target/pyvenv/bin/python -m pytest -q python/tests

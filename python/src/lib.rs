@@ -1,11 +1,15 @@
-//! The `tqw._tqw` extension module: the controller on the wire forms of its frames, and the golden
-//! traces' ticks for tests.
+//! The `tqw._tqw` extension module: the controller on the wire forms of its frames, the training
+//! environments on NumPy arrays, a policy file's tensors, and the golden traces' ticks for tests.
+
+mod policy;
+mod vec_env;
 
 use controller::frame::{ActuatorFrame, Command, MAX_ACTUATOR_WIRE_LEN, SensorFrame};
 use controller::time::Instant;
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
+use pyo3::types::{PyBytes, PyDict};
 use sim::policy_io::PolicyData;
 
 /// A controller over a policy file: `step(now_us, frame, command)` with postcard wire bytes in and
@@ -107,10 +111,39 @@ fn golden_ticks(path: &str) -> PyResult<(String, Vec<(u64, Option<Vec<u8>>, Vec<
     Ok((mode.into(), ticks))
 }
 
+/// The tensors of the policy file at `path`, for a NumPy forward pass: a dict with `kind`
+/// ("walking", "wheeled" or "student"), `normaliser` (`(mean, std)` or `None`) and `layers`
+/// (`[(weight n_out x n_in, bias n_out)]`, ELU between them, none after the last).
+#[pyfunction]
+fn policy_tensors<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
+    let policy = PolicyData::load(std::path::Path::new(path))
+        .map_err(|e| PyIOError::new_err(format!("{path}: {e}")))?;
+    let t = policy.tensors();
+    let out = PyDict::new(py);
+    out.set_item("kind", format!("{:?}", t.kind).to_lowercase())?;
+    let normaliser = t
+        .normaliser
+        .map(|(mean, std)| (mean.into_pyarray(py), std.into_pyarray(py)));
+    out.set_item("normaliser", normaliser)?;
+    let layers = t
+        .layers
+        .into_iter()
+        .map(|l| {
+            let w = PyArray1::from_vec(py, l.weight).reshape([l.n_out, l.n_in])?;
+            Ok((w, l.bias.into_pyarray(py)))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    out.set_item("layers", layers)?;
+    Ok(out)
+}
+
 /// The module.
 #[pymodule]
 fn _tqw(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
+    m.add_class::<policy::Policy>()?;
+    m.add_class::<vec_env::RawVecEnv>()?;
+    m.add_function(wrap_pyfunction!(policy_tensors, m)?)?;
     m.add_function(wrap_pyfunction!(golden_ticks, m)?)?;
     Ok(())
 }

@@ -75,9 +75,75 @@ impl PolicyData {
         Self::from_bytes(out)
     }
 
+    /// The network's tensors in PyTorch's layout, for a forward pass outside the controller (the
+    /// Python package's NumPy policy): the normaliser, then per layer the weights as `n_out x n_in`
+    /// row-major and the biases.
+    pub fn tensors(&self) -> PolicyTensors {
+        let file = PolicyFile::parse(&self.bytes).expect("checked at load");
+        let header = *file.header();
+        let dims = header.shape.dims();
+        let mut rest = &self.params[..];
+        let mut take = |n: usize| {
+            let (head, tail) = rest.split_at(n);
+            rest = tail;
+            head.to_vec()
+        };
+        let normaliser = header.normaliser.then(|| (take(dims[0]), take(dims[0])));
+        let layers = dims
+            .windows(2)
+            .map(|d| {
+                let (n_in, n_out) = (d[0], d[1]);
+                let mut weight = vec![0.0; n_in * n_out];
+                let unpacked = controller::policy::unpack_linear(
+                    &take(n_in * n_out),
+                    n_in,
+                    n_out,
+                    &mut weight,
+                );
+                debug_assert!(unpacked, "sizes come from the checked header");
+                LinearTensors {
+                    n_in,
+                    n_out,
+                    weight,
+                    bias: take(n_out),
+                }
+            })
+            .collect();
+        PolicyTensors {
+            kind: header.action_kind,
+            normaliser,
+            layers,
+        }
+    }
+
     /// The policy, borrowing the parameters.
     pub fn policy(&self) -> Policy<'_> {
         let file = PolicyFile::parse(&self.bytes).expect("checked at load");
         Policy::new(&file, &self.params).expect("parameters read from this file")
     }
+}
+
+/// A policy network's tensors ([`PolicyData::tensors`]): `y = W_L elu(... elu(W_1 x + b_1)) + b_L`
+/// with `x = (obs - mean) / std` when there is a normaliser.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PolicyTensors {
+    /// The policy's kind (its observation and action layout).
+    pub kind: controller::layout::ActionKind,
+    /// The observation normaliser's `(mean, std)`, `obs_dim` each.
+    pub normaliser: Option<(Vec<f32>, Vec<f32>)>,
+    /// The linear layers, input first; ELU between them, none after the last.
+    pub layers: Vec<LinearTensors>,
+}
+
+/// One linear layer: `y = weight x + bias`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinearTensors {
+    /// Inputs.
+    pub n_in: usize,
+    /// Outputs.
+    pub n_out: usize,
+    /// `n_out x n_in`, row-major (PyTorch's `nn.Linear.weight`).
+    pub weight: Vec<f32>,
+    /// `n_out`.
+    pub bias: Vec<f32>,
 }

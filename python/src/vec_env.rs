@@ -1,0 +1,266 @@
+//! `RawVecEnv`: `sim::env::VecEnv` on NumPy arrays, the engine under the Python `tqw.VecEnv`
+//! (`tqw/vec_env.py` builds gymnasium's spaces and infos around it).
+
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyIOError, PyValueError};
+use pyo3::prelude::*;
+use sim::env::{EnvConfig, StepResult, VecEnv};
+use sim::robot::{RobotModel, default_urdf_path};
+
+/// What one step gives Python: `(observations, rewards, terminated, truncated, ended)`, with
+/// `ended` the episodes that ended this step ([`Ended`]).
+type StepArrays<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f32>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Ended<'py>,
+);
+
+/// The episodes that ended in a step, one row each: `(env index, final observation, return, length
+/// in steps, curriculum level, end cause, sub-terrain, RMS velocity tracking error m/s, RMS yaw-rate
+/// tracking error rad/s)`.
+type Ended<'py> = (
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f32>>,
+    Bound<'py, PyArray1<i64>>,
+    Bound<'py, PyArray1<i64>>,
+    Vec<String>,
+    Vec<String>,
+    Bound<'py, PyArray1<f32>>,
+    Bound<'py, PyArray1<f32>>,
+);
+
+/// The training environments of one mode: `num_envs` robots stepped in parallel (rayon, without the
+/// GIL), reset inside `step` when their episode ends.
+#[pyclass(module = "tqw._tqw")]
+pub struct RawVecEnv {
+    env: VecEnv,
+}
+
+/// The environment configuration of `mode` for the `policy` kind ("teacher" or "student").
+fn config(mode: &str, policy: &str, num_envs: usize, seed: u64) -> PyResult<EnvConfig> {
+    use controller::layout::ActionKind;
+    let cfg = match mode {
+        "walking" => EnvConfig::walking(num_envs, seed),
+        "wheeled" => EnvConfig::wheeled(num_envs, seed),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "mode {other:?}: walking or wheeled"
+            )));
+        }
+    };
+    match policy {
+        "teacher" => Ok(cfg),
+        "student" => Ok(EnvConfig {
+            kind: ActionKind::Student,
+            ..cfg
+        }),
+        other => Err(PyValueError::new_err(format!(
+            "policy {other:?}: teacher or student"
+        ))),
+    }
+}
+
+#[pymethods]
+impl RawVecEnv {
+    /// `num_envs` environments of `mode` ("walking" or "wheeled") for a `policy` ("teacher": the
+    /// mode's own layout, or "student": the mode-conditioned one), seeded with `seed`; the robot
+    /// from `urdf_path` (default: the repository's fixture); episodes of `episode_s` seconds
+    /// (default: the reference's 20).
+    #[new]
+    #[pyo3(signature = (mode, num_envs, seed, policy = "teacher", urdf_path = None, episode_s = None))]
+    fn new(
+        mode: &str,
+        num_envs: usize,
+        seed: u64,
+        policy: &str,
+        urdf_path: Option<&str>,
+        episode_s: Option<f32>,
+    ) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(PyValueError::new_err("num_envs must be at least 1"));
+        }
+        let mut cfg = config(mode, policy, num_envs, seed)?;
+        if let Some(s) = episode_s {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(PyValueError::new_err(format!(
+                    "episode_s {s}: a positive number of seconds"
+                )));
+            }
+            cfg.episode_s = s;
+        }
+        let path = urdf_path.map_or_else(default_urdf_path, Into::into);
+        let model = RobotModel::from_urdf_file(&path)
+            .map_err(|e| PyIOError::new_err(format!("{}: {e}", path.display())))?;
+        Ok(Self {
+            env: VecEnv::new(model, cfg),
+        })
+    }
+
+    /// Rebuilds every environment from `seed`: the same seed gives the same episodes.
+    fn reset(&mut self, py: Python<'_>, seed: u64) {
+        let cfg = EnvConfig {
+            seed,
+            ..self.env.config().clone()
+        };
+        let model = self.env.model().clone();
+        self.env = py.allow_threads(|| VecEnv::new(model, cfg));
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.env.num_envs()
+    }
+
+    /// Episode length, s.
+    #[getter]
+    fn episode_s(&self) -> f32 {
+        self.env.config().episode_s
+    }
+
+    /// Control period, s (one `step`).
+    #[getter]
+    fn dt_s(&self) -> f32 {
+        let p = self.env.config().physics;
+        p.dt_s * p.substeps as f32
+    }
+
+    /// Observation size.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.env.obs_dim()
+    }
+
+    /// Action size.
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.env.action_dim()
+    }
+
+    /// The policy's raw outputs are clipped to `[-action_clip, action_clip]` before use.
+    #[getter]
+    fn action_clip(&self) -> f32 {
+        controller::layout::ACTION_CLIP
+    }
+
+    /// The observation terms in order, `[(name, size)]`.
+    #[getter]
+    fn obs_terms(&self) -> Vec<(&'static str, usize)> {
+        self.env
+            .config()
+            .kind
+            .terms()
+            .iter()
+            .map(|t| (t.name, t.dim))
+            .collect()
+    }
+
+    /// The current observations, `num_envs x obs_dim` (a new array: one copy from the environments'
+    /// buffer).
+    fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        rows(py, self.env.observations(), self.env.obs_dim())
+    }
+
+    /// Curriculum level per environment.
+    fn levels<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        self.env
+            .levels()
+            .into_iter()
+            .map(i64::from)
+            .collect::<Vec<_>>()
+            .into_pyarray(py)
+    }
+
+    /// One control tick of every environment under `actions` (`num_envs x action_dim`, float32, read
+    /// in place). Returns `(observations, rewards, terminated, truncated, ended)`; see the module's
+    /// `Ended` for `ended`.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<StepArrays<'py>> {
+        let (n, adim) = (self.env.num_envs(), self.env.action_dim());
+        if actions.shape() != [n, adim] {
+            return Err(PyValueError::new_err(format!(
+                "actions of shape {:?}; this environment takes ({n}, {adim})",
+                actions.shape()
+            )));
+        }
+        let owned;
+        let slice = match actions.as_slice() {
+            Ok(s) => s,
+            Err(_) => {
+                owned = actions.as_array().iter().copied().collect::<Vec<f32>>();
+                &owned
+            }
+        };
+        let env = &mut self.env;
+        let r: StepResult = py.allow_threads(|| env.step(slice));
+        let terminated: Vec<bool> = r
+            .dones
+            .iter()
+            .zip(&r.timeouts)
+            .map(|(&d, &t)| d && !t)
+            .collect();
+        let odim = self.env.obs_dim();
+        let ended = (
+            r.episodes
+                .iter()
+                .map(|e| e.env as i64)
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+            rows(py, &r.final_observations, odim)?,
+            r.episodes
+                .iter()
+                .map(|e| e.return_)
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+            r.episodes
+                .iter()
+                .map(|e| i64::from(e.steps))
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+            r.episodes
+                .iter()
+                .map(|e| i64::from(e.level))
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+            r.episodes
+                .iter()
+                .map(|e| format!("{:?}", e.cause))
+                .collect(),
+            r.episodes
+                .iter()
+                .map(|e| format!("{:?}", e.terrain))
+                .collect(),
+            r.episodes
+                .iter()
+                .map(|e| e.tracking_rms_m_s)
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+            r.episodes
+                .iter()
+                .map(|e| e.yaw_rate_rms_rad_s)
+                .collect::<Vec<_>>()
+                .into_pyarray(py),
+        );
+        Ok((
+            rows(py, self.env.observations(), odim)?,
+            r.rewards.into_pyarray(py),
+            terminated.into_pyarray(py),
+            r.timeouts.into_pyarray(py),
+            ended,
+        ))
+    }
+}
+
+/// `data` as a new `len / width x width` array (one copy).
+fn rows<'py>(py: Python<'py>, data: &[f32], width: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let n = data.len().checked_div(width).unwrap_or(0);
+    PyArray1::from_slice(py, data).reshape([n, width])
+}
