@@ -7,7 +7,10 @@ use numpy::{
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use sim::env::{EnvConfig, StepResult, VecEnv};
-use sim::robot::{RobotModel, default_urdf_path};
+use sim::robot::RobotModel;
+
+/// The repository's robot, built into the module so that an installed package needs no checkout.
+const FIXTURE_URDF: &str = include_str!("../../fixtures/quadruped_wheelchair.urdf");
 
 /// What one step gives Python: `(observations, rewards, terminated, truncated, ended)`, with
 /// `ended` the episodes that ended this step ([`Ended`]).
@@ -69,7 +72,7 @@ fn config(mode: &str, policy: &str, num_envs: usize, seed: u64) -> PyResult<EnvC
 impl RawVecEnv {
     /// `num_envs` environments of `mode` ("walking" or "wheeled") for a `policy` ("teacher": the
     /// mode's own layout, or "student": the mode-conditioned one), seeded with `seed`; the robot
-    /// from `urdf_path` (default: the repository's fixture); episodes of `episode_s` seconds
+    /// from `urdf_path` (default: the repository's fixture, built in); episodes of `episode_s` seconds
     /// (default: the reference's 20).
     #[new]
     #[pyo3(signature = (mode, num_envs, seed, policy = "teacher", urdf_path = None, episode_s = None))]
@@ -93,9 +96,12 @@ impl RawVecEnv {
             }
             cfg.episode_s = s;
         }
-        let path = urdf_path.map_or_else(default_urdf_path, Into::into);
-        let model = RobotModel::from_urdf_file(&path)
-            .map_err(|e| PyIOError::new_err(format!("{}: {e}", path.display())))?;
+        let model = match urdf_path {
+            Some(path) => RobotModel::from_urdf_file(std::path::Path::new(path))
+                .map_err(|e| PyIOError::new_err(format!("{path}: {e}")))?,
+            None => RobotModel::from_urdf_str(FIXTURE_URDF)
+                .map_err(|e| PyIOError::new_err(format!("the built-in URDF: {e}")))?,
+        };
         Ok(Self {
             env: VecEnv::new(model, cfg),
         })

@@ -267,3 +267,12 @@ fn an_ended_episode_hands_over_the_observation_it_ended_on() {
         assert_eq!(&first[offset..offset + action_dim], &[0.0; 12]);
     }
 }
+
+#[test]
+fn the_urdf_text_builds_the_model_its_file_does() {
+    // The Python package builds its robot from the fixture's text, compiled in.
+    let text = std::fs::read_to_string(default_urdf_path()).unwrap();
+    let from_text = RobotModel::from_urdf_str(&text).unwrap();
+    assert_eq!(format!("{from_text:?}"), format!("{:?}", model()));
+    assert!(RobotModel::from_urdf_str("<robot name='x'></robot>").is_err());
+}

@@ -168,6 +168,12 @@ impl RobotModel {
         Self::from_urdf(&robot)
     }
 
+    /// Parses the URDF text `urdf` (a robot with no external meshes, as the fixture).
+    pub fn from_urdf_str(urdf: &str) -> Result<Self, SimError> {
+        let robot = urdf_rs::read_from_string(urdf).map_err(|e| SimError::Urdf(e.to_string()))?;
+        Self::from_urdf(&robot)
+    }
+
     /// Builds the model from a parsed URDF; checks it against the controller's layout: the 20
     /// layout joints exist with their kinds, and their limits equal the layout's within 1e-6.
     pub fn from_urdf(robot: &urdf_rs::Robot) -> Result<Self, SimError> {
