@@ -12,13 +12,23 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use sim::policy_io::PolicyData;
 
+self_cell::self_cell!(
+    /// A policy file's data and the controller that borrows its parameters.
+    struct OwnedController {
+        owner: PolicyData,
+        #[covariant]
+        dependent: BorrowingController,
+    }
+);
+
+type BorrowingController<'w> = controller::Controller<'w>;
+
 /// A controller over a policy file: `step(now_us, frame, command)` with postcard wire bytes in and
 /// out, the same bits as `controller::Controller::step`.
 #[pyclass(unsendable)]
 struct Controller {
-    // The controller borrows the policy's parameters; both live as long as this object.
-    policy: &'static PolicyData,
-    inner: controller::Controller<'static>,
+    // `None` only while `with_initial_mode` rebuilds it.
+    inner: Option<OwnedController>,
 }
 
 #[pymethods]
@@ -26,13 +36,11 @@ impl Controller {
     /// Loads and checks the policy file at `policy_path`.
     #[new]
     fn new(policy_path: &str) -> PyResult<Self> {
-        let policy = PolicyData::load(std::path::Path::new(policy_path))
-            .map_err(|e| PyIOError::new_err(format!("{policy_path}: {e}")))?;
-        // Leaked once per controller so that the controller can borrow it for 'static.
-        let policy: &'static PolicyData = Box::leak(Box::new(policy));
+        let policy = policy::load(policy_path)?;
         Ok(Self {
-            policy,
-            inner: controller::Controller::new(policy.policy()),
+            inner: Some(OwnedController::new(policy, |p| {
+                controller::Controller::new(p.policy())
+            })),
         })
     }
 
@@ -47,7 +55,10 @@ impl Controller {
                 )));
             }
         };
-        self.inner = controller::Controller::new(self.policy.policy()).with_initial_mode(mode);
+        let policy = self.take()?.into_owner();
+        self.inner = Some(OwnedController::new(policy, |p| {
+            controller::Controller::new(p.policy()).with_initial_mode(mode)
+        }));
         Ok(())
     }
 
@@ -67,11 +78,22 @@ impl Controller {
             .map_err(|e| PyValueError::new_err(format!("sensor frame: {e}")))?;
         let command = Command::from_wire(command)
             .map_err(|e| PyValueError::new_err(format!("command: {e}")))?;
-        let out = self
-            .inner
-            .step(Instant::from_micros(now_us), frame.as_ref(), &command);
+        let inner = self.inner.as_mut().ok_or_else(rebuilding)?;
+        let out = inner.with_dependent_mut(|_, c| {
+            c.step(Instant::from_micros(now_us), frame.as_ref(), &command)
+        });
         Ok(PyBytes::new(py, &wire(&out)))
     }
+}
+
+impl Controller {
+    fn take(&mut self) -> PyResult<OwnedController> {
+        self.inner.take().ok_or_else(rebuilding)
+    }
+}
+
+fn rebuilding() -> PyErr {
+    pyo3::exceptions::PyRuntimeError::new_err("the controller is being rebuilt")
 }
 
 fn wire(out: &ActuatorFrame) -> Vec<u8> {
@@ -116,9 +138,7 @@ fn golden_ticks(path: &str) -> PyResult<(String, Vec<(u64, Option<Vec<u8>>, Vec<
 /// (`[(weight n_out x n_in, bias n_out)]`, ELU between them, none after the last).
 #[pyfunction]
 fn policy_tensors<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
-    let policy = PolicyData::load(std::path::Path::new(path))
-        .map_err(|e| PyIOError::new_err(format!("{path}: {e}")))?;
-    let t = policy.tensors();
+    let t = policy::load(path)?.tensors();
     let out = PyDict::new(py);
     out.set_item("kind", format!("{:?}", t.kind).to_lowercase())?;
     let normaliser = t

@@ -6,6 +6,12 @@ use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use sim::policy_io::PolicyData;
 
+/// Reads and checks the policy file at `path`; an error names the file.
+pub fn load(path: &str) -> PyResult<PolicyData> {
+    PolicyData::load(std::path::Path::new(path))
+        .map_err(|e| PyIOError::new_err(format!("{path}: {e}")))
+}
+
 /// A checked policy file whose `__call__` runs the controller's inference (`Policy::infer`, the
 /// firmware's arithmetic, bit for bit) on each row of a batch of observations, without the GIL.
 #[pyclass(module = "tqw._tqw")]
@@ -18,9 +24,7 @@ impl Policy {
     /// Loads and checks the policy file at `path`.
     #[new]
     fn new(path: &str) -> PyResult<Self> {
-        let data = PolicyData::load(std::path::Path::new(path))
-            .map_err(|e| PyIOError::new_err(format!("{path}: {e}")))?;
-        Ok(Self { data })
+        Ok(Self { data: load(path)? })
     }
 
     /// "walking", "wheeled" or "student".

@@ -6,7 +6,7 @@ use numpy::{
 };
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
-use sim::env::{EnvConfig, StepResult, VecEnv};
+use sim::env::{EnvConfig, EpisodeEnd, StepResult, VecEnv};
 use sim::robot::RobotModel;
 
 /// The repository's robot, built into the module so that an installed package needs no checkout.
@@ -214,46 +214,17 @@ impl RawVecEnv {
             .map(|(&d, &t)| d && !t)
             .collect();
         let odim = self.env.obs_dim();
+        let e = &r.episodes;
         let ended = (
-            r.episodes
-                .iter()
-                .map(|e| e.env as i64)
-                .collect::<Vec<_>>()
-                .into_pyarray(py),
+            column(py, e, |e| e.env as i64),
             rows(py, &r.final_observations, odim)?,
-            r.episodes
-                .iter()
-                .map(|e| e.return_)
-                .collect::<Vec<_>>()
-                .into_pyarray(py),
-            r.episodes
-                .iter()
-                .map(|e| i64::from(e.steps))
-                .collect::<Vec<_>>()
-                .into_pyarray(py),
-            r.episodes
-                .iter()
-                .map(|e| i64::from(e.level))
-                .collect::<Vec<_>>()
-                .into_pyarray(py),
-            r.episodes
-                .iter()
-                .map(|e| format!("{:?}", e.cause))
-                .collect(),
-            r.episodes
-                .iter()
-                .map(|e| format!("{:?}", e.terrain))
-                .collect(),
-            r.episodes
-                .iter()
-                .map(|e| e.tracking_rms_m_s)
-                .collect::<Vec<_>>()
-                .into_pyarray(py),
-            r.episodes
-                .iter()
-                .map(|e| e.yaw_rate_rms_rad_s)
-                .collect::<Vec<_>>()
-                .into_pyarray(py),
+            column(py, e, |e| e.return_),
+            column(py, e, |e| i64::from(e.steps)),
+            column(py, e, |e| i64::from(e.level)),
+            e.iter().map(|e| format!("{:?}", e.cause)).collect(),
+            e.iter().map(|e| format!("{:?}", e.terrain)).collect(),
+            column(py, e, |e| e.tracking_rms_m_s),
+            column(py, e, |e| e.yaw_rate_rms_rad_s),
         );
         Ok((
             rows(py, self.env.observations(), odim)?,
@@ -263,6 +234,15 @@ impl RawVecEnv {
             ended,
         ))
     }
+}
+
+/// One number of each ended episode, as a new array.
+fn column<'py, T: numpy::Element>(
+    py: Python<'py>,
+    episodes: &[EpisodeEnd],
+    f: impl Fn(&EpisodeEnd) -> T,
+) -> Bound<'py, PyArray1<T>> {
+    episodes.iter().map(f).collect::<Vec<T>>().into_pyarray(py)
 }
 
 /// `data` as a new `len / width x width` array (one copy).

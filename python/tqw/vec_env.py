@@ -35,6 +35,24 @@ def _spaces(raw: RawVecEnv) -> tuple[spaces.Box, spaces.Box]:
     return obs, act
 
 
+def _attach(owner: Any, raw: RawVecEnv, seed: int) -> None:
+    """What both interfaces keep of their raw environments, and the generator of unseeded resets."""
+    owner._raw = raw
+    owner.obs_terms = raw.obs_terms
+    owner.dt_s = raw.dt_s
+    owner.episode_s = raw.episode_s
+    owner._np_random, owner._np_random_seed = seeding.np_random(seed)
+
+
+def _reset_raw(owner: Any, seed: int | None, keep: bool) -> None:
+    """Rebuilds the raw environments from `seed`; without one, keeps the episodes they prepared if
+    `keep`, else rebuilds them from a seed drawn from `np_random`."""
+    if seed is not None:
+        owner._raw.reset(seed % _SEED_BOUND)
+    elif not keep:
+        owner._raw.reset(int(owner.np_random.integers(_SEED_BOUND)))
+
+
 def _final_info(ended: tuple, k: int) -> dict[str, Any]:
     """The statistics of the `k`-th episode that ended in a step."""
     _, _, returns, lengths, levels, causes, terrains, track, yaw = ended
@@ -81,16 +99,12 @@ class VecEnv(gym.vector.VectorEnv):
         urdf_path: str | None = None,
         episode_s: float | None = None,
     ) -> None:
-        self._raw = RawVecEnv(mode, num_envs, seed, policy, urdf_path, episode_s)
+        _attach(self, RawVecEnv(mode, num_envs, seed, policy, urdf_path, episode_s), seed)
         self.mode, self.policy = mode, policy
         self.num_envs = num_envs
         self.single_observation_space, self.single_action_space = _spaces(self._raw)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
-        self.obs_terms = self._raw.obs_terms
-        self.dt_s = self._raw.dt_s
-        self.episode_s = self._raw.episode_s
-        self._np_random, self._np_random_seed = seeding.np_random(seed)
         self._fresh = True
 
     def reset(
@@ -99,10 +113,7 @@ class VecEnv(gym.vector.VectorEnv):
         """New episodes in every environment: from `seed`, or, without one, from the constructor's
         seed the first time and a seed drawn from `np_random` after that."""
         super().reset(seed=seed)
-        if seed is not None:
-            self._raw.reset(seed % _SEED_BOUND)
-        elif not self._fresh:
-            self._raw.reset(int(self.np_random.integers(_SEED_BOUND)))
+        _reset_raw(self, seed, keep=self._fresh)
         self._fresh = False
         return self._raw.observations(), self._level_info()
 
@@ -150,11 +161,8 @@ class Env(gym.Env):
         urdf_path: str | None = None,
         episode_s: float | None = None,
     ) -> None:
-        self._raw = RawVecEnv(mode, 1, seed, policy, urdf_path, episode_s)
+        _attach(self, RawVecEnv(mode, 1, seed, policy, urdf_path, episode_s), seed)
         self.observation_space, self.action_space = _spaces(self._raw)
-        self.obs_terms = self._raw.obs_terms
-        self.dt_s = self._raw.dt_s
-        self._np_random, self._np_random_seed = seeding.np_random(seed)
         self._ready = True
 
     def reset(
@@ -163,10 +171,7 @@ class Env(gym.Env):
         """A new episode: from `seed`, or without one the episode prepared by the constructor or by
         the end of the last one, else one from a seed drawn from `np_random`."""
         super().reset(seed=seed)
-        if seed is not None:
-            self._raw.reset(seed % _SEED_BOUND)
-        elif not self._ready:
-            self._raw.reset(int(self.np_random.integers(_SEED_BOUND)))
+        _reset_raw(self, seed, keep=self._ready)
         self._ready = False
         return self._raw.observations()[0], {"level": int(self._raw.levels()[0])}
 
