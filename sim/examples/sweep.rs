@@ -8,6 +8,7 @@ use sim::terrain::Terrain;
 use sim::world::PhysicsConfig;
 
 // The same single-joint PD model as `tests/physics.rs`.
+include!("../tests/common/one_link_rig.rs");
 include!("../tests/common/pd_model.rs");
 
 fn main() {

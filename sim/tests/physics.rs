@@ -119,7 +119,8 @@ fn free_fall_follows_the_integrator_exactly() {
     );
 }
 
-// `pd_step_error`: a single PD-driven link against the analytic second-order response.
+// `pd_step_error`: a single PD-driven link (`Rig`) against the analytic second-order response.
+include!("common/one_link_rig.rs");
 include!("common/pd_model.rs");
 
 #[test]

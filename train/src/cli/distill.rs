@@ -90,13 +90,11 @@ pub struct DistillArgs {
 /// `train distill`: folds the options into the config, saves it, and distils.
 pub fn cmd_distill(model: RobotModel, a: DistillArgs) -> Result<(), TrainError> {
     let mut cfg = a.config.load()?;
-    if let Some(v) = a.wheeled_max_forward_speed_m_s
-        && !(v.is_finite() && v > 0.0)
-    {
-        return Err(TrainError::Usage(format!(
-            "--wheeled-max-forward-speed must be > 0 m/s, got {v}"
-        )));
-    }
+    crate::runners::check_max_forward_speed(
+        "--wheeled-max-forward-speed",
+        a.wheeled_max_forward_speed_m_s,
+    )
+    .map_err(TrainError::Usage)?;
     if a.expert.any() && !a.walking_expert {
         return Err(TrainError::Usage(
             "the --expert-* options need --walking-expert".into(),

@@ -7,4 +7,4 @@ pub use on_policy::{
     CHECKPOINT_FILE, ENVS_FILE, IterationLog, OnPolicyRunner, ResumeEnvs, export_checkpoint,
     export_mlp, export_teacher, plot_history, write_fit_log,
 };
-pub use warm_start::{Expert, WarmStart, warm_start};
+pub use warm_start::{Expert, WarmStart, check_max_forward_speed, warm_start};

@@ -110,6 +110,15 @@ pub struct WarmStart {
     pub max_forward_speed_m_s: Option<f32>,
 }
 
+/// Rejects a fastest forward command (`EnvConfig::with_max_forward_speed`) that is not a positive
+/// speed, naming the option `flag` that set it.
+pub fn check_max_forward_speed(flag: &str, max_m_s: Option<f32>) -> Result<(), String> {
+    match max_m_s {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(format!("{flag} must be > 0 m/s, got {v}")),
+        _ => Ok(()),
+    }
+}
+
 impl WarmStart {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), TrainError> {
@@ -129,11 +138,7 @@ impl WarmStart {
                 self.expert_share
             ));
         }
-        if let Some(v) = self.max_forward_speed_m_s
-            && !(v.is_finite() && v > 0.0)
-        {
-            return Err(format!("--max-forward-speed must be > 0 m/s, got {v}"));
-        }
+        check_max_forward_speed("--max-forward-speed", self.max_forward_speed_m_s)?;
         if !self.terrains.is_empty() && self.mode != Expert::Walking {
             return Err("--terrains is for --mode walking".into());
         }
