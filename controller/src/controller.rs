@@ -190,7 +190,7 @@ impl<'w> Controller<'w> {
     /// | action | output |
     /// |---|---|
     /// | None, Warn | the plan: policy action or trajectory targets |
-    /// | Hold | previous position targets, wheels ramped to zero; a transformation is aborted |
+    /// | Hold | previous position targets, wheels ramped to zero; a transformation pauses and resumes after the fault |
     /// | SafeStop | the policy brakes at zero velocity while it and its inputs are healthy, then the posture is held with braked wheels |
     /// | Damp | no stiffness, damping [`DAMP_KD_NM_S_RAD`] on the legs, braked wheels |
     ///
@@ -383,9 +383,11 @@ impl<'w> Controller<'w> {
                 self.safe_stop(decision, inputs.frame.map(|v| *v.frame()), policy_targets)
             }
             Action::Hold => {
-                if self.modes.is_transforming() {
-                    self.modes.cancel();
-                    self.transform_aborted = true;
+                match plan {
+                    // The trajectory ended this tick: the new mode's pipeline holds its posture.
+                    Some(Plan::Finished { mode }) => self.pipeline.enter_mode(mode),
+                    // A transient fault: the trajectory waits at the targets held.
+                    _ => self.modes.hold(self.now),
                 }
                 self.pipeline.hold(fault.unwrap_or(StepFault::PolicyOutput))
             }

@@ -8,7 +8,10 @@
 //! minimum-jerk trajectory through the crossover pose, where feet and wheels both reach the ground,
 //! to the other posture. Every tick the stance margin of the touching contacts and the joints'
 //! tracking are checked; a joint that does not follow, or a negative margin once the legs move,
-//! aborts into a safe stop (while settling, a negative margin only holds the move back).
+//! aborts into a safe stop (while settling, a negative margin only holds the move back). A tick in
+//! which the fail-safe holds the targets (a transient frame or command fault) pauses the trajectory
+//! ([`ModeManager::hold`]): it resumes where it stopped once the fault clears, or the fail-safe's stop
+//! takes over when it does not.
 //! The policy's mode one-hot switches when the trajectory has finished.
 
 use crate::failsafe::checks;
@@ -159,6 +162,8 @@ struct Transform {
     phase: Phase,
     phase_start: Instant,
     start_targets: [f32; NUM_JOINTS],
+    /// The first tick of a pause ([`ModeManager::hold`]) that the trajectory has not made up yet.
+    held_since: Option<Instant>,
 }
 
 /// What the mode manager wants this tick.
@@ -242,6 +247,16 @@ impl ModeManager {
         self.transform = None;
     }
 
+    /// Pauses a running transformation at `now`: the controller held the last targets this tick
+    /// instead of the trajectory's. The next tick the mode manager follows, the trajectory's clock
+    /// moves on by the time since the pause began, so it resumes from the targets it was held at.
+    /// The settle phase's stillness is timed anew.
+    pub fn hold(&mut self, now: Instant) {
+        if let Some(t) = self.transform.as_mut() {
+            t.held_since.get_or_insert(now);
+        }
+    }
+
     /// One tick with a validated frame and its margins (`stance`, shared with the controller's own
     /// stance check), the operator's `requested` mode and the targets sent last tick. Never panics.
     pub fn plan(
@@ -273,6 +288,7 @@ impl ModeManager {
                 phase: Phase::Settle { still_since: None },
                 phase_start: now,
                 start_targets: *last_targets,
+                held_since: None,
             };
             self.transform = Some(t);
             return self.follow(now, stance, t, last_targets);
@@ -291,6 +307,12 @@ impl ModeManager {
         last_targets: &[f32; NUM_JOINTS],
     ) -> Plan {
         let frame = stance.frame();
+        if let Some(since) = t.held_since.take() {
+            t.phase_start = t.phase_start + (now - since);
+            if let Phase::Settle { still_since } = &mut t.phase {
+                *still_since = None;
+            }
+        }
         let lagging = checks::tracking_error_present(
             &stance.valid_frame(),
             last_targets,

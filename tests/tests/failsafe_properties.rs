@@ -61,7 +61,8 @@ proptest! {
     }
 
     /// A robot moving faster than the still threshold never changes mode (the one-hot), and one
-    /// faster than the settle threshold never starts transforming, whatever mode is requested.
+    /// faster than the settle threshold never starts transforming, whatever mode is requested (a
+    /// transformation started in a slow tick may go on, or wait paused through a Hold, in a fast one).
     #[test]
     fn the_mode_never_changes_while_moving(
         ticks in proptest::collection::vec(
@@ -72,13 +73,16 @@ proptest! {
         let loaded = student();
         let mut c = loaded.controller();
         let mut first = None;
+        let mut was_transforming = false;
         for (k, (f, cmd, upright, speed, heading)) in ticks.into_iter().enumerate() {
             let mut f = stream_frame(f, k, upright);
             f.base_linear_velocity_m_s = [speed * heading.cos(), speed * heading.sin(), 0.0];
             let out = c.step(at(k), Some(&f), &cmd);
+            let transforming = out.status.state == ModeState::Transforming;
             if speed >= SETTLE_START_SPEED_M_S {
-                prop_assert!(out.status.state != ModeState::Transforming);
+                prop_assert!(!transforming || was_transforming, "started at {} m/s", speed);
             }
+            was_transforming = transforming;
             let mode = *first.get_or_insert(out.status.mode);
             prop_assert_eq!(out.status.mode, mode);
         }

@@ -550,6 +550,111 @@ fn a_mode_request_waits_while_the_robot_moves() {
     assert_eq!(out.status.mode, WHEELED);
 }
 
+/// The largest difference between two joint target vectors, rad.
+fn max_gap(a: &[f32], b: &[f32]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn a_transient_fault_mid_transformation_pauses_it_and_it_finishes_late() {
+    // Three corrupt commands while the legs move to the crossover pose, then three missing frames on
+    // the way to the walking posture: each burst holds the targets (the trajectory waits) and the
+    // transformation resumes where it stopped. It ends six ticks later than planned, in the new
+    // mode, and nothing latches.
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(200), &idle(WHEELED));
+    let ticks = |d: Duration| (d.total_micros() / CONTROL_PERIOD.total_micros()) as u32;
+    let bad = Command {
+        vx_m_s: f32::NAN,
+        ..idle(WALKING)
+    };
+    let good = idle(WALKING);
+    let mut last = s.tick(&good).position_target_rad;
+    let mut finished = None;
+    let mut held = 0;
+    let (mut resumed, mut resume_step, mut largest_step) = (false, 0.0f32, 0.0f32);
+    for k in 1..400u32 {
+        let burst = k / 10;
+        let faulty = (burst == 5 || burst == 12) && k % 10 < 3;
+        s.deliver = !(faulty && burst == 12);
+        let out = s.tick(if faulty && burst == 5 { &bad } else { &good });
+        if faulty {
+            held += 1;
+            assert_eq!(out.status.action, Action::Hold, "tick {k}");
+            assert_eq!(out.status.state, ModeState::Transforming, "tick {k}");
+            assert_near(&out.position_target_rad, &last, 1e-6);
+        } else {
+            assert!(
+                out.status.action <= Action::Warn,
+                "tick {k}: {:?}",
+                out.status
+            );
+            let step = max_gap(&out.position_target_rad, &last);
+            if resumed {
+                resume_step = resume_step.max(step);
+            } else {
+                largest_step = largest_step.max(step);
+            }
+        }
+        resumed = faulty;
+        last = out.position_target_rad;
+        if out.status.state != ModeState::Transforming {
+            finished = Some(k);
+            break;
+        }
+    }
+    assert_eq!(held, 6);
+    // The trajectory goes on from the held targets: a step no larger than its own, not a jump.
+    assert!(
+        resume_step <= largest_step && resume_step > 0.0,
+        "{resume_step} rad after a pause, {largest_step} rad at most otherwise"
+    );
+    let planned = ticks(SETTLE_TIME + STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
+    let b = finished.expect("the transformation finished");
+    assert!(
+        b.abs_diff(planned + 6) <= 3,
+        "took {b} ticks, planned {planned} + 6 held"
+    );
+    let out = s.tick(&idle(WALKING));
+    assert_eq!(
+        (out.status.mode, out.status.state),
+        (WALKING, ModeState::Walking)
+    );
+    assert!(s.c.failsafe().latched().is_none());
+    assert_near(&s.q, &WALKING_POSE_RAD, 0.35);
+}
+
+#[test]
+fn a_fault_that_outlasts_the_hold_mid_transformation_stops_in_the_pose_held() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    s.run_for(SETTLE_TIME + STILL_TIME + ms(500), &idle(WALKING));
+    let held = s.tick(&idle(WALKING)).position_target_rad;
+    s.deliver = false;
+    let out = s.tick(&idle(WALKING));
+    assert_eq!(out.status.action, Action::Hold);
+    assert_near(&out.position_target_rad, &held, 1e-6);
+    let out = s.run_for(HOLD_DELAY + ms(100), &idle(WALKING));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::FrameMissing))
+    );
+    assert_near(&out.position_target_rad, &held, 1e-6);
+    // Frames return: the stop stays latched in the same pose, the one-hot still wheeled.
+    s.deliver = true;
+    let out = s.run_for(ms(500), &idle(WALKING));
+    assert_eq!(
+        (out.status.action, out.status.mode),
+        (Action::SafeStop, WHEELED)
+    );
+    assert_near(&out.position_target_rad, &held, 1e-6);
+}
+
 #[test]
 fn losing_support_mid_transformation_aborts_into_a_latched_stop() {
     let p = student();

@@ -40,6 +40,8 @@ pub struct CellSummary {
     pub standstill_s: Option<(f64, f64)>,
     /// Trials that ended in a fall.
     pub falls: usize,
+    /// While transforming: trials that ended in the requested mode, the transformation finished.
+    pub transformed: Option<usize>,
 }
 
 impl FaultCampaign {
@@ -78,6 +80,9 @@ impl FaultCampaign {
                     stopped: cell.iter().filter(|t| t.latched.is_some()).count(),
                     standstill_s: median_max(&standstill),
                     falls: cell.iter().filter(|t| t.fall.is_some()).count(),
+                    transformed: (activity == Activity::Transforming).then(|| {
+                        cell.iter().filter(|t| t.transformed == Some(true)).count()
+                    }),
                 }
             })
             .collect()
@@ -114,9 +119,9 @@ impl FaultCampaign {
             self.trials_per_cell, self.seed
         );
         md.push_str(
-            "| fault | activity | expected | detected | latency ticks (median / max) | action as expected | stopped | standstill s (median / max) | falls |\n",
+            "| fault | activity | expected | detected | latency ticks (median / max) | action as expected | stopped | standstill s (median / max) | falls | transformed |\n",
         );
-        md.push_str("|---|---|---|---|---|---|---|---|---|\n");
+        md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
         for c in self.summaries() {
             let expected = c
                 .kind
@@ -139,7 +144,7 @@ impl FaultCampaign {
             };
             let _ = writeln!(
                 md,
-                "| {} | {activity} | {expected} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {activity} | {expected} | {} | {} | {} | {} | {} | {} | {} |",
                 c.kind.name(),
                 c.detected,
                 c.latency_ticks
@@ -150,6 +155,7 @@ impl FaultCampaign {
                 c.standstill_s
                     .map_or("-".into(), |(m, x)| format!("{m:.2} / {x:.2}")),
                 c.falls,
+                c.transformed.map_or("-".into(), |n| n.to_string()),
             );
         }
         md.push_str("\nPushes: falls / trials by impulse (force x duration)\n\n| activity |");
@@ -228,12 +234,12 @@ impl FaultCampaign {
     /// One CSV row per trial.
     pub fn to_csv(&self) -> String {
         let mut out = String::from(
-            "kind,activity,trial,seed,passenger_kg,fault_tick,during_transformation,magnitude,push_impulse_n_s,detected_after_ticks,first_reason,first_action,action_as_expected,peak_action,latched,standstill_after_s,joint_error_max_rad,fall\n",
+            "kind,activity,trial,seed,passenger_kg,fault_tick,during_transformation,magnitude,push_impulse_n_s,detected_after_ticks,first_reason,first_action,action_as_expected,peak_action,latched,standstill_after_s,joint_error_max_rad,fall,transformed\n",
         );
         for t in &self.trials {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{:.1},{},{},{:.3},{},{},{},{},{},{:?},{},{},{},{}",
+                "{},{},{},{},{:.1},{},{},{:.3},{},{},{},{},{},{:?},{},{},{},{},{}",
                 t.kind.name(),
                 t.activity.name(),
                 t.trial,
@@ -260,6 +266,7 @@ impl FaultCampaign {
                 t.joint_error_max_rad
                     .map_or(String::new(), |e| format!("{e:.3}")),
                 t.fall.map_or("", |c| c.name()),
+                t.transformed.map_or(String::new(), |b| b.to_string()),
             );
         }
         out
@@ -268,7 +275,7 @@ impl FaultCampaign {
     /// One CSV row per fault kind and activity.
     pub fn summary_csv(&self) -> String {
         let mut out = String::from(
-            "kind,activity,trials,during_transformation,detected,latency_median_ticks,latency_max_ticks,as_expected,stopped,standstill_median_s,standstill_max_s,falls\n",
+            "kind,activity,trials,during_transformation,detected,latency_median_ticks,latency_max_ticks,as_expected,stopped,standstill_median_s,standstill_max_s,falls,transformed\n",
         );
         for c in self.summaries() {
             let (lm, lx) = c
@@ -283,7 +290,7 @@ impl FaultCampaign {
                 });
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{lm},{lx},{},{},{sm},{sx},{}",
+                "{},{},{},{},{},{lm},{lx},{},{},{sm},{sx},{},{}",
                 c.kind.name(),
                 c.activity.name(),
                 c.trials,
@@ -291,7 +298,8 @@ impl FaultCampaign {
                 c.detected,
                 c.as_expected.map_or(String::new(), |n| n.to_string()),
                 c.stopped,
-                c.falls
+                c.falls,
+                c.transformed.map_or(String::new(), |n| n.to_string()),
             );
         }
         out

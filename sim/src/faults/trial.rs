@@ -226,6 +226,9 @@ pub struct TrialOutcome {
     pub joint_error_max_rad: Option<f32>,
     /// Why the robot fell, if it did.
     pub fall: Option<FallCause>,
+    /// For a trial while transforming: whether the robot ended the trial in the requested mode, its
+    /// transformation finished.
+    pub transformed: Option<bool>,
 }
 
 /// The seed of one trial.
@@ -565,6 +568,11 @@ pub fn run_trial(
         standstill_after_s,
         joint_error_max_rad,
         fall,
+        transformed: (activity == Activity::Transforming).then(|| {
+            statuses.last().is_some_and(|s| {
+                s.mode == activity_command.requested_mode && s.state == ModeState::of(s.mode)
+            })
+        }),
     }
 }
 
