@@ -80,9 +80,8 @@ impl FaultCampaign {
                     stopped: cell.iter().filter(|t| t.latched.is_some()).count(),
                     standstill_s: median_max(&standstill),
                     falls: cell.iter().filter(|t| t.fall.is_some()).count(),
-                    transformed: (activity == Activity::Transforming).then(|| {
-                        cell.iter().filter(|t| t.transformed == Some(true)).count()
-                    }),
+                    transformed: (activity == Activity::Transforming)
+                        .then(|| cell.iter().filter(|t| t.transformed == Some(true)).count()),
                 }
             })
             .collect()
