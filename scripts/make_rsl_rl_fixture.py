@@ -4,8 +4,10 @@ writes one (torch.save of {"model_state_dict", "optimizer_state_dict", "iter", "
 zip format, without PyTorch: Python's pickle and zipfile with stand-ins for the two torch globals the
 format names (torch._utils._rebuild_tensor_v2, torch.FloatStorage). The actor has the walking
 teacher's shape (246 -> 128 -> 128 -> 128 -> 12, ELU), seeded weights, and an empirical observation
-normaliser (rsl_rl's EmpiricalNormalization: _mean, _var, _std, count). Run once; the file is
-committed. `python3 scripts/make_rsl_rl_fixture.py`"""
+normaliser (rsl_rl's EmpiricalNormalization: _mean, _var, _std, count). Also writes
+walking_tiny_mlp_model.pt, the same actor in the layout of rsl_rl's newer MLPModel ("actor_state_dict"
+with "mlp.N" and "obs_normalizer"), and no_bias.pt, a broken one. Run once; the files are committed
+(a re-run changes the zip entries' timestamps only). `python3 scripts/make_rsl_rl_fixture.py`"""
 
 import collections
 import io
@@ -148,6 +150,24 @@ def main():
         cases.append({"obs": o, "actions": forward(state, o)})
     import json
     (folder / "walking_tiny.expected.json").write_text(json.dumps(cases) + "\n")
+    # The same actor in the layout rsl-rl-lib 6.1 saves (`MLPModel`): `actor_state_dict` with
+    # `obs_normalizer.*`, `mlp.N.*` and the Gaussian's `distribution.std_param`.
+    actor = collections.OrderedDict()
+    for k in ("_mean", "_var", "_std", "count"):
+        actor[f"obs_normalizer.{k}"] = state[f"actor_obs_normalizer.{k}"]
+    for k, v in state.items():
+        if k.startswith("actor."):
+            actor["mlp." + k[len("actor."):]] = v
+    actor["distribution.std_param"] = state["std"]
+    critic = collections.OrderedDict(
+        ("mlp." + k[len("critic."):], v) for k, v in state.items() if k.startswith("critic."))
+    save(folder / "walking_tiny_mlp_model.pt", {
+        "actor_state_dict": actor,
+        "critic_state_dict": critic,
+        "optimizer_state_dict": {"state": {}, "param_groups": []},
+        "iter": 1500,
+        "infos": None,
+    })
     # A broken checkpoint: an actor layer without its bias.
     broken = collections.OrderedDict()
     broken["actor.0.weight"] = Tensor([0.0] * 6, (2, 3))

@@ -128,3 +128,14 @@ fn mismatches_are_errors_that_name_what_is_wrong() {
     // Not a checkpoint at all.
     assert!(read_actor(&fixture("walking_tiny.toml")).is_err());
 }
+
+#[test]
+fn the_newer_mlp_model_layout_reads_as_the_same_actor() {
+    // rsl-rl-lib 6.1 saves `actor_state_dict` with `mlp.N` and `obs_normalizer`; the fixture holds
+    // the same tensors as the `model_state_dict` one.
+    let legacy = read_actor(&fixture("walking_tiny.pt")).unwrap();
+    let newer = read_actor(&fixture("walking_tiny_mlp_model.pt")).unwrap();
+    assert_eq!(newer, legacy);
+    assert_eq!(newer.layers.len(), 4);
+    assert!(newer.normaliser.is_some());
+}

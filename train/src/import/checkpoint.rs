@@ -1,6 +1,11 @@
-//! The actor of an rsl_rl checkpoint: `model_state_dict`'s `actor.N.weight` / `actor.N.bias` (an
-//! `nn.Sequential` of Linear and activation layers) and, if present, `actor_obs_normalizer._mean` /
-//! `_std` (rsl_rl's empirical normalisation).
+//! The actor of an rsl_rl checkpoint, in either of the two layouts rsl_rl has saved:
+//! - `actor_state_dict` with `mlp.N.weight` / `mlp.N.bias` and `obs_normalizer._mean` / `_std`
+//!   (rsl_rl's `MLPModel`, as rsl-rl-lib 6.1 saves it);
+//! - `model_state_dict` with `actor.N.weight` / `actor.N.bias` and `actor_obs_normalizer._mean` /
+//!   `_std` (the `ActorCritic` of the earlier releases, which Isaac Lab's rsl_rl runner writes).
+//!
+//! The layers are an `nn.Sequential` of Linear and activation layers; the normaliser (rsl_rl's
+//! empirical normalisation) is optional.
 
 use std::path::Path;
 
@@ -52,17 +57,57 @@ fn floats(
     Ok((values, t.shape().to_vec()))
 }
 
-/// Reads the actor of the checkpoint at `path`. Its linear layers are `actor.{0, 2, 4, ...}` as
-/// rsl_rl's `ActorCritic` numbers them (an activation between each); a missing tensor, a shape
-/// that does not chain, or a type other than float32 is an error that names it.
+/// Where one of rsl_rl's checkpoint layouts keeps the actor.
+struct Layout {
+    /// The checkpoint's entry that holds the actor's tensors.
+    state_dict: &'static str,
+    /// The prefix of the linear layers' `N.weight` / `N.bias`.
+    layers: &'static str,
+    /// The prefix of the normaliser's `_mean` / `_std`.
+    normaliser: &'static str,
+}
+
+/// The layouts, newest first.
+const LAYOUTS: [Layout; 2] = [
+    Layout {
+        state_dict: "actor_state_dict",
+        layers: "mlp.",
+        normaliser: "obs_normalizer.",
+    },
+    Layout {
+        state_dict: "model_state_dict",
+        layers: "actor.",
+        normaliser: "actor_obs_normalizer.",
+    },
+];
+
+/// Reads the actor of the checkpoint at `path`, in whichever of rsl_rl's layouts it is (the module
+/// doc). Its linear layers are `{prefix}{0, 2, 4, ...}` (an activation between each); a missing
+/// tensor, a shape that does not chain, or a type other than float32 is an error that names it.
 pub fn read_actor(path: &Path) -> Result<Actor, TrainError> {
-    let reader = PytorchReader::with_top_level_key(path, "model_state_dict")
-        .map_err(|e| TrainError::malformed(path, e))?;
+    let mut last_error = None;
+    for layout in &LAYOUTS {
+        match PytorchReader::with_top_level_key(path, layout.state_dict) {
+            Ok(reader) => return read_layout(&reader, path, layout),
+            Err(e) => last_error = Some(e),
+        }
+    }
+    Err(TrainError::malformed(
+        path,
+        format!(
+            "neither actor_state_dict nor model_state_dict ({})",
+            last_error.map_or_else(String::new, |e| e.to_string())
+        ),
+    ))
+}
+
+fn read_layout(reader: &PytorchReader, path: &Path, layout: &Layout) -> Result<Actor, TrainError> {
+    let prefix = layout.layers;
     let mut indices: Vec<usize> = reader
         .keys()
         .iter()
         .filter_map(|k| {
-            k.strip_prefix("actor.")?
+            k.strip_prefix(prefix)?
                 .strip_suffix(".weight")?
                 .parse()
                 .ok()
@@ -72,23 +117,23 @@ pub fn read_actor(path: &Path) -> Result<Actor, TrainError> {
     if indices.is_empty() {
         return Err(TrainError::malformed(
             path,
-            "no actor.N.weight tensors in model_state_dict",
+            format!("no {prefix}N.weight tensors in {}", layout.state_dict),
         ));
     }
     let mut layers = Vec::new();
     for (l, &i) in indices.iter().enumerate() {
-        let (w, w_shape) = floats(&reader, path, &format!("actor.{i}.weight"))?;
-        let (b, b_shape) = floats(&reader, path, &format!("actor.{i}.bias"))?;
+        let (w, w_shape) = floats(reader, path, &format!("{prefix}{i}.weight"))?;
+        let (b, b_shape) = floats(reader, path, &format!("{prefix}{i}.bias"))?;
         let [n_out, n_in] = w_shape[..] else {
             return Err(TrainError::malformed(
                 path,
-                format!("actor.{i}.weight has shape {w_shape:?}, not [out, in]"),
+                format!("{prefix}{i}.weight has shape {w_shape:?}, not [out, in]"),
             ));
         };
         if b_shape != [n_out] {
             return Err(TrainError::malformed(
                 path,
-                format!("actor.{i}.bias has shape {b_shape:?}, not [{n_out}]"),
+                format!("{prefix}{i}.bias has shape {b_shape:?}, not [{n_out}]"),
             ));
         }
         if let Some(LinearLayer {
@@ -108,13 +153,14 @@ pub fn read_actor(path: &Path) -> Result<Actor, TrainError> {
             outputs: n_out,
         });
     }
-    let normaliser = match (
-        reader.get("actor_obs_normalizer._mean"),
-        reader.get("actor_obs_normalizer._std"),
-    ) {
+    let (mean_key, std_key) = (
+        format!("{}_mean", layout.normaliser),
+        format!("{}_std", layout.normaliser),
+    );
+    let normaliser = match (reader.get(&mean_key), reader.get(&std_key)) {
         (Some(_), Some(_)) => {
-            let (mean, _) = floats(&reader, path, "actor_obs_normalizer._mean")?;
-            let (std, _) = floats(&reader, path, "actor_obs_normalizer._std")?;
+            let (mean, _) = floats(reader, path, &mean_key)?;
+            let (std, _) = floats(reader, path, &std_key)?;
             let n_in = layers[0].inputs;
             if mean.len() != n_in || std.len() != n_in {
                 return Err(TrainError::malformed(
@@ -131,7 +177,7 @@ pub fn read_actor(path: &Path) -> Result<Actor, TrainError> {
         _ => {
             return Err(TrainError::malformed(
                 path,
-                "actor_obs_normalizer has _mean or _std but not both",
+                format!("{}* has _mean or _std but not both", layout.normaliser),
             ));
         }
     };
