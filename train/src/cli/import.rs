@@ -11,7 +11,8 @@ pub const PARITY_OBSERVATIONS: usize = 1000;
 /// `train import`'s options.
 #[derive(clap::Args, Debug)]
 pub struct ImportArgs {
-    /// The rsl_rl checkpoint (`model_N.pt`, PyTorch's zip format).
+    /// The rsl_rl checkpoint (`model_N.pt`, PyTorch's zip format; `actor_state_dict` or
+    /// `model_state_dict`).
     #[arg(long = "rsl-rl")]
     pub rsl_rl: PathBuf,
     /// The layout file mapping its observations and actions onto the controller's (TOML).
