@@ -8,6 +8,7 @@ use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use sim::env::{EnvConfig, EpisodeEnd, StepResult, VecEnv};
 use sim::robot::RobotModel;
+use sim::terrain::SubTerrain;
 
 /// The repository's robot, built into the module so that an installed package needs no checkout.
 const FIXTURE_URDF: &str = include_str!("../../fixtures/quadruped_wheelchair.urdf");
@@ -73,9 +74,16 @@ impl RawVecEnv {
     /// `num_envs` environments of `mode` ("walking" or "wheeled") for a `policy` ("teacher": the
     /// mode's own layout, or "student": the mode-conditioned one), seeded with `seed`; the robot
     /// from `urdf_path` (default: the repository's fixture, built in); episodes of `episode_s` seconds
-    /// (default: the reference's 20).
+    /// (default: the reference's 20). `levels = (lo, hi)` fixes every environment at a level drawn
+    /// from `lo..=hi` instead of the curriculum (what an evaluation measures on); `terrains` (names
+    /// as `final_info` reports them, `"PyramidStairs"`, ...) replaces the mode's sub-terrains,
+    /// environment `i` on the `i % n`-th.
     #[new]
-    #[pyo3(signature = (mode, num_envs, seed, policy = "teacher", urdf_path = None, episode_s = None))]
+    #[pyo3(signature = (
+        mode, num_envs, seed, policy = "teacher", urdf_path = None, episode_s = None, levels = None,
+        terrains = None
+    ))]
+    #[allow(clippy::too_many_arguments)] // reason: Python keyword arguments, each optional
     fn new(
         mode: &str,
         num_envs: usize,
@@ -83,6 +91,8 @@ impl RawVecEnv {
         policy: &str,
         urdf_path: Option<&str>,
         episode_s: Option<f32>,
+        levels: Option<(u32, u32)>,
+        terrains: Option<Vec<String>>,
     ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be at least 1"));
@@ -95,6 +105,16 @@ impl RawVecEnv {
                 )));
             }
             cfg.episode_s = s;
+        }
+        if let Some((lo, hi)) = levels {
+            cfg = cfg.at_levels(lo, hi);
+        }
+        if let Some(names) = terrains {
+            let kinds = names
+                .iter()
+                .map(|n| sub_terrain(n))
+                .collect::<PyResult<Vec<_>>>()?;
+            cfg = cfg.on_terrains(&kinds);
         }
         let model = match urdf_path {
             Some(path) => RobotModel::from_urdf_file(std::path::Path::new(path))
@@ -234,6 +254,17 @@ impl RawVecEnv {
             ended,
         ))
     }
+}
+
+/// The sub-terrain named `name` as `final_info` reports it (its Rust name).
+fn sub_terrain(name: &str) -> PyResult<SubTerrain> {
+    let all = SubTerrain::TRAINING.into_iter().chain([SubTerrain::Flat]);
+    all.clone()
+        .find(|t| format!("{t:?}") == name)
+        .ok_or_else(|| {
+            let names: Vec<String> = all.map(|t| format!("{t:?}")).collect();
+            PyValueError::new_err(format!("terrain {name:?}: one of {}", names.join(", ")))
+        })
 }
 
 /// One number of each ended episode, as a new array.

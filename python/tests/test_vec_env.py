@@ -116,6 +116,22 @@ def test_the_vector_env_keeps_gymnasium_s_contract():
     assert not np.array_equal(firsts[0][0], firsts[0][1])
 
 
+def test_levels_and_terrains_choose_the_episodes():
+    # An evaluation's set-up: the hardest levels of the pyramid stairs only, all episodes there.
+    env = tqw.VecEnv("walking", num_envs=4, seed=3, levels=(7, 9), terrains=["PyramidStairs"],
+                     episode_s=0.19)
+    _, infos = env.reset()
+    assert set(infos["level"].tolist()) <= {7, 8, 9}
+    infos = {}
+    for _ in range(10):
+        *_, infos = env.step(np.zeros((4, 12), np.float32))
+    assert infos["_final_info"].all()
+    assert set(infos["final_info"]["terrain"]) == {"PyramidStairs"}
+    assert set(infos["final_info"]["level"].tolist()) <= {7, 8, 9}
+    with pytest.raises(ValueError, match="terrain"):
+        tqw.VecEnv("walking", num_envs=2, terrains=["Lava"])
+
+
 def test_bad_actions_are_a_python_error():
     env = tqw.VecEnv("wheeled", num_envs=2, seed=1)
     env.reset()

@@ -77,8 +77,13 @@ class VecEnv(gym.vector.VectorEnv):
             same seed.
         policy: "teacher" (the mode's own observation and action layout) or "student" (the
             mode-conditioned one the controller ships).
-        urdf_path: the robot; by default the repository's fixture.
+        urdf_path: the robot; by default the repository's fixture (built into the package).
         episode_s: episode length in seconds; by default the reference's 20.
+        levels: `(lo, hi)`: every environment at a fixed level drawn from `lo..=hi` instead of the
+            curriculum (levels 0-9), as an evaluation runs.
+        terrains: sub-terrain names (as `final_info["terrain"]` reports them, "PyramidStairs",
+            "InvertedPyramidStairs", "Boxes", "RandomRough", "PyramidSlope", "InvertedPyramidSlope",
+            "Flat") instead of the mode's own; environment `i` gets the `i % len(terrains)`-th.
 
     Observations are float32 `num_envs x obs_dim`; actions the policy's raw outputs, float32
     `num_envs x action_dim` (read in place when C-contiguous float32, clipped to +-action_clip
@@ -98,8 +103,11 @@ class VecEnv(gym.vector.VectorEnv):
         policy: str = "teacher",
         urdf_path: str | None = None,
         episode_s: float | None = None,
+        levels: tuple[int, int] | None = None,
+        terrains: list[str] | None = None,
     ) -> None:
-        _attach(self, RawVecEnv(mode, num_envs, seed, policy, urdf_path, episode_s), seed)
+        raw = RawVecEnv(mode, num_envs, seed, policy, urdf_path, episode_s, levels, terrains)
+        _attach(self, raw, seed)
         self.mode, self.policy = mode, policy
         self.num_envs = num_envs
         self.single_observation_space, self.single_action_space = _spaces(self._raw)
@@ -160,8 +168,11 @@ class Env(gym.Env):
         policy: str = "teacher",
         urdf_path: str | None = None,
         episode_s: float | None = None,
+        levels: tuple[int, int] | None = None,
+        terrains: list[str] | None = None,
     ) -> None:
-        _attach(self, RawVecEnv(mode, 1, seed, policy, urdf_path, episode_s), seed)
+        raw = RawVecEnv(mode, 1, seed, policy, urdf_path, episode_s, levels, terrains)
+        _attach(self, raw, seed)
         self.observation_space, self.action_space = _spaces(self._raw)
         self._ready = True
 
