@@ -76,44 +76,10 @@ impl PolicyData {
     }
 
     /// The network's tensors in PyTorch's layout, for a forward pass outside the controller (the
-    /// Python package's NumPy policy): the normaliser, then per layer the weights as `n_out x n_in`
-    /// row-major and the biases.
+    /// Python package's NumPy policy, the ONNX export): [`policy_tensors`] of this file.
     pub fn tensors(&self) -> PolicyTensors {
         let file = PolicyFile::parse(&self.bytes).expect("checked at load");
-        let header = *file.header();
-        let dims = header.shape.dims();
-        let mut rest = &self.params[..];
-        let mut take = |n: usize| {
-            let (head, tail) = rest.split_at(n);
-            rest = tail;
-            head.to_vec()
-        };
-        let normaliser = header.normaliser.then(|| (take(dims[0]), take(dims[0])));
-        let layers = dims
-            .windows(2)
-            .map(|d| {
-                let (n_in, n_out) = (d[0], d[1]);
-                let mut weight = vec![0.0; n_in * n_out];
-                let unpacked = controller::policy::unpack_linear(
-                    &take(n_in * n_out),
-                    n_in,
-                    n_out,
-                    &mut weight,
-                );
-                debug_assert!(unpacked, "sizes come from the checked header");
-                LinearTensors {
-                    n_in,
-                    n_out,
-                    weight,
-                    bias: take(n_out),
-                }
-            })
-            .collect();
-        PolicyTensors {
-            kind: header.action_kind,
-            normaliser,
-            layers,
-        }
+        policy_tensors(&file, &self.params).expect("parameters read from this file")
     }
 
     /// The policy, borrowing the parameters.
@@ -123,7 +89,45 @@ impl PolicyData {
     }
 }
 
-/// A policy network's tensors ([`PolicyData::tensors`]): `y = W_L elu(... elu(W_1 x + b_1)) + b_L`
+/// The tensors of the policy `file` with parameters `params` (as [`PolicyFile::read_params`] gives
+/// them): the normaliser, then per layer the weights unpacked from the controller's panels into
+/// `n_out x n_in` row-major, and the biases. `None` if `params` does not hold exactly the header's
+/// network.
+pub fn policy_tensors(file: &PolicyFile<'_>, params: &[f32]) -> Option<PolicyTensors> {
+    let header = *file.header();
+    let dims = header.shape.dims();
+    let mut rest = params;
+    let mut take = |n: usize| {
+        let (head, tail) = rest.split_at_checked(n)?;
+        rest = tail;
+        Some(head.to_vec())
+    };
+    let normaliser = match header.normaliser {
+        true => Some((take(dims[0])?, take(dims[0])?)),
+        false => None,
+    };
+    let mut layers = Vec::with_capacity(dims.len() - 1);
+    for d in dims.windows(2) {
+        let (n_in, n_out) = (d[0], d[1]);
+        let mut weight = vec![0.0; n_in * n_out];
+        if !controller::policy::unpack_linear(&take(n_in * n_out)?, n_in, n_out, &mut weight) {
+            return None;
+        }
+        layers.push(LinearTensors {
+            n_in,
+            n_out,
+            weight,
+            bias: take(n_out)?,
+        });
+    }
+    rest.is_empty().then_some(PolicyTensors {
+        kind: header.action_kind,
+        normaliser,
+        layers,
+    })
+}
+
+/// A policy network's tensors ([`policy_tensors`]): `y = W_L elu(... elu(W_1 x + b_1)) + b_L`
 /// with `x = (obs - mean) / std` when there is a normaliser.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PolicyTensors {

@@ -1,7 +1,7 @@
 //! The exported graph: `obs` [batch, obs_dim] -> (Sub mean, Div std) -> 3 x (Gemm, Elu) -> Gemm ->
 //! `actions` [batch, action_dim], the MLP's raw output before the controller's clip and scales.
 
-use controller::policy::{PolicyError, PolicyFile, unpack_linear};
+use controller::policy::{PolicyError, PolicyFile};
 use prost::Message;
 
 use super::metadata::contract_properties;
@@ -39,18 +39,12 @@ pub fn export_onnx(policy_bytes: &[u8]) -> Result<OnnxExport, PolicyError> {
     let dims = header.shape.dims();
     let (obs_dim, action_dim) = (dims[0], dims[dims.len() - 1]);
 
+    let tensors =
+        sim::policy_io::policy_tensors(&file, &params).ok_or(PolicyError::ShapeMismatch)?;
     let mut initializer = Vec::new();
     let mut node = Vec::new();
-    let mut rest = &params[..];
     let mut x = INPUT_NAME.to_string();
-    if header.normaliser {
-        let (mean, tail) = rest
-            .split_at_checked(obs_dim)
-            .ok_or(PolicyError::ShapeMismatch)?;
-        let (std, tail) = tail
-            .split_at_checked(obs_dim)
-            .ok_or(PolicyError::ShapeMismatch)?;
-        rest = tail;
+    if let Some((mean, std)) = &tensors.normaliser {
         initializer.push(tensor("obs_mean", &[obs_dim], mean));
         initializer.push(tensor("obs_std", &[obs_dim], std));
         node.push(op(
@@ -69,23 +63,11 @@ pub fn export_onnx(policy_bytes: &[u8]) -> Result<OnnxExport, PolicyError> {
         ));
         x = "obs_normalised".into();
     }
-    let layers = dims.len() - 1;
-    for (l, d) in dims.windows(2).enumerate() {
-        let (n_in, n_out) = (d[0], d[1]);
-        let (packed, tail) = rest
-            .split_at_checked(n_in * n_out)
-            .ok_or(PolicyError::ShapeMismatch)?;
-        let (bias, tail) = tail
-            .split_at_checked(n_out)
-            .ok_or(PolicyError::ShapeMismatch)?;
-        rest = tail;
-        let mut row_major = vec![0.0; n_in * n_out];
-        if !unpack_linear(packed, n_in, n_out, &mut row_major) {
-            return Err(PolicyError::ShapeMismatch);
-        }
+    let layers = tensors.layers.len();
+    for (l, layer) in tensors.layers.iter().enumerate() {
         let (w, b) = (format!("layer{l}.weight"), format!("layer{l}.bias"));
-        initializer.push(tensor(&w, &[n_out, n_in], &row_major));
-        initializer.push(tensor(&b, &[n_out], bias));
+        initializer.push(tensor(&w, &[layer.n_out, layer.n_in], &layer.weight));
+        initializer.push(tensor(&b, &[layer.n_out], &layer.bias));
         let last = l + 1 == layers;
         let y = if last {
             OUTPUT_NAME.to_string()
@@ -106,9 +88,6 @@ pub fn export_onnx(policy_bytes: &[u8]) -> Result<OnnxExport, PolicyError> {
             node.push(op("Elu", &h, &[&x], &h, vec![float_attr("alpha", 1.0)]));
             x = h;
         }
-    }
-    if !rest.is_empty() {
-        return Err(PolicyError::ShapeMismatch);
     }
     let graph = GraphProto {
         node,
