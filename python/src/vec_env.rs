@@ -227,12 +227,7 @@ impl RawVecEnv {
         };
         let env = &mut self.env;
         let r: StepResult = py.allow_threads(|| env.step(slice));
-        let terminated: Vec<bool> = r
-            .dones
-            .iter()
-            .zip(&r.timeouts)
-            .map(|(&d, &t)| d && !t)
-            .collect();
+        let terminated: Vec<bool> = r.terminated();
         let odim = self.env.obs_dim();
         let e = &r.episodes;
         let ended = (

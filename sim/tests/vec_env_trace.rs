@@ -71,12 +71,7 @@ fn record(mode: &str, policy: &str, num_envs: usize, seed: u64) -> Trace {
             Step {
                 obs_fnv: fnv(env.observations()),
                 reward_bits: r.rewards.iter().map(|x| x.to_bits()).collect(),
-                terminated: r
-                    .dones
-                    .iter()
-                    .zip(&r.timeouts)
-                    .map(|(d, t)| *d && !*t)
-                    .collect(),
+                terminated: r.terminated(),
                 truncated: r.timeouts.clone(),
                 ended: r.episodes.iter().map(|e| e.env).collect(),
                 final_obs_fnv: fnv(&r.final_observations),

@@ -17,6 +17,7 @@ pub mod import;
 pub mod modules;
 pub mod onnx;
 pub mod provenance;
+pub mod reference;
 pub mod runners;
 pub mod storage;
 pub mod table4;

@@ -61,41 +61,30 @@ fn recorded_observations(kind: ActionKind, policy: &Policy<'_>, n: usize) -> Vec
 /// graph normalises, then the layers with ELU between them.
 fn reference_forward(model: &train::onnx::ModelProto, x: &[f32]) -> Vec<f64> {
     let graph = model.graph.as_ref().unwrap();
-    let tensor = |name: &str| -> Option<Vec<f64>> {
+    let tensor = |name: &str| -> Option<Vec<f32>> {
         graph.initializer.iter().find(|t| t.name == name).map(|t| {
             t.raw_data
                 .chunks_exact(4)
-                .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
                 .collect()
         })
     };
     let mut act: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
     if let (Some(mean), Some(std)) = (tensor("obs_mean"), tensor("obs_std")) {
         for ((a, m), s) in act.iter_mut().zip(mean).zip(std) {
-            *a = (*a - m) / s;
+            *a = (*a - f64::from(m)) / f64::from(s);
         }
     }
-    let layers = (0..)
-        .take_while(|l| tensor(&format!("layer{l}.weight")).is_some())
-        .count();
-    for l in 0..layers {
-        let w = tensor(&format!("layer{l}.weight")).unwrap();
-        let b = tensor(&format!("layer{l}.bias")).unwrap();
-        let n_in = act.len();
-        act = b
-            .iter()
-            .enumerate()
-            .map(|(o, bias)| {
-                let s = bias + (0..n_in).map(|i| w[o * n_in + i] * act[i]).sum::<f64>();
-                if l + 1 < layers && s <= 0.0 {
-                    s.exp() - 1.0
-                } else {
-                    s
-                }
-            })
-            .collect();
-    }
-    act
+    let layers: Vec<(Vec<f32>, Vec<f32>)> = (0..)
+        .map_while(|l| {
+            Some((
+                tensor(&format!("layer{l}.weight"))?,
+                tensor(&format!("layer{l}.bias"))?,
+            ))
+        })
+        .collect();
+    let layers: Vec<(&[f32], &[f32])> = layers.iter().map(|(w, b)| (&w[..], &b[..])).collect();
+    train::reference::elu_mlp_f64(&layers, act)
 }
 
 /// `n` observations near the robot's own: a recorded one (in turn) with every entry moved by up to

@@ -200,6 +200,18 @@ pub struct StepResult {
     pub final_observations: Vec<f32>,
 }
 
+impl StepResult {
+    /// Per environment: the episode ended in a terminal state (a fall or a rejected frame), not by
+    /// its time limit; gymnasium's `terminated`, where [`Self::timeouts`] is its `truncated`.
+    pub fn terminated(&self) -> Vec<bool> {
+        self.dones
+            .iter()
+            .zip(&self.timeouts)
+            .map(|(&done, &timeout)| done && !timeout)
+            .collect()
+    }
+}
+
 /// One environment's whole state (a [`VecEnv::snapshot`] holds one per environment).
 #[derive(serde::Serialize, serde::Deserialize)]
 pub(super) struct Env {

@@ -105,7 +105,7 @@ pub struct ParityReport {
 /// An f64 forward pass over the checkpoint's tensors on a checkpoint-order observation, as rsl_rl
 /// runs its actor: `(x - mean) / (std + eps)`, then Linear and ELU layers.
 fn checkpoint_forward(actor: &Actor, eps: f32, obs: &[f64]) -> Vec<f64> {
-    let mut x: Vec<f64> = match &actor.normaliser {
+    let x: Vec<f64> = match &actor.normaliser {
         Some((mu, sigma)) => obs
             .iter()
             .zip(mu.iter().zip(sigma))
@@ -113,20 +113,12 @@ fn checkpoint_forward(actor: &Actor, eps: f32, obs: &[f64]) -> Vec<f64> {
             .collect(),
         None => obs.to_vec(),
     };
-    let last = actor.layers.len() - 1;
-    for (l, layer) in actor.layers.iter().enumerate() {
-        let n_in = layer.inputs;
-        x = (0..layer.outputs)
-            .map(|o| {
-                let s = f64::from(layer.bias[o])
-                    + (0..n_in)
-                        .map(|i| f64::from(layer.weight[o * n_in + i]) * x[i])
-                        .sum::<f64>();
-                if l < last && s <= 0.0 { s.exp_m1() } else { s }
-            })
-            .collect();
-    }
-    x
+    let layers: Vec<(&[f32], &[f32])> = actor
+        .layers
+        .iter()
+        .map(|l| (&l.weight[..], &l.bias[..]))
+        .collect();
+    crate::reference::elu_mlp_f64(&layers, x)
 }
 
 /// Runs the imported policy `imported` and the checkpoint's own forward pass on `n` seeded
