@@ -49,7 +49,6 @@ class Rollout:
     levels: np.ndarray
     episode_returns: list[float]
     episode_lengths: list[int]
-    seconds: float
 
     @property
     def samples(self) -> int:
@@ -59,7 +58,6 @@ class Rollout:
 def collect(env, policy, obs, rng, noise_std, steps):
     """Runs `steps` ticks of `env` from `obs` under `policy` plus `noise_std` Gaussian noise drawn
     from `rng`; returns the rollout and the observation it stopped at."""
-    start = time.perf_counter()
     n, adim = env.num_envs, env.single_action_space.shape[0]
     buf = {k: [] for k in ("obs", "noise", "actions", "rewards", "terminated", "truncated", "levels")}
     returns, lengths = [], []
@@ -79,8 +77,7 @@ def collect(env, policy, obs, rng, noise_std, steps):
             returns += infos["final_info"]["episode"]["r"][done].tolist()
             lengths += infos["final_info"]["episode"]["l"][done].tolist()
     arrays = {k: np.stack(v) for k, v in buf.items()}
-    return Rollout(**arrays, episode_returns=returns, episode_lengths=lengths,
-                   seconds=time.perf_counter() - start), obs
+    return Rollout(**arrays, episode_returns=returns, episode_lengths=lengths), obs
 
 
 class Worker:
