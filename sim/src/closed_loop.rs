@@ -62,6 +62,10 @@ pub fn rpy(rotation: rapier3d::math::Rotation) -> [f32; 3] {
 /// `false` drops the frame (the controller's tick runs without one).
 pub type FrameFilter = Box<dyn FnMut(u64, &mut SensorFrame) -> bool>;
 
+/// A driver in the controller's place ([`ClosedLoop::tick_driven`]): the world and the tick's
+/// command in, the actuator frame out.
+pub type ExternalDriver<'d> = dyn FnMut(&SimWorld, &Command) -> ActuatorFrame + 'd;
+
 /// The controller, the world, and the randomness of sensors and passenger, each seeded.
 pub struct ClosedLoop<'p> {
     /// The simulated world.
@@ -113,6 +117,17 @@ impl<'p> ClosedLoop<'p> {
 
     /// One tick: sense, control, disturb, simulate. Returns the trace row of the tick.
     pub fn tick(&mut self, command: &Command) -> TraceRow {
+        self.tick_with(command, None)
+    }
+
+    /// [`Self::tick`] with another driver in the controller's place: `drive` reads the world (a
+    /// privileged expert) and answers the tick's actuator frame. The sensors, the passenger and
+    /// the trace are the same as under the controller, which does not run.
+    pub fn tick_driven(&mut self, command: &Command, drive: &mut ExternalDriver<'_>) -> TraceRow {
+        self.tick_with(command, Some(drive))
+    }
+
+    fn tick_with(&mut self, command: &Command, drive: Option<&mut ExternalDriver<'_>>) -> TraceRow {
         let mut frame = read_sensors(&self.world, self.seq, &self.noise, &mut self.noise_rng);
         let delivered = match self.frame_filter.as_mut() {
             Some(f) => f(self.world.ticks(), &mut frame),
@@ -120,9 +135,12 @@ impl<'p> ClosedLoop<'p> {
         };
         self.seq = self.seq.wrapping_add(1);
         let now = Instant::from_micros(self.world.ticks() * CONTROL_PERIOD.total_micros());
-        let out = self
-            .controller
-            .step(now, delivered.then_some(&frame), command);
+        let out = match drive {
+            Some(drive) => drive(&self.world, command),
+            None => self
+                .controller
+                .step(now, delivered.then_some(&frame), command),
+        };
         let pose = self.world.base_pose();
         self.world.disturbance =
             self.passenger

@@ -19,6 +19,7 @@ pub mod robot;
 pub mod scenario;
 pub mod sensors;
 pub mod spawn;
+pub mod staircase;
 pub mod sway;
 pub mod table5;
 pub mod terrain;

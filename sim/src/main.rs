@@ -56,6 +56,23 @@ struct Cli {
     /// wheeled areas keep it). `table5` uses the paper's speeds instead.
     #[arg(long, default_value_t = sim::scenario::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
     course_walking_speed: f32,
+    /// The staircase's riser, m (`--scenario staircase`; negative: a sunken landing, down first).
+    #[arg(long, default_value_t = 0.18, allow_hyphen_values = true, value_parser = riser)]
+    riser: f32,
+    /// The staircase batch's risers, m, comma-separated (`--scenario staircase --seeds A..B`;
+    /// default: `--riser` alone).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = riser)]
+    risers: Option<Vec<f32>>,
+    /// The staircase's tread, m (`--scenario staircase`).
+    #[arg(long, default_value_t = 0.28, value_parser = tread)]
+    tread: f32,
+    /// The staircase's forward speed, m/s (`--scenario staircase`).
+    #[arg(long, default_value_t = sim::scenario::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
+    staircase_speed: f32,
+    /// Drive with the privileged walking expert instead of the controller and its policy (walking
+    /// scenarios: stand, walk-flat, stairs, staircase).
+    #[arg(long)]
+    expert: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -112,6 +129,29 @@ fn walking_speed(text: &str) -> Result<f32, String> {
             "{v} m/s: must be above 0 and at most {} m/s",
             sim::scenario::COURSE_SPEED_M_S
         ))
+    }
+}
+
+/// A staircase riser: finite, at most 0.30 m either way and at least 0.01 m.
+fn riser(text: &str) -> Result<f32, String> {
+    let v: f32 = text.parse().map_err(|e| format!("{e}"))?;
+    if v.is_finite() && (0.01..=0.30).contains(&v.abs()) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "{v} m: a riser is 0.01-0.30 m (negative: down first)"
+        ))
+    }
+}
+
+/// A staircase tread: within the range the tile holds.
+fn tread(text: &str) -> Result<f32, String> {
+    let v: f32 = text.parse().map_err(|e| format!("{e}"))?;
+    let [lo, hi] = sim::terrain::TREAD_RANGE_M;
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} m: a tread is {lo}-{hi} m"))
     }
 }
 
@@ -185,7 +225,27 @@ fn run(cli: Cli) -> Result<(), SimError> {
             walking_speed_m_s: cli.course_walking_speed,
             ..sim::scenario::CourseOptions::CAREFUL_WALKING
         },
+        staircase: sim::staircase::StaircaseOptions {
+            riser_m: cli.riser,
+            tread_m: cli.tread,
+            speed_m_s: cli.staircase_speed,
+        },
+        driver: if cli.expert {
+            sim::scenario::Driver::WalkingExpert
+        } else {
+            sim::scenario::Driver::Controller
+        },
     };
+    if cli.expert
+        && matches!(
+            cli.scenario,
+            ScenarioKind::RollFlat | ScenarioKind::RollSlope | ScenarioKind::Course
+        )
+    {
+        return Err(SimError::Config(
+            "--expert walks: it drives stand, walk-flat, stairs and staircase only".into(),
+        ));
+    }
     if let Some(Cmd::Table5 { runs }) = cli.command {
         return run_table5(&cli, &model, &policy, &policy_path, &options, runs);
     }
@@ -250,6 +310,24 @@ fn run(cli: Cli) -> Result<(), SimError> {
         a[0], a[1], a[2], a[3], a[4], s.transformations
     );
     println!("passenger     {:.1} kg", s.passenger_kg);
+    if let Some(o) = &s.staircase {
+        let up = o.riser_m >= 0.0;
+        let secs = |t: Option<f64>| t.map_or("not finished".to_string(), |t| format!("{t:.1} s"));
+        println!(
+            "staircase     riser {:.2} m, tread {:.2} m: {} ({}); {} {}, {} {}",
+            o.riser_m,
+            o.tread_m,
+            serde_json::to_value(o.end)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default(),
+            o.end_phase.name(up),
+            sim::staircase::FlightPhase::FirstFlight.name(up),
+            secs(o.first_flight_s),
+            sim::staircase::FlightPhase::SecondFlight.name(up),
+            secs(o.second_flight_s),
+        );
+    }
     if let (Some(p), Some(ok), Some(modes)) = (
         s.course_progress_m,
         s.course_success,
@@ -499,10 +577,15 @@ fn run_batch(
     policy_path: &std::path::Path,
     options: &RunOptions,
 ) -> Result<(), SimError> {
-    if cli.scenario != ScenarioKind::Course {
-        return Err(SimError::Config("--seeds runs the course only".into()));
-    }
     let range = sim::course_batch::parse_seeds(seeds).map_err(SimError::Config)?;
+    if cli.scenario == ScenarioKind::Staircase {
+        return run_staircase_batch(cli, name, seeds, range, model, policy, policy_path, options);
+    }
+    if cli.scenario != ScenarioKind::Course {
+        return Err(SimError::Config(
+            "--seeds runs the course and the staircase only".into(),
+        ));
+    }
     let out = cli.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
             "runs/{name}-seeds{}-{}",
@@ -540,6 +623,68 @@ fn run_batch(
     }
     println!(
         "wall time            {:.1} s; run folder {}",
+        started.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// `sim --scenario staircase --seeds A..B [--risers R,...]`.
+#[allow(clippy::too_many_arguments)]
+fn run_staircase_batch(
+    cli: &Cli,
+    name: &str,
+    seeds: &str,
+    range: std::ops::RangeInclusive<u64>,
+    model: &RobotModel,
+    policy: &PolicyData,
+    policy_path: &std::path::Path,
+    options: &RunOptions,
+) -> Result<(), SimError> {
+    let risers = cli.risers.clone().unwrap_or_else(|| vec![cli.riser]);
+    let driver = if cli.expert {
+        "walking-expert".to_string()
+    } else {
+        policy_path.display().to_string()
+    };
+    let out = cli.out.clone().unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "runs/{name}-seeds{}-{}{}",
+            range.start(),
+            range.end(),
+            if cli.expert { "-expert" } else { "" }
+        ))
+    });
+    let runs = (range.end() - range.start() + 1) * risers.len() as u64;
+    let bar = ProgressBar::new(runs);
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs ({elapsed})")
+            .expect("valid template"),
+    );
+    bar.set_message(format!("{name} seeds {seeds}"));
+    let started = std::time::Instant::now();
+    let batch =
+        sim::staircase::batch::run_staircase_batch(model, policy, options, &risers, range, &|| {
+            bar.inc(1)
+        });
+    bar.finish_and_clear();
+    std::fs::create_dir_all(&out).map_err(SimError::Io)?;
+    std::fs::write(out.join("batch.csv"), batch.to_csv()).map_err(SimError::Io)?;
+    std::fs::write(
+        out.join("batch.json"),
+        serde_json::to_string_pretty(&batch).map_err(|e| SimError::Config(e.to_string()))?,
+    )
+    .map_err(SimError::Io)?;
+    let heading = format!(
+        "{name} over seeds {seeds}, {driver}, {:.2} m/s asked, noise {}",
+        options.staircase.speed_m_s,
+        if cli.noise { "on" } else { "off" },
+    );
+    let table = batch.to_markdown(options.staircase.tread_m);
+    std::fs::write(out.join("batch.md"), format!("{heading}\n\n{table}")).map_err(SimError::Io)?;
+    println!("{heading}\n\n{table}");
+    println!(
+        "wall time {:.1} s; run folder {}",
         started.elapsed().as_secs_f64(),
         out.display()
     );

@@ -11,11 +11,16 @@ use crate::passenger::PassengerConfig;
 use crate::policy_io::PolicyData;
 use crate::robot::RobotModel;
 use crate::sensors::SensorNoise;
-use crate::spawn::{place_on_ground, posture};
-use crate::terrain::{
-    COURSE_AREAS, COURSE_GOAL_Y_M, COURSE_START_Y_M, ROUGH_SET, SubTerrain, Terrain, Tile,
-    course_column_at, course_terrain,
+use crate::spawn::{actuator_frame, place_on_ground, posture};
+use crate::staircase::{
+    FlightTracker, STAIRCASE_TIME_LIMIT_S, StaircaseEnd, StaircaseOptions, StaircaseOutcome,
+    staircase_command, staircase_start, staircase_terrain,
 };
+use crate::terrain::{
+    COURSE_AREAS, COURSE_GOAL_Y_M, COURSE_START_Y_M, ROUGH_SET, Staircase, SubTerrain, Terrain,
+    Tile, course_column_at, course_terrain,
+};
+use crate::walking_expert::WalkingExpert;
 use crate::world::{PhysicsConfig, SimWorld};
 
 /// The scenarios `cargo run -p sim -- --scenario NAME` knows.
@@ -32,6 +37,10 @@ pub enum ScenarioKind {
     RollSlope,
     /// Walk out of an inverted pyramid of 0.10 m stairs at 0.3 m/s, 20 s.
     Stairs,
+    /// A straight building staircase (`--riser`, `--tread`): up a flight of eight risers, across the
+    /// landing, down the other flight; success when the base reaches the exit without a fall
+    /// ([`crate::staircase`]).
+    Staircase,
     /// The long course (REFERENCE 5.6): goal tracking at 1.0 m/s, mode switches at the area
     /// boundaries; success when the robot crosses the goal line (y = 36 m) without a fall, within
     /// [`COURSE_TIME_LIMIT_S`].
@@ -76,6 +85,21 @@ pub struct RunOptions {
     pub stop_on_fall: bool,
     /// How the course is driven (the reference's way by default).
     pub course: CourseOptions,
+    /// The staircase scenario's stairs and speed.
+    pub staircase: StaircaseOptions,
+    /// What drives the robot: the controller with its policy, or the privileged walking expert.
+    pub driver: Driver,
+}
+
+/// What drives the robot in a scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Driver {
+    /// The controller with the policy file (the product).
+    Controller,
+    /// The privileged walking expert ([`crate::walking_expert::WalkingExpert`]) in the
+    /// controller's place, reading the true state; walking scenarios only (it cannot transform).
+    WalkingExpert,
 }
 
 /// The course's goal-tracking speed, m/s (REFERENCE 5.6, `max_speed`).
@@ -127,6 +151,8 @@ impl Default for RunOptions {
             physics: PhysicsConfig::default(),
             stop_on_fall: true,
             course: CourseOptions::CAREFUL_WALKING,
+            staircase: StaircaseOptions::default(),
+            driver: Driver::Controller,
         }
     }
 }
@@ -185,6 +211,8 @@ pub struct Summary {
     pub course_mode_agreement: Option<Vec<f32>>,
     /// Passenger mass, kg.
     pub passenger_kg: f32,
+    /// For the staircase: how far it got, how it ended and the time per flight.
+    pub staircase: Option<StaircaseOutcome>,
 }
 
 /// A finished run.
@@ -202,9 +230,10 @@ struct Setup {
     duration_s: f64,
     course_row_x: Option<f32>,
     course_difficulty: Option<f32>,
+    stairs: Option<Staircase>,
 }
 
-fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
+fn setup(kind: ScenarioKind, options: &RunOptions, rng: &mut ChaCha8Rng) -> Setup {
     let flat = |mode, duration_s| Setup {
         terrain: Terrain::flat(),
         start: [0.0, 0.0, 0.0],
@@ -212,6 +241,7 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
         duration_s,
         course_row_x: None,
         course_difficulty: None,
+        stairs: None,
     };
     match kind {
         ScenarioKind::Stand => flat(LocomotionMode::Walking, 10.0),
@@ -230,6 +260,7 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
             duration_s: 20.0,
             course_row_x: None,
             course_difficulty: None,
+            stairs: None,
         },
         ScenarioKind::Stairs => {
             // Step height 0.01 + d 0.11 = 0.10 m at d = 0.818.
@@ -247,6 +278,19 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
                 duration_s: 20.0,
                 course_row_x: None,
                 course_difficulty: None,
+                stairs: None,
+            }
+        }
+        ScenarioKind::Staircase => {
+            let (terrain, stairs) = staircase_terrain(&options.staircase);
+            Setup {
+                terrain,
+                start: staircase_start(&stairs, rng),
+                mode: LocomotionMode::Walking,
+                duration_s: STAIRCASE_TIME_LIMIT_S,
+                course_row_x: None,
+                course_difficulty: None,
+                stairs: Some(stairs),
             }
         }
         ScenarioKind::Course => {
@@ -261,6 +305,7 @@ fn setup(kind: ScenarioKind, rng: &mut ChaCha8Rng) -> Setup {
                 duration_s: COURSE_TIME_LIMIT_S,
                 course_row_x: Some(x),
                 course_difficulty: Some(difficulty),
+                stairs: None,
             }
         }
     }
@@ -382,7 +427,7 @@ pub fn run_with_progress(
     progress: &mut dyn FnMut(usize, usize),
 ) -> RunResult {
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-    let mut s = setup(kind, &mut rng);
+    let mut s = setup(kind, options, &mut rng);
     let walking_only = kind == ScenarioKind::Course && options.course.walking_only;
     if walking_only {
         s.mode = LocomotionMode::Walking;
@@ -416,6 +461,9 @@ pub fn run_with_progress(
     let mut course_end = None;
     let mut goal_time = None;
     let mut stopped_ticks = 0usize;
+    let mut flights = s.stairs.map(FlightTracker::new);
+    let mut staircase_end = None;
+    let mut expert = WalkingExpert::default();
     let tick_s = f64::from(options.physics.dt_s) * f64::from(options.physics.substeps);
     for tick in 0..ticks {
         progress(tick, ticks);
@@ -440,6 +488,17 @@ pub fn run_with_progress(
                 vx_m_s: 0.3,
                 ..Command::idle(LocomotionMode::Walking)
             },
+            ScenarioKind::Staircase => {
+                let yaw = crate::closed_loop::rpy(pose.rotation)[2];
+                let [vx_m_s, vy_m_s, yaw_rate_rad_s] =
+                    staircase_command(options.staircase.speed_m_s, yaw);
+                Command {
+                    vx_m_s,
+                    vy_m_s,
+                    yaw_rate_rad_s,
+                    ..Command::idle(LocomotionMode::Walking)
+                }
+            }
             ScenarioKind::Course => {
                 // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame (or the
                 // mode's speed of `options.course`), yaw rate 1.5 x heading error clipped to 2 rad/s.
@@ -463,7 +522,18 @@ pub fn run_with_progress(
                 }
             }
         };
-        let row = cl.tick(&command);
+        let row = match options.driver {
+            Driver::Controller => cl.tick(&command),
+            Driver::WalkingExpert => cl.tick_driven(&command, &mut |world, c| {
+                let v = if c.stop {
+                    [0.0; 3]
+                } else {
+                    [c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s]
+                };
+                let tick = expert.tick(world, v, tick_s as f32);
+                actuator_frame(&tick.targets, LocomotionMode::Walking)
+            }),
+        };
         let stopped = row.action >= controller::failsafe::Action::SafeStop as u8;
         rows.push(row);
         if fall_time.is_none()
@@ -473,6 +543,18 @@ pub fn run_with_progress(
             fall_cause = Some(cause);
             course_end.get_or_insert(CourseEnd::Fell);
             if options.stop_on_fall {
+                break;
+            }
+        }
+        if let Some(tracker) = flights.as_mut()
+            && staircase_end.is_none()
+        {
+            stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
+            if tracker.update(cl.world.time_s(), cl.world.base_pose().translation.x) {
+                staircase_end = Some(StaircaseEnd::Exit);
+                break;
+            } else if stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S {
+                staircase_end = Some(StaircaseEnd::Stopped);
                 break;
             }
         }
@@ -501,6 +583,16 @@ pub fn run_with_progress(
         masses.passenger_kg,
     );
     summary.fall_cause = fall_cause;
+    if let Some(tracker) = &flights {
+        let fall_row = fall_time.and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
+        let x = fall_row.or(rows.last()).map_or(0.0, |r| r.base_m[0]);
+        let end = match (fall_time, staircase_end) {
+            (Some(_), _) => StaircaseEnd::Fell,
+            (None, Some(end)) => end,
+            (None, None) => StaircaseEnd::TimeLimit,
+        };
+        summary.staircase = Some(tracker.outcome(end, x, fall_row.map(|r| r.state)));
+    }
     if kind == ScenarioKind::Course {
         summary.course_difficulty = s.course_difficulty;
         summary.course_success = Some(course_end == Some(CourseEnd::Goal));
@@ -618,6 +710,7 @@ fn summarise(
         course_fall_state: None,
         course_mode_agreement: agreement,
         passenger_kg,
+        staircase: None,
     }
 }
 

@@ -4,6 +4,7 @@
 
 mod course;
 mod grid;
+mod staircase;
 mod tile;
 mod world;
 
@@ -11,6 +12,7 @@ pub use course::{
     COURSE_AREAS, COURSE_GOAL_Y_M, COURSE_START_Y_M, CourseArea, course_column_at, course_terrain,
 };
 pub use grid::HeightGrid;
+pub use staircase::{LANDING_HALF_M, RISER_RANGE_M, RISERS_PER_FLIGHT, Staircase, TREAD_RANGE_M};
 pub use tile::{
     COURSE_SET, ROUGH_SET, SubTerrain, TILE_SIZE_M, TerrainSet, TerrainSetName, Tile, TileGeometry,
 };

@@ -3,6 +3,7 @@
 use rand::{Rng, RngExt};
 
 use super::grid::HeightGrid;
+use super::staircase::{RISER_RANGE_M, RISERS_PER_FLIGHT, Staircase, TREAD_RANGE_M};
 
 /// Tile edge length, m (REFERENCE 5.5: 8 x 8 m tiles).
 pub const TILE_SIZE_M: f32 = 8.0;
@@ -29,6 +30,12 @@ pub enum SubTerrain {
     PyramidSlope,
     /// Inverted pyramid slope: falling towards a central pit.
     InvertedPyramidSlope,
+    /// A straight building staircase along x: flat approach, a flight up, a landing, a flight down
+    /// ([`super::staircase`]); the robot starts on the landing and walks down.
+    Staircase,
+    /// The same staircase upside down: a sunken landing with a flight up out of it on each side;
+    /// the robot starts on the landing and climbs.
+    SunkenStaircase,
 }
 
 impl SubTerrain {
@@ -54,6 +61,9 @@ pub struct TerrainSet {
     pub rough_noise_m: [f32; 2],
     /// Slope range (rise over run).
     pub slope: [f32; 2],
+    /// Staircase riser range, m ([`super::staircase::RISER_RANGE_M`] in every set: building stairs
+    /// are not part of the reference's configurations).
+    pub riser_m: [f32; 2],
 }
 
 /// `ROUGH_TERRAINS_CFG` with the repository's base overrides (REFERENCE 5.5): stairs and boxes
@@ -63,6 +73,7 @@ pub const ROUGH_SET: TerrainSet = TerrainSet {
     box_height_m: [0.01, 0.12],
     rough_noise_m: [0.02, 0.10],
     slope: [0.0, 0.4],
+    riser_m: RISER_RANGE_M,
 };
 
 /// `MODE_CHANGE_TERRAINS_CFG` as the course uses it (REFERENCE 5.5): stairs 0.01-0.15 m, boxes
@@ -72,6 +83,7 @@ pub const COURSE_SET: TerrainSet = TerrainSet {
     box_height_m: [0.01, 0.10],
     rough_noise_m: [0.0, 0.04],
     slope: [0.0, 0.0],
+    riser_m: RISER_RANGE_M,
 };
 
 /// A named [`TerrainSet`], as a command line chooses one.
@@ -109,6 +121,7 @@ impl TerrainSet {
             box_height_m: cover(a.box_height_m, b.box_height_m),
             rough_noise_m: cover(a.rough_noise_m, b.rough_noise_m),
             slope: cover(a.slope, b.slope),
+            riser_m: cover(a.riser_m, b.riser_m),
         }
     }
 }
@@ -146,6 +159,8 @@ pub enum TileGeometry {
     },
     /// A height field (random rough, slopes), in tile-local coordinates.
     Grid(HeightGrid),
+    /// A straight staircase along local x ([`Staircase`]).
+    Staircase(Staircase),
 }
 
 /// A generated tile centred at `center_m`.
@@ -188,6 +203,18 @@ impl Tile {
         };
         let geometry = match kind {
             SubTerrain::Flat => TileGeometry::Flat,
+            SubTerrain::Staircase | SubTerrain::SunkenStaircase => {
+                let sign = if kind == SubTerrain::Staircase {
+                    1.0
+                } else {
+                    -1.0
+                };
+                TileGeometry::Staircase(Staircase {
+                    riser_m: sign * lerp(set.riser_m, d),
+                    tread_m: rng.random_range(TREAD_RANGE_M[0]..=TREAD_RANGE_M[1]),
+                    risers: RISERS_PER_FLIGHT,
+                })
+            }
             SubTerrain::PyramidStairs | SubTerrain::InvertedPyramidStairs => {
                 let h = lerp(set.step_height_m, d);
                 let sign = if kind == SubTerrain::PyramidStairs {
@@ -293,6 +320,7 @@ impl Tile {
                 heights_m[iy * cells + ix]
             }
             TileGeometry::Grid(g) => g.height_at(x, y).unwrap_or(0.0),
+            TileGeometry::Staircase(s) => s.height_m(x),
         }
     }
 
@@ -344,6 +372,11 @@ impl Tile {
                             heights_m[iy * cells + ix],
                         ));
                     }
+                }
+            }
+            TileGeometry::Staircase(s) => {
+                for (from, to, top) in s.strips(HALF) {
+                    out.push(([from, -HALF], [to, HALF], top));
                 }
             }
             TileGeometry::Grid(_) => {}
