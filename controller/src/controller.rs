@@ -6,12 +6,13 @@ use crate::frame::{
     ActuatorFrame, Command, FrameLimits, SensorFrame, ValidCommand, ValidFrame, VelocityLimits,
 };
 use crate::layout::{
-    ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS,
+    ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_LEGS, NUM_POSITION_JOINTS,
 };
 use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
 use crate::policy::{Policy, PolicyError};
 use crate::ramp::CommandRamp;
+use crate::safe_stop::{StopPhase, feet_loaded, hold_pose};
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
 use crate::status::{Status, StepFault};
 use crate::time::{Duration, Instant};
@@ -27,21 +28,10 @@ pub const POSTURE_KD_NM_S_RAD: f32 = 20.0;
 /// stop a free wheel spinning, too little to brake the robot, so the wheels that land while the legs
 /// carry the body backwards roll instead of skidding.
 pub const TRANSFORM_WHEEL_KD_NM_S_RAD: f32 = 1.0;
-/// Longest a safe stop lets the policy brake the robot (zero velocity command) before it holds the
-/// posture; a robot at 1 m/s stops in well under a second.
+/// Longest a safe stop in wheeled mode lets the policy brake the robot (zero velocity command) before
+/// it holds the posture on braked wheels; a robot at 1 m/s stops in well under a second. A walking
+/// stop keeps its healthy policy balancing without a limit (the `safe_stop` module).
 pub const SAFE_STOP_BRAKE_TIME: Duration = Duration::from_millis(1500);
-
-/// How a safe stop is being carried out.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum StopPhase {
-    /// Not stopping.
-    Off,
-    /// The policy brakes to zero velocity (it and its inputs are healthy).
-    Braking { since: Instant },
-    /// The posture is held, wheels braked: the mode's posture, or the frozen targets of an aborted
-    /// transformation.
-    Holding { targets: [f32; NUM_JOINTS] },
-}
 
 /// This tick's checked inputs: each `None` when missing or rejected.
 struct Inputs<'f> {
@@ -69,6 +59,8 @@ pub struct Controller<'w> {
     failsafe: Failsafe,
     tracking: Persistence,
     stop: StopPhase,
+    /// Which feet carried load in the last valid frame (a stop without a policy holds those legs).
+    feet_loaded: [bool; NUM_LEGS],
     transform_aborted: bool,
     margin_m: f32,
     now: Instant,
@@ -107,6 +99,7 @@ impl<'w> Controller<'w> {
             failsafe: Failsafe::new(),
             tracking: Persistence::new(checks::TRACKING_ERROR_TIME),
             stop: StopPhase::Off,
+            feet_loaded: [true; NUM_LEGS],
             transform_aborted: false,
             margin_m: 0.0,
             now: Instant::ZERO,
@@ -191,7 +184,7 @@ impl<'w> Controller<'w> {
     /// |---|---|
     /// | None, Warn | the plan: policy action or trajectory targets |
     /// | Hold | previous position targets, wheels ramped to zero; a transformation pauses and resumes after the fault |
-    /// | SafeStop | the policy brakes at zero velocity while it and its inputs are healthy, then the posture is held with braked wheels |
+    /// | SafeStop | walking: a healthy policy balances at zero velocity for as long as it and its inputs stay healthy; wheeled: it brakes, then the posture is held on braked wheels; without a policy to trust, the robot holds where it stands (loaded legs keep their targets, a leg in the air goes to the posture) |
     /// | Damp | no stiffness, damping [`DAMP_KD_NM_S_RAD`] on the legs, braked wheels |
     ///
     /// `command.reset` restarts the pipeline (previous action, rate limiter, frame stamp) as at
@@ -273,6 +266,7 @@ impl<'w> Controller<'w> {
     ) -> Option<stance::TickStance<'f>> {
         let mut tick_stance = stance::TickStance::new(inputs.frame?);
         let valid = tick_stance.valid_frame();
+        self.feet_loaded = feet_loaded(&valid.frame().foot_contact_force_n);
         checks::check_attitude(&valid, &mut found.flags);
         let transforming = self.modes.is_transforming();
         let set = if transforming {
@@ -476,32 +470,36 @@ impl<'w> Controller<'w> {
                     | Condition::TransformAborted
             )
         ) && !was_transforming;
+        let mode = self.modes.mode();
         if self.stop == StopPhase::Off {
             self.stop = if policy_trusted {
-                StopPhase::Braking { since: self.now }
+                StopPhase::Balancing { since: self.now }
             } else {
                 StopPhase::Holding {
                     targets: if was_transforming {
                         last
                     } else {
-                        mode::posture(self.modes.mode())
+                        hold_pose(mode, self.pipeline.last_targets(), self.feet_loaded)
                     },
                 }
             };
         }
-        if let StopPhase::Braking { since } = self.stop {
+        if let StopPhase::Balancing { since } = self.stop {
+            // Walking, the policy balances for as long as it is healthy; wheeled, it brakes until
+            // the robot is still, then the posture holds on braked wheels (`safe_stop`).
             let braked_long = self
                 .now
                 .checked_since(since)
                 .is_some_and(|d| d.total_micros() >= SAFE_STOP_BRAKE_TIME.total_micros());
             let still = frame.is_some_and(|f| f.planar_speed_m_s() < STILL_SPEED_M_S);
+            let keeps_balancing = mode == LocomotionMode::Walking || (!braked_long && !still);
             match policy_targets {
-                Some(raw) if policy_trusted && !braked_long && !still => {
+                Some(raw) if policy_trusted && keeps_balancing => {
                     return self.pipeline.act(&raw);
                 }
                 _ => {
                     self.stop = StopPhase::Holding {
-                        targets: mode::posture(self.modes.mode()),
+                        targets: hold_pose(mode, self.pipeline.last_targets(), self.feet_loaded),
                     }
                 }
             }

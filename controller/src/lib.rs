@@ -34,6 +34,7 @@ pub mod observe;
 pub mod pipeline;
 pub mod policy;
 pub mod ramp;
+mod safe_stop;
 pub mod stance;
 pub mod status;
 pub mod time;
