@@ -6,13 +6,13 @@ use crate::frame::{
     ActuatorFrame, Command, FrameLimits, SensorFrame, ValidCommand, ValidFrame, VelocityLimits,
 };
 use crate::layout::{
-    ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_LEGS, NUM_POSITION_JOINTS,
+    ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_POSITION_JOINTS,
 };
 use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
 use crate::policy::{Policy, PolicyError};
 use crate::ramp::CommandRamp;
-use crate::safe_stop::{StopPhase, feet_loaded, hold_pose};
+use crate::safe_stop::StopPhase;
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
 use crate::status::{Status, StepFault};
 use crate::time::{Duration, Instant};
@@ -59,8 +59,6 @@ pub struct Controller<'w> {
     failsafe: Failsafe,
     tracking: Persistence,
     stop: StopPhase,
-    /// Which feet carried load in the last valid frame (a stop without a policy holds those legs).
-    feet_loaded: [bool; NUM_LEGS],
     transform_aborted: bool,
     margin_m: f32,
     now: Instant,
@@ -99,7 +97,6 @@ impl<'w> Controller<'w> {
             failsafe: Failsafe::new(),
             tracking: Persistence::new(checks::TRACKING_ERROR_TIME),
             stop: StopPhase::Off,
-            feet_loaded: [true; NUM_LEGS],
             transform_aborted: false,
             margin_m: 0.0,
             now: Instant::ZERO,
@@ -184,7 +181,7 @@ impl<'w> Controller<'w> {
     /// |---|---|
     /// | None, Warn | the plan: policy action or trajectory targets |
     /// | Hold | previous position targets, wheels ramped to zero; a transformation pauses and resumes after the fault |
-    /// | SafeStop | walking: a healthy policy balances at zero velocity for as long as it and its inputs stay healthy; wheeled: it brakes, then the posture is held on braked wheels; without a policy to trust, the robot holds where it stands (loaded legs keep their targets, a leg in the air goes to the posture) |
+    /// | SafeStop | walking: a healthy policy balances at zero velocity for as long as it and its inputs stay healthy; wheeled: it brakes, then the posture is held on braked wheels; without a policy to trust, the posture is held |
     /// | Damp | no stiffness, damping [`DAMP_KD_NM_S_RAD`] on the legs, braked wheels |
     ///
     /// `command.reset` restarts the pipeline (previous action, rate limiter, frame stamp) as at
@@ -266,7 +263,6 @@ impl<'w> Controller<'w> {
     ) -> Option<stance::TickStance<'f>> {
         let mut tick_stance = stance::TickStance::new(inputs.frame?);
         let valid = tick_stance.valid_frame();
-        self.feet_loaded = feet_loaded(&valid.frame().foot_contact_force_n);
         checks::check_attitude(&valid, &mut found.flags);
         let transforming = self.modes.is_transforming();
         let set = if transforming {
@@ -479,7 +475,7 @@ impl<'w> Controller<'w> {
                     targets: if was_transforming {
                         last
                     } else {
-                        hold_pose(mode, self.pipeline.last_targets(), self.feet_loaded)
+                        mode::posture(mode)
                     },
                 }
             };
@@ -499,7 +495,7 @@ impl<'w> Controller<'w> {
                 }
                 _ => {
                     self.stop = StopPhase::Holding {
-                        targets: hold_pose(mode, self.pipeline.last_targets(), self.feet_loaded),
+                        targets: mode::posture(mode),
                     }
                 }
             }
