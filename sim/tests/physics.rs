@@ -220,7 +220,10 @@ fn stands_ten_seconds_in_the_wheeled_posture() {
 fn height_scan_equals_rapier_ray_casts_and_analytic_heights() {
     use rand::{RngExt, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
-    for kind in SubTerrain::TRAINING {
+    let kinds = SubTerrain::TRAINING
+        .into_iter()
+        .chain([SubTerrain::Staircase, SubTerrain::SunkenStaircase]);
+    for kind in kinds {
         let terrain = Terrain::single(Tile::generate(kind, 0.8, [0.0, 0.0], &ROUGH_SET, &mut rng));
         let m = model();
         let q = posture(LocomotionMode::Walking);

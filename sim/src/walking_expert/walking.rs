@@ -66,10 +66,15 @@ pub struct GaitParams {
     /// only - / 6 %, path only 3 % / 4 %, both 0 % / 0 %. Both on all six sub-terrains: 1 % / 0.5 %
     /// (100 / 200 episodes), against 0 % / 3 % with neither.
     pub clear_path: bool,
-    /// How much of the terrain's slope under the body, along the heading, the base pitches to
-    /// (0: level; 1: parallel to the hips' ground line), so that on a flight of stairs the front
-    /// legs reach the lower steps and the hind legs the higher ones (MIT Cheetah's body orientation
-    /// from the terrain's plane; 0.5).
+    /// How much of the terrain's slope under the body ([`terrain_pitch_rad`], a line fitted to the
+    /// ground along the heading), the base pitches to (0: level; 1: parallel to the fitted
+    /// ground), so that on a flight of stairs the front legs reach the higher steps and the hind
+    /// legs the lower ones (MIT Cheetah's body orientation from the terrain's plane; 0.75).
+    ///
+    /// Measured on the staircase (`sim --example staircase_steps`, tread 0.28 m, seeds 1-8: exits
+    /// at risers 0.15 / 0.18 / 0.23 m): the hip lines' two heights at gain 0.5 gave 7 / 2 / 2; the
+    /// fitted line at 0.5 gave 7 / 5 / 0, at 0.75 7-8 / 8 / 0-1, at 1.0 (pitch up to 0.4) 8 / 5 / 0.
+    /// The hip lines' heights jump tread by tread, and the base rocked by 0.4 rad between steps.
     pub terrain_pitch_gain: f32,
     /// The slope the base does not follow, rad (0.1): the pitch is the gain times the slope beyond
     /// it, so the cells of a boxes field (their hip lines' heights differ by a few cm) leave the
@@ -92,7 +97,7 @@ impl Default for GaitParams {
             max_command: [1.0, 0.5, 0.8],
             avoid_edges: true,
             clear_path: true,
-            terrain_pitch_gain: 0.5,
+            terrain_pitch_gain: 0.75,
             terrain_pitch_deadband_rad: 0.1,
             max_terrain_pitch_rad: 0.3,
         }
@@ -130,6 +135,8 @@ pub struct WalkingTick {
     pub stance: [bool; NUM_LEGS],
     /// The gait clock the tick was planned by.
     pub clock: GaitClock,
+    /// Per swinging leg, the touch-down point its swing aims at (world, foot-ball centre, m).
+    pub footholds: [Option<[f32; 3]>; NUM_LEGS],
 }
 
 impl WalkingExpert {
@@ -233,6 +240,7 @@ impl WalkingExpert {
                 * Rotation::from_rotation_y(pitch_target_rad),
         );
         let mut targets = WALKING_POSE_RAD;
+        let mut footholds = [None; NUM_LEGS];
         for (l, &leg) in LEGS.iter().enumerate() {
             let foot_target_world = if stance[l] {
                 self.swing_from[l] = None;
@@ -257,6 +265,7 @@ impl WalkingExpert {
                 }
                 let radius = foot_radius_m(world, l);
                 let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
+                footholds[l] = Some(to.to_array());
                 // One tick ahead along a smooth path with the apex over the higher end.
                 let s_next = (s + per_tick).min(1.0);
                 let smooth = s_next * s_next * (3.0 - 2.0 * s_next);
@@ -285,6 +294,7 @@ impl WalkingExpert {
             targets,
             stance,
             clock,
+            footholds,
         }
     }
 
@@ -305,25 +315,39 @@ impl WalkingExpert {
     }
 }
 
-/// The ground's slope under the body along `heading`, as a nose-down pitch, rad: the mean terrain
-/// height under the hind hips' line against the front hips' (each sampled at both sides and 0.15 m
-/// either way along the heading), over the distance between the lines.
+/// The ground's slope under the body along `heading`, as a nose-down pitch, rad: the slope of the
+/// least-squares line through the terrain's height along the heading, sampled every
+/// [`PITCH_SAMPLE_M`] from [`PITCH_REACH_M`] behind the hind hips' line to as far ahead of the
+/// front hips' line, at both sides (a plane fitted to the ground under the body, as OCS2's
+/// perceptive controller aligns the base: on stairs it follows the flight's slope smoothly instead
+/// of jumping tread by tread).
 fn terrain_pitch_rad(world: &SimWorld, base: Vector, heading: Rotation) -> f32 {
     let front = foot_m(LEGS[0], &WALKING_POSE_RAD);
     let rear = foot_m(LEGS[2], &WALKING_POSE_RAD);
-    let mean_height = |x_m: f32| {
-        let mut sum = 0.0;
+    let (from, to) = (rear[0] - PITCH_REACH_M, front[0] + PITCH_REACH_M);
+    let n = ((to - from) / PITCH_SAMPLE_M).round() as usize;
+    let (mut sx, mut sz, mut sxx, mut sxz, mut count) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for k in 0..=n {
+        let x_m = from + (to - from) * k as f32 / n as f32;
         for y_m in [-front[1].abs(), front[1].abs()] {
-            for dx_m in [-0.15, 0.0, 0.15] {
-                let p = base + heading * Vector::new(x_m + dx_m, y_m, 0.0);
-                sum += world.terrain.height_at(p.x, p.y);
-            }
+            let p = base + heading * Vector::new(x_m, y_m, 0.0);
+            let z = world.terrain.height_at(p.x, p.y);
+            sx += x_m;
+            sz += z;
+            sxx += x_m * x_m;
+            sxz += x_m * z;
+            count += 1.0;
         }
-        sum / 6.0
-    };
-    let run_m = front[0] - rear[0];
-    ((mean_height(rear[0]) - mean_height(front[0])) / run_m).atan()
+    }
+    let slope = (count * sxz - sx * sz) / (count * sxx - sx * sx);
+    (-slope).atan()
 }
+
+/// How far beyond each hip line [`terrain_pitch_rad`] samples the ground, m.
+const PITCH_REACH_M: f32 = 0.3;
+
+/// Spacing of [`terrain_pitch_rad`]'s samples, m.
+const PITCH_SAMPLE_M: f32 = 0.05;
 
 /// Keeps a planned joint angle where the drive can hold it: inside the joint's limits by
 /// [`LIMIT_MARGIN_RAD`], and the calf bent by at least [`LEAST_CALF_BEND_RAD`] (a straight leg is
