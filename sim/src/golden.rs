@@ -77,17 +77,27 @@ pub enum Story {
     ToWheeled,
     /// Walk at 0.5 m/s; from 1 s on the IMU's rate reads NaN: the fail-safe stops (2 s).
     NanImuWalk,
+    /// Walk at 0.5 m/s; at 1 s one frame's yaw rate reads 5 rad/s: a latched stop in which the
+    /// policy keeps balancing at zero command (4 s).
+    SpinStopWalk,
 }
 
 /// Every story, in file order.
-pub const STORIES: [Story; 6] = [
+pub const STORIES: [Story; 7] = [
     Story::Stand,
     Story::WalkFlat,
     Story::RollFlat,
     Story::ToWalking,
     Story::ToWheeled,
     Story::NanImuWalk,
+    Story::SpinStopWalk,
 ];
+
+/// The tick of the [`Story::SpinStopWalk`] frame whose yaw rate reads [`SPIN_RATE_RAD_S`].
+pub const SPIN_AT_TICK: u64 = 50;
+
+/// The yaw rate of that frame, rad/s (above the 4 rad/s at which the fail-safe stops).
+pub const SPIN_RATE_RAD_S: f32 = 5.0;
 
 /// The tick from which the [`Story::NanImuWalk`] IMU fails.
 pub const NAN_IMU_FROM_TICK: u64 = 50;
@@ -105,6 +115,7 @@ impl Story {
             Story::ToWalking => "to_walking",
             Story::ToWheeled => "to_wheeled",
             Story::NanImuWalk => "nan_imu_walk",
+            Story::SpinStopWalk => "spin_stop_walk",
         }
     }
 
@@ -119,6 +130,9 @@ impl Story {
             Story::NanImuWalk => {
                 "walk at 0.5 m/s; from 1 s on the IMU's rate is NaN: frames rejected, a latched stop (2 s)"
             }
+            Story::SpinStopWalk => {
+                "walk at 0.5 m/s; at 1 s one frame reads a 5 rad/s yaw rate: a latched stop, the policy balancing at zero command (4 s)"
+            }
         }
     }
 
@@ -132,6 +146,7 @@ impl Story {
     fn ticks(self) -> usize {
         match self {
             Story::Stand | Story::NanImuWalk => 100,
+            Story::SpinStopWalk => 200,
             _ => 250,
         }
     }
@@ -140,7 +155,7 @@ impl Story {
         let idle = Command::idle;
         match self {
             Story::Stand => idle(LocomotionMode::Walking),
-            Story::WalkFlat | Story::NanImuWalk => Command {
+            Story::WalkFlat | Story::NanImuWalk | Story::SpinStopWalk => Command {
                 vx_m_s: 0.5,
                 ..idle(LocomotionMode::Walking)
             },
@@ -190,6 +205,14 @@ pub fn record(
         cl.frame_filter = Some(Box::new(|tick, frame| {
             if tick >= NAN_IMU_FROM_TICK {
                 frame.imu.angular_velocity_rad_s[0] = f32::NAN;
+            }
+            true
+        }));
+    }
+    if story == Story::SpinStopWalk {
+        cl.frame_filter = Some(Box::new(|tick, frame| {
+            if tick == SPIN_AT_TICK {
+                frame.imu.angular_velocity_rad_s[2] = SPIN_RATE_RAD_S;
             }
             true
         }));

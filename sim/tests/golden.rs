@@ -77,6 +77,33 @@ fn the_stories_do_what_they_say() {
             .iter()
             .any(|t| t.output.status.reason == Some(Condition::FrameRejected))
     );
+    // One spinning frame: a latched stop from that tick on, in which the policy keeps driving the
+    // legs (its targets move tick by tick; a posture hold's would settle on the posture).
+    let spin = trace(Story::SpinStopWalk);
+    let at = sim::golden::SPIN_AT_TICK as usize;
+    assert!(
+        spin.ticks[..at]
+            .iter()
+            .all(|t| t.output.status.action <= Action::Warn)
+    );
+    for t in &spin.ticks[at..] {
+        assert_eq!(t.output.status.state, ModeState::SafeStop);
+        assert_eq!(
+            t.output.status.reason,
+            Some(Condition::AngularRateExcessive)
+        );
+    }
+    let posture = controller::layout::WALKING_POSE_RAD;
+    let late = &spin.ticks[spin.ticks.len() - 50..];
+    assert!(
+        late.iter().any(|t| t
+            .output
+            .position_target_rad
+            .iter()
+            .zip(&posture)
+            .any(|(a, b)| (a - b).abs() > 0.02)),
+        "the stop's last second holds the posture: the policy no longer balances"
+    );
 }
 
 #[test]
