@@ -317,10 +317,7 @@ fn run(cli: Cli) -> Result<(), SimError> {
             "staircase     riser {:.2} m, tread {:.2} m: {} ({}); {} {}, {} {}",
             o.riser_m,
             o.tread_m,
-            serde_json::to_value(o.end)
-                .ok()
-                .and_then(|v| v.as_str().map(String::from))
-                .unwrap_or_default(),
+            o.end.name(),
             o.end_phase.name(up),
             sim::staircase::FlightPhase::FirstFlight.name(up),
             secs(o.first_flight_s),
@@ -602,13 +599,7 @@ fn run_batch(
     let started = std::time::Instant::now();
     let batch = sim::course_batch::run_course_batch(model, policy, options, range, &|| bar.inc(1));
     bar.finish_and_clear();
-    std::fs::create_dir_all(&out).map_err(SimError::Io)?;
-    std::fs::write(out.join("batch.csv"), batch.to_csv()).map_err(SimError::Io)?;
-    std::fs::write(
-        out.join("batch.json"),
-        serde_json::to_string_pretty(&batch).map_err(|e| SimError::Config(e.to_string()))?,
-    )
-    .map_err(SimError::Io)?;
+    write_batch_files(&out, &batch.to_csv(), &batch)?;
     let heading = format!(
         "{name} over seeds {seeds}, policy {}",
         policy_path.display()
@@ -668,13 +659,7 @@ fn run_staircase_batch(
             bar.inc(1)
         });
     bar.finish_and_clear();
-    std::fs::create_dir_all(&out).map_err(SimError::Io)?;
-    std::fs::write(out.join("batch.csv"), batch.to_csv()).map_err(SimError::Io)?;
-    std::fs::write(
-        out.join("batch.json"),
-        serde_json::to_string_pretty(&batch).map_err(|e| SimError::Config(e.to_string()))?,
-    )
-    .map_err(SimError::Io)?;
+    write_batch_files(&out, &batch.to_csv(), &batch)?;
     let heading = format!(
         "{name} over seeds {seeds}, {driver}, {:.2} m/s asked, noise {}",
         options.staircase.speed_m_s,
@@ -689,4 +674,16 @@ fn run_staircase_batch(
         out.display()
     );
     Ok(())
+}
+
+/// Writes a batch's `batch.csv` and `batch.json` into `out` (created if missing).
+fn write_batch_files(
+    out: &std::path::Path,
+    csv: &str,
+    batch: &impl serde::Serialize,
+) -> Result<(), SimError> {
+    std::fs::create_dir_all(out).map_err(SimError::Io)?;
+    std::fs::write(out.join("batch.csv"), csv).map_err(SimError::Io)?;
+    let json = serde_json::to_string_pretty(batch).map_err(|e| SimError::Config(e.to_string()))?;
+    std::fs::write(out.join("batch.json"), json).map_err(SimError::Io)
 }

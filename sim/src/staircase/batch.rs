@@ -215,10 +215,7 @@ impl StaircaseBatch {
                     "{riser},{},{},{},{},{},{},{:.1},{},{},{}",
                     o.tread_m,
                     s.seed,
-                    serde_json::to_value(o.end)
-                        .ok()
-                        .and_then(|v| v.as_str().map(String::from))
-                        .unwrap_or_default(),
+                    o.end.name(),
                     o.end_phase.name(o.riser_m >= 0.0),
                     opt(o.first_flight_s),
                     opt(o.second_flight_s),

@@ -90,6 +90,18 @@ pub enum StaircaseEnd {
     TimeLimit,
 }
 
+impl StaircaseEnd {
+    /// The end in words, as in `batch.csv` and the JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Exit => "exit",
+            Self::Fell => "fell",
+            Self::Stopped => "stopped",
+            Self::TimeLimit => "time-limit",
+        }
+    }
+}
+
 /// What a staircase run measured.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StaircaseOutcome {
@@ -258,5 +270,13 @@ mod tests {
         assert_eq!(o.end_phase, FlightPhase::Exit);
         assert_eq!(t.phase_at(0.0), FlightPhase::Landing);
         assert_eq!(FlightPhase::SecondFlight.name(true), "descent");
+        for end in [
+            StaircaseEnd::Exit,
+            StaircaseEnd::Fell,
+            StaircaseEnd::Stopped,
+            StaircaseEnd::TimeLimit,
+        ] {
+            assert_eq!(serde_json::to_value(end).unwrap(), end.name());
+        }
     }
 }
