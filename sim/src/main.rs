@@ -542,7 +542,7 @@ fn run_faults(
     std::fs::create_dir_all(&out).map_err(SimError::Io)?;
     let md = format!(
         "Policy {}.\n\n{}",
-        policy_path.display(),
+        sim::policy_io::shown_path(policy_path),
         campaign.to_markdown()
     );
     std::fs::write(out.join("faults.md"), &md).map_err(SimError::Io)?;
@@ -602,7 +602,7 @@ fn run_batch(
     write_batch_files(&out, &batch.to_csv(), &batch)?;
     let heading = format!(
         "{name} over seeds {seeds}, policy {}",
-        policy_path.display()
+        sim::policy_io::shown_path(policy_path)
     );
     std::fs::write(out.join("batch.md"), format!("{heading}\n\n{batch}\n"))
         .map_err(SimError::Io)?;
@@ -636,7 +636,7 @@ fn run_staircase_batch(
     let driver = if cli.expert {
         "walking-expert".to_string()
     } else {
-        policy_path.display().to_string()
+        sim::policy_io::shown_path(policy_path)
     };
     let out = cli.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(

@@ -27,6 +27,31 @@ pub fn default_policy_path() -> (PathBuf, bool) {
     }
 }
 
+/// `path` as a report shows it: relative to the repository when it lies inside it (so committed run
+/// folders hold no machine's paths), with `.` and `..` resolved lexically; as given otherwise.
+pub fn shown_path(path: &std::path::Path) -> String {
+    use std::path::{Component, PathBuf};
+    let normal = |p: &std::path::Path| {
+        let mut out = PathBuf::new();
+        for c in p.components() {
+            match c {
+                Component::CurDir => {}
+                Component::ParentDir => {
+                    out.pop();
+                }
+                other => out.push(other),
+            }
+        }
+        out
+    };
+    let root = normal(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".."));
+    let path = normal(path);
+    path.strip_prefix(&root)
+        .unwrap_or(&path)
+        .display()
+        .to_string()
+}
+
 /// A checked policy file and its parameters in RAM.
 #[derive(Clone, Debug)]
 pub struct PolicyData {
@@ -150,4 +175,21 @@ pub struct LinearTensors {
     pub weight: Vec<f32>,
     /// `n_out`.
     pub bias: Vec<f32>,
+}
+
+#[cfg(test)]
+mod shown_path_tests {
+    use super::*;
+
+    #[test]
+    fn a_fixture_is_shown_relative_to_the_repository() {
+        assert_eq!(
+            shown_path(&fixture_policy("student.postcard")),
+            "fixtures/policy/student.postcard"
+        );
+        assert_eq!(
+            shown_path(std::path::Path::new("/elsewhere/p.postcard")),
+            "/elsewhere/p.postcard"
+        );
+    }
 }

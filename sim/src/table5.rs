@@ -248,7 +248,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], policy: &Path) -> Re
          crossed without a fall within {COURSE_TIME_LIMIT_S} s. The accelerated speed is \
          {ACCELERATED_SPEED_M_S} m/s, 1.5 times the base (the paper does not give its own).\n\n{table}\n\
          ![mean progress](progress.svg)\n\nData: `table5.csv`.\n",
-        policy.display()
+        crate::policy_io::shown_path(policy)
     );
     std::fs::write(dir.join("report.md"), report).map_err(SimError::Io)
 }

@@ -76,9 +76,9 @@ fn run_table4(
          repository's reward terms, which follow the reference's (`docs/design.md`); the paper's \
          figures are for its robot and simulator.\n\nPolicies: {}, {}, {}.\n\n{table}\n\
          Data: `table4.json` (the full evaluations).\n",
-        paths[0].display(),
-        paths[1].display(),
-        paths[2].display(),
+        sim::policy_io::shown_path(&paths[0]),
+        sim::policy_io::shown_path(&paths[1]),
+        sim::policy_io::shown_path(&paths[2]),
     );
     std::fs::write(out.join("report.md"), report).map_err(io(out))?;
     print!("{table}");
