@@ -501,6 +501,42 @@ fn a_safe_stop_lets_a_healthy_policy_brake_then_holds_the_posture() {
 }
 
 #[test]
+fn a_walking_stop_keeps_a_healthy_policy_balancing_past_the_brake_time() {
+    let p = student();
+    let mut s = Story::new(p.controller().with_initial_mode(WALKING), WALKING_POSE_RAD);
+    s.run_for(ms(200), &idle(WALKING));
+    // One spinning frame latches a stop; the robot is still, and the policy and its inputs healthy.
+    s.edit = Box::new(|f| f.imu.angular_velocity_rad_s = [0.0, 0.0, 5.0]);
+    let stop = s.tick(&idle(WALKING));
+    assert_eq!(
+        (stop.status.action, stop.status.reason),
+        (Action::SafeStop, Some(Condition::AngularRateExcessive))
+    );
+    s.edit = Box::new(|_| {});
+    // Twice the wheeled brake time later it is still the policy's action that drives the legs, with
+    // the policy's gains, not the posture held with the posture damping (on a step, that posture
+    // tips the robot over: `sim/tests/stair_stop.rs`).
+    let later = s.run_for(
+        Duration::from_micros(2 * SAFE_STOP_BRAKE_TIME.total_micros()),
+        &idle(WALKING),
+    );
+    assert_eq!(later.status.state, ModeState::SafeStop);
+    assert_eq!(later.kd_nm_s_rad, stop.kd_nm_s_rad, "the policy's gains");
+    let off_posture = later
+        .position_target_rad
+        .iter()
+        .zip(&WALKING_POSE_RAD)
+        .take(NUM_POSITION_JOINTS)
+        .any(|(t, p)| (t - p).abs() > 1e-3);
+    assert!(off_posture, "the policy's targets, not the posture's");
+    // Once the policy fails, the posture is held.
+    s.edit = Box::new(|f| f.imu.angular_velocity_rad_s[0] = f32::NAN);
+    let held = s.run_for(ms(1000), &idle(WALKING));
+    assert_eq!(held.status.action, Action::SafeStop);
+    assert_near(&held.position_target_rad, &WALKING_POSE_RAD, 1e-6);
+}
+
+#[test]
 fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
