@@ -6,11 +6,10 @@
 use controller::layout::{LEGS, LocomotionMode};
 use rand::SeedableRng;
 use sim::robot::{RobotModel, default_urdf_path};
-use sim::spawn::{actuator_frame, place_on_ground, posture};
-use sim::staircase::{StaircaseOptions, staircase_command, staircase_terrain};
+use sim::spawn::actuator_frame;
+use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
 use sim::walking_expert::WalkingExpert;
 use sim::walking_expert::kinematics::foot_m;
-use sim::world::{PhysicsConfig, SimWorld};
 
 fn main() {
     let args: Vec<f32> = std::env::args()
@@ -22,27 +21,17 @@ fn main() {
     let seed = args.get(2).copied().unwrap_or(1.0) as u64;
     let speed = args.get(3).copied().unwrap_or(0.5);
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let masses = sim::passenger::PassengerConfig::REFERENCE.draw_masses(&mut rng);
+    let options = StaircaseOptions {
         riser_m: riser,
         tread_m: tread,
         speed_m_s: speed,
-    });
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let masses = sim::passenger::PassengerConfig::REFERENCE.draw_masses(&mut rng);
-    let q0 = posture(LocomotionMode::Walking);
-    let mut w = SimWorld::new(
-        &model,
-        terrain,
-        rapier3d::math::Pose::IDENTITY,
-        &q0,
-        masses,
-        PhysicsConfig::default(),
-    );
-    place_on_ground(&mut w, -stairs.flight_foot_m() - 0.6, 0.0, 0.0, &q0);
+    };
+    let (mut w, stairs) = world_on_approach(&model, &options, masses);
     let mut expert = WalkingExpert::default();
     let mut was_stance = [true; 4];
     let mut planned: [Option<[f32; 3]>; 4] = [None; 4];
-    let nosings = stairs.nosings_m();
     // The tread a point is on, and its distance to the riser behind (lower x edge) and the nosing
     // ahead (upper x edge), by the staircase's strips.
     let strips = stairs.strips(4.0);
@@ -52,7 +41,6 @@ fn main() {
             .position(|&(a, b, _)| x >= a && x < b)
             .map(|i| (i, x - strips[i].0, strips[i].1 - x))
     };
-    let _ = nosings;
     for k in 0..4500 {
         let p = w.base_pose();
         let yaw = sim::closed_loop::rpy(p.rotation)[2];

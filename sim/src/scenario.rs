@@ -535,6 +535,8 @@ pub fn run_with_progress(
             }),
         };
         let stopped = row.action >= controller::failsafe::Action::SafeStop as u8;
+        stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
+        let stopped_long = stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S;
         rows.push(row);
         if fall_time.is_none()
             && let Some(cause) = cl.fall_cause()
@@ -546,26 +548,22 @@ pub fn run_with_progress(
                 break;
             }
         }
-        if let Some(tracker) = flights.as_mut()
-            && staircase_end.is_none()
-        {
-            stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
+        if let Some(tracker) = flights.as_mut() {
             if tracker.update(cl.world.time_s(), cl.world.base_pose().translation.x) {
                 staircase_end = Some(StaircaseEnd::Exit);
                 break;
-            } else if stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S {
+            } else if stopped_long {
                 staircase_end = Some(StaircaseEnd::Stopped);
                 break;
             }
         }
         if kind == ScenarioKind::Course && course_end.is_none() {
-            stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
             if cl.world.base_pose().translation.y >= COURSE_GOAL_Y_M {
                 goal_time = Some(cl.world.time_s());
                 course_end = Some(CourseEnd::Goal);
                 break;
             }
-            if stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S {
+            if stopped_long {
                 course_end = Some(CourseEnd::Stopped);
                 break;
             }
@@ -583,8 +581,8 @@ pub fn run_with_progress(
         masses.passenger_kg,
     );
     summary.fall_cause = fall_cause;
+    let fall_row = fall_time.and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
     if let Some(tracker) = &flights {
-        let fall_row = fall_time.and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
         let x = fall_row.or(rows.last()).map_or(0.0, |r| r.base_m[0]);
         let end = match (fall_time, staircase_end) {
             (Some(_), _) => StaircaseEnd::Fell,
@@ -598,7 +596,6 @@ pub fn run_with_progress(
         summary.course_success = Some(course_end == Some(CourseEnd::Goal));
         summary.course_end = course_end;
         summary.course_goal_time_s = goal_time;
-        let fall_row = fall_time.and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
         summary.course_fall_terrain = fall_row.and_then(|r| course_column_at(r.base_m[1]));
         summary.course_fall_y_m = fall_row.map(|r| r.base_m[1]);
         summary.course_fall_state = fall_row.map(|r| r.state);

@@ -15,31 +15,24 @@ use sim::passenger::PassengerConfig;
 use sim::policy_io::{PolicyData, fixture_policy};
 use sim::robot::{RobotModel, default_urdf_path};
 use sim::sensors::SensorNoise;
-use sim::spawn::{actuator_frame, place_on_ground, posture};
-use sim::staircase::{StaircaseOptions, staircase_command, staircase_terrain};
-use sim::world::{PhysicsConfig, SimWorld};
+use sim::spawn::actuator_frame;
+use sim::staircase::{StaircaseOptions, staircase_command, staircase_terrain, world_on_approach};
 
 const WALKING: LocomotionMode = LocomotionMode::Walking;
 
 /// The student on the approach of a 0.15 m / 0.28 m staircase, facing up it.
 fn on_the_approach<'p>(model: &RobotModel, policy: &'p PolicyData, seed: u64) -> ClosedLoop<'p> {
-    let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
-        riser_m: 0.15,
-        tread_m: 0.28,
-        ..StaircaseOptions::default()
-    });
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
-    let q = posture(WALKING);
-    let mut world = SimWorld::new(
+    let (world, _) = world_on_approach(
         model,
-        terrain,
-        rapier3d::math::Pose::IDENTITY,
-        &q,
+        &StaircaseOptions {
+            riser_m: 0.15,
+            tread_m: 0.28,
+            ..StaircaseOptions::default()
+        },
         masses,
-        PhysicsConfig::default(),
     );
-    place_on_ground(&mut world, -stairs.flight_foot_m() - 0.6, 0.0, 0.0, &q);
     ClosedLoop::new(
         world,
         controller::Controller::new(policy.policy()).with_initial_mode(WALKING),

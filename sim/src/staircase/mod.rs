@@ -144,6 +144,34 @@ pub fn staircase_terrain(options: &StaircaseOptions) -> (Terrain, Staircase) {
     (Terrain::single(tile), stairs)
 }
 
+/// A world on the staircase of `options` with the robot standing in the walking posture on the
+/// approach, [`START_BEFORE_FOOT_M`] before the first riser and facing up it (no jitter), carrying
+/// `masses`, at the default physics.
+pub fn world_on_approach(
+    model: &crate::robot::RobotModel,
+    options: &StaircaseOptions,
+    masses: crate::robot::MassRandomisation,
+) -> (crate::world::SimWorld, Staircase) {
+    let (terrain, stairs) = staircase_terrain(options);
+    let q = crate::spawn::posture(controller::layout::LocomotionMode::Walking);
+    let mut world = crate::world::SimWorld::new(
+        model,
+        terrain,
+        rapier3d::math::Pose::IDENTITY,
+        &q,
+        masses,
+        crate::world::PhysicsConfig::default(),
+    );
+    crate::spawn::place_on_ground(
+        &mut world,
+        -stairs.flight_foot_m() - START_BEFORE_FOOT_M,
+        0.0,
+        0.0,
+        &q,
+    );
+    (world, stairs)
+}
+
 /// The start `(x m, y m, yaw rad)`: [`START_BEFORE_FOOT_M`] before the first flight, facing +x,
 /// jittered by up to 0.1 m along x, 0.5 m across and 0.05 rad of yaw.
 pub fn staircase_start(stairs: &Staircase, rng: &mut ChaCha8Rng) -> [f32; 3] {
