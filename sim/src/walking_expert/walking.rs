@@ -58,6 +58,15 @@ pub struct GaitParams {
     /// Move footholds that land on a step's or a box's edge to flat ground nearby
     /// ([`super::foothold::off_edges`]; true).
     pub avoid_edges: bool,
+    /// How far below its current height a stance foot that is still above the ground is held each
+    /// tick, m (0.02, 1 m/s at 50 Hz): a touch-down that came late on a lower step reaches down
+    /// instead of being held in the air while the clock loads it (STAIRS: the swing should end at
+    /// contact, not at a planned height).
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --seeds 1..40 --risers 0.15,0.18
+    /// --tread 0.28 --noise --expert`, exits of 40 at 0.15 / 0.18 m): 0 (held where it is) 30 / 33,
+    /// 0.01 35 / 24, 0.02 35 / 36, 0.03 39 / 29, 0.05 37 / 25, no limit (the ground at once) 31 / 5.
+    pub reach_down_m: f32,
     /// Lift the swing apex over the highest ground between lift-off and touch-down (a box between
     /// two lower cells), not only over the higher end (true).
     ///
@@ -96,6 +105,7 @@ impl Default for GaitParams {
             max_step_m: 0.25,
             max_command: [1.0, 0.5, 0.8],
             avoid_edges: true,
+            reach_down_m: 0.02,
             clear_path: true,
             terrain_pitch_gain: 0.75,
             terrain_pitch_deadband_rad: 0.1,
@@ -244,7 +254,12 @@ impl WalkingExpert {
         for (l, &leg) in LEGS.iter().enumerate() {
             let foot_target_world = if stance[l] {
                 self.swing_from[l] = None;
-                feet_world[l]
+                // A foot the clock has put down while it is still above the ground (a late
+                // touch-down on a lower step) keeps reaching down instead of being held in the air.
+                let f = feet_world[l];
+                let ground_m = world.terrain.height_at(f.x, f.y) + foot_radius_m(world, l);
+                let reach_m = (f.z - ground_m).clamp(0.0, gait.reach_down_m);
+                Vector::new(f.x, f.y, f.z - reach_m)
             } else {
                 let (s, per_tick) = clock.swing_progress(l);
                 let from = *self.swing_from[l].get_or_insert(feet_world[l]);
