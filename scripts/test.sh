@@ -55,6 +55,10 @@ target/pyvenv/bin/python -m pytest -q python/tests
 step "no_std proof on the host (staticlib with its own panic handler)"
 CARGO_TARGET_DIR=target/nostd-check cargo build --release --manifest-path controller/nostd-check/Cargo.toml
 
+step "panic-freedom at link time: no panic path reachable from the controller's entry points (scripts/panic_check.sh)"
+./scripts/panic_check.sh
+./scripts/panic_check.sh --deliberate-panic
+
 step "controller for thumbv7em-none-eabihf with Debian's toolchain (build-std=core)"
 RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 CARGO_TARGET_DIR=target/debian-thumbv7em \
   /usr/bin/cargo build --release -Z build-std=core -p controller --target thumbv7em-none-eabihf

@@ -35,11 +35,15 @@ pub fn clip_raw(raw: &[f32; MAX_ACTION_DIM]) -> Option<[f32; MAX_ACTION_DIM]> {
 
 fn wheel_speed(a: f32) -> f32 {
     let limit = JOINTS[NUM_POSITION_JOINTS].velocity_limit_rad_s;
-    (WHEEL_SPEED_SCALE_RAD_S * a).clamp(-limit, limit)
+    (WHEEL_SPEED_SCALE_RAD_S * a).max(-limit).min(limit)
 }
 
 /// Maps a (clipped, finite) raw action of a `kind` policy onto 20 joint targets: rad for joints
 /// `0..16`, rad/s for the wheels. Before limits.
+#[expect(
+    clippy::indexing_slicing,
+    reason = "indices from the layout's joint tables, each below NUM_JOINTS (asserted in `layout::poses`)"
+)]
 pub fn map_action(
     kind: ActionKind,
     mode: LocomotionMode,
@@ -87,6 +91,10 @@ pub fn map_action(
 /// position joints, then the raw wheel values (the wheeled teacher's own, zero for walking). This is
 /// the paper's post-process that turns teacher data into 20-d distillation labels (section 4.5,
 /// REFERENCE 3.1 export wrappers); for the student it is the identity.
+#[expect(
+    clippy::indexing_slicing,
+    reason = "indices from the layout's joint tables, each below NUM_JOINTS (asserted in `layout::poses`)"
+)]
 pub fn as_student_action(
     kind: ActionKind,
     mode: LocomotionMode,
@@ -114,9 +122,9 @@ pub fn clip_to_limits(targets: &mut [f32; NUM_JOINTS]) {
     for (t, j) in targets.iter_mut().zip(&JOINTS) {
         *t = if j.is_position() {
             let (lo, hi) = j.soft_limits_rad();
-            t.clamp(lo, hi)
+            t.max(lo).min(hi)
         } else {
-            t.clamp(-j.velocity_limit_rad_s, j.velocity_limit_rad_s)
+            t.max(-j.velocity_limit_rad_s).min(j.velocity_limit_rad_s)
         };
     }
 }
@@ -126,9 +134,9 @@ pub fn clip_to_limits(targets: &mut [f32; NUM_JOINTS]) {
 /// times the period for the wheels.
 pub fn max_step_per_tick() -> [f32; NUM_JOINTS] {
     let dt = CONTROL_PERIOD.as_secs_f32();
-    core::array::from_fn(|i| {
-        if JOINTS[i].is_position() {
-            JOINTS[i].velocity_limit_rad_s * dt
+    JOINTS.map(|j| {
+        if j.is_position() {
+            j.velocity_limit_rad_s * dt
         } else {
             WHEEL_ACCELERATION_LIMIT_RAD_S2 * dt
         }
@@ -138,6 +146,7 @@ pub fn max_step_per_tick() -> [f32; NUM_JOINTS] {
 /// Moves each of `targets` at most [`max_step_per_tick`] away from `previous`.
 pub fn rate_limit(targets: &mut [f32; NUM_JOINTS], previous: &[f32; NUM_JOINTS]) {
     for ((t, p), m) in targets.iter_mut().zip(previous).zip(max_step_per_tick()) {
-        *t = t.clamp(p - m, p + m);
+        // `max` then `min`, not `clamp`: `clamp` panics on a NaN bound.
+        *t = t.max(p - m).min(p + m);
     }
 }

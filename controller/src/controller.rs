@@ -512,10 +512,15 @@ impl<'w> Controller<'w> {
 
     fn damp(&mut self) -> ActuatorFrame {
         let mut out = self.pipeline.hold(StepFault::PolicyOutput);
-        for (i, j) in JOINTS.iter().enumerate() {
+        for ((kp, kd), j) in out
+            .kp_nm_rad
+            .iter_mut()
+            .zip(&mut out.kd_nm_s_rad)
+            .zip(&JOINTS)
+        {
             if j.is_position() {
-                out.kp_nm_rad[i] = 0.0;
-                out.kd_nm_s_rad[i] = DAMP_KD_NM_S_RAD;
+                *kp = 0.0;
+                *kd = DAMP_KD_NM_S_RAD;
             }
         }
         out.wheel_velocity_target_rad_s = [0.0; 4];
@@ -525,9 +530,9 @@ impl<'w> Controller<'w> {
 
 /// Raises the leg joints' damping to [`POSTURE_KD_NM_S_RAD`] (steering and wheels unchanged).
 fn with_posture_damping(mut out: ActuatorFrame) -> ActuatorFrame {
-    for (i, j) in JOINTS.iter().enumerate() {
+    for (kd, j) in out.kd_nm_s_rad.iter_mut().zip(&JOINTS) {
         if j.is_position() && j.kind != JointKind::Upper2 {
-            out.kd_nm_s_rad[i] = out.kd_nm_s_rad[i].max(POSTURE_KD_NM_S_RAD);
+            *kd = kd.max(POSTURE_KD_NM_S_RAD);
         }
     }
     out
@@ -536,9 +541,9 @@ fn with_posture_damping(mut out: ActuatorFrame) -> ActuatorFrame {
 /// Lowers the wheels' damping to [`TRANSFORM_WHEEL_KD_NM_S_RAD`], so they roll with the body as the
 /// legs move it over the ground instead of skidding.
 fn with_rolling_wheels(mut out: ActuatorFrame) -> ActuatorFrame {
-    for (i, j) in JOINTS.iter().enumerate() {
+    for (kd, j) in out.kd_nm_s_rad.iter_mut().zip(&JOINTS) {
         if !j.is_position() {
-            out.kd_nm_s_rad[i] = TRANSFORM_WHEEL_KD_NM_S_RAD;
+            *kd = TRANSFORM_WHEEL_KD_NM_S_RAD;
         }
     }
     out

@@ -81,6 +81,10 @@ const CROSSOVER_CALF_ABS_RAD: f32 = -1.346;
 /// between feet and wheels slowly.
 pub const CROSSOVER_POSE_RAD: [f32; NUM_JOINTS] = crossover_pose();
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn crossover_pose() -> [f32; NUM_JOINTS] {
     let mut q = WHEELED_POSE_RAD;
     let mut l = 0;

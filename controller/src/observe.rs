@@ -55,6 +55,10 @@ pub struct ObsInputs<'a> {
 
 /// Builds the observation of a `kind` policy. Every input is checked finite and bounded, so the output
 /// is finite and has exactly `kind.obs_dim()` entries.
+#[expect(
+    clippy::indexing_slicing,
+    reason = "indices from the layout's joint tables, each below NUM_JOINTS (asserted in `layout::poses`)"
+)]
 pub fn build(kind: ActionKind, inputs: &ObsInputs<'_>) -> Observation {
     let f = inputs.frame.frame();
     let mut obs = Observation {

@@ -216,3 +216,26 @@ fn teacher_actions_as_student_labels() {
     let t_teacher = map_action(ActionKind::Wheeled, LocomotionMode::Wheeled, &a);
     assert!(t_student.iter().zip(&t_teacher).all(|(x, y)| close(*x, *y)));
 }
+
+/// `f32::clamp` panics on a NaN or reversed bound; the limits that bound the controller's outputs
+/// use `max` then `min`, so a mis-configured limit or a NaN held target bounds nothing but panics
+/// nothing (before, a negative velocity limit panicked `Command::check`).
+#[test]
+fn bad_bounds_clip_without_panicking() {
+    let cmd = Command {
+        vx_m_s: 0.5,
+        ..Command::idle(LocomotionMode::Walking)
+    };
+    for limit in [-1.0, f32::NAN] {
+        let limits = VelocityLimits {
+            vx_m_s: limit,
+            vy_m_s: limit,
+            yaw_rate_rad_s: limit,
+        };
+        let checked = cmd.check(&limits).expect("a finite command passes");
+        assert!(checked.velocity().iter().all(|v| v.is_finite()));
+    }
+    let mut t = [0.1; NUM_JOINTS];
+    rate_limit(&mut t, &[f32::NAN; NUM_JOINTS]);
+    assert!(t.iter().all(|v| v.is_finite()), "{t:?}");
+}

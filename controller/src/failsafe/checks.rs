@@ -118,7 +118,11 @@ pub fn tracking_error_present(
 /// Whether at least [`SATURATION_FRACTION`] of the first `dim` raw outputs sit at the action clip.
 pub fn saturation_present(raw: &[f32; MAX_ACTION_DIM], dim: usize) -> bool {
     let dim = dim.min(MAX_ACTION_DIM);
-    let at_clip = raw[..dim].iter().filter(|a| a.abs() >= ACTION_CLIP).count();
+    let at_clip = raw
+        .iter()
+        .take(dim)
+        .filter(|a| a.abs() >= ACTION_CLIP)
+        .count();
     dim > 0 && at_clip as f32 >= SATURATION_FRACTION * dim as f32
 }
 

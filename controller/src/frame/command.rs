@@ -56,11 +56,13 @@ impl Command {
         let velocity = if self.stop {
             [0.0; 3]
         } else {
+            // `max` then `min`, not `clamp`, which panics on bounds out of order or NaN (a
+            // mis-configured limit must not panic the controller).
+            let within = |x: f32, limit: f32| x.max(-limit).min(limit);
             [
-                self.vx_m_s.clamp(-limits.vx_m_s, limits.vx_m_s),
-                self.vy_m_s.clamp(-limits.vy_m_s, limits.vy_m_s),
-                self.yaw_rate_rad_s
-                    .clamp(-limits.yaw_rate_rad_s, limits.yaw_rate_rad_s),
+                within(self.vx_m_s, limits.vx_m_s),
+                within(self.vy_m_s, limits.vy_m_s),
+                within(self.yaw_rate_rad_s, limits.yaw_rate_rad_s),
             ]
         };
         Ok(ValidCommand {

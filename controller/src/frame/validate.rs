@@ -147,6 +147,10 @@ const fn seq_newer(seq: u32, prev: u32) -> bool {
 impl<'a> ValidFrame<'a> {
     /// Checks every field of `frame` against `limits`, and its stamp against `previous` (the stamp of
     /// the last accepted frame, `None` after start or reset). Never panics.
+    #[expect(
+        clippy::indexing_slicing,
+        reason = "check_all's index runs over a [f32; NUM_JOINTS], and JOINTS has NUM_JOINTS entries"
+    )]
     pub fn new(
         frame: &'a SensorFrame,
         previous: Option<FrameStamp>,

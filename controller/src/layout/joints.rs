@@ -230,6 +230,10 @@ const JOINT_NAMES: [&str; NUM_JOINTS] = [
     "RR_wheel",
 ];
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn build_joints() -> [JointSpec; NUM_JOINTS] {
     let mut out = [JointSpec {
         name: "",

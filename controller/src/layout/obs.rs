@@ -96,6 +96,10 @@ pub const STUDENT_TERMS: [ObsTerm; 10] = [
     term("mode", 2),
 ];
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn total(terms: &[ObsTerm]) -> usize {
     let mut s = 0;
     let mut i = 0;
@@ -171,6 +175,10 @@ impl ActionKind {
 /// 2: the gait clock in the walking teacher's and the student's observations.
 pub const LAYOUT_VERSION: u16 = 2;
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn fnv1a(mut h: u32, bytes: &[u8]) -> u32 {
     let mut i = 0;
     while i < bytes.len() {
@@ -181,6 +189,10 @@ const fn fnv1a(mut h: u32, bytes: &[u8]) -> u32 {
     h
 }
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn hash_terms(mut h: u32, terms: &[ObsTerm]) -> u32 {
     let mut i = 0;
     while i < terms.len() {
@@ -191,6 +203,10 @@ const fn hash_terms(mut h: u32, terms: &[ObsTerm]) -> u32 {
     h
 }
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn layout_hash() -> u32 {
     // FNV-1a (32 bit) over the joint names in order and every kind's term names and sizes in order:
     // a silent reorder in any crate changes it, and policy files carry it.

@@ -61,6 +61,10 @@ const fn block(kind: JointKind) -> [usize; NUM_LEGS] {
     ]
 }
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn concat<const A: usize, const N: usize>(parts: [[usize; NUM_LEGS]; A]) -> [usize; N] {
     let mut out = [0; N];
     let mut p = 0;
@@ -90,6 +94,28 @@ pub const WHEELED_POSITION_JOINTS: [usize; 12] = concat([
     block(JointKind::Upper2),
 ]);
 
+/// Every joint table's entries index the 20 joints: the controller indexes its joint arrays with
+/// them unchecked (`clippy::indexing_slicing` is denied everywhere else).
+const _: () = {
+    #[expect(
+        clippy::indexing_slicing,
+        reason = "const evaluation: out of range fails the build"
+    )]
+    const fn all_below(table: &[usize], n: usize) -> bool {
+        let mut i = 0;
+        while i < table.len() {
+            if table[i] >= n {
+                return false;
+            }
+            i += 1;
+        }
+        true
+    }
+    assert!(all_below(&WALKING_JOINTS, NUM_JOINTS));
+    assert!(all_below(&WHEELED_POSITION_JOINTS, NUM_JOINTS));
+    assert!(all_below(&WHEELED_ACTION_JOINTS, NUM_JOINTS));
+};
+
 /// The wheeled teacher's 16 controlled joints, in its action order: hips, upper1, upper2, wheels
 /// (paper section 4.3, REFERENCE 3.1).
 pub const WHEELED_ACTION_JOINTS: [usize; 16] = concat([
@@ -115,6 +141,10 @@ struct PoseSpec {
     lower_rad: f32,
 }
 
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
+)]
 const fn pose(spec: PoseSpec) -> [f32; NUM_JOINTS] {
     let mut out = [0.0; NUM_JOINTS];
     let mut l = 0;

@@ -265,7 +265,7 @@ impl<'a> PolicyFile<'a> {
     /// Parses and checks `bytes` (see the module docs for the order of checks and their errors).
     pub fn parse(bytes: &'a [u8]) -> Result<Self, PolicyError> {
         let Some((prefix, rest)) = bytes.split_first_chunk::<PREFIX_LEN>() else {
-            return Err(if bytes.len() >= 4 && bytes[..4] != MAGIC {
+            return Err(if bytes.get(..4).is_some_and(|m| m != MAGIC) {
                 PolicyError::BadMagic
             } else {
                 PolicyError::Truncated
@@ -300,26 +300,29 @@ impl<'a> PolicyFile<'a> {
         if bytes.len() > total {
             return Err(PolicyError::TrailingBytes);
         }
-        let stored =
-            u32::from_le_bytes([bytes[end], bytes[end + 1], bytes[end + 2], bytes[end + 3]]);
-        if CRC.checksum(&bytes[..end]) != stored {
+        let (Some(body), Some(stored), Some(params_le)) = (
+            bytes.get(..end),
+            bytes
+                .get(end..total)
+                .and_then(|b| <[u8; 4]>::try_from(b).ok()),
+            bytes.get(params_start..end),
+        ) else {
+            return Err(PolicyError::Truncated);
+        };
+        let stored = u32::from_le_bytes(stored);
+        if CRC.checksum(body) != stored {
             return Err(PolicyError::BadChecksum);
         }
         header.check_contract()?;
-        let params_le = &bytes[params_start..end];
-        let mut floats = params_le
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]));
-        if !floats.all(f32::is_finite) {
+        if !le_floats(params_le).all(f32::is_finite) {
             return Err(PolicyError::NonFiniteParams);
         }
         if header.normaliser {
             let n = header.shape.input as usize;
-            let std = &params_le[4 * n..8 * n];
-            if std
-                .chunks_exact(4)
-                .any(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) <= 0.0)
-            {
+            let Some(std) = params_le.get(4 * n..8 * n) else {
+                return Err(PolicyError::Truncated);
+            };
+            if le_floats(std).any(|s| s <= 0.0) {
                 return Err(PolicyError::InvalidNormaliser);
             }
         }
@@ -359,8 +362,8 @@ impl<'a> PolicyFile<'a> {
         let out = out
             .get_mut(..self.param_count())
             .ok_or(PolicyError::BufferTooSmall)?;
-        for (o, c) in out.iter_mut().zip(self.params_le.chunks_exact(4)) {
-            *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        for (o, p) in out.iter_mut().zip(le_floats(self.params_le)) {
+            *o = p;
         }
         Ok(out)
     }
@@ -370,9 +373,18 @@ impl<'a> PolicyFile<'a> {
         params.len() == self.param_count()
             && params
                 .iter()
-                .zip(self.params_le.chunks_exact(4))
-                .all(|(p, c)| p.to_bits() == u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .zip(le_floats(self.params_le))
+                .all(|(p, q)| p.to_bits() == q.to_bits())
     }
+}
+
+/// The little-endian f32s in `bytes`, four bytes each (a trailing partial one is dropped; a file's
+/// parameter block is checked to be whole before this runs).
+fn le_floats(bytes: &[u8]) -> impl Iterator<Item = f32> + '_ {
+    bytes
+        .chunks_exact(4)
+        .filter_map(|c| <[u8; 4]>::try_from(c).ok())
+        .map(f32::from_le_bytes)
 }
 
 fn layer_bytes(header: &PolicyHeader) -> Option<usize> {
@@ -383,7 +395,8 @@ fn layer_bytes(header: &PolicyHeader) -> Option<usize> {
         0
     };
     for w in dims.windows(2) {
-        n = n.checked_add(w[1].checked_mul(w[0].checked_add(1)?)?)?;
+        let &[inputs, outputs] = w else { return None };
+        n = n.checked_add(outputs.checked_mul(inputs.checked_add(1)?)?)?;
     }
     n.checked_mul(4)
 }

@@ -53,7 +53,11 @@ fn permute(src: &[f32], n_in: usize, n_out: usize, dst: &mut [f32], pack: bool) 
             } else {
                 (packed_at, row_at)
             };
-            dst[to] = src[from];
+            // In range by construction (both are below n_in * n_out = len); `get` keeps a
+            // mistake here from panicking.
+            if let (Some(d), Some(&v)) = (dst.get_mut(to), src.get(from)) {
+                *d = v;
+            }
         }
     }
     true

@@ -36,28 +36,42 @@ pub fn encode_policy(
     }
     if header.normaliser {
         let n = header.shape.input as usize;
-        if params[n..2 * n].iter().any(|&s| s <= 0.0) {
+        let std = params.get(n..2 * n).ok_or(PolicyError::ShapeMismatch)?;
+        if std.iter().any(|&s| s <= 0.0) {
             return Err(PolicyError::InvalidNormaliser);
         }
     }
     let total = encoded_len(header)?;
     let out = out.get_mut(..total).ok_or(PolicyError::BufferTooSmall)?;
     out.fill(0);
-    out[..4].copy_from_slice(&MAGIC);
-    out[4..6].copy_from_slice(&FORMAT_VERSION.to_le_bytes());
-    let h = postcard::to_slice(
-        header,
-        &mut out[PREFIX_LEN..PREFIX_LEN + MAX_HEADER_LEN.min(total - PREFIX_LEN)],
-    )
-    .map_err(|_| PolicyError::MalformedHeader)?
-    .len();
-    out[6..8].copy_from_slice(&(h as u16).to_le_bytes());
+    let (prefix, rest) = out
+        .split_first_chunk_mut::<PREFIX_LEN>()
+        .ok_or(PolicyError::BufferTooSmall)?;
+    let header_room = rest
+        .get_mut(..MAX_HEADER_LEN.min(total.saturating_sub(PREFIX_LEN)))
+        .ok_or(PolicyError::BufferTooSmall)?;
+    let h = postcard::to_slice(header, header_room)
+        .map_err(|_| PolicyError::MalformedHeader)?
+        .len();
+    let [magic @ .., version_lo, version_hi, len_lo, len_hi] = prefix;
+    *magic = MAGIC;
+    [*version_lo, *version_hi] = FORMAT_VERSION.to_le_bytes();
+    [*len_lo, *len_hi] = (h as u16).to_le_bytes();
     let start = PREFIX_LEN + h + padding(h);
-    for (dst, p) in out[start..].chunks_exact_mut(4).zip(params) {
+    let end = total
+        .checked_sub(CRC_LEN)
+        .ok_or(PolicyError::BufferTooSmall)?;
+    let params_out = out.get_mut(start..end).ok_or(PolicyError::ShapeMismatch)?;
+    for (dst, p) in params_out.chunks_exact_mut(4).zip(params) {
         dst.copy_from_slice(&p.to_le_bytes());
     }
-    let end = total - CRC_LEN;
-    let crc = CRC.checksum(&out[..end]);
-    out[end..].copy_from_slice(&crc.to_le_bytes());
+    let (body, crc_out) = out
+        .split_at_mut_checked(end)
+        .ok_or(PolicyError::BufferTooSmall)?;
+    let crc = CRC.checksum(body);
+    let crc_out: &mut [u8; CRC_LEN] = crc_out
+        .try_into()
+        .map_err(|_| PolicyError::BufferTooSmall)?;
+    *crc_out = crc.to_le_bytes();
     Ok(total)
 }

@@ -12,7 +12,7 @@
 //! project onto the same point as their centres.
 
 use crate::frame::SensorFrame;
-use crate::layout::{JointKind, LEGS, Leg, NUM_JOINTS, NUM_LEGS, joint_index};
+use crate::layout::{JointKind, LEGS, Leg, NUM_JOINTS, joint_index};
 
 use super::SupportSet;
 use super::polygon::MAX_CONTACTS;
@@ -68,6 +68,10 @@ fn add(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 }
 
 /// A point given in `leg`'s thigh frame, in the base frame.
+#[expect(
+    clippy::indexing_slicing,
+    reason = "joint_index(kind, leg) < 4 * NUM_LEGS = NUM_POSITION_JOINTS"
+)]
 fn thigh_to_base(leg: Leg, q_rad: &[f32; NUM_JOINTS], p_thigh: [f32; 3]) -> [f32; 3] {
     let hip = q_rad[joint_index(JointKind::Hip, leg)];
     let upper1 = q_rad[joint_index(JointKind::Upper1, leg)];
@@ -81,6 +85,10 @@ pub fn wheel_centre_m(leg: Leg, q_rad: &[f32; NUM_JOINTS]) -> [f32; 3] {
 }
 
 /// Centre of `leg`'s foot in the base frame, m, at joint angles `q_rad`.
+#[expect(
+    clippy::indexing_slicing,
+    reason = "joint_index(kind, leg) < 4 * NUM_LEGS = NUM_POSITION_JOINTS"
+)]
 pub fn foot_centre_m(leg: Leg, q_rad: &[f32; NUM_JOINTS]) -> [f32; 3] {
     let lower = q_rad[joint_index(JointKind::Lower, leg)];
     thigh_to_base(leg, q_rad, add(LOWER_ORIGIN_M, rot_y(lower, FOOT_CENTRE_M)))
@@ -100,14 +108,23 @@ pub fn support_points(
         SupportSet::Any => (true, true),
     };
     let mut n = 0;
-    for (l, &leg) in LEGS.iter().enumerate().take(NUM_LEGS) {
-        if feet && frame.foot_contact_force_n[l] > CONTACT_FORCE_THRESHOLD_N {
-            out[n] = foot_centre_m(leg, q);
+    let mut add = |p: [f32; 3]| {
+        // Four legs, two contacts each: `out` has room for all of them.
+        if let Some(slot) = out.get_mut(n) {
+            *slot = p;
             n += 1;
         }
-        if wheels && frame.wheel_contact_force_n[l] > CONTACT_FORCE_THRESHOLD_N {
-            out[n] = wheel_centre_m(leg, q);
-            n += 1;
+    };
+    for ((&leg, &foot_n), &wheel_n) in LEGS
+        .iter()
+        .zip(&frame.foot_contact_force_n)
+        .zip(&frame.wheel_contact_force_n)
+    {
+        if feet && foot_n > CONTACT_FORCE_THRESHOLD_N {
+            add(foot_centre_m(leg, q));
+        }
+        if wheels && wheel_n > CONTACT_FORCE_THRESHOLD_N {
+            add(wheel_centre_m(leg, q));
         }
     }
     n

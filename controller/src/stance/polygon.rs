@@ -83,8 +83,8 @@ pub fn support_margin_m(contacts_m: &[[f32; 3]], com_m: [f32; 3], up: [f32; 3]) 
         *p = [dot3(d, e1), dot3(d, e2)];
     }
     let mut hull = [[0.0f32; 2]; 2 * MAX_CONTACTS];
-    let m = convex_hull(&mut pts[..n], &mut hull);
-    let margin = signed_margin(&hull[..m]);
+    let m = convex_hull(pts.get_mut(..n).unwrap_or_default(), &mut hull);
+    let margin = signed_margin(hull.get(..m).unwrap_or_default());
     if margin.is_finite() {
         margin
     } else {
@@ -93,65 +93,96 @@ pub fn support_margin_m(contacts_m: &[[f32; 3]], com_m: [f32; 3], up: [f32; 3]) 
 }
 
 /// Andrew's monotone chain: writes the hull of `pts` counter-clockwise into `hull` (no repeated first
-/// point, collinear points dropped) and returns its length. Sorts `pts` in place.
+/// point, collinear points dropped) and returns its length. Sorts `pts` in place. Uses at most
+/// [`MAX_CONTACTS`] points (the chain then fits `hull`: it writes at most two per point).
 fn convex_hull(pts: &mut [P2], hull: &mut [P2; 2 * MAX_CONTACTS]) -> usize {
+    let n = pts.len().min(MAX_CONTACTS);
+    let pts = pts.get_mut(..n).unwrap_or_default();
     // Insertion sort by (x, y): at most eight points, no allocation, total order (no NaN reaches here
     // from validated frames; a NaN compares false and simply stays in place).
-    for i in 1..pts.len() {
+    for i in 1..n {
         let mut j = i;
         while j > 0
-            && (pts[j][0] < pts[j - 1][0]
-                || (pts[j][0] == pts[j - 1][0] && pts[j][1] < pts[j - 1][1]))
+            && pts
+                .get(j)
+                .zip(pts.get(j - 1))
+                .is_some_and(|(a, b)| precedes(*a, *b))
         {
             pts.swap(j, j - 1);
             j -= 1;
         }
     }
-    let n = pts.len();
     if n < 3 {
-        hull[..n].copy_from_slice(pts);
-        if n == 2 && norm2([pts[1][0] - pts[0][0], pts[1][1] - pts[0][1]]) < GEOMETRY_EPS {
+        for (h, p) in hull.iter_mut().zip(pts.iter()) {
+            *h = *p;
+        }
+        if let [a, b] = pts
+            && norm2([b[0] - a[0], b[1] - a[1]]) < GEOMETRY_EPS
+        {
             return 1;
         }
         return n;
     }
     let mut k = 0;
     for &p in pts.iter() {
-        while k >= 2 && cross2(hull[k - 2], hull[k - 1], p) <= GEOMETRY_EPS * GEOMETRY_EPS {
+        while k >= 2 && drops_last(hull, k, p) {
             k -= 1;
         }
-        hull[k] = p;
-        k += 1;
+        push(hull, &mut k, p);
     }
     let lower = k + 1;
     for &p in pts.iter().rev().skip(1) {
-        while k >= lower && cross2(hull[k - 2], hull[k - 1], p) <= GEOMETRY_EPS * GEOMETRY_EPS {
+        while k >= lower && drops_last(hull, k, p) {
             k -= 1;
         }
-        hull[k] = p;
-        k += 1;
+        push(hull, &mut k, p);
     }
     // The chain ends where it started.
     let m = k.saturating_sub(1).max(1);
-    if m == 2 && norm2([hull[1][0] - hull[0][0], hull[1][1] - hull[0][1]]) < GEOMETRY_EPS {
+    if let [a, b] = hull.get(..m).unwrap_or_default()
+        && norm2([b[0] - a[0], b[1] - a[1]]) < GEOMETRY_EPS
+    {
         return 1;
     }
     m
 }
 
+/// Whether `a` comes before `b` in (x, y) order.
+fn precedes(a: P2, b: P2) -> bool {
+    a[0] < b[0] || (a[0] == b[0] && a[1] < b[1])
+}
+
+/// Whether the chain's last point `hull[k - 1]` goes: `hull[k - 2]`, `hull[k - 1]` and `p` do not
+/// turn counter-clockwise by more than the geometry tolerance (false where the chain is shorter
+/// than two).
+fn drops_last(hull: &[P2], k: usize, p: P2) -> bool {
+    matches!(
+        hull.get(k.wrapping_sub(2)..k),
+        Some(&[a, b]) if cross2(a, b, p) <= GEOMETRY_EPS * GEOMETRY_EPS
+    )
+}
+
+/// Appends `p` to the chain at `k` (a full chain, which [`convex_hull`]'s bound rules out, keeps
+/// its length).
+fn push(hull: &mut [P2], k: &mut usize, p: P2) {
+    if let Some(slot) = hull.get_mut(*k) {
+        *slot = p;
+        *k += 1;
+    }
+}
+
 /// Signed margin of the origin to the convex polygon `hull` (counter-clockwise).
 fn signed_margin(hull: &[P2]) -> f32 {
-    match hull.len() {
-        0 => NO_SUPPORT_MARGIN_M,
-        1 => -norm2(hull[0]),
-        2 => -origin_to_segment(hull[0], hull[1]),
-        m => {
+    match *hull {
+        [] => NO_SUPPORT_MARGIN_M,
+        [a] => -norm2(a),
+        [a, b] => -origin_to_segment(a, b),
+        _ => {
             let mut inside = true;
             let mut edge_line = f32::INFINITY;
             let mut to_boundary = f32::INFINITY;
-            for i in 0..m {
-                let a = hull[i];
-                let b = hull[(i + 1) % m];
+            // Each edge (a, b), the last one closing the polygon.
+            for (&a, &b) in hull.iter().zip(hull.iter().cycle().skip(1)) {
                 let len = norm2([b[0] - a[0], b[1] - a[1]]);
                 // Signed distance to the edge's line, positive on the inner (left) side.
                 let d = cross2(a, b, [0.0, 0.0]) / len;

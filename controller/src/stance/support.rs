@@ -74,7 +74,7 @@ pub fn evaluate(frame: &SensorFrame, set: SupportSet) -> Stance {
     let g = frame.imu.projected_gravity;
     let up = [-g[0], -g[1], -g[2]];
     Stance {
-        margin_m: support_margin_m(&points[..n], NOMINAL_COM_M, up),
+        margin_m: support_margin_m(points.get(..n).unwrap_or_default(), NOMINAL_COM_M, up),
         contacts: n as u8,
     }
 }

@@ -9,6 +9,19 @@
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
+// Panic-freedom, as in `controller` (docs/architecture.md, "Panic-freedom").
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic,
+        clippy::unreachable,
+        clippy::todo,
+        clippy::unimplemented,
+        clippy::indexing_slicing
+    )
+)]
 
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::time::{CONTROL_PERIOD, Duration, Instant};
@@ -154,14 +167,18 @@ pub fn encode<T: serde::Serialize>(
     out: &mut [u8; MAX_FRAME],
 ) -> Result<usize, LinkError> {
     let mut payload = [0u8; MAX_PAYLOAD];
-    let used = postcard::to_slice(message, &mut payload[..MAX_PAYLOAD - 4])
+    let (body, _crc_room) = payload.split_at_mut(MAX_PAYLOAD - 4);
+    let used = postcard::to_slice(message, body)
         .map_err(|_| LinkError::Oversized)?
         .len();
-    let crc = CRC.checksum(&payload[..used]);
-    payload[used..used + 4].copy_from_slice(&crc.to_le_bytes());
-    let n = cobs::try_encode(&payload[..used + 4], &mut out[..MAX_FRAME - 1])
-        .map_err(|_| LinkError::Oversized)?;
-    out[n] = 0;
+    let crc = CRC.checksum(body.get(..used).unwrap_or_default());
+    let framed = payload.get_mut(..used + 4).ok_or(LinkError::Oversized)?;
+    if let Some((_, crc_out)) = framed.split_last_chunk_mut::<4>() {
+        *crc_out = crc.to_le_bytes();
+    }
+    let (room, _delimiter) = out.split_at_mut(MAX_FRAME - 1);
+    let n = cobs::try_encode(framed, room).map_err(|_| LinkError::Oversized)?;
+    *out.get_mut(n).ok_or(LinkError::Oversized)? = 0;
     Ok(n + 1)
 }
 
@@ -174,8 +191,10 @@ pub fn decode<'de, T: serde::Deserialize<'de>>(frame: &'de mut [u8]) -> Result<T
     if n < 4 {
         return Err(LinkError::Truncated);
     }
-    let (payload, crc) = frame[..n].split_at(n - 4);
-    let want = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
+    let Some((payload, crc)) = frame.get(..n).and_then(|f| f.split_last_chunk::<4>()) else {
+        return Err(LinkError::Truncated);
+    };
+    let want = u32::from_le_bytes(*crc);
     if CRC.checksum(payload) != want {
         return Err(LinkError::BadCrc);
     }
@@ -218,11 +237,11 @@ impl Deframer {
             } else if len == 0 {
                 Ok(None)
             } else {
-                Ok(Some(&mut self.buf[..len]))
+                Ok(self.buf.get_mut(..len))
             };
         }
-        if self.len < MAX_FRAME {
-            self.buf[self.len] = byte;
+        if let Some(slot) = self.buf.get_mut(self.len) {
+            *slot = byte;
             self.len += 1;
         } else {
             self.overflowed = true;
