@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The link-time panic check (docs/architecture.md, "Panic-freedom"): links controller/panic-check
+# The link-time panic check (ARCHITECTURE 5, "Panic-freedom"): links controller/panic-check
 # for thumbv7em-none-eabihf, whose panic handler calls a symbol defined nowhere, so the link fails
 # if any panic path is reachable from the policy loader, the frame decoders or Controller::step.
 # `--locate` links it with a panic handler that exists instead and lists, from the disassembly,

@@ -36,8 +36,11 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 step "host tests"
 cargo test --workspace --release
 
-step "random-input campaign against Controller::step (a smoke run; the README's figure is 10^7 steps)"
-cargo run --release -q -p tqw-tests --bin random_campaign -- --steps 200000 --seed 1
+step "random-input campaign against Controller::step (10^6 steps; the README's figure is 10^7)"
+cargo run --release -q -p tqw-tests --bin random_campaign -- --steps 1000000 --seed 1
+
+step "regression gates: the shipped policies on the course and under faults, against their floors (scripts/gates.sh)"
+./scripts/gates.sh
 
 step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
 scripts/fuzz.sh smoke 8

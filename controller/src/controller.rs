@@ -65,6 +65,10 @@ pub struct Controller<'w> {
     ramp: CommandRamp,
 }
 
+// Everything kept between ticks, the parameters borrowed, not included: a pipeline, a mode manager
+// (a transformation's start targets), a safe-stop posture, about 0.75 KiB.
+const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1024);
+
 impl<'w> Controller<'w> {
     /// A controller running `policy` with the default frame and velocity limits. A teacher stays in
     /// its own mode; the student starts wheeled (REFERENCE 2.5) and can transform.

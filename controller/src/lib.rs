@@ -22,7 +22,7 @@
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
-// Panic-freedom (docs/architecture.md, "Panic-freedom"): no unwrap, expect, panic or unchecked
+// Panic-freedom (ARCHITECTURE 5, "Panic-freedom"): no unwrap, expect, panic or unchecked
 // index outside the tests. Each allowed index says why it is in range; the link-time check
 // (`scripts/panic_check.sh`) proves that no panic path survives in the firmware's entry points.
 #![cfg_attr(

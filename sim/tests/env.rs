@@ -1,7 +1,9 @@
 //! The training environment: shapes, rewards, terminations, time-outs, commands and curriculum.
 
 use controller::layout::{ActionKind, STUDENT_OBS_DIM};
-use sim::env::{Curriculum, CurriculumConfig, EnvConfig, REWARD_TERMS, RewardWeights, VecEnv};
+use sim::env::{
+    Curriculum, CurriculumConfig, EndCause, EnvConfig, REWARD_TERMS, RewardWeights, VecEnv,
+};
 use sim::robot::{RobotModel, default_urdf_path};
 
 fn model() -> RobotModel {
@@ -65,34 +67,62 @@ fn holding_the_posture_times_out_after_twenty_seconds_with_positive_reward() {
     }
 }
 
+/// Large sinusoidal actions on hips, thighs and calves of environments 0 and 1; environments 2
+/// and 3 hold the walking posture (a zero action).
+fn flailing_and_still(step: usize) -> Vec<f32> {
+    (0..4 * 12)
+        .map(|k| {
+            if k < 2 * 12 {
+                8.0 * ((k * 7 + step * 13) as f32).sin()
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
 #[test]
 fn flailing_walker_falls_and_is_reset() {
-    // Large random actions knock the walking robot over: terminations, not time-outs, and fresh
-    // observations after the reset.
+    // Large random actions knock the walking robot over: falls (a tilt or a body on the ground), not
+    // time-outs or rejected frames, and each fallen environment starts again: its world from tick 0,
+    // its base upright over the ground, its episode counter from 1.
     let mut env = VecEnv::new(model(), EnvConfig::walking(4, 2));
-    let mut terminated = 0;
+    let mut falls = 0;
     for step in 0..300 {
-        let a: Vec<f32> = (0..4 * 12)
-            .map(|k| 8.0 * ((k * 7 + step * 13) as f32).sin())
-            .collect();
-        let r = env.step(&a);
-        terminated += r.episodes.iter().filter(|e| !e.timed_out()).count();
+        let r = env.step(&flailing_and_still(step));
+        for e in &r.episodes {
+            assert!(e.env < 2, "an environment that stood still ended: {e:?}");
+            assert!(
+                matches!(e.cause, EndCause::Tilted | EndCause::BodyContact),
+                "not a fall: {e:?}"
+            );
+            falls += 1;
+            let world = env.world(e.env);
+            assert!(
+                world.ticks() <= 1,
+                "world not reset: tick {}",
+                world.ticks()
+            );
+            let [roll, pitch, _] = sim::closed_loop::rpy(world.base_pose().rotation);
+            assert!(roll.abs() < 0.05 && pitch.abs() < 0.05, "{roll} {pitch}");
+        }
+        assert!(env.observations().iter().all(|x| x.is_finite()));
     }
-    assert!(terminated > 0);
-    assert!(env.observations().iter().all(|x| x.is_finite()));
+    assert!(falls >= 2, "{falls} falls");
 }
 
 #[test]
 fn a_termination_weight_prices_each_early_end_once() {
-    // The flailing walker of the test above, with a termination priced at -200 (times the 0.02 s
-    // step): each episode that ends early (a fall or a rejected frame) carries the price once in its
-    // `termination` term, and a time-out never.
+    // Two flailing walkers and two that stand still, over episodes of 2 s: each episode that ends
+    // early carries the termination price (-200, times the 0.02 s step) once in its `termination`
+    // term, and each time-out never. Both kinds of end occur.
     let weight = -200.0;
     let rewards = RewardWeights::WALKING.with("termination", weight).unwrap();
     let mut env = VecEnv::new(
         model(),
         EnvConfig {
             rewards,
+            episode_s: 2.0,
             ..EnvConfig::walking(4, 2)
         },
     );
@@ -100,18 +130,19 @@ fn a_termination_weight_prices_each_early_end_once() {
         .iter()
         .position(|t| *t == "termination")
         .unwrap();
-    let mut falls = 0;
+    let (mut falls, mut time_outs) = (0, 0);
     for step in 0..300 {
-        let a: Vec<f32> = (0..4 * 12)
-            .map(|k| 8.0 * ((k * 7 + step * 13) as f32).sin())
-            .collect();
-        for e in env.step(&a).episodes {
+        for e in env.step(&flailing_and_still(step)).episodes {
             let expected = if e.timed_out() { 0.0 } else { weight * 0.02 };
             assert!((e.terms[k] - expected).abs() < 1e-4, "{e:?}");
             falls += usize::from(!e.timed_out());
+            time_outs += usize::from(e.timed_out());
         }
     }
-    assert!(falls > 0);
+    assert!(
+        falls > 0 && time_outs >= 4,
+        "{falls} falls, {time_outs} time-outs"
+    );
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! The training environments' trace for fixed seeds, against `fixtures/vec_env/*.json`: the same
 //! file the Python package's test (`python/tests/test_vec_env.py`) replays through `tqw.VecEnv`, so
 //! that both check the same bits. `BLESS=1 cargo test -p sim --test vec_env_trace` writes the files
-//! anew after an intended change.
+//! anew after an intended change (each only if a second run reproduces it) and then fails, so that a
+//! run with `BLESS` set can never pass as a check.
 //!
 //! A trace runs `steps` ticks under the actions `a[t][e][j] = ((7 (e action_dim + j) + t) mod 11 - 5)
 //! / 8` (exact in f32 and in Python), with episodes of 0.19 s (10 ticks) so that every environment
@@ -94,10 +95,22 @@ fn check(name: &str, mode: &str, policy: &str) {
     let trace = record(mode, policy, 3, 7);
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../fixtures/vec_env/{name}.json"));
+    // Every environment ended three times, so the final observations were covered.
+    let ends: usize = trace.steps.iter().map(|s| s.ended.len()).sum();
+    assert_eq!(ends, 9, "{name}");
     if std::env::var_os("BLESS").is_some() {
+        // Only a trace that a second run reproduces bit for bit is written.
+        assert_eq!(
+            record(mode, policy, 3, 7),
+            trace,
+            "{name}: two runs differ; not blessed"
+        );
         let text = serde_json::to_string_pretty(&trace).unwrap();
         std::fs::write(&path, text + "\n").unwrap();
-        return;
+        panic!(
+            "{name}: BLESS wrote {}; run again without BLESS to check against it",
+            path.display()
+        );
     }
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("{}: {e}; BLESS=1 writes it", path.display()));
@@ -106,9 +119,6 @@ fn check(name: &str, mode: &str, policy: &str) {
         assert_eq!(a, b, "{name}: tick {t} differs from the fixture");
     }
     assert_eq!(trace, expected, "{name}: differs from the fixture");
-    // Every environment ended three times, so the final observations were covered.
-    let ends: usize = trace.steps.iter().map(|s| s.ended.len()).sum();
-    assert_eq!(ends, 9, "{name}");
 }
 
 #[test]

@@ -1,7 +1,6 @@
 //! `Controller::step`: never panics, always finite and inside the limits, holds on bad input, and is
 //! bit-for-bit deterministic.
 
-use controller::Controller;
 use controller::frame::{ActuatorFrame, Command, FrameError, SensorFrame};
 use controller::layout::{
     INTERMEDIATE_POSE_RAD, LocomotionMode, NUM_POSITION_JOINTS, WHEELED_POSE_RAD,
@@ -207,23 +206,28 @@ fn a_first_tick_on_fast_wheels_stays_inside_the_wheel_limit() {
 
 #[test]
 fn reset_forgets_history() {
+    // Fifty ticks of a scripted ride (a command that ramps, a moving base, joints that move) fill
+    // every piece of state the controller keeps between ticks: the frame stamp, the command ramp,
+    // the last action, the gait clock, the tracking timers. A reset on the next frame must answer
+    // it exactly as a new controller answers it as its first frame.
     let loaded = student();
-    let mut c = loaded.controller();
-    let (f, cmd) = scripted(10);
-    let a = c.step(f.time, Some(&f), &cmd);
-    // After a reset the same frame is accepted again (stamp forgotten) and gives the first-tick output.
-    let b = c.step(f.time, Some(&f), &Command { reset: true, ..cmd });
-    assert_eq!(b.status.fault, None);
-    assert_eq!(a, b);
-}
-
-#[test]
-fn controller_size_is_fixed_and_small() {
-    // Everything kept between ticks; the parameters are borrowed, not included.
-    let size = core::mem::size_of::<Controller<'static>>();
-    println!("size_of::<Controller>() = {size} bytes");
-    // Pipeline, mode manager (a transformation's start targets), safe-stop posture: about 0.75 KiB.
-    assert!(size <= 1024, "{size}");
+    let mut ridden = loaded.controller();
+    for k in 0..50 {
+        let (f, cmd) = scripted(k);
+        ridden.step(f.time, Some(&f), &cmd);
+    }
+    let (f, cmd) = scripted(50);
+    let after_reset = ridden.step(f.time, Some(&f), &Command { reset: true, ..cmd });
+    let fresh = loaded.controller().step(f.time, Some(&f), &cmd);
+    assert_eq!(after_reset.status.fault, None);
+    assert_eq!(after_reset, fresh);
+    // And the ride had moved it away from a fresh start: without the reset the answer differs.
+    let mut ridden = loaded.controller();
+    for k in 0..50 {
+        let (f, cmd) = scripted(k);
+        ridden.step(f.time, Some(&f), &cmd);
+    }
+    assert_ne!(ridden.step(f.time, Some(&f), &cmd), fresh);
 }
 
 /// The `k`-th float of `f` in field order (IMU, base velocity, joints, contacts, height scan) and
@@ -318,8 +322,14 @@ proptest! {
 fn teachers_also_stay_within_limits_on_hostile_input() {
     use proptest::strategy::ValueTree;
     use proptest::test_runner::TestRunner;
-    for name in ["walking", "wheeled"] {
-        let loaded = LoadedPolicy::fixture(&format!("policy/untrained_{name}.postcard"));
+    // The shipped teachers and the untrained fixtures.
+    for name in [
+        "walking",
+        "wheeled",
+        "untrained_walking",
+        "untrained_wheeled",
+    ] {
+        let loaded = LoadedPolicy::fixture(&format!("policy/{name}.postcard"));
         let mut c = loaded.controller();
         let mut runner = TestRunner::deterministic();
         let strat = (sensor_frame(3), command(3));

@@ -82,6 +82,23 @@ impl<'p> Story<'p> {
     }
 }
 
+/// Steps `ticks` ticks of `cmd` and checks each: in `state` and `mode`, with at most a warning.
+fn stays(s: &mut Story, cmd: &Command, ticks: u32, state: ModeState, mode: LocomotionMode) {
+    for k in 0..ticks {
+        let out = s.tick(cmd);
+        assert_eq!(
+            (out.status.state, out.status.mode),
+            (state, mode),
+            "tick {k}"
+        );
+        assert!(
+            out.status.action <= Action::Warn,
+            "tick {k}: {:?}",
+            out.status
+        );
+    }
+}
+
 /// Every position-joint entry of `a` within `tol` of `b`'s.
 fn assert_near(a: &[f32], b: &[f32], tol: f32) {
     for (i, (x, y)) in a.iter().zip(b).take(NUM_POSITION_JOINTS).enumerate() {
@@ -580,10 +597,13 @@ fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
 fn a_mode_request_waits_while_the_robot_moves() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    // Rolling at 0.5 m/s, walking is asked for: for 3 s, every tick stays wheeled.
     s.edit = Box::new(|f| f.base_linear_velocity_m_s = [0.5, 0.0, 0.0]);
-    let out = s.run_for(ms(3000), &idle(WALKING));
-    assert_eq!(out.status.state, ModeState::Wheeled);
-    assert_eq!(out.status.mode, WHEELED);
+    stays(&mut s, &idle(WALKING), 150, ModeState::Wheeled, WHEELED);
+    // Once the robot is still, the waiting request is served: the transformation starts.
+    s.edit = Box::new(|_| {});
+    let started = (0..100).find(|_| s.tick(&idle(WALKING)).status.state == ModeState::Transforming);
+    assert!(started.is_some(), "the request was never served");
 }
 
 /// The largest difference between two joint target vectors, rad.
@@ -762,10 +782,7 @@ fn a_mode_request_waits_for_a_stance_that_holds_the_robot_up() {
         f.foot_contact_force_n = [2.0 * CORNER_LOAD_N, 0.0, 0.0, 2.0 * CORNER_LOAD_N];
         f.wheel_contact_force_n = [0.0; NUM_LEGS];
     });
-    let out = s.run_for(ms(1000), &idle(WHEELED));
-    assert_eq!(out.status.state, ModeState::Walking);
-    assert_eq!(out.status.mode, WALKING);
-    assert!(out.status.action <= Action::Warn, "{:?}", out.status);
+    stays(&mut s, &idle(WHEELED), 50, ModeState::Walking, WALKING);
     // All four feet down: the transformation starts.
     s.edit = Box::new(|f| f.wheel_contact_force_n = [0.0; NUM_LEGS]);
     let out = s.tick(&idle(WHEELED));

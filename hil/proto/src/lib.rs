@@ -9,7 +9,7 @@
 #![cfg_attr(not(test), no_std)]
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
-// Panic-freedom, as in `controller` (docs/architecture.md, "Panic-freedom").
+// Panic-freedom, as in `controller` (ARCHITECTURE 5, "Panic-freedom").
 #![cfg_attr(
     not(test),
     deny(
