@@ -215,6 +215,19 @@ impl SimWorld {
         self.command = Some(cmd);
     }
 
+    /// Makes the ground slippery: every collider that is not the robot's gets the friction
+    /// coefficient that, combined with the robot's ([`crate::robot::ROBOT_FRICTION`], by
+    /// multiplication), gives `friction` at the robot's contacts.
+    pub fn set_ground_friction(&mut self, friction: f32) {
+        let robot: std::collections::HashSet<ColliderHandle> =
+            self.robot.colliders.iter().map(|(h, _)| *h).collect();
+        for (h, c) in self.physics.colliders.iter_mut() {
+            if !robot.contains(&h) {
+                c.set_friction(friction / crate::robot::ROBOT_FRICTION);
+            }
+        }
+    }
+
     /// Tilts gravity by `angle_rad` about the world axis `axis` (unit), keeping its magnitude: on flat
     /// ground this stands in for a uniform slope of `tan(angle_rad)` (the tipping test ramps it). The
     /// simulated IMU does not follow; use it without a controller in the loop.

@@ -4,7 +4,7 @@
 use controller::failsafe::policy::rule_for;
 use controller::failsafe::{Action, Condition, HOLD_DELAY};
 use controller::frame::Command;
-use controller::layout::{LocomotionMode, NUM_POSITION_JOINTS};
+use controller::layout::{LocomotionMode, NUM_POSITION_JOINTS, NUM_WHEELS};
 use controller::mode::ModeState;
 use controller::status::Status;
 use controller::time::CONTROL_PERIOD;
@@ -42,11 +42,20 @@ pub enum FaultKind {
     SaturatedPolicy,
     /// One velocity of the command is NaN or infinite for 1-5 ticks (a noisy operator link).
     CorruptCommand,
+    /// Every frame arrives 1-3 ticks late, in order (a congested sensor bus: latency, not loss).
+    DelayedFrames,
+    /// One position joint's encoder reads 0.1-0.3 rad off, either way (a slipped encoder; the
+    /// drive's own loop, on its own encoder, is unaffected).
+    EncoderOffset,
+    /// The ground under every foot and wheel turns slippery: friction 0.1-0.2 (ice, a wet floor).
+    LowFriction,
+    /// One wheel locks at standstill (a seized bearing or an engaged brake).
+    WheelLock,
 }
 
 impl FaultKind {
     /// Every kind, in table order.
-    pub const ALL: [FaultKind; 9] = [
+    pub const ALL: [FaultKind; 13] = [
         FaultKind::ImuNan,
         FaultKind::ImuBias,
         FaultKind::FrozenFrames,
@@ -56,6 +65,10 @@ impl FaultKind {
         FaultKind::StuckJoint,
         FaultKind::SaturatedPolicy,
         FaultKind::CorruptCommand,
+        FaultKind::DelayedFrames,
+        FaultKind::EncoderOffset,
+        FaultKind::LowFriction,
+        FaultKind::WheelLock,
     ];
 
     /// The kind in words, for tables.
@@ -70,6 +83,10 @@ impl FaultKind {
             FaultKind::StuckJoint => "stuck joint",
             FaultKind::SaturatedPolicy => "saturated policy",
             FaultKind::CorruptCommand => "corrupted command",
+            FaultKind::DelayedFrames => "frames 1-3 ticks late",
+            FaultKind::EncoderOffset => "encoder offset",
+            FaultKind::LowFriction => "friction 0.1-0.2",
+            FaultKind::WheelLock => "wheel lock",
         }
     }
 
@@ -92,7 +109,14 @@ impl FaultKind {
             FaultKind::TorqueLoss | FaultKind::StuckJoint => Condition::TrackingError,
             FaultKind::SaturatedPolicy => Condition::PolicySaturated,
             FaultKind::CorruptCommand => Condition::CommandRejected,
-            FaultKind::ImuBias | FaultKind::Push => return None,
+            // In range and consistent frames, a push the policy rides out, a slippery floor, a
+            // locked wheel: no check is meant to see them; the table shows what they do.
+            FaultKind::ImuBias
+            | FaultKind::Push
+            | FaultKind::DelayedFrames
+            | FaultKind::EncoderOffset
+            | FaultKind::LowFriction
+            | FaultKind::WheelLock => return None,
         };
         let rule = rule_for(condition);
         let first_action = if rule.deferrable {
@@ -267,6 +291,16 @@ enum Injection {
         value: f32,
         ticks: u32,
     },
+    DelayedFrames {
+        ticks: usize,
+    },
+    EncoderOffset {
+        joint: usize,
+        offset_rad: f32,
+    },
+    LowFriction {
+        friction: f32,
+    },
 }
 
 fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
@@ -313,6 +347,24 @@ fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
             (Injection::Joint { joint, stuck }, joint as f32)
         }
         FaultKind::SaturatedPolicy => (Injection::SaturatedPolicy, 0.0),
+        FaultKind::DelayedFrames => {
+            let ticks = rng.random_range(1..=3usize);
+            (Injection::DelayedFrames { ticks }, ticks as f32)
+        }
+        FaultKind::EncoderOffset => {
+            let joint = rng.random_range(0..NUM_POSITION_JOINTS);
+            let offset_rad =
+                rng.random_range(0.1f32..0.3) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            (Injection::EncoderOffset { joint, offset_rad }, offset_rad)
+        }
+        FaultKind::LowFriction => {
+            let friction = rng.random_range(0.1f32..0.2);
+            (Injection::LowFriction { friction }, friction)
+        }
+        FaultKind::WheelLock => {
+            let joint = NUM_POSITION_JOINTS + rng.random_range(0..NUM_WHEELS);
+            (Injection::Joint { joint, stuck: true }, joint as f32)
+        }
         FaultKind::CorruptCommand => {
             let value = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][rng.random_range(0..3)];
             let ticks = rng.random_range(1..=5u32);
@@ -485,6 +537,28 @@ pub fn run_trial(
             corrupt_left = ticks;
             corrupt = (field, value);
         }
+        Injection::DelayedFrames { ticks } => {
+            // Each tick delivers the frame sampled `ticks` ticks before, stamps and all.
+            let mut queue = std::collections::VecDeque::with_capacity(ticks + 1);
+            cl.frame_filter = Some(Box::new(move |_, f| {
+                queue.push_back(*f);
+                if queue.len() > ticks {
+                    if let Some(old) = queue.pop_front() {
+                        *f = old;
+                    }
+                    true
+                } else {
+                    false
+                }
+            }));
+        }
+        Injection::EncoderOffset { joint, offset_rad } => {
+            cl.frame_filter = Some(Box::new(move |_, f| {
+                f.joint_position_rad[joint] += offset_rad;
+                true
+            }));
+        }
+        Injection::LowFriction { friction } => cl.world.set_ground_friction(friction),
     }
     // After the fault.
     let faulty_joint = match injection {

@@ -5,7 +5,7 @@ mod model;
 mod state;
 
 pub use build::{
-    ColliderRole, MassRandomisation, ROBOT_GROUP, RobotHandles, TERRAIN_GROUP,
+    ColliderRole, MassRandomisation, ROBOT_FRICTION, ROBOT_GROUP, RobotHandles, TERRAIN_GROUP,
     WHEEL_ROTOR_INERTIA_KGM2, build_robot, locked_in_walking_model,
 };
 pub use model::{BodyModel, ColliderModel, JointModel, RobotModel, ShapeModel, default_urdf_path};
