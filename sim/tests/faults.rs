@@ -69,3 +69,25 @@ fn a_campaign_gives_the_same_bytes_on_one_and_two_threads() {
         serde_json::to_string(&two).unwrap()
     );
 }
+
+/// Frames that come 1-3 ticks late: the ticks at the onset that bring no frame are held (frame
+/// missing), then the late frames are accepted as they come (no check looks at a frame's age), and
+/// the student walks and rolls on: no stop, no fall.
+#[test]
+fn late_frames_are_held_at_their_onset_and_then_ridden_through() {
+    use controller::failsafe::Condition;
+    let (model, policy) = setup();
+    for activity in [Activity::Walking, Activity::Rolling] {
+        let t = run_trial(&model, &policy, FaultKind::DelayedFrames, activity, 0, 5);
+        let what = format!("{activity:?}: {t:?}");
+        assert_eq!(t.detected_after_ticks, Some(0), "{what}");
+        assert_eq!(
+            t.first_reaction,
+            Some((Condition::FrameMissing, Action::Hold)),
+            "{what}"
+        );
+        assert_eq!(t.peak_action, Action::Hold, "{what}");
+        assert_eq!(t.latched, None, "{what}");
+        assert!(t.fall.is_none(), "{what}");
+    }
+}
