@@ -108,7 +108,7 @@ pub fn support_points(
         SupportSet::Any => (true, true),
     };
     let mut n = 0;
-    let mut add = |p: [f32; 3]| {
+    let mut push = |p: [f32; 3]| {
         // Four legs, two contacts each: `out` has room for all of them.
         if let Some(slot) = out.get_mut(n) {
             *slot = p;
@@ -121,10 +121,10 @@ pub fn support_points(
         .zip(&frame.wheel_contact_force_n)
     {
         if feet && foot_n > CONTACT_FORCE_THRESHOLD_N {
-            add(foot_centre_m(leg, q));
+            push(foot_centre_m(leg, q));
         }
         if wheels && wheel_n > CONTACT_FORCE_THRESHOLD_N {
-            add(wheel_centre_m(leg, q));
+            push(wheel_centre_m(leg, q));
         }
     }
     n
