@@ -319,6 +319,9 @@ impl<'w> Controller<'w> {
             self.transform_aborted = true;
             found.flags.raise(Condition::TransformAborted);
         }
+        if self.modes.refused() {
+            found.flags.raise(Condition::TransformTimedOut);
+        }
         Some(plan)
     }
 
@@ -444,6 +447,7 @@ impl<'w> Controller<'w> {
         self.pipeline.reset();
         self.ramp.reset();
         self.modes.cancel();
+        self.modes.forgive();
         self.tracking.clear();
         self.transform_aborted = false;
     }

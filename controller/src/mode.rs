@@ -35,8 +35,8 @@ pub const SETTLE_START_SPEED_M_S: f32 = 0.3;
 pub const SETTLE_START_ANGULAR_RATE_RAD_S: f32 = 1.0;
 /// How long the robot must stay still in its posture before the move starts.
 pub const STILL_TIME: Duration = Duration::from_millis(100);
-/// Longest the settle phase waits for the robot to be still before it gives up (back to the policy,
-/// the request still pending).
+/// Longest the settle phase waits for the robot to be still before it gives up: back to the policy,
+/// and the request refused until it is withdrawn ([`ModeManager::refused`]).
 pub const SETTLE_TIMEOUT: Duration = Duration::from_millis(3000);
 /// Least stance margin of the current mode's contacts for a transformation to start, m: a fifth of
 /// the smaller half-width of the support rectangle (about 0.25 m), room for the passenger's offset.
@@ -205,6 +205,7 @@ pub struct ModeManager {
     mode: LocomotionMode,
     can_switch: bool,
     transform: Option<Transform>,
+    refused: bool,
 }
 
 /// Whether the base moves horizontally slower than `speed_m_s` and turns slower than
@@ -233,7 +234,17 @@ impl ModeManager {
             mode,
             can_switch,
             transform: None,
+            refused: false,
         }
+    }
+
+    /// Whether the last request timed out in its settle phase (the robot never held still for
+    /// [`STILL_TIME`] within [`SETTLE_TIMEOUT`]: a swaying passenger, or an IMU whose bias reads as
+    /// a rotation). The request is then refused, and the policy drives on in the current mode, until
+    /// the operator withdraws it (asks for the current mode) or resets; the controller reports
+    /// [`crate::failsafe::Condition::TransformTimedOut`] meanwhile.
+    pub fn refused(&self) -> bool {
+        self.refused
     }
 
     /// The mode whose posture the robot is in (the origin while transforming).
@@ -249,6 +260,11 @@ impl ModeManager {
     /// Gives up a running transformation (the fail-safe took over); the mode stays the origin's.
     pub fn cancel(&mut self) {
         self.transform = None;
+    }
+
+    /// Forgets a refused request (a reset: the operator may ask again at once).
+    pub fn forgive(&mut self) {
+        self.refused = false;
     }
 
     /// Pauses a running transformation at `now`: the controller held the last targets this tick
@@ -274,7 +290,10 @@ impl ModeManager {
         if let Some(t) = self.transform {
             return self.follow(now, stance, t, last_targets);
         }
-        let pending = self.can_switch && requested != self.mode;
+        if requested == self.mode {
+            self.refused = false;
+        }
+        let pending = self.can_switch && requested != self.mode && !self.refused;
         // The settle freezes the policy's balancing, so it starts only from a stance that holds the
         // robot up on its own: the current mode's touching contacts with the centre of mass at least
         // `MIN_TRANSFORM_MARGIN_M` inside. A stepping robot (two feet down) waits, under its policy,
@@ -357,9 +376,10 @@ impl ModeManager {
                 .map_or(0, Duration::total_micros);
             if waited >= (SETTLE_TIME + SETTLE_TIMEOUT).total_micros() {
                 self.cancel();
+                self.refused = true;
                 return Plan::Policy {
                     mode: self.mode,
-                    hold_still: true,
+                    hold_still: false,
                 };
             }
             if still_for < STILL_TIME.total_micros() {

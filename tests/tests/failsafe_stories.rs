@@ -788,3 +788,41 @@ fn a_mode_request_waits_for_a_stance_that_holds_the_robot_up() {
     let out = s.tick(&idle(WHEELED));
     assert_eq!(out.status.state, ModeState::Transforming);
 }
+
+#[test]
+fn a_request_that_never_finds_stillness_times_out_and_is_refused_until_withdrawn() {
+    use controller::mode::SETTLE_TIMEOUT;
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(200), &idle(WHEELED));
+    // A yaw-rate bias of 0.5 rad/s: below the settle's start threshold (1 rad/s), so the settle
+    // starts, and above its stillness threshold (0.3 rad/s), so it never finds the robot still.
+    s.edit = Box::new(|f| f.imu.angular_velocity_rad_s[2] = 0.5);
+    assert_eq!(s.tick(&idle(WALKING)).status.state, ModeState::Transforming);
+    let out = s.run_for(SETTLE_TIME + SETTLE_TIMEOUT + ms(40), &idle(WALKING));
+    let timed_out = (
+        ModeState::Wheeled,
+        Action::Warn,
+        Some(Condition::TransformTimedOut),
+    );
+    assert_eq!(
+        (out.status.state, out.status.action, out.status.reason),
+        timed_out
+    );
+    // Refused while the request stands: 5 s more, warned every tick, never transforming again.
+    for k in 0..250 {
+        let out = s.tick(&idle(WALKING));
+        assert_eq!(
+            (out.status.state, out.status.action, out.status.reason),
+            timed_out,
+            "tick {k}"
+        );
+        assert_eq!(out.status.mode, WHEELED, "tick {k}");
+    }
+    // Withdrawn, the warning ends; asked again with the bias gone, the request is served.
+    s.edit = Box::new(|_| {});
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!((out.status.action, out.status.reason), (Action::None, None));
+    let started = (0..100).find(|_| s.tick(&idle(WALKING)).status.state == ModeState::Transforming);
+    assert!(started.is_some(), "the request was never served again");
+}

@@ -38,11 +38,15 @@ pub enum Condition {
     InvalidPolicy = 12,
     /// A transformation was aborted (negative stance margin or a joint not following).
     TransformAborted = 13,
+    /// A requested transformation found no still moment to start from within
+    /// [`crate::mode::SETTLE_TIMEOUT`]; the request is refused until it is withdrawn
+    /// ([`crate::mode::ModeManager::refused`]).
+    TransformTimedOut = 14,
 }
 
 impl Condition {
     /// Every condition, in reporting order.
-    pub const ALL: [Condition; 14] = [
+    pub const ALL: [Condition; 15] = [
         Condition::TiltHigh,
         Condition::TiltExcessive,
         Condition::Fallen,
@@ -57,6 +61,7 @@ impl Condition {
         Condition::PolicySaturated,
         Condition::InvalidPolicy,
         Condition::TransformAborted,
+        Condition::TransformTimedOut,
     ];
 }
 
@@ -91,6 +96,8 @@ pub struct FaultFlags {
     pub invalid_policy: bool,
     /// [`Condition::TransformAborted`].
     pub transform_aborted: bool,
+    /// [`Condition::TransformTimedOut`].
+    pub transform_timed_out: bool,
 }
 
 impl FaultFlags {
@@ -111,6 +118,7 @@ impl FaultFlags {
             Condition::PolicySaturated => self.policy_saturated,
             Condition::InvalidPolicy => self.invalid_policy,
             Condition::TransformAborted => self.transform_aborted,
+            Condition::TransformTimedOut => self.transform_timed_out,
         }
     }
 
@@ -131,6 +139,7 @@ impl FaultFlags {
             Condition::PolicySaturated => &mut self.policy_saturated,
             Condition::InvalidPolicy => &mut self.invalid_policy,
             Condition::TransformAborted => &mut self.transform_aborted,
+            Condition::TransformTimedOut => &mut self.transform_timed_out,
         };
         *flag = true;
     }

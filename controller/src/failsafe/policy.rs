@@ -50,6 +50,8 @@ pub const fn rule_for(condition: Condition) -> Rule {
         Condition::InvalidPolicy => rule(Action::SafeStop, false),
         // The mode manager gave up a transformation mid-way.
         Condition::TransformAborted => rule(Action::SafeStop, false),
+        // The robot drives on under its policy in the mode it is in; the operator is told.
+        Condition::TransformTimedOut => rule(Action::Warn, false),
     }
 }
 
