@@ -11,6 +11,7 @@
 //!
 //! Wheel speeds are clipped to the wheel velocity limit, position targets to the soft joint limits.
 
+use crate::bound::within;
 use crate::layout::{
     ACTION_CLIP, ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS,
     NUM_POSITION_JOINTS, NUM_WHEELS, WALKING_ACTION_SCALE, WALKING_JOINTS, WALKING_POSE_RAD,
@@ -35,7 +36,7 @@ pub fn clip_raw(raw: &[f32; MAX_ACTION_DIM]) -> Option<[f32; MAX_ACTION_DIM]> {
 
 fn wheel_speed(a: f32) -> f32 {
     let limit = JOINTS[NUM_POSITION_JOINTS].velocity_limit_rad_s;
-    (WHEEL_SPEED_SCALE_RAD_S * a).max(-limit).min(limit)
+    within(WHEEL_SPEED_SCALE_RAD_S * a, -limit, limit)
 }
 
 /// Maps a (clipped, finite) raw action of a `kind` policy onto 20 joint targets: rad for joints
@@ -122,9 +123,9 @@ pub fn clip_to_limits(targets: &mut [f32; NUM_JOINTS]) {
     for (t, j) in targets.iter_mut().zip(&JOINTS) {
         *t = if j.is_position() {
             let (lo, hi) = j.soft_limits_rad();
-            t.max(lo).min(hi)
+            within(*t, lo, hi)
         } else {
-            t.max(-j.velocity_limit_rad_s).min(j.velocity_limit_rad_s)
+            within(*t, -j.velocity_limit_rad_s, j.velocity_limit_rad_s)
         };
     }
 }
@@ -146,7 +147,6 @@ pub fn max_step_per_tick() -> [f32; NUM_JOINTS] {
 /// Moves each of `targets` at most [`max_step_per_tick`] away from `previous`.
 pub fn rate_limit(targets: &mut [f32; NUM_JOINTS], previous: &[f32; NUM_JOINTS]) {
     for ((t, p), m) in targets.iter_mut().zip(previous).zip(max_step_per_tick()) {
-        // `max` then `min`, not `clamp`: `clamp` panics on a NaN bound.
-        *t = t.max(p - m).min(p + m);
+        *t = within(*t, p - m, p + m);
     }
 }

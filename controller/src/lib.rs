@@ -39,6 +39,7 @@
 )]
 
 pub mod actuate;
+mod bound;
 mod controller;
 pub mod failsafe;
 pub mod frame;

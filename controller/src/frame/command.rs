@@ -3,6 +3,7 @@
 use core::fmt;
 
 use super::wire::{self, WireError};
+use crate::bound::within;
 use crate::layout::LocomotionMode;
 
 /// What the operator (joystick, planner, course script) asks for this tick.
@@ -56,13 +57,14 @@ impl Command {
         let velocity = if self.stop {
             [0.0; 3]
         } else {
-            // `max` then `min`, not `clamp`, which panics on bounds out of order or NaN (a
-            // mis-configured limit must not panic the controller).
-            let within = |x: f32, limit: f32| x.max(-limit).min(limit);
             [
-                within(self.vx_m_s, limits.vx_m_s),
-                within(self.vy_m_s, limits.vy_m_s),
-                within(self.yaw_rate_rad_s, limits.yaw_rate_rad_s),
+                within(self.vx_m_s, -limits.vx_m_s, limits.vx_m_s),
+                within(self.vy_m_s, -limits.vy_m_s, limits.vy_m_s),
+                within(
+                    self.yaw_rate_rad_s,
+                    -limits.yaw_rate_rad_s,
+                    limits.yaw_rate_rad_s,
+                ),
             ]
         };
         Ok(ValidCommand {
