@@ -2,7 +2,8 @@
 //! folded into the targets, so the robot neither sags like the plain PD hold nor tips, and stands
 //! through a push on the passenger; its trot follows forward, backward, lateral and turning commands
 //! on flat ground and stops with them, climbs stairs of up to 0.1 m and out of the long course's
-//! deepest pit (0.143 m steps), and crosses the highest boxes.
+//! deepest pit (0.143 m steps), and crosses the highest boxes; its stair walk (off by default) lifts one
+//! foot at a time near a staircase and trots again on the flat.
 
 use controller::layout::{JointKind, LEGS, LocomotionMode, WALKING_POSE_RAD, joint_index};
 use rapier3d::math::Vector;
@@ -367,4 +368,71 @@ fn footholds_on_an_edge_move_to_flat_ground_nearby() {
         }
     }
     assert!(stayed > 0 && moved > 0, "stayed {stayed}, moved {moved}");
+}
+
+#[test]
+fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_the_flat() {
+    use controller::gait::Gait;
+    use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
+    use sim::walking_expert::{GaitParams, WalkingExpert};
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let (mut w, _) = world_on_approach(
+        &model,
+        &StaircaseOptions::default(),
+        sim::robot::MassRandomisation::default(),
+    );
+    let mut expert = WalkingExpert::default();
+    expert.gait = GaitParams {
+        stair_walk: true,
+        ..GaitParams::default()
+    };
+    let (mut walk_ticks, mut max_vx) = (0, 0.0f32);
+    for k in 0..150 {
+        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
+        let command = if k < 25 {
+            [0.0; 3]
+        } else {
+            staircase_command(0.5, yaw)
+        };
+        let tick = expert.tick(&w, command, 0.02);
+        assert_eq!(
+            tick.clock.gait(),
+            Gait::Walk,
+            "tick {k}: the first riser is 0.6 m ahead"
+        );
+        assert!(tick.stance.iter().filter(|&&s| !s).count() <= 1, "tick {k}");
+        walk_ticks += usize::from(tick.clock.stepping());
+        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
+        w.step_tick();
+        max_vx = max_vx.max(w.base_velocity().x);
+        assert!(w.contacts().body_max_n <= 1.0, "tick {k}: no body contact");
+    }
+    assert!(walk_ticks > 100, "it walked: {walk_ticks} ticks");
+    assert!(
+        w.base_pose().translation.x > -3.2,
+        "it walked toward the stairs"
+    );
+    assert!(max_vx < 0.6, "at the walk's pace: {max_vx} m/s");
+    // On flat ground the same expert trots.
+    let walked = {
+        let mut w = standing_world(
+            &model,
+            Terrain::flat(),
+            LocomotionMode::Walking,
+            [0.0; 3],
+            PhysicsConfig::default(),
+        );
+        let mut gaits = Vec::new();
+        for _ in 0..50 {
+            let tick = expert.tick(&w, [0.5, 0.0, 0.0], 0.02);
+            gaits.push(tick.clock.gait());
+            w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
+            w.step_tick();
+        }
+        gaits
+    };
+    assert!(
+        walked.iter().skip(20).all(|&g| g == Gait::Trot),
+        "{walked:?}"
+    );
 }

@@ -6,7 +6,8 @@
 //! wrench over the stance feet ([`forces`]), the standing balance that holds the walking stance
 //! with the legs' load folded into the position targets ([`StandingBalance`]), and a trot with
 //! Raibert footholds on the terrain's height ([`WalkingExpert`]), moved off step and box edges
-//! ([`foothold`]). A slower high-duty gait for stairs and boxes comes next.
+//! ([`foothold`]). A walk for stairs (one foot at a time, [`GaitParams::stair_walk`]) is built but off:
+//! it does not yet climb (`docs/design.md`, "Staircase").
 
 pub mod foothold;
 pub mod forces;

@@ -16,14 +16,14 @@
 //!   there; the apex clears the higher of lift-off and touch-down by [`GaitParams::step_height_m`]
 //!   (quad-sdk).
 
-use controller::gait::{GaitClock, PERIOD_TICKS, STANCE_TICKS};
+use controller::gait::{Gait, GaitClock};
 use controller::layout::WALKING_POSE_RAD;
 use controller::layout::{
     JOINTS, JointKind, LEGS, NUM_JOINTS, NUM_LEGS, WALKING_ACTION_SCALE, WALKING_JOINTS,
 };
 use rapier3d::math::{Pose, Rotation, Vector};
 
-use super::foothold::off_edges;
+use super::foothold::{off_edges, off_edges_by};
 use super::forces::{Wrench, distribute};
 use super::kinematics::{foot_m, leg_joints, solve_foot};
 use super::standing::{
@@ -92,6 +92,31 @@ pub struct GaitParams {
     /// The most the base pitches to follow the terrain, rad (0.3: the fail-safe warns above 0.3
     /// of tilt).
     pub max_terrain_pitch_rad: f32,
+    /// Walk ([`Gait::Walk`], one foot at a time) where a step is near ([`steps_near`]), trot
+    /// elsewhere, when the expert steps its own clock ([`WalkingExpert::tick`]; false: the walk
+    /// does not yet climb).
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --seeds 1..20 --risers 0.15,0.18
+    /// --tread 0.28 --noise --expert` with this on): 0-5 exits of 20 at 0.15 m and none at 0.18 m,
+    /// against 18 and 15 for the trot. With the centre-of-mass terms below the walk stalls at the
+    /// first riser (the pull toward the middle of the feet holds the body back while the front feet
+    /// cannot reach the next tread); without them it climbs three treads and tips back over the
+    /// hind feet (`cargo run --release -p sim --example walk_diag -- 0.18 600 walk`).
+    pub stair_walk: bool,
+    /// The fastest the walk goes forward or back, m/s (0.3: a 0.28 m tread per 0.96 s cycle).
+    pub walk_max_speed_m_s: f32,
+    /// How far the walk carries its centre of mass toward the side that stays down, as a fraction
+    /// of half the distance between the left and right feet (0.5).
+    pub sway_fraction: f32,
+    /// Gain from the centre of mass's lateral distance to the walk's target to a planar force per
+    /// unit mass, 1/s^2 (25).
+    pub com_lateral_gain_per_s2: f32,
+    /// The same along the heading, toward the middle of the feet, 1/s^2 (10).
+    pub com_forward_gain_per_s2: f32,
+    /// The least distance from a walk's foothold to an edge, m (0.10).
+    pub walk_edge_margin_m: f32,
+    /// How far a walk's foothold may move to keep that margin, m (0.15).
+    pub walk_edge_search_m: f32,
 }
 
 impl Default for GaitParams {
@@ -110,15 +135,16 @@ impl Default for GaitParams {
             terrain_pitch_gain: 0.75,
             terrain_pitch_deadband_rad: 0.1,
             max_terrain_pitch_rad: 0.3,
+            stair_walk: false,
+            walk_max_speed_m_s: 0.3,
+            sway_fraction: 0.5,
+            com_lateral_gain_per_s2: 25.0,
+            com_forward_gain_per_s2: 10.0,
+            walk_edge_margin_m: 0.10,
+            walk_edge_search_m: 0.15,
         }
     }
 }
-
-/// The trot's cycle, s.
-const PERIOD_S: f32 = PERIOD_TICKS as f32 * CONTROL_TICK_S;
-
-/// A swing's length, s.
-const SWING_S: f32 = (PERIOD_TICKS - STANCE_TICKS) as f32 * CONTROL_TICK_S;
 
 /// The policy tick the trot clock counts, s (the controller's period; a division of whole numbers,
 /// so exactly `0.02_f32`).
@@ -166,6 +192,16 @@ impl WalkingExpert {
     pub fn tick(&mut self, world: &SimWorld, command: [f32; 3], tick_s: f32) -> WalkingTick {
         let mut clock = self.clock;
         let v = world.base_velocity();
+        if self.gait.stair_walk {
+            let pose = world.base_pose();
+            let heading = Rotation::from_rotation_z(rpy(pose.rotation)[2]);
+            let gait = if steps_near(world, pose.translation, heading) {
+                Gait::Walk
+            } else {
+                Gait::Trot
+            };
+            clock.switch_to(gait);
+        }
         clock.advance_recovering(command, (v.x * v.x + v.y * v.y).sqrt());
         self.follow(world, command, clock, tick_s)
     }
@@ -197,8 +233,17 @@ impl WalkingExpert {
         let pitch_target_rad = (gait.terrain_pitch_gain * beyond_rad)
             .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_rad);
         let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
+        let walking = clock.gait() == Gait::Walk;
+        let mut max_command = gait.max_command;
+        if walking {
+            max_command[0] = max_command[0].min(gait.walk_max_speed_m_s);
+            max_command[1] = max_command[1].min(gait.walk_max_speed_m_s);
+        }
         let command: [f32; 3] =
-            core::array::from_fn(|k| command[k].clamp(-gait.max_command[k], gait.max_command[k]));
+            core::array::from_fn(|k| command[k].clamp(-max_command[k], max_command[k]));
+        let timing = clock.timing();
+        let period_s = f32::from(timing.period_ticks) * CONTROL_TICK_S;
+        let swing_s = f32::from(timing.period_ticks - timing.stance_ticks) * CONTROL_TICK_S;
         let v_cmd = heading * Vector::new(command[0], command[1], 0.0);
 
         // The clock: runs while the command moves, then on to a four-foot moment, where it stops.
@@ -217,8 +262,25 @@ impl WalkingExpert {
         let height_error = ground_m + nominal_height_m - pose.translation.z;
 
         // The stance wrench and its forces.
-        let planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * gait.velocity_gain_per_s)
+        let mut planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * gait.velocity_gain_per_s)
             - Vector::new(v.x, v.y, 0.0) * if moving { 0.0 } else { g.planar_damping_n_s_m };
+        if walking && clock.stepping() {
+            // The walk's centre of mass: over the middle of the feet along the heading, and toward
+            // the side that stays down across it.
+            let middle = feet_world.iter().fold(Vector::ZERO, |a, p| a + *p) / 4.0;
+            let left_mid = (feet_world[0] + feet_world[2]) / 2.0;
+            let right_mid = (feet_world[1] + feet_world[3]) / 2.0;
+            let half_width = (left_mid - right_mid) / 2.0;
+            let target = middle + half_width * (gait.sway_fraction * sway_side(&clock));
+            let error = target - com;
+            let forward = heading * Vector::X;
+            let left = heading * Vector::Y;
+            let along = error.dot(forward);
+            let across = error.dot(left);
+            planar += (forward * (gait.com_forward_gain_per_s2 * along)
+                + left * (gait.com_lateral_gain_per_s2 * across))
+                * mass;
+        }
         let wrench = Wrench {
             force_n: [
                 planar.x,
@@ -264,18 +326,26 @@ impl WalkingExpert {
                 let (s, per_tick) = clock.swing_progress(l);
                 let from = *self.swing_from[l].get_or_insert(feet_world[l]);
                 // Touch-down under the hip where the base will be then, plus Raibert's terms.
-                let remaining_s = (1.0 - s) * SWING_S;
+                let remaining_s = (1.0 - s) * swing_s;
                 let neutral = foot_m(leg, &WALKING_POSE_RAD);
                 let yaw_then = yaw + command[2] * remaining_s;
                 let body_then = pose.translation + v_cmd * remaining_s;
                 let under_hip = body_then
                     + Rotation::from_rotation_z(yaw_then)
                         * Vector::new(neutral[0], neutral[1], 0.0);
-                let stance_s = PERIOD_S - SWING_S;
+                let stance_s = period_s - swing_s;
                 let raibert = v_cmd * (0.5 * stance_s)
                     + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
                 let mut xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
-                if gait.avoid_edges {
+                if gait.avoid_edges && walking {
+                    (xy.x, xy.y) = off_edges_by(
+                        &world.terrain,
+                        xy.x,
+                        xy.y,
+                        gait.walk_edge_margin_m,
+                        gait.walk_edge_search_m,
+                    );
+                } else if gait.avoid_edges {
                     (xy.x, xy.y) = off_edges(&world.terrain, xy.x, xy.y);
                 }
                 let radius = foot_radius_m(world, l);
@@ -295,7 +365,10 @@ impl WalkingExpert {
                 p.z = base_z + apex * (core::f32::consts::PI * s_next).sin();
                 p
             };
-            let target_base = if stance[l] { ahead } else { pose };
+            // A walk's stance foot that carries no load is held where it is, not swept back with
+            // the base's lead.
+            let unloaded = walking && world.contacts().feet_n[l] < UNLOADED_FOOT_N;
+            let target_base = if stance[l] && !unloaded { ahead } else { pose };
             let in_base = target_base.inverse_transform_point(foot_target_world);
             let (solved, _) = solve_foot(leg, in_base.to_array(), &q);
             for &j in &leg_joints(leg) {
@@ -357,6 +430,64 @@ fn terrain_pitch_rad(world: &SimWorld, base: Vector, heading: Rotation) -> f32 {
     let slope = (count * sxz - sx * sz) / (count * sxx - sx * sx);
     (-slope).atan()
 }
+
+/// Which side the walk leans its centre of mass to at this tick, in `[-1, 1]`: toward the left feet
+/// (+1) while a right foot swings, toward the right feet (-1) while a left foot swings, and from one
+/// to the other (smoothly) over the four-foot pause between the sides. 0 for a trot.
+fn sway_side(clock: &GaitClock) -> f32 {
+    let timing = clock.timing();
+    if clock.gait() != Gait::Walk {
+        return 0.0;
+    }
+    // A left leg (FL, RL) swinging leans the body right.
+    let lean = |l: usize| if l.is_multiple_of(2) { -1.0 } else { 1.0 };
+    let (mut next, mut until) = (0, u8::MAX);
+    let (mut prev, mut since) = (0, u8::MAX);
+    for l in 0..NUM_LEGS {
+        let t = clock.leg_tick(l);
+        if t >= timing.stance_ticks {
+            return lean(l);
+        }
+        if timing.stance_ticks - t < until {
+            (next, until) = (l, timing.stance_ticks - t);
+        }
+        if t < since {
+            (prev, since) = (l, t);
+        }
+    }
+    let f = f32::from(since) / f32::from(since + until);
+    let smooth = f * f * (3.0 - 2.0 * f);
+    lean(prev) + (lean(next) - lean(prev)) * smooth
+}
+
+/// Whether the ground near the body has a step: along the heading from [`STEP_LOOK_BEHIND_M`]
+/// behind the base to [`STEP_LOOK_AHEAD_M`] ahead, on the middle line and both feet's lines, two
+/// neighbouring samples differ by more than [`STEP_RISE_M`].
+fn steps_near(world: &SimWorld, base: Vector, heading: Rotation) -> bool {
+    let n = ((STEP_LOOK_AHEAD_M + STEP_LOOK_BEHIND_M) / PATH_SAMPLE_M).round() as usize;
+    let half_width = foot_m(LEGS[0], &WALKING_POSE_RAD)[1].abs();
+    [-half_width, 0.0, half_width].iter().any(|&y_m| {
+        let height = |k: usize| {
+            let x_m = -STEP_LOOK_BEHIND_M + k as f32 * PATH_SAMPLE_M;
+            let p = base + heading * Vector::new(x_m, y_m, 0.0);
+            world.terrain.height_at(p.x, p.y)
+        };
+        (0..n).any(|k| (height(k + 1) - height(k)).abs() > STEP_RISE_M)
+    })
+}
+
+/// A walk's stance foot pressed by less than this is unloaded, N (held where it is, not swept back
+/// with the base's lead: in a 41-tick stance an unloaded foot swept at the lead drifts 0.5 m).
+const UNLOADED_FOOT_N: f32 = 20.0;
+
+/// How far ahead of the base [`steps_near`] looks, m.
+const STEP_LOOK_AHEAD_M: f32 = 1.0;
+
+/// How far behind the base [`steps_near`] looks, m.
+const STEP_LOOK_BEHIND_M: f32 = 0.8;
+
+/// A rise between neighbouring terrain samples that counts as a step, m.
+const STEP_RISE_M: f32 = 0.06;
 
 /// How far beyond each hip line [`terrain_pitch_rad`] samples the ground, m.
 const PITCH_REACH_M: f32 = 0.3;

@@ -1,0 +1,75 @@
+//! Diagnosis (not a test): the walking expert up the staircase from its approach, one line per tick
+//! (the gait and its tick, the base, and per foot whether it stands or swings, its x and height over
+//! the ground's, and its contact force).
+//!
+//! `cargo run --release -p sim --example walk_diag -- [riser m] [ticks] [walk]`: `walk` lets the
+//! expert walk where a step is near (`GaitParams::stair_walk`), the trot otherwise.
+use controller::layout::LocomotionMode;
+use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
+use sim::spawn::actuator_frame;
+use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
+use sim::walking_expert::{GaitParams, WalkingExpert};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let riser_m: f32 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(0.18);
+    let ticks: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(400);
+    let stair_walk = args.get(3).is_some_and(|s| s == "walk");
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).expect("the robot's URDF");
+    let options = StaircaseOptions {
+        riser_m,
+        ..Default::default()
+    };
+    let (mut w, _) = world_on_approach(&model, &options, MassRandomisation::default());
+    let mut expert = WalkingExpert::default();
+    expert.gait = GaitParams {
+        stair_walk,
+        ..GaitParams::default()
+    };
+    for k in 0..ticks {
+        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
+        let command = if k < 25 {
+            [0.0; 3]
+        } else {
+            staircase_command(0.5, yaw)
+        };
+        let tick = expert.tick(&w, command, 0.02);
+        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
+        w.step_tick();
+        let p = w.base_pose().translation;
+        let rpy = sim::closed_loop::rpy(w.base_pose().rotation);
+        let feet: Vec<String> = (0..4)
+            .map(|l| {
+                let f = w
+                    .physics
+                    .colliders
+                    .get(w.robot.feet[l])
+                    .map_or(rapier3d::math::Vector::ZERO, |c| c.position().translation);
+                format!(
+                    "{}{:+.2},{:.2}/{:.2} {:4.0}N",
+                    if tick.stance[l] { "S" } else { "w" },
+                    f.x,
+                    f.z,
+                    w.terrain.height_at(f.x, f.y),
+                    w.contacts().feet_n[l]
+                )
+            })
+            .collect();
+        println!(
+            "{k:4} body {:3.0}N {:?}{:2} x {:+.2} y {:+.2} z {:.2} pitch {:+.2} roll {:+.2} vx {:+.2} | {}",
+            w.contacts().body_max_n,
+            tick.clock.gait(),
+            tick.clock.tick(),
+            p.x,
+            p.y,
+            p.z,
+            rpy[1],
+            rpy[0],
+            w.base_velocity().x,
+            feet.join(" | ")
+        );
+        if !w.is_finite() || rpy[0].abs() > 1.0 || rpy[1].abs() > 1.0 {
+            break;
+        }
+    }
+}
