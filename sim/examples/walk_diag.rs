@@ -1,6 +1,6 @@
 //! Diagnosis (not a test): the walking expert up the staircase from its approach, one line per tick
 //! (the gait and its tick, the base, and per foot whether it stands or swings, its x and height over
-//! the ground's, and its contact force).
+//! the ground's, its contact force, and a swinging foot's planned touch-down x and height).
 //!
 //! `cargo run --release -p sim --example walk_diag -- [riser m] [ticks] [walk]`: `walk` lets the
 //! expert walk where a step is near (`GaitParams::stair_walk`), the trot otherwise.
@@ -45,8 +45,10 @@ fn main() {
                     .colliders
                     .get(w.robot.feet[l])
                     .map_or(rapier3d::math::Vector::ZERO, |c| c.position().translation);
+                let planned = tick.footholds[l]
+                    .map_or(String::new(), |t| format!(">{:+.2},{:.2}", t[0], t[2]));
                 format!(
-                    "{}{:+.2},{:.2}/{:.2} {:4.0}N",
+                    "{}{:+.2},{:.2}/{:.2} {:4.0}N{planned}",
                     if tick.stance[l] { "S" } else { "w" },
                     f.x,
                     f.z,

@@ -2,8 +2,9 @@
 //! folded into the targets, so the robot neither sags like the plain PD hold nor tips, and stands
 //! through a push on the passenger; its trot follows forward, backward, lateral and turning commands
 //! on flat ground and stops with them, climbs stairs of up to 0.1 m and out of the long course's
-//! deepest pit (0.143 m steps), and crosses the highest boxes; its stair walk (off by default) lifts one
-//! foot at a time near a staircase and trots again on the flat.
+//! deepest pit (0.143 m steps), and crosses the highest boxes; its swings down a tread end near the
+//! lower tread; its stair walk (off by default) lifts one foot at a time near a staircase and trots
+//! again on the flat.
 
 use controller::layout::{JointKind, LEGS, LocomotionMode, WALKING_POSE_RAD, joint_index};
 use rapier3d::math::Vector;
@@ -435,4 +436,77 @@ fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_t
         walked.iter().skip(20).all(|&g| g == Gait::Trot),
         "{walked:?}"
     );
+}
+
+/// Up and down a flight of 0.18 m risers from the approach, the trot's steps down a tread: for
+/// each, how high its foot still was over the foothold its swing last aimed at when the clock put it
+/// down, m.
+fn step_down_heights_m(swing_reach_fraction: f32) -> Vec<f32> {
+    use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
+    use sim::walking_expert::{GaitParams, WalkingExpert};
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let options = StaircaseOptions {
+        riser_m: 0.18,
+        ..Default::default()
+    };
+    let (mut w, _) = world_on_approach(&model, &options, sim::robot::MassRandomisation::default());
+    let mut expert = WalkingExpert::default();
+    expert.gait = GaitParams {
+        swing_reach_fraction,
+        ..GaitParams::default()
+    };
+    let foot = |w: &SimWorld, l: usize| {
+        w.physics
+            .colliders
+            .get(w.robot.feet[l])
+            .map_or(Vector::ZERO, |c| c.position().translation)
+    };
+    let mut lift_off_z = [None::<f32>; 4];
+    let mut aimed: [Option<[f32; 3]>; 4] = [None; 4];
+    let mut heights = Vec::new();
+    for k in 0..900 {
+        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
+        let command = if k < 25 {
+            [0.0; 3]
+        } else {
+            staircase_command(0.5, yaw)
+        };
+        let tick = expert.tick(&w, command, 0.02);
+        for l in 0..4 {
+            if let Some(to) = tick.footholds[l] {
+                lift_off_z[l].get_or_insert(foot(&w, l).z);
+                aimed[l] = Some(to);
+            } else if let (Some(z0), Some(to)) = (lift_off_z[l].take(), aimed[l].take()) {
+                // The first stance tick: where the swing ended.
+                let f = foot(&w, l);
+                if to[2] < z0 - 0.1 {
+                    heights.push(f.z - to[2]);
+                }
+            }
+        }
+        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
+        w.step_tick();
+        let p = w.base_pose().translation;
+        if p.x > 3.0 || p.z < 0.2 {
+            break;
+        }
+    }
+    heights
+}
+
+#[test]
+fn a_swing_down_a_tread_ends_near_the_lower_tread() {
+    let median = |mut m: Vec<f32>| {
+        m.sort_by(f32::total_cmp);
+        m[m.len() / 2]
+    };
+    let early =
+        step_down_heights_m(sim::walking_expert::GaitParams::default().swing_reach_fraction);
+    let late = step_down_heights_m(1.0);
+    assert!(early.len() >= 8, "steps down: {early:?}");
+    // Measured: medians 0.06 m with the early move across, 0.16 m with the move across until
+    // touch-down (the foot still over the nosing of the tread it left).
+    let (early_m, late_m) = (median(early), median(late));
+    assert!(early_m < 0.08, "{early_m} m");
+    assert!(early_m < 0.5 * late_m, "{early_m} m against {late_m} m");
 }

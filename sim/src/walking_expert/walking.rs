@@ -14,7 +14,8 @@
 //! - **Swing**: from the lift-off point to a foothold under the hip at touch-down plus
 //!   `v T_stance / 2 + k (v - v_command)` (Raibert with velocity feedback), its height the terrain's
 //!   there; the apex clears the higher of lift-off and touch-down by [`GaitParams::step_height_m`]
-//!   (quad-sdk).
+//!   (quad-sdk); a swing down a tread ends its move across early and comes straight down
+//!   ([`GaitParams::swing_reach_fraction`]).
 
 use controller::gait::{Gait, GaitClock};
 use controller::layout::WALKING_POSE_RAD;
@@ -117,6 +118,20 @@ pub struct GaitParams {
     pub walk_edge_margin_m: f32,
     /// How far a walk's foothold may move to keep that margin, m (0.15).
     pub walk_edge_search_m: f32,
+    /// The part of a swing that steps down a tread (touch-down more than [`STEP_RISE_M`] below
+    /// lift-off) over which the foot moves across, the rest going straight down onto the foothold
+    /// (1: across until touch-down; 0.5). Such a swing lands where it was planned although the
+    /// joints lag their targets, beyond the nosing of the tread it leaves; other swings move
+    /// across until touch-down.
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --seeds 1..200 --risers 0.15,0.18
+    /// --tread 0.28 --noise --expert`, exits of 200 at 0.15 / 0.18 m): 1.0 gave 180 / 154; 0.85
+    /// 198 / 171; 0.72 194 / 174; 0.6 195 / 182; 0.5 195 / 187; 0.4 196 / 174. On every swing (not
+    /// only the steps down), 0.72 gave 196 / 154, and `train eval --walking-expert` (200 episodes,
+    /// seeds 1000 / 2024) went from 0.5 % / 1 % falls to 1.5 % / 2 %; on the steps down only, at
+    /// 0.72 0.5 % / 0.5 %, at 0.5 0 % / 1 %. Traced before (`walk_diag`): a descending foot touched down 0.12 m short of its
+    /// planned foothold, over the edge of the tread it left, and the stance held it in the air.
+    pub swing_reach_fraction: f32,
 }
 
 impl Default for GaitParams {
@@ -142,6 +157,7 @@ impl Default for GaitParams {
             com_forward_gain_per_s2: 10.0,
             walk_edge_margin_m: 0.10,
             walk_edge_search_m: 0.15,
+            swing_reach_fraction: 0.5,
         }
     }
 }
@@ -354,7 +370,13 @@ impl WalkingExpert {
                 // One tick ahead along a smooth path with the apex over the higher end.
                 let s_next = (s + per_tick).min(1.0);
                 let smooth = s_next * s_next * (3.0 - 2.0 * s_next);
-                let mut p = from + (to - from) * smooth;
+                let reach_fraction = if from.z - to.z > STEP_RISE_M {
+                    gait.swing_reach_fraction
+                } else {
+                    1.0
+                };
+                let across = (s_next / reach_fraction).min(1.0);
+                let mut p = from + (to - from) * (across * across * (3.0 - 2.0 * across));
                 let base_z = from.z + (to.z - from.z) * smooth;
                 let top = if gait.clear_path {
                     highest_along(world, from, to, radius).max(from.z.max(to.z))
