@@ -1,6 +1,7 @@
 //! [`Controller::step`]: the one entry point, one call per 20 ms tick.
 
 use crate::failsafe::checks::{self, Persistence};
+use crate::failsafe::stuck::StuckJointCheck;
 use crate::failsafe::{Action, Condition, Decision, Failsafe, FaultFlags};
 use crate::frame::{
     ActuatorFrame, Command, FrameLimits, SensorFrame, ValidCommand, ValidFrame, VelocityLimits,
@@ -48,8 +49,8 @@ struct Findings {
 /// The whole on-robot control state: the policy (borrowed parameters), the [`Pipeline`] around it,
 /// the [`ModeManager`], the [`Failsafe`] and its checks.
 ///
-/// Fixed size (`controller_size_is_fixed_and_small` in `tests/` measures it on a 64-bit host,
-/// excluding the parameters it borrows); `step` additionally uses about 6 KiB of stack for the
+/// Fixed size (a const assertion below bounds it on every target, excluding the parameters it
+/// borrows); `step` additionally uses about 6 KiB of stack for the
 /// observation and the student's hidden activations.
 #[derive(Clone, Debug)]
 pub struct Controller<'w> {
@@ -58,6 +59,7 @@ pub struct Controller<'w> {
     modes: ModeManager,
     failsafe: Failsafe,
     tracking: Persistence,
+    stuck: StuckJointCheck,
     stop: StopPhase,
     transform_aborted: bool,
     margin_m: f32,
@@ -66,8 +68,9 @@ pub struct Controller<'w> {
 }
 
 // Everything kept between ticks, the parameters borrowed, not included: a pipeline, a mode manager
-// (a transformation's start targets), a safe-stop posture, about 0.75 KiB.
-const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1024);
+// (a transformation's start targets), a safe-stop posture, the stuck-joint check's window (0.35 KiB),
+// about 1.1 KiB.
+const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1152);
 
 impl<'w> Controller<'w> {
     /// A controller running `policy` with the default frame and velocity limits. A teacher stays in
@@ -100,6 +103,7 @@ impl<'w> Controller<'w> {
             modes: ModeManager::new(mode, can_switch),
             failsafe: Failsafe::new(),
             tracking: Persistence::new(checks::TRACKING_ERROR_TIME),
+            stuck: StuckJointCheck::new(),
             stop: StopPhase::Off,
             transform_aborted: false,
             margin_m: 0.0,
@@ -257,7 +261,7 @@ impl<'w> Controller<'w> {
         Inputs { command, frame }
     }
 
-    /// Phase 2: the checks of a valid frame (attitude, stance, joint tracking). Returns the tick's
+    /// Phase 2: the checks of a valid frame (attitude, stance, joint tracking, stuck joints). Returns the tick's
     /// stance for the mode manager, `None` without a valid frame.
     fn run_checks<'f>(
         &mut self,
@@ -287,6 +291,18 @@ impl<'w> Controller<'w> {
             });
         if self.tracking.update(self.now, lagging) {
             found.flags.raise(Condition::TrackingError);
+        }
+        // Joints that stopped moving: judged while the policy or a transformation drives (a stop's
+        // hold asks for no motion), and reported until a reset.
+        let stuck = match (latched, self.pipeline.last_targets()) {
+            (None, Some(t)) => self.stuck.update(self.now, &valid, t),
+            _ => {
+                self.stuck.interrupt();
+                self.stuck.any_stuck()
+            }
+        };
+        if stuck {
+            found.flags.raise(Condition::JointStuck);
         }
         Some(tick_stance)
     }
@@ -449,6 +465,7 @@ impl<'w> Controller<'w> {
         self.modes.cancel();
         self.modes.forgive();
         self.tracking.clear();
+        self.stuck.clear();
         self.transform_aborted = false;
     }
 

@@ -1,6 +1,7 @@
 //! The fault-injection campaign (`sim -- faults`) with the shipped student: the faults a check is
 //! made for are caught in their tick with the fail-safe table's answer and no fall, and a campaign
-//! gives the same bytes on one and two threads.
+//! gives the same bytes on one and two threads; a jammed calf or rear thigh while walking and a locked
+//! wheel while rolling are reported within three of the stuck-joint check's windows and stop the robot.
 
 use controller::failsafe::Action;
 use sim::faults::{Activity, FaultKind, run_campaign, run_trial};
@@ -89,5 +90,69 @@ fn late_frames_are_held_at_their_onset_and_then_ridden_through() {
         assert_eq!(t.peak_action, Action::Hold, "{what}");
         assert_eq!(t.latched, None, "{what}");
         assert!(t.fall.is_none(), "{what}");
+    }
+}
+
+/// Three of the stuck-joint check's 0.5 s windows, in 20 ms ticks: the one the fault falls in (with
+/// the motion before it), the next, and one more where a slow stride sweeps too little.
+const THREE_WINDOWS_TICKS: u32 = 3 * 25;
+
+/// A trial reported as `JointStuck` (detection counts only the expected condition) within
+/// [`THREE_WINDOWS_TICKS`], with the table's SafeStop in its tick, latched, and no fall.
+fn assert_stuck_and_stopped(t: &sim::faults::TrialOutcome) {
+    use controller::failsafe::Condition;
+    let what = format!("{t:?}");
+    assert_eq!(
+        t.kind.expected().map(|e| e.condition),
+        Some(Condition::JointStuck)
+    );
+    assert!(
+        t.detected_after_ticks
+            .is_some_and(|k| k <= THREE_WINDOWS_TICKS),
+        "{what}"
+    );
+    assert_eq!(t.action_as_expected, Some(true), "{what}");
+    assert_eq!(t.latched, Some(Action::SafeStop), "{what}");
+    assert!(t.fall.is_none(), "{what}");
+}
+
+#[test]
+fn a_jammed_calf_or_rear_thigh_walking_and_a_locked_wheel_rolling_are_reported_and_stop_the_robot()
+{
+    let (model, policy) = setup();
+    let mut walking = 0;
+    for trial in 0..20 {
+        let t = run_trial(
+            &model,
+            &policy,
+            FaultKind::StuckJoint,
+            Activity::Walking,
+            trial,
+            5,
+        );
+        // The calves (12-15) and the rear thighs (6, 7) sweep 0.3 rad or more in every stride. The
+        // front thighs sweep about that (5 of 17 found in `sim -- faults --trials 100`), and the hips
+        // and the transformation joints barely move while walking (0 of 46): a jam where the target
+        // stays is not reported.
+        let joint = t.magnitude as usize;
+        if (6..8).contains(&joint) || (12..16).contains(&joint) {
+            walking += 1;
+            assert_stuck_and_stopped(&t);
+        }
+    }
+    assert!(
+        walking >= 4,
+        "{walking} rear thighs and calves among the trials"
+    );
+    for trial in 0..4 {
+        let t = run_trial(
+            &model,
+            &policy,
+            FaultKind::WheelLock,
+            Activity::Rolling,
+            trial,
+            5,
+        );
+        assert_stuck_and_stopped(&t);
     }
 }

@@ -42,11 +42,15 @@ pub enum Condition {
     /// [`crate::mode::SETTLE_TIMEOUT`]; the request is refused until it is withdrawn
     /// ([`crate::mode::ModeManager::refused`]).
     TransformTimedOut = 14,
+    /// A joint that does not move while its target does: a leg joint whose target swept
+    /// [`super::stuck::STUCK_TARGET_TRAVEL_RAD`] within [`super::stuck::STUCK_WINDOW`] while it
+    /// stayed still, or a wheel asked to turn that did not ([`super::stuck`]).
+    JointStuck = 15,
 }
 
 impl Condition {
     /// Every condition, in reporting order.
-    pub const ALL: [Condition; 15] = [
+    pub const ALL: [Condition; 16] = [
         Condition::TiltHigh,
         Condition::TiltExcessive,
         Condition::Fallen,
@@ -62,6 +66,7 @@ impl Condition {
         Condition::InvalidPolicy,
         Condition::TransformAborted,
         Condition::TransformTimedOut,
+        Condition::JointStuck,
     ];
 }
 
@@ -98,6 +103,8 @@ pub struct FaultFlags {
     pub transform_aborted: bool,
     /// [`Condition::TransformTimedOut`].
     pub transform_timed_out: bool,
+    /// [`Condition::JointStuck`].
+    pub joint_stuck: bool,
 }
 
 impl FaultFlags {
@@ -119,6 +126,7 @@ impl FaultFlags {
             Condition::InvalidPolicy => self.invalid_policy,
             Condition::TransformAborted => self.transform_aborted,
             Condition::TransformTimedOut => self.transform_timed_out,
+            Condition::JointStuck => self.joint_stuck,
         }
     }
 
@@ -140,6 +148,7 @@ impl FaultFlags {
             Condition::InvalidPolicy => &mut self.invalid_policy,
             Condition::TransformAborted => &mut self.transform_aborted,
             Condition::TransformTimedOut => &mut self.transform_timed_out,
+            Condition::JointStuck => &mut self.joint_stuck,
         };
         *flag = true;
     }

@@ -4,7 +4,7 @@
 //! mechanism (`engine`) apart from policy (`policy`), time passed in, never read.
 //!
 //! ```text
-//! checks (attitude, rate, stance, frames, tracking, policy output) -> FaultFlags
+//! checks (attitude, rate, stance, frames, tracking, stuck joints, policy output) -> FaultFlags
 //!   -> policy: Condition -> (Action, deferrable) -> engine: worst wins, hold delay, latch -> Decision
 //! ```
 
@@ -13,6 +13,7 @@ pub mod checks;
 mod condition;
 mod engine;
 pub mod policy;
+pub mod stuck;
 
 pub use action::Action;
 pub use condition::{Condition, FaultFlags};

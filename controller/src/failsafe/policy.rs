@@ -52,6 +52,9 @@ pub const fn rule_for(condition: Condition) -> Rule {
         Condition::TransformAborted => rule(Action::SafeStop, false),
         // The robot drives on under its policy in the mode it is in; the operator is told.
         Condition::TransformTimedOut => rule(Action::Warn, false),
+        // A jammed or seized joint, or a locked wheel: the gait it is asked for cannot be walked or
+        // rolled. Its check already watched a whole window.
+        Condition::JointStuck => rule(Action::SafeStop, false),
     }
 }
 

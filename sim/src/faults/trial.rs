@@ -106,17 +106,19 @@ impl FaultKind {
         let condition = match self {
             FaultKind::ImuNan | FaultKind::FrozenFrames => Condition::FrameRejected,
             FaultKind::LinkLoss => Condition::FrameMissing,
-            FaultKind::TorqueLoss | FaultKind::StuckJoint => Condition::TrackingError,
+            FaultKind::TorqueLoss => Condition::TrackingError,
+            // A joint that stops moving while its targets sweep, or a wheel that stops turning
+            // while it is asked to roll (the leg joints' targets stand still while rolling).
+            FaultKind::StuckJoint | FaultKind::WheelLock => Condition::JointStuck,
             FaultKind::SaturatedPolicy => Condition::PolicySaturated,
             FaultKind::CorruptCommand => Condition::CommandRejected,
-            // In range and consistent frames, a push the policy rides out, a slippery floor, a
-            // locked wheel: no check is meant to see them; the table shows what they do.
+            // In range and consistent frames, a push the policy rides out, a slippery floor: no
+            // check is meant to see them; the table shows what they do.
             FaultKind::ImuBias
             | FaultKind::Push
             | FaultKind::DelayedFrames
             | FaultKind::EncoderOffset
-            | FaultKind::LowFriction
-            | FaultKind::WheelLock => return None,
+            | FaultKind::LowFriction => return None,
         };
         let rule = rule_for(condition);
         let first_action = if rule.deferrable {
