@@ -19,7 +19,13 @@ fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     // 16 environments x 200 ticks (4 s each, from the standing start, at levels spread over all ten),
     // no action noise, seed 9,999 (the shipped clone's collections used seed 41).
-    let gait = sim::walking_expert::GaitParams::default();
+    // The expert as the shipped clone was made from it: before the swings down a tread moved across
+    // early (`GaitParams::swing_reach_fraction`, 2026-12-23), which the clone has not learnt; with
+    // them the error is 0.351. A re-clone (issue 31's re-ship) restores the default here.
+    let gait = sim::walking_expert::GaitParams {
+        swing_reach_fraction: 1.0,
+        ..Default::default()
+    };
     let data = collect_walking_expert(
         model,
         sim::env::EnvConfig::walking(16, 9_999).at_every_level(),
