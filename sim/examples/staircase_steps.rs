@@ -3,11 +3,10 @@
 //! its distance to that tread's edges, and whether its contact sensor saw it. Then how the run ended.
 //!
 //! `cargo run --release -p sim --example staircase_steps -- RISER TREAD [SEED] [SPEED]`
-use controller::layout::{LEGS, LocomotionMode};
+use controller::layout::LEGS;
 use rand::SeedableRng;
 use sim::robot::{RobotModel, default_urdf_path};
-use sim::spawn::actuator_frame;
-use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
+use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
 use sim::walking_expert::WalkingExpert;
 use sim::walking_expert::kinematics::foot_m;
 
@@ -42,16 +41,7 @@ fn main() {
             .map(|i| (i, x - strips[i].0, strips[i].1 - x))
     };
     for k in 0..4500 {
-        let p = w.base_pose();
-        let yaw = sim::closed_loop::rpy(p.rotation)[2];
-        let cmd = if k < 25 {
-            [0.0; 3]
-        } else {
-            staircase_command(speed, yaw)
-        };
-        let tick = expert.tick(&w, cmd, 0.02);
-        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
-        w.step_tick();
+        let tick = expert_step(&mut w, &mut expert, k, speed);
         let (q, _) = w.joint_state();
         let pose = w.base_pose();
         let contacts = *w.contacts();

@@ -4,10 +4,8 @@
 //!
 //! `cargo run --release -p sim --example walk_diag -- [riser m] [ticks] [walk]`: `walk` lets the
 //! expert walk where a step is near (`GaitParams::stair_walk`), the trot otherwise.
-use controller::layout::LocomotionMode;
 use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
-use sim::spawn::actuator_frame;
-use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
+use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
 use sim::walking_expert::{GaitParams, WalkingExpert};
 
 fn main() {
@@ -27,15 +25,7 @@ fn main() {
         ..GaitParams::default()
     };
     for k in 0..ticks {
-        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
-        let command = if k < 25 {
-            [0.0; 3]
-        } else {
-            staircase_command(0.5, yaw)
-        };
-        let tick = expert.tick(&w, command, 0.02);
-        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
-        w.step_tick();
+        let tick = expert_step(&mut w, &mut expert, k, 0.5);
         let p = w.base_pose().translation;
         let rpy = sim::closed_loop::rpy(w.base_pose().rotation);
         let feet: Vec<String> = (0..4)

@@ -374,7 +374,7 @@ fn footholds_on_an_edge_move_to_flat_ground_nearby() {
 #[test]
 fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_the_flat() {
     use controller::gait::Gait;
-    use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
+    use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
     use sim::walking_expert::{GaitParams, WalkingExpert};
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let (mut w, _) = world_on_approach(
@@ -389,13 +389,7 @@ fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_t
     };
     let (mut walk_ticks, mut max_vx) = (0, 0.0f32);
     for k in 0..150 {
-        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
-        let command = if k < 25 {
-            [0.0; 3]
-        } else {
-            staircase_command(0.5, yaw)
-        };
-        let tick = expert.tick(&w, command, 0.02);
+        let tick = expert_step(&mut w, &mut expert, k, 0.5);
         assert_eq!(
             tick.clock.gait(),
             Gait::Walk,
@@ -403,8 +397,6 @@ fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_t
         );
         assert!(tick.stance.iter().filter(|&&s| !s).count() <= 1, "tick {k}");
         walk_ticks += usize::from(tick.clock.stepping());
-        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
-        w.step_tick();
         max_vx = max_vx.max(w.base_velocity().x);
         assert!(w.contacts().body_max_n <= 1.0, "tick {k}: no body contact");
     }
@@ -442,7 +434,7 @@ fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_t
 /// each, how high its foot still was over the foothold its swing last aimed at when the clock put it
 /// down, m.
 fn step_down_heights_m(swing_reach_fraction: f32) -> Vec<f32> {
-    use sim::staircase::{StaircaseOptions, staircase_command, world_on_approach};
+    use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
     use sim::walking_expert::{GaitParams, WalkingExpert};
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let options = StaircaseOptions {
@@ -464,28 +456,22 @@ fn step_down_heights_m(swing_reach_fraction: f32) -> Vec<f32> {
     let mut lift_off_z = [None::<f32>; 4];
     let mut aimed: [Option<[f32; 3]>; 4] = [None; 4];
     let mut heights = Vec::new();
+    // The feet where the expert saw them when it decided each tick.
+    let mut seen: [Vector; 4] = core::array::from_fn(|l| foot(&w, l));
     for k in 0..900 {
-        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
-        let command = if k < 25 {
-            [0.0; 3]
-        } else {
-            staircase_command(0.5, yaw)
-        };
-        let tick = expert.tick(&w, command, 0.02);
+        let tick = expert_step(&mut w, &mut expert, k, 0.5);
         for l in 0..4 {
             if let Some(to) = tick.footholds[l] {
-                lift_off_z[l].get_or_insert(foot(&w, l).z);
+                lift_off_z[l].get_or_insert(seen[l].z);
                 aimed[l] = Some(to);
             } else if let (Some(z0), Some(to)) = (lift_off_z[l].take(), aimed[l].take()) {
                 // The first stance tick: where the swing ended.
-                let f = foot(&w, l);
                 if to[2] < z0 - 0.1 {
-                    heights.push(f.z - to[2]);
+                    heights.push(seen[l].z - to[2]);
                 }
             }
         }
-        w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
-        w.step_tick();
+        seen = core::array::from_fn(|l| foot(&w, l));
         let p = w.base_pose().translation;
         if p.x > 3.0 || p.z < 0.2 {
             break;

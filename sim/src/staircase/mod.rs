@@ -187,6 +187,38 @@ pub fn staircase_command(speed_m_s: f32, yaw_rad: f32) -> [f32; 3] {
     [speed_m_s, 0.0, (-1.5 * yaw_rad).clamp(-0.5, 0.5)]
 }
 
+/// Ticks the walking expert stands before it walks when it drives alone ([`expert_step`]): 0.5 s.
+pub const EXPERT_STAND_TICKS: usize = 25;
+
+/// Tick `tick` of the walking expert driving alone (no controller): it stands for
+/// [`EXPERT_STAND_TICKS`], then walks at `speed_m_s` along the staircase ([`staircase_command`]);
+/// the world steps one tick under its targets. Returns what the expert decided. For the traces and
+/// tests that watch the expert's own steps (`walk_diag`, `staircase_steps`).
+pub fn expert_step(
+    world: &mut crate::world::SimWorld,
+    expert: &mut crate::walking_expert::WalkingExpert,
+    tick: usize,
+    speed_m_s: f32,
+) -> crate::walking_expert::WalkingTick {
+    let yaw = crate::closed_loop::rpy(world.base_pose().rotation)[2];
+    let command = if tick < EXPERT_STAND_TICKS {
+        [0.0; 3]
+    } else {
+        staircase_command(speed_m_s, yaw)
+    };
+    let decided = expert.tick(
+        world,
+        command,
+        controller::time::CONTROL_PERIOD.as_secs_f32(),
+    );
+    world.set_command(crate::spawn::actuator_frame(
+        &decided.targets,
+        controller::layout::LocomotionMode::Walking,
+    ));
+    world.step_tick();
+    decided
+}
+
 /// Follows the base along the staircase: which phase it is in, when it entered each, and whether
 /// the run is done.
 #[derive(Clone, Copy, Debug)]
