@@ -50,8 +50,8 @@ struct Findings {
 /// the [`ModeManager`], the [`Failsafe`] and its checks.
 ///
 /// Fixed size (a const assertion below bounds it on every target, excluding the parameters it
-/// borrows); `step` additionally uses about 6 KiB of stack for the
-/// observation and the student's hidden activations.
+/// borrows); `step` additionally uses about 6 KiB of stack for the observation and the student's
+/// hidden activations.
 #[derive(Clone, Debug)]
 pub struct Controller<'w> {
     policy: Option<Policy<'w>>,
@@ -261,8 +261,8 @@ impl<'w> Controller<'w> {
         Inputs { command, frame }
     }
 
-    /// Phase 2: the checks of a valid frame (attitude, stance, joint tracking, stuck joints). Returns the tick's
-    /// stance for the mode manager, `None` without a valid frame.
+    /// Phase 2: the checks of a valid frame (attitude, stance, joint tracking, stuck joints).
+    /// Returns the tick's stance for the mode manager, `None` without a valid frame.
     fn run_checks<'f>(
         &mut self,
         inputs: &Inputs<'f>,
