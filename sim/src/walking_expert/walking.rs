@@ -369,14 +369,14 @@ impl WalkingExpert {
                 footholds[l] = Some(to.to_array());
                 // One tick ahead along a smooth path with the apex over the higher end.
                 let s_next = (s + per_tick).min(1.0);
-                let smooth = s_next * s_next * (3.0 - 2.0 * s_next);
+                let smooth = smoothstep(s_next);
                 let reach_fraction = if from.z - to.z > STEP_RISE_M {
                     gait.swing_reach_fraction
                 } else {
                     1.0
                 };
                 let across = (s_next / reach_fraction).min(1.0);
-                let mut p = from + (to - from) * (across * across * (3.0 - 2.0 * across));
+                let mut p = from + (to - from) * smoothstep(across);
                 let base_z = from.z + (to.z - from.z) * smooth;
                 let top = if gait.clear_path {
                     highest_along(world, from, to, radius).max(from.z.max(to.z))
@@ -478,8 +478,12 @@ fn sway_side(clock: &GaitClock) -> f32 {
         }
     }
     let f = f32::from(since) / f32::from(since + until);
-    let smooth = f * f * (3.0 - 2.0 * f);
-    lean(prev) + (lean(next) - lean(prev)) * smooth
+    lean(prev) + (lean(next) - lean(prev)) * smoothstep(f)
+}
+
+/// The smooth step from 0 at `s = 0` to 1 at `s = 1`, flat at both ends: `s^2 (3 - 2 s)`.
+fn smoothstep(s: f32) -> f32 {
+    s * s * (3.0 - 2.0 * s)
 }
 
 /// Whether the ground near the body has a step: along the heading from [`STEP_LOOK_BEHIND_M`]
