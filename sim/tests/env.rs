@@ -237,6 +237,42 @@ fn a_faster_command_range_commands_past_the_reference_speed() {
 }
 
 #[test]
+fn on_a_staircase_the_robot_starts_and_is_sent_along_the_flight() {
+    use sim::terrain::SubTerrain;
+    let env = VecEnv::new(
+        model(),
+        EnvConfig::walking(32, 5)
+            .on_terrains(&[SubTerrain::Staircase, SubTerrain::SunkenStaircase]),
+    );
+    // Within 0.2 rad of +x or -x (a person drives a wheelchair straight up or down a flight), on
+    // the landing (0.1 m of the centre), and at most 0.1 m/s sideways (the heading, drawn apart
+    // from the start's yaw, may turn the robot round on the landing first).
+    let along = |yaw: f32| yaw.abs().min(core::f32::consts::PI - yaw.abs());
+    for (i, c) in env.commands().iter().enumerate() {
+        let pose = env.world(i).base_pose();
+        let yaw = sim::closed_loop::rpy(pose.rotation)[2];
+        assert!(along(yaw) <= 0.2 + 1e-4, "env {i}: yaw {yaw}");
+        assert!(
+            pose.translation.x.abs() <= 0.1 + 1e-4,
+            "env {i}: x {}",
+            pose.translation.x
+        );
+        assert!(c[1].abs() <= 0.1 + 1e-6, "env {i}: vy {}", c[1]);
+    }
+    // Elsewhere: any heading and the reference's lateral range.
+    let env = VecEnv::new(
+        model(),
+        EnvConfig::walking(32, 5).on_terrains(&[SubTerrain::Boxes]),
+    );
+    let sideways = env
+        .commands()
+        .iter()
+        .map(|c| c[1].abs())
+        .fold(0.0f32, f32::max);
+    assert!(sideways > 0.5, "{sideways} m/s");
+}
+
+#[test]
 fn the_covering_terrain_set_spans_both_sets() {
     use sim::terrain::{COURSE_SET, ROUGH_SET, TerrainSetName};
     let both = TerrainSetName::Both.set();

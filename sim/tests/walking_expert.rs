@@ -3,8 +3,8 @@
 //! through a push on the passenger; its trot follows forward, backward, lateral and turning commands
 //! on flat ground and stops with them, climbs stairs of up to 0.1 m and out of the long course's
 //! deepest pit (0.143 m steps), and crosses the highest boxes; its swings down a tread end near the
-//! lower tread; its stair walk (off by default) lifts one foot at a time near a staircase and trots
-//! again on the flat.
+//! lower tread; up a flight it walks at its stair speed whatever it is asked, without stalling; its
+//! stair walk (off by default) lifts one foot at a time near a staircase and trots again on the flat.
 
 use controller::layout::{JointKind, LEGS, LocomotionMode, WALKING_POSE_RAD, joint_index};
 use rapier3d::math::Vector;
@@ -495,4 +495,72 @@ fn a_swing_down_a_tread_ends_near_the_lower_tread() {
     let (early_m, late_m) = (median(early), median(late));
     assert!(early_m < 0.08, "{early_m} m");
     assert!(early_m < 0.5 * late_m, "{early_m} m against {late_m} m");
+}
+
+/// The walking expert up a 0.18 m / 0.28 m flight from its approach, asked for `speed_m_s`: the
+/// tick its base reached the landing (within `ticks`), and its fastest speed along the flight
+/// averaged over a second.
+fn climb(
+    gait: sim::walking_expert::GaitParams,
+    speed_m_s: f32,
+    ticks: usize,
+) -> (Option<usize>, f32) {
+    use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
+    use sim::walking_expert::WalkingExpert;
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let options = StaircaseOptions {
+        riser_m: 0.18,
+        tread_m: 0.28,
+        ..Default::default()
+    };
+    let (mut w, stairs) =
+        world_on_approach(&model, &options, sim::robot::MassRandomisation::default());
+    let mut expert = WalkingExpert::default();
+    expert.gait = gait;
+    let (foot, landing) = (-stairs.flight_foot_m(), -stairs.landing_edge_m());
+    let mut on_flight_x: Vec<f32> = Vec::new();
+    for k in 0..ticks {
+        expert_step(&mut w, &mut expert, k, speed_m_s);
+        let x = w.base_pose().translation.x;
+        if x > landing {
+            let fastest = on_flight_x
+                .windows(51)
+                .map(|s| (s[50] - s[0]) / 1.0)
+                .fold(0.0, f32::max);
+            return (Some(k), fastest);
+        }
+        if x > foot {
+            on_flight_x.push(x);
+        }
+    }
+    (None, 0.0)
+}
+
+#[test]
+fn up_a_flight_the_expert_walks_at_its_stair_speed_and_does_not_stall() {
+    use sim::walking_expert::GaitParams;
+    let gait = GaitParams::default();
+    // Asked for 1 m/s, it climbs at its stair speed (0.3 m/s) and reaches the landing; measured:
+    // at tick 664 (13.3 s), at most 0.24 m/s over any second on the flight. Without the stair
+    // speed: at tick 214, 0.75 m/s.
+    let (reached, fastest) = climb(gait, 1.0, 1500);
+    let reached = reached.expect("reaches the landing within 30 s");
+    assert!(fastest < gait.stair_max_speed_m_s + 0.1, "{fastest} m/s");
+    assert!(reached > 400, "tick {reached}");
+    let uncapped = GaitParams {
+        stair_max_speed_m_s: f32::INFINITY,
+        ..gait
+    };
+    let (_, fastest) = climb(uncapped, 1.0, 1500);
+    assert!(fastest > 0.6, "{fastest} m/s");
+    // As slowly, with the base pitched at most 0.3 rad and footholds moved off edges to the
+    // nearest flat spot, the trot stalls with its front feet three treads up and its hind legs
+    // stretched at the first riser (measured: 56 of 60 runs timed out).
+    let stalling = GaitParams {
+        terrain_pitch_gain: 0.75,
+        max_terrain_pitch_rad: 0.3,
+        edges_toward_motion: false,
+        ..gait
+    };
+    assert_eq!(climb(stalling, 1.0, 1500).0, None);
 }

@@ -20,12 +20,11 @@ fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
     // 16 environments x 200 ticks (4 s each, from the standing start, at levels spread over all ten),
     // no action noise, seed 9,999 (the shipped clone's collections used seed 41).
     // The expert as the shipped clone was made from it: before the swings down a tread moved across
-    // early (`GaitParams::swing_reach_fraction`, 2026-12-23), which the clone has not learnt; with
-    // them the error is 0.351. A re-clone (issue 31's re-ship) restores the default here.
-    let gait = sim::walking_expert::GaitParams {
-        swing_reach_fraction: 1.0,
-        ..Default::default()
-    };
+    // early (`GaitParams::swing_reach_fraction`, 2026-12-23) and before its stair speed, its steeper
+    // pitch up a flight and its footholds moved forward off edges (2026-12-24), which the clone has
+    // not learnt; with the first the error is 0.351. A re-clone (issue 31's re-ship) restores the
+    // default here.
+    let gait = sim::walking_expert::GaitParams::as_first_cloned();
     let data = collect_walking_expert(
         model,
         sim::env::EnvConfig::walking(16, 9_999).at_every_level(),

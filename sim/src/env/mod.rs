@@ -7,7 +7,7 @@ mod rewards;
 mod snapshot;
 mod vec_env;
 
-pub use commands::{CommandConfig, CommandState};
+pub use commands::{CommandConfig, CommandState, HeadingRange};
 pub use curriculum::{Curriculum, CurriculumConfig};
 pub use rewards::{
     NUM_REWARD_TERMS, REWARD_TERMS, RewardInputs, RewardTerm, RewardTerms, RewardWeights,

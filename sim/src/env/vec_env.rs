@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::math::{Pose, Vector};
 use rayon::prelude::*;
 
-use super::commands::{CommandConfig, CommandState};
+use super::commands::{CommandConfig, CommandState, HeadingRange};
 use super::curriculum::{Curriculum, CurriculumConfig};
 use super::rewards::{RewardInputs, RewardTerm, RewardTerms, RewardWeights};
 use crate::closed_loop::rpy;
@@ -265,7 +265,12 @@ impl Env {
             passenger: PassengerDisturbance::new(cfg.passenger),
             curriculum,
             terrain,
-            command: CommandState::sample(&cfg.commands, 0.0, &mut ChaCha8Rng::seed_from_u64(0)),
+            command: CommandState::sample(
+                &cfg.commands,
+                0.0,
+                HeadingRange::Any,
+                &mut ChaCha8Rng::seed_from_u64(0),
+            ),
             cmd: [0.0; 3],
             seq: 0,
             steps: 0,
@@ -281,6 +286,14 @@ impl Env {
         };
         env.reset(model, cfg);
         env
+    }
+
+    /// The headings this environment's tile allows: along the flight on a staircase, any elsewhere.
+    fn headings(&self) -> HeadingRange {
+        match self.terrain {
+            SubTerrain::Staircase | SubTerrain::SunkenStaircase => HeadingRange::STAIRCASE,
+            _ => HeadingRange::Any,
+        }
     }
 
     /// A new episode: a fresh world with this level's tile, the passenger, the posture, the command.
@@ -308,9 +321,16 @@ impl Env {
             self.rng.random_range(-0.5..0.5),
             self.rng.random_range(-0.5..0.5),
         );
-        let yaw = self
-            .rng
-            .random_range(-core::f32::consts::PI..core::f32::consts::PI);
+        let headings = self.headings();
+        let x = if headings == HeadingRange::Any {
+            x
+        } else {
+            0.2 * x
+        };
+        let yaw = headings.heading_rad(
+            self.rng
+                .random_range(-core::f32::consts::PI..core::f32::consts::PI),
+        );
         place_on_ground(&mut self.world, x, y, yaw, &q);
         self.origin = [0.0, 0.0];
         self.pipeline.reset();
@@ -318,7 +338,7 @@ impl Env {
             s.reset();
         }
         self.passenger = PassengerDisturbance::new(cfg.passenger);
-        self.command = CommandState::sample(&cfg.commands, 0.0, &mut self.rng);
+        self.command = CommandState::sample(&cfg.commands, 0.0, headings, &mut self.rng);
         self.steps = 0;
         self.prev_qd = [0.0; NUM_JOINTS];
         self.prev_raw = [0.0; MAX_ACTION_DIM];
@@ -333,9 +353,14 @@ impl Env {
     /// Senses and builds the observation(s); `false` if the frame was rejected.
     fn observe(&mut self, cfg: &EnvConfig) -> bool {
         let yaw = rpy(self.world.base_pose().rotation)[2];
-        self.cmd = self
-            .command
-            .update(&cfg.commands, self.world.time_s(), yaw, &mut self.rng);
+        let headings = self.headings();
+        self.cmd = self.command.update(
+            &cfg.commands,
+            headings,
+            self.world.time_s(),
+            yaw,
+            &mut self.rng,
+        );
         let frame = read_sensors(&self.world, self.seq, &cfg.noise, &mut self.rng);
         self.seq = self.seq.wrapping_add(1);
         let command = Command {

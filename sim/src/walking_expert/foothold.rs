@@ -49,9 +49,31 @@ pub fn off_edges(terrain: &Terrain, x: f32, y: f32) -> (f32, f32) {
     off_edges_by(terrain, x, y, RELIEF_RADIUS_M, SEARCH_RADIUS_M)
 }
 
+/// [`off_edges`] for a robot walking along the unit vector `toward`: a move back against it costs
+/// [`BACKWARD_COST`] times its length, so a foothold short of a riser moves up onto the next tread
+/// rather than back from it.
+pub fn off_edges_toward(terrain: &Terrain, x: f32, y: f32, toward: [f32; 2]) -> (f32, f32) {
+    search(terrain, x, y, RELIEF_RADIUS_M, SEARCH_RADIUS_M, toward)
+}
+
+/// How much more a foothold's move back against the walking direction costs than a move along it.
+const BACKWARD_COST: f32 = 3.0;
+
 /// [`off_edges`] with every edge at least `margin_m` from the foothold (the radius whose relief
 /// counts), searching up to `search_m` away.
 pub fn off_edges_by(terrain: &Terrain, x: f32, y: f32, margin_m: f32, search_m: f32) -> (f32, f32) {
+    search(terrain, x, y, margin_m, search_m, [0.0, 0.0])
+}
+
+/// The search of [`off_edges_by`] and [`off_edges_toward`] (`toward` zero: every direction alike).
+fn search(
+    terrain: &Terrain,
+    x: f32,
+    y: f32,
+    margin_m: f32,
+    search_m: f32,
+    toward: [f32; 2],
+) -> (f32, f32) {
     let relief_m = |x: f32, y: f32| relief_within_m(terrain, x, y, margin_m);
     if relief_m(x, y) <= EDGE_RELIEF_M {
         return (x, y);
@@ -66,6 +88,8 @@ pub fn off_edges_by(terrain: &Terrain, x: f32, y: f32, margin_m: f32, search_m: 
             if d2 > search_m * search_m + 1e-6 {
                 continue;
             }
+            let back = (dx * toward[0] + dy * toward[1]).min(0.0) * BACKWARD_COST;
+            let d2 = d2 + back * back;
             let (cx, cy) = (x + dx, y + dy);
             if relief_m(cx, cy) <= FLAT_RELIEF_M && best_flat.is_none_or(|(b, _, _)| d2 < b) {
                 best_flat = Some((d2, cx, cy));
@@ -73,4 +97,52 @@ pub fn off_edges_by(terrain: &Terrain, x: f32, y: f32, margin_m: f32, search_m: 
         }
     }
     best_flat.map_or((x, y), |(_, bx, by)| (bx, by))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::{Staircase, SubTerrain, Tile, TileGeometry};
+
+    /// A 0.18 m / 0.28 m staircase on its own tile; its first riser at `x = -2.71 m`.
+    fn staircase() -> (Terrain, f32) {
+        let stairs = Staircase {
+            riser_m: 0.18,
+            tread_m: 0.28,
+            risers: 8,
+        };
+        let tile = Tile {
+            kind: SubTerrain::Staircase,
+            difficulty: 0.6,
+            center_m: [0.0, 0.0],
+            geometry: TileGeometry::Staircase(stairs),
+        };
+        (Terrain::single(tile), -stairs.flight_foot_m())
+    }
+
+    #[test]
+    fn a_foothold_short_of_a_riser_moves_up_onto_the_tread_when_walking_toward_it() {
+        let (terrain, riser_x) = staircase();
+        // 0.01 m short of the first riser, on the ground in front of it: the nearest flat spot is
+        // 0.05 m back, the nearest on the tread 0.08 m ahead.
+        let (x, y) = (riser_x - 0.01, 0.0);
+        let nearest = off_edges(&terrain, x, y);
+        let forward = off_edges_toward(&terrain, x, y, [1.0, 0.0]);
+        assert!(
+            nearest.0 < riser_x,
+            "nearest flat spot: back from it, {nearest:?}"
+        );
+        assert!(
+            forward.0 > riser_x,
+            "walking up: onto the first tread, {forward:?}"
+        );
+        assert!(relief_m(&terrain, forward.0, forward.1) <= FLAT_RELIEF_M);
+        assert!((terrain.height_at(forward.0, forward.1) - 0.18).abs() < 1e-4);
+        // Walking away from the riser, the same foothold moves back, as the nearest one does.
+        let backward = off_edges_toward(&terrain, x, y, [-1.0, 0.0]);
+        assert!(backward.0 < riser_x, "{backward:?}");
+        // A foothold on flat ground stays where it is, whichever the direction.
+        let flat = (riser_x - 0.5, 0.3);
+        assert_eq!(off_edges_toward(&terrain, flat.0, flat.1, [1.0, 0.0]), flat);
+    }
 }

@@ -24,7 +24,7 @@ use controller::layout::{
 };
 use rapier3d::math::{Pose, Rotation, Vector};
 
-use super::foothold::{off_edges, off_edges_by};
+use super::foothold::{off_edges, off_edges_by, off_edges_toward};
 use super::forces::{Wrench, distribute};
 use super::kinematics::{foot_m, leg_joints, solve_foot};
 use super::standing::{
@@ -79,20 +79,27 @@ pub struct GaitParams {
     /// How much of the terrain's slope under the body ([`terrain_pitch_rad`], a line fitted to the
     /// ground along the heading), the base pitches to (0: level; 1: parallel to the fitted
     /// ground), so that on a flight of stairs the front legs reach the higher steps and the hind
-    /// legs the lower ones (MIT Cheetah's body orientation from the terrain's plane; 0.75).
+    /// legs the lower ones (MIT Cheetah's body orientation from the terrain's plane; 1.0).
     ///
     /// Measured on the staircase (`sim --example staircase_steps`, tread 0.28 m, seeds 1-8: exits
     /// at risers 0.15 / 0.18 / 0.23 m): the hip lines' two heights at gain 0.5 gave 7 / 2 / 2; the
     /// fitted line at 0.5 gave 7 / 5 / 0, at 0.75 7-8 / 8 / 0-1, at 1.0 (pitch up to 0.4) 8 / 5 / 0.
     /// The hip lines' heights jump tread by tread, and the base rocked by 0.4 rad between steps.
+    /// Gain 1.0 up to 0.5 rad pays only with [`Self::stair_max_speed_m_s`] (`docs/design.md`,
+    /// "Staircase").
     pub terrain_pitch_gain: f32,
     /// The slope the base does not follow, rad (0.1): the pitch is the gain times the slope beyond
     /// it, so the cells of a boxes field (their hip lines' heights differ by a few cm) leave the
     /// base level and only stairs and slopes pitch it.
     pub terrain_pitch_deadband_rad: f32,
-    /// The most the base pitches to follow the terrain, rad (0.3: the fail-safe warns above 0.3
-    /// of tilt).
+    /// The most the base pitches nose up to follow the terrain (climbing), rad (0.5: a 0.18 m /
+    /// 0.28 m flight rises at 0.57 rad; at 0.3 rad a slow climb stalls with the hind legs stretched
+    /// at the first riser). The fail-safe warns above 0.3 rad of tilt and stops above 0.6.
     pub max_terrain_pitch_rad: f32,
+    /// The same nose down (descending), rad (0.3: more ran the descents faster and tipped the base
+    /// at the flight's foot; over seeds 1-30 at 0.5 rad both ways, 3 falls of 30 at the foot of a
+    /// 0.15 m flight against none).
+    pub max_terrain_pitch_down_rad: f32,
     /// Walk ([`Gait::Walk`], one foot at a time) where a step is near ([`steps_near`]), trot
     /// elsewhere, when the expert steps its own clock ([`WalkingExpert::tick`]; false: the walk
     /// does not yet climb).
@@ -132,6 +139,20 @@ pub struct GaitParams {
     /// 0.72 0.5 % / 0.5 %, at 0.5 0 % / 1 %. Traced before (`walk_diag`): a descending foot touched down 0.12 m short of its
     /// planned foothold, over the edge of the tread it left, and the stance held it in the air.
     pub swing_reach_fraction: f32,
+    /// The fastest the expert walks forward or sideways where a step is near ([`steps_near`]), on
+    /// either gait, m/s (0.3): the command is a wish on stairs, not an order.
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --risers 0.15,0.18 --tread 0.28
+    /// --noise --expert`): with the pitch up to 0.3 rad, 0.3 m/s climbed every 0.15 m flight of
+    /// seeds 1-60 and none of 0.18 m (56 time limits); 0.4 m/s 25 of 30 at 0.18 m with a median
+    /// climb of 32 s. With the pitch up to 0.5 rad, 200 / 193 exits of 200 (195 / 187 without the
+    /// limit), and `train eval --walking-expert --terrains staircase,sunken-staircase` at 1 m/s
+    /// commands fell in 31 of 100 episodes instead of 73.
+    pub stair_max_speed_m_s: f32,
+    /// Move a trot's foothold off an edge preferring the walking direction
+    /// ([`super::foothold::off_edges_toward`]: a foothold short of a riser moves up onto the next
+    /// tread, not back from it; true), instead of to the nearest flat spot.
+    pub edges_toward_motion: bool,
 }
 
 impl Default for GaitParams {
@@ -147,9 +168,10 @@ impl Default for GaitParams {
             avoid_edges: true,
             reach_down_m: 0.02,
             clear_path: true,
-            terrain_pitch_gain: 0.75,
+            terrain_pitch_gain: 1.0,
             terrain_pitch_deadband_rad: 0.1,
-            max_terrain_pitch_rad: 0.3,
+            max_terrain_pitch_rad: 0.5,
+            max_terrain_pitch_down_rad: 0.3,
             stair_walk: false,
             walk_max_speed_m_s: 0.3,
             sway_fraction: 0.5,
@@ -158,6 +180,24 @@ impl Default for GaitParams {
             walk_edge_margin_m: 0.10,
             walk_edge_search_m: 0.15,
             swing_reach_fraction: 0.5,
+            stair_max_speed_m_s: 0.3,
+            edges_toward_motion: true,
+        }
+    }
+}
+
+impl GaitParams {
+    /// The expert as the shipped walking teacher was cloned from it (before the swings down a
+    /// tread, the stair speed, the steeper pitch up a flight and the forward search off edges): for
+    /// comparing that clone with its expert.
+    pub fn as_first_cloned() -> Self {
+        Self {
+            swing_reach_fraction: 1.0,
+            stair_max_speed_m_s: f32::INFINITY,
+            terrain_pitch_gain: 0.75,
+            max_terrain_pitch_rad: 0.3,
+            edges_toward_motion: false,
+            ..Self::default()
         }
     }
 }
@@ -247,13 +287,21 @@ impl WalkingExpert {
                 gait.terrain_pitch_deadband_rad,
             );
         let pitch_target_rad = (gait.terrain_pitch_gain * beyond_rad)
-            .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_rad);
+            .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_down_rad);
         let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
         let walking = clock.gait() == Gait::Walk;
         let mut max_command = gait.max_command;
+        let mut cap = |speed_m_s: f32| {
+            max_command[0] = max_command[0].min(speed_m_s);
+            max_command[1] = max_command[1].min(speed_m_s);
+        };
         if walking {
-            max_command[0] = max_command[0].min(gait.walk_max_speed_m_s);
-            max_command[1] = max_command[1].min(gait.walk_max_speed_m_s);
+            cap(gait.walk_max_speed_m_s);
+        }
+        if gait.stair_max_speed_m_s < gait.max_command[0]
+            && steps_near(world, pose.translation, heading)
+        {
+            cap(gait.stair_max_speed_m_s);
         }
         let command: [f32; 3] =
             core::array::from_fn(|k| command[k].clamp(-max_command[k], max_command[k]));
@@ -362,7 +410,13 @@ impl WalkingExpert {
                         gait.walk_edge_search_m,
                     );
                 } else if gait.avoid_edges {
-                    (xy.x, xy.y) = off_edges(&world.terrain, xy.x, xy.y);
+                    let speed = v_cmd.length();
+                    (xy.x, xy.y) = if gait.edges_toward_motion && speed > 0.05 {
+                        let u = v_cmd / speed;
+                        off_edges_toward(&world.terrain, xy.x, xy.y, [u.x, u.y])
+                    } else {
+                        off_edges(&world.terrain, xy.x, xy.y)
+                    };
                 }
                 let radius = foot_radius_m(world, l);
                 let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
