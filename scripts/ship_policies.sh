@@ -20,7 +20,12 @@
 #   The shipped student's steps 1-3 ran with the walking expert before its heading-frame attitude fix
 #   and terrain pitch, and step 3 with the previous wheeled teacher (fixtures/policy/student.json has
 #   the commands as run); this script runs every step with the current code, so its student differs.
+#   The walking rows of the teacher's clone and of every distillation step include the building
+#   staircases (`staircase,sunken-staircase`: risers 0.10-0.23 m, commands along the flight), and
+#   steps 5-6 weight them among the hard terrains.
 #   scripts/ship_policies.sh [suffix]     (run folders runs/{walking-ws,wheeled-ws,distill}-<suffix>*)
+#   Resumable: a step that finished left `step-done` in its run folder and is not run again (delete
+#   the folder to redo it); a step cut off (a session's end) runs again from its start.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 suffix=${1:-ship}
@@ -35,28 +40,37 @@ distill_2=runs/distill-$suffix-2
 distill_3=runs/distill-$suffix-3
 distill_4=runs/distill-$suffix-4
 distill_5=runs/distill-$suffix-5
-walking_cmd="warm-start --mode walking --seed 41 --dagger-rounds 4 --expert-share 0.0 --terrains pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope --out $walking --config train/configs/walking.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
+walking_cmd="warm-start --mode walking --seed 41 --dagger-rounds 4 --expert-share 0.0 --terrains pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope,staircase,sunken-staircase --out $walking --config train/configs/walking.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
 wheeled_cmd="warm-start --seed 31 --dagger-rounds 4 --max-forward-speed 1.5 --out $wheeled --config train/configs/wheeled.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
-terrains_1="pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope"
-terrains_3="pyramid-stairs,inverted-pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope"
-terrains_4="pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope"
+terrains_1="pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope,staircase,sunken-staircase"
+terrains_3="pyramid-stairs,inverted-pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope,staircase,sunken-staircase"
+terrains_4="pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope,staircase,sunken-staircase"
 common="--walking-expert --wheeled $wheeled/policy.postcard --wheeled-max-forward-speed 1.5 --envs 128 --steps 500 --config train/configs/distill.toml"
 continued="--epochs 100 --dagger-rounds 3 --dagger-epochs 100 --set distill.learning_rate=1e-4"
 distill_1_cmd="distill $common --walking-terrains $terrains_1 --epochs 200 --seed 5 --dagger-rounds 4 --dagger-epochs 60 --out $distill_1"
 distill_2_cmd="distill $common --walking-terrains $terrains_1 --init $distill_1/student.postcard $continued --seed 6 --out $distill_2"
 distill_3_cmd="distill $common --walking-terrains $terrains_3 --walking-terrain-set both --init $distill_2/student.postcard $continued --seed 8 --out $distill_3"
 distill_4_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --init $distill_3/student.postcard $continued --seed 9 --out $distill_4"
-distill_5_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 6 9 --walking-hard-terrains pyramid-stairs,inverted-pyramid-stairs,boxes --init $distill_4/student.postcard $continued --seed 10 --out $distill_5"
-distill_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 7 9 --walking-hard-terrains pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,boxes --init $distill_5/student.postcard $continued --seed 11 --out $distill"
+distill_5_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 6 9 --walking-hard-terrains pyramid-stairs,inverted-pyramid-stairs,boxes,staircase,sunken-staircase --init $distill_4/student.postcard $continued --seed 10 --out $distill_5"
+distill_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 7 9 --walking-hard-terrains pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,boxes,staircase,sunken-staircase --init $distill_5/student.postcard $continued --seed 11 --out $distill"
 
-# shellcheck disable=SC2086 # the commands are word lists
-"$train" $walking_cmd
-# shellcheck disable=SC2086
-"$train" $wheeled_cmd
-for cmd in "$distill_1_cmd" "$distill_2_cmd" "$distill_3_cmd" "$distill_4_cmd" "$distill_5_cmd" "$distill_cmd"; do
-    # shellcheck disable=SC2086
-    "$train" $cmd
-done
+step() { # step <run folder> <command>: runs the command unless the folder says it finished
+    if [ -f "$1/step-done" ]; then
+        echo "ship_policies: $1 finished before, step skipped"
+    else
+        # shellcheck disable=SC2086 # the commands are word lists
+        "$train" $2
+        date -u +%FT%TZ > "$1/step-done"
+    fi
+}
+step "$walking" "$walking_cmd"
+step "$wheeled" "$wheeled_cmd"
+step "$distill_1" "$distill_1_cmd"
+step "$distill_2" "$distill_2_cmd"
+step "$distill_3" "$distill_3_cmd"
+step "$distill_4" "$distill_4_cmd"
+step "$distill_5" "$distill_5_cmd"
+step "$distill" "$distill_cmd"
 
 evaluate() { # evaluate <policy> <out-prefix> [--mode M]
     "$train" eval --policy "$1" --episodes 100 --seed 1000 "${@:3}" > "$2.json"

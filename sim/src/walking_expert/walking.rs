@@ -152,6 +152,9 @@ pub struct GaitParams {
     /// Move a trot's foothold off an edge preferring the walking direction
     /// ([`super::foothold::off_edges_toward`]: a foothold short of a riser moves up onto the next
     /// tread, not back from it; true), instead of to the nearest flat spot.
+    ///
+    /// Measured with the stair speed and the 0.5 rad climb (staircase, seeds 1-60, tread 0.28 m):
+    /// exits 60 / 58 at 0.15 / 0.18 m, against 60 / 54 to the nearest flat spot.
     pub edges_toward_motion: bool,
 }
 
@@ -196,7 +199,7 @@ impl GaitParams {
             stair_max_speed_m_s: f32::INFINITY,
             terrain_pitch_gain: 0.75,
             max_terrain_pitch_rad: 0.3,
-            edges_toward_motion: false,
+            edges_toward_motion: true,
             ..Self::default()
         }
     }
