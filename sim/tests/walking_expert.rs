@@ -260,9 +260,10 @@ fn the_expert_climbs_out_of_the_course_s_deepest_pit() {
     use rand::SeedableRng;
     use sim::terrain::{COURSE_SET, SubTerrain, Tile};
     // The long course's inverted stairs at difficulty 0.95: 0.143 m steps, taller than any the
-    // training's terrains have. From the pit's floor at 0.5 m/s, with the base pitched to half the
-    // ground's slope (`GaitParams::terrain_pitch_gain`), it climbs all five rings; level, it stood
-    // at the first riser (rose 0.0 m).
+    // training's terrains have. From the pit's floor asked for 0.5 m/s (it walks at its stair
+    // speed, 0.3 m/s, near the steps), with the base pitched with the ground's slope
+    // (`GaitParams::terrain_pitch_gain`), it climbs all five rings; level, it stood at the first
+    // riser (rose 0.0 m).
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let tile = Tile::generate(
         SubTerrain::InvertedPyramidStairs,
@@ -272,7 +273,7 @@ fn the_expert_climbs_out_of_the_course_s_deepest_pit() {
         &mut rng,
     );
     let step_m = 0.01 + 0.95 * 0.14;
-    let r = walk(Terrain::single(tile), [0.5, 0.0, 0.0], 9.0);
+    let r = walk(Terrain::single(tile), [0.5, 0.0, 0.0], 15.0);
     println!(
         "rose {:.3} m, mean {:.3} m/s, tilt {:.3} rad, fell {}",
         r.rise_m, r.mean_vx_m_s, r.worst_tilt_rad, r.fell
@@ -288,7 +289,7 @@ fn the_expert_crosses_the_highest_boxes() {
     // Boxes of +-0.115 m (difficulty 0.95), from the 2 m platform out over the grid at 0.5 and
     // 1.0 m/s, forward and diagonally, two fields each: with its swings over the highest ground on
     // their way and its footholds off the edges (`GaitParams` defaults), it falls at most once in
-    // the eight runs and goes on in the others. A single run on these boxes is chaotic (the terrain pitch's
+    // the eight runs and goes on in the others (at its stair speed: the boxes are steps to it). A single run on these boxes is chaotic (the terrain pitch's
     // deadband, which leaves these boxes level but for a few ticks, turned seed 3 into a fall); `train eval
     // --walking-expert --terrains boxes` gives the rate: 2 of 200 episodes over all ten levels.
     let mut falls = Vec::new();
@@ -312,7 +313,9 @@ fn the_expert_crosses_the_highest_boxes() {
         if r.fell {
             falls.push(seed);
         } else if command[2] == 0.0 {
-            assert!(r.mean_vx_m_s > 0.5 * command[0], "seed {seed}: it went on");
+            let asked =
+                command[0].min(sim::walking_expert::GaitParams::default().stair_max_speed_m_s);
+            assert!(r.mean_vx_m_s > 0.5 * asked, "seed {seed}: it went on");
         }
     }
     assert!(falls.len() <= 1, "fell on seeds {falls:?}");
@@ -458,7 +461,7 @@ fn step_down_heights_m(swing_reach_fraction: f32) -> Vec<f32> {
     let mut heights = Vec::new();
     // The feet where the expert saw them when it decided each tick.
     let mut seen: [Vector; 4] = core::array::from_fn(|l| foot(&w, l));
-    for k in 0..900 {
+    for k in 0..2000 {
         let tick = expert_step(&mut w, &mut expert, k, 0.5);
         for l in 0..4 {
             if let Some(to) = tick.footholds[l] {
@@ -490,8 +493,9 @@ fn a_swing_down_a_tread_ends_near_the_lower_tread() {
         step_down_heights_m(sim::walking_expert::GaitParams::default().swing_reach_fraction);
     let late = step_down_heights_m(1.0);
     assert!(early.len() >= 8, "steps down: {early:?}");
-    // Measured: medians 0.06 m with the early move across, 0.16 m with the move across until
-    // touch-down (the foot still over the nosing of the tread it left).
+    // Measured: medians 0.05 m with the early move across, 0.14 m with the move across until
+    // touch-down (the foot still over the nosing of the tread it left); 0.06 and 0.16 m before the
+    // stair speed.
     let (early_m, late_m) = (median(early), median(late));
     assert!(early_m < 0.08, "{early_m} m");
     assert!(early_m < 0.5 * late_m, "{early_m} m against {late_m} m");
