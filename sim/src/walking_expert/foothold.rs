@@ -41,45 +41,55 @@ fn relief_within_m(terrain: &Terrain, x: f32, y: f32, radius_m: f32) -> f32 {
         .fold(0.0, f32::max)
 }
 
-/// The foothold for a planned `(x, y)`: itself unless it is on an edge; then the nearest spot within
-/// [`SEARCH_RADIUS_M`] that is flat, or, with none (ground rough everywhere, such as random rough's
-/// noise, where a move would only jump between bumps), itself. Candidates lie on a fixed grid visited
-/// in a fixed order, and ties go to the first, so the result is deterministic.
+/// How a foothold on an edge looks for flat ground.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeSearch {
+    /// Every edge at least this far from the foothold (the radius whose relief counts), m.
+    pub margin_m: f32,
+    /// How far the foothold may move, m.
+    pub search_m: f32,
+    /// The walking direction, a unit vector (zero: every direction alike): the part of a move back
+    /// against it counts [`BACKWARD_COST`] times over, added in quadrature (a move straight back
+    /// counts as 3.2 times its length), so that a foothold short of a riser moves up onto the next
+    /// tread rather than back from it.
+    pub toward: [f32; 2],
+}
+
+impl EdgeSearch {
+    /// The trot's: edges beyond [`RELIEF_RADIUS_M`], within [`SEARCH_RADIUS_M`], every direction
+    /// alike.
+    pub const TROT: EdgeSearch = EdgeSearch {
+        margin_m: RELIEF_RADIUS_M,
+        search_m: SEARCH_RADIUS_M,
+        toward: [0.0, 0.0],
+    };
+}
+
+/// The weight of a foothold's move back against the walking direction ([`EdgeSearch::toward`]).
+pub const BACKWARD_COST: f32 = 3.0;
+
+/// The foothold for a planned `(x, y)` with [`EdgeSearch::TROT`] ([`off_edges_with`]).
 pub fn off_edges(terrain: &Terrain, x: f32, y: f32) -> (f32, f32) {
-    off_edges_by(terrain, x, y, RELIEF_RADIUS_M, SEARCH_RADIUS_M)
+    off_edges_with(terrain, x, y, EdgeSearch::TROT)
 }
 
-/// [`off_edges`] for a robot walking along the unit vector `toward`: a move back against it costs
-/// [`BACKWARD_COST`] times its length, so a foothold short of a riser moves up onto the next tread
-/// rather than back from it.
-pub fn off_edges_toward(terrain: &Terrain, x: f32, y: f32, toward: [f32; 2]) -> (f32, f32) {
-    search(terrain, x, y, RELIEF_RADIUS_M, SEARCH_RADIUS_M, toward)
-}
-
-/// How much more a foothold's move back against the walking direction costs than a move along it.
-const BACKWARD_COST: f32 = 3.0;
-
-/// [`off_edges`] with every edge at least `margin_m` from the foothold (the radius whose relief
-/// counts), searching up to `search_m` away.
-pub fn off_edges_by(terrain: &Terrain, x: f32, y: f32, margin_m: f32, search_m: f32) -> (f32, f32) {
-    search(terrain, x, y, margin_m, search_m, [0.0, 0.0])
-}
-
-/// The search of [`off_edges_by`] and [`off_edges_toward`] (`toward` zero: every direction alike).
-fn search(
-    terrain: &Terrain,
-    x: f32,
-    y: f32,
-    margin_m: f32,
-    search_m: f32,
-    toward: [f32; 2],
-) -> (f32, f32) {
+/// The foothold for a planned `(x, y)`: itself unless it is on an edge; then the cheapest spot
+/// within `search.search_m` that is flat (the squared distance, a move back against
+/// `search.toward` weighted), or, with none (ground rough everywhere, such as random rough's noise,
+/// where a move would only jump between bumps), itself. Candidates lie on a fixed grid visited in a
+/// fixed order, and ties go to the first, so the result is deterministic.
+pub fn off_edges_with(terrain: &Terrain, x: f32, y: f32, search: EdgeSearch) -> (f32, f32) {
+    let EdgeSearch {
+        margin_m,
+        search_m,
+        toward,
+    } = search;
     let relief_m = |x: f32, y: f32| relief_within_m(terrain, x, y, margin_m);
     if relief_m(x, y) <= EDGE_RELIEF_M {
         return (x, y);
     }
     let n = (search_m / SEARCH_STEP_M).round() as i32;
-    // (distance^2, x, y) of the nearest flat candidate.
+    // (cost, x, y) of the cheapest flat candidate.
     let mut best_flat: Option<(f32, f32, f32)> = None;
     for i in -n..=n {
         for j in -n..=n {
@@ -89,10 +99,10 @@ fn search(
                 continue;
             }
             let back = (dx * toward[0] + dy * toward[1]).min(0.0) * BACKWARD_COST;
-            let d2 = d2 + back * back;
+            let cost = d2 + back * back;
             let (cx, cy) = (x + dx, y + dy);
-            if relief_m(cx, cy) <= FLAT_RELIEF_M && best_flat.is_none_or(|(b, _, _)| d2 < b) {
-                best_flat = Some((d2, cx, cy));
+            if relief_m(cx, cy) <= FLAT_RELIEF_M && best_flat.is_none_or(|(b, _, _)| cost < b) {
+                best_flat = Some((cost, cx, cy));
             }
         }
     }
@@ -127,7 +137,11 @@ mod tests {
         // 0.05 m back, the nearest on the tread 0.08 m ahead.
         let (x, y) = (riser_x - 0.01, 0.0);
         let nearest = off_edges(&terrain, x, y);
-        let forward = off_edges_toward(&terrain, x, y, [1.0, 0.0]);
+        let toward = |d: [f32; 2]| EdgeSearch {
+            toward: d,
+            ..EdgeSearch::TROT
+        };
+        let forward = off_edges_with(&terrain, x, y, toward([1.0, 0.0]));
         assert!(
             nearest.0 < riser_x,
             "nearest flat spot: back from it, {nearest:?}"
@@ -139,10 +153,13 @@ mod tests {
         assert!(relief_m(&terrain, forward.0, forward.1) <= FLAT_RELIEF_M);
         assert!((terrain.height_at(forward.0, forward.1) - 0.18).abs() < 1e-4);
         // Walking away from the riser, the same foothold moves back, as the nearest one does.
-        let backward = off_edges_toward(&terrain, x, y, [-1.0, 0.0]);
+        let backward = off_edges_with(&terrain, x, y, toward([-1.0, 0.0]));
         assert!(backward.0 < riser_x, "{backward:?}");
         // A foothold on flat ground stays where it is, whichever the direction.
         let flat = (riser_x - 0.5, 0.3);
-        assert_eq!(off_edges_toward(&terrain, flat.0, flat.1, [1.0, 0.0]), flat);
+        assert_eq!(
+            off_edges_with(&terrain, flat.0, flat.1, toward([1.0, 0.0])),
+            flat
+        );
     }
 }

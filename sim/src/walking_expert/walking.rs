@@ -24,7 +24,7 @@ use controller::layout::{
 };
 use rapier3d::math::{Pose, Rotation, Vector};
 
-use super::foothold::{off_edges, off_edges_by, off_edges_toward};
+use super::foothold::{EdgeSearch, off_edges_with};
 use super::forces::{Wrench, distribute};
 use super::kinematics::{foot_m, leg_joints, solve_foot};
 use super::standing::{
@@ -150,7 +150,7 @@ pub struct GaitParams {
     /// commands fell in 31 of 100 episodes instead of 73.
     pub stair_max_speed_m_s: f32,
     /// Move a trot's foothold off an edge preferring the walking direction
-    /// ([`super::foothold::off_edges_toward`]: a foothold short of a riser moves up onto the next
+    /// ([`super::foothold::EdgeSearch::toward`]: a foothold short of a riser moves up onto the next
     /// tread, not back from it; true), instead of to the nearest flat spot.
     ///
     /// Measured with the stair speed and the 0.5 rad climb (staircase, seeds 1-60, tread 0.28 m):
@@ -404,22 +404,26 @@ impl WalkingExpert {
                 let raibert = v_cmd * (0.5 * stance_s)
                     + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
                 let mut xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
-                if gait.avoid_edges && walking {
-                    (xy.x, xy.y) = off_edges_by(
-                        &world.terrain,
-                        xy.x,
-                        xy.y,
-                        gait.walk_edge_margin_m,
-                        gait.walk_edge_search_m,
-                    );
-                } else if gait.avoid_edges {
-                    let speed = v_cmd.length();
-                    (xy.x, xy.y) = if gait.edges_toward_motion && speed > 0.05 {
-                        let u = v_cmd / speed;
-                        off_edges_toward(&world.terrain, xy.x, xy.y, [u.x, u.y])
+                if gait.avoid_edges {
+                    let search = if walking {
+                        EdgeSearch {
+                            margin_m: gait.walk_edge_margin_m,
+                            search_m: gait.walk_edge_search_m,
+                            toward: [0.0, 0.0],
+                        }
                     } else {
-                        off_edges(&world.terrain, xy.x, xy.y)
+                        let speed = v_cmd.length();
+                        let toward = if gait.edges_toward_motion && speed > 0.05 {
+                            [v_cmd.x / speed, v_cmd.y / speed]
+                        } else {
+                            [0.0, 0.0]
+                        };
+                        EdgeSearch {
+                            toward,
+                            ..EdgeSearch::TROT
+                        }
                     };
+                    (xy.x, xy.y) = off_edges_with(&world.terrain, xy.x, xy.y, search);
                 }
                 let radius = foot_radius_m(world, l);
                 let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
