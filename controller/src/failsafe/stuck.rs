@@ -37,50 +37,73 @@ pub const STUCK_WHEEL_TARGET_RAD_S: f32 = 3.0;
 /// A wheel that never turned faster than this within such a window is locked, rad/s.
 pub const STUCK_WHEEL_SPEED_RAD_S: f32 = 0.5;
 
-/// What one joint did within the current window.
+/// The least and the greatest of a value within the current window.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Travel {
-    /// Position joints: the target's and the measurement's range. Wheels: the least speed target
-    /// (absolute, rad/s) in `target_min`, the greatest measured speed (absolute) in `measured_max`.
-    target_min: f32,
-    target_max: f32,
-    measured_min: f32,
-    measured_max: f32,
+struct Span {
+    min: f32,
+    max: f32,
 }
 
-impl Travel {
-    const fn position(target_rad: f32, measured_rad: f32) -> Self {
+impl Span {
+    const fn at(value: f32) -> Self {
         Self {
-            target_min: target_rad,
-            target_max: target_rad,
-            measured_min: measured_rad,
-            measured_max: measured_rad,
+            min: value,
+            max: value,
         }
     }
 
-    const fn wheel(target_rad_s: f32, measured_rad_s: f32) -> Self {
+    fn extend(&mut self, value: f32) {
+        self.min = self.min.min(value);
+        self.max = self.max.max(value);
+    }
+
+    fn width(&self) -> f32 {
+        self.max - self.min
+    }
+}
+
+/// What one joint did within the current window, in the quantity it follows: a position joint's
+/// position (rad), a wheel's speed magnitude (rad/s, either way round).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Followed {
+    target: Span,
+    measured: Span,
+}
+
+impl Followed {
+    const fn at(target: f32, measured: f32) -> Self {
         Self {
-            target_min: target_rad_s.abs(),
-            target_max: target_rad_s.abs(),
-            measured_min: measured_rad_s.abs(),
-            measured_max: measured_rad_s.abs(),
+            target: Span::at(target),
+            measured: Span::at(measured),
         }
     }
 
-    fn extend(&mut self, other: Travel) {
-        self.target_min = self.target_min.min(other.target_min);
-        self.target_max = self.target_max.max(other.target_max);
-        self.measured_min = self.measured_min.min(other.measured_min);
-        self.measured_max = self.measured_max.max(other.measured_max);
+    /// Joint `j`'s sample: its position against its target, or a wheel's speed magnitude against
+    /// its target's.
+    const fn sample(j: usize, target: f32, position_rad: f32, speed_rad_s: f32) -> Self {
+        if j < NUM_POSITION_JOINTS {
+            Self::at(target, position_rad)
+        } else {
+            Self::at(target.abs(), speed_rad_s.abs())
+        }
     }
 
+    fn extend(&mut self, other: Followed) {
+        self.target.extend(other.target.min);
+        self.target.extend(other.target.max);
+        self.measured.extend(other.measured.min);
+        self.measured.extend(other.measured.max);
+    }
+
+    /// A position joint: its target swept, it did not.
     fn position_stuck(&self) -> bool {
-        self.target_max - self.target_min >= STUCK_TARGET_TRAVEL_RAD
-            && self.measured_max - self.measured_min <= STUCK_POSITION_TRAVEL_RAD
+        self.target.width() >= STUCK_TARGET_TRAVEL_RAD
+            && self.measured.width() <= STUCK_POSITION_TRAVEL_RAD
     }
 
+    /// A wheel: asked to turn throughout, it never did.
     fn wheel_stuck(&self) -> bool {
-        self.target_min >= STUCK_WHEEL_TARGET_RAD_S && self.measured_max <= STUCK_WHEEL_SPEED_RAD_S
+        self.target.min >= STUCK_WHEEL_TARGET_RAD_S && self.measured.max <= STUCK_WHEEL_SPEED_RAD_S
     }
 }
 
@@ -88,7 +111,7 @@ impl Travel {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StuckJointCheck {
     started: Option<Instant>,
-    travel: [Travel; NUM_JOINTS],
+    followed: [Followed; NUM_JOINTS],
     stuck: [bool; NUM_JOINTS],
 }
 
@@ -103,7 +126,7 @@ impl StuckJointCheck {
     pub const fn new() -> Self {
         Self {
             started: None,
-            travel: [Travel::position(0.0, 0.0); NUM_JOINTS],
+            followed: [Followed::at(0.0, 0.0); NUM_JOINTS],
             stuck: [false; NUM_JOINTS],
         }
     }
@@ -124,32 +147,27 @@ impl StuckJointCheck {
             .zip(&f.joint_velocity_rad_s)
             .zip(targets)
             .enumerate()
-            .map(|(j, ((&q, &qd), &t))| {
-                if j < NUM_POSITION_JOINTS {
-                    Travel::position(t, q)
-                } else {
-                    Travel::wheel(t, qd)
-                }
-            });
+            .map(|(j, ((&q, &qd), &t))| Followed::sample(j, t, q, qd));
         match self.started {
             None => {
-                for (travel, sample) in self.travel.iter_mut().zip(samples) {
-                    *travel = sample;
+                for (followed, sample) in self.followed.iter_mut().zip(samples) {
+                    *followed = sample;
                 }
                 self.started = Some(now);
             }
             Some(started) => {
-                for (travel, sample) in self.travel.iter_mut().zip(samples) {
-                    travel.extend(sample);
+                for (followed, sample) in self.followed.iter_mut().zip(samples) {
+                    followed.extend(sample);
                 }
                 let elapsed = now.checked_since(started);
                 if elapsed.is_some_and(|d| d.total_micros() >= STUCK_WINDOW.total_micros()) {
-                    for (j, (stuck, travel)) in self.stuck.iter_mut().zip(&self.travel).enumerate()
+                    for (j, (stuck, followed)) in
+                        self.stuck.iter_mut().zip(&self.followed).enumerate()
                     {
                         *stuck |= if j < NUM_POSITION_JOINTS {
-                            travel.position_stuck()
+                            followed.position_stuck()
                         } else {
-                            travel.wheel_stuck()
+                            followed.wheel_stuck()
                         };
                     }
                     self.started = None;
