@@ -37,7 +37,7 @@ fn frame_command_and_policy_faults_are_caught_in_their_tick_with_the_tables_answ
             assert_eq!(t.detected_after_ticks, Some(latest), "{what}");
             assert_eq!(t.action_as_expected, Some(true), "{what}");
             assert!(t.fall.is_none(), "{what}");
-            let expected = kind.expected().unwrap();
+            let expected = kind.expected(activity).unwrap();
             if expected.latches {
                 assert_eq!(t.latched, Some(Action::SafeStop), "{what}");
                 assert!(t.standstill_after_s.is_some(), "{what}: still moving");
@@ -46,6 +46,38 @@ fn frame_command_and_policy_faults_are_caught_in_their_tick_with_the_tables_answ
                 assert_eq!(t.latched, None, "{what}");
                 assert_eq!(t.peak_action, Action::Hold, "{what}");
             }
+        }
+    }
+}
+
+#[test]
+fn a_fault_is_expected_to_be_reported_only_where_a_check_can_see_it() {
+    use controller::failsafe::Condition;
+    // A locked wheel harms nothing while no one asks it to turn (walking, or held through a
+    // transformation); a leg joint stuck while rolling holds a target that stands still.
+    for activity in [Activity::Walking, Activity::Transforming] {
+        assert_eq!(FaultKind::WheelLock.expected(activity), None);
+    }
+    assert_eq!(FaultKind::StuckJoint.expected(Activity::Rolling), None);
+    let condition = |kind: FaultKind, activity| kind.expected(activity).map(|e| e.condition);
+    assert_eq!(
+        condition(FaultKind::WheelLock, Activity::Rolling),
+        Some(Condition::JointStuck)
+    );
+    assert_eq!(
+        condition(FaultKind::StuckJoint, Activity::Walking),
+        Some(Condition::JointStuck)
+    );
+    // Mid-transformation the mode manager may abort first.
+    let e = FaultKind::StuckJoint
+        .expected(Activity::Transforming)
+        .unwrap();
+    assert_eq!(e.alternative, Some(Condition::TransformAborted));
+    // The other faults do not depend on the activity.
+    for kind in FaultKind::ALL {
+        if !matches!(kind, FaultKind::WheelLock | FaultKind::StuckJoint) {
+            let each: Vec<_> = Activity::ALL.iter().map(|&a| kind.expected(a)).collect();
+            assert!(each.windows(2).all(|w| w[0] == w[1]), "{kind:?}");
         }
     }
 }
@@ -103,7 +135,7 @@ fn assert_stuck_and_stopped(t: &sim::faults::TrialOutcome) {
     use controller::failsafe::Condition;
     let what = format!("{t:?}");
     assert_eq!(
-        t.kind.expected().map(|e| e.condition),
+        t.kind.expected(t.activity).map(|e| e.condition),
         Some(Condition::JointStuck)
     );
     assert!(

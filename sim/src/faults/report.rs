@@ -72,7 +72,7 @@ impl FaultCampaign {
                     during_transformation: cell.iter().filter(|t| t.during_transformation).count(),
                     detected: latency.len(),
                     latency_ticks: median_max(&latency),
-                    as_expected: kind.expected().map(|_| {
+                    as_expected: kind.expected(activity).map(|_| {
                         cell.iter()
                             .filter(|t| t.action_as_expected == Some(true))
                             .count()
@@ -122,20 +122,20 @@ impl FaultCampaign {
         );
         md.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
         for c in self.summaries() {
-            let expected = c
-                .kind
-                .expected()
-                .map_or("no stop (none or a warning)".into(), |e| {
-                    let mut s = format!("{:?}", e.condition);
-                    if let Some(alt) = e.alternative {
-                        let _ = write!(s, " or {alt:?}");
-                    }
-                    let _ = write!(s, ": {:?}", e.first_action);
-                    if let Some(then) = e.escalates_to {
-                        let _ = write!(s, ", then {then:?}");
-                    }
-                    s
-                });
+            let expected =
+                c.kind
+                    .expected(c.activity)
+                    .map_or("no stop (none or a warning)".into(), |e| {
+                        let mut s = format!("{:?}", e.condition);
+                        if let Some(alt) = e.alternative {
+                            let _ = write!(s, " or {alt:?}");
+                        }
+                        let _ = write!(s, ": {:?}", e.first_action);
+                        if let Some(then) = e.escalates_to {
+                            let _ = write!(s, ", then {then:?}");
+                        }
+                        s
+                    });
             let activity = if c.activity == Activity::Transforming {
                 format!("transforming ({} during)", c.during_transformation)
             } else {
@@ -220,7 +220,7 @@ impl FaultCampaign {
         let undetected: usize = self
             .summaries()
             .iter()
-            .filter(|c| c.kind.expected().is_some())
+            .filter(|c| c.kind.expected(c.activity).is_some())
             .map(|c| c.trials - c.detected)
             .sum();
         let _ = writeln!(

@@ -90,9 +90,17 @@ impl FaultKind {
         }
     }
 
-    /// The condition that should report this fault and what the fail-safe's table answers; `None`
-    /// for the faults no check is meant to see (an in-range bias, a push the policy rides out).
-    pub fn expected(self) -> Option<Expectation> {
+    /// The condition that should report this fault during `activity` and what the fail-safe's
+    /// table answers; `None` for the faults no check is meant to see (an in-range bias, a push the
+    /// policy rides out), and for a locked wheel that is not asked to roll or a leg joint stuck
+    /// while rolling (its target stands still: harmless until it is asked to move,
+    /// `controller::failsafe::stuck`).
+    pub fn expected(self, activity: Activity) -> Option<Expectation> {
+        match (self, activity) {
+            (FaultKind::WheelLock, Activity::Walking | Activity::Transforming)
+            | (FaultKind::StuckJoint, Activity::Rolling) => return None,
+            _ => {}
+        }
         let mut e = self.expected_alone()?;
         // A joint that fails mid-transformation stops following the trajectory: the mode manager
         // aborts the transformation (a latched stop at once), or the tracking check reports it.
@@ -596,7 +604,7 @@ pub fn run_trial(
         statuses.push(status);
         speeds.push(row.body_vel[0].hypot(row.body_vel[1]));
     }
-    let expectation = kind.expected();
+    let expectation = kind.expected(activity);
     let detected = statuses.iter().position(|s| match expectation {
         Some(e) => e.reported_by(s.reason),
         None => s.action > Action::None,
