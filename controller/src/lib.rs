@@ -44,6 +44,7 @@ mod controller;
 pub mod failsafe;
 pub mod frame;
 pub mod gait;
+pub mod ground;
 pub mod layout;
 pub mod mode;
 pub mod observe;

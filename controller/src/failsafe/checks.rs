@@ -6,13 +6,19 @@ use crate::frame::{SensorFrame, ValidFrame};
 use crate::layout::{ACTION_CLIP, MAX_ACTION_DIM, NUM_JOINTS, NUM_POSITION_JOINTS};
 use crate::time::{Duration, Instant};
 
-/// Tilt (angle between body z and the vertical) that raises a warning, rad (17 deg): beyond the
-/// steepest slope of the training terrains (0.4 rise, 22 deg, seen across the body diagonal at about
-/// 16 deg) only when something is off.
+/// Tilt over the ground (the angle between body z and the vertical, the body's pitch measured from
+/// the ground's under the height scan, [`crate::ground::ground_pitch_rad`]) that raises a warning,
+/// rad (17 deg): beyond the steepest slope of the training terrains (0.4 rise, 22 deg, seen across
+/// the body diagonal at about 16 deg) only when something is off.
 pub const TILT_WARN_RAD: f32 = 0.3;
-/// Tilt that stops the robot, rad (34 deg): halfway from the warning to the point where the loaded
-/// robot's centre of mass leaves the wheel track (atan(0.30 / 0.31 m) = 44 deg sideways).
+/// Tilt over the ground that stops the robot, rad (34 deg): halfway from the warning to the point
+/// where the loaded robot's centre of mass leaves the wheel track (atan(0.30 / 0.31 m) = 44 deg
+/// sideways). Roll is measured from the vertical: the ground's pitch is the only part taken out.
 pub const TILT_STOP_RAD: f32 = 0.6;
+/// Tilt from the vertical that stops the robot whatever the ground, rad (46 deg): a base pitched
+/// with a flight of 0.23 m risers (0.69 rad) by the walking expert's 0.5 rad, with 0.3 rad to spare;
+/// beyond it, less than 0.2 rad is left before [`TILT_FALLEN_RAD`].
+pub const TILT_ABSOLUTE_STOP_RAD: f32 = 0.8;
 /// Tilt at which the robot counts as fallen, rad (57 deg): the training environments' termination
 /// threshold (`sim::env::EnvConfig::max_tilt_rad`).
 pub const TILT_FALLEN_RAD: f32 = 1.0;
@@ -40,14 +46,42 @@ pub fn cos_tilt(frame: &SensorFrame) -> f32 {
     if norm > 0.5 { -g[2] / norm } else { 1.0 }
 }
 
+/// The cosine of the tilt over ground pitched by `ground_pitch_rad` (nose up positive): `cos(roll)
+/// cos(pitch + ground pitch)` for the body's roll and pitch (positive nose down), from the frame's
+/// gravity alone; [`cos_tilt`] for a body pitched within 0.1 rad of vertical, where the split into
+/// roll and pitch is lost.
+pub fn cos_tilt_over_ground(frame: &SensorFrame, ground_pitch_rad: f32) -> f32 {
+    let g = frame.imu.projected_gravity;
+    let norm = libm::sqrtf(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+    if norm <= 0.5 {
+        return 1.0;
+    }
+    let [gx, gy, gz] = [g[0] / norm, g[1] / norm, g[2] / norm];
+    // gravity in the body = (sin p, -sin r cos p, -cos r cos p); the body's z in the heading frame
+    // = (cos r sin p, -sin r, cos r cos p).
+    let cos_p = libm::sqrtf((1.0 - gx * gx).max(0.0));
+    if cos_p < 0.1 {
+        return -gz;
+    }
+    let body_z = [-gz * gx / cos_p, gy / cos_p, -gz];
+    // The vertical of ground that rises ahead at the pitch: tipped back toward -x.
+    let normal = [
+        -libm::sinf(ground_pitch_rad),
+        0.0,
+        libm::cosf(ground_pitch_rad),
+    ];
+    body_z[0] * normal[0] + body_z[2] * normal[2]
+}
+
 /// Tilt and angular-rate checks of a validated frame.
 pub fn check_attitude(frame: &ValidFrame<'_>, flags: &mut FaultFlags) {
     let frame = frame.frame();
     let c = cos_tilt(frame);
-    if c < libm::cosf(TILT_WARN_RAD) {
+    let over_ground = cos_tilt_over_ground(frame, crate::ground::ground_pitch_rad(frame));
+    if over_ground < libm::cosf(TILT_WARN_RAD) {
         flags.raise(Condition::TiltHigh);
     }
-    if c < libm::cosf(TILT_STOP_RAD) {
+    if over_ground < libm::cosf(TILT_STOP_RAD) || c < libm::cosf(TILT_ABSOLUTE_STOP_RAD) {
         flags.raise(Condition::TiltExcessive);
     }
     if c < libm::cosf(TILT_FALLEN_RAD) {
@@ -153,6 +187,68 @@ mod tests {
             assert_eq!(
                 [flags.tilt_high, flags.tilt_excessive, flags.fallen],
                 expect,
+                "{angle}"
+            );
+        }
+    }
+
+    /// A frame pitched by `pitch_rad` (nose down positive) and rolled by `roll_rad` over ground
+    /// rising ahead at `slope` (rise per run).
+    fn pitched_over(pitch_rad: f32, roll_rad: f32, slope: f32) -> SensorFrame {
+        let mut f = SensorFrame::resting(0, Instant::ZERO, WALKING_POSE_RAD);
+        let (sp, cp) = (libm::sinf(pitch_rad), libm::cosf(pitch_rad));
+        let (sr, cr) = (libm::sinf(roll_rad), libm::cosf(roll_rad));
+        f.imu.projected_gravity = [sp, -sr * cp, -cr * cp];
+        for (k, h) in f.height_scan_m.as_flattened_mut().iter_mut().enumerate() {
+            *h = 0.55 - slope * crate::layout::height_scan_point_m(k)[0];
+        }
+        f
+    }
+
+    fn tilt_flags(frame: &SensorFrame) -> [bool; 3] {
+        let mut flags = FaultFlags::default();
+        let valid = ValidFrame::new(frame, None, &crate::frame::FrameLimits::DEFAULT)
+            .expect("a tilted resting frame is valid");
+        check_attitude(&valid, &mut flags);
+        [flags.tilt_high, flags.tilt_excessive, flags.fallen]
+    }
+
+    #[test]
+    fn the_tilt_is_measured_from_the_ground_s_pitch_and_the_vertical_s_roll() {
+        let flight = 0.18 / 0.28; // 0.57 rad
+        // Pitched nose up with a flight: no warning; the same pitch on flat ground warns.
+        assert_eq!(tilt_flags(&pitched_over(-0.5, 0.0, flight)), [false; 3]);
+        assert_eq!(
+            tilt_flags(&pitched_over(-0.5, 0.0, 0.0)),
+            [true, false, false]
+        );
+        // Nose down on a flight that rises ahead: 0.3 rad from the vertical is 0.87 from the
+        // ground, a stop.
+        assert_eq!(
+            tilt_flags(&pitched_over(0.3, 0.0, flight)),
+            [true, true, false]
+        );
+        // Roll is from the vertical, whatever the ground's pitch.
+        assert_eq!(
+            tilt_flags(&pitched_over(-0.57, 0.65, flight)),
+            [true, true, false]
+        );
+        assert_eq!(
+            tilt_flags(&pitched_over(-0.57, 0.4, flight)),
+            [true, false, false]
+        );
+        // A scan that looks steeper than any stairs (a wall): the pitch it explains stops at
+        // 0.7 rad, and 0.8 rad from the vertical stops the robot whatever the ground.
+        assert_eq!(tilt_flags(&pitched_over(-0.75, 0.0, 3.0)), [false; 3]);
+        assert_eq!(
+            tilt_flags(&pitched_over(-0.85, 0.0, 3.0)),
+            [false, true, false]
+        );
+        // On flat ground the thresholds are those of the vertical.
+        for angle in [0.2f32, 0.4, 0.8, 1.2] {
+            assert_eq!(
+                tilt_flags(&pitched_over(angle, 0.0, 0.0)),
+                tilt_flags(&tilted(angle)),
                 "{angle}"
             );
         }
