@@ -199,7 +199,7 @@ impl GaitParams {
             stair_max_speed_m_s: f32::INFINITY,
             terrain_pitch_gain: 0.75,
             max_terrain_pitch_rad: 0.3,
-            edges_toward_motion: true,
+            edges_toward_motion: false,
             ..Self::default()
         }
     }
