@@ -48,8 +48,8 @@ pub fn cos_tilt(frame: &SensorFrame) -> f32 {
 
 /// The cosine of the tilt over ground pitched by `ground_pitch_rad` (nose up positive): `cos(roll)
 /// cos(pitch + ground pitch)` for the body's roll and pitch (positive nose down), from the frame's
-/// gravity alone; [`cos_tilt`] for a body pitched within 0.1 rad of vertical, where the split into
-/// roll and pitch is lost.
+/// gravity alone; [`cos_tilt`] for a body pitched to within 0.1 rad of 90 deg (its x axis about
+/// vertical), where the split into roll and pitch is lost.
 pub fn cos_tilt_over_ground(frame: &SensorFrame, ground_pitch_rad: f32) -> f32 {
     let g = frame.imu.projected_gravity;
     let norm = libm::sqrtf(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);

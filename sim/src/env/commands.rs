@@ -101,7 +101,7 @@ fn wrap(a: f32) -> f32 {
 }
 
 impl CommandState {
-    /// A fresh sample at time `t_s`, its heading and lateral command within `range` (the draws are
+    /// A fresh sample at time `t_s`, its heading and lateral command within `headings` (the draws are
     /// the same for every range, so a range changes no other environment's random sequence).
     pub fn sample(
         cfg: &CommandConfig,
