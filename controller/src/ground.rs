@@ -4,25 +4,30 @@
 //! a base pitched with a flight of stairs is not a base tipping over.
 
 use crate::frame::SensorFrame;
-use crate::layout::{HEIGHT_SCAN_LEN, HEIGHT_SCAN_NX, height_scan_point_m};
+use crate::layout::{HEIGHT_SCAN_LEN, height_scan_point_m};
 
 /// The steepest ground pitch the estimate reports, rad (0.7: a flight of 0.23 m risers on 0.28 m
 /// treads rises at 0.69 rad, the steepest stairs the robot is trained on). A steeper fit is a wall,
 /// a pit or a broken scan, not ground to walk with.
 pub const MAX_GROUND_PITCH_RAD: f32 = 0.7;
 
-/// Sum of the squared x offsets of the scan's rays from their mean, m^2 (a const of the grid).
-const SUM_DX2_M2: f32 = {
-    let (mut sum, mut mean) = (0.0, 0.0);
+/// Mean x of the scan's rays, m (a const of the grid: 0 for its symmetric span).
+const MEAN_X_M: f32 = {
+    let mut sum = 0.0;
     let mut k = 0;
     while k < HEIGHT_SCAN_LEN {
-        mean += height_scan_point_m(k)[0];
+        sum += height_scan_point_m(k)[0];
         k += 1;
     }
-    mean /= HEIGHT_SCAN_LEN as f32;
-    k = 0;
+    sum / HEIGHT_SCAN_LEN as f32
+};
+
+/// Sum of the squared x offsets of the scan's rays from their mean, m^2 (a const of the grid).
+const SUM_DX2_M2: f32 = {
+    let mut sum = 0.0;
+    let mut k = 0;
     while k < HEIGHT_SCAN_LEN {
-        let dx = height_scan_point_m(k)[0] - mean;
+        let dx = height_scan_point_m(k)[0] - MEAN_X_M;
         sum += dx * dx;
         k += 1;
     }
@@ -37,15 +42,11 @@ const SUM_DX2_M2: f32 = {
 pub fn ground_pitch_rad(frame: &SensorFrame) -> f32 {
     let rays = frame.height_scan_m.as_flattened();
     let n = rays.len() as f32;
-    let mean_x = (0..HEIGHT_SCAN_NX)
-        .map(|ix| height_scan_point_m(ix)[0])
-        .sum::<f32>()
-        / HEIGHT_SCAN_NX as f32;
     let mean_h = rays.iter().sum::<f32>() / n;
     let covariance: f32 = rays
         .iter()
         .enumerate()
-        .map(|(k, &h)| (height_scan_point_m(k)[0] - mean_x) * (h - mean_h))
+        .map(|(k, &h)| (height_scan_point_m(k)[0] - MEAN_X_M) * (h - mean_h))
         .sum();
     let rise_per_m = -covariance / SUM_DX2_M2;
     let pitch = libm::atanf(rise_per_m);
