@@ -436,20 +436,33 @@ fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_t
 /// Up and down a flight of 0.18 m risers from the approach, the trot's steps down a tread: for
 /// each, how high its foot still was over the foothold its swing last aimed at when the clock put it
 /// down, m.
-fn step_down_heights_m(swing_reach_fraction: f32) -> Vec<f32> {
-    use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
-    use sim::walking_expert::{GaitParams, WalkingExpert};
+/// The walking expert with `gait` on the approach of a 0.18 m / 0.28 m staircase (the scenario's
+/// default), with the staircase.
+fn expert_before_a_flight(
+    gait: sim::walking_expert::GaitParams,
+) -> (
+    SimWorld,
+    sim::terrain::Staircase,
+    sim::walking_expert::WalkingExpert,
+) {
+    use sim::staircase::{StaircaseOptions, world_on_approach};
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let options = StaircaseOptions {
-        riser_m: 0.18,
-        ..Default::default()
-    };
-    let (mut w, _) = world_on_approach(&model, &options, sim::robot::MassRandomisation::default());
-    let mut expert = WalkingExpert::default();
-    expert.gait = GaitParams {
+    let (w, stairs) = world_on_approach(
+        &model,
+        &StaircaseOptions::default(),
+        sim::robot::MassRandomisation::default(),
+    );
+    let mut expert = sim::walking_expert::WalkingExpert::default();
+    expert.gait = gait;
+    (w, stairs, expert)
+}
+
+fn step_down_heights_m(swing_reach_fraction: f32) -> Vec<f32> {
+    use sim::staircase::expert_step;
+    let (mut w, _, mut expert) = expert_before_a_flight(sim::walking_expert::GaitParams {
         swing_reach_fraction,
-        ..GaitParams::default()
-    };
+        ..Default::default()
+    });
     let foot = |w: &SimWorld, l: usize| {
         w.physics
             .colliders
@@ -509,18 +522,8 @@ fn climb(
     speed_m_s: f32,
     ticks: usize,
 ) -> (Option<usize>, f32) {
-    use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
-    use sim::walking_expert::WalkingExpert;
-    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let options = StaircaseOptions {
-        riser_m: 0.18,
-        tread_m: 0.28,
-        ..Default::default()
-    };
-    let (mut w, stairs) =
-        world_on_approach(&model, &options, sim::robot::MassRandomisation::default());
-    let mut expert = WalkingExpert::default();
-    expert.gait = gait;
+    use sim::staircase::expert_step;
+    let (mut w, stairs, mut expert) = expert_before_a_flight(gait);
     let (foot, landing) = (-stairs.flight_foot_m(), -stairs.landing_edge_m());
     let mut on_flight_x: Vec<f32> = Vec::new();
     for k in 0..ticks {
