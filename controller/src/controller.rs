@@ -1,6 +1,7 @@
 //! [`Controller::step`]: the one entry point, one call per 20 ms tick.
 
 use crate::failsafe::checks::{self, Persistence};
+use crate::failsafe::drive::DriveCheck;
 use crate::failsafe::stuck::StuckJointCheck;
 use crate::failsafe::{Action, Condition, Decision, Failsafe, FaultFlags};
 use crate::frame::{
@@ -13,7 +14,7 @@ use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
 use crate::policy::{Policy, PolicyError};
 use crate::ramp::CommandRamp;
-use crate::safe_stop::StopPhase;
+use crate::safe_stop::{self, StopPhase};
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
 use crate::status::{Status, StepFault};
 use crate::time::{Duration, Instant};
@@ -60,6 +61,7 @@ pub struct Controller<'w> {
     failsafe: Failsafe,
     tracking: Persistence,
     stuck: StuckJointCheck,
+    drives: DriveCheck,
     stop: StopPhase,
     transform_aborted: bool,
     margin_m: f32,
@@ -69,8 +71,8 @@ pub struct Controller<'w> {
 
 // Everything kept between ticks, the parameters borrowed, not included: a pipeline, a mode manager
 // (a transformation's start targets), a safe-stop posture, the stuck-joint check's window (0.35 KiB),
-// about 1.1 KiB.
-const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1152);
+// the dead-drive check's last four targets (0.4 KiB), about 1.5 KiB.
+const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1536);
 
 impl<'w> Controller<'w> {
     /// A controller running `policy` with the default frame and velocity limits. A teacher stays in
@@ -104,6 +106,7 @@ impl<'w> Controller<'w> {
             failsafe: Failsafe::new(),
             tracking: Persistence::new(checks::TRACKING_ERROR_TIME),
             stuck: StuckJointCheck::new(),
+            drives: DriveCheck::new(),
             stop: StopPhase::Off,
             transform_aborted: false,
             margin_m: 0.0,
@@ -226,6 +229,7 @@ impl<'w> Controller<'w> {
         let decision = self.failsafe.update(now, &found.flags, command.reset);
         let mut out = self.actuate(&decision, &inputs, plan, policy_targets, found.fault);
         out.status = self.status(&decision, found.fault);
+        self.drives.remember(&out);
         out
     }
 
@@ -303,6 +307,9 @@ impl<'w> Controller<'w> {
         };
         if stuck {
             found.flags.raise(Condition::JointStuck);
+        }
+        if self.drives.update(&valid) {
+            found.flags.raise(Condition::DriveFault);
         }
         Some(tick_stance)
     }
@@ -466,6 +473,7 @@ impl<'w> Controller<'w> {
         self.modes.forgive();
         self.tracking.clear();
         self.stuck.clear();
+        self.drives.clear();
         self.transform_aborted = false;
     }
 
@@ -492,6 +500,17 @@ impl<'w> Controller<'w> {
             )
         ) && !was_transforming;
         let mode = self.modes.mode();
+        // A dead drive found mid-transformation kneels: neither the policy nor the pose held
+        // counts on it.
+        if was_transforming
+            && self.drives.any_dead()
+            && !matches!(self.stop, StopPhase::Kneeling { .. })
+        {
+            self.stop = StopPhase::Kneeling {
+                from: last,
+                since: self.now,
+            };
+        }
         if self.stop == StopPhase::Off {
             self.stop = if policy_trusted {
                 StopPhase::Balancing { since: self.now }
@@ -527,6 +546,7 @@ impl<'w> Controller<'w> {
         }
         let targets = match self.stop {
             StopPhase::Holding { targets } => targets,
+            StopPhase::Kneeling { from, since } => safe_stop::kneel_targets(&from, since, self.now),
             _ => last,
         };
         // Position targets towards the posture at the rate limit, wheel targets braked to zero.

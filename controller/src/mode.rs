@@ -41,6 +41,21 @@ pub const SETTLE_TIMEOUT: Duration = Duration::from_millis(3000);
 /// Least stance margin of the current mode's contacts for a transformation to start, m: a fifth of
 /// the smaller half-width of the support rectangle (about 0.25 m), room for the passenger's offset.
 pub const MIN_TRANSFORM_MARGIN_M: f32 = 0.05;
+/// A transformation from walking hands the robot back to the walking policy when a push sets it
+/// moving, up to this share of the move to the crossover pose: while the feet carry it near the
+/// walking posture's height, the policy can step where a posture held stiff tips over. Settling,
+/// "moving" is what stops a settle from starting ([`SETTLE_START_SPEED_M_S`],
+/// [`SETTLE_START_ANGULAR_RATE_RAD_S`]); on the move, [`HANDBACK_SPEED_M_S`] or
+/// [`HANDBACK_ANGULAR_RATE_RAD_S`].
+pub const HANDBACK_PROGRESS: f32 = 0.5;
+/// Planar speed that hands a transformation from walking back on its move, m/s: twice the 0.3 m/s
+/// at which the legs carry the body backwards half-way to the crossover pose.
+pub const HANDBACK_SPEED_M_S: f32 = 0.6;
+/// Angular rate that hands it back on its move, rad/s (the move itself: under 0.5 rad/s).
+pub const HANDBACK_ANGULAR_RATE_RAD_S: f32 = 1.5;
+/// Longest a moving transformation waits, paused, for its support to come back (a push tipped the
+/// centre of mass out of the touching contacts' polygon) before it is aborted.
+pub const UNSUPPORTED_PAUSE_LIMIT: Duration = Duration::from_millis(1000);
 /// Duration of the settle phase's blend from the last targets to the current mode's posture. Short on
 /// purpose: the blend freezes the policy's balancing. On the course, blending a walking robot's hips
 /// back from 0.4-0.8 rad at 0.5 rad/s instead (up to 1.6 s) tipped over 23 of 50 runs at the stop
@@ -168,6 +183,8 @@ struct Transform {
     start_targets: [f32; NUM_JOINTS],
     /// The first tick of a pause ([`ModeManager::hold`]) that the trajectory has not made up yet.
     held_since: Option<Instant>,
+    /// The first tick of the current run of ticks without support, while moving.
+    unsupported_since: Option<Instant>,
 }
 
 /// What the mode manager wants this tick.
@@ -216,12 +233,22 @@ fn slow(frame: &SensorFrame, speed_m_s: f32, angular_rate_rad_s: f32) -> bool {
         && libm::sqrtf(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) < angular_rate_rad_s
 }
 
-fn min_jerk(tau: f32) -> f32 {
+/// Whether the body tilts over the ground by more than the fail-safe's warning
+/// ([`checks::TILT_WARN_RAD`]): a transformation on level or sloped ground does not.
+fn tilted(frame: &SensorFrame) -> bool {
+    checks::cos_tilt_over_ground(frame, crate::ground::ground_pitch_rad(frame))
+        < libm::cosf(checks::TILT_WARN_RAD)
+}
+
+/// The minimum-jerk blend of progress `tau` (0 to 1, clamped): 0 at 0, 1 at 1, with zero velocity
+/// and acceleration at both ends.
+pub(crate) fn min_jerk(tau: f32) -> f32 {
     let t = tau.clamp(0.0, 1.0);
     t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
 }
 
-fn progress(now: Instant, start: Instant, length: Duration) -> f32 {
+/// The share of `length` that has passed from `start` to `now` (0 before `start`, unclamped).
+pub(crate) fn progress(now: Instant, start: Instant, length: Duration) -> f32 {
     let elapsed = now.checked_since(start).map_or(0, Duration::total_micros);
     elapsed as f32 / length.total_micros().max(1) as f32
 }
@@ -312,6 +339,7 @@ impl ModeManager {
                 phase_start: now,
                 start_targets: *last_targets,
                 held_since: None,
+                unsupported_since: None,
             };
             self.transform = Some(t);
             return self.follow(now, stance, t, last_targets);
@@ -347,10 +375,52 @@ impl ModeManager {
         let moving = !matches!(t.phase, Phase::Settle { .. });
         // Evaluated only when it can abort: settling checks its own mode's contacts below.
         let unsupported = moving && stance.margin_m(SupportSet::Any) < 0.0;
-        if unsupported || lagging {
+        if lagging && moving {
             self.cancel();
             return Plan::Aborted;
         }
+        let pushed = self.mode == LocomotionMode::Walking
+            && match t.phase {
+                Phase::Settle { .. } => {
+                    !slow(
+                        frame,
+                        SETTLE_START_SPEED_M_S,
+                        SETTLE_START_ANGULAR_RATE_RAD_S,
+                    ) || tilted(frame)
+                }
+                Phase::ToCrossover => {
+                    min_jerk(progress(now, t.phase_start, move_time(self.mode))) < HANDBACK_PROGRESS
+                        && (!slow(frame, HANDBACK_SPEED_M_S, HANDBACK_ANGULAR_RATE_RAD_S)
+                            || tilted(frame))
+                }
+                Phase::ToTarget => false,
+            };
+        if pushed {
+            // The request stays pending: the transformation starts again once the robot is slow
+            // and standing.
+            self.cancel();
+            return Plan::Policy {
+                mode: self.mode,
+                hold_still: true,
+            };
+        }
+        // Without support (a push), the move pauses at the targets held and resumes once the
+        // centre of mass is back inside; it aborts only if the support stays lost.
+        if unsupported {
+            let since = *t.unsupported_since.get_or_insert(now);
+            let lost_for = now.checked_since(since).map_or(0, Duration::total_micros);
+            if lost_for >= UNSUPPORTED_PAUSE_LIMIT.total_micros() {
+                self.cancel();
+                return Plan::Aborted;
+            }
+            t.held_since = Some(now);
+            self.transform = Some(t);
+            return Plan::Trajectory {
+                targets: *last_targets,
+                moving: true,
+            };
+        }
+        t.unsupported_since = None;
         let (from, to, length) = match t.phase {
             Phase::Settle { .. } => (t.start_targets, posture(self.mode), SETTLE_TIME),
             Phase::ToCrossover => (posture(self.mode), CROSSOVER_POSE_RAD, move_time(self.mode)),

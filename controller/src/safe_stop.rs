@@ -18,8 +18,15 @@
 //!   loaded leg at its measured angles plus a four-foot sag in 1-4 of 30, the posture in 0 of 100.
 //!   On a flight of stairs, blind, all of them fell (`docs/design.md`, "A stop that holds on a step").
 
-use crate::layout::NUM_JOINTS;
-use crate::time::Instant;
+use crate::layout::{NUM_JOINTS, WHEELED_POSE_RAD};
+use crate::mode::{min_jerk, progress};
+use crate::time::{Duration, Instant};
+
+/// The pose a stop kneels into on a dead drive, rad: the wheeled posture, whose knee wheels carry
+/// the body a hand's width off the ground on four wide points (the dead leg's as it falls).
+pub const KNEEL_POSE_RAD: [f32; NUM_JOINTS] = WHEELED_POSE_RAD;
+/// How long the kneel takes from the pose of the stop's start to [`KNEEL_POSE_RAD`].
+pub const KNEEL_TIME: Duration = Duration::from_millis(1000);
 
 /// How a safe stop is being carried out.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -32,10 +39,33 @@ pub(crate) enum StopPhase {
         /// When the stop started.
         since: Instant,
     },
+    /// A drive is dead: the healthy legs lower the body onto the knee wheels, from the targets of
+    /// the stop's start to [`KNEEL_POSE_RAD`] in [`KNEEL_TIME`] (a minimum-jerk blend), wheels
+    /// braked, and hold it there.
+    Kneeling {
+        /// The position targets the kneel started from.
+        from: [f32; NUM_JOINTS],
+        /// When it started.
+        since: Instant,
+    },
     /// A fixed pose is held, wheels braked: the mode's posture, or the frozen targets of an aborted
     /// transformation.
     Holding {
         /// The position targets held (wheel entries are ignored: the wheels are braked).
         targets: [f32; NUM_JOINTS],
     },
+}
+
+/// The kneel's targets at `now` for a kneel that started at `since` from `from`, rad.
+pub(crate) fn kneel_targets(
+    from: &[f32; NUM_JOINTS],
+    since: Instant,
+    now: Instant,
+) -> [f32; NUM_JOINTS] {
+    let s = min_jerk(progress(now, since, KNEEL_TIME));
+    let mut out = *from;
+    for (t, goal) in out.iter_mut().zip(KNEEL_POSE_RAD) {
+        *t += s * (goal - *t);
+    }
+    out
 }

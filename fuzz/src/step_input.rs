@@ -66,6 +66,7 @@ pub fn frame_floats_mut(f: &mut SensorFrame) -> impl Iterator<Item = &mut f32> {
         .chain(&mut f.base_linear_velocity_m_s)
         .chain(&mut f.joint_position_rad)
         .chain(&mut f.joint_velocity_rad_s)
+        .chain(&mut f.joint_torque_nm)
         .chain(&mut f.foot_contact_force_n)
         .chain(&mut f.wheel_contact_force_n)
         .chain(f.height_scan_m.iter_mut().flatten())

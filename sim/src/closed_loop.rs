@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 
 use crate::passenger::{PassengerConfig, PassengerDisturbance};
-use crate::sensors::{SensorNoise, read_sensors};
+use crate::sensors::{SensorNoise, add_torque_noise, read_sensors};
 use crate::world::SimWorld;
 
 /// One row of the per-tick trace.
@@ -74,6 +74,7 @@ pub struct ClosedLoop<'p> {
     pub controller: Controller<'p>,
     noise: SensorNoise,
     noise_rng: ChaCha8Rng,
+    torque_noise_rng: ChaCha8Rng,
     passenger: PassengerDisturbance,
     passenger_rng: ChaCha8Rng,
     seq: u32,
@@ -104,6 +105,7 @@ impl<'p> ClosedLoop<'p> {
             controller,
             noise,
             noise_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5e45_0000),
+            torque_noise_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x7a00_0000),
             passenger: PassengerDisturbance::new(passenger),
             passenger_rng: ChaCha8Rng::seed_from_u64(seed ^ 0x9a55_0000),
             seq: 0,
@@ -129,6 +131,7 @@ impl<'p> ClosedLoop<'p> {
 
     fn tick_with(&mut self, command: &Command, drive: Option<&mut ExternalDriver<'_>>) -> TraceRow {
         let mut frame = read_sensors(&self.world, self.seq, &self.noise, &mut self.noise_rng);
+        add_torque_noise(&mut frame, &self.noise, &mut self.torque_noise_rng);
         let delivered = match self.frame_filter.as_mut() {
             Some(f) => f(self.world.ticks(), &mut frame),
             None => true,

@@ -116,6 +116,10 @@ enum Cmd {
         /// Trials per fault kind and activity.
         #[arg(long, default_value_t = 100)]
         trials: u32,
+        /// The fault kinds to run, comma-separated (default: all); a subset's rows are the whole
+        /// table's.
+        #[arg(long, value_enum, value_delimiter = ',')]
+        kinds: Vec<sim::faults::FaultKind>,
     },
 }
 
@@ -191,8 +195,13 @@ fn run(cli: Cli) -> Result<(), SimError> {
     if let Some(Cmd::Golden { bless }) = cli.command {
         return run_golden(&model, bless);
     }
-    if let Some(Cmd::Faults { trials }) = cli.command {
-        return run_faults(&cli, &model, &policy, &policy_path, trials);
+    if let Some(Cmd::Faults { trials, kinds }) = &cli.command {
+        let kinds = if kinds.is_empty() {
+            sim::faults::FaultKind::ALL.to_vec()
+        } else {
+            kinds.clone()
+        };
+        return run_faults(&cli, &model, &policy, &policy_path, &kinds, *trials);
     }
     if let Some(Cmd::Sway { envs, teachers }) = cli.command {
         return run_sway(&cli, &model, &policy, envs, teachers);
@@ -517,6 +526,7 @@ fn run_faults(
     model: &RobotModel,
     policy: &PolicyData,
     policy_path: &std::path::Path,
+    kinds: &[sim::faults::FaultKind],
     trials: u32,
 ) -> Result<(), SimError> {
     if policy.policy().kind() != controller::layout::ActionKind::Student {
@@ -528,16 +538,15 @@ fn run_faults(
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs/faults"));
-    let total = trials as u64
-        * sim::faults::FaultKind::ALL.len() as u64
-        * sim::faults::Activity::ALL.len() as u64;
+    let total = trials as u64 * kinds.len() as u64 * sim::faults::Activity::ALL.len() as u64;
     let bar = ProgressBar::new(total);
     bar.set_style(
         ProgressStyle::with_template("faults [{bar:40}] {pos}/{len} trials ({elapsed})")
             .expect("valid template"),
     );
     let started = std::time::Instant::now();
-    let campaign = sim::faults::run_campaign(model, policy, trials, cli.seed, &|| bar.inc(1));
+    let campaign =
+        sim::faults::run_campaign(model, policy, kinds, trials, cli.seed, &|| bar.inc(1));
     bar.finish_and_clear();
     std::fs::create_dir_all(&out).map_err(SimError::Io)?;
     let md = format!(

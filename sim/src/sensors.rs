@@ -24,6 +24,10 @@ pub struct SensorNoise {
     pub joint_vel_rad_s: f32,
     /// Height scan, m (0.1).
     pub height_m: f32,
+    /// Drive torque readings, N m (2; not in the reference, whose policies do not observe
+    /// torque: about 1 % of a 200 N m drive's range, a current sensor's error). Drawn from a
+    /// stream of its own ([`add_torque_noise`]), so the reference's draws stay where they were.
+    pub joint_torque_nm: f32,
 }
 
 impl SensorNoise {
@@ -35,6 +39,7 @@ impl SensorNoise {
         joint_pos_rad: 0.0,
         joint_vel_rad_s: 0.0,
         height_m: 0.0,
+        joint_torque_nm: 0.0,
     };
     /// The reference's noise (REFERENCE 2.1).
     pub const REFERENCE: SensorNoise = SensorNoise {
@@ -44,6 +49,7 @@ impl SensorNoise {
         joint_pos_rad: 0.01,
         joint_vel_rad_s: 1.5,
         height_m: 0.1,
+        joint_torque_nm: 2.0,
     };
 }
 
@@ -78,7 +84,14 @@ pub fn height_scan(world: &SimWorld) -> [[f32; HEIGHT_SCAN_NX]; HEIGHT_SCAN_NY] 
     out
 }
 
-/// Reads a sensor frame: ground truth plus `noise` drawn from `rng`.
+/// Adds `noise`'s torque noise to `frame`'s drive torque readings, drawn from `rng` (a stream
+/// apart from [`read_sensors`]'s).
+pub fn add_torque_noise(frame: &mut SensorFrame, noise: &SensorNoise, rng: &mut impl Rng) {
+    add_noise(&mut frame.joint_torque_nm, noise.joint_torque_nm, rng);
+}
+
+/// Reads a sensor frame: ground truth plus `noise` drawn from `rng`, the drive torques without
+/// their noise ([`add_torque_noise`]).
 pub fn read_sensors(
     world: &SimWorld,
     seq: u32,
@@ -113,6 +126,7 @@ pub fn read_sensors(
         base_linear_velocity_m_s: v,
         joint_position_rad: q,
         joint_velocity_rad_s: qd,
+        joint_torque_nm: *world.drive_torques_nm(),
         foot_contact_force_n: c.feet_n,
         wheel_contact_force_n: c.wheels_n,
         height_scan_m: scan,

@@ -149,6 +149,7 @@ pub struct SimWorld {
     prev_base_velocity: Vector,
     base_acceleration: Vector,
     contacts: ContactForces,
+    drive_torque_nm: [f32; NUM_JOINTS],
 }
 
 impl SimWorld {
@@ -187,6 +188,7 @@ impl SimWorld {
             prev_base_velocity: Vector::ZERO,
             base_acceleration: Vector::ZERO,
             contacts: ContactForces::default(),
+            drive_torque_nm: [0.0; NUM_JOINTS],
         }
     }
 
@@ -242,6 +244,7 @@ impl SimWorld {
         self.prev_base_velocity = Vector::ZERO;
         self.base_acceleration = Vector::ZERO;
         self.command = None;
+        self.drive_torque_nm = [0.0; NUM_JOINTS];
     }
 
     /// The base body's pose (the base link frame).
@@ -280,6 +283,12 @@ impl SimWorld {
         &self.contacts
     }
 
+    /// The torque each drive applied over the last tick (its current sensor's reading), N m: the
+    /// mean over the tick's physics steps of what `apply_motors` returns; zero before a command.
+    pub fn drive_torques_nm(&self) -> &[f32; NUM_JOINTS] {
+        &self.drive_torque_nm
+    }
+
     /// Whether any body has left the finite numbers (rapier quarantines such bodies).
     pub fn is_finite(&self) -> bool {
         self.physics.quarantine().is_empty() && self.base_pose().is_finite()
@@ -289,10 +298,15 @@ impl SimWorld {
     /// re-applied before each, contact forces averaged over them.
     pub fn step_tick(&mut self) {
         let mut sum = ContactForces::default();
+        let mut torque_sum_nm = [0.0f32; NUM_JOINTS];
         let dt = self.config.dt_s;
         for _ in 0..self.config.substeps {
             if let Some(cmd) = &self.command {
-                apply_motors(&mut self.physics, &self.robot, cmd, &self.joint_faults);
+                let torque_nm =
+                    apply_motors(&mut self.physics, &self.robot, cmd, &self.joint_faults);
+                for (sum, t) in torque_sum_nm.iter_mut().zip(torque_nm) {
+                    *sum += t;
+                }
             }
             let point = self.passenger_position();
             let base = &mut self.physics.bodies[self.robot.base];
@@ -315,6 +329,7 @@ impl SimWorld {
             sum.wheels_n[l] /= n;
         }
         self.contacts = sum;
+        self.drive_torque_nm = torque_sum_nm.map(|t| t / n);
         let v = self.base_velocity();
         self.base_acceleration = (v - self.prev_base_velocity) / (dt * n);
         self.prev_base_velocity = v;

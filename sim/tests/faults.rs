@@ -90,7 +90,7 @@ fn a_campaign_gives_the_same_bytes_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| run_campaign(&model, &policy, 1, 3, &|| {}))
+            .install(|| run_campaign(&model, &policy, &FaultKind::ALL, 1, 3, &|| {}))
     };
     let (one, two) = (on(1), on(2));
     assert_eq!(one.trials.len(), FaultKind::ALL.len() * Activity::ALL.len());

@@ -239,22 +239,52 @@ fn a_strong_push_warns_in_the_tick_it_is_felt_and_the_robot_stays_up() {
 }
 
 #[test]
-fn a_joint_losing_torque_stops_the_robot_after_the_tracking_time_without_a_fall() {
+fn a_joint_losing_torque_is_found_by_its_drive_reading_long_before_the_tracking_check() {
+    use controller::failsafe::drive::{DRIVE_COMMANDS_KEPT, DRIVE_DEAD_TICKS};
     let (model, policy) = setup();
     let mut cl = resting(&model, &policy, WHEELED, 7);
+    // Healthy and at rest, the calf's drive holds its share of the load: its reading is what the
+    // PD law gives at the frame's angle.
+    run(&mut cl, 0.2, &Command::idle(WHEELED));
+    let frame = cl.last_frame.expect("a frame");
+    let out = cl.last_output.expect("an output");
+    let calf = &controller::layout::JOINTS[12];
+    let law = calf.drive_torque_nm(
+        out.targets()[12],
+        out.kp_nm_rad[12],
+        out.kd_nm_s_rad[12],
+        frame.joint_position_rad[12],
+        frame.joint_velocity_rad_s[12],
+    );
+    assert!(
+        frame.joint_torque_nm[12].abs() > 1.0,
+        "the calf carries load"
+    );
+    assert!(
+        (frame.joint_torque_nm[12] - law).abs() < 0.2 * law.abs().max(5.0),
+        "reading {} vs the PD law's {law}",
+        frame.joint_torque_nm[12]
+    );
     // The front-left calf's drive dies; the folded calf swings down under gravity.
     cl.world.joint_faults[12] = sim::robot::JointFault::NoTorque;
     let rows = run(&mut cl, 3.0, &Command::idle(WHEELED));
+    assert_eq!(
+        cl.last_frame.unwrap().joint_torque_nm[12],
+        0.0,
+        "a dead drive reads nothing"
+    );
     let limit = controller::failsafe::checks::TRACKING_ERROR_LIMIT_RAD;
     let lag = first_tick_with(&rows, |r| (r.q[12] - r.targets[12]).abs() > limit)
         .expect("the calf falls behind its target");
     let stop = first_tick_with(&rows, |r| r.action == Action::SafeStop as u8).unwrap();
-    assert_eq!(rows[stop].reason, Condition::TrackingError as u8 + 1);
-    // Detection is the tick the error has lasted the tracking time: that tick stops.
-    let due = lag + 25;
+    assert_eq!(rows[stop].reason, Condition::DriveFault as u8 + 1);
+    // Found once the calf has sagged far enough for its PD law to ask a tenth of its effort limit,
+    // after the starved ticks; the tracking check would have waited for 0.5 s past `lag`.
+    let within = DRIVE_COMMANDS_KEPT + usize::from(DRIVE_DEAD_TICKS) + 5;
     assert!(
-        stop.abs_diff(due) <= 1,
-        "lag from tick {lag}, stop at tick {stop}"
+        stop <= within,
+        "stop at tick {stop}, the error passed 0.5 rad at {lag}"
     );
+    assert!(stop < lag + 25);
     assert!(!cl.fallen(), "fell");
 }

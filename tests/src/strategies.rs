@@ -67,6 +67,7 @@ pub fn sensor_frame(bad_one_in: u32) -> impl Strategy<Value = SensorFrame> {
     let joints = (
         joint_positions(bad_one_in),
         arr::<NUM_JOINTS>(mostly_in(-20.0, 20.0, bad_one_in)),
+        arr::<NUM_JOINTS>(mostly_in(-200.0, 200.0, bad_one_in)),
     );
     let contacts = (
         arr::<4>(mostly_in(0.0, 1500.0, bad_one_in)),
@@ -85,7 +86,7 @@ pub fn sensor_frame(bad_one_in: u32) -> impl Strategy<Value = SensorFrame> {
         contacts,
         scan,
     )
-        .prop_map(|(seq, t, imu, v, (q, qd), (feet, wheels), scan)| {
+        .prop_map(|(seq, t, imu, v, (q, qd, tau), (feet, wheels), scan)| {
             let mut height_scan_m = [[0.0; HEIGHT_SCAN_NX]; HEIGHT_SCAN_NY];
             height_scan_m.as_flattened_mut().copy_from_slice(&scan);
             SensorFrame {
@@ -95,6 +96,7 @@ pub fn sensor_frame(bad_one_in: u32) -> impl Strategy<Value = SensorFrame> {
                 base_linear_velocity_m_s: v,
                 joint_position_rad: q,
                 joint_velocity_rad_s: qd,
+                joint_torque_nm: tau,
                 foot_contact_force_n: feet,
                 wheel_contact_force_n: wheels,
                 height_scan_m,

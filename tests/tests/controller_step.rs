@@ -234,7 +234,7 @@ fn reset_forgets_history() {
 /// the field it belongs to, or `None` past the last.
 fn float_of(f: &mut SensorFrame, k: usize) -> Option<(&mut f32, controller::frame::Field)> {
     use controller::frame::Field;
-    let fields: [(&mut [f32], Field); 9] = [
+    let fields: [(&mut [f32], Field); 10] = [
         (&mut f.imu.angular_velocity_rad_s, Field::AngularVelocity),
         (
             &mut f.imu.linear_acceleration_m_s2,
@@ -244,6 +244,7 @@ fn float_of(f: &mut SensorFrame, k: usize) -> Option<(&mut f32, controller::fram
         (&mut f.base_linear_velocity_m_s, Field::BaseVelocity),
         (&mut f.joint_position_rad, Field::JointPosition),
         (&mut f.joint_velocity_rad_s, Field::JointVelocity),
+        (&mut f.joint_torque_nm, Field::JointTorque),
         (&mut f.foot_contact_force_n, Field::FootContactForce),
         (&mut f.wheel_contact_force_n, Field::WheelContactForce),
         (f.height_scan_m.as_flattened_mut(), Field::HeightScan),
@@ -265,7 +266,7 @@ proptest! {
     /// field in a typed fault and holds, for every policy kind.
     #[test]
     fn one_non_finite_float_anywhere_is_named(
-        k in 0usize..(3 * 4 + 2 * 20 + 2 * 4 + 187),
+        k in 0usize..(3 * 4 + 3 * 20 + 2 * 4 + 187),
         bad in prop_oneof![Just(f32::NAN), Just(f32::INFINITY), Just(f32::NEG_INFINITY)],
     ) {
         let (mut f, cmd) = scripted(1);
@@ -305,6 +306,7 @@ proptest! {
                     .chain(&f.base_linear_velocity_m_s)
                     .chain(&f.joint_position_rad)
                     .chain(&f.joint_velocity_rad_s)
+                    .chain(&f.joint_torque_nm)
                     .chain(&f.foot_contact_force_n)
                     .chain(&f.wheel_contact_force_n)
                     .chain(f.height_scan_m.as_flattened())

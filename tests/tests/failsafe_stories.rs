@@ -1,16 +1,21 @@
 //! Fail-safe and mode-manager stories in the PX4 style (`failsafe_test.cpp`): time is advanced
 //! explicitly, one 20 ms tick at a time, and each step says what happens and why.
 //!
-//! The plant is ideal: every joint reaches last tick's target exactly, and the robot rests upright
-//! on flat ground with all feet and wheels loaded, unless a story changes that.
+//! The plant is ideal: every joint reaches last tick's target exactly (so its drive reports no
+//! torque), and the robot rests upright on flat ground with all feet and wheels loaded, unless a
+//! story changes that: a blocked joint's drive reports the torque its PD law pushes with, a dead
+//! drive none.
 
 use controller::Controller;
 use controller::failsafe::{Action, Condition, HOLD_DELAY, checks};
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::layout::{
-    LocomotionMode, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS, WALKING_POSE_RAD, WHEELED_POSE_RAD,
+    JOINTS, LocomotionMode, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS, WALKING_POSE_RAD,
+    WHEELED_POSE_RAD,
 };
-use controller::mode::{FEET_MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME, WHEELS_MOVE_TIME};
+use controller::mode::{
+    FEET_MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME, UNSUPPORTED_PAUSE_LIMIT, WHEELS_MOVE_TIME,
+};
 use controller::time::{CONTROL_PERIOD, Duration, Instant};
 use controller::{DAMP_KD_NM_S_RAD, SAFE_STOP_BRAKE_TIME};
 use tqw_tests::LoadedPolicy;
@@ -29,8 +34,12 @@ struct Story<'p> {
     edit: Box<dyn FnMut(&mut SensorFrame)>,
     /// `false`: no frame arrives.
     deliver: bool,
-    /// Joints that ignore their targets.
+    /// Joints that ignore their targets (blocked: their drives push as the PD law asks).
     stuck: Vec<usize>,
+    /// Joints whose drives give no torque (they ignore their targets too).
+    dead: Vec<usize>,
+    /// The last output, whose PD law the blocked joints' drives follow.
+    last: Option<ActuatorFrame>,
 }
 
 impl<'p> Story<'p> {
@@ -43,6 +52,8 @@ impl<'p> Story<'p> {
             edit: Box::new(|_| {}),
             deliver: true,
             stuck: Vec::new(),
+            dead: Vec::new(),
+            last: None,
         }
     }
 
@@ -50,6 +61,18 @@ impl<'p> Story<'p> {
         let mut f = SensorFrame::resting(self.seq, self.now, self.q);
         f.foot_contact_force_n = [CORNER_LOAD_N; NUM_LEGS];
         f.wheel_contact_force_n = [CORNER_LOAD_N; NUM_LEGS];
+        if let Some(last) = self.last {
+            let targets = last.targets();
+            for &i in &self.stuck {
+                f.joint_torque_nm[i] = JOINTS[i].drive_torque_nm(
+                    targets[i],
+                    last.kp_nm_rad[i],
+                    last.kd_nm_s_rad[i],
+                    self.q[i],
+                    0.0,
+                );
+            }
+        }
         (self.edit)(&mut f);
         f
     }
@@ -59,10 +82,11 @@ impl<'p> Story<'p> {
         let f = self.frame();
         let out = self.c.step(self.now, self.deliver.then_some(&f), cmd);
         for i in 0..NUM_POSITION_JOINTS {
-            if !self.stuck.contains(&i) {
+            if !self.stuck.contains(&i) && !self.dead.contains(&i) {
                 self.q[i] = out.position_target_rad[i];
             }
         }
+        self.last = Some(out);
         self.seq += 1;
         self.now = Instant::from_micros(self.now.total_micros() + CONTROL_PERIOD.total_micros());
         out
@@ -342,12 +366,19 @@ fn spinning_stops_at_once() {
     );
 }
 
+/// A story of `p` at rest in the wheeled posture for 0.1 s.
+fn at_rest_wheeled(p: &LoadedPolicy) -> Story<'_> {
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    s
+}
+
 #[test]
 fn a_joint_that_stops_following_stops_the_robot_after_its_persistence_time() {
     let p = student();
-    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
-    s.run_for(ms(100), &idle(WHEELED));
-    // The front-left calf loses torque and drops 1 rad away from its target.
+    let mut s = at_rest_wheeled(&p);
+    // The front-left calf is blocked 1 rad away from its target (its drive pushes at full torque,
+    // so the dead-drive check sees nothing wrong with the drive).
     s.stuck = vec![12];
     s.q[12] = WHEELED_POSE_RAD[12] + 1.0;
     let out = s.run_for(checks::TRACKING_ERROR_TIME - ms(20), &idle(WHEELED));
@@ -357,6 +388,50 @@ fn a_joint_that_stops_following_stops_the_robot_after_its_persistence_time() {
         (out.status.action, out.status.reason),
         (Action::SafeStop, Some(Condition::TrackingError))
     );
+}
+
+#[test]
+fn a_dead_drive_stops_the_robot_within_a_few_ticks_and_stays_stopped() {
+    use controller::failsafe::drive::{DRIVE_COMMANDS_KEPT, DRIVE_DEAD_TICKS};
+    let p = student();
+    let mut s = at_rest_wheeled(&p);
+    // The front-left calf's drive dies; the calf drops 0.3 rad under the body and stays there.
+    s.dead = vec![12];
+    s.q[12] = WHEELED_POSE_RAD[12] + 0.3;
+    let mut stopped_after = None;
+    for k in 1..=20u32 {
+        let out = s.tick(&idle(WHEELED));
+        if out.status.action >= Action::SafeStop {
+            assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
+            stopped_after = Some(k);
+            break;
+        }
+    }
+    // Every remembered command (the posture, held for the 5 ticks of the rest, more than
+    // DRIVE_COMMANDS_KEPT) asks for torque that never comes: dead after DRIVE_DEAD_TICKS ticks.
+    const _: () = assert!(DRIVE_COMMANDS_KEPT <= 5);
+    assert_eq!(stopped_after, Some(u32::from(DRIVE_DEAD_TICKS)));
+    // The stop latches: the drive's reading coming back does not release it, only a reset can.
+    s.dead.clear();
+    s.q[12] = WHEELED_POSE_RAD[12];
+    let out = s.run_for(ms(500), &idle(WHEELED));
+    assert_eq!(
+        (out.status.action, out.status.reason),
+        (Action::SafeStop, Some(Condition::DriveFault))
+    );
+    let out = s.tick(&reset(WHEELED));
+    assert!(out.status.action < Action::SafeStop, "{:?}", out.status);
+}
+
+#[test]
+fn a_drive_that_reports_the_torque_it_is_asked_for_is_not_dead() {
+    let p = student();
+    let mut s = at_rest_wheeled(&p);
+    // The same 0.3 rad sag, but the drive pushes back as its PD law asks (it is blocked, not dead).
+    s.stuck = vec![12];
+    s.q[12] = WHEELED_POSE_RAD[12] + 0.3;
+    let out = s.run_for(ms(400), &idle(WHEELED));
+    assert!(out.status.action < Action::SafeStop, "{:?}", out.status);
 }
 
 #[test]
@@ -711,20 +786,88 @@ fn a_fault_that_outlasts_the_hold_mid_transformation_stops_in_the_pose_held() {
     assert_near(&out.position_target_rad, &held, 1e-6);
 }
 
+/// The front contacts lifted off (the robot pitches backwards onto its rear legs).
+fn front_lifted(f: &mut SensorFrame) {
+    for l in 0..2 {
+        f.foot_contact_force_n[l] = 0.0;
+        f.wheel_contact_force_n[l] = 0.0;
+    }
+}
+
 #[test]
-fn losing_support_mid_transformation_aborts_into_a_latched_stop() {
+fn support_lost_briefly_mid_transformation_pauses_it_and_it_resumes() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
     s.run_for(ms(100), &idle(WHEELED));
     let out = s.run_for(SETTLE_TIME + STILL_TIME + ms(500), &idle(WALKING));
     assert_eq!(out.status.state, ModeState::Transforming);
-    // Both front contacts lift off (the robot pitches backwards onto its rear legs).
-    s.edit = Box::new(|f| {
-        for l in 0..2 {
-            f.foot_contact_force_n[l] = 0.0;
-            f.wheel_contact_force_n[l] = 0.0;
-        }
-    });
+    // A push lifts the front contacts for 0.3 s: the move waits at the targets held, no stop.
+    s.edit = Box::new(front_lifted);
+    let held = out.position_target_rad;
+    for k in 0..15 {
+        let out = s.tick(&idle(WALKING));
+        assert_eq!(out.status.state, ModeState::Transforming, "tick {k}");
+        assert!(
+            out.status.action < Action::Hold,
+            "tick {k}: {:?}",
+            out.status
+        );
+        assert!(out.status.stance_margin_m < 0.0, "tick {k}");
+        assert_near(&out.position_target_rad, &held, 1e-6);
+    }
+    // Support back: the move resumes from where it waited and finishes in the walking posture.
+    s.edit = Box::new(|_| {});
+    let out = s.tick(&idle(WALKING));
+    assert!(
+        max_gap(&out.position_target_rad, &held) > 0.0,
+        "moving again"
+    );
+    let out = s.run_for(FEET_MOVE_TIME + WHEELS_MOVE_TIME, &idle(WALKING));
+    assert_eq!(
+        (out.status.state, out.status.mode),
+        (ModeState::Walking, WALKING)
+    );
+    assert!(out.status.action < Action::Hold);
+}
+
+#[test]
+fn a_push_early_in_a_transformation_from_walking_hands_the_robot_back_to_the_policy() {
+    let p = student();
+    let mut s = Story::new(p.controller().with_initial_mode(WALKING), WALKING_POSE_RAD);
+    s.run_for(ms(100), &idle(WALKING));
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(out.status.state, ModeState::Transforming, "settling");
+    // A push sets the robot moving at 0.5 m/s: the walking policy takes it back at once (it can
+    // step; the settle's stiff posture cannot), with the velocity command held at zero.
+    s.edit = Box::new(|f| f.base_linear_velocity_m_s = [0.5, 0.0, 0.0]);
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(
+        (out.status.state, out.status.mode),
+        (ModeState::Walking, WALKING)
+    );
+    assert!(out.status.action <= Action::Warn, "{:?}", out.status);
+    // Still again: the request, pending all along, starts the transformation over.
+    s.edit = Box::new(|_| {});
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(out.status.state, ModeState::Transforming);
+}
+
+#[test]
+fn support_lost_for_the_pause_limit_mid_transformation_aborts_into_a_latched_stop() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(100), &idle(WHEELED));
+    let out = s.run_for(SETTLE_TIME + STILL_TIME + ms(500), &idle(WALKING));
+    assert_eq!(out.status.state, ModeState::Transforming);
+    s.edit = Box::new(front_lifted);
+    let ticks = (UNSUPPORTED_PAUSE_LIMIT.total_micros() / CONTROL_PERIOD.total_micros()) as u32;
+    for k in 0..ticks {
+        let out = s.tick(&idle(WALKING));
+        assert!(
+            out.status.action < Action::SafeStop,
+            "tick {k}: not before the limit"
+        );
+    }
     let out = s.tick(&idle(WALKING));
     assert_eq!(
         (out.status.action, out.status.reason),

@@ -46,11 +46,15 @@ pub enum Condition {
     /// [`super::stuck::STUCK_TARGET_TRAVEL_RAD`] within [`super::stuck::STUCK_WINDOW`] while it
     /// stayed still, or a wheel asked to turn that did not ([`super::stuck`]).
     JointStuck = 15,
+    /// A drive that gives far less torque than its PD law asks at the frame's joint angles, tick
+    /// after tick: a dead motor, or a joint encoder that disagrees with the drive's own
+    /// ([`super::drive`]).
+    DriveFault = 16,
 }
 
 impl Condition {
     /// Every condition, in reporting order.
-    pub const ALL: [Condition; 16] = [
+    pub const ALL: [Condition; 17] = [
         Condition::TiltHigh,
         Condition::TiltExcessive,
         Condition::Fallen,
@@ -67,6 +71,7 @@ impl Condition {
         Condition::TransformAborted,
         Condition::TransformTimedOut,
         Condition::JointStuck,
+        Condition::DriveFault,
     ];
 }
 
@@ -105,6 +110,8 @@ pub struct FaultFlags {
     pub transform_timed_out: bool,
     /// [`Condition::JointStuck`].
     pub joint_stuck: bool,
+    /// [`Condition::DriveFault`].
+    pub drive_fault: bool,
 }
 
 impl FaultFlags {
@@ -127,6 +134,7 @@ impl FaultFlags {
             Condition::TransformAborted => self.transform_aborted,
             Condition::TransformTimedOut => self.transform_timed_out,
             Condition::JointStuck => self.joint_stuck,
+            Condition::DriveFault => self.drive_fault,
         }
     }
 
@@ -149,6 +157,7 @@ impl FaultFlags {
             Condition::TransformAborted => &mut self.transform_aborted,
             Condition::TransformTimedOut => &mut self.transform_timed_out,
             Condition::JointStuck => &mut self.joint_stuck,
+            Condition::DriveFault => &mut self.drive_fault,
         };
         *flag = true;
     }

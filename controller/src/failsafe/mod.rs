@@ -4,13 +4,14 @@
 //! mechanism (`engine`) apart from policy (`policy`), time passed in, never read.
 //!
 //! ```text
-//! checks (attitude, rate, stance, frames, tracking, stuck joints, policy output) -> FaultFlags
+//! checks (attitude, rate, stance, frames, tracking, stuck joints, dead drives, policy output) -> FaultFlags
 //!   -> policy: Condition -> (Action, deferrable) -> engine: worst wins, hold delay, latch -> Decision
 //! ```
 
 mod action;
 pub mod checks;
 mod condition;
+pub mod drive;
 mod engine;
 pub mod policy;
 pub mod stuck;

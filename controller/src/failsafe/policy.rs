@@ -55,6 +55,9 @@ pub const fn rule_for(condition: Condition) -> Rule {
         // A jammed or seized joint, or a locked wheel: the gait it is asked for cannot be walked or
         // rolled. Its check already watched a whole window.
         Condition::JointStuck => rule(Action::SafeStop, false),
+        // A leg without its motor, or with an encoder the controller cannot trust: the gait cannot
+        // go on. Walking, the policy balances at zero velocity; mid-transformation, the stop kneels.
+        Condition::DriveFault => rule(Action::SafeStop, false),
     }
 }
 

@@ -33,6 +33,10 @@ pub struct SensorFrame {
     pub joint_position_rad: [f32; NUM_JOINTS],
     /// Joint velocities, rad/s.
     pub joint_velocity_rad_s: [f32; NUM_JOINTS],
+    /// Torque each drive reports it applies, N m (its estimate from the motor current, as every
+    /// servo drive reports it); the wheels' too. The policies do not observe it; the dead-drive
+    /// check compares it with what the drive was asked for ([`crate::failsafe::drive`]).
+    pub joint_torque_nm: [f32; NUM_JOINTS],
     /// Normal force on each foot, N (0 when in the air).
     pub foot_contact_force_n: [f32; NUM_LEGS],
     /// Normal force on each knee wheel, N.
@@ -45,8 +49,8 @@ pub struct SensorFrame {
 /// Standard gravity, m/s^2 (ISO 80000-3).
 pub const STANDARD_GRAVITY_M_S2: f32 = 9.806_65;
 
-/// Upper bound of a [`SensorFrame`]'s wire length in bytes: 247 floats, a u32 and a u64 varint.
-pub const MAX_SENSOR_WIRE_LEN: usize = 247 * 4 + 5 + 10;
+/// Upper bound of a [`SensorFrame`]'s wire length in bytes: 267 floats, a u32 and a u64 varint.
+pub const MAX_SENSOR_WIRE_LEN: usize = 267 * 4 + 5 + 10;
 
 impl SensorFrame {
     /// The base's horizontal speed in the body frame, m/s.
@@ -71,6 +75,7 @@ impl SensorFrame {
             base_linear_velocity_m_s: [0.0; 3],
             joint_position_rad,
             joint_velocity_rad_s: [0.0; NUM_JOINTS],
+            joint_torque_nm: [0.0; NUM_JOINTS],
             foot_contact_force_n: [0.0; NUM_LEGS],
             wheel_contact_force_n: [0.0; NUM_LEGS],
             height_scan_m: [[HEIGHT_SCAN_OFFSET_M; HEIGHT_SCAN_NX]; HEIGHT_SCAN_NY],

@@ -21,6 +21,8 @@ pub enum Field {
     JointPosition,
     /// `joint_velocity_rad_s`.
     JointVelocity,
+    /// `joint_torque_nm`.
+    JointTorque,
     /// `foot_contact_force_n`.
     FootContactForce,
     /// `wheel_contact_force_n`.
@@ -80,6 +82,9 @@ pub struct FrameLimits {
     pub joint_position_margin_rad: f32,
     /// Joint velocities may exceed the velocity limits by this factor. Default 2.
     pub joint_velocity_factor: f32,
+    /// Drive torque readings may exceed the effort limits by this factor. Default 1.5 (a current
+    /// loop's overshoot; beyond it the reading is garbage).
+    pub joint_torque_factor: f32,
     /// Largest plausible contact force, N. Default 5000 (about five times the loaded robot's weight).
     pub contact_force_n: f32,
     /// Largest plausible |height| reading, m. Default 100 (the ray caster starts 20 m up; values
@@ -99,6 +104,7 @@ impl FrameLimits {
         base_velocity_m_s: 10.0,
         joint_position_margin_rad: 0.1,
         joint_velocity_factor: 2.0,
+        joint_torque_factor: 1.5,
         contact_force_n: 5000.0,
         height_scan_m: 100.0,
         wheel_angle_rad: 1.0e6,
@@ -193,6 +199,9 @@ impl<'a> ValidFrame<'a> {
         })?;
         check_all(&frame.joint_velocity_rad_s, Field::JointVelocity, |i, v| {
             v.abs() <= JOINTS[i].velocity_limit_rad_s * limits.joint_velocity_factor
+        })?;
+        check_all(&frame.joint_torque_nm, Field::JointTorque, |i, t| {
+            t.abs() <= JOINTS[i].effort_limit_nm * limits.joint_torque_factor
         })?;
         let force_ok = |_, f: f32| (0.0..=limits.contact_force_n).contains(&f);
         check_all(

@@ -126,6 +126,40 @@ impl JointSpec {
         let half = 0.5 * (self.upper_rad - self.lower_rad) * SOFT_LIMIT_FACTOR;
         (mid - half, mid + half)
     }
+
+    /// The torque limit of the joint's drive at joint rate `qd_rad_s` for a torque pushing the
+    /// positive way or not, N m: a DC motor's (Isaac Lab's `DCMotor`, REFERENCE 1.5), whose
+    /// accelerating torque falls linearly to zero at the velocity limit while its braking torque
+    /// stays at the effort limit.
+    pub fn torque_limit_nm(&self, qd_rad_s: f32, pushes_positive: bool) -> f32 {
+        let accelerating = (qd_rad_s >= 0.0) == pushes_positive;
+        if accelerating {
+            self.effort_limit_nm
+                * (1.0 - qd_rad_s.abs() / self.velocity_limit_rad_s).clamp(0.0, 1.0)
+        } else {
+            self.effort_limit_nm
+        }
+    }
+
+    /// The torque the actuator frame's PD law asks of the joint's drive
+    /// ([`crate::frame::ActuatorFrame`]), N m, before its limit: `kp (target - q) - kd qd` for a
+    /// position joint, `kd (target - qd)` for a wheel (its target a rate, rad/s).
+    pub fn pd_torque_nm(&self, target: f32, kp: f32, kd: f32, q_rad: f32, qd_rad_s: f32) -> f32 {
+        if self.is_position() {
+            kp * (target - q_rad) - kd * qd_rad_s
+        } else {
+            kd * (target - qd_rad_s)
+        }
+    }
+
+    /// The torque the joint's drive applies, N m: [`Self::pd_torque_nm`] within
+    /// [`Self::torque_limit_nm`].
+    pub fn drive_torque_nm(&self, target: f32, kp: f32, kd: f32, q_rad: f32, qd_rad_s: f32) -> f32 {
+        let push = self.pd_torque_nm(target, kp, kd, q_rad, qd_rad_s);
+        let limit = self.torque_limit_nm(qd_rad_s, push >= 0.0);
+        // min/max, not clamp: no bound check to panic on (a NaN rate gives NaN, not a panic).
+        push.max(-limit).min(limit)
+    }
 }
 
 /// Per-kind limits and gains.

@@ -13,20 +13,24 @@ pub struct FaultCampaign {
     pub seed: u64,
     /// Trials per kind and activity.
     pub trials_per_cell: u32,
+    /// The kinds run, in table order.
+    pub kinds: Vec<FaultKind>,
     /// Every trial.
     pub trials: Vec<TrialOutcome>,
 }
 
-/// Runs `trials` trials of every fault kind in every activity with `policy` (a student: it
-/// transforms), in parallel; the results do not depend on the thread count.
+/// Runs `trials` trials of each of `kinds` in every activity with `policy` (a student: it
+/// transforms), in parallel; the results do not depend on the thread count. A trial's seed does
+/// not depend on the other kinds run: a subset repeats its rows of the whole table.
 pub fn run_campaign(
     model: &RobotModel,
     policy: &PolicyData,
+    kinds: &[FaultKind],
     trials: u32,
     seed: u64,
     on_done: &(dyn Fn() + Sync),
 ) -> FaultCampaign {
-    let specs: Vec<(FaultKind, Activity, u32)> = FaultKind::ALL
+    let specs: Vec<(FaultKind, Activity, u32)> = kinds
         .iter()
         .flat_map(|&k| {
             Activity::ALL
@@ -45,6 +49,7 @@ pub fn run_campaign(
     FaultCampaign {
         seed,
         trials_per_cell: trials,
+        kinds: kinds.to_vec(),
         trials: outcomes,
     }
 }

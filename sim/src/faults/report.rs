@@ -54,7 +54,7 @@ impl FaultCampaign {
 
     /// One summary per fault kind and activity, in table order.
     pub fn summaries(&self) -> Vec<CellSummary> {
-        FaultKind::ALL
+        self.kinds
             .iter()
             .flat_map(|&kind| Activity::ALL.iter().map(move |&a| (kind, a)))
             .map(|(kind, activity)| {
@@ -196,7 +196,7 @@ impl FaultCampaign {
             "- expected action within 1 tick of detection: {ok} of {detected} detected trials ({})",
             if ok == detected { "met" } else { "NOT met" }
         );
-        for kind in FaultKind::ALL {
+        for &kind in &self.kinds {
             if kind == FaultKind::Push {
                 continue;
             }
@@ -233,17 +233,18 @@ impl FaultCampaign {
     /// One CSV row per trial.
     pub fn to_csv(&self) -> String {
         let mut out = String::from(
-            "kind,activity,trial,seed,passenger_kg,fault_tick,during_transformation,magnitude,push_impulse_n_s,detected_after_ticks,first_reason,first_action,action_as_expected,peak_action,latched,standstill_after_s,joint_error_max_rad,fall,transformed\n",
+            "kind,activity,trial,seed,passenger_kg,start_mode,fault_tick,during_transformation,magnitude,push_impulse_n_s,detected_after_ticks,first_reason,first_action,action_as_expected,peak_action,latched,standstill_after_s,joint_error_max_rad,fall,transformed\n",
         );
         for t in &self.trials {
             let _ = writeln!(
                 out,
-                "{},{},{},{},{:.1},{},{},{:.3},{},{},{},{},{},{:?},{},{},{},{},{}",
+                "{},{},{},{},{:.1},{:?},{},{},{:.3},{},{},{},{},{},{:?},{},{},{},{},{}",
                 t.kind.name(),
                 t.activity.name(),
                 t.trial,
                 t.seed,
                 t.passenger_kg,
+                t.start_mode,
                 t.fault_tick,
                 t.during_transformation,
                 t.magnitude,

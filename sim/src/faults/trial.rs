@@ -20,7 +20,7 @@ use crate::sensors::SensorNoise;
 use crate::spawn::flat_closed_loop;
 
 /// One kind of injected fault.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FaultKind {
     /// One gyro axis reads NaN from the fault on (a dead IMU).
@@ -104,7 +104,10 @@ impl FaultKind {
         let mut e = self.expected_alone()?;
         // A joint that fails mid-transformation stops following the trajectory: the mode manager
         // aborts the transformation (a latched stop at once), or the tracking check reports it.
-        if matches!(self, FaultKind::TorqueLoss | FaultKind::StuckJoint) {
+        if matches!(
+            self,
+            FaultKind::TorqueLoss | FaultKind::StuckJoint | FaultKind::EncoderOffset
+        ) {
             e.alternative = Some(Condition::TransformAborted);
         }
         Some(e)
@@ -114,7 +117,9 @@ impl FaultKind {
         let condition = match self {
             FaultKind::ImuNan | FaultKind::FrozenFrames => Condition::FrameRejected,
             FaultKind::LinkLoss => Condition::FrameMissing,
-            FaultKind::TorqueLoss => Condition::TrackingError,
+            // The drive gives no torque, or the encoder the controller reads disagrees with the
+            // drive's own: either way the drive's torque reading falls short of the PD law's.
+            FaultKind::TorqueLoss | FaultKind::EncoderOffset => Condition::DriveFault,
             // A joint that stops moving while its targets sweep, or a wheel that stops turning
             // while it is asked to roll (the leg joints' targets stand still while rolling).
             FaultKind::StuckJoint | FaultKind::WheelLock => Condition::JointStuck,
@@ -125,7 +130,6 @@ impl FaultKind {
             FaultKind::ImuBias
             | FaultKind::Push
             | FaultKind::DelayedFrames
-            | FaultKind::EncoderOffset
             | FaultKind::LowFriction => return None,
         };
         let rule = rule_for(condition);
@@ -232,6 +236,8 @@ pub struct TrialOutcome {
     pub passenger_kg: f32,
     /// Ticks from the start of the activity to the fault.
     pub fault_tick: u32,
+    /// The mode the trial started in (a transformation goes to the other).
+    pub start_mode: LocomotionMode,
     /// Whether the controller was transforming in the tick of the fault.
     pub during_transformation: bool,
     /// The fault's size: the push's force (N), the gyro bias (rad/s), the burst's ticks, the
@@ -637,6 +643,7 @@ pub fn run_trial(
         seed,
         passenger_kg: masses.passenger_kg,
         fault_tick,
+        start_mode,
         during_transformation,
         magnitude,
         push_impulse_n_s,

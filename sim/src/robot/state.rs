@@ -28,28 +28,20 @@ pub fn joint_state(
     (q, qd)
 }
 
-/// The torque limits of a DC motor at joint rate `qd` (Isaac Lab's `DCMotor`, REFERENCE 1.5):
-/// accelerating torque falls linearly to zero at the velocity limit, braking torque stays at the effort
-/// limit. rapier's motor force limit is symmetric, so it is set from the direction the PD law pushes.
-fn dc_motor_limit(effort: f32, velocity_limit: f32, qd: f32, pushes_positive: bool) -> f32 {
-    let accelerating = (qd >= 0.0) == pushes_positive;
-    if accelerating {
-        effort * (1.0 - qd.abs() / velocity_limit).clamp(0.0, 1.0)
-    } else {
-        effort
-    }
-}
-
 /// Sets every joint's motor from the actuator frame, with the DC-motor torque limits at the current
-/// joint rates. Call once per physics step.
+/// joint rates (`JointSpec::torque_limit_nm`). Call once per physics step. Returns the torque each
+/// drive applies by its PD law, N m, which is what its current sensor reads: zero for a dead drive
+/// and for a locked joint of the walking-only robot, the PD law's for a jammed one (its motor
+/// pushes against the jam).
 pub fn apply_motors(
     world: &mut PhysicsWorld,
     robot: &RobotHandles,
     cmd: &ActuatorFrame,
     faults: &[JointFault; NUM_JOINTS],
-) {
+) -> [f32; NUM_JOINTS] {
     let (q, qd) = joint_state(world, robot);
     let targets = cmd.targets();
+    let mut torque_nm = [0.0; NUM_JOINTS];
     for (i, h) in robot.joints.iter().enumerate() {
         let spec = &JOINTS[i];
         let Some((mb, link_id)) = world.multibody_joints.get_mut(*h) else {
@@ -61,6 +53,11 @@ pub fn apply_motors(
         if link.joint().ndofs() == 0 {
             continue; // a locked joint of the walking-only robot takes no command
         }
+        let (kp, kd) = (cmd.kp_nm_rad[i], cmd.kd_nm_s_rad[i]);
+        let push = spec.pd_torque_nm(targets[i], kp, kd, q[i], qd[i]);
+        // rapier's motor force limit is symmetric: it is set from the direction the PD law pushes.
+        let limit = spec.torque_limit_nm(qd[i], push >= 0.0);
+        let torque = push.max(-limit).min(limit);
         let data = &mut link.joint.data;
         match faults[i] {
             JointFault::Healthy => {}
@@ -84,32 +81,19 @@ pub fn apply_motors(
                     JointAxis::AngX,
                     STUCK_EFFORT_FACTOR * spec.effort_limit_nm,
                 );
+                torque_nm[i] = torque;
                 continue;
             }
         }
-        let (kp, kd) = (cmd.kp_nm_rad[i], cmd.kd_nm_s_rad[i]);
         if i < NUM_POSITION_JOINTS {
-            let push = kp * (targets[i] - q[i]) - kd * qd[i];
-            let limit = dc_motor_limit(
-                spec.effort_limit_nm,
-                spec.velocity_limit_rad_s,
-                qd[i],
-                push >= 0.0,
-            );
             data.set_motor_position(JointAxis::AngX, targets[i], kp, kd);
-            data.set_motor_max_force(JointAxis::AngX, limit);
         } else {
-            let push = kd * (targets[i] - qd[i]);
-            let limit = dc_motor_limit(
-                spec.effort_limit_nm,
-                spec.velocity_limit_rad_s,
-                qd[i],
-                push >= 0.0,
-            );
             data.set_motor_velocity(JointAxis::AngX, targets[i], kd);
-            data.set_motor_max_force(JointAxis::AngX, limit);
         }
+        data.set_motor_max_force(JointAxis::AngX, limit);
+        torque_nm[i] = torque;
     }
+    torque_nm
 }
 
 /// A joint's drive failure, injected into the simulation (the controller is not told).

@@ -104,6 +104,7 @@ fn frame(rng: &mut ChaCha8Rng, seq: &mut u32, time_us: &mut u64, bad: f64) -> Se
         *q = value(rng, lo, hi, bad);
     }
     fill(rng, &mut f.joint_velocity_rad_s, -10.0, 10.0, bad);
+    fill(rng, &mut f.joint_torque_nm, -150.0, 150.0, bad);
     fill(rng, &mut f.foot_contact_force_n, 0.0, 800.0, bad);
     fill(rng, &mut f.wheel_contact_force_n, 0.0, 800.0, bad);
     fill(
