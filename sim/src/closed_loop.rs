@@ -89,6 +89,9 @@ pub struct ClosedLoop<'p> {
     /// An extra force on the passenger's centre of mass, world frame, N, added to the passenger
     /// disturbance every tick while set (a push, for fault injection).
     pub push_n: Vector,
+    /// An extra torque on the base, world frame, N m, added every tick while set (a passenger's
+    /// lean: the moment of a shifted mass's weight, for fault injection).
+    pub lean_torque_nm: Vector,
 }
 
 impl<'p> ClosedLoop<'p> {
@@ -114,6 +117,7 @@ impl<'p> ClosedLoop<'p> {
             last_delivered: false,
             last_output: None,
             push_n: Vector::ZERO,
+            lean_torque_nm: Vector::ZERO,
         }
     }
 
@@ -149,6 +153,7 @@ impl<'p> ClosedLoop<'p> {
             self.passenger
                 .update(self.world.time_s(), pose.rotation, &mut self.passenger_rng);
         self.world.disturbance.force_n += self.push_n;
+        self.world.disturbance.torque_nm += self.lean_torque_nm;
         self.world.set_command(out);
         let (q, _) = self.world.joint_state();
         let v = pose.rotation.inverse() * self.world.base_velocity();

@@ -230,6 +230,20 @@ impl SimWorld {
         }
     }
 
+    /// Sets the friction that leg `leg`'s wheel meets on ground of the terrain's default friction
+    /// (1.0) to `friction`, the rest unchanged (a wheel on a slippery patch; rapier multiplies the
+    /// two colliders' coefficients).
+    pub fn set_wheel_friction(&mut self, leg: usize, friction: f32) {
+        if let Some(c) = self
+            .robot
+            .wheels
+            .get(leg)
+            .and_then(|&h| self.physics.colliders.get_mut(h))
+        {
+            c.set_friction(friction);
+        }
+    }
+
     /// Tilts gravity by `angle_rad` about the world axis `axis` (unit), keeping its magnitude: on flat
     /// ground this stands in for a uniform slope of `tan(angle_rad)` (the tipping test ramps it). The
     /// simulated IMU does not follow; use it without a controller in the loop.

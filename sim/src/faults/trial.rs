@@ -51,11 +51,16 @@ pub enum FaultKind {
     LowFriction,
     /// One wheel locks at standstill (a seized bearing or an engaged brake).
     WheelLock,
+    /// One wheel loses its grip: friction 0.05-0.1 under it alone (a wheel on a wet leaf or oil).
+    WheelSlip,
+    /// The passenger leans suddenly: 10-20 kg of the body (the trunk) moves 0.25 m horizontally,
+    /// any direction, within 0.3 s and stays: a gravity moment of 25-49 N m on the seat.
+    PassengerLean,
 }
 
 impl FaultKind {
     /// Every kind, in table order.
-    pub const ALL: [FaultKind; 13] = [
+    pub const ALL: [FaultKind; 15] = [
         FaultKind::ImuNan,
         FaultKind::ImuBias,
         FaultKind::FrozenFrames,
@@ -69,6 +74,8 @@ impl FaultKind {
         FaultKind::EncoderOffset,
         FaultKind::LowFriction,
         FaultKind::WheelLock,
+        FaultKind::WheelSlip,
+        FaultKind::PassengerLean,
     ];
 
     /// The kind in words, for tables.
@@ -87,6 +94,8 @@ impl FaultKind {
             FaultKind::EncoderOffset => "encoder offset",
             FaultKind::LowFriction => "friction 0.1-0.2",
             FaultKind::WheelLock => "wheel lock",
+            FaultKind::WheelSlip => "wheel slip",
+            FaultKind::PassengerLean => "passenger lean",
         }
     }
 
@@ -130,7 +139,9 @@ impl FaultKind {
             FaultKind::ImuBias
             | FaultKind::Push
             | FaultKind::DelayedFrames
-            | FaultKind::LowFriction => return None,
+            | FaultKind::LowFriction
+            | FaultKind::WheelSlip
+            | FaultKind::PassengerLean => return None,
         };
         let rule = rule_for(condition);
         let first_action = if rule.deferrable {
@@ -207,6 +218,10 @@ impl Activity {
 pub const WALKING_SPEED_M_S: f32 = crate::scenario::COURSE_WALKING_SPEED_M_S;
 /// Rolling speed of the rolling trials, m/s (the course's speed).
 pub const ROLLING_SPEED_M_S: f32 = crate::scenario::COURSE_SPEED_M_S;
+/// How far a leaning passenger's trunk moves, m.
+const LEAN_SHIFT_M: f32 = 0.25;
+/// How long the lean takes, s.
+const LEAN_TIME_S: f32 = 0.3;
 /// Ticks at rest before the activity starts.
 const SETTLE_TICKS: u32 = 50;
 /// Ticks observed after the fault.
@@ -317,6 +332,14 @@ enum Injection {
     LowFriction {
         friction: f32,
     },
+    WheelSlip {
+        leg: usize,
+        friction: f32,
+    },
+    PassengerLean {
+        torque_nm: Vector,
+        ramp_ticks: u32,
+    },
 }
 
 fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
@@ -380,6 +403,27 @@ fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
         FaultKind::WheelLock => {
             let joint = NUM_POSITION_JOINTS + rng.random_range(0..NUM_WHEELS);
             (Injection::Joint { joint, stuck: true }, joint as f32)
+        }
+        FaultKind::WheelSlip => {
+            let leg = rng.random_range(0..NUM_WHEELS);
+            let friction = rng.random_range(0.05f32..0.1);
+            (Injection::WheelSlip { leg, friction }, friction)
+        }
+        FaultKind::PassengerLean => {
+            let mass_kg = rng.random_range(10.0f32..20.0);
+            let heading = rng.random_range(0.0..core::f32::consts::TAU);
+            let shift = Vector::new(heading.cos(), heading.sin(), 0.0) * LEAN_SHIFT_M;
+            // The moment of the shifted weight about the seat: shift x (0, 0, -m g).
+            let torque_nm =
+                shift.cross(Vector::new(0.0, 0.0, -mass_kg * crate::world::GRAVITY_M_S2));
+            let ramp_ticks = (LEAN_TIME_S / CONTROL_PERIOD.as_secs_f32()).round() as u32;
+            (
+                Injection::PassengerLean {
+                    torque_nm,
+                    ramp_ticks,
+                },
+                mass_kg,
+            )
         }
         FaultKind::CorruptCommand => {
             let value = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY][rng.random_range(0..3)];
@@ -575,7 +619,16 @@ pub fn run_trial(
             }));
         }
         Injection::LowFriction { friction } => cl.world.set_ground_friction(friction),
+        Injection::WheelSlip { leg, friction } => cl.world.set_wheel_friction(leg, friction),
+        Injection::PassengerLean { .. } => {}
     }
+    let lean = match injection {
+        Injection::PassengerLean {
+            torque_nm,
+            ramp_ticks,
+        } => Some((torque_nm, ramp_ticks.max(1))),
+        _ => None,
+    };
     // After the fault.
     let faulty_joint = match injection {
         Injection::Joint { joint, .. } => Some(joint),
@@ -584,9 +637,12 @@ pub fn run_trial(
     let mut joint_error_max_rad: Option<f32> = faulty_joint.map(|_| 0.0);
     let mut statuses = Vec::with_capacity(OBSERVE_TICKS as usize);
     let mut speeds = Vec::with_capacity(OBSERVE_TICKS as usize);
-    for _ in 0..OBSERVE_TICKS {
+    for k in 0..OBSERVE_TICKS {
         if fall.is_some() {
             break;
+        }
+        if let Some((torque_nm, ramp_ticks)) = lean {
+            cl.lean_torque_nm = torque_nm * ((k + 1) as f32 / ramp_ticks as f32).min(1.0);
         }
         let mut cmd = activity_command;
         if corrupt_left > 0 {
