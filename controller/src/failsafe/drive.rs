@@ -30,7 +30,9 @@ pub const DRIVE_ASKED_MIN_FRACTION: f32 = 0.1;
 /// A drive that gives at most this fraction of the torque it was asked for is starving the joint:
 /// a quarter.
 pub const DRIVE_GIVEN_RATIO: f32 = 0.25;
-/// Starved ticks in a row after which a drive is dead: 3 (60 ms, a sixth of a trot's stride).
+/// Starved ticks in a row after which a drive is dead: 3 (60 ms, a sixth of a trot's stride). At 2
+/// the walking median fell from 6 to 4 ticks, but false reports stopped healthy runs on the noisy
+/// staircase (its stops at 0.18 m rose from 5 to 13) (`docs/design.md`, "Dead drives").
 pub const DRIVE_DEAD_TICKS: u8 = 3;
 /// Commands remembered, the last first: a frame up to three ticks late reports the torque of a
 /// command this old, and a tick starves a joint only against every one of them.
