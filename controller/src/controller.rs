@@ -535,7 +535,13 @@ impl<'w> Controller<'w> {
             let keeps_balancing = mode == LocomotionMode::Walking || (!braked_long && !still);
             match policy_targets {
                 Some(raw) if policy_trusted && keeps_balancing => {
-                    return self.pipeline.act(&raw);
+                    if mode != LocomotionMode::Walking {
+                        return self.pipeline.act(&raw);
+                    }
+                    let dead = *self.drives.dead();
+                    return self
+                        .pipeline
+                        .act_with(&raw, |t| safe_stop::stand_dead_knees_on_wheels(t, &dead));
                 }
                 _ => {
                     self.stop = StopPhase::Holding {
@@ -551,6 +557,9 @@ impl<'w> Controller<'w> {
         };
         // Position targets towards the posture at the rate limit, wheel targets braked to zero.
         let mut t = targets;
+        if mode == LocomotionMode::Walking && !matches!(self.stop, StopPhase::Kneeling { .. }) {
+            safe_stop::stand_dead_knees_on_wheels(&mut t, self.drives.dead());
+        }
         t[NUM_POSITION_JOINTS..].fill(0.0);
         with_posture_damping(self.pipeline.drive(t))
     }

@@ -208,10 +208,22 @@ impl Pipeline {
     /// After the policy: clips the raw action, maps it onto the joints, applies the soft limits and
     /// the rate limit, and remembers it. A non-finite action holds instead.
     pub fn act(&mut self, raw: &[f32; MAX_ACTION_DIM]) -> ActuatorFrame {
+        self.act_with(raw, |_| {})
+    }
+
+    /// [`Self::act`], with `adjust` changing the policy's targets before the soft limits and the
+    /// rate limit (a safe stop's targets for a leg whose drive is dead). The action remembered as
+    /// the previous one is the policy's own.
+    pub fn act_with(
+        &mut self,
+        raw: &[f32; MAX_ACTION_DIM],
+        adjust: impl FnOnce(&mut [f32; NUM_JOINTS]),
+    ) -> ActuatorFrame {
         let Some(action) = actuate::clip_raw(raw) else {
             return self.hold(StepFault::PolicyOutput);
         };
         let mut targets = actuate::map_action(self.kind, self.mode, &action);
+        adjust(&mut targets);
         actuate::clip_to_limits(&mut targets);
         let previous = self.last_targets.unwrap_or_else(|| nominal_pose(self.mode));
         actuate::rate_limit(&mut targets, &previous);

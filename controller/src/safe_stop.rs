@@ -18,7 +18,9 @@
 //!   loaded leg at its measured angles plus a four-foot sag in 1-4 of 30, the posture in 0 of 100.
 //!   On a flight of stairs, blind, all of them fell (`docs/design.md`, "A stop that holds on a step").
 
-use crate::layout::{NUM_JOINTS, WHEELED_POSE_RAD};
+use crate::layout::{
+    JOINTS, JointKind, Leg, NUM_JOINTS, NUM_POSITION_JOINTS, WHEELED_POSE_RAD, joint_index,
+};
 use crate::mode::{min_jerk, progress};
 use crate::time::{Duration, Instant};
 
@@ -27,6 +29,37 @@ use crate::time::{Duration, Instant};
 pub const KNEEL_POSE_RAD: [f32; NUM_JOINTS] = WHEELED_POSE_RAD;
 /// How long the kneel takes from the pose of the stop's start to [`KNEEL_POSE_RAD`].
 pub const KNEEL_TIME: Duration = Duration::from_millis(1000);
+
+/// Walking on a dead knee: the thigh angle its leg holds, rad, the wheeled posture's, which puts the
+/// knee wheel straight under the hip.
+///
+/// A dead calf folds under the load within a few tenths of a second, and its corner drops onto the
+/// knee wheel wherever the thigh has it; with the thigh where the policy keeps it (0.8-1.2 rad) the
+/// wheel lands 0.2 m below the stance height, behind the hip, and the roll drifts over that corner
+/// as the policy trots on. Under the hip the wheel carries the corner 0.07 m lower than a foot, the
+/// calf folds out of its way, and the policy balances on it (`docs/design.md`, "Dead drives":
+/// walking falls on a dead calf 7 of 19 with the policy's thigh, 0 of 19 with this one).
+#[expect(
+    clippy::indexing_slicing,
+    reason = "const evaluation: an index out of range fails the build, not a tick"
+)]
+pub const DEAD_KNEE_UPPER1_RAD: f32 = WHEELED_POSE_RAD[joint_index(JointKind::Upper1, Leg::FL)];
+
+/// Sets the thigh target of every leg whose calf drive is dead (`dead`, by position joint) to
+/// [`DEAD_KNEE_UPPER1_RAD`].
+pub(crate) fn stand_dead_knees_on_wheels(
+    targets: &mut [f32; NUM_JOINTS],
+    dead: &[bool; NUM_POSITION_JOINTS],
+) {
+    for (&is_dead, joint) in dead.iter().zip(&JOINTS) {
+        if is_dead
+            && joint.kind == JointKind::Lower
+            && let Some(t) = targets.get_mut(joint_index(JointKind::Upper1, joint.leg))
+        {
+            *t = DEAD_KNEE_UPPER1_RAD;
+        }
+    }
+}
 
 /// How a safe stop is being carried out.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -188,3 +188,61 @@ fn a_jammed_calf_or_rear_thigh_walking_and_a_locked_wheel_rolling_are_reported_a
         assert_stuck_and_stopped(&t);
     }
 }
+
+/// A walking robot whose front-left calf drive dies mid-stride: the stop stands that corner on its
+/// knee wheel while the policy balances, and the robot stays up and level for 5 s. With the
+/// policy's own thigh angle the knee wheel landed 0.2 m low behind the hip and these seeds fell
+/// over that corner within 2.5 s (`docs/design.md`, "Dead drives").
+#[test]
+fn walking_on_a_dead_knee_the_robot_stands_on_that_knee_wheel() {
+    use controller::failsafe::Condition;
+    use controller::frame::Command;
+    use controller::layout::LocomotionMode;
+    use sim::robot::{JointFault, MassRandomisation};
+    use sim::sensors::SensorNoise;
+    use sim::spawn::flat_closed_loop;
+    let (model, policy) = setup();
+    let walk = Command {
+        vx_m_s: 0.5,
+        ..Command::idle(LocomotionMode::Walking)
+    };
+    for seed in [1, 2] {
+        let mut cl = flat_closed_loop(
+            &model,
+            &policy,
+            LocomotionMode::Walking,
+            MassRandomisation::default(),
+            SensorNoise::NONE,
+            seed,
+        );
+        for _ in 0..100 {
+            cl.tick(&walk);
+        }
+        cl.world.joint_faults[12] = JointFault::NoTorque;
+        let mut reason = None;
+        for k in 0..250 {
+            let row = cl.tick(&walk);
+            assert!(!cl.fallen(), "seed {seed}: fell at tick {k}");
+            if k >= 150 {
+                assert!(
+                    row.rpy_rad[0].abs() < 0.2 && row.rpy_rad[1].abs() < 0.2,
+                    "seed {seed} tick {k}: level, {:?}",
+                    row.rpy_rad
+                );
+            }
+            reason = cl.last_output.map(|o| o.status.reason);
+        }
+        assert_eq!(reason, Some(Some(Condition::DriveFault)), "seed {seed}");
+        let fl_calf = cl.world.drive_torques_nm()[12];
+        assert_eq!(fl_calf, 0.0, "seed {seed}: the calf gives nothing");
+        let mut wheel_load_n = 0.0f32;
+        for _ in 0..20 {
+            cl.tick(&walk);
+            wheel_load_n = wheel_load_n.max(cl.world.contacts().wheels_n[0]);
+        }
+        assert!(
+            wheel_load_n > 200.0,
+            "seed {seed}: the knee wheel carries the corner"
+        );
+    }
+}

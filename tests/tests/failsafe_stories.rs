@@ -17,7 +17,7 @@ use controller::mode::{
     FEET_MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME, UNSUPPORTED_PAUSE_LIMIT, WHEELS_MOVE_TIME,
 };
 use controller::time::{CONTROL_PERIOD, Duration, Instant};
-use controller::{DAMP_KD_NM_S_RAD, SAFE_STOP_BRAKE_TIME};
+use controller::{DAMP_KD_NM_S_RAD, DEAD_KNEE_UPPER1_RAD, SAFE_STOP_BRAKE_TIME};
 use tqw_tests::LoadedPolicy;
 
 /// A loaded robot's share per contact, N (107 kg over four corners).
@@ -421,6 +421,60 @@ fn a_dead_drive_stops_the_robot_within_a_few_ticks_and_stays_stopped() {
     );
     let out = s.tick(&reset(WHEELED));
     assert!(out.status.action < Action::SafeStop, "{:?}", out.status);
+}
+
+#[test]
+fn walking_on_a_dead_knee_the_stop_stands_that_corner_on_its_knee_wheel() {
+    let p = student();
+    let mut s = Story::new(p.controller().with_initial_mode(WALKING), WALKING_POSE_RAD);
+    s.run_for(ms(200), &idle(WALKING));
+    // The front-left calf's drive dies and the knee folds 0.3 rad under the body.
+    const CALF: usize = 12;
+    const THIGH: usize = 4;
+    s.dead = vec![CALF];
+    s.q[CALF] = WALKING_POSE_RAD[CALF] - 0.3;
+    let mut stopped = None;
+    for k in 1..=20u32 {
+        let out = s.tick(&idle(WALKING));
+        if out.status.action >= Action::SafeStop {
+            assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
+            stopped = Some(out);
+            break;
+        }
+    }
+    let stop = stopped.expect("the dead drive is found");
+    // From the stop on, that leg's thigh swings to put the knee wheel under the hip, at the rate
+    // limit (not in one tick), while the policy keeps balancing on the other joints.
+    assert!(
+        stop.position_target_rad[THIGH] > DEAD_KNEE_UPPER1_RAD + 0.1,
+        "rate-limited: {}",
+        stop.position_target_rad[THIGH]
+    );
+    for k in 0..100 {
+        let out = s.tick(&idle(WALKING));
+        assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
+        if k >= 5 {
+            assert_eq!(
+                out.position_target_rad[THIGH], DEAD_KNEE_UPPER1_RAD,
+                "tick {k}"
+            );
+        }
+        assert_eq!(
+            out.kd_nm_s_rad, stop.kd_nm_s_rad,
+            "the policy's gains, tick {k}"
+        );
+        for (thigh, pose) in WALKING_POSE_RAD.iter().enumerate().take(8).skip(5) {
+            let t = out.position_target_rad[thigh];
+            assert!((t - pose).abs() < 0.3, "thigh {thigh}: {t}, tick {k}");
+        }
+    }
+    // Once the policy cannot be used, the posture is held, with the same thigh on the dead knee.
+    s.edit = Box::new(|f| f.imu.angular_velocity_rad_s[0] = f32::NAN);
+    let held = s.run_for(ms(1000), &idle(WALKING));
+    assert_eq!(held.status.action, Action::SafeStop);
+    let mut expected = WALKING_POSE_RAD;
+    expected[THIGH] = DEAD_KNEE_UPPER1_RAD;
+    assert_near(&held.position_target_rad, &expected, 1e-6);
 }
 
 #[test]
