@@ -16,11 +16,11 @@ COURSE_MIN_GOALS=27
 
 # The fault table at 10 trials per fault and activity (the default seed): trials without a fall,
 # at least, per row (train/logs/analyses/faults-10-gate/, measured 2026-12-24 with the dead-drive
-# check and the dead knee stood on its wheel: 10 of 10 in every row but these two, 9 of 10 each,
-# given here at their measurement minus one).
+# check, the dead knee stood on its wheel and a dead drive early in a transformation from walking
+# handed back: 10 of 10 in every row but this one, 9 of 10, given here at its measurement minus one).
 FAULT_TRIALS=10
 FAULT_MIN_NO_FALL=9
-FAULT_FLOORS="torque loss,walking=8;torque loss,transforming=8"
+FAULT_FLOORS="torque loss,walking=8"
 
 cargo run --release -q -p sim -- --scenario course --seeds "$COURSE_SEEDS" --out "$out/course" >"$out.course.log"
 cargo run --release -q -p sim -- faults --trials "$FAULT_TRIALS" --out "$out/faults" >"$out.faults.log"

@@ -483,7 +483,14 @@ impl<'w> Controller<'w> {
         frame: Option<SensorFrame>,
         policy_targets: Option<[f32; MAX_ACTION_DIM]>,
     ) -> ActuatorFrame {
-        let was_transforming = self.modes.is_transforming() || self.transform_aborted;
+        // A dead drive found early in a transformation from walking hands the robot back to the
+        // walking policy, as a push does: it balances on the feet that still carry the body, the
+        // dead knee on its wheel, where a kneel through the move's pose tipped it over.
+        let hand_back = self.stop == StopPhase::Off
+            && self.drives.any_dead()
+            && self.modes.can_hand_back(self.now);
+        let was_transforming =
+            (self.modes.is_transforming() || self.transform_aborted) && !hand_back;
         self.modes.cancel();
         let last = self
             .pipeline
@@ -534,6 +541,8 @@ impl<'w> Controller<'w> {
             let still = frame.is_some_and(|f| f.planar_speed_m_s() < STILL_SPEED_M_S);
             let keeps_balancing = mode == LocomotionMode::Walking || (!braked_long && !still);
             match policy_targets {
+                // Handed back, the policy runs from the next tick on; this tick holds the targets.
+                None if hand_back => {}
                 Some(raw) if policy_trusted && keeps_balancing => {
                     if mode != LocomotionMode::Walking {
                         return self.pipeline.act(&raw);

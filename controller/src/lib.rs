@@ -61,4 +61,4 @@ pub use controller::{
     TRANSFORM_WHEEL_KD_NM_S_RAD,
 };
 pub use pipeline::Pipeline;
-pub use safe_stop::DEAD_KNEE_UPPER1_RAD;
+pub use safe_stop::{DEAD_KNEE_UPPER1_RAD, KNEEL_POSE_RAD, KNEEL_TIME};

@@ -284,6 +284,21 @@ impl ModeManager {
         self.transform.is_some()
     }
 
+    /// Whether the walking policy can still take the robot back from the running transformation at
+    /// `now`: one from walking, settling or before [`HANDBACK_PROGRESS`] of its move to the crossover
+    /// pose, while the feet still carry the body near the walking posture's height (a pause is
+    /// counted as progress, so a paused move hands back no later than an unpaused one).
+    pub fn can_hand_back(&self, now: Instant) -> bool {
+        self.mode == LocomotionMode::Walking
+            && self.transform.is_some_and(|t| match t.phase {
+                Phase::Settle { .. } => true,
+                Phase::ToCrossover => {
+                    min_jerk(progress(now, t.phase_start, move_time(self.mode))) < HANDBACK_PROGRESS
+                }
+                Phase::ToTarget => false,
+            })
+    }
+
     /// Gives up a running transformation (the fail-safe took over); the mode stays the origin's.
     pub fn cancel(&mut self) {
         self.transform = None;

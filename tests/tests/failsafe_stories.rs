@@ -9,6 +9,7 @@
 use controller::Controller;
 use controller::failsafe::{Action, Condition, HOLD_DELAY, checks};
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
+use controller::layout::WHEELED_CALF_RAD;
 use controller::layout::{
     JOINTS, LocomotionMode, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS, WALKING_POSE_RAD,
     WHEELED_POSE_RAD,
@@ -17,7 +18,7 @@ use controller::mode::{
     FEET_MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME, UNSUPPORTED_PAUSE_LIMIT, WHEELS_MOVE_TIME,
 };
 use controller::time::{CONTROL_PERIOD, Duration, Instant};
-use controller::{DAMP_KD_NM_S_RAD, DEAD_KNEE_UPPER1_RAD, SAFE_STOP_BRAKE_TIME};
+use controller::{DAMP_KD_NM_S_RAD, DEAD_KNEE_UPPER1_RAD, KNEEL_TIME, SAFE_STOP_BRAKE_TIME};
 use tqw_tests::LoadedPolicy;
 
 /// A loaded robot's share per contact, N (107 kg over four corners).
@@ -904,6 +905,71 @@ fn a_push_early_in_a_transformation_from_walking_hands_the_robot_back_to_the_pol
     s.edit = Box::new(|_| {});
     let out = s.tick(&idle(WHEELED));
     assert_eq!(out.status.state, ModeState::Transforming);
+}
+
+/// Ticks until the first stop; checks that a dead drive made it.
+fn until_drive_fault(s: &mut Story, cmd: &Command) -> ActuatorFrame {
+    for k in 0..20 {
+        let out = s.tick(cmd);
+        if out.status.action >= Action::SafeStop {
+            assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
+            return out;
+        }
+    }
+    panic!("no stop in 20 ticks");
+}
+
+#[test]
+fn a_dead_drive_early_in_a_transformation_from_walking_hands_the_robot_to_the_walking_stop() {
+    let p = student();
+    let mut s = Story::new(p.controller().with_initial_mode(WALKING), WALKING_POSE_RAD);
+    s.run_for(ms(100), &idle(WALKING));
+    let out = s.tick(&idle(WHEELED));
+    assert_eq!(out.status.state, ModeState::Transforming, "settling");
+    // The front-left calf dies while the legs settle; its knee folds 0.3 rad.
+    s.dead = vec![12];
+    s.q[12] -= 0.3;
+    let stop = until_drive_fault(&mut s, &idle(WHEELED));
+    assert_eq!(stop.status.mode, WALKING);
+    // No kneel: past the kneel's time the walking policy still drives the legs near the walking
+    // posture (its gains), the dead knee's thigh on its wheel.
+    let later = s.run_for(KNEEL_TIME + ms(500), &idle(WHEELED));
+    assert_eq!(
+        (later.status.state, later.status.reason),
+        (ModeState::SafeStop, Some(Condition::DriveFault))
+    );
+    let policy_gains = JOINTS.map(|j| j.kd_nm_s_rad);
+    assert_eq!(
+        later.kd_nm_s_rad, policy_gains,
+        "the policy's gains, not the posture's"
+    );
+    assert_eq!(later.position_target_rad[4], DEAD_KNEE_UPPER1_RAD);
+    for (thigh, pose) in WALKING_POSE_RAD.iter().enumerate().take(8).skip(5) {
+        let t = later.position_target_rad[thigh];
+        assert!((t - pose).abs() < 0.3, "thigh {thigh}: {t}, not kneeling");
+    }
+}
+
+#[test]
+fn a_dead_drive_late_in_a_transformation_kneels_into_the_wheeled_posture() {
+    let p = student();
+    let mut s = at_rest_wheeled(&p);
+    // From wheeled, on the move to the crossover pose, the front-right thigh dies 0.3 rad off.
+    let out = s.run_for(SETTLE_TIME + STILL_TIME + ms(400), &idle(WALKING));
+    assert_eq!(out.status.state, ModeState::Transforming);
+    s.dead = vec![5];
+    s.q[5] = out.position_target_rad[5] + 0.3;
+    let stop = until_drive_fault(&mut s, &idle(WALKING));
+    assert_eq!(stop.status.mode, WHEELED);
+    // The healthy legs fold down into the wheeled posture within the kneel's time, and stay there.
+    let knelt = s.run_for(KNEEL_TIME + ms(100), &idle(WALKING));
+    let mut expected = WHEELED_POSE_RAD;
+    expected[5] = knelt.position_target_rad[5];
+    assert_near(&knelt.position_target_rad, &expected, 1e-3);
+    assert_eq!(knelt.position_target_rad[12], WHEELED_CALF_RAD);
+    let held = s.run_for(ms(1000), &idle(WALKING));
+    assert_eq!(held.status.reason, Some(Condition::DriveFault));
+    assert_near(&held.position_target_rad, &expected, 1e-3);
 }
 
 #[test]
