@@ -16,11 +16,12 @@ COURSE_MIN_GOALS=27
 
 # The fault table at 10 trials per fault and activity (the default seed): trials without a fall,
 # at least, per row (train/logs/analyses/faults-10-gate/, measured 2026-12-24 with the dead-drive
-# check, the dead knee stood on its wheel and a dead drive early in a transformation from walking
-# handed back: 10 of 10 in every row but this one, 9 of 10, given here at its measurement minus one).
+# check at two ticks, the dead knee stood on its wheel and a dead drive early in a transformation
+# from walking handed back: 10 of 10 in every row). A row that measures less is named here with its
+# own floor, `kind,activity=N` separated by `;`.
 FAULT_TRIALS=10
 FAULT_MIN_NO_FALL=9
-FAULT_FLOORS="torque loss,walking=8"
+FAULT_FLOORS=""
 
 cargo run --release -q -p sim -- --scenario course --seeds "$COURSE_SEEDS" --out "$out/course" >"$out.course.log"
 cargo run --release -q -p sim -- faults --trials "$FAULT_TRIALS" --out "$out/faults" >"$out.faults.log"
@@ -30,7 +31,7 @@ import csv
 import sys
 
 out, min_goals, min_no_fall = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-floors = dict(item.split("=") for item in sys.argv[4].split(";"))
+floors = dict(item.split("=") for item in sys.argv[4].split(";") if item)
 failed = []
 with open(f"{out}/course/batch.csv", newline="") as f:
     runs = list(csv.DictReader(f))

@@ -10,14 +10,16 @@
 //! [`DRIVE_COMMANDS_KEPT`] commands the controller sent ([`DriveCheck::remember`]), and compares the
 //! least of them with the torque the drive reports ([`crate::frame::SensorFrame::joint_torque_nm`]).
 //! A tick *starves* a joint when that least torque is at least [`DRIVE_ASKED_MIN_FRACTION`] of its
-//! effort limit and the reading at most [`DRIVE_GIVEN_RATIO`] of it, either way round. After
+//! effort limit and the reading at most [`DRIVE_GIVEN_RATIO`] of it, either way round, unless the
+//! joint is closing on that target at [`DRIVE_CLOSING_RATE_RAD_S`] or faster. After
 //! [`DRIVE_DEAD_TICKS`] starved ticks in a row the drive is faulty, and stays so until
 //! [`DriveCheck::clear`] (a reset): a motor does not heal by itself.
 //!
 //! The same test finds a joint encoder that disagrees with the drive's own (a slipped encoder): the
 //! drive holds its target by its own encoder and reports little torque, while the controller's angle
 //! says it should push hard. Healthy, nothing trips it: no report in the course's seeds 1-30, the
-//! noisy staircase's 60 runs, or the 300 trials of frames arriving 1-3 ticks late (which answer an
+//! noisy staircase's 200 runs (seeds 1-100, 0.15 and 0.18 m risers: the same stops as without the
+//! check), or the 300 trials of frames arriving 1-3 ticks late (which answer an
 //! older command: hence every remembered one must starve the joint).
 
 use crate::frame::{ActuatorFrame, ValidFrame};
@@ -30,10 +32,15 @@ pub const DRIVE_ASKED_MIN_FRACTION: f32 = 0.1;
 /// A drive that gives at most this fraction of the torque it was asked for is starving the joint:
 /// a quarter.
 pub const DRIVE_GIVEN_RATIO: f32 = 0.25;
-/// Starved ticks in a row after which a drive is dead: 3 (60 ms, a sixth of a trot's stride). At 2
-/// the walking median fell from 6 to 4 ticks, but false reports stopped healthy runs on the noisy
-/// staircase (its stops at 0.18 m rose from 5 to 13) (`docs/design.md`, "Dead drives").
-pub const DRIVE_DEAD_TICKS: u8 = 3;
+/// Starved ticks in a row after which a drive is dead: 2 (40 ms, a ninth of a trot's stride).
+/// Without [`DRIVE_CLOSING_RATE_RAD_S`] two ticks stopped healthy runs on the noisy staircase and
+/// three were needed (a walking median of 6 ticks instead of 4; `docs/design.md`, "Dead drives").
+pub const DRIVE_DEAD_TICKS: u8 = 2;
+/// A joint closing on a remembered target at this rate or faster is not judged against it, rad/s: it
+/// is being driven there, and its damping cancels the stiffness in the reading (kd 5 cancels kp 500
+/// at 4 rad/s when the joint is the 0.04 rad off that asks a tenth of the effort limit). Above the
+/// frame's joint-rate noise (the reference's +-1.5 rad/s), so a sagging dead joint is still judged.
+pub const DRIVE_CLOSING_RATE_RAD_S: f32 = 2.0;
 /// Commands remembered, the last first: a frame up to three ticks late reports the torque of a
 /// command this old, and a tick starves a joint only against every one of them.
 pub const DRIVE_COMMANDS_KEPT: usize = 4;
@@ -109,6 +116,12 @@ impl DriveCheck {
                     break;
                 };
                 let wanted = spec.drive_torque_nm(target, kp, 0.0, q, qd);
+                // A joint closing on the target fast is driven (its damping cancels the stiffness
+                // in the reading), not starved.
+                let closing_rad_s = if target > q { qd } else { -qd };
+                if closing_rad_s >= DRIVE_CLOSING_RATE_RAD_S {
+                    least_wanted = 0.0;
+                }
                 least_wanted = least_wanted.min(wanted.abs());
             }
             let judged = least_wanted >= DRIVE_ASKED_MIN_FRACTION * spec.effort_limit_nm;
@@ -162,8 +175,21 @@ mod tests {
         }
     }
 
+    /// The tick a drive that gives nothing from the start is found in: the first ticks fill the
+    /// remembered commands, the next starve.
+    const FIRST_FOUND: u32 = DRIVE_COMMANDS_KEPT as u32 + DRIVE_DEAD_TICKS as u32 - 1;
+
     /// Runs `ticks` ticks with the calf 0.3 rad off its target, reporting `given(wanted)`.
     fn run(ticks: u32, given: impl Fn(f32) -> f32) -> (DriveCheck, Option<u32>) {
+        run_closing(ticks, 0.0, given)
+    }
+
+    /// [`run`], the calf moving towards its target at `closing_rad_s`.
+    fn run_closing(
+        ticks: u32,
+        closing_rad_s: f32,
+        given: impl Fn(f32) -> f32,
+    ) -> (DriveCheck, Option<u32>) {
         let mut check = DriveCheck::new();
         let target = WALKING_POSE_RAD;
         let mut q = WALKING_POSE_RAD;
@@ -174,6 +200,7 @@ mod tests {
         for k in 0..ticks {
             let mut f = SensorFrame::resting(k, Instant::from_micros(20_000 * u64::from(k)), q);
             f.joint_torque_nm[CALF] = given(wanted);
+            f.joint_velocity_rad_s[CALF] = -closing_rad_s;
             let v = ValidFrame::new(&f, None, &FrameLimits::DEFAULT).expect("a valid frame");
             if check.update(&v) && found.is_none() {
                 found = Some(k);
@@ -184,10 +211,9 @@ mod tests {
     }
 
     #[test]
-    fn a_drive_that_gives_nothing_is_dead_after_three_ticks() {
+    fn a_drive_that_gives_nothing_is_dead_after_its_dead_ticks() {
         let (check, found) = run(10, |_| 0.0);
-        // Ticks 0-3 fill the remembered commands; ticks 4-6 starve.
-        assert_eq!(found, Some(6));
+        assert_eq!(found, Some(FIRST_FOUND));
         assert!(check.dead()[CALF]);
         assert_eq!(check.dead().iter().filter(|&&d| d).count(), 1);
     }
@@ -202,7 +228,17 @@ mod tests {
     fn a_drive_that_pushes_hard_the_other_way_is_alive() {
         // A late frame's reading answers an older command.
         assert_eq!(run(10, |w| -0.5 * w).1, None);
-        assert_eq!(run(10, |w| -0.1 * w).1, Some(6));
+        assert_eq!(run(10, |w| -0.1 * w).1, Some(FIRST_FOUND));
+    }
+
+    #[test]
+    fn a_joint_closing_on_its_target_fast_is_not_judged() {
+        // Its damping cancels the stiffness: the reading is small, the drive healthy.
+        let fast = DRIVE_CLOSING_RATE_RAD_S + 1.0;
+        assert_eq!(run_closing(20, fast, |_| 0.0).1, None);
+        // At the rates the frame's noise gives, or sagging away, it is judged.
+        assert_eq!(run_closing(10, 1.5, |_| 0.0).1, Some(FIRST_FOUND));
+        assert_eq!(run_closing(10, -3.0, |_| 0.0).1, Some(FIRST_FOUND));
     }
 
     #[test]
