@@ -506,12 +506,12 @@ fn a_swing_down_a_tread_ends_near_the_lower_tread() {
         step_down_heights_m(sim::walking_expert::GaitParams::default().swing_reach_fraction);
     let late = step_down_heights_m(1.0);
     assert!(early.len() >= 8, "steps down: {early:?}");
-    // Measured: medians 0.05 m with the early move across, 0.14 m with the move across until
-    // touch-down (the foot still over the nosing of the tread it left); 0.06 and 0.16 m before the
-    // stair speed.
+    // Measured: medians 0.05 m with the early move across, 0.10 m with the move across until
+    // touch-down (the foot still over the nosing of the tread it left); 0.05 and 0.14 m before the
+    // stair gain, 0.06 and 0.16 m before the stair speed.
     let (early_m, late_m) = (median(early), median(late));
     assert!(early_m < 0.08, "{early_m} m");
-    assert!(early_m < 0.5 * late_m, "{early_m} m against {late_m} m");
+    assert!(early_m < 0.6 * late_m, "{early_m} m against {late_m} m");
 }
 
 /// The walking expert up a 0.18 m / 0.28 m flight from its approach, asked for `speed_m_s`: the
@@ -547,11 +547,12 @@ fn climb(
 fn up_a_flight_the_expert_walks_at_its_stair_speed_and_does_not_stall() {
     use sim::walking_expert::GaitParams;
     let gait = GaitParams::default();
-    // Asked for 1 m/s, it climbs at its stair speed (0.3 m/s) and reaches the landing; measured:
-    // at tick 664 (13.3 s), at most 0.24 m/s over any second on the flight. Without the stair
-    // speed: at tick 214, 0.75 m/s.
-    let (reached, fastest) = climb(gait, 1.0, 1500);
-    let reached = reached.expect("reaches the landing within 30 s");
+    // Asked for 1 m/s, it climbs at most at its stair speed (0.3 m/s) and reaches the landing;
+    // measured: at tick 1565 (31.3 s), at most 0.22 m/s over any second on the flight (at tick 664
+    // before the stair gain halved the velocity gain near steps). Without the stair speed: at tick
+    // 214, 0.75 m/s.
+    let (reached, fastest) = climb(gait, 1.0, 2000);
+    let reached = reached.expect("reaches the landing within 40 s");
     assert!(fastest < gait.stair_max_speed_m_s + 0.1, "{fastest} m/s");
     assert!(reached > 400, "tick {reached}");
     let uncapped = GaitParams {
@@ -569,5 +570,5 @@ fn up_a_flight_the_expert_walks_at_its_stair_speed_and_does_not_stall() {
         edges_toward_motion: false,
         ..gait
     };
-    assert_eq!(climb(stalling, 1.0, 1500).0, None);
+    assert_eq!(climb(stalling, 1.0, 2000).0, None);
 }

@@ -149,6 +149,17 @@ pub struct GaitParams {
     /// limit), and `train eval --walking-expert --terrains staircase,sunken-staircase` at 1 m/s
     /// commands fell in 31 of 100 episodes instead of 73.
     pub stair_max_speed_m_s: f32,
+    /// The planar velocity gain where a step is near, 1/s (3.0, half of
+    /// [`Self::velocity_gain_per_s`]): the stance pair pushes less hard towards the commanded
+    /// velocity, so a descent that runs ahead of it brakes over more steps instead of with a hard
+    /// push from two feet at the tread's edge.
+    ///
+    /// Measured on the staircase, 0.18 m risers, tread 0.28 m, noise on, seeds 1-400 (`sim --scenario
+    /// staircase --risers 0.18 --tread 0.28 --noise --expert`): 9 falls in 400 runs against 19 at
+    /// 6.0 (seeds 1-200: 2.0 12 falls and 11 time limits, 3.0 3, 4.0 7, 6.0 7, 10.0 28); the climb's
+    /// median 17 s instead of 12 s. At 0.15 m 200 of 200 either way, at 0.23 m 26 falls against 28;
+    /// `train eval --walking-expert` 0 % on seeds 1000 and 2024 either way.
+    pub stair_velocity_gain_per_s: f32,
     /// Move a trot's foothold off an edge preferring the walking direction
     /// ([`super::foothold::EdgeSearch::toward`]: a foothold short of a riser moves up onto the next
     /// tread, not back from it; true), instead of to the nearest flat spot.
@@ -184,6 +195,7 @@ impl Default for GaitParams {
             walk_edge_search_m: 0.15,
             swing_reach_fraction: 0.5,
             stair_max_speed_m_s: 0.3,
+            stair_velocity_gain_per_s: 3.0,
             edges_toward_motion: true,
         }
     }
@@ -191,12 +203,14 @@ impl Default for GaitParams {
 
 impl GaitParams {
     /// The expert as the shipped walking teacher was cloned from it (before the swings down a
-    /// tread, the stair speed, the steeper pitch up a flight and the forward search off edges): for
+    /// tread, the stair speed and gain, the steeper pitch up a flight and the forward search off
+    /// edges): for
     /// comparing that clone with its expert.
     pub fn as_first_cloned() -> Self {
         Self {
             swing_reach_fraction: 1.0,
             stair_max_speed_m_s: f32::INFINITY,
+            stair_velocity_gain_per_s: Self::default().velocity_gain_per_s,
             terrain_pitch_gain: 0.75,
             max_terrain_pitch_rad: 0.3,
             edges_toward_motion: false,
@@ -301,11 +315,16 @@ impl WalkingExpert {
         if walking {
             cap(gait.walk_max_speed_m_s);
         }
-        if gait.stair_max_speed_m_s < gait.max_command[0]
-            && steps_near(world, pose.translation, heading)
-        {
+        let on_stairs = gait.stair_max_speed_m_s < gait.max_command[0]
+            && steps_near(world, pose.translation, heading);
+        if on_stairs {
             cap(gait.stair_max_speed_m_s);
         }
+        let velocity_gain_per_s = if on_stairs {
+            gait.stair_velocity_gain_per_s
+        } else {
+            gait.velocity_gain_per_s
+        };
         let command: [f32; 3] =
             core::array::from_fn(|k| command[k].clamp(-max_command[k], max_command[k]));
         let timing = clock.timing();
@@ -329,7 +348,7 @@ impl WalkingExpert {
         let height_error = ground_m + nominal_height_m - pose.translation.z;
 
         // The stance wrench and its forces.
-        let mut planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * gait.velocity_gain_per_s)
+        let mut planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * velocity_gain_per_s)
             - Vector::new(v.x, v.y, 0.0) * if moving { 0.0 } else { g.planar_damping_n_s_m };
         if walking && clock.stepping() {
             // The walk's centre of mass: over the middle of the feet along the heading, and toward
