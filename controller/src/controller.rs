@@ -485,7 +485,7 @@ impl<'w> Controller<'w> {
     ) -> ActuatorFrame {
         // A dead drive found early in a transformation from walking hands the robot back to the
         // walking policy, as a push does: it balances on the feet that still carry the body, the
-        // dead knee on its wheel, where a kneel through the move's pose tipped it over.
+        // dead knee on its wheel, where a kneel from there into the wheeled posture tipped it over.
         let hand_back = self.stop == StopPhase::Off
             && self.drives.any_dead()
             && self.modes.can_hand_back(self.now);

@@ -38,7 +38,8 @@ pub const KNEEL_TIME: Duration = Duration::from_millis(1000);
 /// wheel lands 0.2 m below the stance height, behind the hip, and the roll drifts over that corner
 /// as the policy trots on. Under the hip the wheel carries the corner 0.07 m lower than a foot, the
 /// calf folds out of its way, and the policy balances on it (`docs/design.md`, "Dead drives":
-/// walking falls on a dead calf 7 of 19 with the policy's thigh, 0 of 19 with this one).
+/// walking falls on a dead calf 7 of 19 with the policy's thigh, 1 of 19 with this one; over 400
+/// trials the front calves 55 of 55 and 2 of 55).
 #[expect(
     clippy::indexing_slicing,
     reason = "const evaluation: an index out of range fails the build, not a tick"

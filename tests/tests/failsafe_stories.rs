@@ -434,16 +434,7 @@ fn walking_on_a_dead_knee_the_stop_stands_that_corner_on_its_knee_wheel() {
     const THIGH: usize = 4;
     s.dead = vec![CALF];
     s.q[CALF] = WALKING_POSE_RAD[CALF] - 0.3;
-    let mut stopped = None;
-    for k in 1..=20u32 {
-        let out = s.tick(&idle(WALKING));
-        if out.status.action >= Action::SafeStop {
-            assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
-            stopped = Some(out);
-            break;
-        }
-    }
-    let stop = stopped.expect("the dead drive is found");
+    let stop = until_drive_fault(&mut s, &idle(WALKING));
     // From the stop on, that leg's thigh swings to put the knee wheel under the hip, at the rate
     // limit (not in one tick), while the policy keeps balancing on the other joints.
     assert!(
