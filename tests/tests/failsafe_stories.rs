@@ -399,19 +399,11 @@ fn a_dead_drive_stops_the_robot_within_a_few_ticks_and_stays_stopped() {
     // The front-left calf's drive dies; the calf drops 0.3 rad under the body and stays there.
     s.dead = vec![12];
     s.q[12] = WHEELED_POSE_RAD[12] + 0.3;
-    let mut stopped_after = None;
-    for k in 1..=20u32 {
-        let out = s.tick(&idle(WHEELED));
-        if out.status.action >= Action::SafeStop {
-            assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
-            stopped_after = Some(k);
-            break;
-        }
-    }
+    let (stopped_after, _) = stop_by_drive_fault(&mut s, &idle(WHEELED));
     // Every remembered command (the posture, held for the 5 ticks of the rest, more than
     // DRIVE_COMMANDS_KEPT) asks for torque that never comes: dead after DRIVE_DEAD_TICKS ticks.
     const _: () = assert!(DRIVE_COMMANDS_KEPT <= 5);
-    assert_eq!(stopped_after, Some(u32::from(DRIVE_DEAD_TICKS)));
+    assert_eq!(stopped_after, u32::from(DRIVE_DEAD_TICKS));
     // The stop latches: the drive's reading coming back does not release it, only a reset can.
     s.dead.clear();
     s.q[12] = WHEELED_POSE_RAD[12];
@@ -434,7 +426,7 @@ fn walking_on_a_dead_knee_the_stop_stands_that_corner_on_its_knee_wheel() {
     const THIGH: usize = 4;
     s.dead = vec![CALF];
     s.q[CALF] = WALKING_POSE_RAD[CALF] - 0.3;
-    let stop = until_drive_fault(&mut s, &idle(WALKING));
+    let stop = stop_by_drive_fault(&mut s, &idle(WALKING)).1;
     // From the stop on, that leg's thigh swings to put the knee wheel under the hip, at the rate
     // limit (not in one tick), while the policy keeps balancing on the other joints.
     assert!(
@@ -898,13 +890,14 @@ fn a_push_early_in_a_transformation_from_walking_hands_the_robot_back_to_the_pol
     assert_eq!(out.status.state, ModeState::Transforming);
 }
 
-/// Ticks until the first stop; checks that a dead drive made it.
-fn until_drive_fault(s: &mut Story, cmd: &Command) -> ActuatorFrame {
-    for k in 0..20 {
+/// Ticks until the first stop; checks that a dead drive made it. Returns the ticks it took (the
+/// stopping one included) and its output.
+fn stop_by_drive_fault(s: &mut Story, cmd: &Command) -> (u32, ActuatorFrame) {
+    for k in 1..=20 {
         let out = s.tick(cmd);
         if out.status.action >= Action::SafeStop {
             assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
-            return out;
+            return (k, out);
         }
     }
     panic!("no stop in 20 ticks");
@@ -920,7 +913,7 @@ fn a_dead_drive_early_in_a_transformation_from_walking_hands_the_robot_to_the_wa
     // The front-left calf dies while the legs settle; its knee folds 0.3 rad.
     s.dead = vec![12];
     s.q[12] -= 0.3;
-    let stop = until_drive_fault(&mut s, &idle(WHEELED));
+    let stop = stop_by_drive_fault(&mut s, &idle(WHEELED)).1;
     assert_eq!(stop.status.mode, WALKING);
     // No kneel: past the kneel's time the walking policy still drives the legs near the walking
     // posture (its gains), the dead knee's thigh on its wheel.
@@ -950,7 +943,7 @@ fn a_dead_drive_late_in_a_transformation_kneels_into_the_wheeled_posture() {
     assert_eq!(out.status.state, ModeState::Transforming);
     s.dead = vec![5];
     s.q[5] = out.position_target_rad[5] + 0.3;
-    let stop = until_drive_fault(&mut s, &idle(WALKING));
+    let stop = stop_by_drive_fault(&mut s, &idle(WALKING)).1;
     assert_eq!(stop.status.mode, WHEELED);
     // The healthy legs fold down into the wheeled posture within the kneel's time, and stay there.
     let knelt = s.run_for(KNEEL_TIME + ms(100), &idle(WALKING));
