@@ -25,7 +25,7 @@ WHEEL_R, WHEEL_W = 0.10, 0.05
 # The wheel link is the bare 0.7 kg disc. The geared hub motor's reflected rotor inertia about the spin
 # axis is not a property of the link (URDF has no field for it, and folded into the link it broke the
 # inertia triangle inequality and added to every leg's swing inertia): the simulator puts it on the wheel
-# joint's degree of freedom as armature (sim/src/robot/build.rs, WHEEL_ROTOR_INERTIA_KGM2).
+# joint's degree of freedom as armature (sim/core/src/robot/build.rs, WHEEL_ROTOR_INERTIA_KGM2).
 
 
 def box_inertia(m, a, b, c):

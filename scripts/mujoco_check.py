@@ -21,7 +21,7 @@ import sys
 import mujoco
 import numpy as np
 
-FRICTION = 0.8  # sim::robot::ROBOT_FRICTION (terrain 1.0, multiplied)
+FRICTION = 0.8  # sim_core::robot::ROBOT_FRICTION (terrain 1.0, multiplied)
 
 
 def build(info, timestep, gravity=True, base_z=1.0):

@@ -18,7 +18,7 @@ use crate::layout::NUM_LEGS;
 
 /// Control ticks in one trot cycle: 18, 0.36 s at the 50 Hz policy rate. The walking expert fell in
 /// 70 % of `train eval` episodes at a 0.7 s cycle, 14 % at 0.5 s, 11 % at 0.35 s and 9 % at 0.3 s,
-/// where it climbed stairs worse (`sim::walking_expert::GaitParams`); 0.36 s is the whole number of
+/// where it climbed stairs worse (`experts::walking::GaitParams`); 0.36 s is the whole number of
 /// ticks nearest 0.35 s.
 pub const PERIOD_TICKS: u8 = 18;
 

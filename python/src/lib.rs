@@ -10,7 +10,7 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use sim::policy_io::PolicyData;
+use sim_core::policy_io::PolicyData;
 
 self_cell::self_cell!(
     /// A policy file's data and the controller that borrows its parameters.
@@ -108,7 +108,8 @@ fn wire(out: &ActuatorFrame) -> Vec<u8> {
 #[pyfunction]
 #[allow(clippy::type_complexity)] // reason: a plain tuple list is what Python receives
 fn golden_ticks(path: &str) -> PyResult<(String, Vec<(u64, Option<Vec<u8>>, Vec<u8>, Vec<u8>)>)> {
-    let trace = sim::golden::load(std::path::Path::new(path)).map_err(PyIOError::new_err)?;
+    let trace = sim_core::golden_trace::load(std::path::Path::new(path))
+        .map_err(|e| PyIOError::new_err(e.to_string()))?;
     let mode = match trace.initial_mode {
         controller::layout::LocomotionMode::Walking => "walking",
         controller::layout::LocomotionMode::Wheeled => "wheeled",

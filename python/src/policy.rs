@@ -4,7 +4,7 @@ use controller::layout::MAX_ACTION_DIM;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
-use sim::policy_io::PolicyData;
+use sim_core::policy_io::PolicyData;
 
 /// Reads and checks the policy file at `path`; an error names the file.
 pub fn load(path: &str) -> PyResult<PolicyData> {

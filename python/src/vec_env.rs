@@ -1,4 +1,4 @@
-//! `RawVecEnv`: `sim::env::VecEnv` on NumPy arrays, the engine under the Python `tqw.VecEnv`
+//! `RawVecEnv`: `sim_core::env::VecEnv` on NumPy arrays, the engine under the Python `tqw.VecEnv`
 //! (`tqw/vec_env.py` builds gymnasium's spaces and infos around it).
 
 use numpy::{
@@ -6,9 +6,9 @@ use numpy::{
 };
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
-use sim::env::{EnvConfig, EpisodeEnd, StepResult, VecEnv};
-use sim::robot::RobotModel;
-use sim::terrain::SubTerrain;
+use sim_core::env::{EnvConfig, EpisodeEnd, StepResult, VecEnv};
+use sim_core::robot::RobotModel;
+use sim_core::terrain::SubTerrain;
 
 /// The repository's robot, built into the module so that an installed package needs no checkout.
 const FIXTURE_URDF: &str = include_str!("../../fixtures/quadruped_wheelchair.urdf");

@@ -1,6 +1,6 @@
 """The training environments from Python: gymnasium's checker passes, the vector interface keeps
 gymnasium's contract (spaces, seeding, same-step autoreset, fresh arrays), and the same seed gives
-the Rust `VecEnv`'s bits (`fixtures/vec_env/*.json`, which `sim/tests/vec_env_trace.rs` checks
+the Rust `VecEnv`'s bits (`fixtures/vec_env/*.json`, which `sim/core/tests/vec_env_trace.rs` checks
 against the Rust side)."""
 
 import json

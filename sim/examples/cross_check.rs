@@ -7,10 +7,10 @@
 
 use controller::layout::{JOINTS, JointKind, LEGS, LocomotionMode, NUM_JOINTS, joint_index};
 use rapier3d::math::{Pose, Vector};
-use sim::robot::{RobotModel, WHEEL_ROTOR_INERTIA_KGM2, default_urdf_path};
-use sim::spawn::{hold_frame, posture, standing_world};
-use sim::terrain::Terrain;
-use sim::world::{PhysicsConfig, SimWorld};
+use sim_core::robot::{RobotModel, WHEEL_ROTOR_INERTIA_KGM2, default_urdf_path};
+use sim_core::spawn::{hold_frame, posture, standing_world};
+use sim_core::terrain::Terrain;
+use sim_core::world::{PhysicsConfig, SimWorld};
 
 fn stand(model: &RobotModel, physics: PhysicsConfig) -> serde_json::Value {
     let mut w = standing_world(

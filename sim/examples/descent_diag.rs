@@ -3,10 +3,10 @@
 use controller::layout::LocomotionMode;
 use rand::SeedableRng;
 use rapier3d::math::Vector;
-use sim::robot::{RobotModel, default_urdf_path};
-use sim::spawn::{actuator_frame, standing_world};
-use sim::terrain::{COURSE_SET, SubTerrain, Terrain, Tile};
-use sim::world::PhysicsConfig;
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::spawn::{actuator_frame, standing_world};
+use sim_core::terrain::{COURSE_SET, SubTerrain, Terrain, Tile};
+use sim_core::world::PhysicsConfig;
 
 fn main() {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
@@ -30,7 +30,7 @@ fn main() {
                 [0.0, 0.0, yaw],
                 PhysicsConfig::default(),
             );
-            let mut expert = sim::walking_expert::WalkingExpert::default();
+            let mut expert = experts::walking::WalkingExpert::default();
             let mut worst = (0.0f32, 0.0f32, 0.0f32);
             let mut end = "ok";
             for k in 0..600 {
@@ -39,7 +39,7 @@ fn main() {
                 w.set_command(actuator_frame(&tick.targets, LocomotionMode::Walking));
                 w.step_tick();
                 let p = w.base_pose().translation;
-                let rpy = sim::closed_loop::rpy(w.base_pose().rotation);
+                let rpy = sim_core::closed_loop::rpy(w.base_pose().rotation);
                 let up = w.base_pose().rotation * Vector::Z;
                 let tilt = up.z.clamp(-1.0, 1.0).acos();
                 let r = (p.x * p.x + p.y * p.y).sqrt();
@@ -62,7 +62,7 @@ fn main() {
                     let feet: Vec<String> = controller::layout::LEGS
                         .iter()
                         .map(|&leg| {
-                            let f = sim::walking_expert::kinematics::foot_m(leg, &q);
+                            let f = experts::walking::kinematics::foot_m(leg, &q);
                             let pw = pose.transform_point(Vector::new(f[0], f[1], f[2]));
                             let h = w.terrain.height_at(pw.x, pw.y);
                             // Distance to the next lower step's edge along x (edges at 1.5 + 0.3 k).

@@ -6,12 +6,12 @@
 //! its compliant thighs under the couple), so this test cannot reach the slope's 390 N. The drive and the
 //! tyre contact deliver what the statics predict up to 250 N.
 use controller::layout::LocomotionMode;
+use experts::wheeled::WheeledBaseline;
 use rapier3d::math::Vector;
-use sim::baseline::WheeledBaseline;
-use sim::robot::{RobotModel, default_urdf_path};
-use sim::spawn::standing_world;
-use sim::terrain::Terrain;
-use sim::world::{Disturbance, PhysicsConfig};
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::spawn::standing_world;
+use sim_core::terrain::Terrain;
+use sim_core::world::{Disturbance, PhysicsConfig};
 fn main() {
     let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let force: f32 = std::env::args()

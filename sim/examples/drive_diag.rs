@@ -2,17 +2,17 @@
 //! joints and contacts. `cargo run --release -p sim --example drive_diag -- [joint] [seed]`
 use controller::frame::Command;
 use controller::layout::LocomotionMode;
-use sim::policy_io::PolicyData;
-use sim::robot::{JointFault, MassRandomisation, RobotModel, default_urdf_path};
-use sim::sensors::SensorNoise;
-use sim::spawn::flat_closed_loop;
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::{JointFault, MassRandomisation, RobotModel, default_urdf_path};
+use sim_core::sensors::SensorNoise;
+use sim_core::spawn::flat_closed_loop;
 
 fn main() {
     let joint: usize = std::env::args().nth(1).map_or(12, |a| a.parse().unwrap());
     let seed: u64 = std::env::args().nth(2).map_or(1, |a| a.parse().unwrap());
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let policy =
-        PolicyData::load(std::path::Path::new("fixtures/policy/student.postcard")).unwrap();
+        PolicyData::load(&sim_core::policy_io::fixture_policy("student.postcard")).unwrap();
     let mut cl = flat_closed_loop(
         &model,
         &policy,

@@ -3,10 +3,10 @@
 use controller::layout::LocomotionMode;
 use rand::SeedableRng;
 use rapier3d::math::Pose;
-use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
-use sim::spawn::{hold_frame, place_on_ground, posture};
-use sim::terrain::{HeightGrid, ROUGH_SET, SubTerrain, Terrain, Tile, TileGeometry};
-use sim::world::{PhysicsConfig, SimWorld};
+use sim_core::robot::{MassRandomisation, RobotModel, default_urdf_path};
+use sim_core::spawn::{hold_frame, place_on_ground, posture};
+use sim_core::terrain::{HeightGrid, ROUGH_SET, SubTerrain, Terrain, Tile, TileGeometry};
+use sim_core::world::{PhysicsConfig, SimWorld};
 
 fn rate(m: &RobotModel, terrain: Terrain, x: f32) -> (f64, f64) {
     let q = posture(LocomotionMode::Walking);

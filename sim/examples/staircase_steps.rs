@@ -4,11 +4,11 @@
 //!
 //! `cargo run --release -p sim --example staircase_steps -- RISER TREAD [SEED] [SPEED]`
 use controller::layout::LEGS;
+use experts::walking::WalkingExpert;
+use experts::walking::kinematics::foot_m;
 use rand::SeedableRng;
-use sim::robot::{RobotModel, default_urdf_path};
 use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
-use sim::walking_expert::WalkingExpert;
-use sim::walking_expert::kinematics::foot_m;
+use sim_core::robot::{RobotModel, default_urdf_path};
 
 fn main() {
     let args: Vec<f32> = std::env::args()
@@ -21,7 +21,7 @@ fn main() {
     let speed = args.get(3).copied().unwrap_or(0.5);
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let masses = sim::passenger::PassengerConfig::REFERENCE.draw_masses(&mut rng);
+    let masses = sim_core::passenger::PassengerConfig::REFERENCE.draw_masses(&mut rng);
     let options = StaircaseOptions {
         riser_m: riser,
         tread_m: tread,
@@ -66,7 +66,7 @@ fn main() {
                     contacts.feet_n[l],
                     pose.translation.x,
                     pose.translation.z,
-                    sim::closed_loop::rpy(pose.rotation)[1],
+                    sim_core::closed_loop::rpy(pose.rotation)[1],
                 );
             }
             was_stance[l] = tick.stance[l];

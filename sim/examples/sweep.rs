@@ -2,14 +2,14 @@
 use controller::layout::LocomotionMode;
 use rapier3d::math::Vector;
 use rapier3d::prelude::*;
-use sim::robot::{RobotModel, default_urdf_path};
-use sim::spawn::standing_world;
-use sim::terrain::Terrain;
-use sim::world::PhysicsConfig;
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::spawn::standing_world;
+use sim_core::terrain::Terrain;
+use sim_core::world::PhysicsConfig;
 
 // The same single-joint PD model as `tests/physics.rs`.
-include!("../tests/common/one_link_rig.rs");
-include!("../tests/common/pd_model.rs");
+include!("../core/tests/common/one_link_rig.rs");
+include!("../core/tests/common/pd_model.rs");
 
 fn main() {
     let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();

@@ -5,12 +5,12 @@ use controller::frame::Command;
 use controller::layout::LocomotionMode;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sim::passenger::PassengerConfig;
-use sim::policy_io::PolicyData;
-use sim::posture_policy::posture_student_bytes;
-use sim::robot::{RobotModel, default_urdf_path};
-use sim::sensors::SensorNoise;
-use sim::spawn::flat_closed_loop;
+use sim_core::passenger::PassengerConfig;
+use sim_core::policy_io::PolicyData;
+use sim_core::posture_policy::posture_student_bytes;
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::sensors::SensorNoise;
+use sim_core::spawn::flat_closed_loop;
 
 fn main() {
     let seed: u64 = std::env::args()
@@ -31,9 +31,9 @@ fn main() {
     );
     println!("passenger {:.1} kg", masses.passenger_kg);
     println!("   t_s state action reason margin_m  base_z  pitch   vx    feet_n          wheels_n");
-    // The sequence of `sim/tests/safety.rs`: 2 s still, request walking until it is done, 2 s still,
+    // The sequence of `sim/core/tests/safety.rs`: 2 s still, request walking until it is done, 2 s still,
     // request wheeled until it is done.
-    let print = |r: &sim::closed_loop::TraceRow, c: &sim::world::ContactForces| {
+    let print = |r: &sim_core::closed_loop::TraceRow, c: &sim_core::world::ContactForces| {
         println!(
             "{:6.2} {:5} {:6} {:6} {:8.3} {:7.3} {:6.3} {:5.2} {:?} {:?}",
             r.t_s,

@@ -4,9 +4,9 @@
 //!
 //! `cargo run --release -p sim --example walk_diag -- [riser m] [ticks] [walk]`: `walk` lets the
 //! expert walk where a step is near (`GaitParams::stair_walk`), the trot otherwise.
-use sim::robot::{MassRandomisation, RobotModel, default_urdf_path};
+use experts::walking::{GaitParams, WalkingExpert};
 use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
-use sim::walking_expert::{GaitParams, WalkingExpert};
+use sim_core::robot::{MassRandomisation, RobotModel, default_urdf_path};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -27,7 +27,7 @@ fn main() {
     for k in 0..ticks {
         let tick = expert_step(&mut w, &mut expert, k, 0.5);
         let p = w.base_pose().translation;
-        let rpy = sim::closed_loop::rpy(w.base_pose().rotation);
+        let rpy = sim_core::closed_loop::rpy(w.base_pose().rotation);
         let feet: Vec<String> = (0..4)
             .map(|l| {
                 let f = w

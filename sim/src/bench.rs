@@ -11,12 +11,12 @@ use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Pose;
 use rayon::prelude::*;
 
-use crate::policy_io::PolicyData;
-use crate::robot::{MassRandomisation, RobotModel};
-use crate::sensors::{SensorNoise, read_sensors};
-use crate::spawn::{place_on_ground, posture, standing_world};
-use crate::terrain::{ROUGH_SET, SubTerrain, Terrain, Tile};
-use crate::world::{PhysicsConfig, SimWorld};
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::{MassRandomisation, RobotModel};
+use sim_core::sensors::{SensorNoise, read_sensors};
+use sim_core::spawn::{place_on_ground, posture, standing_world};
+use sim_core::terrain::{ROUGH_SET, SubTerrain, Terrain, Tile};
+use sim_core::world::{PhysicsConfig, SimWorld};
 
 /// Ticks per measurement and environment.
 const TICKS: usize = 1000;
@@ -140,7 +140,7 @@ pub fn reset_cost_us(model: &RobotModel, kind: SubTerrain) -> (f64, f64) {
     (rebuild, t.elapsed().as_secs_f64() * 1e6 / f64::from(n))
 }
 
-/// Steps/s of the training environment ([`crate::env::VecEnv`], walking, noise, passenger and
+/// Steps/s of the training environment ([`sim_core::env::VecEnv`], walking, noise, passenger and
 /// disturbances on) with `envs` environments on the rayon pool, zero actions, `kinds` sub-terrains at
 /// the curriculum's starting levels (0 to 5), over `steps` steps after a warm-up of 20; resets
 /// included.
@@ -150,10 +150,10 @@ pub fn vec_env_steps_per_s(
     envs: usize,
     steps: usize,
 ) -> f64 {
-    let mut cfg = crate::env::EnvConfig::walking(envs, 1);
+    let mut cfg = sim_core::env::EnvConfig::walking(envs, 1);
     cfg.curriculum.kinds = kinds;
     cfg.curriculum.enabled = false;
-    let mut env = crate::env::VecEnv::new(model.clone(), cfg);
+    let mut env = sim_core::env::VecEnv::new(model.clone(), cfg);
     let actions = vec![0.0; envs * env.action_dim()];
     for _ in 0..20 {
         env.step(&actions);
@@ -186,7 +186,7 @@ pub fn print_bench(model: &RobotModel, student: &PolicyData) {
         ("random rough", vec![SubTerrain::RandomRough]),
         (
             "the six sub-terrains",
-            crate::env::CurriculumConfig::walking().kinds,
+            sim_core::env::CurriculumConfig::walking().kinds,
         ),
     ] {
         // 500 steps of 4 environments, 100 of 256: a few seconds each.

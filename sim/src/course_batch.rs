@@ -8,10 +8,10 @@ use std::ops::RangeInclusive;
 use controller::layout::LocomotionMode;
 use rayon::prelude::*;
 
-use crate::closed_loop::FallCause;
-use crate::policy_io::PolicyData;
-use crate::robot::RobotModel;
 use crate::scenario::{CourseEnd, RunOptions, ScenarioKind, Summary, run};
+use sim_core::closed_loop::FallCause;
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::RobotModel;
 
 /// The course runs of a batch, in seed order.
 #[derive(Clone, Debug, serde::Serialize)]

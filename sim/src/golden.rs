@@ -17,50 +17,18 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use controller::frame::{ActuatorFrame, Command, SensorFrame};
+use controller::frame::{ActuatorFrame, Command};
 use controller::layout::LocomotionMode;
 use controller::time::Instant;
 
-use crate::passenger::PassengerConfig;
-use crate::policy_io::PolicyData;
-use crate::robot::RobotModel;
-use crate::sensors::SensorNoise;
-use crate::spawn::flat_closed_loop;
-
-/// Version of the stored form; a trace of another version is rejected, not misread.
-pub const GOLDEN_FORMAT_VERSION: u32 = 1;
-
-/// One control tick of a trace.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct GoldenTick {
-    /// The controller's clock, µs.
-    pub now_us: u64,
-    /// The frame it was given (`None`: none arrived).
-    pub frame: Option<SensorFrame>,
-    /// The operator's command.
-    pub command: Command,
-    /// Its output.
-    pub output: ActuatorFrame,
-    /// CRC-32 (ISO-HDLC) of the output's postcard form.
-    pub output_crc: u32,
-}
-
-/// A stored trace.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct GoldenTrace {
-    /// [`GOLDEN_FORMAT_VERSION`].
-    pub format: u32,
-    /// The story's name (the file's stem).
-    pub name: String,
-    /// What happens in it.
-    pub description: String,
-    /// The mode the controller starts in.
-    pub initial_mode: LocomotionMode,
-    /// CRC-32 of the policy file it was recorded with.
-    pub policy_crc: u32,
-    /// The ticks.
-    pub ticks: Vec<GoldenTick>,
-}
+pub use sim_core::golden_trace::{
+    GOLDEN_FORMAT_VERSION, GoldenTick, GoldenTrace, crc32, load, save,
+};
+use sim_core::passenger::PassengerConfig;
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::RobotModel;
+use sim_core::sensors::SensorNoise;
+use sim_core::spawn::flat_closed_loop;
 
 /// The stories the traces tell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -169,11 +137,6 @@ impl Story {
     }
 }
 
-/// CRC-32 (ISO-HDLC) of `bytes`.
-pub fn crc32(bytes: &[u8]) -> u32 {
-    crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(bytes)
-}
-
 fn output_crc(out: &ActuatorFrame) -> u32 {
     crc32(&postcard::to_allocvec(out).unwrap_or_default())
 }
@@ -259,33 +222,12 @@ pub fn replay_controller(trace: &GoldenTrace, policy: &PolicyData) -> Vec<Actuat
 
 /// The folder of the shipped traces.
 pub fn golden_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/golden")
+    sim_core::fixtures::path("golden")
 }
 
 /// The file of `story` in `dir`.
 pub fn trace_path(dir: &Path, story: Story) -> PathBuf {
     dir.join(format!("{}.postcard", story.name()))
-}
-
-/// Reads a trace, rejecting another format version.
-pub fn load(path: &Path) -> Result<GoldenTrace, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let trace: GoldenTrace =
-        postcard::from_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-    if trace.format != GOLDEN_FORMAT_VERSION {
-        return Err(format!(
-            "{}: format {} (this build reads {GOLDEN_FORMAT_VERSION}); bless the traces anew",
-            path.display(),
-            trace.format
-        ));
-    }
-    Ok(trace)
-}
-
-/// Writes `trace` to `path`.
-pub fn save(path: &Path, trace: &GoldenTrace) -> Result<(), String> {
-    let bytes = postcard::to_allocvec(trace).map_err(|e| e.to_string())?;
-    std::fs::write(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The output columns compared, by name, as `f64` values of one output.

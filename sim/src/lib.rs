@@ -1,29 +1,13 @@
-//! The rapier3d simulator around the `controller`: the wheelchair robot from URDF, the reference
-//! terrains and long course, sensors, passenger and disturbances, scenarios, and the vectorised
-//! environment that `train` learns in.
+//! The tqw lab around the simulator (`sim-core`) and its experts (`experts`): scenarios, the long
+//! course and its batch, the staircase batch, Table 5, sway, the fault campaign, golden traces, run
+//! reports and the benchmark, each driven by one subcommand of the `sim` binary.
 
-pub mod baseline;
 pub mod bench;
-pub mod closed_loop;
 pub mod course_batch;
-pub mod env;
-pub mod error;
 pub mod faults;
-pub mod fingerprint;
 pub mod golden;
-pub mod passenger;
-pub mod policy_io;
-pub mod posture_policy;
 pub mod report;
-pub mod robot;
 pub mod scenario;
-pub mod sensors;
-pub mod spawn;
 pub mod staircase;
 pub mod sway;
 pub mod table5;
-pub mod terrain;
-pub mod walking_expert;
-pub mod world;
-
-pub use error::SimError;

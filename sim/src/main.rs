@@ -6,13 +6,13 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::SimError;
-use sim::passenger::PassengerConfig;
-use sim::policy_io::{PolicyData, default_policy_path};
-use sim::robot::{RobotModel, default_urdf_path};
 use sim::scenario::{CourseEnd, RunOptions, ScenarioKind, run_with_progress};
-use sim::sensors::SensorNoise;
-use sim::world::PhysicsConfig;
+use sim_core::SimError;
+use sim_core::passenger::PassengerConfig;
+use sim_core::policy_io::{PolicyData, default_policy_path};
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::sensors::SensorNoise;
+use sim_core::world::PhysicsConfig;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -36,6 +36,10 @@ struct Cli {
     /// Policy file (default: fixtures/policy/student.postcard, or the untrained student while none is shipped).
     #[arg(long, global = true)]
     policy: Option<PathBuf>,
+    /// The repository's fixtures folder (URDF, policies, golden traces; default: the `fixtures/` of
+    /// the working folder or of its nearest parent that has one, or `$TQW_FIXTURES`).
+    #[arg(long, global = true)]
+    fixtures: Option<PathBuf>,
     /// Run folder (default: runs/<scenario>-seed<seed>, or the subcommand's).
     #[arg(long, global = true)]
     out: Option<PathBuf>,
@@ -151,7 +155,7 @@ fn riser(text: &str) -> Result<f32, String> {
 /// A staircase tread: within the range the tile holds.
 fn tread(text: &str) -> Result<f32, String> {
     let v: f32 = text.parse().map_err(|e| format!("{e}"))?;
-    let [lo, hi] = sim::terrain::TREAD_RANGE_M;
+    let [lo, hi] = sim_core::terrain::TREAD_RANGE_M;
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(v)
     } else {
@@ -171,22 +175,20 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Result<(), SimError> {
+    if let Some(dir) = &cli.fixtures {
+        sim_core::fixtures::set_dir(dir)?;
+    }
+    sim_core::fixtures::check()?;
     let model = RobotModel::from_urdf_file(&default_urdf_path())?;
     let (policy_path, untrained) = match &cli.policy {
         Some(p) => (p.clone(), false),
         None => default_policy_path(),
     };
-    let policy = PolicyData::load(&policy_path).map_err(|e| match e {
-        SimError::PolicyIo(io) => SimError::PolicyIo(std::io::Error::new(
-            io.kind(),
-            format!("{}: {io}", policy_path.display()),
-        )),
-        other => other,
-    })?;
+    let policy = PolicyData::load(&policy_path)?;
     if let Some(Cmd::Bench) = cli.command {
         sim::bench::print_bench(
             &model,
-            &PolicyData::load(&sim::policy_io::fixture_policy(
+            &PolicyData::load(&sim_core::policy_io::fixture_policy(
                 "untrained_student.postcard",
             ))?,
         );
@@ -378,11 +380,11 @@ fn run_golden(model: &RobotModel, bless: bool) -> Result<(), SimError> {
         STORIES, compare_outputs, compare_recordings, golden_dir, load, record, replay_controller,
         save, summary, trace_path,
     };
-    let path = sim::policy_io::fixture_policy("student.postcard");
-    let bytes = std::fs::read(&path).map_err(SimError::PolicyIo)?;
+    let path = sim_core::policy_io::fixture_policy("student.postcard");
+    let bytes = std::fs::read(&path).map_err(|e| SimError::read(&path, e))?;
     let policy = PolicyData::from_bytes(bytes.clone())?;
     let dir = golden_dir();
-    std::fs::create_dir_all(&dir).map_err(SimError::Io)?;
+    sim_core::error::create_dir(&dir)?;
     let mut failures = 0;
     for story in STORIES {
         let file = trace_path(&dir, story);
@@ -402,11 +404,11 @@ fn run_golden(model: &RobotModel, bless: bool) -> Result<(), SimError> {
                 }
                 Err(e) => format!("new ({e})"),
             };
-            save(&file, &new).map_err(SimError::Config)?;
+            save(&file, &new)?;
             println!("{}: {}; {change}", story.name(), summary(&new));
             continue;
         }
-        let old = old.map_err(SimError::Config)?;
+        let old = old?;
         let controller_only = compare_outputs(&old, &replay_controller(&old, &policy));
         let closed_loop = compare_recordings(&old, &new);
         for (what, d) in [
@@ -423,8 +425,8 @@ fn run_golden(model: &RobotModel, bless: bool) -> Result<(), SimError> {
         }
     }
     if failures > 0 {
-        return Err(SimError::Config(format!(
-            "{failures} golden replays differ; if the change is intended, `sim golden --bless`"
+        return Err(SimError::GoldenMismatch(format!(
+            "{failures} replays differ; if the change is intended, `sim golden --bless`"
         )));
     }
     Ok(())
@@ -481,7 +483,7 @@ fn run_sway(
         },
         ..sim::sway::SwayConfig::reference(envs, cli.seed)
     };
-    let fixture = |name: &str| PolicyData::load(&sim::policy_io::fixture_policy(name));
+    let fixture = |name: &str| PolicyData::load(&sim_core::policy_io::fixture_policy(name));
     let (walking, wheeled) = if teachers {
         (fixture("walking.postcard")?, fixture("wheeled.postcard")?)
     } else {
@@ -548,20 +550,19 @@ fn run_faults(
     let campaign =
         sim::faults::run_campaign(model, policy, kinds, trials, cli.seed, &|| bar.inc(1));
     bar.finish_and_clear();
-    std::fs::create_dir_all(&out).map_err(SimError::Io)?;
+    sim_core::error::create_dir(&out)?;
     let md = format!(
         "Policy {}.\n\n{}",
-        sim::policy_io::shown_path(policy_path),
+        sim_core::policy_io::shown_path(policy_path),
         campaign.to_markdown()
     );
-    std::fs::write(out.join("faults.md"), &md).map_err(SimError::Io)?;
-    std::fs::write(out.join("faults.csv"), campaign.to_csv()).map_err(SimError::Io)?;
-    std::fs::write(out.join("faults_summary.csv"), campaign.summary_csv()).map_err(SimError::Io)?;
-    std::fs::write(
-        out.join("faults.json"),
+    sim_core::error::write_file(&out.join("faults.md"), &md)?;
+    sim_core::error::write_file(&out.join("faults.csv"), campaign.to_csv())?;
+    sim_core::error::write_file(&out.join("faults_summary.csv"), campaign.summary_csv())?;
+    sim_core::error::write_file(
+        &out.join("faults.json"),
         serde_json::to_string_pretty(&campaign).map_err(|e| SimError::Config(e.to_string()))?,
-    )
-    .map_err(SimError::Io)?;
+    )?;
     println!("{md}");
     println!(
         "wall time {:.1} s; run folder {}",
@@ -611,10 +612,9 @@ fn run_batch(
     write_batch_files(&out, &batch.to_csv(), &batch)?;
     let heading = format!(
         "{name} over seeds {seeds}, policy {}",
-        sim::policy_io::shown_path(policy_path)
+        sim_core::policy_io::shown_path(policy_path)
     );
-    std::fs::write(out.join("batch.md"), format!("{heading}\n\n{batch}\n"))
-        .map_err(SimError::Io)?;
+    sim_core::error::write_file(&out.join("batch.md"), format!("{heading}\n\n{batch}\n"))?;
     println!("{heading}");
     if batch.runs.len() <= PRINTED_SEED_TABLE_MAX {
         println!("{batch}");
@@ -645,7 +645,7 @@ fn run_staircase_batch(
     let driver = if cli.expert {
         "walking-expert".to_string()
     } else {
-        sim::policy_io::shown_path(policy_path)
+        sim_core::policy_io::shown_path(policy_path)
     };
     let out = cli.out.clone().unwrap_or_else(|| {
         PathBuf::from(format!(
@@ -675,7 +675,7 @@ fn run_staircase_batch(
         if cli.noise { "on" } else { "off" },
     );
     let table = batch.to_markdown(options.staircase.tread_m);
-    std::fs::write(out.join("batch.md"), format!("{heading}\n\n{table}")).map_err(SimError::Io)?;
+    sim_core::error::write_file(&out.join("batch.md"), format!("{heading}\n\n{table}"))?;
     println!("{heading}\n\n{table}");
     println!(
         "wall time {:.1} s; run folder {}",
@@ -691,8 +691,8 @@ fn write_batch_files(
     csv: &str,
     batch: &impl serde::Serialize,
 ) -> Result<(), SimError> {
-    std::fs::create_dir_all(out).map_err(SimError::Io)?;
-    std::fs::write(out.join("batch.csv"), csv).map_err(SimError::Io)?;
+    sim_core::error::create_dir(out)?;
+    sim_core::error::write_file(&out.join("batch.csv"), csv)?;
     let json = serde_json::to_string_pretty(batch).map_err(|e| SimError::Config(e.to_string()))?;
-    std::fs::write(out.join("batch.json"), json).map_err(SimError::Io)
+    sim_core::error::write_file(&out.join("batch.json"), json)
 }

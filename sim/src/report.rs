@@ -3,11 +3,11 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use plotters::prelude::*;
+pub use sim_plot::{ColouredSeries, coloured_line_plot, line_plot};
 
-use crate::closed_loop::TraceRow;
-use crate::error::SimError;
 use crate::scenario::RunResult;
+use sim_core::closed_loop::TraceRow;
+use sim_core::error::SimError;
 
 /// Joints plotted as target against position (front-left leg): hip, upper1, upper2, lower.
 const PLOTTED_JOINTS: [(usize, &str); 4] = [
@@ -20,16 +20,16 @@ const PLOTTED_JOINTS: [(usize, &str); 4] = [
 /// Writes `trace.csv`, `summary.json`, `trajectory.svg`, `base_height.svg`, `joints.svg` and
 /// `passenger_acceleration.svg` into `dir` (created if missing).
 pub fn write_run(dir: &Path, result: &RunResult) -> Result<(), SimError> {
-    std::fs::create_dir_all(dir).map_err(SimError::Io)?;
-    std::fs::write(dir.join("trace.csv"), trace_csv(&result.rows)).map_err(SimError::Io)?;
+    sim_core::error::create_dir(dir)?;
+    sim_core::error::write_file(&dir.join("trace.csv"), trace_csv(&result.rows))?;
     let json = serde_json::to_string_pretty(&result.summary)
-        .map_err(|e| SimError::Io(std::io::Error::other(e)))?;
-    std::fs::write(dir.join("summary.json"), json + "\n").map_err(SimError::Io)?;
+        .map_err(|e| SimError::encode("summary.json", e))?;
+    sim_core::error::write_file(&dir.join("summary.json"), json + "\n")?;
     let rows = &result.rows;
     let plot =
         |name: &str, title: &str, xl: &str, yl: &str, series: Vec<(String, Vec<(f64, f64)>)>| {
             line_plot(&dir.join(name), title, xl, yl, &series)
-                .map_err(|e| SimError::Io(std::io::Error::other(e.to_string())))
+                .map_err(|e| SimError::encode(name, e))
         };
     plot(
         "trajectory.svg",
@@ -145,99 +145,11 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
     s
 }
 
-/// One line of a plot: its legend name, its colour and its points.
-pub type ColouredSeries = (String, RGBAColor, Vec<(f64, f64)>);
-
-/// Writes an SVG line plot of `series` (name, points) to `path`, one palette colour each.
-pub fn line_plot(
-    path: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[(String, Vec<(f64, f64)>)],
-) -> Result<(), Box<dyn std::error::Error>> {
-    let coloured: Vec<ColouredSeries> = series
-        .iter()
-        .enumerate()
-        .map(|(i, (name, points))| (name.clone(), Palette99::pick(i).to_rgba(), points.clone()))
-        .collect();
-    coloured_line_plot(path, title, x_label, y_label, &coloured)
-}
-
-/// Writes an SVG line plot of `series` (name, colour, points) to `path`.
-pub fn coloured_line_plot(
-    path: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[ColouredSeries],
-) -> Result<(), Box<dyn std::error::Error>> {
-    let root = SVGBackend::new(path, (900, 500)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let pts = series
-        .iter()
-        .flat_map(|(_, _, p)| p.iter())
-        .filter(|(x, y)| x.is_finite() && y.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for &(x, y) in pts {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    if !x0.is_finite() {
-        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
-    }
-    let pad = |a: f64, b: f64| {
-        if (b - a).abs() < 1e-9 {
-            (a - 0.5, b + 0.5)
-        } else {
-            (a - 0.05 * (b - a), b + 0.05 * (b - a))
-        }
-    };
-    let ((x0, x1), (y0, y1)) = (pad(x0, x1), pad(y0, y1));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .draw()?;
-    for (name, color, points) in series {
-        let color = *color;
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().copied(),
-                color.stroke_width(2),
-            ))?
-            .label(name.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
-}
-
 /// Renders the SVG file `svg` to the PNG file `png` at twice its size (fonts from the system,
 /// DejaVu Sans where installed; where no font is, the labels are left out).
 pub fn svg_to_png(svg: &Path, png: &Path) -> Result<(), SimError> {
-    let other = |e: String| SimError::Io(std::io::Error::other(e));
-    let data = std::fs::read(svg).map_err(SimError::Io)?;
+    let other = |e: String| SimError::encode(png.display().to_string(), e);
+    let data = std::fs::read(svg).map_err(|e| SimError::read(svg, e))?;
     let mut options = resvg::usvg::Options::default();
     let fonts = options.fontdb_mut();
     fonts.load_system_fonts();

@@ -6,22 +6,22 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Pose;
 
-use crate::closed_loop::{ClosedLoop, TraceRow};
-use crate::passenger::PassengerConfig;
-use crate::policy_io::PolicyData;
-use crate::robot::RobotModel;
-use crate::sensors::SensorNoise;
-use crate::spawn::{actuator_frame, place_on_ground, posture};
 use crate::staircase::{
     FlightTracker, STAIRCASE_TIME_LIMIT_S, StaircaseEnd, StaircaseOptions, StaircaseOutcome,
     staircase_command, staircase_start, staircase_terrain,
 };
-use crate::terrain::{
+use experts::walking::WalkingExpert;
+use sim_core::closed_loop::{ClosedLoop, TraceRow};
+use sim_core::passenger::PassengerConfig;
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::RobotModel;
+use sim_core::sensors::SensorNoise;
+use sim_core::spawn::{actuator_frame, place_on_ground, posture};
+use sim_core::terrain::{
     COURSE_AREAS, COURSE_GOAL_Y_M, COURSE_START_Y_M, ROUGH_SET, Staircase, SubTerrain, Terrain,
     Tile, course_column_at, course_terrain,
 };
-use crate::walking_expert::WalkingExpert;
-use crate::world::{PhysicsConfig, SimWorld};
+use sim_core::world::{PhysicsConfig, SimWorld};
 
 /// The scenarios `cargo run -p sim -- --scenario NAME` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -97,7 +97,7 @@ pub struct RunOptions {
 pub enum Driver {
     /// The controller with the policy file (the product).
     Controller,
-    /// The privileged walking expert ([`crate::walking_expert::WalkingExpert`]) in the
+    /// The privileged walking expert ([`experts::walking::WalkingExpert`]) in the
     /// controller's place, reading the true state; walking scenarios only (it cannot transform).
     WalkingExpert,
 }
@@ -173,7 +173,7 @@ pub struct Summary {
     /// Whether the robot fell.
     pub fell: bool,
     /// Why it fell, the first test of [`ClosedLoop::fallen`] that held.
-    pub fall_cause: Option<crate::closed_loop::FallCause>,
+    pub fall_cause: Option<sim_core::closed_loop::FallCause>,
     /// Time of the fall, s.
     pub fall_time_s: Option<f64>,
     /// Mean planar speed, m/s.
@@ -489,7 +489,7 @@ pub fn run_with_progress(
                 ..Command::idle(LocomotionMode::Walking)
             },
             ScenarioKind::Staircase => {
-                let yaw = crate::closed_loop::rpy(pose.rotation)[2];
+                let yaw = sim_core::closed_loop::rpy(pose.rotation)[2];
                 let [vx_m_s, vy_m_s, yaw_rate_rad_s] =
                     staircase_command(options.staircase.speed_m_s, yaw);
                 Command {
@@ -504,7 +504,7 @@ pub fn run_with_progress(
                 // mode's speed of `options.course`), yaw rate 1.5 x heading error clipped to 2 rad/s.
                 let goal = [s.course_row_x.unwrap_or(0.0), COURSE_GOAL_Y_M];
                 let (dx, dy) = (goal[0] - p.x, goal[1] - p.y);
-                let yaw = crate::closed_loop::rpy(pose.rotation)[2];
+                let yaw = sim_core::closed_loop::rpy(pose.rotation)[2];
                 let heading = dy.atan2(dx);
                 let dir_body = wrap(heading - yaw);
                 let (stop, mode) = switcher.update(t, p.y, cl.last_output.map(|o| o.status));

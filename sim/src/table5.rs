@@ -8,14 +8,14 @@ use std::fmt::Write as _;
 use std::ops::RangeInclusive;
 use std::path::Path;
 
-use crate::SimError;
 use crate::course_batch::{CourseBatch, run_course_batch};
-use crate::policy_io::PolicyData;
 use crate::report::{ColouredSeries, coloured_line_plot, svg_to_png};
-use crate::robot::RobotModel;
 use crate::scenario::{
     COURSE_SPEED_M_S, COURSE_TIME_LIMIT_S, CourseEnd, CourseOptions, RunOptions,
 };
+use sim_core::SimError;
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::RobotModel;
 
 /// The accelerated speed of the Table 5 scenarios, m/s: 1.5 times the reference's base speed. The
 /// paper does not give its figure; 1.5 m/s is a brisk powered-wheelchair speed (the usual limit of
@@ -216,10 +216,10 @@ pub fn mean_progress_by_second_m(batch: &CourseBatch) -> Vec<(f64, f64)> {
 /// scenario) and `report.md` into `dir`.
 pub fn write_report(dir: &Path, results: &[ScenarioResult], policy: &Path) -> Result<(), SimError> {
     use plotters::style::{Palette, Palette99};
-    std::fs::create_dir_all(dir).map_err(SimError::Io)?;
+    sim_core::error::create_dir(dir)?;
     let table = markdown(results);
-    std::fs::write(dir.join("table5.md"), &table).map_err(SimError::Io)?;
-    std::fs::write(dir.join("table5.csv"), csv(results)).map_err(SimError::Io)?;
+    sim_core::error::write_file(&dir.join("table5.md"), &table)?;
+    sim_core::error::write_file(&dir.join("table5.csv"), csv(results))?;
     let series: Vec<ColouredSeries> = results
         .iter()
         .enumerate()
@@ -239,7 +239,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], policy: &Path) -> Re
         "progress along the course (m)",
         &series,
     )
-    .map_err(|e| SimError::Io(std::io::Error::other(e.to_string())))?;
+    .map_err(|e| SimError::encode("progress.svg", e))?;
     svg_to_png(&dir.join("progress.svg"), &dir.join("progress.png"))?;
     let runs = results.first().map_or(0, |r| r.batch.runs.len());
     let report = format!(
@@ -248,7 +248,7 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], policy: &Path) -> Re
          crossed without a fall within {COURSE_TIME_LIMIT_S} s. The accelerated speed is \
          {ACCELERATED_SPEED_M_S} m/s, 1.5 times the base (the paper does not give its own).\n\n{table}\n\
          ![mean progress](progress.svg)\n\nData: `table5.csv`.\n",
-        crate::policy_io::shown_path(policy)
+        sim_core::policy_io::shown_path(policy)
     );
-    std::fs::write(dir.join("report.md"), report).map_err(SimError::Io)
+    sim_core::error::write_file(&dir.join("report.md"), report)
 }

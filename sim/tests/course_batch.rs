@@ -4,10 +4,10 @@
 //! recorded time; a fall has its place), and the table and CSV that report them.
 
 use sim::course_batch::{parse_seeds, run_course_batch};
-use sim::policy_io::{PolicyData, fixture_policy};
-use sim::robot::{RobotModel, default_urdf_path};
 use sim::scenario::{COURSE_TIME_LIMIT_S, CourseEnd, RunOptions, ScenarioKind, run};
-use sim::terrain::{COURSE_GOAL_Y_M, COURSE_START_Y_M};
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::terrain::{COURSE_GOAL_Y_M, COURSE_START_Y_M};
 
 #[test]
 fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {

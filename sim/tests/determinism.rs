@@ -1,13 +1,13 @@
 //! Same seed, same bits: scenario traces repeat exactly, and the vectorised environment gives the
 //! same observations and rewards with 1 and with 2 threads.
 
-use sim::env::{EnvConfig, VecEnv};
-use sim::fingerprint::fnv1a as fnv;
-use sim::policy_io::{PolicyData, fixture_policy};
 use sim::report::trace_csv;
-use sim::robot::{RobotModel, default_urdf_path};
 use sim::scenario::{RunOptions, ScenarioKind, run};
-use sim::sensors::SensorNoise;
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::fingerprint::fnv1a as fnv;
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::sensors::SensorNoise;
 
 #[test]
 fn a_scenario_twice_gives_the_same_trace() {

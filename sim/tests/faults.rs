@@ -5,8 +5,8 @@
 
 use controller::failsafe::Action;
 use sim::faults::{Activity, FaultKind, run_campaign, run_trial};
-use sim::policy_io::{PolicyData, fixture_policy};
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
 
 fn setup() -> (RobotModel, PolicyData) {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
@@ -198,9 +198,9 @@ fn walking_on_a_dead_knee_the_robot_stands_on_that_knee_wheel() {
     use controller::failsafe::Condition;
     use controller::frame::Command;
     use controller::layout::LocomotionMode;
-    use sim::robot::{JointFault, MassRandomisation};
-    use sim::sensors::SensorNoise;
-    use sim::spawn::flat_closed_loop;
+    use sim_core::robot::{JointFault, MassRandomisation};
+    use sim_core::sensors::SensorNoise;
+    use sim_core::spawn::flat_closed_loop;
     let (model, policy) = setup();
     let walk = Command {
         vx_m_s: 0.5,

@@ -7,8 +7,8 @@ use sim::golden::{
     GOLDEN_FORMAT_VERSION, STORIES, Story, compare_outputs, compare_recordings, crc32, golden_dir,
     load, record, replay_controller, trace_path,
 };
-use sim::policy_io::{PolicyData, fixture_policy};
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
 
 fn student() -> (Vec<u8>, PolicyData) {
     let bytes = std::fs::read(fixture_policy("student.postcard")).unwrap();

@@ -10,13 +10,13 @@ use controller::layout::{JOINTS, LocomotionMode, NUM_JOINTS, WALKING_POSE_RAD};
 use controller::mode::ModeState;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sim::closed_loop::ClosedLoop;
-use sim::passenger::PassengerConfig;
-use sim::policy_io::{PolicyData, fixture_policy};
-use sim::robot::{RobotModel, default_urdf_path};
-use sim::sensors::SensorNoise;
-use sim::spawn::actuator_frame;
 use sim::staircase::{StaircaseOptions, staircase_command, staircase_terrain, world_on_approach};
+use sim_core::closed_loop::ClosedLoop;
+use sim_core::passenger::PassengerConfig;
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::sensors::SensorNoise;
+use sim_core::spawn::actuator_frame;
 
 const WALKING: LocomotionMode = LocomotionMode::Walking;
 
@@ -43,7 +43,7 @@ fn on_the_approach<'p>(model: &RobotModel, policy: &'p PolicyData, seed: u64) ->
 }
 
 fn walk_command(cl: &ClosedLoop<'_>) -> Command {
-    let yaw = sim::closed_loop::rpy(cl.world.base_pose().rotation)[2];
+    let yaw = sim_core::closed_loop::rpy(cl.world.base_pose().rotation)[2];
     let [vx_m_s, vy_m_s, yaw_rate_rad_s] = staircase_command(0.5, yaw);
     Command {
         vx_m_s,

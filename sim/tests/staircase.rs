@@ -2,11 +2,11 @@
 //! descends a flight of building stairs, the run is timed flight by flight, and a batch gives the
 //! same table on any thread count.
 
-use sim::policy_io::{PolicyData, fixture_policy};
-use sim::robot::{RobotModel, default_urdf_path};
 use sim::scenario::{Driver, RunOptions, ScenarioKind, run};
 use sim::staircase::batch::run_staircase_batch;
 use sim::staircase::{FlightPhase, StaircaseEnd, StaircaseOptions};
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
 
 fn setup() -> (RobotModel, PolicyData) {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();

@@ -2,9 +2,9 @@
 //! modes, their figures, and the same bits from the same seed.
 
 use controller::layout::LocomotionMode;
-use sim::policy_io::{PolicyData, fixture_policy};
-use sim::robot::{RobotModel, default_urdf_path};
 use sim::sway::{SwayConfig, analyse, collect, markdown_table, spectra_csv, write_report};
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
 
 #[test]
 fn sway_figures_are_finite_and_repeat_bit_for_bit() {

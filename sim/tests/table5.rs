@@ -2,10 +2,10 @@
 //! each with its two runs, a walking-only row without transformations, and the same table whatever
 //! the thread count.
 
-use sim::policy_io::{PolicyData, fixture_policy};
-use sim::robot::{RobotModel, default_urdf_path};
 use sim::scenario::RunOptions;
 use sim::table5::{SCENARIOS, csv, markdown, run_table5};
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{RobotModel, default_urdf_path};
 
 #[test]
 fn table5_has_four_rows_and_does_not_depend_on_the_thread_count() {

@@ -7,12 +7,12 @@
 //! stair walk (off by default) lifts one foot at a time near a staircase and trots again on the flat.
 
 use controller::layout::{JointKind, LEGS, LocomotionMode, WALKING_POSE_RAD, joint_index};
+use experts::walking::StandingBalance;
 use rapier3d::math::Vector;
-use sim::robot::{RobotModel, default_urdf_path};
-use sim::spawn::{actuator_frame, standing_world};
-use sim::terrain::Terrain;
-use sim::walking_expert::StandingBalance;
-use sim::world::{Disturbance, PhysicsConfig, SimWorld};
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::spawn::{actuator_frame, standing_world};
+use sim_core::terrain::Terrain;
+use sim_core::world::{Disturbance, PhysicsConfig, SimWorld};
 
 struct Stood {
     /// Base height over the mean foot centre height, m.
@@ -144,12 +144,15 @@ fn walk(terrain: Terrain, command: [f32; 3], seconds: f32) -> Walked {
         [0.0; 3],
         PhysicsConfig::default(),
     );
-    let mut expert = sim::walking_expert::WalkingExpert::default();
+    let mut expert = experts::walking::WalkingExpert::default();
     let (mut worst_tilt, mut fell) = (0.0f32, false);
     let ticks = ((seconds + 4.0) / 0.02) as usize;
     let (mut x_start, mut x_end) = (0.0, 0.0);
     let (mut z_start, mut z_end) = (0.0, 0.0);
-    let (mut yaw_turned, mut last_yaw) = (0.0f32, sim::closed_loop::rpy(w.base_pose().rotation)[2]);
+    let (mut yaw_turned, mut last_yaw) = (
+        0.0f32,
+        sim_core::closed_loop::rpy(w.base_pose().rotation)[2],
+    );
     for k in 0..ticks {
         let t = k as f32 * 0.02;
         let moving = (1.0..1.0 + seconds).contains(&t);
@@ -161,7 +164,7 @@ fn walk(terrain: Terrain, command: [f32; 3], seconds: f32) -> Walked {
             x_end = w.base_pose().translation.x;
             z_end = w.base_pose().translation.z;
         }
-        let yaw = sim::closed_loop::rpy(w.base_pose().rotation)[2];
+        let yaw = sim_core::closed_loop::rpy(w.base_pose().rotation)[2];
         if moving {
             let d = yaw - last_yaw;
             yaw_turned += (d + core::f32::consts::PI).rem_euclid(2.0 * core::f32::consts::PI)
@@ -233,7 +236,7 @@ fn the_expert_walks_on_flat_ground_and_stops() {
 #[test]
 fn the_expert_climbs_steps() {
     use rand::SeedableRng;
-    use sim::terrain::{ROUGH_SET, SubTerrain, Tile};
+    use sim_core::terrain::{ROUGH_SET, SubTerrain, Tile};
     for d in [0.2f32, 0.45, 0.8] {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let tile = Tile::generate(
@@ -258,7 +261,7 @@ fn the_expert_climbs_steps() {
 #[test]
 fn the_expert_climbs_out_of_the_course_s_deepest_pit() {
     use rand::SeedableRng;
-    use sim::terrain::{COURSE_SET, SubTerrain, Tile};
+    use sim_core::terrain::{COURSE_SET, SubTerrain, Tile};
     // The long course's inverted stairs at difficulty 0.95: 0.143 m steps, taller than any the
     // training's terrains have. From the pit's floor asked for 0.5 m/s (it walks at its stair
     // speed, 0.3 m/s, near the steps), with the base pitched with the ground's slope
@@ -285,7 +288,7 @@ fn the_expert_climbs_out_of_the_course_s_deepest_pit() {
 #[test]
 fn the_expert_crosses_the_highest_boxes() {
     use rand::SeedableRng;
-    use sim::terrain::{ROUGH_SET, SubTerrain, Tile};
+    use sim_core::terrain::{ROUGH_SET, SubTerrain, Tile};
     // Boxes of +-0.115 m (difficulty 0.95), from the 2 m platform out over the grid at 0.5 and
     // 1.0 m/s, forward and diagonally, two fields each: with its swings over the highest ground on
     // their way and its footholds off the edges (`GaitParams` defaults), it falls at most once in
@@ -313,8 +316,7 @@ fn the_expert_crosses_the_highest_boxes() {
         if r.fell {
             falls.push(seed);
         } else if command[2] == 0.0 {
-            let asked =
-                command[0].min(sim::walking_expert::GaitParams::default().stair_max_speed_m_s);
+            let asked = command[0].min(experts::walking::GaitParams::default().stair_max_speed_m_s);
             assert!(r.mean_vx_m_s > 0.5 * asked, "seed {seed}: it went on");
         }
     }
@@ -323,9 +325,9 @@ fn the_expert_crosses_the_highest_boxes() {
 
 #[test]
 fn footholds_on_an_edge_move_to_flat_ground_nearby() {
+    use experts::walking::foothold::{SEARCH_RADIUS_M, off_edges, relief_m};
     use rand::SeedableRng;
-    use sim::terrain::{ROUGH_SET, SubTerrain, Tile};
-    use sim::walking_expert::foothold::{SEARCH_RADIUS_M, off_edges, relief_m};
+    use sim_core::terrain::{ROUGH_SET, SubTerrain, Tile};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let stairs = Terrain::single(Tile::generate(
         SubTerrain::PyramidStairs,
@@ -377,13 +379,13 @@ fn footholds_on_an_edge_move_to_flat_ground_nearby() {
 #[test]
 fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_the_flat() {
     use controller::gait::Gait;
+    use experts::walking::{GaitParams, WalkingExpert};
     use sim::staircase::{StaircaseOptions, expert_step, world_on_approach};
-    use sim::walking_expert::{GaitParams, WalkingExpert};
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let (mut w, _) = world_on_approach(
         &model,
         &StaircaseOptions::default(),
-        sim::robot::MassRandomisation::default(),
+        sim_core::robot::MassRandomisation::default(),
     );
     let mut expert = WalkingExpert::default();
     expert.gait = GaitParams {
@@ -439,27 +441,27 @@ fn near_a_staircase_the_stair_walk_lifts_one_foot_at_a_time_and_trots_again_on_t
 /// The walking expert with `gait` on the approach of a 0.18 m / 0.28 m staircase (the scenario's
 /// default), with the staircase.
 fn expert_before_a_flight(
-    gait: sim::walking_expert::GaitParams,
+    gait: experts::walking::GaitParams,
 ) -> (
     SimWorld,
-    sim::terrain::Staircase,
-    sim::walking_expert::WalkingExpert,
+    sim_core::terrain::Staircase,
+    experts::walking::WalkingExpert,
 ) {
     use sim::staircase::{StaircaseOptions, world_on_approach};
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let (w, stairs) = world_on_approach(
         &model,
         &StaircaseOptions::default(),
-        sim::robot::MassRandomisation::default(),
+        sim_core::robot::MassRandomisation::default(),
     );
-    let mut expert = sim::walking_expert::WalkingExpert::default();
+    let mut expert = experts::walking::WalkingExpert::default();
     expert.gait = gait;
     (w, stairs, expert)
 }
 
 fn step_down_heights_m(swing_reach_fraction: f32) -> Vec<f32> {
     use sim::staircase::expert_step;
-    let (mut w, _, mut expert) = expert_before_a_flight(sim::walking_expert::GaitParams {
+    let (mut w, _, mut expert) = expert_before_a_flight(experts::walking::GaitParams {
         swing_reach_fraction,
         ..Default::default()
     });
@@ -502,8 +504,7 @@ fn a_swing_down_a_tread_ends_near_the_lower_tread() {
         m.sort_by(f32::total_cmp);
         m[m.len() / 2]
     };
-    let early =
-        step_down_heights_m(sim::walking_expert::GaitParams::default().swing_reach_fraction);
+    let early = step_down_heights_m(experts::walking::GaitParams::default().swing_reach_fraction);
     let late = step_down_heights_m(1.0);
     assert!(early.len() >= 8, "steps down: {early:?}");
     // Measured: medians 0.05 m with the early move across, 0.10 m with the move across until
@@ -517,11 +518,7 @@ fn a_swing_down_a_tread_ends_near_the_lower_tread() {
 /// The walking expert up a 0.18 m / 0.28 m flight from its approach, asked for `speed_m_s`: the
 /// tick its base reached the landing (within `ticks`), and its fastest speed along the flight
 /// averaged over a second.
-fn climb(
-    gait: sim::walking_expert::GaitParams,
-    speed_m_s: f32,
-    ticks: usize,
-) -> (Option<usize>, f32) {
+fn climb(gait: experts::walking::GaitParams, speed_m_s: f32, ticks: usize) -> (Option<usize>, f32) {
     use sim::staircase::expert_step;
     let (mut w, stairs, mut expert) = expert_before_a_flight(gait);
     let (foot, landing) = (-stairs.flight_foot_m(), -stairs.landing_edge_m());
@@ -545,7 +542,7 @@ fn climb(
 
 #[test]
 fn up_a_flight_the_expert_walks_at_its_stair_speed_and_does_not_stall() {
-    use sim::walking_expert::GaitParams;
+    use experts::walking::GaitParams;
     let gait = GaitParams::default();
     // Asked for 1 m/s, it climbs at most at its stair speed (0.3 m/s) and reaches the landing;
     // measured: at tick 1565 (31.3 s), at most 0.22 m/s over any second on the flight (at tick 664

@@ -64,7 +64,7 @@ fn run_scripted(loaded: &LoadedPolicy, ticks: u32) -> Vec<ActuatorFrame> {
 
 fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
     // FNV-1a over the postcard encoding: bit-exact, independent of std's hasher.
-    sim::fingerprint::fnv1a(
+    sim_core::fingerprint::fnv1a(
         outputs
             .iter()
             .flat_map(|o| postcard::to_allocvec(o).expect("an actuator frame encodes")),

@@ -14,8 +14,8 @@ use std::time::Instant;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sim::env::{EnvConfig, VecEnv};
-use sim::robot::RobotModel;
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::RobotModel;
 
 use crate::algorithms::{Dataset, DistillConfig, Distiller, Ppo, PpoConfig};
 use crate::modules::gemm::{REDUCTION_BLOCK, ROW_BLOCK};

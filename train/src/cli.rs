@@ -14,7 +14,7 @@ mod warm_start;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use controller::layout::{ActionKind, LocomotionMode};
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::robot::{RobotModel, default_urdf_path};
 
 use crate::TrainError;
 
@@ -35,6 +35,10 @@ pub use warm_start::WarmStartArgs;
     about = "PPO teachers and mode-conditioned distillation for the tqw controller"
 )]
 pub struct Cli {
+    /// The repository's fixtures folder (URDF, policies; default: the `fixtures/` of the working
+    /// folder or of its nearest parent that has one, or `$TQW_FIXTURES`).
+    #[arg(long, global = true)]
+    pub fixtures: Option<std::path::PathBuf>,
     /// The subcommand.
     #[command(subcommand)]
     pub command: Cmd,
@@ -127,6 +131,11 @@ pub enum Cmd {
 
 /// Runs the subcommand of `cli`.
 pub fn run(cli: Cli) -> Result<(), TrainError> {
+    if let Some(dir) = &cli.fixtures {
+        sim_core::fixtures::set_dir(dir).map_err(|e| TrainError::malformed(dir, e))?;
+    }
+    sim_core::fixtures::check()
+        .map_err(|e| TrainError::malformed(std::path::Path::new("fixtures"), e))?;
     let urdf = default_urdf_path();
     let model = RobotModel::from_urdf_file(&urdf).map_err(|e| TrainError::malformed(&urdf, e))?;
     match cli.command {

@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use sim::env::{REWARD_TERMS, RewardWeights};
+use sim_core::env::{REWARD_TERMS, RewardWeights};
 
 use crate::TrainError;
 use crate::algorithms::{DistillConfig, PpoConfig};

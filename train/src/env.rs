@@ -18,21 +18,21 @@ pub trait VecEnv {
     fn step(&mut self, actions: &[f32]) -> (Vec<f32>, Vec<bool>, Vec<bool>);
 }
 
-impl VecEnv for sim::env::VecEnv {
+impl VecEnv for sim_core::env::VecEnv {
     fn num_envs(&self) -> usize {
-        sim::env::VecEnv::num_envs(self)
+        sim_core::env::VecEnv::num_envs(self)
     }
     fn obs_dim(&self) -> usize {
-        sim::env::VecEnv::obs_dim(self)
+        sim_core::env::VecEnv::obs_dim(self)
     }
     fn action_dim(&self) -> usize {
-        sim::env::VecEnv::action_dim(self)
+        sim_core::env::VecEnv::action_dim(self)
     }
     fn observations(&self) -> &[f32] {
-        sim::env::VecEnv::observations(self)
+        sim_core::env::VecEnv::observations(self)
     }
     fn step(&mut self, actions: &[f32]) -> (Vec<f32>, Vec<bool>, Vec<bool>) {
-        let r = sim::env::VecEnv::step(self, actions);
+        let r = sim_core::env::VecEnv::step(self, actions);
         (r.rewards, r.dones, r.timeouts)
     }
 }

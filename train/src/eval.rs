@@ -5,8 +5,8 @@
 use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
 use controller::policy::{Policy, PolicyFile};
 use rayon::prelude::*;
-use sim::env::{EnvConfig, EpisodeEnd, VecEnv};
-use sim::robot::RobotModel;
+use sim_core::env::{EnvConfig, EpisodeEnd, VecEnv};
+use sim_core::robot::RobotModel;
 
 /// Figures over the evaluated episodes.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -36,7 +36,7 @@ pub struct EvalReport {
     /// Passenger masses and disturbances randomised as in training (false: the nominal passenger).
     pub passenger_randomised: bool,
     /// Physics settings (the training's unless the reference's 200 Hz was asked for).
-    pub physics: sim::world::PhysicsConfig,
+    pub physics: sim_core::world::PhysicsConfig,
     /// Falls and episodes per curriculum level, `[falls, episodes]`, level 0 first.
     pub falls_by_level: Vec<[u32; 2]>,
     /// RMS planar tracking error of the episodes at each curriculum level, m/s, level 0 first.
@@ -103,14 +103,14 @@ pub struct Diagnosis {
     /// Evaluate on these sub-terrains only, episode `i` on the `i % n`-th (a diagnosis; default:
     /// the mode's training sub-terrains), e.g. `--terrains boxes`.
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
-    pub terrains: Vec<sim::terrain::SubTerrain>,
+    pub terrains: Vec<sim_core::terrain::SubTerrain>,
     /// Exact sensors, without the reference's noise (a diagnosis; the course scenario's default).
     #[arg(long)]
     pub no_noise: bool,
     /// The sub-terrains' parameter ranges (a diagnosis; default: the training's, `rough`):
     /// `course` is the long course's (stairs to 0.15 m, boxes to 0.10 m, no slopes).
     #[arg(long, value_enum)]
-    pub terrain_set: Option<sim::terrain::TerrainSetName>,
+    pub terrain_set: Option<sim_core::terrain::TerrainSetName>,
     /// Draw the episodes' levels from `LO..=HI` only (a diagnosis; default: all ten, 0..=9), e.g.
     /// `--levels 7 9` for the tiles of the long course's hardest rows.
     #[arg(long, num_args = 2, value_names = ["LO", "HI"])]
@@ -135,17 +135,17 @@ impl Diagnosis {
             cfg.commands.yaw_rate_rad_s = w.abs();
         }
         if self.nominal_passenger {
-            cfg.passenger = sim::passenger::PassengerConfig::NOMINAL;
+            cfg.passenger = sim_core::passenger::PassengerConfig::NOMINAL;
         }
         if self.reference_physics {
-            cfg.physics = sim::world::PhysicsConfig::REFERENCE_200HZ;
+            cfg.physics = sim_core::world::PhysicsConfig::REFERENCE_200HZ;
         }
         if self.one_step_20ms {
-            cfg.physics = sim::world::PhysicsConfig::ONE_STEP_20MS;
+            cfg.physics = sim_core::world::PhysicsConfig::ONE_STEP_20MS;
         }
         cfg.physics.locked_wheel_joints |= self.walking_only_model;
         if self.no_noise {
-            cfg.noise = sim::sensors::SensorNoise::NONE;
+            cfg.noise = sim_core::sensors::SensorNoise::NONE;
         }
         if let Some(t) = self.max_tilt {
             cfg.max_tilt_rad = t;
@@ -228,13 +228,13 @@ pub fn evaluate_analytic_wheeled(
         seed,
         diagnosis,
     );
-    let driver = sim::baseline::WheeledBaseline::new(&model);
+    let driver = experts::wheeled::WheeledBaseline::new(&model);
     evaluate_actor(model, cfg, |env| {
         crate::algorithms::analytic_actions(&driver, env)
     })
 }
 
-/// Evaluates the model-based walking expert (`sim::walking_expert::WalkingExpert`, privileged: it
+/// Evaluates the model-based walking expert (`experts::walking::WalkingExpert`, privileged: it
 /// reads each environment's world) in the walking teacher's action space: what the walking
 /// teacher is to be cloned from.
 pub fn evaluate_walking_expert(
@@ -251,7 +251,7 @@ pub fn evaluate_walking_expert(
         diagnosis,
     );
     let gait = diagnosis.expert.gait();
-    let mut experts = sim::walking_expert::WalkingExperts::with_gait(cfg.num_envs, gait);
+    let mut experts = experts::walking::WalkingExperts::with_gait(cfg.num_envs, gait);
     evaluate_actor(model, cfg, move |env| experts.actions(env))
 }
 
@@ -288,7 +288,8 @@ pub fn evaluate_actor(
         vx_range_m_s: env.config().commands.vx_m_s,
         vy_range_m_s: env.config().commands.vy_m_s,
         yaw_rate_max_rad_s: env.config().commands.yaw_rate_rad_s,
-        passenger_randomised: env.config().passenger != sim::passenger::PassengerConfig::NOMINAL,
+        passenger_randomised: env.config().passenger
+            != sim_core::passenger::PassengerConfig::NOMINAL,
         physics: env.config().physics,
         falls_by_level: {
             let mut by_level = falls_by(&ends, |e| e.level);
@@ -333,15 +334,15 @@ fn ends_by_cause(ends: &[EpisodeEnd]) -> Vec<(String, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sim::env::EndCause;
-    use sim::terrain::SubTerrain;
+    use sim_core::env::EndCause;
+    use sim_core::terrain::SubTerrain;
 
     fn end(level: u32, timeout: bool) -> EpisodeEnd {
         EpisodeEnd {
             env: 0,
             steps: 10,
             return_: 0.0,
-            terms: [0.0; sim::env::NUM_REWARD_TERMS],
+            terms: [0.0; sim_core::env::NUM_REWARD_TERMS],
             cause: if timeout {
                 EndCause::TimeOut
             } else {
@@ -389,13 +390,13 @@ mod tests {
                 terrains: vec![],
                 no_noise: false,
                 walking_only_model: false,
-                terrain_set: Some(sim::terrain::TerrainSetName::Course),
+                terrain_set: Some(sim_core::terrain::TerrainSetName::Course),
                 levels: None,
                 max_tilt: None,
             },
         );
-        assert_eq!(narrowed.terrain_set, sim::terrain::COURSE_SET);
-        assert_eq!(reference.terrain_set, sim::terrain::ROUGH_SET);
+        assert_eq!(narrowed.terrain_set, sim_core::terrain::COURSE_SET);
+        assert_eq!(reference.terrain_set, sim_core::terrain::ROUGH_SET);
         assert_eq!(narrowed.commands.vx_m_s, [0.2, 0.4]);
         assert_eq!(narrowed.commands.vy_m_s, [-0.3, 0.3]);
         assert_eq!(narrowed.commands.yaw_rate_rad_s, 0.0);
@@ -403,10 +404,16 @@ mod tests {
             narrowed.commands.heading_gain,
             training.commands.heading_gain
         );
-        assert_eq!(narrowed.passenger, sim::passenger::PassengerConfig::NOMINAL);
+        assert_eq!(
+            narrowed.passenger,
+            sim_core::passenger::PassengerConfig::NOMINAL
+        );
         assert_eq!(narrowed.noise, training.noise);
         assert_eq!(reference.physics, training.physics);
-        assert_eq!(narrowed.physics, sim::world::PhysicsConfig::REFERENCE_200HZ);
+        assert_eq!(
+            narrowed.physics,
+            sim_core::world::PhysicsConfig::REFERENCE_200HZ
+        );
         assert!(!reference.physics.locked_wheel_joints);
         let locked = Diagnosis {
             walking_only_model: true,
@@ -422,7 +429,7 @@ mod tests {
         };
         let boxes_exact = eval_config(kind, walking, 4, 7, &boxes_exact);
         assert_eq!(boxes_exact.curriculum.kinds, vec![SubTerrain::Boxes]);
-        assert_eq!(boxes_exact.noise, sim::sensors::SensorNoise::NONE);
+        assert_eq!(boxes_exact.noise, sim_core::sensors::SensorNoise::NONE);
         assert_eq!(reference.curriculum.kinds, training.curriculum.kinds);
         assert_eq!(reference.curriculum.max_initial_level, 9);
         assert_eq!(reference.curriculum.min_initial_level, 0);

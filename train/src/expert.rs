@@ -1,14 +1,14 @@
 //! The walking expert's options as `train eval --walking-expert`, `train warm-start --mode walking`
-//! and `train distill --walking-expert` take them: which of [`sim::walking_expert::GaitParams`]'s
+//! and `train distill --walking-expert` take them: which of [`experts::walking::GaitParams`]'s
 //! terrain refinements to switch off or tune (a diagnosis, or to reproduce a run made before them).
 
-use sim::walking_expert::GaitParams;
+use experts::walking::GaitParams;
 
 /// Switches for the walking expert's terrain refinements (both on by default).
 #[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
 pub struct ExpertOptions {
     /// The walking expert keeps footholds that land on step and box edges instead of moving them
-    /// to flat ground nearby (`sim::walking_expert::foothold`; before 2026-12-18's tenth session).
+    /// to flat ground nearby (`experts::walking::foothold`; before 2026-12-18's tenth session).
     #[arg(long)]
     pub expert_footholds_on_edges: bool,
     /// The walking expert lifts each swing over the higher of lift-off and touch-down only, not

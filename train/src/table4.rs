@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 
 use controller::layout::LocomotionMode;
-use sim::robot::RobotModel;
+use sim_core::robot::RobotModel;
 
 use crate::eval::{Diagnosis, EvalReport, evaluate};
 

@@ -6,8 +6,8 @@
 use controller::layout::{ActionKind, STUDENT_OBS_DIM};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sim::env::EnvConfig;
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::env::EnvConfig;
+use sim_core::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{
     Dataset, DistillConfig, Distiller, collect, collect_walking_expert,
     collect_walking_expert_labels,
@@ -59,7 +59,7 @@ fn student_learns_a_teacher_function() {
 }
 
 fn fixture(name: &str) -> (Vec<u8>, Vec<f32>) {
-    let bytes = std::fs::read(sim::policy_io::fixture_policy(name)).unwrap();
+    let bytes = std::fs::read(sim_core::policy_io::fixture_policy(name)).unwrap();
     let file = controller::policy::PolicyFile::parse(&bytes).unwrap();
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).unwrap();
@@ -115,7 +115,7 @@ fn under_a_student_driver_the_teacher_labels_the_rows() {
 #[test]
 fn the_walking_expert_labels_student_rows_as_it_labels_its_clone() {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let gait = sim::walking_expert::GaitParams::default();
+    let gait = experts::walking::GaitParams::default();
     let rows =
         collect_walking_expert_labels(model.clone(), EnvConfig::walking(3, 2), &gait, None, 6);
     assert_eq!(rows.len(), 18);

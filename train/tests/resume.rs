@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use sim::env::{EnvConfig, VecEnv};
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{Ppo, PpoConfig};
 use train::runners::{CHECKPOINT_FILE, ENVS_FILE, OnPolicyRunner, ResumeEnvs};
 

@@ -9,7 +9,7 @@ use train::config::TrainConfig;
 #[test]
 fn distill_saves_the_epochs_and_seed_it_runs_with() {
     let dir = std::env::temp_dir().join(format!("tqw-saved-config-{}", std::process::id()));
-    let wheeled = sim::policy_io::fixture_policy("wheeled.postcard");
+    let wheeled = sim_core::policy_io::fixture_policy("wheeled.postcard");
     let cli = Cli::try_parse_from([
         "train",
         "distill",

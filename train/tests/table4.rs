@@ -1,8 +1,8 @@
 //! `train table4` on two episodes with the shipped policies: a walking and a wheeled row, each
 //! teacher and the student evaluated on the same environments, the paper's figures beside them.
 
-use sim::policy_io::fixture_policy;
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::policy_io::fixture_policy;
+use sim_core::robot::{RobotModel, default_urdf_path};
 use train::table4::{LoadedPolicy, PAPER_TABLE4, markdown, table4};
 
 #[test]

@@ -5,8 +5,8 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sim::env::{EnvConfig, VecEnv};
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{Dataset, DistillConfig, Distiller, Ppo, PpoCheckpoint, PpoConfig};
 use train::modules::MlpState;
 use train::modules::gemm::{REDUCTION_BLOCK, ROW_BLOCK};
@@ -142,7 +142,7 @@ fn an_evaluation_gives_the_same_report_on_one_and_two_threads() {
     // The shipped student walking, 4 episodes: every figure of the report, bit for bit.
     let evaluate = || {
         let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-        let bytes = std::fs::read(sim::policy_io::fixture_policy("student.postcard")).unwrap();
+        let bytes = std::fs::read(sim_core::policy_io::fixture_policy("student.postcard")).unwrap();
         let file = controller::policy::PolicyFile::parse(&bytes).unwrap();
         let mut params = vec![0.0; file.param_count()];
         file.read_params(&mut params).unwrap();

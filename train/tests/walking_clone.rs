@@ -4,7 +4,7 @@
 
 use controller::layout::{ACTION_CLIP, ActionKind, MAX_ACTION_DIM, WALKING_ACTION_DIM};
 use controller::policy::{Policy, PolicyFile};
-use sim::robot::{RobotModel, default_urdf_path};
+use sim_core::robot::{RobotModel, default_urdf_path};
 use train::algorithms::collect_walking_expert;
 
 /// The largest RMS error, raw action units (`0.1 rad` of joint target each), over all held-out rows
@@ -24,17 +24,17 @@ fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
     // pitch up a flight and its footholds moved forward off edges (2026-12-24), which the clone has
     // not learnt; with the first the error is 0.351. A re-clone (issue 31's re-ship) restores the
     // default here.
-    let gait = sim::walking_expert::GaitParams::as_first_cloned();
+    let gait = experts::walking::GaitParams::as_first_cloned();
     let data = collect_walking_expert(
         model,
-        sim::env::EnvConfig::walking(16, 9_999).at_every_level(),
+        sim_core::env::EnvConfig::walking(16, 9_999).at_every_level(),
         &gait,
         None,
         0.0,
         0.0,
         200,
     );
-    let bytes = std::fs::read(sim::policy_io::fixture_policy("walking.postcard")).unwrap();
+    let bytes = std::fs::read(sim_core::policy_io::fixture_policy("walking.postcard")).unwrap();
     let file = PolicyFile::parse(&bytes).unwrap();
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).unwrap();

@@ -6,9 +6,9 @@ use controller::actuate::map_action;
 use controller::layout::{
     ActionKind, JointKind, LEGS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, joint_index,
 };
-use sim::baseline::WheeledBaseline;
-use sim::env::EnvConfig;
-use sim::robot::{RobotModel, default_urdf_path};
+use experts::wheeled::WheeledBaseline;
+use sim_core::env::EnvConfig;
+use sim_core::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{DistillConfig, PpoConfig, analytic_action, collect_analytic};
 use train::runners::{Expert, OnPolicyRunner, ResumeEnvs, WarmStart, warm_start};
 
@@ -124,7 +124,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // Under the expert: walking teacher rows (246 observations, 12 actions), finite labels.
     let data = train::algorithms::collect_walking_expert(
         model(),
-        sim::env::EnvConfig::walking(8, 5),
+        sim_core::env::EnvConfig::walking(8, 5),
         &Default::default(),
         None,
         0.0,
@@ -143,7 +143,7 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // The same labels again from the same seed (collection is deterministic).
     let again = train::algorithms::collect_walking_expert(
         model(),
-        sim::env::EnvConfig::walking(8, 5),
+        sim_core::env::EnvConfig::walking(8, 5),
         &Default::default(),
         None,
         0.0,

@@ -20,7 +20,7 @@ pub const TILT_STOP_RAD: f32 = 0.6;
 /// beyond it, less than 0.2 rad is left before [`TILT_FALLEN_RAD`].
 pub const TILT_ABSOLUTE_STOP_RAD: f32 = 0.8;
 /// Tilt at which the robot counts as fallen, rad (57 deg): the training environments' termination
-/// threshold (`sim::env::EnvConfig::max_tilt_rad`).
+/// threshold (`sim_core::env::EnvConfig::max_tilt_rad`).
 pub const TILT_FALLEN_RAD: f32 = 1.0;
 /// Angular rate (norm of the gyro vector) that raises a warning, rad/s: above what the policies show
 /// on the training terrains with the REFERENCE 6 disturbances (measured by the sim fault scenarios).
@@ -29,7 +29,7 @@ pub const ANGULAR_RATE_WARN_RAD_S: f32 = 1.5;
 pub const ANGULAR_RATE_STOP_RAD_S: f32 = 4.0;
 /// A position joint further than this from last tick's target is not following, rad: above the lag of
 /// a thigh at full torque under kp 500 (200 N m / 500 = 0.4 rad), below the 0.65 rad of a wheeled-mode
-/// calf whose drive has died and whose foot has dropped onto the ground (`sim/tests/safety.rs`).
+/// calf whose drive has died and whose foot has dropped onto the ground (`sim/core/tests/safety.rs`).
 pub const TRACKING_ERROR_LIMIT_RAD: f32 = 0.5;
 /// ... for at least this long: longer than a swing phase's transient (about 0.3 s).
 pub const TRACKING_ERROR_TIME: Duration = Duration::from_millis(500);

@@ -217,7 +217,7 @@ const fn kind_spec(kind: JointKind) -> KindSpec {
         // with the 107 kg robot (it needs about 10 N m per wheel, i.e. 33 rad/s of speed error).
         // kd 100 N m s/rad with a 60 N m limit is this project's choice: the rear wheels carry two
         // thirds of the load up the slope and need about 15 N m each, 0.15 rad/s of error at kd 100
-        // (0.4 at kd 40). Measured up the steepest slope for 0.5 m/s (sim/tests/baseline.rs, with the
+        // (0.4 at kd 40). Measured up the steepest slope for 0.5 m/s (sim/experts/tests/wheeled.rs, with the
         // wheel's reflected rotor inertia of scripts/make_urdf.py): kd 40 0.456, kd 100 0.476,
         // kd 200 0.482 m/s; the rest is the lightly loaded front wheels' slip.
         JointKind::Wheel => KindSpec {

@@ -169,7 +169,7 @@ const fn pose(spec: PoseSpec) -> [f32; NUM_JOINTS] {
 /// Walking posture and the walking teacher's action offsets, rad: hips abducted 0.1 (left +), thighs
 /// 0.8 front / 1.0 rear, calves -1.5, steering 0 (REFERENCE 1.7, `WALKING_OFFSET`, except the hips:
 /// the reference's 0 puts the feet 0.38 m apart under a centre of mass 0.8 m up, which tips at a 0.16
-/// side slope; at 0.1 it stands to 0.24, `sim/tests/tipping.rs`). 0.1 is the wheeled posture's and the
+/// side slope; at 0.1 it stands to 0.24, `sim/core/tests/tipping.rs`). 0.1 is the wheeled posture's and the
 /// crossover pose's hip angle, so a transformation moves no hip and slides no foot sideways.
 pub const WALKING_POSE_RAD: [f32; NUM_JOINTS] = pose(PoseSpec {
     hip_left_rad: 0.1,

@@ -4,7 +4,7 @@
 //! lower (about y) -> foot }. The steering joint (upper2, about z) and the wheel spin turn about axes
 //! through the wheel centre, so they do not move it. The numbers are the joint origins of
 //! `fixtures/quadruped_wheelchair.urdf` (written by `scripts/make_urdf.py` from the B2 origins of
-//! REFERENCE A and the wheel geometry of REFERENCE 1.3); `sim/tests/stance_kinematics.rs` checks them
+//! REFERENCE A and the wheel geometry of REFERENCE 1.3); `sim/core/tests/stance_kinematics.rs` checks them
 //! against that file through `sim`'s URDF model.
 //!
 //! Projecting along gravity makes the contact *points* unnecessary: a wheel touches the ground one

@@ -21,11 +21,11 @@ use controller::time::{CONTROL_PERIOD, Instant};
 use hil_proto::{FromFirmware, LinkClock, LinkCounts, LinkError, MAX_FRAME, ToFirmware};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sim::passenger::{PassengerConfig, PassengerDisturbance};
-use sim::policy_io::PolicyData;
-use sim::robot::{RobotModel, default_urdf_path};
-use sim::sensors::{SensorNoise, read_sensors};
-use sim::spawn::flat_world;
+use sim_core::passenger::{PassengerConfig, PassengerDisturbance};
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::sensors::{SensorNoise, read_sensors};
+use sim_core::spawn::flat_world;
 
 use qemu::{Qemu, QemuError};
 
@@ -83,13 +83,7 @@ const RESET_AT: u32 = 180;
 const DEAD_LINK_WAIT: Duration = Duration::from_secs(600);
 
 fn default_policy() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/policy");
-    let trained = dir.join("student.postcard");
-    if trained.exists() {
-        trained
-    } else {
-        dir.join("untrained_student.postcard")
-    }
+    sim_core::policy_io::default_policy_path().0
 }
 
 /// The operator's script: still, roll forward, still, ask for walking.
@@ -397,7 +391,7 @@ fn print_report(
 /// Replays the golden trace at `path` through the firmware; returns the ticks compared and the
 /// first mismatching tick.
 fn replay_golden(cli: &Cli, path: &std::path::Path) -> Result<(usize, Option<usize>), String> {
-    let trace = sim::golden::load(path)?;
+    let trace = sim_core::golden_trace::load(path).map_err(|e| e.to_string())?;
     if trace.initial_mode != LocomotionMode::Wheeled {
         return Err(format!(
             "{}: starts {:?}; the firmware's controller starts wheeled",
@@ -408,7 +402,7 @@ fn replay_golden(cli: &Cli, path: &std::path::Path) -> Result<(usize, Option<usi
     let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
     let bytes =
         std::fs::read(&policy_path).map_err(|e| format!("{}: {e}", policy_path.display()))?;
-    if trace.policy_crc != sim::golden::crc32(&bytes) {
+    if trace.policy_crc != sim_core::golden_trace::crc32(&bytes) {
         return Err(format!(
             "{} was recorded with another policy than {}; `cargo run -p sim -- golden --bless`",
             path.display(),

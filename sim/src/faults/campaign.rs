@@ -3,8 +3,8 @@
 use rayon::prelude::*;
 
 use super::trial::{Activity, FaultKind, TrialOutcome, run_trial};
-use crate::policy_io::PolicyData;
-use crate::robot::RobotModel;
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::RobotModel;
 
 /// The trials of a campaign, in (kind, activity, trial) order.
 #[derive(Clone, Debug, serde::Serialize)]

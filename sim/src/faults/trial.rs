@@ -12,12 +12,12 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 
-use crate::closed_loop::{ClosedLoop, FallCause};
-use crate::passenger::PassengerConfig;
-use crate::policy_io::PolicyData;
-use crate::robot::{JointFault, RobotModel};
-use crate::sensors::SensorNoise;
-use crate::spawn::flat_closed_loop;
+use sim_core::closed_loop::{ClosedLoop, FallCause};
+use sim_core::passenger::PassengerConfig;
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::{JointFault, RobotModel};
+use sim_core::sensors::SensorNoise;
+use sim_core::spawn::flat_closed_loop;
 
 /// One kind of injected fault.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum, serde::Serialize)]
@@ -414,8 +414,11 @@ fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
             let heading = rng.random_range(0.0..core::f32::consts::TAU);
             let shift = Vector::new(heading.cos(), heading.sin(), 0.0) * LEAN_SHIFT_M;
             // The moment of the shifted weight about the seat: shift x (0, 0, -m g).
-            let torque_nm =
-                shift.cross(Vector::new(0.0, 0.0, -mass_kg * crate::world::GRAVITY_M_S2));
+            let torque_nm = shift.cross(Vector::new(
+                0.0,
+                0.0,
+                -mass_kg * sim_core::world::GRAVITY_M_S2,
+            ));
             let ramp_ticks = (LEAN_TIME_S / CONTROL_PERIOD.as_secs_f32()).round() as u32;
             (
                 Injection::PassengerLean {

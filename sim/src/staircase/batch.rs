@@ -8,9 +8,9 @@ use std::ops::RangeInclusive;
 use rayon::prelude::*;
 
 use super::{FlightPhase, StaircaseEnd, StaircaseOptions};
-use crate::policy_io::PolicyData;
-use crate::robot::RobotModel;
 use crate::scenario::{RunOptions, ScenarioKind, Summary, run};
+use sim_core::policy_io::PolicyData;
+use sim_core::robot::RobotModel;
 
 /// The staircase runs of a batch, riser by riser, each in seed order.
 #[derive(Clone, Debug, serde::Serialize)]

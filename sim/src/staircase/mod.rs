@@ -10,7 +10,7 @@ pub mod batch;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use crate::terrain::{RISERS_PER_FLIGHT, Staircase, SubTerrain, Terrain, Tile, TileGeometry};
+use sim_core::terrain::{RISERS_PER_FLIGHT, Staircase, SubTerrain, Terrain, Tile, TileGeometry};
 
 /// How the staircase scenario is laid out and driven.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -123,14 +123,14 @@ pub struct StaircaseOutcome {
 }
 
 /// The staircase tile of `options` at the origin, its difficulty set from the riser over
-/// [`crate::terrain::RISER_RANGE_M`].
+/// [`sim_core::terrain::RISER_RANGE_M`].
 pub fn staircase_terrain(options: &StaircaseOptions) -> (Terrain, Staircase) {
     let stairs = Staircase {
         riser_m: options.riser_m,
         tread_m: options.tread_m,
         risers: RISERS_PER_FLIGHT,
     };
-    let [lo, hi] = crate::terrain::RISER_RANGE_M;
+    let [lo, hi] = sim_core::terrain::RISER_RANGE_M;
     let tile = Tile {
         kind: if options.riser_m >= 0.0 {
             SubTerrain::Staircase
@@ -148,21 +148,21 @@ pub fn staircase_terrain(options: &StaircaseOptions) -> (Terrain, Staircase) {
 /// approach, [`START_BEFORE_FOOT_M`] before the first riser and facing up it (no jitter), carrying
 /// `masses`, at the default physics.
 pub fn world_on_approach(
-    model: &crate::robot::RobotModel,
+    model: &sim_core::robot::RobotModel,
     options: &StaircaseOptions,
-    masses: crate::robot::MassRandomisation,
-) -> (crate::world::SimWorld, Staircase) {
+    masses: sim_core::robot::MassRandomisation,
+) -> (sim_core::world::SimWorld, Staircase) {
     let (terrain, stairs) = staircase_terrain(options);
-    let q = crate::spawn::posture(controller::layout::LocomotionMode::Walking);
-    let mut world = crate::world::SimWorld::new(
+    let q = sim_core::spawn::posture(controller::layout::LocomotionMode::Walking);
+    let mut world = sim_core::world::SimWorld::new(
         model,
         terrain,
         rapier3d::math::Pose::IDENTITY,
         &q,
         masses,
-        crate::world::PhysicsConfig::default(),
+        sim_core::world::PhysicsConfig::default(),
     );
-    crate::spawn::place_on_ground(
+    sim_core::spawn::place_on_ground(
         &mut world,
         -stairs.flight_foot_m() - START_BEFORE_FOOT_M,
         0.0,
@@ -195,12 +195,12 @@ pub const EXPERT_STAND_TICKS: usize = 25;
 /// the world steps one tick under its targets. Returns what the expert decided. For the traces and
 /// tests that watch the expert's own steps (`walk_diag`, `staircase_steps`).
 pub fn expert_step(
-    world: &mut crate::world::SimWorld,
-    expert: &mut crate::walking_expert::WalkingExpert,
+    world: &mut sim_core::world::SimWorld,
+    expert: &mut experts::walking::WalkingExpert,
     tick: usize,
     speed_m_s: f32,
-) -> crate::walking_expert::WalkingTick {
-    let yaw = crate::closed_loop::rpy(world.base_pose().rotation)[2];
+) -> experts::walking::WalkingTick {
+    let yaw = sim_core::closed_loop::rpy(world.base_pose().rotation)[2];
     let command = if tick < EXPERT_STAND_TICKS {
         [0.0; 3]
     } else {
@@ -211,7 +211,7 @@ pub fn expert_step(
         command,
         controller::time::CONTROL_PERIOD.as_secs_f32(),
     );
-    world.set_command(crate::spawn::actuator_frame(
+    world.set_command(sim_core::spawn::actuator_frame(
         &decided.targets,
         controller::layout::LocomotionMode::Walking,
     ));

@@ -15,9 +15,9 @@ use controller::layout::{LocomotionMode, MAX_ACTION_DIM};
 use controller::policy::Policy;
 use rayon::prelude::*;
 
-use crate::env::{EnvConfig, VecEnv};
-use crate::robot::RobotModel;
-use crate::terrain::SubTerrain;
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::RobotModel;
+use sim_core::terrain::SubTerrain;
 use spectrum::{Spectrum, Welch, gradient, mean_spectrum};
 
 /// How the sway is measured (REFERENCE 8's procedure by default).
@@ -34,7 +34,7 @@ pub struct SwayConfig {
     /// Top of the common grid, Hz (the reference: 10, or the lowest Nyquist frequency if lower).
     pub grid_max_hz: f64,
     /// Passenger randomisation and disturbances (the reference's by default).
-    pub passenger: crate::passenger::PassengerConfig,
+    pub passenger: sim_core::passenger::PassengerConfig,
 }
 
 impl SwayConfig {
@@ -46,7 +46,7 @@ impl SwayConfig {
             segment: 500,
             grid_points: 1024,
             grid_max_hz: 10.0,
-            passenger: crate::passenger::PassengerConfig::REFERENCE,
+            passenger: sim_core::passenger::PassengerConfig::REFERENCE,
         }
     }
 }
@@ -342,13 +342,13 @@ pub fn spectra_csv(modes: &[ModeSway]) -> String {
 
 /// Writes `sway.csv`, `sway.md`, `sway.json`, one plot per frame and axis
 /// (`psd_{world,seat}_{x,y,z}.svg` and `.png`, walking red, wheeled blue) and `report.md` into `dir`.
-pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), crate::SimError> {
+pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), sim_core::SimError> {
     use plotters::style::RGBAColor;
-    std::fs::create_dir_all(dir).map_err(crate::SimError::Io)?;
-    let io = |r: std::io::Result<()>| r.map_err(crate::SimError::Io);
-    io(std::fs::write(dir.join("sway.csv"), spectra_csv(modes)))?;
+    sim_core::error::create_dir(dir)?;
+    let write = |name: &str, contents: &str| sim_core::error::write_file(&dir.join(name), contents);
+    write("sway.csv", &spectra_csv(modes))?;
     let table = markdown_table(modes);
-    io(std::fs::write(dir.join("sway.md"), &table))?;
+    write("sway.md", &table)?;
     let json: Vec<serde_json::Value> = modes
         .iter()
         .map(|m| {
@@ -362,10 +362,9 @@ pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), crate::SimErro
             })
         })
         .collect();
-    io(std::fs::write(
-        dir.join("sway.json"),
-        serde_json::to_string_pretty(&json).unwrap_or_default(),
-    ))?;
+    let json = serde_json::to_string_pretty(&json)
+        .map_err(|e| sim_core::SimError::encode("sway.json", e))?;
+    write("sway.json", &json)?;
     let mut plots = String::new();
     for frame in ["world", "seat"] {
         for (k, axis) in AXES.iter().enumerate() {
@@ -392,7 +391,7 @@ pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), crate::SimErro
                 "PSD ((m/s^2)^2/Hz)",
                 &series,
             )
-            .map_err(|e| crate::SimError::Io(std::io::Error::other(e.to_string())))?;
+            .map_err(|e| sim_core::SimError::encode(name.as_str(), e))?;
             let png = name.replace(".svg", ".png");
             crate::report::svg_to_png(&dir.join(&name), &dir.join(&png))?;
             let _ = writeln!(plots, "![{frame} {axis}]({name})");
@@ -406,7 +405,7 @@ pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), crate::SimErro
          {table}\n## Spectra (walking red, wheeled blue)\n\n{plots}\nData: `sway.csv` (the averaged \
          spectra), `sway.json`.\n"
     );
-    io(std::fs::write(dir.join("report.md"), report))
+    write("report.md", &report)
 }
 
 #[cfg(test)]

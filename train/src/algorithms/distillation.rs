@@ -11,8 +11,8 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use sim::env::{EnvConfig, VecEnv};
-use sim::robot::RobotModel;
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::RobotModel;
 
 use crate::modules::{Adam, Batch, Mlp, MlpGrads, MlpTape, MlpWorkspace};
 
@@ -145,7 +145,7 @@ pub fn collect_in(
 }
 
 /// [`collect`] in walking mode with the model-based walking expert as the labeller instead of a
-/// walking teacher (`sim::walking_expert`, privileged: it reads each world, with the gait `gait`):
+/// walking teacher (`experts::walking`, privileged: it reads each world, with the gait `gait`):
 /// the student learns walking from the expert the walking teacher was cloned from, not from the
 /// clone's copy of it. The environments are `cfg`'s (`EnvConfig::walking`, perhaps on other
 /// sub-terrains). The expert drives, or `driver` (a student policy: DAgger); each environment's
@@ -153,7 +153,7 @@ pub fn collect_in(
 pub fn collect_walking_expert_labels(
     model: RobotModel,
     mut cfg: EnvConfig,
-    gait: &sim::walking_expert::GaitParams,
+    gait: &experts::walking::GaitParams,
     driver: Option<&Policy<'_>>,
     steps: usize,
 ) -> Dataset {
@@ -165,7 +165,7 @@ pub fn collect_walking_expert_labels(
         cfg.shadow = Some(ActionKind::Student);
     }
     let mut env = VecEnv::new(model, cfg);
-    let mut experts = sim::walking_expert::WalkingExperts::with_gait(num_envs, *gait);
+    let mut experts = experts::walking::WalkingExperts::with_gait(num_envs, *gait);
     let (od, ad) = (env.obs_dim(), env.action_dim());
     let walking_dim = ActionKind::Walking.action_dim();
     let mut data = Dataset::student();

@@ -1,8 +1,8 @@
 //! Behaviour-cloning warm start of the wheeled teacher: before PPO, its actor learns to reproduce an
 //! analytic driver, the reference's gen-1 four-wheel steering (REFERENCE 3.2: per wheel
 //! `v = (vx - wz y, vy + wz x)`, steering `atan2`, speed `|v| / r`) plus, on slopes, a thigh lean
-//! of `sim::baseline::LEAN_PER_PITCH` times the base pitch and a hip abduction of
-//! `sim::baseline::ABDUCTION_PER_ROLL` times the base roll (`sim::baseline::add_slope_posture`).
+//! of `experts::wheeled::LEAN_PER_PITCH` times the base pitch and a hip abduction of
+//! `experts::wheeled::ABDUCTION_PER_ROLL` times the base roll (`experts::wheeled::add_slope_posture`).
 //!
 //! Why: PPO from scratch rarely discovers steering the wheels a quarter turn for a lateral command
 //! (the lateral half of the command range), and the wheeled teacher it trained tracked at 0.26 m/s
@@ -16,11 +16,11 @@ use controller::layout::{
     ActionKind, JOINTS, JointKind, NUM_POSITION_JOINTS, NUM_WHEELS, WHEEL_SPEED_SCALE_RAD_S,
     WHEELED_ACTION_SCALE, WHEELED_POSE_RAD, WHEELED_POSITION_JOINTS, WHEELED_STEERING_SCALE,
 };
+use experts::wheeled::{WheeledBaseline, add_slope_posture, pitch_roll_rad};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sim::baseline::{WheeledBaseline, add_slope_posture, pitch_roll_rad};
-use sim::env::{EnvConfig, VecEnv};
-use sim::robot::RobotModel;
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::RobotModel;
 
 use super::distillation::Dataset;
 use crate::modules::{Batch, Mlp, standard_normal};
@@ -154,7 +154,7 @@ fn collect_labelled(
 
 /// Runs the walking training environments of `cfg` (`EnvConfig::walking`, perhaps on other
 /// sub-terrains) for `steps` ticks and records each state's walking teacher observation with the model-based walking expert's action as its label
-/// (`sim::walking_expert::WalkingExpert`, privileged: it reads each world). The environments are
+/// (`experts::walking::WalkingExpert`, privileged: it reads each world). The environments are
 /// driven by the expert (with the gait settings `gait`), or by `driver` (the clone: DAgger) blended
 /// with the expert by `expert_share`, with Gaussian noise of `noise_std` on every raw action. Each
 /// environment's expert steps by its environment's trot clock (the one the clone observes,
@@ -164,7 +164,7 @@ fn collect_labelled(
 pub fn collect_walking_expert(
     model: RobotModel,
     cfg: EnvConfig,
-    gait: &sim::walking_expert::GaitParams,
+    gait: &experts::walking::GaitParams,
     driver: Option<&Mlp>,
     expert_share: f32,
     noise_std: f32,
@@ -172,7 +172,7 @@ pub fn collect_walking_expert(
 ) -> Dataset {
     let (num_envs, seed) = (cfg.num_envs, cfg.seed);
     let env = VecEnv::new(model, cfg);
-    let mut experts = sim::walking_expert::WalkingExperts::with_gait(num_envs, *gait);
+    let mut experts = experts::walking::WalkingExperts::with_gait(num_envs, *gait);
     collect_labelled(env, driver, expert_share, noise_std, steps, seed, |env| {
         experts.actions(env)
     })

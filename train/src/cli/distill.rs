@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use controller::layout::{ActionKind, STUDENT_ACTION_DIM, STUDENT_OBS_DIM};
 use controller::policy::PolicyFile;
-use sim::robot::RobotModel;
+use sim_core::robot::RobotModel;
 
 use super::policy_files::{initial_student, load_policy_file, parse_kind, policy_of, read_params};
 use crate::TrainError;
@@ -20,7 +20,7 @@ pub struct DistillArgs {
     /// Walking teacher policy file.
     #[arg(long, required_unless_present = "walking_expert")]
     pub walking: Option<PathBuf>,
-    /// Label the walking states with the model-based walking expert (`sim::walking_expert`,
+    /// Label the walking states with the model-based walking expert (`experts::walking`,
     /// privileged), the source the walking teacher was cloned from, instead of a walking teacher.
     #[arg(long, conflicts_with = "walking")]
     pub walking_expert: bool,
@@ -31,11 +31,11 @@ pub struct DistillArgs {
     /// on the `i % n`-th (repeat one to weight it; default: the six training sub-terrains once
     /// each).
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., requires = "walking_expert")]
-    pub walking_terrains: Vec<sim::terrain::SubTerrain>,
+    pub walking_terrains: Vec<sim_core::terrain::SubTerrain>,
     /// With `--walking-expert`: the walking sub-terrains' parameter ranges (`both`: the
     /// training's and the long course's taller stairs in one curriculum).
     #[arg(long, value_enum, default_value = "rough", requires = "walking_expert")]
-    pub walking_terrain_set: sim::terrain::TerrainSetName,
+    pub walking_terrain_set: sim_core::terrain::TerrainSetName,
     /// With `--walking-expert`: also collect as many walking rows again at levels `LO..=HI`
     /// only (on `--walking-hard-terrains`), in the first collection and in every DAgger round:
     /// more of the data where the clone departs from the expert, the long course's tallest
@@ -44,7 +44,7 @@ pub struct DistillArgs {
     pub walking_hard_levels: Option<Vec<u32>>,
     /// The sub-terrains of `--walking-hard-levels`' rows (default: `--walking-terrains`').
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., requires = "walking_hard_levels")]
-    pub walking_hard_terrains: Vec<sim::terrain::SubTerrain>,
+    pub walking_hard_terrains: Vec<sim_core::terrain::SubTerrain>,
     /// Wheeled teacher policy file.
     #[arg(long)]
     pub wheeled: PathBuf,
@@ -169,11 +169,11 @@ enum WalkingLabels {
     /// The model-based walking expert.
     Expert {
         /// Its gait settings.
-        gait: sim::walking_expert::GaitParams,
+        gait: experts::walking::GaitParams,
         /// The sub-terrains it walks on (none: the training's).
-        terrains: Vec<sim::terrain::SubTerrain>,
+        terrains: Vec<sim_core::terrain::SubTerrain>,
         /// Their parameter ranges.
-        terrain_set: sim::terrain::TerrainSet,
+        terrain_set: sim_core::terrain::TerrainSet,
         /// Extra rows at the hardest levels, if any.
         hard: Option<HardRows>,
     },
@@ -184,7 +184,7 @@ struct HardRows {
     /// The levels, `[lo, hi]` (both included).
     levels: [u32; 2],
     /// The sub-terrains (none: the training's).
-    terrains: Vec<sim::terrain::SubTerrain>,
+    terrains: Vec<sim_core::terrain::SubTerrain>,
 }
 
 /// Who labels the student's wheeled states, and under which commands.
@@ -233,8 +233,8 @@ fn distill(
         .collect::<Result<Vec<_>, _>>()?;
     let mut data = Dataset::student();
     // The walking collections' environments: all levels, and the hard rows' if asked for.
-    let walking_envs = |seed: u64| -> Vec<sim::env::EnvConfig> {
-        let cfg = sim::env::EnvConfig::walking(envs, seed).at_every_level();
+    let walking_envs = |seed: u64| -> Vec<sim_core::env::EnvConfig> {
+        let cfg = sim_core::env::EnvConfig::walking(envs, seed).at_every_level();
         match walking {
             WalkingLabels::Expert {
                 terrains,
@@ -242,13 +242,13 @@ fn distill(
                 hard,
                 ..
             } => {
-                let all = sim::env::EnvConfig {
+                let all = sim_core::env::EnvConfig {
                     terrain_set: *terrain_set,
                     ..cfg.clone().on_terrains(terrains)
                 };
-                let hard = hard.as_ref().map(|h| sim::env::EnvConfig {
+                let hard = hard.as_ref().map(|h| sim_core::env::EnvConfig {
                     terrain_set: *terrain_set,
-                    ..sim::env::EnvConfig::walking(envs, seed ^ 0x4a2d_0000)
+                    ..sim_core::env::EnvConfig::walking(envs, seed ^ 0x4a2d_0000)
                         .on_terrains(&h.terrains)
                         .at_levels(h.levels[0], h.levels[1])
                 });

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use sim::robot::RobotModel;
+use sim_core::robot::RobotModel;
 
 use super::Mode;
 use super::policy_files::load_policy_file;

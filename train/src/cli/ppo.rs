@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use sim::env::{EnvConfig, VecEnv};
-use sim::robot::RobotModel;
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::RobotModel;
 
 use super::Mode;
 use crate::TrainError;

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use sim::robot::RobotModel;
+use sim_core::robot::RobotModel;
 
 use crate::TrainError;
 
@@ -52,7 +52,7 @@ fn run_table4(
     let paths: Vec<PathBuf> = paths
         .into_iter()
         .zip(names)
-        .map(|(p, name)| p.unwrap_or_else(|| sim::policy_io::fixture_policy(name)))
+        .map(|(p, name)| p.unwrap_or_else(|| sim_core::policy_io::fixture_policy(name)))
         .collect();
     let loaded = paths
         .iter()
@@ -76,9 +76,9 @@ fn run_table4(
          repository's reward terms, which follow the reference's (`docs/design.md`); the paper's \
          figures are for its robot and simulator.\n\nPolicies: {}, {}, {}.\n\n{table}\n\
          Data: `table4.json` (the full evaluations).\n",
-        sim::policy_io::shown_path(&paths[0]),
-        sim::policy_io::shown_path(&paths[1]),
-        sim::policy_io::shown_path(&paths[2]),
+        sim_core::policy_io::shown_path(&paths[0]),
+        sim_core::policy_io::shown_path(&paths[1]),
+        sim_core::policy_io::shown_path(&paths[2]),
     );
     std::fs::write(out.join("report.md"), report).map_err(io(out))?;
     print!("{table}");

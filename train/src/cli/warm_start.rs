@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use sim::robot::RobotModel;
+use sim_core::robot::RobotModel;
 
 use crate::TrainError;
 use crate::algorithms::DistillConfig;

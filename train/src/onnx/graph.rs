@@ -40,7 +40,7 @@ pub fn export_onnx(policy_bytes: &[u8]) -> Result<OnnxExport, PolicyError> {
     let (obs_dim, action_dim) = (dims[0], dims[dims.len() - 1]);
 
     let tensors =
-        sim::policy_io::policy_tensors(&file, &params).ok_or(PolicyError::ShapeMismatch)?;
+        sim_core::policy_io::policy_tensors(&file, &params).ok_or(PolicyError::ShapeMismatch)?;
     let mut initializer = Vec::new();
     let mut node = Vec::new();
     let mut x = INPUT_NAME.to_string();

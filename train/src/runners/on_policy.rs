@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use controller::layout::ActionKind;
 use controller::policy::{PolicyHeader, encode_policy, encoded_len};
-use sim::env::{EnvConfig, EpisodeEnd, REWARD_TERMS, VecEnv};
-use sim::robot::RobotModel;
+use sim_core::env::{EnvConfig, EpisodeEnd, REWARD_TERMS, VecEnv};
+use sim_core::robot::RobotModel;
 
 use crate::TrainError;
 use crate::algorithms::{Ppo, UpdateStats};
@@ -41,7 +41,7 @@ pub struct IterationLog {
     /// Their mean planar tracking RMS, m/s.
     pub tracking_rms_m_s: f32,
     /// Their mean weighted sum of each reward term, `REWARD_TERMS` order.
-    pub terms: [f32; sim::env::NUM_REWARD_TERMS],
+    pub terms: [f32; sim_core::env::NUM_REWARD_TERMS],
     /// The update's statistics.
     pub update: UpdateStats,
 }
@@ -440,7 +440,7 @@ pub fn write_fit_log(
             .map(|(_, l)| (l.epoch as f64, f(l) as f64))
             .collect::<Vec<_>>()
     };
-    sim::report::line_plot(
+    sim_plot::line_plot(
         &dir.join(format!("{name}_loss.svg")),
         title,
         "epoch",
@@ -462,7 +462,7 @@ pub fn plot_history(dir: &Path, history: &[IterationLog]) -> std::io::Result<()>
             .collect::<Vec<_>>()
     };
     let plot = |name: &str, title: &str, y: &str, s: Vec<(String, Vec<(f64, f64)>)>| {
-        sim::report::line_plot(&dir.join(name), title, "iteration", y, &s)
+        sim_plot::line_plot(&dir.join(name), title, "iteration", y, &s)
             .map_err(|e| std::io::Error::other(e.to_string()))
     };
     plot(

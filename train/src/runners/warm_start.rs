@@ -6,8 +6,8 @@
 
 use std::path::Path;
 
-use sim::env::{EnvConfig, VecEnv};
-use sim::robot::RobotModel;
+use sim_core::env::{EnvConfig, VecEnv};
+use sim_core::robot::RobotModel;
 
 use super::on_policy::{OnPolicyRunner, write_fit_log};
 use crate::TrainError;
@@ -22,7 +22,7 @@ use crate::modules::Mlp;
 pub enum Expert {
     /// The analytic four-wheel steering with the slope posture, into a wheeled teacher.
     Wheeled,
-    /// The model-based walking expert (`sim::walking_expert`), into a walking teacher.
+    /// The model-based walking expert (`experts::walking`), into a walking teacher.
     Walking,
 }
 
@@ -99,7 +99,7 @@ pub struct WarmStart {
     /// weight it: `--terrains pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,random-rough,...`;
     /// default: the six training sub-terrains once each).
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1..)]
-    pub terrains: Vec<sim::terrain::SubTerrain>,
+    pub terrains: Vec<sim_core::terrain::SubTerrain>,
     /// Walking only: the expert's terrain refinements to switch off.
     #[command(flatten)]
     pub expert: crate::expert::ExpertOptions,

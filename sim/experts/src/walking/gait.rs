@@ -1,0 +1,709 @@
+//! Walking: a trot whose stance legs carry the body by ground-reaction forces folded into their
+//! targets, and whose swing legs step to Raibert footholds on the terrain's height.
+//!
+//! - **Gait** (as unitree_guide's trot): the controller's trot clock ([`controller::gait`]), the
+//!   diagonal pairs half a cycle apart, each foot on the ground for 11 of its 18 ticks, so both
+//!   pairs stand together twice a cycle. With a zero command the clock runs on to such a moment and
+//!   stops: the robot then stands on four feet ([`super::StandingBalance`]'s wrench). The expert
+//!   steps by the clock the policy observes, so its labels follow the gait being walked whoever
+//!   drives.
+//! - **Stance**: the body wrench is the weight, PD on the height over the stance feet and on roll
+//!   and pitch, and the command's velocity and yaw rate tracked by force; it is spread over the
+//!   stance feet and folded into their targets (`q_IK + tau / kp`), where `q_IK` puts each foot
+//!   where it is in the base frame one tick ahead along the command.
+//! - **Swing**: from the lift-off point to a foothold under the hip at touch-down plus
+//!   `v T_stance / 2 + k (v - v_command)` (Raibert with velocity feedback), its height the terrain's
+//!   there; the apex clears the higher of lift-off and touch-down by [`GaitParams::step_height_m`]
+//!   (quad-sdk); a swing down a tread ends its move across early and comes straight down
+//!   ([`GaitParams::swing_reach_fraction`]).
+
+use controller::gait::{Gait, GaitClock};
+use controller::layout::WALKING_POSE_RAD;
+use controller::layout::{
+    JOINTS, JointKind, LEGS, NUM_JOINTS, NUM_LEGS, WALKING_ACTION_SCALE, WALKING_JOINTS,
+};
+use rapier3d::math::{Pose, Rotation, Vector};
+
+use super::foothold::{EdgeSearch, off_edges_with};
+use super::forces::{Wrench, distribute};
+use super::kinematics::{foot_m, leg_joints, solve_foot};
+use super::standing::{
+    BalanceGains, attitude_torque_nm, feet_in_world, fold_load, mass_and_com,
+    posture_height_over_feet_m,
+};
+use sim_core::closed_loop::rpy;
+use sim_core::world::{GRAVITY_M_S2, SimWorld};
+
+/// The trot's steps (its timing is the controller's trot clock, [`controller::gait`]: the cycle was
+/// chosen on `train eval --walking-expert`, seed 1000, at one 20 ms physics step: a 0.7 s cycle fell
+/// in 70 %, 0.6 in 33 %, 0.5 in 14 %, 0.4 in 12 %, 0.35 in 11 %, 0.3 in 9 %; at 0.3 s the trot climbs
+/// 0.1 m stairs worse and drifts off a straight line at 1 m/s, `sim/tests/walking_expert.rs`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GaitParams {
+    /// Clearance of the swing apex above the higher of lift-off and touch-down, m (0.08).
+    pub step_height_m: f32,
+    /// Raibert's velocity feedback on the foothold, s (0.05).
+    pub velocity_feedback_s: f32,
+    /// Gain from the velocity error to the planar force, 1/s (3: about a third of a second).
+    pub velocity_gain_per_s: f32,
+    /// Gain from the yaw-rate error to the yaw torque, N m s/rad (80).
+    pub yaw_rate_gain_nm_s_rad: f32,
+    /// How many ticks ahead along the command the stance legs hold the base (2).
+    pub lead_ticks: f32,
+    /// Largest distance of a foothold from the neutral one under the hip, m (0.25; MIT's 0.3).
+    pub max_step_m: f32,
+    /// The command the trot follows, at most: forward and backward speed m/s, lateral speed m/s, yaw
+    /// rate rad/s ((1.0, 0.5, 0.8): what its steps reach; beyond, it walks at these and the tracking
+    /// error shows the rest).
+    pub max_command: [f32; 3],
+    /// Move footholds that land on a step's or a box's edge to flat ground nearby
+    /// ([`super::foothold::off_edges`]; true).
+    pub avoid_edges: bool,
+    /// How far below its current height a stance foot that is still above the ground is held each
+    /// tick, m (0.02, 1 m/s at 50 Hz): a touch-down that came late on a lower step reaches down
+    /// instead of being held in the air while the clock loads it (STAIRS: the swing should end at
+    /// contact, not at a planned height).
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --seeds 1..40 --risers 0.15,0.18
+    /// --tread 0.28 --noise --expert`, exits of 40 at 0.15 / 0.18 m): 0 (held where it is) 30 / 33,
+    /// 0.01 35 / 24, 0.02 35 / 36, 0.03 39 / 29, 0.05 37 / 25, no limit (the ground at once) 31 / 5.
+    pub reach_down_m: f32,
+    /// Lift the swing apex over the highest ground between lift-off and touch-down (a box between
+    /// two lower cells), not only over the higher end (true).
+    ///
+    /// Measured with [`Self::avoid_edges`] on boxes alone (`train eval --walking-expert --terrains
+    /// boxes`, 100 episodes each of seeds 1000 / 2024): neither 8 % (60 episodes) / 9 % falls, edges
+    /// only - / 6 %, path only 3 % / 4 %, both 0 % / 0 %. Both on all six sub-terrains: 1 % / 0.5 %
+    /// (100 / 200 episodes), against 0 % / 3 % with neither.
+    pub clear_path: bool,
+    /// How much of the terrain's slope under the body ([`terrain_pitch_rad`], a line fitted to the
+    /// ground along the heading), the base pitches to (0: level; 1: parallel to the fitted
+    /// ground), so that on a flight of stairs the front legs reach the higher steps and the hind
+    /// legs the lower ones (MIT Cheetah's body orientation from the terrain's plane; 1.0).
+    ///
+    /// Measured on the staircase (`sim --example staircase_steps`, tread 0.28 m, seeds 1-8: exits
+    /// at risers 0.15 / 0.18 / 0.23 m): the hip lines' two heights at gain 0.5 gave 7 / 2 / 2; the
+    /// fitted line at 0.5 gave 7 / 5 / 0, at 0.75 7-8 / 8 / 0-1, at 1.0 (pitch up to 0.4) 8 / 5 / 0.
+    /// The hip lines' heights jump tread by tread, and the base rocked by 0.4 rad between steps.
+    /// Gain 1.0 up to 0.5 rad pays only with [`Self::stair_max_speed_m_s`] (`docs/design.md`,
+    /// "Staircase").
+    pub terrain_pitch_gain: f32,
+    /// The slope the base does not follow, rad (0.1): the pitch is the gain times the slope beyond
+    /// it, so the cells of a boxes field (their hip lines' heights differ by a few cm) leave the
+    /// base level and only stairs and slopes pitch it.
+    pub terrain_pitch_deadband_rad: f32,
+    /// The most the base pitches nose up to follow the terrain (climbing), rad (0.5: a 0.18 m /
+    /// 0.28 m flight rises at 0.57 rad; at 0.3 rad a slow climb stalls with the hind legs stretched
+    /// at the first riser). The fail-safe warns above 0.3 rad of tilt and stops above 0.6.
+    pub max_terrain_pitch_rad: f32,
+    /// The same nose down (descending), rad (0.3: more ran the descents faster and tipped the base
+    /// at the flight's foot; over seeds 1-30 at 0.5 rad both ways, 3 falls of 30 at the foot of a
+    /// 0.15 m flight against none).
+    pub max_terrain_pitch_down_rad: f32,
+    /// Walk ([`Gait::Walk`], one foot at a time) where a step is near ([`steps_near`]), trot
+    /// elsewhere, when the expert steps its own clock ([`WalkingExpert::tick`]; false: the walk
+    /// does not yet climb).
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --seeds 1..20 --risers 0.15,0.18
+    /// --tread 0.28 --noise --expert` with this on): 0-5 exits of 20 at 0.15 m and none at 0.18 m,
+    /// against 18 and 15 for the trot. With the centre-of-mass terms below the walk stalls at the
+    /// first riser (the pull toward the middle of the feet holds the body back while the front feet
+    /// cannot reach the next tread); without them it climbs three treads and tips back over the
+    /// hind feet (`cargo run --release -p sim --example walk_diag -- 0.18 600 walk`).
+    pub stair_walk: bool,
+    /// The fastest the walk goes forward or back, m/s (0.3: a 0.28 m tread per 0.96 s cycle).
+    pub walk_max_speed_m_s: f32,
+    /// How far the walk carries its centre of mass toward the side that stays down, as a fraction
+    /// of half the distance between the left and right feet (0.5).
+    pub sway_fraction: f32,
+    /// Gain from the centre of mass's lateral distance to the walk's target to a planar force per
+    /// unit mass, 1/s^2 (25).
+    pub com_lateral_gain_per_s2: f32,
+    /// The same along the heading, toward the middle of the feet, 1/s^2 (10).
+    pub com_forward_gain_per_s2: f32,
+    /// The least distance from a walk's foothold to an edge, m (0.10).
+    pub walk_edge_margin_m: f32,
+    /// How far a walk's foothold may move to keep that margin, m (0.15).
+    pub walk_edge_search_m: f32,
+    /// The part of a swing that steps down a tread (touch-down more than [`STEP_RISE_M`] below
+    /// lift-off) over which the foot moves across, the rest going straight down onto the foothold
+    /// (1: across until touch-down; 0.5). Such a swing lands where it was planned although the
+    /// joints lag their targets, beyond the nosing of the tread it leaves; other swings move
+    /// across until touch-down.
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --seeds 1..200 --risers 0.15,0.18
+    /// --tread 0.28 --noise --expert`, exits of 200 at 0.15 / 0.18 m): 1.0 gave 180 / 154; 0.85
+    /// 198 / 171; 0.72 194 / 174; 0.6 195 / 182; 0.5 195 / 187; 0.4 196 / 174. On every swing (not
+    /// only the steps down), 0.72 gave 196 / 154, and `train eval --walking-expert` (200 episodes,
+    /// seeds 1000 / 2024) went from 0.5 % / 1 % falls to 1.5 % / 2 %; on the steps down only, at
+    /// 0.72 0.5 % / 0.5 %, at 0.5 0 % / 1 %. Traced before (`walk_diag`): a descending foot touched down 0.12 m short of its
+    /// planned foothold, over the edge of the tread it left, and the stance held it in the air.
+    pub swing_reach_fraction: f32,
+    /// The fastest the expert walks forward or sideways where a step is near ([`steps_near`]), on
+    /// either gait, m/s (0.3): the command is a wish on stairs, not an order.
+    ///
+    /// Measured on the staircase (`sim --scenario staircase --risers 0.15,0.18 --tread 0.28
+    /// --noise --expert`): with the pitch up to 0.3 rad, 0.3 m/s climbed every 0.15 m flight of
+    /// seeds 1-60 and none of 0.18 m (56 time limits); 0.4 m/s 25 of 30 at 0.18 m with a median
+    /// climb of 32 s. With the pitch up to 0.5 rad, 200 / 193 exits of 200 (195 / 187 without the
+    /// limit), and `train eval --walking-expert --terrains staircase,sunken-staircase` at 1 m/s
+    /// commands fell in 31 of 100 episodes instead of 73.
+    pub stair_max_speed_m_s: f32,
+    /// The planar velocity gain where a step is near, 1/s (3.0, half of
+    /// [`Self::velocity_gain_per_s`]): the stance pair pushes less hard towards the commanded
+    /// velocity, so a descent that runs ahead of it brakes over more steps instead of with a hard
+    /// push from two feet at the tread's edge.
+    ///
+    /// Measured on the staircase, 0.18 m risers, tread 0.28 m, noise on, seeds 1-400 (`sim --scenario
+    /// staircase --risers 0.18 --tread 0.28 --noise --expert`): 9 falls in 400 runs against 19 at
+    /// 6.0 (seeds 1-200: 2.0 12 falls and 11 time limits, 3.0 3, 4.0 7, 6.0 7, 10.0 28); the climb's
+    /// median 17 s instead of 12 s. At 0.15 m 200 of 200 either way, at 0.23 m 26 falls against 28;
+    /// `train eval --walking-expert` 0 % on seeds 1000 and 2024 either way.
+    pub stair_velocity_gain_per_s: f32,
+    /// Move a trot's foothold off an edge preferring the walking direction
+    /// ([`super::foothold::EdgeSearch::toward`]: a foothold short of a riser moves up onto the next
+    /// tread, not back from it; true), instead of to the nearest flat spot.
+    ///
+    /// Measured with the stair speed and the 0.5 rad climb (staircase, seeds 1-60, tread 0.28 m):
+    /// exits 60 / 58 at 0.15 / 0.18 m, against 60 / 54 to the nearest flat spot.
+    pub edges_toward_motion: bool,
+}
+
+impl Default for GaitParams {
+    fn default() -> Self {
+        Self {
+            step_height_m: 0.08,
+            velocity_feedback_s: 0.05,
+            velocity_gain_per_s: 6.0,
+            yaw_rate_gain_nm_s_rad: 80.0,
+            lead_ticks: 2.0,
+            max_step_m: 0.25,
+            max_command: [1.0, 0.5, 0.8],
+            avoid_edges: true,
+            reach_down_m: 0.02,
+            clear_path: true,
+            terrain_pitch_gain: 1.0,
+            terrain_pitch_deadband_rad: 0.1,
+            max_terrain_pitch_rad: 0.5,
+            max_terrain_pitch_down_rad: 0.3,
+            stair_walk: false,
+            walk_max_speed_m_s: 0.3,
+            sway_fraction: 0.5,
+            com_lateral_gain_per_s2: 25.0,
+            com_forward_gain_per_s2: 10.0,
+            walk_edge_margin_m: 0.10,
+            walk_edge_search_m: 0.15,
+            swing_reach_fraction: 0.5,
+            stair_max_speed_m_s: 0.3,
+            stair_velocity_gain_per_s: 3.0,
+            edges_toward_motion: true,
+        }
+    }
+}
+
+impl GaitParams {
+    /// The expert as the shipped walking teacher was cloned from it (before the swings down a
+    /// tread, the stair speed and gain, the steeper pitch up a flight and the forward search off
+    /// edges): for
+    /// comparing that clone with its expert.
+    pub fn as_first_cloned() -> Self {
+        Self {
+            swing_reach_fraction: 1.0,
+            stair_max_speed_m_s: f32::INFINITY,
+            stair_velocity_gain_per_s: Self::default().velocity_gain_per_s,
+            terrain_pitch_gain: 0.75,
+            max_terrain_pitch_rad: 0.3,
+            edges_toward_motion: false,
+            ..Self::default()
+        }
+    }
+}
+
+/// The policy tick the trot clock counts, s (the controller's period; a division of whole numbers,
+/// so exactly `0.02_f32`).
+const CONTROL_TICK_S: f32 = controller::time::CONTROL_PERIOD.total_micros() as f32 / 1.0e6;
+
+/// The walking expert: a stateful controller (its gait clock and each swing's lift-off point), to
+/// be reset at every episode start.
+#[derive(Clone, Debug, Default)]
+pub struct WalkingExpert {
+    /// Balance gains (shared with the standing balance).
+    pub gains: BalanceGains,
+    /// Gait.
+    pub gait: GaitParams,
+    clock: GaitClock,
+    swing_from: [Option<Vector>; NUM_LEGS],
+}
+
+/// What the expert decided in a tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WalkingTick {
+    /// Joint targets (rad; wheels rad/s).
+    pub targets: [f32; NUM_JOINTS],
+    /// Which feet are meant to be on the ground.
+    pub stance: [bool; NUM_LEGS],
+    /// The gait clock the tick was planned by.
+    pub clock: GaitClock,
+    /// Per swinging leg, the touch-down point its swing aims at (world, foot-ball centre, m).
+    pub footholds: [Option<[f32; 3]>; NUM_LEGS],
+}
+
+impl WalkingExpert {
+    /// Forgets the gait (a new episode).
+    pub fn reset(&mut self) {
+        self.clock = GaitClock::new();
+        self.swing_from = [None; NUM_LEGS];
+    }
+
+    /// The gait clock of the last tick.
+    pub fn clock(&self) -> GaitClock {
+        self.clock
+    }
+
+    /// The targets for a tick of `tick_s` under the command `(vx m/s, vy m/s, yaw rate rad/s)` in
+    /// the body frame, stepping the expert's own trot clock as a controller's pipeline would.
+    pub fn tick(&mut self, world: &SimWorld, command: [f32; 3], tick_s: f32) -> WalkingTick {
+        let mut clock = self.clock;
+        let v = world.base_velocity();
+        if self.gait.stair_walk {
+            let pose = world.base_pose();
+            let heading = Rotation::from_rotation_z(rpy(pose.rotation)[2]);
+            let gait = if steps_near(world, pose.translation, heading) {
+                Gait::Walk
+            } else {
+                Gait::Trot
+            };
+            clock.switch_to(gait);
+        }
+        clock.advance_recovering(command, (v.x * v.x + v.y * v.y).sqrt());
+        self.follow(world, command, clock, tick_s)
+    }
+
+    /// The targets for a tick of `tick_s` under the command, stepping by `clock`: the trot clock of
+    /// this tick, as the controller's pipeline stepped it ([`controller::Pipeline::gait_clock`]).
+    pub fn follow(
+        &mut self,
+        world: &SimWorld,
+        command: [f32; 3],
+        clock: GaitClock,
+        tick_s: f32,
+    ) -> WalkingTick {
+        let (gait, g) = (self.gait, self.gains);
+        let pose = world.base_pose();
+        let (q, _) = world.joint_state();
+        let v = world.base_velocity();
+        let w = world.base_angular_velocity();
+        let rpy_rad = rpy(pose.rotation);
+        let yaw = rpy_rad[2];
+        let (mass, com) = mass_and_com(world);
+        let heading = Rotation::from_rotation_z(yaw);
+        let slope_rad = terrain_pitch_rad(world, pose.translation, heading);
+        let beyond_rad = slope_rad
+            - slope_rad.clamp(
+                -gait.terrain_pitch_deadband_rad,
+                gait.terrain_pitch_deadband_rad,
+            );
+        let pitch_target_rad = (gait.terrain_pitch_gain * beyond_rad)
+            .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_down_rad);
+        let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
+        let walking = clock.gait() == Gait::Walk;
+        let mut max_command = gait.max_command;
+        let mut cap = |speed_m_s: f32| {
+            max_command[0] = max_command[0].min(speed_m_s);
+            max_command[1] = max_command[1].min(speed_m_s);
+        };
+        if walking {
+            cap(gait.walk_max_speed_m_s);
+        }
+        let on_stairs = gait.stair_max_speed_m_s < gait.max_command[0]
+            && steps_near(world, pose.translation, heading);
+        if on_stairs {
+            cap(gait.stair_max_speed_m_s);
+        }
+        let velocity_gain_per_s = if on_stairs {
+            gait.stair_velocity_gain_per_s
+        } else {
+            gait.velocity_gain_per_s
+        };
+        let command: [f32; 3] =
+            core::array::from_fn(|k| command[k].clamp(-max_command[k], max_command[k]));
+        let timing = clock.timing();
+        let period_s = f32::from(timing.period_ticks) * CONTROL_TICK_S;
+        let swing_s = f32::from(timing.period_ticks - timing.stance_ticks) * CONTROL_TICK_S;
+        let v_cmd = heading * Vector::new(command[0], command[1], 0.0);
+
+        // The clock: runs while the command moves, then on to a four-foot moment, where it stops.
+        let moving = GaitClock::commands_motion(command);
+        self.clock = clock;
+        let stance: [bool; NUM_LEGS] = core::array::from_fn(|l| clock.in_stance(l));
+
+        let feet_world = feet_in_world(world, &q);
+        let nominal_height_m = posture_height_over_feet_m();
+        let stance_feet: Vec<usize> = (0..NUM_LEGS).filter(|&l| stance[l]).collect();
+        let ground_m = if stance_feet.is_empty() {
+            feet_world.iter().map(|p| p.z).sum::<f32>() / 4.0
+        } else {
+            stance_feet.iter().map(|&l| feet_world[l].z).sum::<f32>() / stance_feet.len() as f32
+        };
+        let height_error = ground_m + nominal_height_m - pose.translation.z;
+
+        // The stance wrench and its forces.
+        let mut planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * velocity_gain_per_s)
+            - Vector::new(v.x, v.y, 0.0) * if moving { 0.0 } else { g.planar_damping_n_s_m };
+        if walking && clock.stepping() {
+            // The walk's centre of mass: over the middle of the feet along the heading, and toward
+            // the side that stays down across it.
+            let middle = feet_world.iter().fold(Vector::ZERO, |a, p| a + *p) / 4.0;
+            let left_mid = (feet_world[0] + feet_world[2]) / 2.0;
+            let right_mid = (feet_world[1] + feet_world[3]) / 2.0;
+            let half_width = (left_mid - right_mid) / 2.0;
+            let target = middle + half_width * (gait.sway_fraction * sway_side(&clock));
+            let error = target - com;
+            let forward = heading * Vector::X;
+            let left = heading * Vector::Y;
+            let along = error.dot(forward);
+            let across = error.dot(left);
+            planar += (forward * (gait.com_forward_gain_per_s2 * along)
+                + left * (gait.com_lateral_gain_per_s2 * across))
+                * mass;
+        }
+        let wrench = Wrench {
+            force_n: [
+                planar.x,
+                planar.y,
+                mass * GRAVITY_M_S2 + g.height_n_m * height_error - g.height_damping_n_s_m * v.z,
+            ],
+            torque_nm: [
+                tilt_x,
+                tilt_y,
+                gait.yaw_rate_gain_nm_s_rad * (command[2] - w.z),
+            ],
+        };
+        let points: Vec<[f32; 3]> = stance_feet
+            .iter()
+            .map(|&l| (feet_world[l] - com).to_array())
+            .collect();
+        let forces = distribute(&wrench, &points, g.friction, g.min_normal_n);
+
+        // The base `lead_ticks` ahead along the command, at the stance height, level in roll and
+        // pitched with the terrain: where the stance feet are held from.
+        let lead_s = gait.lead_ticks * tick_s;
+        let ahead = Pose::from_parts(
+            Vector::new(
+                pose.translation.x + v_cmd.x * lead_s,
+                pose.translation.y + v_cmd.y * lead_s,
+                pose.translation.z + height_error,
+            ),
+            Rotation::from_rotation_z(yaw + command[2] * lead_s)
+                * Rotation::from_rotation_y(pitch_target_rad),
+        );
+        let mut targets = WALKING_POSE_RAD;
+        let mut footholds = [None; NUM_LEGS];
+        for (l, &leg) in LEGS.iter().enumerate() {
+            let foot_target_world = if stance[l] {
+                self.swing_from[l] = None;
+                // A foot the clock has put down while it is still above the ground (a late
+                // touch-down on a lower step) keeps reaching down instead of being held in the air.
+                let f = feet_world[l];
+                let ground_m = world.terrain.height_at(f.x, f.y) + foot_radius_m(world, l);
+                let reach_m = (f.z - ground_m).clamp(0.0, gait.reach_down_m);
+                Vector::new(f.x, f.y, f.z - reach_m)
+            } else {
+                let (s, per_tick) = clock.swing_progress(l);
+                let from = *self.swing_from[l].get_or_insert(feet_world[l]);
+                // Touch-down under the hip where the base will be then, plus Raibert's terms.
+                let remaining_s = (1.0 - s) * swing_s;
+                let neutral = foot_m(leg, &WALKING_POSE_RAD);
+                let yaw_then = yaw + command[2] * remaining_s;
+                let body_then = pose.translation + v_cmd * remaining_s;
+                let under_hip = body_then
+                    + Rotation::from_rotation_z(yaw_then)
+                        * Vector::new(neutral[0], neutral[1], 0.0);
+                let stance_s = period_s - swing_s;
+                let raibert = v_cmd * (0.5 * stance_s)
+                    + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
+                let mut xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
+                if gait.avoid_edges {
+                    let search = if walking {
+                        EdgeSearch {
+                            margin_m: gait.walk_edge_margin_m,
+                            search_m: gait.walk_edge_search_m,
+                            toward: [0.0, 0.0],
+                        }
+                    } else {
+                        let speed = v_cmd.length();
+                        let toward = if gait.edges_toward_motion && speed > 0.05 {
+                            [v_cmd.x / speed, v_cmd.y / speed]
+                        } else {
+                            [0.0, 0.0]
+                        };
+                        EdgeSearch {
+                            toward,
+                            ..EdgeSearch::TROT
+                        }
+                    };
+                    (xy.x, xy.y) = off_edges_with(&world.terrain, xy.x, xy.y, search);
+                }
+                let radius = foot_radius_m(world, l);
+                let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
+                footholds[l] = Some(to.to_array());
+                // One tick ahead along a smooth path with the apex over the higher end.
+                let s_next = (s + per_tick).min(1.0);
+                let smooth = smoothstep(s_next);
+                let reach_fraction = if from.z - to.z > STEP_RISE_M {
+                    gait.swing_reach_fraction
+                } else {
+                    1.0
+                };
+                let across = (s_next / reach_fraction).min(1.0);
+                let mut p = from + (to - from) * smoothstep(across);
+                let base_z = from.z + (to.z - from.z) * smooth;
+                let top = if gait.clear_path {
+                    highest_along(world, from, to, radius).max(from.z.max(to.z))
+                } else {
+                    from.z.max(to.z)
+                };
+                let apex = gait.step_height_m + top - base_z;
+                p.z = base_z + apex * (core::f32::consts::PI * s_next).sin();
+                p
+            };
+            // A walk's stance foot that carries no load is held where it is, not swept back with
+            // the base's lead.
+            let unloaded = walking && world.contacts().feet_n[l] < UNLOADED_FOOT_N;
+            let target_base = if stance[l] && !unloaded { ahead } else { pose };
+            let in_base = target_base.inverse_transform_point(foot_target_world);
+            let (solved, _) = solve_foot(leg, in_base.to_array(), &q);
+            for &j in &leg_joints(leg) {
+                targets[j] = within_reach(j, solved[j]);
+            }
+            if let Some(k) = stance_feet.iter().position(|&s| s == l) {
+                fold_load(world, &q, leg, forces[k], g.max_offset_rad, &mut targets);
+            }
+        }
+        WalkingTick {
+            targets,
+            stance,
+            clock,
+            footholds,
+        }
+    }
+
+    /// [`Self::follow`]'s targets as the walking teacher's raw action (hips, thighs, calves:
+    /// `(target - offset) / 0.1`); the controller clips it to +-10.
+    pub fn action(
+        &mut self,
+        world: &SimWorld,
+        command: [f32; 3],
+        clock: GaitClock,
+        tick_s: f32,
+    ) -> [f32; 12] {
+        let t = self.follow(world, command, clock, tick_s).targets;
+        core::array::from_fn(|i| {
+            let j = WALKING_JOINTS[i];
+            (t[j] - WALKING_POSE_RAD[j]) / WALKING_ACTION_SCALE
+        })
+    }
+}
+
+/// The ground's slope under the body along `heading`, as a nose-down pitch, rad: the slope of the
+/// least-squares line through the terrain's height along the heading, sampled every
+/// [`PITCH_SAMPLE_M`] from [`PITCH_REACH_M`] behind the hind hips' line to as far ahead of the
+/// front hips' line, at both sides (a plane fitted to the ground under the body, as OCS2's
+/// perceptive controller aligns the base: on stairs it follows the flight's slope smoothly instead
+/// of jumping tread by tread).
+fn terrain_pitch_rad(world: &SimWorld, base: Vector, heading: Rotation) -> f32 {
+    let front = foot_m(LEGS[0], &WALKING_POSE_RAD);
+    let rear = foot_m(LEGS[2], &WALKING_POSE_RAD);
+    let (from, to) = (rear[0] - PITCH_REACH_M, front[0] + PITCH_REACH_M);
+    let n = ((to - from) / PITCH_SAMPLE_M).round() as usize;
+    let (mut sx, mut sz, mut sxx, mut sxz, mut count) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for k in 0..=n {
+        let x_m = from + (to - from) * k as f32 / n as f32;
+        for y_m in [-front[1].abs(), front[1].abs()] {
+            let p = base + heading * Vector::new(x_m, y_m, 0.0);
+            let z = world.terrain.height_at(p.x, p.y);
+            sx += x_m;
+            sz += z;
+            sxx += x_m * x_m;
+            sxz += x_m * z;
+            count += 1.0;
+        }
+    }
+    let slope = (count * sxz - sx * sz) / (count * sxx - sx * sx);
+    (-slope).atan()
+}
+
+/// Which side the walk leans its centre of mass to at this tick, in `[-1, 1]`: toward the left feet
+/// (+1) while a right foot swings, toward the right feet (-1) while a left foot swings, and from one
+/// to the other (smoothly) over the four-foot pause between the sides. 0 for a trot.
+fn sway_side(clock: &GaitClock) -> f32 {
+    let timing = clock.timing();
+    if clock.gait() != Gait::Walk {
+        return 0.0;
+    }
+    // A left leg (FL, RL) swinging leans the body right.
+    let lean = |l: usize| if l.is_multiple_of(2) { -1.0 } else { 1.0 };
+    let (mut next, mut until) = (0, u8::MAX);
+    let (mut prev, mut since) = (0, u8::MAX);
+    for l in 0..NUM_LEGS {
+        let t = clock.leg_tick(l);
+        if t >= timing.stance_ticks {
+            return lean(l);
+        }
+        if timing.stance_ticks - t < until {
+            (next, until) = (l, timing.stance_ticks - t);
+        }
+        if t < since {
+            (prev, since) = (l, t);
+        }
+    }
+    let f = f32::from(since) / f32::from(since + until);
+    lean(prev) + (lean(next) - lean(prev)) * smoothstep(f)
+}
+
+/// The smooth step from 0 at `s = 0` to 1 at `s = 1`, flat at both ends: `s^2 (3 - 2 s)`.
+fn smoothstep(s: f32) -> f32 {
+    s * s * (3.0 - 2.0 * s)
+}
+
+/// Whether the ground near the body has a step: along the heading from [`STEP_LOOK_BEHIND_M`]
+/// behind the base to [`STEP_LOOK_AHEAD_M`] ahead, on the middle line and both feet's lines, two
+/// neighbouring samples differ by more than [`STEP_RISE_M`].
+fn steps_near(world: &SimWorld, base: Vector, heading: Rotation) -> bool {
+    let n = ((STEP_LOOK_AHEAD_M + STEP_LOOK_BEHIND_M) / PATH_SAMPLE_M).round() as usize;
+    let half_width = foot_m(LEGS[0], &WALKING_POSE_RAD)[1].abs();
+    [-half_width, 0.0, half_width].iter().any(|&y_m| {
+        let height = |k: usize| {
+            let x_m = -STEP_LOOK_BEHIND_M + k as f32 * PATH_SAMPLE_M;
+            let p = base + heading * Vector::new(x_m, y_m, 0.0);
+            world.terrain.height_at(p.x, p.y)
+        };
+        (0..n).any(|k| (height(k + 1) - height(k)).abs() > STEP_RISE_M)
+    })
+}
+
+/// A walk's stance foot pressed by less than this is unloaded, N (held where it is, not swept back
+/// with the base's lead: in a 41-tick stance an unloaded foot swept at the lead drifts 0.5 m).
+const UNLOADED_FOOT_N: f32 = 20.0;
+
+/// How far ahead of the base [`steps_near`] looks, m.
+const STEP_LOOK_AHEAD_M: f32 = 1.0;
+
+/// How far behind the base [`steps_near`] looks, m.
+const STEP_LOOK_BEHIND_M: f32 = 0.8;
+
+/// A rise between neighbouring terrain samples that counts as a step, m.
+const STEP_RISE_M: f32 = 0.06;
+
+/// How far beyond each hip line [`terrain_pitch_rad`] samples the ground, m.
+const PITCH_REACH_M: f32 = 0.3;
+
+/// Spacing of [`terrain_pitch_rad`]'s samples, m.
+const PITCH_SAMPLE_M: f32 = 0.05;
+
+/// Keeps a planned joint angle where the drive can hold it: inside the joint's limits by
+/// [`LIMIT_MARGIN_RAD`], and the calf bent by at least [`LEAST_CALF_BEND_RAD`] (a straight leg is
+/// singular, and a calf driven at its limit runs 0.15 rad past it at 50 Hz, `sim/core/tests/actuation.rs`,
+/// where the controller's frame check rejects it).
+fn within_reach(joint: usize, angle_rad: f32) -> f32 {
+    let spec = &JOINTS[joint];
+    let mut upper = spec.upper_rad - LIMIT_MARGIN_RAD;
+    if spec.kind == JointKind::Lower {
+        upper = upper.min(-LEAST_CALF_BEND_RAD);
+    }
+    angle_rad.clamp(spec.lower_rad + LIMIT_MARGIN_RAD, upper)
+}
+
+/// How far inside its limits a planned joint angle stays, rad.
+const LIMIT_MARGIN_RAD: f32 = 0.15;
+
+/// The least calf bend a plan uses, rad (the calf's limit is -0.43).
+const LEAST_CALF_BEND_RAD: f32 = 0.7;
+
+/// One [`WalkingExpert`] per environment of a [`sim_core::env::VecEnv`], each reset when its
+/// environment starts an episode (its world's tick count starts again at 0).
+#[derive(Clone, Debug)]
+pub struct WalkingExperts {
+    experts: Vec<WalkingExpert>,
+    ticks: Vec<u64>,
+}
+
+impl WalkingExperts {
+    /// Fresh experts for `num_envs` environments.
+    pub fn new(num_envs: usize) -> Self {
+        Self::with_gait(num_envs, GaitParams::default())
+    }
+
+    /// Fresh experts for `num_envs` environments, each with the gait `gait`.
+    pub fn with_gait(num_envs: usize, gait: GaitParams) -> Self {
+        let expert = WalkingExpert {
+            gait,
+            ..WalkingExpert::default()
+        };
+        Self {
+            experts: vec![expert; num_envs],
+            ticks: vec![u64::MAX; num_envs],
+        }
+    }
+
+    /// Every environment's walking teacher action (`num_envs x 12`), each from its expert under
+    /// the environment's command and by its pipeline's trot clock ([`sim_core::env::VecEnv::gait_clock`]),
+    /// in parallel (each expert reads only its own world, so the result does not depend on the
+    /// thread count).
+    ///
+    /// # Panics
+    /// If `env` has another number of environments.
+    pub fn actions(&mut self, env: &sim_core::env::VecEnv) -> Vec<f32> {
+        use rayon::prelude::*;
+        assert_eq!(
+            env.num_envs(),
+            self.experts.len(),
+            "one expert per environment"
+        );
+        let physics = env.config().physics;
+        let tick_s = physics.dt_s * physics.substeps as f32;
+        let commands = env.commands();
+        self.experts
+            .par_iter_mut()
+            .zip(self.ticks.par_iter_mut())
+            .enumerate()
+            .flat_map_iter(|(i, (expert, last))| {
+                let world = env.world(i);
+                if world.ticks() < *last {
+                    expert.reset();
+                }
+                *last = world.ticks();
+                expert
+                    .action(world, commands[i], env.gait_clock(i), tick_s)
+                    .to_vec()
+            })
+            .collect()
+    }
+}
+
+/// The highest foot-centre height over the ground on the straight line from `from` to `to` (the
+/// terrain sampled every [`PATH_SAMPLE_M`], plus the foot's `radius_m`), m.
+fn highest_along(world: &SimWorld, from: Vector, to: Vector, radius_m: f32) -> f32 {
+    let length = ((to.x - from.x).powi(2) + (to.y - from.y).powi(2)).sqrt();
+    let samples = (length / PATH_SAMPLE_M).ceil().max(1.0) as usize;
+    (0..=samples)
+        .map(|k| {
+            let p = from + (to - from) * (k as f32 / samples as f32);
+            world.terrain.height_at(p.x, p.y) + radius_m
+        })
+        .fold(f32::NEG_INFINITY, f32::max)
+}
+
+/// Spacing of the terrain samples along a swing, m (a fraction of the 0.45 m box cell and of the
+/// 0.3 m stair step).
+const PATH_SAMPLE_M: f32 = 0.05;
+
+/// Radius of foot `l`'s ball collider, m (its centre stands this high over the ground).
+fn foot_radius_m(world: &SimWorld, l: usize) -> f32 {
+    world
+        .physics
+        .colliders
+        .get(world.robot.feet[l])
+        .and_then(|c| c.shape().as_ball().map(|b| b.radius))
+        .unwrap_or(0.0)
+}
