@@ -19,14 +19,17 @@ use sim_core::robot::RobotModel;
 
 use crate::algorithms::{Dataset, DistillConfig, Distiller, Ppo, PpoConfig};
 use crate::modules::gemm::{REDUCTION_BLOCK, ROW_BLOCK};
-use crate::runners::{CHECKPOINT_FILE, OnPolicyRunner, ResumeEnvs};
+
+/// The action standard deviation of the end-to-end figures' teacher: the warm start's default, with
+/// which a cloned teacher starts its PPO fine-tune.
+pub const BENCH_ACTION_STD: f32 = 0.2;
 
 /// What to measure.
 #[derive(Clone, Debug)]
 pub struct BenchConfig {
-    /// A walking PPO run folder whose checkpoint drives the end-to-end figures (a policy that walks,
-    /// falls and resets as a long run's does); a fresh policy if it has none.
-    pub policy_run: std::path::PathBuf,
+    /// The walking teacher network that drives the end-to-end figures (a policy that walks, falls
+    /// and resets as a long run's does), with where it came from; a fresh policy if `None`.
+    pub teacher: Option<(crate::modules::Mlp, String)>,
     /// Environment counts of the end-to-end PPO figures.
     pub envs: Vec<usize>,
     /// Iterations per end-to-end figure (the first is a warm-up and not counted).
@@ -95,13 +98,11 @@ pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
         kernel_name()
     );
 
-    let trained = cfg.policy_run.join(CHECKPOINT_FILE).exists();
     println!(
         "\nwalking PPO end to end (24 steps per env, teacher and critic 128-128-128), driven by {}:",
-        if trained {
-            format!("the checkpoint in {}", cfg.policy_run.display())
-        } else {
-            "a fresh policy (no checkpoint found)".to_string()
+        match &cfg.teacher {
+            Some((_, from)) => format!("the teacher of {from} (action std {BENCH_ACTION_STD})"),
+            None => "a fresh policy (no walking teacher found)".to_string(),
         }
     );
     println!(
@@ -112,20 +113,12 @@ pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
         for locked in [false, true] {
             let mut env_cfg = EnvConfig::walking(envs, 1);
             env_cfg.physics.locked_wheel_joints = locked;
-            let (mut ppo, mut env) = if trained {
-                let r = OnPolicyRunner::resume(
-                    model.clone(),
-                    env_cfg,
-                    &cfg.policy_run,
-                    ResumeEnvs::Fresh,
-                )
-                .expect("the bench's policy run resumes");
-                (r.ppo, r.env)
-            } else {
-                let env = VecEnv::new(model.clone(), env_cfg);
-                let ppo = Ppo::new(env.obs_dim(), env.action_dim(), envs, PpoConfig::default());
-                (ppo, env)
-            };
+            let mut env = VecEnv::new(model.clone(), env_cfg);
+            let mut ppo = Ppo::new(env.obs_dim(), env.action_dim(), envs, PpoConfig::default());
+            if let Some((teacher, _)) = &cfg.teacher {
+                ppo.actor.mean = teacher.clone();
+                ppo.set_action_std(BENCH_ACTION_STD);
+            }
             let _warm_up = ppo_iteration(&mut ppo, &mut env);
             let times: Vec<IterationTimes> = (1..cfg.iterations.max(2))
                 .map(|_| ppo_iteration(&mut ppo, &mut env))

@@ -179,3 +179,40 @@ fn a_run_stopped_during_its_critic_warmup_resumes_exactly_with_the_warmup_left()
         let _ = std::fs::remove_dir_all(dir);
     }
 }
+
+/// `train ppo --init <teacher>` starts from the teacher's network: through a critic warm-up (the
+/// actor frozen) the run's exported policy is the teacher's own parameters.
+#[test]
+fn a_run_started_from_a_teacher_file_exports_that_teacher_through_its_critic_warm_up() {
+    use clap::Parser;
+    let teacher = sim_core::policy_io::fixture_policy("walking.postcard");
+    if !teacher.exists() {
+        return; // no shipped walking teacher in this checkout
+    }
+    let out = scratch("init");
+    let args = [
+        "train",
+        "ppo",
+        "--mode",
+        "walking",
+        "--init",
+        teacher.to_str().unwrap(),
+        "--envs",
+        "2",
+        "--iterations",
+        "1",
+        "--critic-warmup",
+        "1",
+        "--set",
+        "ppo.num_steps_per_env=4",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    train::cli::run(train::cli::Cli::parse_from(args)).unwrap();
+    let exported = std::fs::read(out.join("policy.postcard")).unwrap();
+    assert!(
+        exported == std::fs::read(&teacher).unwrap(),
+        "the teacher's bits"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

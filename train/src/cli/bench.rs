@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 
+use controller::layout::ActionKind;
 use sim_core::robot::RobotModel;
 
 use crate::TrainError;
@@ -21,9 +22,10 @@ pub struct BenchArgs {
     /// Repetitions of the update and distillation figures (medians are printed).
     #[arg(long, default_value_t = 3)]
     pub repeats: usize,
-    /// Walking PPO run whose checkpoint drives the end-to-end figures.
-    #[arg(long, default_value = "train/logs/walking-ws-clock-d0")]
-    pub policy_run: PathBuf,
+    /// Walking teacher policy file whose network drives the end-to-end figures (default: the
+    /// shipped one, `fixtures/policy/walking.postcard`; a fresh network where none is shipped).
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
 }
 
 /// `train bench`: prints rollout, update and distillation rates.
@@ -33,8 +35,21 @@ pub fn cmd_bench(model: RobotModel, a: BenchArgs) -> Result<(), TrainError> {
             "--envs must be positive and --update-samples at least 24".into(),
         ));
     }
+    let path = a
+        .policy
+        .clone()
+        .unwrap_or_else(|| sim_core::policy_io::fixture_policy("walking.postcard"));
+    let teacher = if a.policy.is_some() || path.exists() {
+        let kind = ActionKind::Walking;
+        let hidden = crate::algorithms::PpoConfig::default().actor_hidden;
+        let dims = [&[kind.obs_dim()][..], &hidden, &[kind.action_dim()][..]].concat();
+        let net = super::policy_files::network_of(&path, ActionKind::Walking, &dims)?;
+        Some((net, sim_core::policy_io::shown_path(&path)))
+    } else {
+        None
+    };
     let cfg = crate::bench::BenchConfig {
-        policy_run: a.policy_run,
+        teacher,
         envs: a.envs,
         iterations: a.iterations,
         update_samples: a.update_samples,

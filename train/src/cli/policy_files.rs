@@ -53,12 +53,21 @@ pub fn policy_of<'a>(
 /// The student network of the policy file at `path`, which must be a student of sizes `dims` (the
 /// distillation config's).
 pub fn initial_student(path: &Path, dims: &[usize]) -> Result<crate::modules::Mlp, TrainError> {
+    network_of(path, ActionKind::Student, dims)
+}
+
+/// The network of the policy file at `path`, which must be a `kind` policy of layer sizes `dims`.
+pub fn network_of(
+    path: &Path,
+    kind: ActionKind,
+    dims: &[usize],
+) -> Result<crate::modules::Mlp, TrainError> {
     let (bytes, params) = load_policy_file(path)?;
-    let file = parse_kind(path, &bytes, ActionKind::Student)?;
+    let file = parse_kind(path, &bytes, kind)?;
     let header = file.header();
     if header.shape.dims() != dims {
         return Err(TrainError::Mismatch(format!(
-            "{} has layer sizes {:?}, the config's student {dims:?}",
+            "{} has layer sizes {:?}, the config's {kind:?} network {dims:?}",
             path.display(),
             header.shape.dims()
         )));

@@ -54,6 +54,14 @@ pub struct PpoArgs {
     /// On resume, set every action's standard deviation to this (explore less in a fine-tune).
     #[arg(long, requires = "resume")]
     pub reset_action_std: Option<f32>,
+    /// Start a new run whose actor is this teacher policy file's network (of `--mode`'s kind and
+    /// the config's actor sizes), with a fresh critic: a fine-tune of a shipped teacher
+    /// (`fixtures/policy/walking.postcard`), usually with `--critic-warmup`.
+    #[arg(long, conflicts_with = "resume")]
+    pub init: Option<PathBuf>,
+    /// With `--init`: every action's standard deviation at the start (the warm start's default).
+    #[arg(long, requires = "init", default_value_t = 0.2)]
+    pub init_action_std: f32,
     /// The config file and overrides.
     #[command(flatten)]
     pub config: super::ConfigArgs,
@@ -77,6 +85,8 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
         fresh_envs,
         critic_warmup,
         reset_action_std,
+        init,
+        init_action_std,
         config,
         walking_only_model,
     } = args;
@@ -135,8 +145,9 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
             r
         }
         None => {
+            let kind = cfg.kind;
             let env = VecEnv::new(model, cfg);
-            let ppo = Ppo::new(
+            let mut ppo = Ppo::new(
                 env.obs_dim(),
                 env.action_dim(),
                 env.num_envs(),
@@ -145,6 +156,16 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
                     ..train_cfg.ppo.clone()
                 },
             );
+            if let Some(path) = &init {
+                if !(init_action_std.is_finite() && init_action_std > 0.0) {
+                    return Err(TrainError::Usage(format!(
+                        "--init-action-std must be positive, got {init_action_std}"
+                    )));
+                }
+                let dims = ppo.actor.mean.dims();
+                ppo.actor.mean = super::policy_files::network_of(path, kind, &dims)?;
+                ppo.set_action_std(init_action_std);
+            }
             OnPolicyRunner::new(env, ppo)
         }
     };
