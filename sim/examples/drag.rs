@@ -6,7 +6,7 @@
 //! its compliant thighs under the couple), so this test cannot reach the slope's 390 N. The drive and the
 //! tyre contact deliver what the statics predict up to 250 N.
 use controller::layout::LocomotionMode;
-use experts::wheeled::WheeledBaseline;
+use experts::wheeled::AnalyticDriver;
 use rapier3d::math::Vector;
 use sim_core::robot::{RobotModel, default_urdf_path};
 use sim_core::spawn::standing_world;
@@ -33,7 +33,7 @@ fn main() {
     for _ in 0..25 {
         w.step_tick();
     }
-    let d = WheeledBaseline::new(&m);
+    let d = AnalyticDriver::new(&m);
     w.set_command(d.frame(0.5, 0.0, 0.0));
     // Applied at the passenger, 0.35 m above the centre of mass; the torque moves it down to the COM.
     w.disturbance = Disturbance {

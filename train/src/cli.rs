@@ -7,7 +7,7 @@ mod eval;
 mod export;
 mod export_onnx;
 mod import;
-mod policy_files;
+
 mod ppo;
 mod table4;
 mod warm_start;

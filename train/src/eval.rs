@@ -214,7 +214,7 @@ pub fn evaluate(
 }
 
 /// Evaluates the reference's analytic wheeled driver with its slope posture (thigh lean, hip
-/// abduction; [`crate::algorithms::analytic_action`]): the baseline the wheeled warm start clones.
+/// abduction; `experts::wheeled::analytic_action`): the baseline the wheeled warm start clones.
 pub fn evaluate_analytic_wheeled(
     model: RobotModel,
     episodes: usize,
@@ -228,10 +228,8 @@ pub fn evaluate_analytic_wheeled(
         seed,
         diagnosis,
     );
-    let driver = experts::wheeled::WheeledBaseline::new(&model);
-    evaluate_actor(model, cfg, |env| {
-        crate::algorithms::analytic_actions(&driver, env)
-    })
+    let mut driver = experts::wheeled::AnalyticDriver::new(&model);
+    evaluate_actor(model, cfg, |env| experts::Labeller::label(&mut driver, env))
 }
 
 /// Evaluates the model-based walking expert (`experts::walking::WalkingExpert`, privileged: it

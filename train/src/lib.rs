@@ -16,6 +16,7 @@ pub mod expert;
 pub mod import;
 pub mod modules;
 pub mod onnx;
+pub mod policy_files;
 pub mod provenance;
 pub mod reference;
 pub mod runners;

@@ -4,13 +4,14 @@
 //! the student's walking rows in a teacher's place.
 
 use controller::layout::{ActionKind, STUDENT_OBS_DIM};
+use controller::policy::Policy;
+use experts::walking::{GaitParams, WalkingExperts};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim_core::env::EnvConfig;
 use sim_core::robot::{RobotModel, default_urdf_path};
 use train::algorithms::{
-    Dataset, DistillConfig, Distiller, collect, collect_walking_expert,
-    collect_walking_expert_labels,
+    Dataset, DistillConfig, Distiller, TeacherNetwork, collect_student_rows, teacher_env_config,
 };
 use train::modules::{Batch, Mlp};
 
@@ -73,7 +74,7 @@ fn collection_under_a_teacher_gives_student_rows() {
     let policy = controller::policy::Policy::new(&file, &params).unwrap();
     assert_eq!(policy.kind(), ActionKind::Wheeled);
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let data = collect(model, &policy, None, 3, 5, 1);
+    let data = teacher_rows(model, &policy, None, 3, 5, 1);
     assert_eq!(data.len(), 15);
     assert_eq!(data.obs.len(), 15 * STUDENT_OBS_DIM);
     for row in data.obs.chunks(STUDENT_OBS_DIM) {
@@ -94,14 +95,14 @@ fn under_a_student_driver_the_teacher_labels_the_rows() {
     let teacher = controller::policy::Policy::new(&tf, &tp).unwrap();
     let student = controller::policy::Policy::new(&sf, &sp).unwrap();
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let driven = collect(model.clone(), &teacher, Some(&student), 3, 5, 1);
+    let driven = teacher_rows(model.clone(), &teacher, Some(&student), 3, 5, 1);
     assert_eq!(driven.len(), 15);
     for row in driven.obs.chunks(STUDENT_OBS_DIM) {
         assert_eq!(&row[STUDENT_OBS_DIM - 2..], &[0.0, 1.0], "walking one-hot");
     }
     // The first tick's state is the same either way (same seed, nothing has acted yet), so its
     // observations and the teacher's labels are too; later states differ with the driver.
-    let own = collect(model, &teacher, None, 3, 5, 1);
+    let own = teacher_rows(model, &teacher, None, 3, 5, 1);
     let first = 3 * STUDENT_OBS_DIM;
     assert_eq!(driven.obs[..first], own.obs[..first]);
     assert_eq!(driven.act[..3 * 20], own.act[..3 * 20]);
@@ -115,28 +116,23 @@ fn under_a_student_driver_the_teacher_labels_the_rows() {
 #[test]
 fn the_walking_expert_labels_student_rows_as_it_labels_its_clone() {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let gait = experts::walking::GaitParams::default();
-    let rows =
-        collect_walking_expert_labels(model.clone(), EnvConfig::walking(3, 2), &gait, None, 6);
+    let gait = GaitParams::default();
+    let rows = expert_rows(model.clone(), EnvConfig::walking(3, 2), gait, None, 6);
     assert_eq!(rows.len(), 18);
     assert_eq!(
         rows,
-        collect_walking_expert_labels(model.clone(), EnvConfig::walking(3, 2), &gait, None, 6)
+        expert_rows(model.clone(), EnvConfig::walking(3, 2), gait, None, 6)
     );
     for row in rows.obs.chunks(STUDENT_OBS_DIM) {
         assert_eq!(&row[STUDENT_OBS_DIM - 2..], &[0.0, 1.0], "walking one-hot");
     }
     // The same episodes with the expert driving: its teacher-space labels, mapped to joint targets
     // (0.1 a + the walking pose), are the student's labels, wheels braked and steering straight.
-    let clone_rows = collect_walking_expert(
-        model.clone(),
-        EnvConfig::walking(3, 2),
-        &gait,
-        None,
-        0.0,
-        0.0,
-        6,
-    );
+    let clone_rows = {
+        let mut expert = WalkingExperts::with_gait(3, gait);
+        let env = sim_core::env::VecEnv::new(model.clone(), EnvConfig::walking(3, 2));
+        train::algorithms::collect_teacher_rows(env, &mut expert, None, 0.0, 0.0, 6, 2)
+    };
     for (student, teacher) in rows.act.chunks(20).zip(clone_rows.act.chunks(12)) {
         let mut raw = [0.0; controller::layout::MAX_ACTION_DIM];
         raw[..12].copy_from_slice(teacher);
@@ -158,10 +154,35 @@ fn the_walking_expert_labels_student_rows_as_it_labels_its_clone() {
     let (sb, sp) = fixture("untrained_student.postcard");
     let sf = controller::policy::PolicyFile::parse(&sb).unwrap();
     let student = controller::policy::Policy::new(&sf, &sp).unwrap();
-    let driven =
-        collect_walking_expert_labels(model, EnvConfig::walking(3, 2), &gait, Some(&student), 6);
+    let driven = expert_rows(model, EnvConfig::walking(3, 2), gait, Some(&student), 6);
     assert_eq!(driven.len(), 18);
     let first = 3 * STUDENT_OBS_DIM;
     assert_eq!(driven.obs[..first], rows.obs[..first]);
     assert_ne!(driven.obs[first..], rows.obs[first..]);
+}
+
+/// A teacher's student rows in its mode's training environments, all ten levels (`distill`'s
+/// collection of a teacher), driven by the teacher or by `driver`.
+fn teacher_rows(
+    model: RobotModel,
+    teacher: &Policy<'_>,
+    driver: Option<&Policy<'_>>,
+    envs: usize,
+    steps: usize,
+    seed: u64,
+) -> Dataset {
+    let cfg = teacher_env_config(teacher.kind(), envs, seed);
+    collect_student_rows(model, cfg, &mut TeacherNetwork::new(teacher), driver, steps)
+}
+
+/// The walking expert's student rows in the environments of `cfg`, driven by it or by `driver`.
+fn expert_rows(
+    model: RobotModel,
+    cfg: EnvConfig,
+    gait: GaitParams,
+    driver: Option<&Policy<'_>>,
+    steps: usize,
+) -> Dataset {
+    let mut expert = WalkingExperts::with_gait(cfg.num_envs, gait);
+    collect_student_rows(model, cfg, &mut expert, driver, steps)
 }

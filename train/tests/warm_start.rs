@@ -6,10 +6,10 @@ use controller::actuate::map_action;
 use controller::layout::{
     ActionKind, JointKind, LEGS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, joint_index,
 };
-use experts::wheeled::WheeledBaseline;
+use experts::wheeled::{AnalyticDriver, analytic_action};
 use sim_core::env::EnvConfig;
 use sim_core::robot::{RobotModel, default_urdf_path};
-use train::algorithms::{DistillConfig, PpoConfig, analytic_action, collect_analytic};
+use train::algorithms::{DistillConfig, PpoConfig, collect_teacher_rows};
 use train::runners::{Expert, OnPolicyRunner, ResumeEnvs, WarmStart, warm_start};
 
 fn model() -> RobotModel {
@@ -24,7 +24,7 @@ fn mapped(a: &[f32; 16]) -> [f32; NUM_JOINTS] {
 
 #[test]
 fn the_analytic_action_maps_onto_the_drivers_targets() {
-    let driver = WheeledBaseline::new(&model());
+    let driver = AnalyticDriver::new(&model());
     let level = [0.0, 0.0, -1.0];
     for command in [
         [0.0, 0.0, 0.0],
@@ -79,7 +79,9 @@ fn the_analytic_action_maps_onto_the_drivers_targets() {
 
 #[test]
 fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
-    let data = collect_analytic(model(), None, 0.3, 8, 40, 3);
+    let mut driver = AnalyticDriver::new(&model());
+    let env = sim_core::env::VecEnv::new(model(), EnvConfig::wheeled(8, 3).at_every_level());
+    let data = collect_teacher_rows(env, &mut driver, None, 0.0, 0.3, 40, 3);
     assert_eq!((data.len(), data.obs_dim, data.act_dim), (320, 247, 16));
     assert!(data.act.iter().all(|a| a.is_finite() && a.abs() <= 10.0));
 
@@ -122,12 +124,9 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
 #[test]
 fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // Under the expert: walking teacher rows (246 observations, 12 actions), finite labels.
-    let data = train::algorithms::collect_walking_expert(
-        model(),
+    let data = walking_expert_rows(
         sim_core::env::EnvConfig::walking(8, 5),
-        &Default::default(),
-        None,
-        0.0,
+        Default::default(),
         0.3,
         40,
     );
@@ -141,12 +140,9 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         data.act.len()
     );
     // The same labels again from the same seed (collection is deterministic).
-    let again = train::algorithms::collect_walking_expert(
-        model(),
+    let again = walking_expert_rows(
         sim_core::env::EnvConfig::walking(8, 5),
-        &Default::default(),
-        None,
-        0.0,
+        Default::default(),
         0.3,
         40,
     );
@@ -183,4 +179,21 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         OnPolicyRunner::resume(model(), EnvConfig::walking(8, 5), &dir, ResumeEnvs::Exact).unwrap();
     assert_eq!(runner.iteration(), 0);
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The walking expert's rows in the walking teacher's layout (`warm-start --mode walking`'s
+/// collection without a driver) in the environments of `cfg`.
+fn walking_expert_rows(
+    cfg: sim_core::env::EnvConfig,
+    gait: experts::walking::GaitParams,
+    noise_std: f32,
+    steps: usize,
+) -> train::algorithms::Dataset {
+    let seed = cfg.seed;
+    let mut expert = experts::walking::WalkingExperts::with_gait(cfg.num_envs, gait);
+    let env = sim_core::env::VecEnv::new(
+        sim_core::robot::RobotModel::from_urdf_file(&sim_core::robot::default_urdf_path()).unwrap(),
+        cfg,
+    );
+    train::algorithms::collect_teacher_rows(env, &mut expert, None, 0.0, noise_std, steps, seed)
 }

@@ -1,4 +1,4 @@
-//! The tqw simulator's physics and environment (`docs/architecture.md`, "Crates"): the wheelchair
+//! The tqw simulator's physics and environment (ARCHITECTURE 2): the wheelchair
 //! robot read from URDF onto a rapier3d multibody, the reference terrains and the long course's
 //! geometry, sensors, passenger and disturbances, the closed loop around the `controller`, and the
 //! vectorised environment that `train` learns in. No command line, plotting or analysis: those are

@@ -1,12 +1,21 @@
-//! A scripted wheeled driver: the reference's analytic four-wheel steering (REFERENCE 3.2), used to
-//! prove the wheel physics end to end before any training. Not part of the controller.
+//! The analytic wheeled driver: the reference's four-wheel steering (REFERENCE 3.2: per wheel
+//! `v = (vx - wz y, vy + wz x)`, steering `atan2`, speed `|v| / r`) plus, on slopes, a thigh lean of
+//! [`LEAN_PER_PITCH`] times the base pitch and a hip abduction of [`ABDUCTION_PER_ROLL`] times the
+//! base roll ([`add_slope_posture`]). It proved the wheel physics before any training, and the
+//! wheeled teacher is its clone ([`AnalyticDriver`] labels in the teacher's action space). Not part of
+//! the controller.
 
 use controller::frame::ActuatorFrame;
 use controller::layout::{
-    JOINTS, JointKind, LEGS, LocomotionMode, NUM_JOINTS, NUM_LEGS, joint_index,
+    ActionKind, JOINTS, JointKind, LEGS, LocomotionMode, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS,
+    NUM_WHEELS, WHEEL_SPEED_SCALE_RAD_S, WHEELED_ACTION_SCALE, WHEELED_POSE_RAD,
+    WHEELED_POSITION_JOINTS, WHEELED_STEERING_SCALE, joint_index,
 };
 use rapier3d::math::Vector;
 
+use crate::Labeller;
+
+use sim_core::env::VecEnv;
 use sim_core::robot::RobotModel;
 use sim_core::spawn::{actuator_frame, posture};
 
@@ -51,14 +60,14 @@ pub fn pitch_roll_rad(projected_gravity: [f32; 3]) -> (f32, f32) {
 
 /// Analytic four-wheel steering around the wheeled posture.
 #[derive(Clone, Debug)]
-pub struct WheeledBaseline {
+pub struct AnalyticDriver {
     /// Wheel contact points in the base frame (x, y), m, per leg.
     wheel_xy_m: [[f32; 2]; NUM_LEGS],
     /// Wheel radius, m.
     wheel_radius_m: f32,
 }
 
-impl WheeledBaseline {
+impl AnalyticDriver {
     /// The driver for `model`'s wheeled posture.
     pub fn new(model: &RobotModel) -> Self {
         let balls = model.contact_balls(&posture(LocomotionMode::Wheeled));
@@ -123,5 +132,59 @@ impl WheeledBaseline {
             t[joint_index(JointKind::Lower, leg)] -= lean;
         }
         actuator_frame(&t, LocomotionMode::Wheeled)
+    }
+}
+
+/// Offset of the projected gravity (body frame, unit) in the wheeled teacher's observation.
+fn projected_gravity_offset() -> usize {
+    ActionKind::Wheeled
+        .terms()
+        .iter()
+        .take_while(|t| t.name != "projected_gravity")
+        .map(|t| t.dim)
+        .sum()
+}
+
+/// The analytic driver's action in the wheeled teacher's raw action space (hips, thighs, steering,
+/// then wheels; REFERENCE 3.1) for the command `(vx m/s, vy m/s, yaw rate rad/s)` and the base's
+/// projected gravity (from which the pitch, nose up positive, and the roll are read).
+pub fn analytic_action(
+    driver: &AnalyticDriver,
+    command: [f32; 3],
+    projected_gravity: [f32; 3],
+) -> [f32; 16] {
+    let mut t = driver.targets(command[0], command[1], command[2]);
+    let (pitch_rad, roll_rad) = pitch_roll_rad(projected_gravity);
+    // The teacher's mapping holds the calves at the wheeled pose's; the lean is not folded into them.
+    add_slope_posture(&mut t, pitch_rad, roll_rad);
+    let mut a = [0.0; 16];
+    for (i, &j) in WHEELED_POSITION_JOINTS.iter().enumerate() {
+        let scale = if JOINTS[j].kind == JointKind::Upper2 {
+            WHEELED_STEERING_SCALE
+        } else {
+            WHEELED_ACTION_SCALE
+        };
+        a[i] = (t[j] - WHEELED_POSE_RAD[j]) / scale;
+    }
+    for w in 0..NUM_WHEELS {
+        a[WHEELED_POSITION_JOINTS.len() + w] = t[NUM_POSITION_JOINTS + w] / WHEEL_SPEED_SCALE_RAD_S;
+    }
+    a
+}
+
+impl Labeller for AnalyticDriver {
+    fn kind(&self) -> ActionKind {
+        ActionKind::Wheeled
+    }
+
+    /// [`analytic_action`] for every environment of a wheeled teacher's `VecEnv`, from its command
+    /// and the projected gravity of its observation.
+    fn label(&mut self, env: &VecEnv) -> Vec<f32> {
+        let g = projected_gravity_offset();
+        env.commands()
+            .iter()
+            .zip(env.observations().chunks(env.obs_dim()))
+            .flat_map(|(c, o)| analytic_action(self, *c, [o[g], o[g + 1], o[g + 2]]))
+            .collect()
     }
 }

@@ -3,7 +3,7 @@
 //! rolling over.
 
 use controller::layout::LocomotionMode;
-use experts::wheeled::WheeledBaseline;
+use experts::wheeled::AnalyticDriver;
 use rapier3d::math::{Pose, Vector};
 use sim_core::closed_loop::rpy;
 use sim_core::robot::{RobotModel, default_urdf_path};
@@ -34,7 +34,7 @@ fn yaw_of(p: &Pose) -> f32 {
 #[test]
 fn drives_straight_at_one_metre_per_second() {
     let (m, mut w) = world(Terrain::flat(), 0.0, 0.0, 0.0);
-    let driver = WheeledBaseline::new(&m);
+    let driver = AnalyticDriver::new(&m);
     w.set_command(driver.frame(1.0, 0.0, 0.0));
     for _ in 0..100 {
         w.step_tick(); // 2 s to get up to speed
@@ -53,7 +53,7 @@ fn drives_straight_at_one_metre_per_second() {
 #[test]
 fn turns_on_the_spot() {
     let (m, mut w) = world(Terrain::flat(), 0.0, 0.0, 0.0);
-    let driver = WheeledBaseline::new(&m);
+    let driver = AnalyticDriver::new(&m);
     w.set_command(driver.frame(0.0, 0.0, 0.5));
     for _ in 0..50 {
         w.step_tick();
@@ -97,7 +97,7 @@ fn steepest_pyramid() -> Terrain {
 #[test]
 fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
     let (m, mut w) = world(steepest_pyramid(), -4.6, 0.0, 0.0);
-    let driver = WheeledBaseline::new(&m);
+    let driver = AnalyticDriver::new(&m);
     let mut on_slope = Vec::new();
     for _ in 0..600 {
         let [roll, pitch, _] = rpy(w.base_pose().rotation);
@@ -135,7 +135,7 @@ fn climbs_the_steepest_pyramid_slope_at_half_a_metre_per_second() {
 /// side, with the slope posture's hip abduction (`abduct`) or without; the largest roll seen, rad.
 fn crab_down_the_steepest_side(vy_m_s: f32, abduct: bool) -> f32 {
     let (m, mut w) = world(steepest_pyramid(), 0.0, 0.0, 0.0);
-    let driver = WheeledBaseline::new(&m);
+    let driver = AnalyticDriver::new(&m);
     let mut worst = 0.0f32;
     for _ in 0..250 {
         let [roll, pitch, _] = rpy(w.base_pose().rotation);

@@ -2,17 +2,11 @@
 //! student's observation layout (mode one-hot appended) and 20-d action space, and supervised training
 //! of the student with the fixed-sigma KL loss, `0.5 mean (mu_student - a_teacher)^2` (sigma = 1).
 
-use controller::actuate::{as_student_action, clip_raw};
-use controller::layout::{
-    ActionKind, LocomotionMode, MAX_ACTION_DIM, STUDENT_ACTION_DIM, STUDENT_OBS_DIM,
-};
-use controller::policy::Policy;
+use controller::layout::{ActionKind, STUDENT_ACTION_DIM, STUDENT_OBS_DIM};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
-use sim_core::env::{EnvConfig, VecEnv};
-use sim_core::robot::RobotModel;
+use sim_core::env::EnvConfig;
 
 use crate::modules::{Adam, Batch, Mlp, MlpGrads, MlpTape, MlpWorkspace};
 
@@ -53,159 +47,15 @@ impl Dataset {
     }
 }
 
-/// Runs `teacher` (a walking or wheeled teacher) in its mode's training environments, spread over all
-/// ten levels ([`EnvConfig::at_every_level`]), for `steps` ticks of `num_envs` environments and
-/// records, per tick, the student's observation and the teacher's action as a student label:
-/// [`collect_in`] with [`teacher_env_config`].
-pub fn collect(
-    model: RobotModel,
-    teacher: &Policy<'_>,
-    driver: Option<&Policy<'_>>,
-    num_envs: usize,
-    steps: usize,
-    seed: u64,
-) -> Dataset {
-    let cfg = teacher_env_config(teacher.kind(), num_envs, seed);
-    collect_in(model, teacher, driver, cfg, steps)
-}
-
 /// The training environments of a `kind` teacher's mode (walking, or else wheeled), spread over all
-/// ten levels: where [`collect`] runs it.
+/// ten levels: where a teacher labels the student's rows of its mode
+/// ([`super::collect_student_rows`]).
 pub fn teacher_env_config(kind: ActionKind, num_envs: usize, seed: u64) -> EnvConfig {
     match kind {
         ActionKind::Walking => EnvConfig::walking(num_envs, seed),
         _ => EnvConfig::wheeled(num_envs, seed),
     }
     .at_every_level()
-}
-
-/// [`collect`] in the environments of `cfg` (the teacher's mode's, [`teacher_env_config`], perhaps
-/// with other commands or terrains): actions are deterministic means through the controller's
-/// inference (as the reference collects with its export wrappers): the teacher's own, or with
-/// `driver` (a student policy) the student's, while the teacher still labels every state from its
-/// own observation (DAgger: the data then covers the states the student reaches).
-pub fn collect_in(
-    model: RobotModel,
-    teacher: &Policy<'_>,
-    driver: Option<&Policy<'_>>,
-    mut cfg: EnvConfig,
-    steps: usize,
-) -> Dataset {
-    let kind = teacher.kind();
-    let mode = cfg.mode;
-    if driver.is_some() {
-        cfg.kind = ActionKind::Student;
-        cfg.shadow = Some(kind);
-    } else {
-        cfg.shadow = Some(ActionKind::Student);
-    }
-    let mut env = VecEnv::new(model, cfg);
-    let (od, ad) = (env.obs_dim(), env.action_dim());
-    let infer_all =
-        |policy: &Policy<'_>, obs: &[f32], width: usize| -> Vec<[f32; MAX_ACTION_DIM]> {
-            obs.par_chunks(width)
-                .map(|o| {
-                    let mut out = [0.0; MAX_ACTION_DIM];
-                    policy.infer(o, &mut out);
-                    out
-                })
-                .collect()
-        };
-    let mut data = Dataset::student();
-    for _ in 0..steps {
-        let (labels, actions) = match driver {
-            None => {
-                let raw = infer_all(teacher, env.observations(), od);
-                data.obs.extend_from_slice(env.shadow_observations());
-                (raw.clone(), raw)
-            }
-            Some(student) => {
-                let raw = infer_all(teacher, env.shadow_observations(), kind.obs_dim());
-                data.obs.extend_from_slice(env.observations());
-                // The teacher's next observation feeds back its own action, as when it drives.
-                let fed_back: Vec<_> = raw
-                    .iter()
-                    .map(|a| clip_raw(a).unwrap_or([0.0; MAX_ACTION_DIM]))
-                    .collect();
-                env.set_shadow_last_actions(&fed_back);
-                (raw, infer_all(student, env.observations(), od))
-            }
-        };
-        for a in &labels {
-            let clipped = clip_raw(a).unwrap_or([0.0; MAX_ACTION_DIM]);
-            data.act.extend(as_student_action(kind, mode, &clipped));
-        }
-        let actions: Vec<f32> = actions
-            .iter()
-            .flat_map(|a| a[..ad].iter().copied())
-            .collect();
-        env.step(&actions);
-    }
-    data
-}
-
-/// [`collect`] in walking mode with the model-based walking expert as the labeller instead of a
-/// walking teacher (`experts::walking`, privileged: it reads each world, with the gait `gait`):
-/// the student learns walking from the expert the walking teacher was cloned from, not from the
-/// clone's copy of it. The environments are `cfg`'s (`EnvConfig::walking`, perhaps on other
-/// sub-terrains). The expert drives, or `driver` (a student policy: DAgger); each environment's
-/// expert steps by the acting pipeline's trot clock and resets with its episode.
-pub fn collect_walking_expert_labels(
-    model: RobotModel,
-    mut cfg: EnvConfig,
-    gait: &experts::walking::GaitParams,
-    driver: Option<&Policy<'_>>,
-    steps: usize,
-) -> Dataset {
-    let num_envs = cfg.num_envs;
-    if driver.is_some() {
-        cfg.kind = ActionKind::Student;
-        cfg.mode = LocomotionMode::Walking;
-    } else {
-        cfg.shadow = Some(ActionKind::Student);
-    }
-    let mut env = VecEnv::new(model, cfg);
-    let mut experts = experts::walking::WalkingExperts::with_gait(num_envs, *gait);
-    let (od, ad) = (env.obs_dim(), env.action_dim());
-    let walking_dim = ActionKind::Walking.action_dim();
-    let mut data = Dataset::student();
-    for _ in 0..steps {
-        let raw = experts.actions(&env);
-        let labels: Vec<[f32; MAX_ACTION_DIM]> = raw
-            .chunks(walking_dim)
-            .map(|a| {
-                let mut full = [0.0; MAX_ACTION_DIM];
-                full[..walking_dim].copy_from_slice(a);
-                clip_raw(&full).unwrap_or([0.0; MAX_ACTION_DIM])
-            })
-            .collect();
-        for a in &labels {
-            data.act.extend(as_student_action(
-                ActionKind::Walking,
-                LocomotionMode::Walking,
-                a,
-            ));
-        }
-        let actions = match driver {
-            None => {
-                data.obs.extend_from_slice(env.shadow_observations());
-                raw
-            }
-            Some(student) => {
-                data.obs.extend_from_slice(env.observations());
-                env.observations()
-                    .par_chunks(od)
-                    .flat_map_iter(|o| {
-                        let mut out = [0.0; MAX_ACTION_DIM];
-                        student.infer(o, &mut out);
-                        out.into_iter().take(ad)
-                    })
-                    .collect()
-            }
-        };
-        env.step(&actions);
-    }
-    data
 }
 
 /// Distillation settings (REFERENCE 7.2).

@@ -43,7 +43,7 @@ pub fn cmd_bench(model: RobotModel, a: BenchArgs) -> Result<(), TrainError> {
         let kind = ActionKind::Walking;
         let hidden = crate::algorithms::PpoConfig::default().actor_hidden;
         let dims = [&[kind.obs_dim()][..], &hidden, &[kind.action_dim()][..]].concat();
-        let net = super::policy_files::network_of(&path, ActionKind::Walking, &dims)?;
+        let net = crate::policy_files::network_of(&path, ActionKind::Walking, &dims)?;
         Some((net, sim_core::policy_io::shown_path(&path)))
     } else {
         None

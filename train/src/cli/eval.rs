@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use sim_core::robot::RobotModel;
 
 use super::Mode;
-use super::policy_files::load_policy_file;
 use crate::TrainError;
+use crate::policy_files::load_policy_file;
 
 /// `train eval`'s options.
 #[derive(clap::Args, Debug)]

@@ -163,7 +163,7 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
                     )));
                 }
                 let dims = ppo.actor.mean.dims();
-                ppo.actor.mean = super::policy_files::network_of(path, kind, &dims)?;
+                ppo.actor.mean = crate::policy_files::network_of(path, kind, &dims)?;
                 ppo.set_action_std(init_action_std);
             }
             OnPolicyRunner::new(env, ppo)

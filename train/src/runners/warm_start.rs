@@ -1,19 +1,29 @@
 //! `train warm-start`: clones a model-based expert into a fresh teacher, with DAgger rounds: the
-//! analytic wheeled driver ([`crate::algorithms::collect_analytic`]) or the walking expert
-//! ([`crate::algorithms::collect_walking_expert`]); then writes it as a PPO run at iteration 0
-//! (`checkpoint.postcard` with a fresh critic, `envs.postcard`, `policy.postcard`), so
-//! `train ppo --mode <mode> --resume` fine-tunes it.
+//! analytic wheeled driver (`experts::wheeled::AnalyticDriver`) or the walking expert
+//! (`experts::walking::WalkingExperts`), each round one [`collect_teacher_rows`]; then writes it as
+//! a PPO run at iteration 0 (`checkpoint.postcard` with a fresh critic, `envs.postcard`,
+//! `policy.postcard`), so `train ppo --mode <mode> --resume` fine-tunes it.
+//!
+//! Why: PPO from scratch rarely discovers steering the wheels a quarter turn for a lateral command
+//! (the lateral half of the command range), and the wheeled teacher it trained tracked at 0.26 m/s
+//! where the analytic driver alone tracks at 0.14 (train/logs/README.md has the figures). The result
+//! is still a plain 128-128-128 MLP in the teacher's own action space, so the controller, the policy
+//! file and the distillation do not change. PPO can fine-tune it (`train ppo --resume
+//! --critic-warmup N`); the fine-tunes measured so far held or lost its figures
+//! (`train/logs/wheeled-ws-ft*`).
 
 use std::path::Path;
 
+use experts::Labeller;
+use experts::walking::WalkingExperts;
+use experts::wheeled::AnalyticDriver;
 use sim_core::env::{EnvConfig, VecEnv};
 use sim_core::robot::RobotModel;
 
 use super::on_policy::{OnPolicyRunner, write_fit_log};
 use crate::TrainError;
 use crate::algorithms::{
-    Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_analytic_in,
-    collect_walking_expert,
+    Dataset, DistillConfig, Distiller, EpochLog, Ppo, PpoConfig, collect_teacher_rows,
 };
 use crate::modules::Mlp;
 
@@ -35,18 +45,24 @@ impl Expert {
         seed: u64,
     ) -> Dataset {
         let cfg = self.env_config(ws, seed).at_every_level();
-        match self {
-            Expert::Wheeled => collect_analytic_in(model, cfg, driver, ws.noise_std, ws.steps),
-            Expert::Walking => collect_walking_expert(
-                model,
+        let (cfg, mut labeller): (_, Box<dyn Labeller>) = match self {
+            Expert::Wheeled => (cfg, Box::new(AnalyticDriver::new(&model))),
+            Expert::Walking => (
                 cfg.on_terrains(&ws.terrains),
-                &ws.expert.gait(),
-                driver,
-                ws.expert_share,
-                ws.noise_std,
-                ws.steps,
+                Box::new(WalkingExperts::with_gait(ws.envs, ws.expert.gait())),
             ),
-        }
+        };
+        let seed = cfg.seed;
+        let env = VecEnv::new(model, cfg);
+        collect_teacher_rows(
+            env,
+            labeller.as_mut(),
+            driver,
+            ws.expert_share,
+            ws.noise_std,
+            ws.steps,
+            seed,
+        )
     }
 
     /// The environments of this expert's mode for `ws`, seeded from `seed`.
@@ -89,8 +105,8 @@ pub struct WarmStart {
     /// The expert to clone (and so the teacher's mode).
     #[arg(long, value_enum, default_value = "wheeled")]
     pub mode: Expert,
-    /// Walking only: in the DAgger rounds each driving action is this share of the expert's plus
-    /// the rest of the clone's (0: the clone drives alone). Before the clone observed the trot clock
+    /// In the DAgger rounds each driving action is this share of the expert's plus the rest of
+    /// the clone's (0: the clone drives alone). Before the clone observed the trot clock
     /// (`controller::gait`), a clone driving alone fell out of step with the expert's gait
     /// (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
     #[arg(long, default_value_t = 0.0)]

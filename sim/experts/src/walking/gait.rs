@@ -681,6 +681,17 @@ impl WalkingExperts {
     }
 }
 
+impl crate::Labeller for WalkingExperts {
+    fn kind(&self) -> controller::layout::ActionKind {
+        controller::layout::ActionKind::Walking
+    }
+
+    /// [`WalkingExperts::actions`].
+    fn label(&mut self, env: &sim_core::env::VecEnv) -> Vec<f32> {
+        self.actions(env)
+    }
+}
+
 /// The highest foot-centre height over the ground on the straight line from `from` to `to` (the
 /// terrain sampled every [`PATH_SAMPLE_M`], plus the foot's `radius_m`), m.
 fn highest_along(world: &SimWorld, from: Vector, to: Vector, radius_m: f32) -> f32 {

@@ -1,4 +1,4 @@
-//! Reading policy files for the commands: checked as the controller checks them.
+//! Reading policy files for the commands and runners: checked as the controller checks them.
 
 use std::path::Path;
 
