@@ -11,7 +11,7 @@ use crate::staircase::{
     staircase_command, staircase_start, staircase_terrain,
 };
 use experts::walking::WalkingExpert;
-use sim_core::closed_loop::{ClosedLoop, TraceRow};
+use sim_core::closed_loop::{ClosedLoop, FallCause, TraceRow};
 use sim_core::passenger::PassengerConfig;
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
@@ -418,6 +418,100 @@ pub fn run(
     run_with_progress(kind, model, policy, options, &mut |_, _| {})
 }
 
+/// How a scenario run ended, as its loop saw it.
+#[derive(Default)]
+struct Ending {
+    fall_time_s: Option<f64>,
+    fall_cause: Option<FallCause>,
+    course_end: Option<CourseEnd>,
+    goal_time_s: Option<f64>,
+    staircase_end: Option<StaircaseEnd>,
+}
+
+/// The operator's command of `kind` at this tick (the course's goal tracking and area switches,
+/// the staircase's heading hold, or a scenario's fixed command).
+fn command_now(
+    kind: ScenarioKind,
+    options: &RunOptions,
+    course_row_x: Option<f32>,
+    switcher: &mut CourseSwitcher,
+    cl: &ClosedLoop<'_>,
+) -> Command {
+    let pose = cl.world.base_pose();
+    let walking = |vx_m_s| Command {
+        vx_m_s,
+        ..Command::idle(LocomotionMode::Walking)
+    };
+    let wheeled = |vx_m_s| Command {
+        vx_m_s,
+        ..Command::idle(LocomotionMode::Wheeled)
+    };
+    match kind {
+        ScenarioKind::Stand => Command::idle(LocomotionMode::Walking),
+        ScenarioKind::WalkFlat => walking(0.5),
+        ScenarioKind::RollFlat => wheeled(1.0),
+        ScenarioKind::RollSlope => wheeled(0.5),
+        ScenarioKind::Stairs => walking(0.3),
+        ScenarioKind::Staircase => {
+            let yaw = sim_core::closed_loop::rpy(pose.rotation)[2];
+            let [vx_m_s, vy_m_s, yaw_rate_rad_s] =
+                staircase_command(options.staircase.speed_m_s, yaw);
+            Command {
+                vx_m_s,
+                vy_m_s,
+                yaw_rate_rad_s,
+                ..Command::idle(LocomotionMode::Walking)
+            }
+        }
+        ScenarioKind::Course => {
+            // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame (or the
+            // mode's speed of `options.course`), yaw rate 1.5 x heading error clipped to 2 rad/s.
+            let p = pose.translation;
+            let goal = [course_row_x.unwrap_or(0.0), COURSE_GOAL_Y_M];
+            let (dx, dy) = (goal[0] - p.x, goal[1] - p.y);
+            let yaw = sim_core::closed_loop::rpy(pose.rotation)[2];
+            let dir_body = wrap(dy.atan2(dx) - yaw);
+            let t = cl.world.time_s();
+            let (stop, mode) = switcher.update(t, p.y, cl.last_output.map(|o| o.status));
+            let speed_m_s = match mode {
+                LocomotionMode::Walking => options.course.walking_speed_m_s,
+                LocomotionMode::Wheeled => options.course.wheeled_speed_m_s,
+            };
+            Command {
+                vx_m_s: speed_m_s * dir_body.cos(),
+                vy_m_s: speed_m_s * dir_body.sin(),
+                yaw_rate_rad_s: (1.5 * dir_body).clamp(-2.0, 2.0),
+                requested_mode: mode,
+                stop,
+                reset: false,
+            }
+        }
+    }
+}
+
+/// One tick under `command`, driven by the controller or, for [`Driver::WalkingExpert`], by
+/// `expert` in its place.
+fn drive(
+    cl: &mut ClosedLoop<'_>,
+    driver: Driver,
+    expert: &mut WalkingExpert,
+    command: &Command,
+    tick_s: f64,
+) -> TraceRow {
+    match driver {
+        Driver::Controller => cl.tick(command),
+        Driver::WalkingExpert => cl.tick_driven(command, &mut |world, c| {
+            let v = if c.stop {
+                [0.0; 3]
+            } else {
+                [c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s]
+            };
+            let tick = expert.tick(world, v, tick_s as f32);
+            actuator_frame(&tick.targets, LocomotionMode::Walking)
+        }),
+    }
+}
+
 /// [`run`], calling `progress(done, total)` every tick.
 pub fn run_with_progress(
     kind: ScenarioKind,
@@ -451,163 +545,125 @@ pub fn run_with_progress(
         options.passenger,
         options.seed,
     );
-    let ticks = (s.duration_s
-        / (f64::from(options.physics.dt_s) * f64::from(options.physics.substeps)))
-    .round() as usize;
+    let tick_s = f64::from(options.physics.dt_s) * f64::from(options.physics.substeps);
+    let ticks = (s.duration_s / tick_s).round() as usize;
     let mut switcher = CourseSwitcher::new(s.mode, walking_only);
     let mut rows = Vec::with_capacity(ticks);
-    let mut fall_time = None;
-    let mut fall_cause = None;
-    let mut course_end = None;
-    let mut goal_time = None;
+    let mut ending = Ending::default();
     let mut stopped_ticks = 0usize;
     let mut flights = s.stairs.map(FlightTracker::new);
-    let mut staircase_end = None;
     let mut expert = WalkingExpert::default();
-    let tick_s = f64::from(options.physics.dt_s) * f64::from(options.physics.substeps);
     for tick in 0..ticks {
         progress(tick, ticks);
-        let t = cl.world.time_s();
-        let pose = cl.world.base_pose();
-        let p = pose.translation;
-        let command = match kind {
-            ScenarioKind::Stand => Command::idle(LocomotionMode::Walking),
-            ScenarioKind::WalkFlat => Command {
-                vx_m_s: 0.5,
-                ..Command::idle(LocomotionMode::Walking)
-            },
-            ScenarioKind::RollFlat => Command {
-                vx_m_s: 1.0,
-                ..Command::idle(LocomotionMode::Wheeled)
-            },
-            ScenarioKind::RollSlope => Command {
-                vx_m_s: 0.5,
-                ..Command::idle(LocomotionMode::Wheeled)
-            },
-            ScenarioKind::Stairs => Command {
-                vx_m_s: 0.3,
-                ..Command::idle(LocomotionMode::Walking)
-            },
-            ScenarioKind::Staircase => {
-                let yaw = sim_core::closed_loop::rpy(pose.rotation)[2];
-                let [vx_m_s, vy_m_s, yaw_rate_rad_s] =
-                    staircase_command(options.staircase.speed_m_s, yaw);
-                Command {
-                    vx_m_s,
-                    vy_m_s,
-                    yaw_rate_rad_s,
-                    ..Command::idle(LocomotionMode::Walking)
-                }
-            }
-            ScenarioKind::Course => {
-                // Goal tracking (REFERENCE 5.6): 1.0 m/s towards the goal in the body frame (or the
-                // mode's speed of `options.course`), yaw rate 1.5 x heading error clipped to 2 rad/s.
-                let goal = [s.course_row_x.unwrap_or(0.0), COURSE_GOAL_Y_M];
-                let (dx, dy) = (goal[0] - p.x, goal[1] - p.y);
-                let yaw = sim_core::closed_loop::rpy(pose.rotation)[2];
-                let heading = dy.atan2(dx);
-                let dir_body = wrap(heading - yaw);
-                let (stop, mode) = switcher.update(t, p.y, cl.last_output.map(|o| o.status));
-                let speed_m_s = match mode {
-                    LocomotionMode::Walking => options.course.walking_speed_m_s,
-                    LocomotionMode::Wheeled => options.course.wheeled_speed_m_s,
-                };
-                Command {
-                    vx_m_s: speed_m_s * dir_body.cos(),
-                    vy_m_s: speed_m_s * dir_body.sin(),
-                    yaw_rate_rad_s: (1.5 * dir_body).clamp(-2.0, 2.0),
-                    requested_mode: mode,
-                    stop,
-                    reset: false,
-                }
-            }
-        };
-        let row = match options.driver {
-            Driver::Controller => cl.tick(&command),
-            Driver::WalkingExpert => cl.tick_driven(&command, &mut |world, c| {
-                let v = if c.stop {
-                    [0.0; 3]
-                } else {
-                    [c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s]
-                };
-                let tick = expert.tick(world, v, tick_s as f32);
-                actuator_frame(&tick.targets, LocomotionMode::Walking)
-            }),
-        };
+        let command = command_now(kind, options, s.course_row_x, &mut switcher, &cl);
+        let row = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
         let stopped = row.action >= controller::failsafe::Action::SafeStop as u8;
         stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
         let stopped_long = stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S;
         rows.push(row);
-        if fall_time.is_none()
+        if ending.fall_time_s.is_none()
             && let Some(cause) = cl.fall_cause()
         {
-            fall_time = Some(cl.world.time_s());
-            fall_cause = Some(cause);
-            course_end.get_or_insert(CourseEnd::Fell);
+            ending.fall_time_s = Some(cl.world.time_s());
+            ending.fall_cause = Some(cause);
+            ending.course_end.get_or_insert(CourseEnd::Fell);
             if options.stop_on_fall {
                 break;
             }
         }
         if let Some(tracker) = flights.as_mut() {
             if tracker.update(cl.world.time_s(), cl.world.base_pose().translation.x) {
-                staircase_end = Some(StaircaseEnd::Exit);
+                ending.staircase_end = Some(StaircaseEnd::Exit);
                 break;
             } else if stopped_long {
-                staircase_end = Some(StaircaseEnd::Stopped);
+                ending.staircase_end = Some(StaircaseEnd::Stopped);
                 break;
             }
         }
-        if kind == ScenarioKind::Course && course_end.is_none() {
+        if kind == ScenarioKind::Course && ending.course_end.is_none() {
             if cl.world.base_pose().translation.y >= COURSE_GOAL_Y_M {
-                goal_time = Some(cl.world.time_s());
-                course_end = Some(CourseEnd::Goal);
+                ending.goal_time_s = Some(cl.world.time_s());
+                ending.course_end = Some(CourseEnd::Goal);
                 break;
             }
             if stopped_long {
-                course_end = Some(CourseEnd::Stopped);
+                ending.course_end = Some(CourseEnd::Stopped);
                 break;
             }
         }
     }
-    if kind == ScenarioKind::Course {
-        course_end.get_or_insert(CourseEnd::TimeLimit);
-    }
-    let mut summary = summarise(
+    let start_y = s.course_row_x.map(|_| s.start[1]);
+    let context = RunContext {
         kind,
-        options.seed,
-        &rows,
-        fall_time,
-        s.course_row_x.map(|_| s.start[1]),
-        masses.passenger_kg,
-    );
-    summary.fall_cause = fall_cause;
-    let fall_row = fall_time.and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
-    if let Some(tracker) = &flights {
-        let x = fall_row.or(rows.last()).map_or(0.0, |r| r.base_m[0]);
-        let end = match (fall_time, staircase_end) {
-            (Some(_), _) => StaircaseEnd::Fell,
-            (None, Some(end)) => end,
-            (None, None) => StaircaseEnd::TimeLimit,
-        };
-        summary.staircase = Some(tracker.outcome(end, x, fall_row.map(|r| r.state)));
-    }
-    if kind == ScenarioKind::Course {
-        summary.course_difficulty = s.course_difficulty;
-        summary.course_success = Some(course_end == Some(CourseEnd::Goal));
-        summary.course_end = course_end;
-        summary.course_goal_time_s = goal_time;
-        summary.course_fall_terrain = fall_row.and_then(|r| course_column_at(r.base_m[1]));
-        summary.course_fall_y_m = fall_row.map(|r| r.base_m[1]);
-        summary.course_fall_state = fall_row.map(|r| r.state);
-        summary.course_fall_mode = fall_row.map(|r| {
-            if r.mode == LocomotionMode::Walking as u8 {
-                LocomotionMode::Walking
-            } else {
-                LocomotionMode::Wheeled
-            }
-        });
-    }
+        seed: options.seed,
+        course_start_y: start_y,
+        course_difficulty: s.course_difficulty,
+        passenger_kg: masses.passenger_kg,
+    };
+    let summary = context.summary(&rows, ending, flights.as_ref());
     RunResult { rows, summary }
+}
+
+/// What a run's summary needs besides its trace and its ending.
+struct RunContext {
+    kind: ScenarioKind,
+    seed: u64,
+    course_start_y: Option<f32>,
+    course_difficulty: Option<f32>,
+    passenger_kg: f32,
+}
+
+impl RunContext {
+    /// The summary of a run that ended as `ending` says.
+    fn summary(
+        &self,
+        rows: &[TraceRow],
+        mut ending: Ending,
+        flights: Option<&FlightTracker>,
+    ) -> Summary {
+        let kind = self.kind;
+        if kind == ScenarioKind::Course {
+            ending.course_end.get_or_insert(CourseEnd::TimeLimit);
+        }
+        let fall_time = ending.fall_time_s;
+        let mut summary = summarise(
+            kind,
+            self.seed,
+            rows,
+            fall_time,
+            self.course_start_y,
+            self.passenger_kg,
+        );
+        summary.fall_cause = ending.fall_cause;
+        let fall_row = fall_time.and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
+        if let Some(tracker) = flights {
+            let x = fall_row.or(rows.last()).map_or(0.0, |r| r.base_m[0]);
+            let end = match (fall_time, ending.staircase_end) {
+                (Some(_), _) => StaircaseEnd::Fell,
+                (None, Some(end)) => end,
+                (None, None) => StaircaseEnd::TimeLimit,
+            };
+            summary.staircase = Some(tracker.outcome(end, x, fall_row.map(|r| r.state)));
+        }
+        if kind == ScenarioKind::Course {
+            let course_end = ending.course_end;
+            summary.course_difficulty = self.course_difficulty;
+            summary.course_success = Some(course_end == Some(CourseEnd::Goal));
+            summary.course_end = course_end;
+            summary.course_goal_time_s = ending.goal_time_s;
+            summary.course_fall_terrain = fall_row.and_then(|r| course_column_at(r.base_m[1]));
+            summary.course_fall_y_m = fall_row.map(|r| r.base_m[1]);
+            summary.course_fall_state = fall_row.map(|r| r.state);
+            summary.course_fall_mode = fall_row.map(|r| {
+                if r.mode == LocomotionMode::Walking as u8 {
+                    LocomotionMode::Walking
+                } else {
+                    LocomotionMode::Wheeled
+                }
+            });
+        }
+        summary
+    }
 }
 
 fn summarise(

@@ -12,10 +12,10 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 
-use sim_core::closed_loop::{ClosedLoop, FallCause};
+use sim_core::closed_loop::{ClosedLoop, FallCause, TraceRow};
 use sim_core::passenger::PassengerConfig;
 use sim_core::policy_io::PolicyData;
-use sim_core::robot::{JointFault, RobotModel};
+use sim_core::robot::{JointFault, MassRandomisation, RobotModel};
 use sim_core::sensors::SensorNoise;
 use sim_core::spawn::flat_closed_loop;
 
@@ -443,15 +443,27 @@ fn draw_injection(kind: FaultKind, rng: &mut ChaCha8Rng) -> (Injection, f32) {
     }
 }
 
-/// Runs one trial.
-pub fn run_trial(
-    model: &RobotModel,
+/// A trial's draws, in the order its RNG makes them (the seed fixes them all).
+struct Draw {
+    seed: u64,
+    start_mode: LocomotionMode,
+    masses: MassRandomisation,
+    injection: Injection,
+    magnitude: f32,
+    /// Ticks of the activity before the fault (for a transformation, from its start).
+    fault_offset: u32,
+    /// The policy with its outputs pinned, for [`Injection::SaturatedPolicy`].
+    saturated: Option<PolicyData>,
+}
+
+/// Draws trial `trial` of `kind` during `activity`.
+fn draw_trial(
     policy: &PolicyData,
     kind: FaultKind,
     activity: Activity,
     trial: u32,
     campaign_seed: u64,
-) -> TrialOutcome {
+) -> Draw {
     let seed = trial_seed(campaign_seed, kind, activity, trial);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let start_mode = match activity {
@@ -485,12 +497,20 @@ pub fn run_trial(
         }
         _ => None,
     };
-    let mut cl = flat_closed_loop(model, policy, start_mode, masses, SensorNoise::NONE, seed);
-    let other = match start_mode {
-        LocomotionMode::Walking => LocomotionMode::Wheeled,
-        LocomotionMode::Wheeled => LocomotionMode::Walking,
-    };
-    let activity_command = match activity {
+    Draw {
+        seed,
+        start_mode,
+        masses,
+        injection,
+        magnitude,
+        fault_offset,
+        saturated,
+    }
+}
+
+/// The operator's command during `activity` from `start_mode`.
+fn activity_command(activity: Activity, start_mode: LocomotionMode) -> Command {
+    match activity {
         Activity::Walking => Command {
             vx_m_s: WALKING_SPEED_M_S,
             ..Command::idle(LocomotionMode::Walking)
@@ -499,46 +519,78 @@ pub fn run_trial(
             vx_m_s: ROLLING_SPEED_M_S,
             ..Command::idle(LocomotionMode::Wheeled)
         },
-        Activity::Transforming => Command::idle(other),
-    };
-    let mut fall = None;
-    let tick = |cl: &mut ClosedLoop<'_>, cmd: &Command, fall: &mut Option<FallCause>| {
-        let row = cl.tick(cmd);
-        if fall.is_none() {
-            *fall = cl.fall_cause();
-        }
-        (
-            row,
-            cl.last_output
-                .map_or(Status::running(start_mode), |o| o.status),
-        )
-    };
-    for _ in 0..SETTLE_TICKS {
-        tick(&mut cl, &Command::idle(start_mode), &mut fall);
+        Activity::Transforming => Command::idle(match start_mode {
+            LocomotionMode::Walking => LocomotionMode::Wheeled,
+            LocomotionMode::Wheeled => LocomotionMode::Walking,
+        }),
     }
-    // The activity up to the fault; a transformation's fault counts from its start.
-    let mut fault_tick = 0u32;
-    let mut waited = 0u32;
-    let mut started = activity != Activity::Transforming;
-    let mut to_fault = fault_offset;
-    while fall.is_none() && to_fault > 0 {
-        let (_, status) = tick(&mut cl, &activity_command, &mut fall);
-        fault_tick += 1;
-        if started {
-            to_fault -= 1;
-        } else {
-            waited += 1;
-            started = status.state == ModeState::Transforming || waited >= TRANSFORM_START_TICKS;
+}
+
+/// A closed-loop trial in progress: the loop, its first fall and the mode it started in.
+struct Run<'a> {
+    cl: ClosedLoop<'a>,
+    fall: Option<FallCause>,
+    start_mode: LocomotionMode,
+}
+
+impl Run<'_> {
+    /// One control tick under `cmd`: its trace row and the controller's status.
+    fn tick(&mut self, cmd: &Command) -> (TraceRow, Status) {
+        let row = self.cl.tick(cmd);
+        if self.fall.is_none() {
+            self.fall = self.cl.fall_cause();
         }
+        let status = self
+            .cl
+            .last_output
+            .map_or(Status::running(self.start_mode), |o| o.status);
+        (row, status)
     }
-    let during_transformation = cl
-        .last_output
-        .is_some_and(|o| o.status.state == ModeState::Transforming);
-    // The fault.
-    let mut push_left = 0u32;
-    let mut corrupt_left = 0u32;
-    let mut corrupt = (0usize, 0.0f32);
-    let mut push_impulse_n_s = None;
+
+    /// Settles, then runs the activity up to the fault: `fault_offset` ticks (a transformation's
+    /// counted from its start). Returns the ticks run since settling.
+    fn run_up_to_fault(&mut self, command: &Command, activity: Activity, fault_offset: u32) -> u32 {
+        for _ in 0..SETTLE_TICKS {
+            self.tick(&Command::idle(self.start_mode));
+        }
+        let mut fault_tick = 0u32;
+        let mut waited = 0u32;
+        let mut started = activity != Activity::Transforming;
+        let mut to_fault = fault_offset;
+        while self.fall.is_none() && to_fault > 0 {
+            let (_, status) = self.tick(command);
+            fault_tick += 1;
+            if started {
+                to_fault -= 1;
+            } else {
+                waited += 1;
+                started =
+                    status.state == ModeState::Transforming || waited >= TRANSFORM_START_TICKS;
+            }
+        }
+        fault_tick
+    }
+}
+
+/// What an injected fault keeps doing after its tick: a push to end, a command to corrupt, a lean
+/// to ramp up, and the joint whose tracking is watched.
+#[derive(Default)]
+struct Armed {
+    push_left: u32,
+    push_impulse_n_s: Option<f32>,
+    corrupt_left: u32,
+    corrupt: (usize, f32),
+    lean: Option<(Vector, u32)>,
+    faulty_joint: Option<usize>,
+}
+
+/// Injects `injection` into the loop (`saturated`: the pinned policy it may swap in).
+fn arm<'a>(
+    cl: &mut ClosedLoop<'a>,
+    injection: Injection,
+    saturated: Option<&'a PolicyData>,
+) -> Armed {
+    let mut armed = Armed::default();
     match injection {
         Injection::ImuNan { axis } => {
             cl.frame_filter = Some(Box::new(move |_, f| {
@@ -574,8 +626,9 @@ pub fn run_trial(
         Injection::LinkLoss => cl.frame_filter = Some(Box::new(|_, _| false)),
         Injection::Push { force_n, ticks } => {
             cl.push_n = force_n;
-            push_left = ticks;
-            push_impulse_n_s = Some(force_n.length() * ticks as f32 * CONTROL_PERIOD.as_secs_f32());
+            armed.push_left = ticks;
+            armed.push_impulse_n_s =
+                Some(force_n.length() * ticks as f32 * CONTROL_PERIOD.as_secs_f32());
         }
         Injection::Joint { joint, stuck } => {
             let (q, _) = cl.world.joint_state();
@@ -584,9 +637,10 @@ pub fn run_trial(
             } else {
                 JointFault::NoTorque
             };
+            armed.faulty_joint = Some(joint);
         }
         Injection::SaturatedPolicy => {
-            if let Some(p) = &saturated {
+            if let Some(p) = saturated {
                 cl.controller
                     .replace_policy(p.policy())
                     .expect("the pinned copy has the running policy's kind");
@@ -597,8 +651,8 @@ pub fn run_trial(
             value,
             ticks,
         } => {
-            corrupt_left = ticks;
-            corrupt = (field, value);
+            armed.corrupt_left = ticks;
+            armed.corrupt = (field, value);
         }
         Injection::DelayedFrames { ticks } => {
             // Each tick delivers the frame sampled `ticks` ticks before, stamps and all.
@@ -623,106 +677,192 @@ pub fn run_trial(
         }
         Injection::LowFriction { friction } => cl.world.set_ground_friction(friction),
         Injection::WheelSlip { leg, friction } => cl.world.set_wheel_friction(leg, friction),
-        Injection::PassengerLean { .. } => {}
-    }
-    let lean = match injection {
         Injection::PassengerLean {
             torque_nm,
             ramp_ticks,
-        } => Some((torque_nm, ramp_ticks.max(1))),
-        _ => None,
-    };
-    // After the fault.
-    let faulty_joint = match injection {
-        Injection::Joint { joint, .. } => Some(joint),
-        _ => None,
-    };
-    let mut joint_error_max_rad: Option<f32> = faulty_joint.map(|_| 0.0);
+        } => armed.lean = Some((torque_nm, ramp_ticks.max(1))),
+    }
+    armed
+}
+
+/// The ticks after the fault: each one's status and ground speed, and the faulty joint's largest
+/// tracking error.
+struct Observation {
+    statuses: Vec<Status>,
+    speeds_m_s: Vec<f32>,
+    joint_error_max_rad: Option<f32>,
+}
+
+/// Runs up to [`OBSERVE_TICKS`] after the fault (until a fall), the armed fault doing its part.
+fn observe(run: &mut Run<'_>, command: &Command, mut armed: Armed) -> Observation {
+    let mut joint_error_max_rad: Option<f32> = armed.faulty_joint.map(|_| 0.0);
     let mut statuses = Vec::with_capacity(OBSERVE_TICKS as usize);
-    let mut speeds = Vec::with_capacity(OBSERVE_TICKS as usize);
+    let mut speeds_m_s = Vec::with_capacity(OBSERVE_TICKS as usize);
     for k in 0..OBSERVE_TICKS {
-        if fall.is_some() {
+        if run.fall.is_some() {
             break;
         }
-        if let Some((torque_nm, ramp_ticks)) = lean {
-            cl.lean_torque_nm = torque_nm * ((k + 1) as f32 / ramp_ticks as f32).min(1.0);
+        if let Some((torque_nm, ramp_ticks)) = armed.lean {
+            run.cl.lean_torque_nm = torque_nm * ((k + 1) as f32 / ramp_ticks as f32).min(1.0);
         }
-        let mut cmd = activity_command;
-        if corrupt_left > 0 {
-            match corrupt.0 {
-                0 => cmd.vx_m_s = corrupt.1,
-                1 => cmd.vy_m_s = corrupt.1,
-                _ => cmd.yaw_rate_rad_s = corrupt.1,
+        let mut cmd = *command;
+        if armed.corrupt_left > 0 {
+            match armed.corrupt.0 {
+                0 => cmd.vx_m_s = armed.corrupt.1,
+                1 => cmd.vy_m_s = armed.corrupt.1,
+                _ => cmd.yaw_rate_rad_s = armed.corrupt.1,
             }
-            corrupt_left -= 1;
+            armed.corrupt_left -= 1;
         }
-        let (row, status) = tick(&mut cl, &cmd, &mut fall);
-        if push_left > 0 {
-            push_left -= 1;
-            if push_left == 0 {
-                cl.push_n = Vector::ZERO;
+        let (row, status) = run.tick(&cmd);
+        if armed.push_left > 0 {
+            armed.push_left -= 1;
+            if armed.push_left == 0 {
+                run.cl.push_n = Vector::ZERO;
             }
         }
-        if let (Some(j), Some(e)) = (faulty_joint, joint_error_max_rad.as_mut()) {
+        if let (Some(j), Some(e)) = (armed.faulty_joint, joint_error_max_rad.as_mut()) {
             *e = e.max((row.q[j] - row.targets[j]).abs());
         }
         statuses.push(status);
-        speeds.push(row.body_vel[0].hypot(row.body_vel[1]));
+        speeds_m_s.push(row.body_vel[0].hypot(row.body_vel[1]));
     }
-    let expectation = kind.expected(activity);
-    let detected = statuses.iter().position(|s| match expectation {
-        Some(e) => e.reported_by(s.reason),
-        None => s.action > Action::None,
-    });
-    let first_reaction = statuses
-        .iter()
-        .find_map(|s| s.reason.map(|r| (r, s.action)));
-    let latched = statuses
-        .last()
-        .map(|s| s.action)
-        .filter(|a| a.latches() && cl.controller.failsafe().latched().is_some());
-    let action_as_expected = match (expectation, detected) {
-        (Some(e), Some(k)) => Some(acted_as_expected(&statuses, k, &e)),
-        _ => None,
+    Observation {
+        statuses,
+        speeds_m_s,
+        joint_error_max_rad,
+    }
+}
+
+/// Runs one trial: draw, run up to the fault, arm it, observe, score.
+pub fn run_trial(
+    model: &RobotModel,
+    policy: &PolicyData,
+    kind: FaultKind,
+    activity: Activity,
+    trial: u32,
+    campaign_seed: u64,
+) -> TrialOutcome {
+    let draw = draw_trial(policy, kind, activity, trial, campaign_seed);
+    let command = activity_command(activity, draw.start_mode);
+    let mut run = Run {
+        cl: flat_closed_loop(
+            model,
+            policy,
+            draw.start_mode,
+            draw.masses,
+            SensorNoise::NONE,
+            draw.seed,
+        ),
+        fall: None,
+        start_mode: draw.start_mode,
     };
-    let stop_tick = statuses.iter().position(|s| s.action.latches());
-    let standstill_after_s = stop_tick.and_then(|s| {
-        let moving_until = speeds
-            .iter()
-            .rposition(|&v| v >= STANDSTILL_SPEED_M_S)
-            .map_or(0, |i| i + 1);
-        (moving_until < speeds.len() && fall.is_none()).then(|| {
-            moving_until.saturating_sub(s) as f64 * f64::from(CONTROL_PERIOD.as_secs_f32())
-        })
-    });
-    TrialOutcome {
+    let fault_tick = run.run_up_to_fault(&command, activity, draw.fault_offset);
+    let during_transformation = run
+        .cl
+        .last_output
+        .is_some_and(|o| o.status.state == ModeState::Transforming);
+    let armed = arm(&mut run.cl, draw.injection, draw.saturated.as_ref());
+    let push_impulse_n_s = armed.push_impulse_n_s;
+    let seen = observe(&mut run, &command, armed);
+    let latched_in_failsafe = run.cl.controller.failsafe().latched().is_some();
+    Score {
         kind,
         activity,
+        command: &command,
+        fall: run.fall,
+        latched_in_failsafe,
+    }
+    .outcome(
+        &draw,
         trial,
-        seed,
-        passenger_kg: masses.passenger_kg,
         fault_tick,
-        start_mode,
         during_transformation,
-        magnitude,
         push_impulse_n_s,
-        detected_after_ticks: detected.map(|k| k as u32),
-        first_reaction,
-        action_as_expected,
-        peak_action: statuses
+        seen,
+    )
+}
+
+/// What a trial's score reads besides its draw and its observation.
+struct Score<'c> {
+    kind: FaultKind,
+    activity: Activity,
+    command: &'c Command,
+    fall: Option<FallCause>,
+    latched_in_failsafe: bool,
+}
+
+impl Score<'_> {
+    /// The trial's outcome.
+    fn outcome(
+        &self,
+        draw: &Draw,
+        trial: u32,
+        fault_tick: u32,
+        during_transformation: bool,
+        push_impulse_n_s: Option<f32>,
+        seen: Observation,
+    ) -> TrialOutcome {
+        let Observation {
+            statuses,
+            speeds_m_s,
+            joint_error_max_rad,
+        } = seen;
+        let expectation = self.kind.expected(self.activity);
+        let detected = statuses.iter().position(|s| match expectation {
+            Some(e) => e.reported_by(s.reason),
+            None => s.action > Action::None,
+        });
+        let first_reaction = statuses
             .iter()
+            .find_map(|s| s.reason.map(|r| (r, s.action)));
+        let latched = statuses
+            .last()
             .map(|s| s.action)
-            .max()
-            .unwrap_or(Action::None),
-        latched,
-        standstill_after_s,
-        joint_error_max_rad,
-        fall,
-        transformed: (activity == Activity::Transforming).then(|| {
-            statuses.last().is_some_and(|s| {
-                s.mode == activity_command.requested_mode && s.state == ModeState::of(s.mode)
+            .filter(|a| a.latches() && self.latched_in_failsafe);
+        let action_as_expected = match (expectation, detected) {
+            (Some(e), Some(k)) => Some(acted_as_expected(&statuses, k, &e)),
+            _ => None,
+        };
+        let stop_tick = statuses.iter().position(|s| s.action.latches());
+        let standstill_after_s = stop_tick.and_then(|s| {
+            let moving_until = speeds_m_s
+                .iter()
+                .rposition(|&v| v >= STANDSTILL_SPEED_M_S)
+                .map_or(0, |i| i + 1);
+            (moving_until < speeds_m_s.len() && self.fall.is_none()).then(|| {
+                moving_until.saturating_sub(s) as f64 * f64::from(CONTROL_PERIOD.as_secs_f32())
             })
-        }),
+        });
+        TrialOutcome {
+            kind: self.kind,
+            activity: self.activity,
+            trial,
+            seed: draw.seed,
+            passenger_kg: draw.masses.passenger_kg,
+            fault_tick,
+            start_mode: draw.start_mode,
+            during_transformation,
+            magnitude: draw.magnitude,
+            push_impulse_n_s,
+            detected_after_ticks: detected.map(|k| k as u32),
+            first_reaction,
+            action_as_expected,
+            peak_action: statuses
+                .iter()
+                .map(|s| s.action)
+                .max()
+                .unwrap_or(Action::None),
+            latched,
+            standstill_after_s,
+            joint_error_max_rad,
+            fall: self.fall,
+            transformed: (self.activity == Activity::Transforming).then(|| {
+                statuses.last().is_some_and(|s| {
+                    s.mode == self.command.requested_mode && s.state == ModeState::of(s.mode)
+                })
+            }),
+        }
     }
 }
 
