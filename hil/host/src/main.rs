@@ -15,7 +15,7 @@ use std::time::Duration;
 use clap::Parser;
 use controller::Controller;
 use controller::failsafe::Action;
-use controller::frame::{ActuatorFrame, Command};
+use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::layout::LocomotionMode;
 use controller::time::{CONTROL_PERIOD, Instant};
 use hil_proto::{FromFirmware, LinkClock, LinkCounts, LinkError, MAX_FRAME, ToFirmware};
@@ -65,19 +65,70 @@ struct Cli {
     golden: Option<PathBuf>,
 }
 
-/// The fault plan: which tick gets which injection.
-const BIT_FLIP_AT: u32 = 40;
-const TRUNCATE_AT: u32 = 60;
+/// A bad frame the bench sends just before a tick's good one (`--faults`), which the firmware must
+/// reject and count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum BadFrame {
+    /// The good frame with one bit of its middle byte flipped (its CRC no longer matches).
+    BitFlip,
+    /// The good frame's first half, delimited.
+    Truncated,
+    /// A frame longer than the firmware's buffer.
+    Oversized,
+    /// The bench-only fault request, which a normal build must refuse.
+    SelfTest,
+    /// A well-framed payload that is no message.
+    Malformed,
+}
+
+/// The fault plan of `--faults`: which tick's frame is preceded by which bad frame.
+const BAD_FRAMES: [(u32, BadFrame); 5] = [
+    (40, BadFrame::BitFlip),
+    (60, BadFrame::Truncated),
+    (100, BadFrame::Oversized),
+    (120, BadFrame::Malformed),
+    (130, BadFrame::SelfTest),
+];
+/// The tick whose good frame is sent twice (the duplicate must be rejected).
 const DUPLICATE_AT: u32 = 80;
-const OVERSIZE_AT: u32 = 100;
-const MALFORMED_AT: u32 = 120;
-/// The bench-only fault request, which a normal build must refuse.
-const SELF_TEST_AT: u32 = 130;
 /// Ticks `GAP_FROM..GAP_FROM + GAP_TICKS` are not sent (300 ms, beyond the hold delay).
 const GAP_FROM: u32 = 150;
 const GAP_TICKS: u32 = 15;
 /// A reset after the gap's safe stop.
 const RESET_AT: u32 = 180;
+
+impl BadFrame {
+    /// Its bytes, made from the tick's good frame `good`.
+    fn bytes(self, good: &[u8]) -> Result<Vec<u8>, String> {
+        let encoded = |message: &dyn Fn(&mut [u8; MAX_FRAME]) -> Result<usize, LinkError>| {
+            let mut buf = [0u8; MAX_FRAME];
+            let m = message(&mut buf).map_err(|e| format!("{e:?}"))?;
+            Ok::<_, String>(buf[..m].to_vec())
+        };
+        Ok(match self {
+            BadFrame::BitFlip => {
+                let mut bad = good.to_vec();
+                let i = good.len() / 2;
+                bad[i] ^= if bad[i] == 1 { 2 } else { 1 };
+                bad
+            }
+            BadFrame::Truncated => {
+                let mut bad = good[..good.len() / 2].to_vec();
+                bad.push(0);
+                bad
+            }
+            BadFrame::Oversized => {
+                let mut bad = vec![0x55u8; MAX_FRAME + 100];
+                bad.push(0);
+                bad
+            }
+            BadFrame::SelfTest => {
+                encoded(&|buf| hil_proto::encode(&ToFirmware::SelfTestFault, buf))?
+            }
+            BadFrame::Malformed => encoded(&|buf| hil_proto::encode(&[9u8, 9, 9], buf))?,
+        })
+    }
+}
 
 /// Longest wall-clock wait for the firmware's watchdog frame on a dead link (a hang guard).
 const DEAD_LINK_WAIT: Duration = Duration::from_secs(600);
@@ -131,143 +182,196 @@ fn inject(q: &mut Qemu, bytes: &[u8], report: &mut Report) -> Result<LinkError, 
     }
 }
 
-fn run(cli: &Cli) -> Result<Report, String> {
-    let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
-    let bytes =
-        std::fs::read(&policy_path).map_err(|e| format!("{}: {e}", policy_path.display()))?;
-    let policy = PolicyData::from_bytes(bytes.clone()).map_err(|e| e.to_string())?;
-    let mut reference = Controller::new(policy.policy());
-    let model = RobotModel::from_urdf_file(&default_urdf_path()).map_err(|e| e.to_string())?;
+/// The firmware under QEMU, greeted, with the policy it must embed.
+struct Bench {
+    q: Qemu,
+    policy: PolicyData,
+    policy_path: PathBuf,
+}
 
-    let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
-    match q
-        .receive(Duration::from_secs(30))
-        .map_err(|e| e.to_string())?
-    {
-        FromFirmware::Hello { policy_crc, .. } => {
-            let ours = controller::policy::PolicyFile::parse(&bytes)
-                .map_err(|e| e.to_string())?
-                .checksum();
-            if policy_crc != ours {
-                return Err(format!(
-                    "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
-                    policy_path.display()
-                ));
+impl Bench {
+    /// Starts the firmware of `cli` and checks that it embeds `cli`'s policy.
+    fn start(cli: &Cli) -> Result<Self, String> {
+        let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
+        let bytes =
+            std::fs::read(&policy_path).map_err(|e| format!("{}: {e}", policy_path.display()))?;
+        let policy = PolicyData::from_bytes(bytes.clone()).map_err(|e| e.to_string())?;
+        let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
+        match q
+            .receive(Duration::from_secs(30))
+            .map_err(|e| e.to_string())?
+        {
+            FromFirmware::Hello { policy_crc, .. } => {
+                let ours = controller::policy::PolicyFile::parse(&bytes)
+                    .map_err(|e| e.to_string())?
+                    .checksum();
+                if policy_crc != ours {
+                    return Err(format!(
+                        "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
+                        policy_path.display()
+                    ));
+                }
             }
+            other => return Err(format!("expected Hello, got {other:?}")),
         }
-        other => return Err(format!("expected Hello, got {other:?}")),
+        Ok(Self {
+            q,
+            policy,
+            policy_path,
+        })
     }
+}
 
+/// The host's side of the lockstep: the reference controller on the same inputs and the link's
+/// clock that tells it where the firmware saw a gap.
+struct Reference<'p> {
+    controller: Controller<'p>,
+    clock: LinkClock,
+    last_command: Command,
+}
+
+impl Reference<'_> {
+    /// The reference's output for the tick at `now` and whether it saw a gap before it (1 or 0).
+    fn step(
+        &mut self,
+        now: Instant,
+        frame: &SensorFrame,
+        command: &Command,
+    ) -> (ActuatorFrame, u32) {
+        let mut gap = 0;
+        if let Some(t) = self.clock.observe(now) {
+            self.controller.step(t, None, &self.last_command);
+            gap = 1;
+        }
+        let expected = self.controller.step(now, Some(frame), command);
+        self.last_command = *command;
+        (expected, gap)
+    }
+}
+
+/// Sends tick `tick`'s message (after its bad frame, if the plan has one), receives the firmware's
+/// answer and compares it with the reference's. Returns the firmware's output.
+fn exchange_tick(
+    q: &mut Qemu,
+    cli: &Cli,
+    tick: u32,
+    message: &ToFirmware,
+    reference: &mut Reference<'_>,
+    report: &mut Report,
+) -> Result<ActuatorFrame, String> {
+    let ToFirmware::Tick {
+        now_us,
+        frame: Some(frame),
+        command,
+        ..
+    } = message
+    else {
+        return Err("a tick's message carries a frame".into());
+    };
+    let mut good = [0u8; MAX_FRAME];
+    let n = hil_proto::encode(message, &mut good).map_err(|e| format!("{e:?}"))?;
+    let good = &good[..n];
+    if cli.faults
+        && let Some((_, bad)) = BAD_FRAMES.iter().find(|(at, _)| *at == tick)
+    {
+        inject(q, &bad.bytes(good)?, report)?;
+    }
+    q.send_raw(good).map_err(|e| e.to_string())?;
+    let (out, gap_ticks, instructions) = match q
+        .receive(Duration::from_secs(30))
+        .map_err(|e: QemuError| e.to_string())?
+    {
+        FromFirmware::Tick {
+            seq,
+            gap_ticks,
+            out,
+            instructions,
+        } if seq == tick => (out, gap_ticks, instructions),
+        other => return Err(format!("tick {tick}: expected its answer, got {other:?}")),
+    };
+    // The host controller on the very same inputs, gaps included.
+    let (expected, ref_gap) = reference.step(Instant::from_micros(*now_us), frame, command);
+    report.compared += 1;
+    if bytes_of(&out) != bytes_of(&expected) || gap_ticks != ref_gap {
+        report.mismatches += 1;
+        report.first_mismatch.get_or_insert(tick);
+    }
+    if cli.faults && tick == GAP_FROM + GAP_TICKS {
+        report.gap_safe_stop = Some(gap_ticks == 1 && out.status.action == Action::SafeStop);
+    }
+    report.instructions.push(instructions);
+    if cli.faults && tick == DUPLICATE_AT {
+        inject(q, good, report)?;
+    }
+    Ok(out)
+}
+
+fn run(cli: &Cli) -> Result<Report, String> {
+    let Bench {
+        mut q,
+        policy,
+        policy_path,
+    } = Bench::start(cli)?;
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).map_err(|e| e.to_string())?;
+    let mut reference = Reference {
+        controller: Controller::new(policy.policy()),
+        clock: LinkClock::default(),
+        last_command: Command::idle(LocomotionMode::Wheeled),
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(cli.seed);
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
     let mut world = flat_world(&model, LocomotionMode::Wheeled, masses);
     let mut passenger = PassengerDisturbance::new(PassengerConfig::REFERENCE);
-    let mut clock = LinkClock::default();
-    let mut last_command = Command::idle(LocomotionMode::Wheeled);
     let mut report = Report::default();
-
     for tick in 0..cli.ticks {
         let now = Instant::from_micros(u64::from(tick) * CONTROL_PERIOD.total_micros());
         let frame = read_sensors(&world, tick, &SensorNoise::REFERENCE, &mut rng);
-        let command = command_at(tick);
         let message = ToFirmware::Tick {
             seq: tick,
             now_us: now.total_micros(),
             frame: Some(frame),
-            command,
+            command: command_at(tick),
         };
         let in_gap = cli.faults && (GAP_FROM..GAP_FROM + GAP_TICKS).contains(&tick);
         if !in_gap {
-            let mut good = [0u8; MAX_FRAME];
-            let n = hil_proto::encode(&message, &mut good).map_err(|e| format!("{e:?}"))?;
-            if cli.faults {
-                match tick {
-                    BIT_FLIP_AT => {
-                        let mut bad = good[..n].to_vec();
-                        let i = n / 2;
-                        bad[i] ^= if bad[i] == 1 { 2 } else { 1 };
-                        inject(&mut q, &bad, &mut report)?;
-                    }
-                    TRUNCATE_AT => {
-                        let mut bad = good[..n / 2].to_vec();
-                        bad.push(0);
-                        inject(&mut q, &bad, &mut report)?;
-                    }
-                    OVERSIZE_AT => {
-                        let mut bad = vec![0x55u8; MAX_FRAME + 100];
-                        bad.push(0);
-                        inject(&mut q, &bad, &mut report)?;
-                    }
-                    SELF_TEST_AT => {
-                        let mut bad = [0u8; MAX_FRAME];
-                        let m = hil_proto::encode(&ToFirmware::SelfTestFault, &mut bad)
-                            .map_err(|e| format!("{e:?}"))?;
-                        inject(&mut q, &bad[..m], &mut report)?;
-                    }
-                    MALFORMED_AT => {
-                        let mut bad = [0u8; MAX_FRAME];
-                        let m = hil_proto::encode(&[9u8, 9, 9], &mut bad)
-                            .map_err(|e| format!("{e:?}"))?;
-                        inject(&mut q, &bad[..m], &mut report)?;
-                    }
-                    _ => {}
-                }
-            }
-            q.send_raw(&good[..n]).map_err(|e| e.to_string())?;
-            let (out, gap_ticks, instructions) = match q
-                .receive(Duration::from_secs(30))
-                .map_err(|e: QemuError| e.to_string())?
-            {
-                FromFirmware::Tick {
-                    seq,
-                    gap_ticks,
-                    out,
-                    instructions,
-                } if seq == tick => (out, gap_ticks, instructions),
-                other => return Err(format!("tick {tick}: expected its answer, got {other:?}")),
-            };
-            // The host controller on the very same inputs, gaps included.
-            let mut ref_gap = 0;
-            if let Some(t) = clock.observe(now) {
-                reference.step(t, None, &last_command);
-                ref_gap = 1;
-            }
-            let expected = reference.step(now, Some(&frame), &command);
-            last_command = command;
-            report.compared += 1;
-            if bytes_of(&out) != bytes_of(&expected) || gap_ticks != ref_gap {
-                report.mismatches += 1;
-                report.first_mismatch.get_or_insert(tick);
-            }
-            if cli.faults && tick == GAP_FROM + GAP_TICKS {
-                report.gap_safe_stop =
-                    Some(gap_ticks == 1 && out.status.action == Action::SafeStop);
-            }
-            report.instructions.push(instructions);
+            let out = exchange_tick(&mut q, cli, tick, &message, &mut reference, &mut report)?;
             world.set_command(out);
-            if cli.faults && tick == DUPLICATE_AT {
-                inject(&mut q, &good[..n], &mut report)?;
-            }
         }
         let rotation = world.base_pose().rotation;
         world.disturbance = passenger.update(world.time_s(), rotation, &mut rng);
         world.step_tick();
         report.ticks += 1;
     }
-
     if cli.faults {
-        // A dead link: send nothing; the firmware's watchdog must command a safe stop on its own.
-        // It acts after two SysTick periods of virtual time, about 336 M instructions of its polling
-        // loop: seconds of wall time on an idle host, minutes on a loaded one (measured: more than
-        // 60 s under `nice 10` beside two training runs), so this deadline only guards against a hang.
-        match q.receive(DEAD_LINK_WAIT) {
-            Ok(FromFirmware::Watchdog { out }) => {
-                report.watchdog_safe_stop = Some(out.status.action >= Action::SafeStop);
-                report.injected.watchdog += 1;
-            }
-            other => return Err(format!("expected the watchdog, got {other:?}")),
-        }
+        await_watchdog(&mut q, &mut report)?;
     }
+    finish(&mut q, cli, &report, &policy_path)?;
+    Ok(report)
+}
+
+/// A dead link: the bench sends nothing, and the firmware's watchdog must command a safe stop on
+/// its own. It acts after two SysTick periods of virtual time, about 336 M instructions of its
+/// polling loop: seconds of wall time on an idle host, minutes on a loaded one (measured: more than
+/// 60 s under `nice 10` beside two training runs), so the deadline only guards against a hang.
+fn await_watchdog(q: &mut Qemu, report: &mut Report) -> Result<(), String> {
+    match q.receive(DEAD_LINK_WAIT) {
+        Ok(FromFirmware::Watchdog { out }) => {
+            report.watchdog_safe_stop = Some(out.status.action >= Action::SafeStop);
+            report.injected.watchdog += 1;
+            Ok(())
+        }
+        other => Err(format!("expected the watchdog, got {other:?}")),
+    }
+}
+
+/// Asks the firmware for its counts, prints the report, and checks that the firmware counted what
+/// the bench injected.
+fn finish(
+    q: &mut Qemu,
+    cli: &Cli,
+    report: &Report,
+    policy_path: &std::path::Path,
+) -> Result<(), String> {
     q.send(&ToFirmware::Report).map_err(|e| e.to_string())?;
     match q
         .receive(Duration::from_secs(30))
@@ -279,24 +383,17 @@ fn run(cli: &Cli) -> Result<Report, String> {
             stack_peak_bytes,
         } => {
             let elf = std::fs::read(&cli.elf).map_err(|e| e.to_string())?;
-            print_report(
-                &report,
-                &counts,
-                ticks,
-                stack_peak_bytes,
-                &elf,
-                &policy_path,
-            );
+            print_report(report, &counts, ticks, stack_peak_bytes, &elf, policy_path);
             if counts != report.injected {
                 return Err(format!(
                     "the firmware counted {counts:?}, the host injected {:?}",
                     report.injected
                 ));
             }
+            Ok(())
         }
-        other => return Err(format!("expected the report, got {other:?}")),
+        other => Err(format!("expected the report, got {other:?}")),
     }
-    Ok(report)
 }
 
 /// The student's multiply-accumulates per inference (260-512-256-128-20).
@@ -326,7 +423,7 @@ fn print_report(
     println!(
         "processor in the loop: controller firmware under QEMU mps2-an386 (Cortex-M4F, -icount shift=0)"
     );
-    println!("policy              {}", policy.display());
+    println!("policy              {}", sim_core::policy_io::shown_path(policy));
     println!(
         "ticks               {} simulated, {} served by the firmware, {} compared",
         r.ticks, fw_ticks, r.compared
