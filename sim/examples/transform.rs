@@ -35,11 +35,11 @@ fn main() {
     // request wheeled until it is done.
     let print = |r: &sim_core::closed_loop::TraceRow, c: &sim_core::world::ContactForces| {
         println!(
-            "{:6.2} {:5} {:6} {:6} {:8.3} {:7.3} {:6.3} {:5.2} {:?} {:?}",
+            "{:6.2} {:12} {:8} {:16} {:8.3} {:7.3} {:6.3} {:5.2} {:?} {:?}",
             r.t_s,
-            r.state,
-            r.action,
-            r.reason,
+            format!("{:?}", r.state),
+            format!("{:?}", r.action),
+            r.reason.map_or(String::new(), |c| format!("{c:?}")),
             r.stance_margin_m,
             r.base_m[2],
             r.rpy_rad[1],
@@ -61,10 +61,10 @@ fn main() {
         for _ in 0..300 {
             let r = cl.tick(&Command::idle(to));
             print(&r, cl.world.contacts());
-            if r.action >= 2 {
+            if r.action >= controller::failsafe::Action::Hold {
                 return;
             }
-            if r.mode == to as u8 && r.state != 2 {
+            if r.mode == to && r.state != controller::mode::ModeState::Transforming {
                 break;
             }
         }

@@ -6,6 +6,7 @@ use std::fmt;
 use std::ops::RangeInclusive;
 
 use controller::layout::LocomotionMode;
+use controller::mode::ModeState;
 use rayon::prelude::*;
 
 use crate::scenario::{CourseEnd, RunOptions, ScenarioKind, Summary, run};
@@ -240,15 +241,9 @@ fn mode_name(mode: Option<LocomotionMode>) -> &'static str {
     }
 }
 
-/// `TraceRow::state` in words.
-fn state_name(state: Option<u8>) -> &'static str {
-    match state {
-        Some(0) => "walking",
-        Some(1) => "wheeled",
-        Some(2) => "transforming",
-        Some(3) => "safe stop",
-        _ => "-",
-    }
+/// A fall's controller state in words (`-` for none).
+fn state_name(state: Option<ModeState>) -> &'static str {
+    state.map_or("-", crate::report::state_name)
 }
 
 fn end_name(end: Option<CourseEnd>) -> &'static str {

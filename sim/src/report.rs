@@ -6,6 +6,7 @@ use std::path::Path;
 pub use sim_plot::{ColouredSeries, coloured_line_plot, line_plot};
 
 use crate::scenario::RunResult;
+use controller::mode::ModeState;
 use sim_core::closed_loop::TraceRow;
 use sim_core::error::SimError;
 
@@ -101,7 +102,17 @@ pub fn passenger_acceleration(rows: &[TraceRow]) -> Vec<(f64, [f32; 3])> {
         .collect()
 }
 
-/// The trace as CSV; floats print in Rust's shortest round-trip form, so the file reproduces every bit.
+/// A controller state in words (`walking`, `wheeled`, `transforming`, `safe stop`).
+pub fn state_name(state: ModeState) -> &'static str {
+    match state {
+        ModeState::Walking => "walking",
+        ModeState::Wheeled => "wheeled",
+        ModeState::Transforming => "transforming",
+        ModeState::SafeStop => "safe stop",
+    }
+}
+
+/// The trace as CSV (modes, actions and reasons by name); floats print in Rust's shortest round-trip form, so the file reproduces every bit.
 pub fn trace_csv(rows: &[TraceRow]) -> String {
     let mut s = String::from(
         "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,vx_m_s,vy_m_s,wz_rad_s,cmd_vx,cmd_vy,cmd_wz,requested_mode,mode,state,action,reason,stance_margin_m,fault,support_n,body_contact_n,passenger_x,passenger_y,passenger_z",
@@ -126,14 +137,14 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
         }
         let _ = write!(
             s,
-            ",{},{},{},{},{},{},{},{},{}",
+            ",{:?},{:?},{},{:?},{},{},{},{},{}",
             r.requested_mode,
             r.mode,
-            r.state,
+            state_name(r.state),
             r.action,
-            r.reason,
+            r.reason.map_or(String::new(), |c| format!("{c:?}")),
             r.stance_margin_m,
-            r.fault,
+            r.fault.map_or("", sim_core::closed_loop::fault_name),
             r.support_n,
             r.body_contact_n
         );

@@ -2,6 +2,7 @@
 
 use controller::frame::Command;
 use controller::layout::LocomotionMode;
+use controller::mode::ModeState;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Pose;
@@ -206,7 +207,7 @@ pub struct Summary {
     pub course_fall_mode: Option<LocomotionMode>,
     /// For the course: what drove the joints when it fell (`TraceRow::state`: 0 walking, 1 wheeled,
     /// 2 transforming, 3 safe stop; the fail-safe's stop often starts just before the body lands).
-    pub course_fall_state: Option<u8>,
+    pub course_fall_state: Option<ModeState>,
     /// For the course: per area, the fraction of its ticks spent in the recommended mode.
     pub course_mode_agreement: Option<Vec<f32>>,
     /// Passenger mass, kg.
@@ -557,7 +558,7 @@ pub fn run_with_progress(
         progress(tick, ticks);
         let command = command_now(kind, options, s.course_row_x, &mut switcher, &cl);
         let row = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
-        let stopped = row.action >= controller::failsafe::Action::SafeStop as u8;
+        let stopped = row.action >= controller::failsafe::Action::SafeStop;
         stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
         let stopped_long = stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S;
         rows.push(row);
@@ -654,13 +655,7 @@ impl RunContext {
             summary.course_fall_terrain = fall_row.and_then(|r| course_column_at(r.base_m[1]));
             summary.course_fall_y_m = fall_row.map(|r| r.base_m[1]);
             summary.course_fall_state = fall_row.map(|r| r.state);
-            summary.course_fall_mode = fall_row.map(|r| {
-                if r.mode == LocomotionMode::Walking as u8 {
-                    LocomotionMode::Walking
-                } else {
-                    LocomotionMode::Wheeled
-                }
-            });
+            summary.course_fall_mode = fall_row.map(|r| r.mode);
         }
         summary
     }
@@ -713,7 +708,7 @@ fn summarise(
                     .rposition(|a| r.base_m[1] >= a.y_start_m)
                     .unwrap_or(0);
                 per_area[area].1 += 1;
-                if r.mode == COURSE_AREAS[area].mode as u8 {
+                if r.mode == COURSE_AREAS[area].mode {
                     per_area[area].0 += 1;
                 }
             }
@@ -747,9 +742,9 @@ fn summarise(
         },
         tracking_rms_m_s: tracking,
         yaw_rate_rms_rad_s: yaw,
-        fault_ticks: rows.iter().filter(|r| r.fault != 0).count() as u32,
+        fault_ticks: rows.iter().filter(|r| r.fault.is_some()).count() as u32,
         action_ticks: core::array::from_fn(|a| {
-            rows.iter().filter(|r| usize::from(r.action) == a).count() as u32
+            rows.iter().filter(|r| r.action as usize == a).count() as u32
         }),
         transformations: rows.windows(2).filter(|w| w[0].mode != w[1].mode).count() as u32,
         course_difficulty: None,

@@ -1,8 +1,11 @@
 //! The controller closing the loop around a simulated world, tick by tick, with a trace.
 
 use controller::Controller;
+use controller::failsafe::{Action, Condition};
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
-use controller::layout::NUM_JOINTS;
+use controller::layout::{LocomotionMode, NUM_JOINTS};
+use controller::mode::ModeState;
+use controller::status::StepFault;
 use controller::time::{CONTROL_PERIOD, Instant};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -25,21 +28,20 @@ pub struct TraceRow {
     pub body_vel: [f32; 3],
     /// Commanded (vx, vy, yaw rate) after stop.
     pub command: [f32; 3],
-    /// Requested mode, 0 wheeled / 1 walking.
-    pub requested_mode: u8,
+    /// Requested mode.
+    pub requested_mode: LocomotionMode,
     /// Mode the controller acted in.
-    pub mode: u8,
-    /// Controller state (`controller::mode::ModeState`: 0 walking, 1 wheeled, 2 transforming,
-    /// 3 safe stop).
-    pub state: u8,
-    /// Fail-safe action (`controller::failsafe::Action`: 0 none, 1 warn, 2 hold, 3 safe stop, 4 damp).
-    pub action: u8,
-    /// The action's reason (`controller::failsafe::Condition` + 1; 0 none).
-    pub reason: u8,
+    pub mode: LocomotionMode,
+    /// Controller state.
+    pub state: ModeState,
+    /// Fail-safe action.
+    pub action: Action,
+    /// The action's reason, if any.
+    pub reason: Option<Condition>,
     /// Stance margin, m.
     pub stance_margin_m: f32,
-    /// Fault code of the tick (0 none).
-    pub fault: u8,
+    /// What the controller rejected this tick, if anything.
+    pub fault: Option<StepFault>,
     /// Joint targets (rad, wheels rad/s).
     pub targets: [f32; NUM_JOINTS],
     /// Joint positions, rad.
@@ -170,13 +172,13 @@ impl<'p> ClosedLoop<'p> {
             rpy_rad: rpy(pose.rotation),
             body_vel: [v.x, v.y, w.z],
             command: effective,
-            requested_mode: command.requested_mode as u8,
-            mode: out.status.mode as u8,
-            state: out.status.state as u8,
-            action: out.status.action as u8,
-            reason: out.status.reason.map_or(0, |r| r as u8 + 1),
+            requested_mode: command.requested_mode,
+            mode: out.status.mode,
+            state: out.status.state,
+            action: out.status.action,
+            reason: out.status.reason,
             stance_margin_m: out.status.stance_margin_m,
-            fault: out.status.fault.map_or(0, fault_code),
+            fault: out.status.fault,
             targets: out.targets(),
             q,
             passenger_m: self.world.passenger_position().to_array(),
@@ -235,16 +237,16 @@ impl FallCause {
     }
 }
 
-/// A small number per fault kind for the trace (0 is no fault).
-pub fn fault_code(f: controller::status::StepFault) -> u8 {
+/// The trace's name of a rejected input (`non-finite`, `out-of-range`, `sequence`, `time`,
+/// `command`, `policy-output`).
+pub fn fault_name(f: StepFault) -> &'static str {
     use controller::frame::FrameError;
-    use controller::status::StepFault;
     match f {
-        StepFault::Frame(FrameError::NonFinite(_)) => 1,
-        StepFault::Frame(FrameError::OutOfRange(_)) => 2,
-        StepFault::Frame(FrameError::SequenceNotAdvancing) => 3,
-        StepFault::Frame(FrameError::TimeNotAdvancing) => 4,
-        StepFault::Command(_) => 5,
-        StepFault::PolicyOutput => 6,
+        StepFault::Frame(FrameError::NonFinite(_)) => "non-finite",
+        StepFault::Frame(FrameError::OutOfRange(_)) => "out-of-range",
+        StepFault::Frame(FrameError::SequenceNotAdvancing) => "sequence",
+        StepFault::Frame(FrameError::TimeNotAdvancing) => "time",
+        StepFault::Command(_) => "command",
+        StepFault::PolicyOutput => "policy-output",
     }
 }

@@ -2,6 +2,7 @@
 //! staircase --seeds 1..200 --risers 0.15,0.18,0.23`): one row per riser with the ascents and
 //! descents finished, the falls by where they happened, the stops and the time per flight.
 
+use controller::mode::ModeState;
 use std::fmt::Write as _;
 use std::ops::RangeInclusive;
 
@@ -155,7 +156,9 @@ impl StaircaseBatch {
                     falls_by_phase,
                     falls_after_stop: outcomes
                         .iter()
-                        .filter(|o| o.end == StaircaseEnd::Fell && o.fall_state == Some(3))
+                        .filter(|o| {
+                            o.end == StaircaseEnd::Fell && o.fall_state == Some(ModeState::SafeStop)
+                        })
                         .count(),
                     stops: count(StaircaseEnd::Stopped),
                     time_limits: count(StaircaseEnd::TimeLimit),
@@ -221,7 +224,7 @@ impl StaircaseBatch {
                     opt(o.second_flight_s),
                     s.passenger_kg,
                     opt(s.fall_time_s),
-                    o.fall_state.map_or(String::new(), |st| st.to_string()),
+                    o.fall_state.map_or("", crate::report::state_name),
                     s.action_ticks[3],
                 );
             }

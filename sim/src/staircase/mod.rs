@@ -7,6 +7,7 @@
 
 pub mod batch;
 
+use controller::mode::ModeState;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
@@ -117,9 +118,8 @@ pub struct StaircaseOutcome {
     pub first_flight_s: Option<f64>,
     /// Time on the second flight, s (from the landing's edge to its foot), if it was finished.
     pub second_flight_s: Option<f64>,
-    /// For a fall, what drove the joints when it happened (`TraceRow::state`: 0 walking, 3 safe
-    /// stop).
-    pub fall_state: Option<u8>,
+    /// For a fall, the controller's state when it happened (walking, or a safe stop driving).
+    pub fall_state: Option<ModeState>,
 }
 
 /// The staircase tile of `options` at the origin, its difficulty set from the riser over
@@ -287,7 +287,12 @@ impl FlightTracker {
 
     /// The outcome of a run that ended with `end`, its base last at `x_m` (for a fall, with
     /// `fall_state` the controller's state then).
-    pub fn outcome(&self, end: StaircaseEnd, x_m: f32, fall_state: Option<u8>) -> StaircaseOutcome {
+    pub fn outcome(
+        &self,
+        end: StaircaseEnd,
+        x_m: f32,
+        fall_state: Option<ModeState>,
+    ) -> StaircaseOutcome {
         StaircaseOutcome {
             riser_m: self.stairs.riser_m,
             tread_m: self.stairs.tread_m,
