@@ -9,16 +9,44 @@ use controller::layout::LocomotionMode;
 use controller::mode::ModeState;
 use rayon::prelude::*;
 
-use crate::scenario::{CourseEnd, RunOptions, ScenarioKind, Summary, run};
+use crate::scenario::{CourseEnd, CourseSummary, Fall, RunOptions, ScenarioKind, Summary, run};
 use sim_core::closed_loop::FallCause;
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
 
+/// One run of a course batch: its seed, how it went on the course, and its fall if any.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CourseRun {
+    /// The run's seed.
+    pub seed: u64,
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Transformations the mode manager completed.
+    pub transformations: u32,
+    /// The course's part of its summary.
+    pub course: CourseSummary,
+    /// Its fall, if it fell.
+    pub fall: Option<Fall>,
+}
+
+impl CourseRun {
+    /// The course's part of `summary` (`None` for another scenario's).
+    pub fn of(summary: &Summary) -> Option<Self> {
+        Some(Self {
+            seed: summary.seed,
+            time_s: summary.time_s,
+            transformations: summary.transformations,
+            course: summary.course.clone()?,
+            fall: summary.fall,
+        })
+    }
+}
+
 /// The course runs of a batch, in seed order.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CourseBatch {
-    /// One summary per seed.
-    pub runs: Vec<Summary>,
+    /// One run per seed.
+    pub runs: Vec<CourseRun>,
     /// Per run, its progress along +y from the start at every whole second until it ended, m.
     #[serde(skip)]
     pub progress_by_second_m: Vec<Vec<f32>>,
@@ -50,7 +78,9 @@ pub fn run_course_batch(
                 .map(|r| r.base_m[1] - start_y)
                 .collect();
             on_done();
-            (result.summary, progress)
+            let run =
+                CourseRun::of(&result.summary).expect("a course run has the course's summary");
+            (run, progress)
         })
         .unzip();
     CourseBatch {
@@ -85,25 +115,19 @@ impl CourseBatch {
 
     /// Runs that ended as `end`.
     pub fn count(&self, end: CourseEnd) -> usize {
-        self.runs
-            .iter()
-            .filter(|s| s.course_end == Some(end))
-            .count()
+        self.runs.iter().filter(|s| s.course.end == end).count()
     }
 
     /// Falls per sub-terrain and mode, most first (ties by name).
     pub fn falls_by_terrain(&self) -> Vec<(String, usize)> {
         let mut by: Vec<(String, usize)> = Vec::new();
-        for s in self
-            .runs
-            .iter()
-            .filter(|s| s.course_end == Some(CourseEnd::Fell))
-        {
+        for s in self.runs.iter().filter(|s| s.course.end == CourseEnd::Fell) {
             let name = format!(
                 "{} {}",
-                s.course_fall_terrain
+                s.course
+                    .fall_terrain
                     .map_or("past the tiles".to_string(), |t| format!("{t:?}")),
-                mode_name(s.course_fall_mode)
+                mode_name(s.fall.map(|f| f.mode))
             );
             match by.iter_mut().find(|(n, _)| *n == name) {
                 Some((_, c)) => *c += 1,
@@ -116,11 +140,7 @@ impl CourseBatch {
 
     /// Mean progress along the course, m.
     pub fn mean_progress_m(&self) -> f32 {
-        let p: Vec<f32> = self
-            .runs
-            .iter()
-            .filter_map(|s| s.course_progress_m)
-            .collect();
+        let p: Vec<f32> = self.runs.iter().map(|s| s.course.progress_m).collect();
         p.iter().sum::<f32>() / p.len().max(1) as f32
     }
 
@@ -129,8 +149,8 @@ impl CourseBatch {
         let t: Vec<f64> = self
             .runs
             .iter()
-            .filter(|s| s.course_end == Some(CourseEnd::Goal))
-            .filter_map(|s| s.course_goal_time_s)
+            .filter(|s| s.course.end == CourseEnd::Goal)
+            .filter_map(|s| s.course.goal_time_s)
             .collect();
         (!t.is_empty()).then(|| t.iter().sum::<f64>() / t.len() as f64)
     }
@@ -140,12 +160,10 @@ impl CourseBatch {
     pub fn goals_by_row(&self) -> [(usize, usize); 10] {
         let mut rows = [(0, 0); 10];
         for s in &self.runs {
-            if let Some(d) = s.course_difficulty {
-                let row = ((d * 10.0) as usize).min(9);
-                rows[row].1 += 1;
-                if s.course_end == Some(CourseEnd::Goal) {
-                    rows[row].0 += 1;
-                }
+            let row = ((s.course.difficulty * 10.0) as usize).min(9);
+            rows[row].1 += 1;
+            if s.course.success() {
+                rows[row].0 += 1;
             }
         }
         rows
@@ -154,7 +172,7 @@ impl CourseBatch {
     /// Falls per cause (the first test of the fall check that held), most first.
     pub fn falls_by_cause(&self) -> Vec<(FallCause, usize)> {
         let mut by: Vec<(FallCause, usize)> = Vec::new();
-        for cause in self.runs.iter().filter_map(|s| s.fall_cause) {
+        for cause in self.runs.iter().filter_map(|s| s.fall.map(|f| f.cause)) {
             match by.iter_mut().find(|(c, _)| *c == cause) {
                 Some((_, n)) => *n += 1,
                 None => by.push((cause, 1)),
@@ -170,8 +188,8 @@ impl CourseBatch {
         let mut t: Vec<f64> = self
             .runs
             .iter()
-            .filter(|s| s.course_end == Some(CourseEnd::Goal))
-            .filter_map(|s| s.course_goal_time_s)
+            .filter(|s| s.course.end == CourseEnd::Goal)
+            .filter_map(|s| s.course.goal_time_s)
             .collect();
         t.sort_by(f64::total_cmp);
         let rank = |q: f64| t[((q * t.len() as f64).ceil() as usize).clamp(1, t.len()) - 1];
@@ -180,14 +198,14 @@ impl CourseBatch {
 
     /// The `n` worst runs, to replay with `--seed`: the runs that did not reach the goal, least
     /// progress first, then the slowest goals (ties by seed).
-    pub fn worst_runs(&self, n: usize) -> Vec<&Summary> {
-        let mut runs: Vec<&Summary> = self.runs.iter().collect();
-        let key = |s: &Summary| {
-            let goal = s.course_end == Some(CourseEnd::Goal);
+    pub fn worst_runs(&self, n: usize) -> Vec<&CourseRun> {
+        let mut runs: Vec<&CourseRun> = self.runs.iter().collect();
+        let key = |s: &CourseRun| {
+            let goal = s.course.end == CourseEnd::Goal;
             let score = if goal {
-                -s.course_goal_time_s.unwrap_or(0.0)
+                -s.course.goal_time_s.unwrap_or(0.0)
             } else {
-                f64::from(s.course_progress_m.unwrap_or(0.0)) - 1e6
+                f64::from(s.course.progress_m) - 1e6
             };
             (score, s.seed)
         };
@@ -207,25 +225,23 @@ impl CourseBatch {
         );
         for s in &self.runs {
             out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{},{:.3},{},{},{:.2},{},{},{},{},{},{},{}\n",
                 s.seed,
-                s.course_difficulty
-                    .map_or(String::new(), |d| format!("{d:.3}")),
-                end_name(s.course_end),
-                s.course_goal_time_s
+                s.course.difficulty,
+                end_name(Some(s.course.end)),
+                s.course
+                    .goal_time_s
                     .map_or(String::new(), |t| format!("{t:.2}")),
-                s.course_progress_m
-                    .map_or(String::new(), |p| format!("{p:.2}")),
-                s.fall_time_s.map_or(String::new(), |t| format!("{t:.2}")),
-                s.course_fall_y_m
-                    .map_or(String::new(), |y| format!("{y:.2}")),
-                s.course_fall_terrain
+                s.course.progress_m,
+                s.fall.map_or(String::new(), |f| format!("{:.2}", f.time_s)),
+                s.fall
+                    .map_or(String::new(), |f| format!("{:.2}", f.base_xy_m[1])),
+                s.course
+                    .fall_terrain
                     .map_or(String::new(), |t| format!("{t:?}")),
-                s.course_fall_mode
-                    .map_or("", |_| mode_name(s.course_fall_mode)),
-                s.course_fall_state
-                    .map_or("", |_| state_name(s.course_fall_state)),
-                s.fall_cause.map_or("", FallCause::name),
+                s.fall.map_or("", |f| mode_name(Some(f.mode))),
+                s.fall.map_or("", |f| state_name(Some(f.state))),
+                s.fall.map_or("", |f| f.cause.name()),
                 s.time_s,
             ));
         }
@@ -257,18 +273,19 @@ fn end_name(end: Option<CourseEnd>) -> &'static str {
 }
 
 /// How a run ended, for the worst-runs list.
-fn ending(s: &Summary) -> String {
-    match s.course_end {
-        Some(CourseEnd::Goal) => format!("goal at {:.1} s", s.course_goal_time_s.unwrap_or(0.0)),
-        Some(CourseEnd::Fell) => format!(
+fn ending(s: &CourseRun) -> String {
+    match s.course.end {
+        CourseEnd::Goal => format!("goal at {:.1} s", s.course.goal_time_s.unwrap_or(0.0)),
+        CourseEnd::Fell => format!(
             "fell at {:.1} s, {}, {} ({})",
-            s.fall_time_s.unwrap_or(0.0),
-            s.course_fall_terrain
+            s.fall.map_or(0.0, |f| f.time_s),
+            s.course
+                .fall_terrain
                 .map_or("past the tiles".into(), |k| format!("{k:?}")),
-            mode_name(s.course_fall_mode),
-            s.fall_cause.map_or("-", FallCause::name)
+            mode_name(s.fall.map(|f| f.mode)),
+            s.fall.map_or("-", |f| f.cause.name())
         ),
-        other => end_name(other).into(),
+        other => end_name(Some(other)).into(),
     }
 }
 
@@ -299,27 +316,29 @@ impl CourseBatch {
         )?;
         writeln!(f, "|---|---|---|---|---|---|")?;
         for s in &self.runs {
-            let fall = match s.fall_time_s {
-                Some(t) => format!(
-                    "{t:.1}, {:.1}, {}, {}, {}",
-                    s.course_fall_y_m.unwrap_or(f32::NAN),
-                    s.course_fall_terrain
+            let fall = match s.fall {
+                Some(fall) => format!(
+                    "{:.1}, {:.1}, {}, {}, {}",
+                    fall.time_s,
+                    fall.base_xy_m[1],
+                    s.course
+                        .fall_terrain
                         .map_or("past the tiles".into(), |k| format!("{k:?}")),
-                    mode_name(s.course_fall_mode),
-                    state_name(s.course_fall_state)
+                    mode_name(Some(fall.mode)),
+                    state_name(Some(fall.state))
                 ),
                 None => "-".into(),
             };
             writeln!(
                 f,
-                "| {} | {} | {} | {} | {:.1} | {fall} |",
+                "| {} | {:.2} | {} | {} | {:.1} | {fall} |",
                 s.seed,
-                s.course_difficulty
-                    .map_or("-".into(), |d| format!("{d:.2}")),
-                end_name(s.course_end),
-                s.course_goal_time_s
+                s.course.difficulty,
+                end_name(Some(s.course.end)),
+                s.course
+                    .goal_time_s
                     .map_or("-".into(), |t| format!("{t:.1}")),
-                s.course_progress_m.unwrap_or(0.0),
+                s.course.progress_m,
             )?;
         }
         Ok(())
@@ -401,7 +420,7 @@ impl fmt::Display for BatchFigures<'_> {
                 format!(
                     "  seed {} (difficulty {:.2}): {}",
                     s.seed,
-                    s.course_difficulty.unwrap_or(0.0),
+                    s.course.difficulty,
                     ending(s)
                 )
             })

@@ -171,12 +171,8 @@ pub struct Summary {
     pub distance_m: f32,
     /// Straight-line displacement in the plane, m.
     pub displacement_m: f32,
-    /// Whether the robot fell.
-    pub fell: bool,
-    /// Why it fell, the first test of [`ClosedLoop::fallen`] that held.
-    pub fall_cause: Option<sim_core::closed_loop::FallCause>,
-    /// Time of the fall, s.
-    pub fall_time_s: Option<f64>,
+    /// The fall, if the robot fell.
+    pub fall: Option<Fall>,
     /// Mean planar speed, m/s.
     pub mean_speed_m_s: f32,
     /// RMS of the planar velocity tracking error while a non-zero command was given, m/s.
@@ -189,31 +185,58 @@ pub struct Summary {
     pub action_ticks: [u32; 5],
     /// Transformations the mode manager completed.
     pub transformations: u32,
-    /// For the course: the difficulty of its row of tiles (0-1; every walking area has it).
-    pub course_difficulty: Option<f32>,
-    /// For the course: progress along +y from the start, m (the goal line is 64 m on).
-    pub course_progress_m: Option<f32>,
-    /// For the course: whether it succeeded (crossed the goal line without a fall).
-    pub course_success: Option<bool>,
-    /// For the course: how the run ended.
-    pub course_end: Option<CourseEnd>,
-    /// For the course: when the base crossed the goal line, s.
-    pub course_goal_time_s: Option<f64>,
-    /// For the course: the sub-terrain of the column where the robot fell.
-    pub course_fall_terrain: Option<SubTerrain>,
-    /// For the course: where along +y the robot fell, m.
-    pub course_fall_y_m: Option<f32>,
-    /// For the course: the mode the robot was in when it fell.
-    pub course_fall_mode: Option<LocomotionMode>,
-    /// For the course: what drove the joints when it fell (`TraceRow::state`: 0 walking, 1 wheeled,
-    /// 2 transforming, 3 safe stop; the fail-safe's stop often starts just before the body lands).
-    pub course_fall_state: Option<ModeState>,
-    /// For the course: per area, the fraction of its ticks spent in the recommended mode.
-    pub course_mode_agreement: Option<Vec<f32>>,
     /// Passenger mass, kg.
     pub passenger_kg: f32,
+    /// For the course: its row, progress, end and modes.
+    pub course: Option<CourseSummary>,
     /// For the staircase: how far it got, how it ended and the time per flight.
     pub staircase: Option<StaircaseOutcome>,
+}
+
+impl Summary {
+    /// Whether the robot fell.
+    pub fn fell(&self) -> bool {
+        self.fall.is_some()
+    }
+}
+
+/// A fall: when, why, where, and what was driving.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Fall {
+    /// When the fall check first held, s.
+    pub time_s: f64,
+    /// Why: the first test of [`ClosedLoop::fallen`] that held.
+    pub cause: FallCause,
+    /// The base's position in the plane then, m.
+    pub base_xy_m: [f32; 2],
+    /// The mode the robot was in.
+    pub mode: LocomotionMode,
+    /// What drove the joints (the fail-safe's stop often starts just before the body lands).
+    pub state: ModeState,
+}
+
+/// The course's part of a run's summary.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct CourseSummary {
+    /// The difficulty of its row of tiles (0-1; every walking area has it).
+    pub difficulty: f32,
+    /// Progress along +y from the start, m (the goal line is 64 m on).
+    pub progress_m: f32,
+    /// How the run ended.
+    pub end: CourseEnd,
+    /// When the base crossed the goal line, s.
+    pub goal_time_s: Option<f64>,
+    /// For a fall, the sub-terrain of the column where it happened (`None`: past the tiles).
+    pub fall_terrain: Option<SubTerrain>,
+    /// Per area, the fraction of its ticks spent in the recommended mode (NaN: none there).
+    pub mode_agreement: Vec<f32>,
+}
+
+impl CourseSummary {
+    /// Whether it succeeded: crossed the goal line without a fall.
+    pub fn success(&self) -> bool {
+        self.end == CourseEnd::Goal
+    }
 }
 
 /// A finished run.
@@ -619,56 +642,73 @@ impl RunContext {
     fn summary(
         &self,
         rows: &[TraceRow],
-        mut ending: Ending,
+        ending: Ending,
         flights: Option<&FlightTracker>,
     ) -> Summary {
-        let kind = self.kind;
-        if kind == ScenarioKind::Course {
-            ending.course_end.get_or_insert(CourseEnd::TimeLimit);
-        }
-        let fall_time = ending.fall_time_s;
-        let mut summary = summarise(
-            kind,
-            self.seed,
-            rows,
-            fall_time,
-            self.course_start_y,
-            self.passenger_kg,
-        );
-        summary.fall_cause = ending.fall_cause;
-        let fall_row = fall_time.and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
+        let mut summary = summarise(self.kind, self.seed, rows, self.passenger_kg);
+        let fall_row = ending
+            .fall_time_s
+            .and_then(|t| rows.iter().rev().find(|r| r.t_s <= t));
+        summary.fall = match (ending.fall_time_s, ending.fall_cause, fall_row) {
+            (Some(time_s), Some(cause), Some(r)) => Some(Fall {
+                time_s,
+                cause,
+                base_xy_m: [r.base_m[0], r.base_m[1]],
+                mode: r.mode,
+                state: r.state,
+            }),
+            _ => None,
+        };
         if let Some(tracker) = flights {
             let x = fall_row.or(rows.last()).map_or(0.0, |r| r.base_m[0]);
-            let end = match (fall_time, ending.staircase_end) {
+            let end = match (ending.fall_time_s, ending.staircase_end) {
                 (Some(_), _) => StaircaseEnd::Fell,
                 (None, Some(end)) => end,
                 (None, None) => StaircaseEnd::TimeLimit,
             };
             summary.staircase = Some(tracker.outcome(end, x, fall_row.map(|r| r.state)));
         }
-        if kind == ScenarioKind::Course {
-            let course_end = ending.course_end;
-            summary.course_difficulty = self.course_difficulty;
-            summary.course_success = Some(course_end == Some(CourseEnd::Goal));
-            summary.course_end = course_end;
-            summary.course_goal_time_s = ending.goal_time_s;
-            summary.course_fall_terrain = fall_row.and_then(|r| course_column_at(r.base_m[1]));
-            summary.course_fall_y_m = fall_row.map(|r| r.base_m[1]);
-            summary.course_fall_state = fall_row.map(|r| r.state);
-            summary.course_fall_mode = fall_row.map(|r| r.mode);
+        if let (ScenarioKind::Course, Some(start_y)) = (self.kind, self.course_start_y) {
+            summary.course = Some(CourseSummary {
+                difficulty: self.course_difficulty.unwrap_or(0.0),
+                progress_m: rows.last().map_or(0.0, |r| r.base_m[1]) - start_y,
+                end: ending.course_end.unwrap_or(CourseEnd::TimeLimit),
+                goal_time_s: ending.goal_time_s,
+                fall_terrain: fall_row.and_then(|r| course_column_at(r.base_m[1])),
+                mode_agreement: mode_agreement(rows),
+            });
         }
         summary
     }
 }
 
-fn summarise(
-    kind: ScenarioKind,
-    seed: u64,
-    rows: &[TraceRow],
-    fall_time_s: Option<f64>,
-    course_start_y: Option<f32>,
-    passenger_kg: f32,
-) -> Summary {
+/// Per course area, the fraction of the ticks spent there in the area's recommended mode (NaN
+/// where the run never was).
+fn mode_agreement(rows: &[TraceRow]) -> Vec<f32> {
+    let mut per_area = vec![(0u32, 0u32); COURSE_AREAS.len()];
+    for r in rows {
+        let area = COURSE_AREAS
+            .iter()
+            .rposition(|a| r.base_m[1] >= a.y_start_m)
+            .unwrap_or(0);
+        per_area[area].1 += 1;
+        if r.mode == COURSE_AREAS[area].mode {
+            per_area[area].0 += 1;
+        }
+    }
+    per_area
+        .iter()
+        .map(|&(a, n)| {
+            if n == 0 {
+                f32::NAN
+            } else {
+                a as f32 / n as f32
+            }
+        })
+        .collect()
+}
+
+fn summarise(kind: ScenarioKind, seed: u64, rows: &[TraceRow], passenger_kg: f32) -> Summary {
     let mut distance = 0.0;
     for w in rows.windows(2) {
         distance += ((w[1].base_m[0] - w[0].base_m[0]).powi(2)
@@ -698,43 +738,13 @@ fn summarise(
         ((r.body_vel[0] - r.command[0]).powi(2) + (r.body_vel[1] - r.command[1]).powi(2)).sqrt()
     });
     let yaw = rms(&|r| r.body_vel[2] - r.command[2]);
-    let (progress, success, agreement) = match course_start_y {
-        Some(y0) => {
-            let dy = last.map_or(0.0, |r| r.base_m[1]) - y0;
-            let mut per_area = vec![(0u32, 0u32); COURSE_AREAS.len()];
-            for r in rows {
-                let area = COURSE_AREAS
-                    .iter()
-                    .rposition(|a| r.base_m[1] >= a.y_start_m)
-                    .unwrap_or(0);
-                per_area[area].1 += 1;
-                if r.mode == COURSE_AREAS[area].mode {
-                    per_area[area].0 += 1;
-                }
-            }
-            let agreement = per_area
-                .iter()
-                .map(|&(a, n)| {
-                    if n == 0 {
-                        f32::NAN
-                    } else {
-                        a as f32 / n as f32
-                    }
-                })
-                .collect();
-            (Some(dy), Some(false), Some(agreement))
-        }
-        None => (None, None, None),
-    };
     Summary {
         scenario: kind,
         seed,
         time_s,
         distance_m: distance,
         displacement_m: displacement,
-        fell: fall_time_s.is_some(),
-        fall_cause: None,
-        fall_time_s,
+        fall: None,
         mean_speed_m_s: if time_s > 0.0 {
             distance / time_s as f32
         } else {
@@ -747,16 +757,7 @@ fn summarise(
             rows.iter().filter(|r| r.action as usize == a).count() as u32
         }),
         transformations: rows.windows(2).filter(|w| w[0].mode != w[1].mode).count() as u32,
-        course_difficulty: None,
-        course_progress_m: progress,
-        course_success: success,
-        course_end: None,
-        course_goal_time_s: None,
-        course_fall_terrain: None,
-        course_fall_y_m: None,
-        course_fall_mode: None,
-        course_fall_state: None,
-        course_mode_agreement: agreement,
+        course: None,
         passenger_kg,
         staircase: None,
     }

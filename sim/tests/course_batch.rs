@@ -3,7 +3,7 @@
 //! that agrees with its figures (a goal is a crossing of the goal line without a fall, at a
 //! recorded time; a fall has its place), and the table and CSV that report them.
 
-use sim::course_batch::{parse_seeds, run_course_batch};
+use sim::course_batch::{CourseRun, parse_seeds, run_course_batch};
 use sim::scenario::{COURSE_TIME_LIMIT_S, CourseEnd, RunOptions, ScenarioKind, run};
 use sim_core::policy_io::{PolicyData, fixture_policy};
 use sim_core::robot::{RobotModel, default_urdf_path};
@@ -34,13 +34,13 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
         // Debug text, because the per-area mode agreement is NaN for areas never reached.
         assert_eq!(
             format!("{s:?}"),
-            format!("{:?}", single.summary),
+            format!("{:?}", CourseRun::of(&single.summary).unwrap()),
             "seed {}",
             s.seed
         );
-        let end = s.course_end.expect("a course run ends somehow");
+        let end = s.course.end;
         let last_y = single.rows.last().unwrap().base_m[1];
-        let progress = s.course_progress_m.expect("a course run has its progress");
+        let progress = s.course.progress_m;
         assert!(
             (progress - (last_y - single.rows[0].base_m[1])).abs() < 0.05,
             "progress is along +y from the start"
@@ -49,9 +49,9 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
         assert!(s.time_s <= COURSE_TIME_LIMIT_S + 0.021);
         match end {
             CourseEnd::Goal => {
-                assert_eq!(s.course_success, Some(true));
-                assert!(!s.fell);
-                let t = s.course_goal_time_s.expect("a goal has its time");
+                assert!(s.course.success());
+                assert!(s.fall.is_none());
+                let t = s.course.goal_time_s.expect("a goal has its time");
                 assert!(
                     (t - s.time_s).abs() <= 0.021,
                     "the run ends at the crossing"
@@ -60,17 +60,16 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
                 assert!(last_y > COURSE_GOAL_Y_M - 0.1, "y {last_y}");
             }
             CourseEnd::Fell => {
-                assert_eq!(s.course_success, Some(false));
-                assert!(s.fell && s.course_goal_time_s.is_none());
-                let y = s.course_fall_y_m.expect("a fall has its place");
-                assert!(y < COURSE_GOAL_Y_M);
-                assert!(s.course_fall_mode.is_some());
-                assert!(s.fall_cause.is_some(), "a fall has its cause");
+                assert!(!s.course.success());
+                let fall = s.fall.expect("a fall has its time, place, cause and mode");
+                assert!(s.course.goal_time_s.is_none());
+                assert!(fall.base_xy_m[1] < COURSE_GOAL_Y_M);
+                assert!(fall.time_s <= s.time_s);
             }
             CourseEnd::Stopped | CourseEnd::TimeLimit => {
-                assert!(s.fall_cause.is_none());
-                assert_eq!(s.course_success, Some(false));
-                assert!(!s.fell && s.course_goal_time_s.is_none());
+                assert!(s.fall.is_none());
+                assert!(!s.course.success());
+                assert!(s.course.goal_time_s.is_none());
             }
         }
     }
@@ -89,9 +88,7 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
     );
     assert_eq!(batch.worst_runs(1).len(), 1);
     for s in &batch.runs {
-        let d = s
-            .course_difficulty
-            .expect("a course run has its difficulty");
+        let d = s.course.difficulty;
         assert!((0.0..1.0).contains(&d), "difficulty {d}");
     }
     let by_row = batch.goals_by_row();
@@ -99,11 +96,7 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
     assert_eq!(by_row.iter().map(|r| r.0).sum::<usize>(), batch.successes());
     assert_eq!(
         batch.successes(),
-        batch
-            .runs
-            .iter()
-            .filter(|s| s.course_success == Some(true))
-            .count()
+        batch.runs.iter().filter(|s| s.course.success()).count()
     );
     assert_eq!(parse_seeds("6..7"), Ok(6..=7));
 }

@@ -40,7 +40,7 @@ fn the_expert_climbs_and_descends_a_flight_of_0_18_m_risers() {
         let s = result.summary;
         let o = s.staircase.expect("a staircase outcome");
         assert_eq!(o.end, StaircaseEnd::Exit, "seed {seed}: {o:?}");
-        assert!(!s.fell);
+        assert!(!s.fell());
         // Both flights timed: eight risers (seven 0.28 m treads and the landing's edge) each way.
         let (up, down) = (o.first_flight_s.unwrap(), o.second_flight_s.unwrap());
         assert!(up > 1.0 && up < 30.0, "seed {seed}: ascent {up:.1} s");

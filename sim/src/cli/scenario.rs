@@ -205,8 +205,8 @@ fn print_summary(name: &str, policy_path: &Path, s: &Summary, wall_s: f64) {
     );
     println!(
         "fell          {}",
-        s.fall_time_s
-            .map_or("no".to_string(), |t| format!("yes, at {t:.2} s"))
+        s.fall
+            .map_or("no".to_string(), |f| format!("yes, at {:.2} s", f.time_s))
     );
     println!(
         "tracking RMS  {:.3} m/s, yaw rate {:.3} rad/s; fault ticks {}",
@@ -238,28 +238,26 @@ fn print_summary(name: &str, policy_path: &Path, s: &Summary, wall_s: f64) {
 
 /// Prints the course's lines of a run's summary (none for other scenarios).
 fn print_course_summary(s: &Summary) {
-    let (Some(p), Some(ok), Some(modes)) = (
-        s.course_progress_m,
-        s.course_success,
-        &s.course_mode_agreement,
-    ) else {
+    let Some(c) = &s.course else {
         return;
     };
     println!(
-        "course        {p:.2} m along +y, {}",
-        match (ok, s.course_goal_time_s) {
+        "course        {:.2} m along +y, {}",
+        c.progress_m,
+        match (c.success(), c.goal_time_s) {
             (true, Some(t)) => format!("goal line crossed at {t:.2} s without a fall"),
             _ => format!(
                 "goal not reached ({})",
-                match s.course_end {
-                    Some(CourseEnd::Fell) => "fell",
-                    Some(CourseEnd::Stopped) => "stopped in a latched safe stop",
+                match c.end {
+                    CourseEnd::Fell => "fell",
+                    CourseEnd::Stopped => "stopped in a latched safe stop",
                     _ => "time limit",
                 }
             ),
         }
     );
-    let m: Vec<String> = modes
+    let m: Vec<String> = c
+        .mode_agreement
         .iter()
         .map(|f| {
             if f.is_nan() {

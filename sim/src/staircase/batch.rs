@@ -223,7 +223,7 @@ impl StaircaseBatch {
                     opt(o.first_flight_s),
                     opt(o.second_flight_s),
                     s.passenger_kg,
-                    opt(s.fall_time_s),
+                    opt(s.fall.map(|f| f.time_s)),
                     o.fall_state.map_or("", crate::report::state_name),
                     s.action_ticks[3],
                 );
