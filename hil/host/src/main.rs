@@ -6,6 +6,7 @@
 //! link faults, and prints a report. Exit status 0 only if every check held.
 
 mod elf;
+mod error;
 mod qemu;
 
 use std::path::PathBuf;
@@ -27,7 +28,8 @@ use sim_core::robot::{RobotModel, default_urdf_path};
 use sim_core::sensors::{SensorNoise, read_sensors};
 use sim_core::spawn::flat_world;
 
-use qemu::{Qemu, QemuError};
+use error::HilError;
+use qemu::Qemu;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -99,11 +101,11 @@ const RESET_AT: u32 = 180;
 
 impl BadFrame {
     /// Its bytes, made from the tick's good frame `good`.
-    fn bytes(self, good: &[u8]) -> Result<Vec<u8>, String> {
+    fn bytes(self, good: &[u8]) -> Result<Vec<u8>, HilError> {
         let encoded = |message: &dyn Fn(&mut [u8; MAX_FRAME]) -> Result<usize, LinkError>| {
             let mut buf = [0u8; MAX_FRAME];
-            let m = message(&mut buf).map_err(|e| format!("{e:?}"))?;
-            Ok::<_, String>(buf[..m].to_vec())
+            let m = message(&mut buf).map_err(HilError::Encode)?;
+            Ok::<_, HilError>(buf[..m].to_vec())
         };
         Ok(match self {
             BadFrame::BitFlip => {
@@ -170,15 +172,33 @@ fn bytes_of(out: &ActuatorFrame) -> Vec<u8> {
 }
 
 /// Sends a deliberately bad frame and expects one `Rejected` reply.
-fn inject(q: &mut Qemu, bytes: &[u8], report: &mut Report) -> Result<LinkError, String> {
-    q.send_raw(bytes).map_err(|e| e.to_string())?;
+fn inject(q: &mut Qemu, bytes: &[u8], report: &mut Report) -> Result<LinkError, HilError> {
+    q.send_raw(bytes)?;
     match q.receive(Duration::from_secs(10)) {
         Ok(FromFirmware::Rejected { error, .. }) => {
             report.rejected_replies += 1;
             report.injected.count(error);
             Ok(error)
         }
-        other => Err(format!("expected a rejection, got {other:?}")),
+        other => Err(HilError::Protocol(format!(
+            "expected a rejection, got {other:?}"
+        ))),
+    }
+}
+
+/// Starts `cli`'s firmware under QEMU and waits for its Hello; with `policy`, the CRC of the policy
+/// it must embed and that policy's file (named in the error).
+fn start_firmware(cli: &Cli, policy: Option<(u32, &std::path::Path)>) -> Result<Qemu, HilError> {
+    let mut q = Qemu::start(&cli.elf)?;
+    match q.receive(Duration::from_secs(30))? {
+        FromFirmware::Hello { policy_crc, .. } => match policy {
+            Some((ours, path)) if policy_crc != ours => Err(HilError::Check(format!(
+                "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
+                path.display()
+            ))),
+            _ => Ok(q),
+        },
+        other => Err(HilError::Protocol(format!("expected Hello, got {other:?}"))),
     }
 }
 
@@ -191,29 +211,12 @@ struct Bench {
 
 impl Bench {
     /// Starts the firmware of `cli` and checks that it embeds `cli`'s policy.
-    fn start(cli: &Cli) -> Result<Self, String> {
+    fn start(cli: &Cli) -> Result<Self, HilError> {
         let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
-        let bytes =
-            std::fs::read(&policy_path).map_err(|e| format!("{}: {e}", policy_path.display()))?;
-        let policy = PolicyData::from_bytes(bytes.clone()).map_err(|e| e.to_string())?;
-        let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
-        match q
-            .receive(Duration::from_secs(30))
-            .map_err(|e| e.to_string())?
-        {
-            FromFirmware::Hello { policy_crc, .. } => {
-                let ours = controller::policy::PolicyFile::parse(&bytes)
-                    .map_err(|e| e.to_string())?
-                    .checksum();
-                if policy_crc != ours {
-                    return Err(format!(
-                        "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
-                        policy_path.display()
-                    ));
-                }
-            }
-            other => return Err(format!("expected Hello, got {other:?}")),
-        }
+        let bytes = std::fs::read(&policy_path).map_err(|e| HilError::read(&policy_path, e))?;
+        let policy = PolicyData::from_bytes(bytes.clone())?;
+        let ours = controller::policy::PolicyFile::parse(&bytes)?.checksum();
+        let q = start_firmware(cli, Some((ours, &policy_path)))?;
         Ok(Self {
             q,
             policy,
@@ -258,7 +261,7 @@ fn exchange_tick(
     message: &ToFirmware,
     reference: &mut Reference<'_>,
     report: &mut Report,
-) -> Result<ActuatorFrame, String> {
+) -> Result<ActuatorFrame, HilError> {
     let ToFirmware::Tick {
         now_us,
         frame: Some(frame),
@@ -266,28 +269,29 @@ fn exchange_tick(
         ..
     } = message
     else {
-        return Err("a tick's message carries a frame".into());
+        return Err(HilError::Check("a tick's message carries a frame".into()));
     };
     let mut good = [0u8; MAX_FRAME];
-    let n = hil_proto::encode(message, &mut good).map_err(|e| format!("{e:?}"))?;
+    let n = hil_proto::encode(message, &mut good).map_err(HilError::Encode)?;
     let good = &good[..n];
     if cli.faults
         && let Some((_, bad)) = BAD_FRAMES.iter().find(|(at, _)| *at == tick)
     {
         inject(q, &bad.bytes(good)?, report)?;
     }
-    q.send_raw(good).map_err(|e| e.to_string())?;
-    let (out, gap_ticks, instructions) = match q
-        .receive(Duration::from_secs(30))
-        .map_err(|e: QemuError| e.to_string())?
-    {
+    q.send_raw(good)?;
+    let (out, gap_ticks, instructions) = match q.receive(Duration::from_secs(30))? {
         FromFirmware::Tick {
             seq,
             gap_ticks,
             out,
             instructions,
         } if seq == tick => (out, gap_ticks, instructions),
-        other => return Err(format!("tick {tick}: expected its answer, got {other:?}")),
+        other => {
+            return Err(HilError::Protocol(format!(
+                "tick {tick}: expected its answer, got {other:?}"
+            )));
+        }
     };
     // The host controller on the very same inputs, gaps included.
     let (expected, ref_gap) = reference.step(Instant::from_micros(*now_us), frame, command);
@@ -306,13 +310,13 @@ fn exchange_tick(
     Ok(out)
 }
 
-fn run(cli: &Cli) -> Result<Report, String> {
+fn run(cli: &Cli) -> Result<Report, HilError> {
     let Bench {
         mut q,
         policy,
         policy_path,
     } = Bench::start(cli)?;
-    let model = RobotModel::from_urdf_file(&default_urdf_path()).map_err(|e| e.to_string())?;
+    let model = RobotModel::from_urdf_file(&default_urdf_path())?;
     let mut reference = Reference {
         controller: Controller::new(policy.policy()),
         clock: LinkClock::default(),
@@ -353,14 +357,16 @@ fn run(cli: &Cli) -> Result<Report, String> {
 /// its own. It acts after two SysTick periods of virtual time, about 336 M instructions of its
 /// polling loop: seconds of wall time on an idle host, minutes on a loaded one (measured: more than
 /// 60 s under `nice 10` beside two training runs), so the deadline only guards against a hang.
-fn await_watchdog(q: &mut Qemu, report: &mut Report) -> Result<(), String> {
+fn await_watchdog(q: &mut Qemu, report: &mut Report) -> Result<(), HilError> {
     match q.receive(DEAD_LINK_WAIT) {
         Ok(FromFirmware::Watchdog { out }) => {
             report.watchdog_safe_stop = Some(out.status.action >= Action::SafeStop);
             report.injected.watchdog += 1;
             Ok(())
         }
-        other => Err(format!("expected the watchdog, got {other:?}")),
+        other => Err(HilError::Protocol(format!(
+            "expected the watchdog, got {other:?}"
+        ))),
     }
 }
 
@@ -371,28 +377,27 @@ fn finish(
     cli: &Cli,
     report: &Report,
     policy_path: &std::path::Path,
-) -> Result<(), String> {
-    q.send(&ToFirmware::Report).map_err(|e| e.to_string())?;
-    match q
-        .receive(Duration::from_secs(30))
-        .map_err(|e| e.to_string())?
-    {
+) -> Result<(), HilError> {
+    q.send(&ToFirmware::Report)?;
+    match q.receive(Duration::from_secs(30))? {
         FromFirmware::Report {
             counts,
             ticks,
             stack_peak_bytes,
         } => {
-            let elf = std::fs::read(&cli.elf).map_err(|e| e.to_string())?;
+            let elf = std::fs::read(&cli.elf).map_err(|e| HilError::read(&cli.elf, e))?;
             print_report(report, &counts, ticks, stack_peak_bytes, &elf, policy_path);
             if counts != report.injected {
-                return Err(format!(
+                return Err(HilError::Check(format!(
                     "the firmware counted {counts:?}, the host injected {:?}",
                     report.injected
-                ));
+                )));
             }
             Ok(())
         }
-        other => Err(format!("expected the report, got {other:?}")),
+        other => Err(HilError::Protocol(format!(
+            "expected the report, got {other:?}"
+        ))),
     }
 }
 
@@ -423,7 +428,10 @@ fn print_report(
     println!(
         "processor in the loop: controller firmware under QEMU mps2-an386 (Cortex-M4F, -icount shift=0)"
     );
-    println!("policy              {}", sim_core::policy_io::shown_path(policy));
+    println!(
+        "policy              {}",
+        sim_core::policy_io::shown_path(policy)
+    );
     println!(
         "ticks               {} simulated, {} served by the firmware, {} compared",
         r.ticks, fw_ticks, r.compared
@@ -487,42 +495,26 @@ fn print_report(
 
 /// Replays the golden trace at `path` through the firmware; returns the ticks compared and the
 /// first mismatching tick.
-fn replay_golden(cli: &Cli, path: &std::path::Path) -> Result<(usize, Option<usize>), String> {
-    let trace = sim_core::golden_trace::load(path).map_err(|e| e.to_string())?;
+fn replay_golden(cli: &Cli, path: &std::path::Path) -> Result<(usize, Option<usize>), HilError> {
+    let trace = sim_core::golden_trace::load(path)?;
     if trace.initial_mode != LocomotionMode::Wheeled {
-        return Err(format!(
+        return Err(HilError::Check(format!(
             "{}: starts {:?}; the firmware's controller starts wheeled",
             path.display(),
             trace.initial_mode
-        ));
+        )));
     }
     let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
-    let bytes =
-        std::fs::read(&policy_path).map_err(|e| format!("{}: {e}", policy_path.display()))?;
+    let bytes = std::fs::read(&policy_path).map_err(|e| HilError::read(&policy_path, e))?;
     if trace.policy_crc != sim_core::golden_trace::crc32(&bytes) {
-        return Err(format!(
+        return Err(HilError::Check(format!(
             "{} was recorded with another policy than {}; `cargo run -p sim -- golden --bless`",
             path.display(),
             policy_path.display()
-        ));
+        )));
     }
-    let ours = controller::policy::PolicyFile::parse(&bytes)
-        .map_err(|e| e.to_string())?
-        .checksum();
-    let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
-    match q
-        .receive(Duration::from_secs(30))
-        .map_err(|e| e.to_string())?
-    {
-        FromFirmware::Hello { policy_crc, .. } if policy_crc == ours => {}
-        FromFirmware::Hello { policy_crc, .. } => {
-            return Err(format!(
-                "the firmware embeds another policy (CRC {policy_crc:#010x}, {} is {ours:#010x}); rebuild it",
-                policy_path.display()
-            ));
-        }
-        other => return Err(format!("expected Hello, got {other:?}")),
-    }
+    let ours = controller::policy::PolicyFile::parse(&bytes)?.checksum();
+    let mut q = start_firmware(cli, Some((ours, &policy_path)))?;
     let mut first_mismatch = None;
     for (k, t) in trace.ticks.iter().enumerate() {
         let seq = k as u32;
@@ -531,39 +523,28 @@ fn replay_golden(cli: &Cli, path: &std::path::Path) -> Result<(usize, Option<usi
             now_us: t.now_us,
             frame: t.frame,
             command: t.command,
-        })
-        .map_err(|e| e.to_string())?;
-        match q
-            .receive(Duration::from_secs(30))
-            .map_err(|e| e.to_string())?
-        {
+        })?;
+        match q.receive(Duration::from_secs(30))? {
             FromFirmware::Tick { seq: s, out, .. } if s == seq => {
                 if bytes_of(&out) != bytes_of(&t.output) {
                     first_mismatch.get_or_insert(k);
                 }
             }
-            other => return Err(format!("tick {k}: expected its answer, got {other:?}")),
+            other => {
+                return Err(HilError::Protocol(format!(
+                    "tick {k}: expected its answer, got {other:?}"
+                )));
+            }
         }
     }
     Ok((trace.ticks.len(), first_mismatch))
 }
 
 /// Triggers the `self-test` firmware's HardFault and checks its answer.
-fn self_test_fault(cli: &Cli) -> Result<(), String> {
-    let mut q = Qemu::start(&cli.elf).map_err(|e| e.to_string())?;
-    match q
-        .receive(Duration::from_secs(30))
-        .map_err(|e| e.to_string())?
-    {
-        FromFirmware::Hello { .. } => {}
-        other => return Err(format!("expected Hello, got {other:?}")),
-    }
-    q.send(&ToFirmware::SelfTestFault)
-        .map_err(|e| e.to_string())?;
-    match q
-        .receive(Duration::from_secs(30))
-        .map_err(|e| e.to_string())?
-    {
+fn self_test_fault(cli: &Cli) -> Result<(), HilError> {
+    let mut q = start_firmware(cli, None)?;
+    q.send(&ToFirmware::SelfTestFault)?;
+    match q.receive(Duration::from_secs(30))? {
         FromFirmware::Fault { out } => {
             let torque_off = out.kp_nm_rad.iter().all(|&k| k == 0.0)
                 && out.wheel_velocity_target_rad_s.iter().all(|&w| w == 0.0)
@@ -579,12 +560,12 @@ fn self_test_fault(cli: &Cli) -> Result<(), String> {
             if torque_off {
                 Ok(())
             } else {
-                Err("unsafe fault output".into())
+                Err(HilError::Check("unsafe fault output".into()))
             }
         }
-        other => Err(format!(
+        other => Err(HilError::Protocol(format!(
             "expected Fault, got {other:?} (is this a --self-test build?)"
-        )),
+        ))),
     }
 }
 

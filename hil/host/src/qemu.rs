@@ -30,6 +30,8 @@ pub enum QemuError {
     Link(LinkError),
 }
 
+impl std::error::Error for QemuError {}
+
 impl std::fmt::Display for QemuError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
