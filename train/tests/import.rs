@@ -78,7 +78,7 @@ fn mismatches_are_errors_that_name_what_is_wrong() {
     let layout = |edit: &dyn Fn(String) -> String| {
         ImportLayout::parse(&edit(layout_text())).and_then(|l| l.check())
     };
-    let err = |r: Result<_, String>| r.expect_err("an error");
+    let err = |r: Result<_, train::import::ImportError>| r.expect_err("an error").to_string();
     assert!(
         err(layout(&|t| t.replace(
             "{ term = \"gait_clock\" },",
@@ -117,6 +117,7 @@ fn mismatches_are_errors_that_name_what_is_wrong() {
         import_actor(&small, &checked)
             .err()
             .unwrap()
+            .to_string()
             .contains("sizes")
     );
     // A checkpoint whose layer has no bias names the tensor.

@@ -88,8 +88,7 @@ pub fn cmd_distill(model: RobotModel, a: DistillArgs) -> Result<(), TrainError> 
     crate::runners::check_max_forward_speed(
         "--wheeled-max-forward-speed",
         a.wheeled_max_forward_speed_m_s,
-    )
-    .map_err(TrainError::Usage)?;
+    )?;
     if a.expert.any() && !a.walking_expert {
         return Err(TrainError::Usage(
             "the --expert-* options need --walking-expert".into(),

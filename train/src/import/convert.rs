@@ -2,6 +2,7 @@
 //! action order, written as a policy file; and the parity report against a forward pass over the
 //! checkpoint's own tensors.
 
+use super::ImportError;
 use controller::layout::MAX_ACTION_DIM;
 use controller::policy::{
     NetworkShape, Policy, PolicyFile, PolicyHeader, encode_policy, encoded_len, pack_linear,
@@ -21,23 +22,23 @@ pub struct Imported {
 
 /// Converts `actor` by `layout` into a policy file, or says why it cannot: the actor's sizes must be
 /// the controller's compiled network for the kind, and its observation size the layout's.
-pub fn import_actor(actor: &Actor, layout: &CheckedLayout) -> Result<Imported, String> {
+pub fn import_actor(actor: &Actor, layout: &CheckedLayout) -> Result<Imported, ImportError> {
     let kind = layout.kind;
     let want = NetworkShape::for_kind(kind).dims();
     let got: Vec<usize> = std::iter::once(actor.layers[0].inputs)
         .chain(actor.layers.iter().map(|l| l.outputs))
         .collect();
     if got != want {
-        return Err(format!(
+        return Err(ImportError::Shape(format!(
             "the actor's sizes are {got:?}; the controller compiles {want:?} for the {kind:?} policy"
-        ));
+        )));
     }
     let n = want[0];
     if layout.obs_from.len() != n {
-        return Err(format!(
+        return Err(ImportError::Shape(format!(
             "the layout lists {} observation entries, the actor takes {n}",
             layout.obs_from.len()
-        ));
+        )));
     }
     let mut params = Vec::new();
     // The normaliser in the controller's order: (s x - mu) / (sigma + eps) = (x - mu / s) /
@@ -78,16 +79,18 @@ pub fn import_actor(actor: &Actor, layout: &CheckedLayout) -> Result<Imported, S
         }
         let mut packed = vec![0.0; n_in * n_out];
         if !pack_linear(&row_major, n_in, n_out, &mut packed) {
-            return Err(format!("layer {l}: {n_in} x {n_out} weights do not pack"));
+            return Err(ImportError::Shape(format!(
+                "layer {l}: {n_in} x {n_out} weights do not pack"
+            )));
         }
         params.extend(packed);
         params.extend(bias);
     }
     let header = PolicyHeader::for_kind(kind, actor.normaliser.is_some());
-    let mut bytes = vec![0u8; encoded_len(&header).map_err(|e| e.to_string())?];
-    let len = encode_policy(&header, &params, &mut bytes).map_err(|e| e.to_string())?;
+    let mut bytes = vec![0u8; encoded_len(&header).map_err(ImportError::Policy)?];
+    let len = encode_policy(&header, &params, &mut bytes).map_err(ImportError::Policy)?;
     bytes.truncate(len);
-    PolicyFile::parse(&bytes).map_err(|e| format!("the imported file does not check: {e}"))?;
+    PolicyFile::parse(&bytes).map_err(ImportError::Policy)?;
     Ok(Imported { bytes })
 }
 

@@ -15,6 +15,7 @@
 //! normaliser_eps = 0.01         # rsl_rl divides by (std + eps)
 //! ```
 
+use super::ImportError;
 use controller::layout::{ActionKind, JOINTS};
 
 use crate::onnx::action_joints;
@@ -86,28 +87,28 @@ pub struct CheckedLayout {
 
 impl ImportLayout {
     /// Parses a layout file's text.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    pub fn parse(text: &str) -> Result<Self, ImportError> {
+        toml::from_str(text).map_err(|e| ImportError::Layout(e.to_string()))
     }
 
     /// Checks the layout against the controller's contract; every mismatch is an error that names
     /// the term or joint.
-    pub fn check(&self) -> Result<CheckedLayout, String> {
+    pub fn check(&self) -> Result<CheckedLayout, ImportError> {
         let kind = match self.kind.as_str() {
             "walking" => ActionKind::Walking,
             "wheeled" => ActionKind::Wheeled,
             "student" => ActionKind::Student,
             other => {
-                return Err(format!(
+                return Err(ImportError::Layout(format!(
                     "kind {other:?}: expected walking, wheeled or student"
-                ));
+                )));
             }
         };
         if self.activation != "elu" {
-            return Err(format!(
+            return Err(ImportError::Layout(format!(
                 "activation {:?}: the controller runs ELU only",
                 self.activation
-            ));
+            )));
         }
         // Where each controller term starts.
         let mut starts = Vec::new();
@@ -121,21 +122,23 @@ impl ImportLayout {
         for e in &self.obs {
             let Some(&(name, start, dim)) = starts.iter().find(|(n, _, _)| *n == e.term) else {
                 let known: Vec<&str> = starts.iter().map(|s| s.0).collect();
-                return Err(format!(
+                return Err(ImportError::Layout(format!(
                     "observation term {:?}: the controller's {} layout cannot produce it (its terms: {})",
                     e.term,
                     self.kind,
                     known.join(", ")
-                ));
+                )));
             };
             if seen.contains(&name) {
-                return Err(format!("observation term {name:?} listed twice"));
+                return Err(ImportError::Layout(format!(
+                    "observation term {name:?} listed twice"
+                )));
             }
             if !(e.scale.is_finite() && e.scale > 0.0) {
-                return Err(format!(
+                return Err(ImportError::Layout(format!(
                     "observation term {name:?}: scale {} must be above 0",
                     e.scale
-                ));
+                )));
             }
             seen.push(name);
             let order: Vec<usize> = if name == "mode" {
@@ -148,65 +151,68 @@ impl ImportLayout {
                     .map(|m| match m.as_str() {
                         "wheeled" => Ok(0),
                         "walking" => Ok(1),
-                        other => Err(format!("mode_one_hot entry {other:?}: wheeled or walking")),
+                        other => Err(ImportError::Layout(format!(
+                            "mode_one_hot entry {other:?}: wheeled or walking"
+                        ))),
                     })
                     .collect::<Result<_, _>>()?
             } else {
                 (0..dim).collect()
             };
             if order.len() != dim || (0..dim).any(|i| !order.contains(&i)) {
-                return Err(format!(
+                return Err(ImportError::Layout(format!(
                     "observation term {name:?}: its entries do not cover its {dim} values"
-                ));
+                )));
             }
             obs_from.extend(order.iter().map(|&k| (start + k, e.scale)));
         }
         if let Some(missing) = starts.iter().find(|s| !seen.contains(&s.0)) {
-            return Err(format!(
+            return Err(ImportError::Layout(format!(
                 "observation term {:?} of the controller's layout is not in the checkpoint's",
                 missing.0
-            ));
+            )));
         }
         let controller_actions = action_joints(kind);
         if self.action_joints.len() != controller_actions.len() {
-            return Err(format!(
+            return Err(ImportError::Layout(format!(
                 "{} actions listed, the {} policy has {}",
                 self.action_joints.len(),
                 self.kind,
                 controller_actions.len()
-            ));
+            )));
         }
         let mut action_to = Vec::new();
         for name in &self.action_joints {
-            let joint = JOINTS
-                .iter()
-                .position(|j| j.name == name)
-                .ok_or_else(|| format!("action joint {name:?}: no such joint"))?;
+            let joint = JOINTS.iter().position(|j| j.name == name).ok_or_else(|| {
+                ImportError::Layout(format!("action joint {name:?}: no such joint"))
+            })?;
             let k = controller_actions
                 .iter()
                 .position(|&j| j == joint)
                 .ok_or_else(|| {
-                    format!(
+                    ImportError::Layout(format!(
                         "action joint {name:?}: the {} policy does not drive it",
                         self.kind
-                    )
+                    ))
                 })?;
             if action_to.contains(&k) {
-                return Err(format!("action joint {name:?} listed twice"));
+                return Err(ImportError::Layout(format!(
+                    "action joint {name:?} listed twice"
+                )));
             }
             action_to.push(k);
         }
         if !(self.action_scale.is_finite() && self.action_scale != 0.0) {
-            return Err(format!(
+            return Err(ImportError::Layout(format!(
                 "action_scale {} must be finite and not 0",
                 self.action_scale
-            ));
+            )));
         }
         if !(self.normaliser_eps.is_finite() && self.normaliser_eps >= 0.0) {
-            return Err(format!(
+            return Err(ImportError::Layout(format!(
                 "normaliser_eps {} must be at least 0",
                 self.normaliser_eps
-            ));
+            )));
         }
         Ok(CheckedLayout {
             kind,

@@ -10,3 +10,17 @@ mod layout;
 pub use checkpoint::{Actor, LinearLayer, read_actor};
 pub use convert::{Imported, ParityReport, import_actor, parity};
 pub use layout::{CheckedLayout, ImportLayout, ObsEntry};
+
+/// Why an import was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    /// The layout file is not a layout, or contradicts the controller's contract.
+    #[error("layout: {0}")]
+    Layout(String),
+    /// The checkpoint's network does not fit the layout or the controller's network.
+    #[error("network: {0}")]
+    Shape(String),
+    /// The imported policy file does not pass the controller's checks.
+    #[error("the imported file does not check: {0}")]
+    Policy(controller::policy::PolicyError),
+}

@@ -105,8 +105,8 @@ pub struct WarmStart {
     /// The expert to clone (and so the teacher's mode).
     #[arg(long, value_enum, default_value = "wheeled")]
     pub mode: Expert,
-    /// In the DAgger rounds each driving action is this share of the expert's plus the rest of
-    /// the clone's (0: the clone drives alone). Before the clone observed the trot clock
+    /// Walking only: in the DAgger rounds each driving action is this share of the expert's plus
+    /// the rest of the clone's (0: the clone drives alone). Before the clone observed the trot clock
     /// (`controller::gait`), a clone driving alone fell out of step with the expert's gait
     /// (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
     #[arg(long, default_value_t = 0.0)]
@@ -128,9 +128,11 @@ pub struct WarmStart {
 
 /// Rejects a fastest forward command (`EnvConfig::with_max_forward_speed`) that is not a positive
 /// speed, naming the option `flag` that set it.
-pub fn check_max_forward_speed(flag: &str, max_m_s: Option<f32>) -> Result<(), String> {
+pub fn check_max_forward_speed(flag: &str, max_m_s: Option<f32>) -> Result<(), TrainError> {
     match max_m_s {
-        Some(v) if !(v.is_finite() && v > 0.0) => Err(format!("{flag} must be > 0 m/s, got {v}")),
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(TrainError::Usage(format!(
+            "{flag} must be > 0 m/s, got {v}"
+        ))),
         _ => Ok(()),
     }
 }
@@ -138,34 +140,31 @@ pub fn check_max_forward_speed(flag: &str, max_m_s: Option<f32>) -> Result<(), S
 impl WarmStart {
     /// Checks the settings.
     pub fn validate(&self) -> Result<(), TrainError> {
-        self.check().map_err(TrainError::Usage)
-    }
-
-    fn check(&self) -> Result<(), String> {
+        let usage = |why: String| Err(TrainError::Usage(why));
         if self.envs == 0 || self.steps == 0 || self.epochs == 0 {
-            return Err("--envs, --steps and --epochs must be positive".into());
+            return usage("--envs, --steps and --epochs must be positive".into());
         }
         if !(self.noise_std.is_finite() && self.noise_std >= 0.0) {
-            return Err(format!("--noise-std must be >= 0, got {}", self.noise_std));
+            return usage(format!("--noise-std must be >= 0, got {}", self.noise_std));
         }
         if !(0.0..=1.0).contains(&self.expert_share) {
-            return Err(format!(
+            return usage(format!(
                 "--expert-share must be in 0..1, got {}",
                 self.expert_share
             ));
         }
         check_max_forward_speed("--max-forward-speed", self.max_forward_speed_m_s)?;
         if !self.terrains.is_empty() && self.mode != Expert::Walking {
-            return Err("--terrains is for --mode walking".into());
+            return usage("--terrains is for --mode walking".into());
         }
         if self.expert.any() && self.mode != Expert::Walking {
-            return Err("the --expert-* options are for --mode walking".into());
+            return usage("the --expert-* options are for --mode walking".into());
         }
         if self.expert_share != 0.0 && self.mode != Expert::Walking {
-            return Err("--expert-share is for --mode walking".into());
+            return usage("--expert-share is for --mode walking".into());
         }
         if !(self.action_std.is_finite() && self.action_std > 0.0) {
-            return Err(format!("--action-std must be > 0, got {}", self.action_std));
+            return usage(format!("--action-std must be > 0, got {}", self.action_std));
         }
         Ok(())
     }
