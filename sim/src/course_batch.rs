@@ -11,6 +11,9 @@ use rayon::prelude::*;
 
 use crate::scenario::{CourseEnd, CourseSummary, Fall, RunOptions, ScenarioKind, Summary, run};
 use sim_core::closed_loop::FallCause;
+use sim_core::terrain::SubTerrain;
+
+use crate::table::{csv_of, rounded};
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
 
@@ -217,36 +220,41 @@ impl CourseBatch {
         runs
     }
 
-    /// One CSV row per run: seed, the course's difficulty, end, goal time, progress, fall time and
-    /// terrain, simulated time.
+    /// One CSV row per run: seed, the course's difficulty, end, goal time, progress, the fall's
+    /// time, place, terrain, mode, state and cause, simulated time.
     pub fn to_csv(&self) -> String {
-        let mut out = String::from(
-            "seed,difficulty,end,goal_time_s,progress_m,fall_time_s,fall_y_m,fall_terrain,fall_mode,fall_driven_by,fall_cause,time_s\n",
-        );
-        for s in &self.runs {
-            out.push_str(&format!(
-                "{},{:.3},{},{},{:.2},{},{},{},{},{},{},{}\n",
-                s.seed,
-                s.course.difficulty,
-                end_name(Some(s.course.end)),
-                s.course
-                    .goal_time_s
-                    .map_or(String::new(), |t| format!("{t:.2}")),
-                s.course.progress_m,
-                s.fall.map_or(String::new(), |f| format!("{:.2}", f.time_s)),
-                s.fall
-                    .map_or(String::new(), |f| format!("{:.2}", f.base_xy_m[1])),
-                s.course
-                    .fall_terrain
-                    .map_or(String::new(), |t| format!("{t:?}")),
-                s.fall.map_or("", |f| mode_name(Some(f.mode))),
-                s.fall.map_or("", |f| state_name(Some(f.state))),
-                s.fall.map_or("", |f| f.cause.name()),
-                s.time_s,
-            ));
-        }
-        out
+        csv_of(self.runs.iter().map(|s| CourseRecord {
+            seed: s.seed,
+            difficulty: rounded(f64::from(s.course.difficulty), 3),
+            end: end_name(Some(s.course.end)),
+            goal_time_s: s.course.goal_time_s.map(|t| rounded(t, 2)),
+            progress_m: rounded(f64::from(s.course.progress_m), 2),
+            fall_time_s: s.fall.map(|f| rounded(f.time_s, 2)),
+            fall_y_m: s.fall.map(|f| rounded(f64::from(f.base_xy_m[1]), 2)),
+            fall_terrain: s.course.fall_terrain,
+            fall_mode: s.fall.map_or("", |f| mode_name(Some(f.mode))),
+            fall_driven_by: s.fall.map_or("", |f| state_name(Some(f.state))),
+            fall_cause: s.fall.map_or("", |f| f.cause.name()),
+            time_s: s.time_s,
+        }))
     }
+}
+
+/// A run as a row of the course batch's `batch.csv`.
+#[derive(serde::Serialize)]
+struct CourseRecord {
+    seed: u64,
+    difficulty: f64,
+    end: &'static str,
+    goal_time_s: Option<f64>,
+    progress_m: f64,
+    fall_time_s: Option<f64>,
+    fall_y_m: Option<f64>,
+    fall_terrain: Option<SubTerrain>,
+    fall_mode: &'static str,
+    fall_driven_by: &'static str,
+    fall_cause: &'static str,
+    time_s: f64,
 }
 
 fn mode_name(mode: Option<LocomotionMode>) -> &'static str {

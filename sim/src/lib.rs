@@ -10,4 +10,5 @@ pub mod report;
 pub mod scenario;
 pub mod staircase;
 pub mod sway;
+pub mod table;
 pub mod table5;

@@ -1,11 +1,12 @@
 //! The run folder: the per-tick trace (CSV), the summary (JSON) and plots (SVG).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 pub use sim_plot::{ColouredSeries, coloured_line_plot, line_plot};
 
 use crate::scenario::RunResult;
+use crate::table::csv_of_named;
+use controller::layout::{JOINTS, NUM_JOINTS};
 use controller::mode::ModeState;
 use sim_core::closed_loop::TraceRow;
 use sim_core::error::SimError;
@@ -112,48 +113,58 @@ pub fn state_name(state: ModeState) -> &'static str {
     }
 }
 
-/// The trace as CSV (modes, actions and reasons by name); floats print in Rust's shortest round-trip form, so the file reproduces every bit.
+/// The trace as CSV (modes, actions and reasons by name); floats print in Rust's shortest
+/// round-trip form, so the file reproduces every bit.
 pub fn trace_csv(rows: &[TraceRow]) -> String {
-    let mut s = String::from(
-        "t_s,x_m,y_m,z_m,roll_rad,pitch_rad,yaw_rad,vx_m_s,vy_m_s,wz_rad_s,cmd_vx,cmd_vy,cmd_wz,requested_mode,mode,state,action,reason,stance_margin_m,fault,support_n,body_contact_n,passenger_x,passenger_y,passenger_z",
+    csv_of_named(rows.iter().map(trace_fields))
+}
+
+/// A trace row's columns, each named beside its value.
+fn trace_fields(r: &TraceRow) -> Vec<(String, String)> {
+    let mut f: Vec<(String, String)> = Vec::with_capacity(25 + 2 * NUM_JOINTS);
+    let mut put = |name: &str, value: String| f.push((name.to_string(), value));
+    put("t_s", r.t_s.to_string());
+    let triples = [
+        (["x_m", "y_m", "z_m"], r.base_m),
+        (["roll_rad", "pitch_rad", "yaw_rad"], r.rpy_rad),
+        (["vx_m_s", "vy_m_s", "wz_rad_s"], r.body_vel),
+        (["cmd_vx", "cmd_vy", "cmd_wz"], r.command),
+    ];
+    for (names, values) in triples {
+        for (n, v) in names.iter().zip(values) {
+            put(n, v.to_string());
+        }
+    }
+    put("requested_mode", format!("{:?}", r.requested_mode));
+    put("mode", format!("{:?}", r.mode));
+    put("state", state_name(r.state).to_string());
+    put("action", format!("{:?}", r.action));
+    put(
+        "reason",
+        r.reason.map_or(String::new(), |c| format!("{c:?}")),
     );
-    for j in controller::layout::JOINTS.iter() {
-        let _ = write!(s, ",target_{}", j.name);
+    put("stance_margin_m", r.stance_margin_m.to_string());
+    put(
+        "fault",
+        r.fault
+            .map_or("", sim_core::closed_loop::fault_name)
+            .to_string(),
+    );
+    put("support_n", r.support_n.to_string());
+    put("body_contact_n", r.body_contact_n.to_string());
+    for (n, v) in ["passenger_x", "passenger_y", "passenger_z"]
+        .iter()
+        .zip(r.passenger_m)
+    {
+        put(n, v.to_string());
     }
-    for j in controller::layout::JOINTS.iter() {
-        let _ = write!(s, ",q_{}", j.name);
+    for (j, v) in JOINTS.iter().zip(r.targets) {
+        put(&format!("target_{}", j.name), v.to_string());
     }
-    s.push('\n');
-    for r in rows {
-        let _ = write!(s, "{}", r.t_s);
-        for v in r
-            .base_m
-            .iter()
-            .chain(&r.rpy_rad)
-            .chain(&r.body_vel)
-            .chain(&r.command)
-        {
-            let _ = write!(s, ",{v}");
-        }
-        let _ = write!(
-            s,
-            ",{:?},{:?},{},{:?},{},{},{},{},{}",
-            r.requested_mode,
-            r.mode,
-            state_name(r.state),
-            r.action,
-            r.reason.map_or(String::new(), |c| format!("{c:?}")),
-            r.stance_margin_m,
-            r.fault.map_or("", sim_core::closed_loop::fault_name),
-            r.support_n,
-            r.body_contact_n
-        );
-        for v in r.passenger_m.iter().chain(&r.targets).chain(&r.q) {
-            let _ = write!(s, ",{v}");
-        }
-        s.push('\n');
+    for (j, v) in JOINTS.iter().zip(r.q) {
+        put(&format!("q_{}", j.name), v.to_string());
     }
-    s
+    f
 }
 
 /// Renders the SVG file `svg` to the PNG file `png` at twice its size (fonts from the system,

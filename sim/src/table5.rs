@@ -13,6 +13,7 @@ use crate::report::{ColouredSeries, coloured_line_plot, svg_to_png};
 use crate::scenario::{
     COURSE_SPEED_M_S, COURSE_TIME_LIMIT_S, CourseEnd, CourseOptions, RunOptions,
 };
+use crate::table::{csv_of, rounded};
 use sim_core::SimError;
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
@@ -158,32 +159,42 @@ pub fn markdown(results: &[ScenarioResult]) -> String {
 
 /// The table as CSV.
 pub fn csv(results: &[ScenarioResult]) -> String {
-    let mut s = String::from(
-        "scenario,walking_speed_m_s,wheeled_speed_m_s,walking_only,runs,successes,falls,stopped,time_limit,mean_travel_m,mean_goal_time_s,mean_transformations,falls_where\n",
-    );
-    for r in results {
-        let b = &r.batch;
-        let c = r.scenario.course;
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{:.3},{},{:.3},\"{}\"",
-            r.scenario.name,
-            c.walking_speed_m_s,
-            c.wheeled_speed_m_s,
-            c.walking_only,
-            b.runs.len(),
-            b.successes(),
-            b.count(CourseEnd::Fell),
-            b.count(CourseEnd::Stopped),
-            b.count(CourseEnd::TimeLimit),
-            b.mean_progress_m(),
-            b.mean_goal_time_s()
-                .map_or(String::new(), |t| format!("{t:.3}")),
-            r.mean_transformations(),
-            r.falls_text(),
-        );
-    }
-    s
+    csv_of(results.iter().map(|r| {
+        let (b, c) = (&r.batch, r.scenario.course);
+        Table5Record {
+            scenario: r.scenario.name,
+            walking_speed_m_s: c.walking_speed_m_s,
+            wheeled_speed_m_s: c.wheeled_speed_m_s,
+            walking_only: c.walking_only,
+            runs: b.runs.len(),
+            successes: b.successes(),
+            falls: b.count(CourseEnd::Fell),
+            stopped: b.count(CourseEnd::Stopped),
+            time_limit: b.count(CourseEnd::TimeLimit),
+            mean_travel_m: rounded(f64::from(b.mean_progress_m()), 3),
+            mean_goal_time_s: b.mean_goal_time_s().map(|t| rounded(t, 3)),
+            mean_transformations: rounded(r.mean_transformations(), 3),
+            falls_where: r.falls_text(),
+        }
+    }))
+}
+
+/// A scenario as a row of `table5.csv`.
+#[derive(serde::Serialize)]
+struct Table5Record {
+    scenario: &'static str,
+    walking_speed_m_s: f32,
+    wheeled_speed_m_s: f32,
+    walking_only: bool,
+    runs: usize,
+    successes: usize,
+    falls: usize,
+    stopped: usize,
+    time_limit: usize,
+    mean_travel_m: f64,
+    mean_goal_time_s: Option<f64>,
+    mean_transformations: f64,
+    falls_where: String,
 }
 
 /// The mean progress over a scenario's runs at each whole second, m: a run that has ended holds its

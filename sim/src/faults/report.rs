@@ -4,10 +4,12 @@
 
 use std::fmt::Write as _;
 
-use controller::failsafe::Action;
+use controller::failsafe::{Action, Condition};
+use controller::layout::LocomotionMode;
 
 use super::campaign::FaultCampaign;
 use super::trial::{Activity, FaultKind, TrialOutcome};
+use crate::table::{csv_of, rounded};
 
 /// The push impulse bins of the push table, N s (lower edges; the last bin is open).
 pub const PUSH_IMPULSE_BINS_N_S: [f32; 5] = [20.0, 40.0, 60.0, 80.0, 100.0];
@@ -232,77 +234,102 @@ impl FaultCampaign {
 
     /// One CSV row per trial.
     pub fn to_csv(&self) -> String {
-        let mut out = String::from(
-            "kind,activity,trial,seed,passenger_kg,start_mode,fault_tick,during_transformation,magnitude,push_impulse_n_s,detected_after_ticks,first_reason,first_action,action_as_expected,peak_action,latched,standstill_after_s,joint_error_max_rad,fall,transformed\n",
-        );
-        for t in &self.trials {
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{:.1},{:?},{},{},{:.3},{},{},{},{},{},{:?},{},{},{},{},{}",
-                t.kind.name(),
-                t.activity.name(),
-                t.trial,
-                t.seed,
-                t.passenger_kg,
-                t.start_mode,
-                t.fault_tick,
-                t.during_transformation,
-                t.magnitude,
-                t.push_impulse_n_s
-                    .map_or(String::new(), |p| format!("{p:.1}")),
-                t.detected_after_ticks
-                    .map_or(String::new(), |k| k.to_string()),
-                t.first_reaction
-                    .map_or(String::new(), |(c, _)| format!("{c:?}")),
-                t.first_reaction
-                    .map_or(String::new(), |(_, a)| format!("{a:?}")),
-                t.action_as_expected
-                    .map_or(String::new(), |b| b.to_string()),
-                t.peak_action,
-                t.latched
-                    .map_or(String::new(), |a: Action| format!("{a:?}")),
-                t.standstill_after_s
-                    .map_or(String::new(), |s| format!("{s:.2}")),
-                t.joint_error_max_rad
-                    .map_or(String::new(), |e| format!("{e:.3}")),
-                t.fall.map_or("", |c| c.name()),
-                t.transformed.map_or(String::new(), |b| b.to_string()),
-            );
-        }
-        out
+        csv_of(self.trials.iter().map(TrialRecord::of))
     }
 
     /// One CSV row per fault kind and activity.
     pub fn summary_csv(&self) -> String {
-        let mut out = String::from(
-            "kind,activity,trials,during_transformation,detected,latency_median_ticks,latency_max_ticks,as_expected,stopped,standstill_median_s,standstill_max_s,falls,transformed\n",
-        );
-        for c in self.summaries() {
-            let (lm, lx) = c
-                .latency_ticks
-                .map_or((String::new(), String::new()), |(m, x)| {
-                    (m.to_string(), x.to_string())
-                });
-            let (sm, sx) = c
-                .standstill_s
-                .map_or((String::new(), String::new()), |(m, x)| {
-                    (format!("{m:.2}"), format!("{x:.2}"))
-                });
-            let _ = writeln!(
-                out,
-                "{},{},{},{},{},{lm},{lx},{},{},{sm},{sx},{},{}",
-                c.kind.name(),
-                c.activity.name(),
-                c.trials,
-                c.during_transformation,
-                c.detected,
-                c.as_expected.map_or(String::new(), |n| n.to_string()),
-                c.stopped,
-                c.falls,
-                c.transformed.map_or(String::new(), |n| n.to_string()),
-            );
+        csv_of(self.summaries().iter().map(SummaryRecord::of))
+    }
+}
+
+/// A trial as a row of `faults.csv`.
+#[derive(serde::Serialize)]
+struct TrialRecord {
+    kind: &'static str,
+    activity: &'static str,
+    trial: u32,
+    seed: u64,
+    passenger_kg: f64,
+    start_mode: LocomotionMode,
+    fault_tick: u32,
+    during_transformation: bool,
+    magnitude: f64,
+    push_impulse_n_s: Option<f64>,
+    detected_after_ticks: Option<u32>,
+    first_reason: Option<Condition>,
+    first_action: Option<Action>,
+    action_as_expected: Option<bool>,
+    peak_action: Action,
+    latched: Option<Action>,
+    standstill_after_s: Option<f64>,
+    joint_error_max_rad: Option<f64>,
+    fall: &'static str,
+    transformed: Option<bool>,
+}
+
+impl TrialRecord {
+    fn of(t: &TrialOutcome) -> Self {
+        Self {
+            kind: t.kind.name(),
+            activity: t.activity.name(),
+            trial: t.trial,
+            seed: t.seed,
+            passenger_kg: rounded(f64::from(t.passenger_kg), 1),
+            start_mode: t.start_mode,
+            fault_tick: t.fault_tick,
+            during_transformation: t.during_transformation,
+            magnitude: rounded(f64::from(t.magnitude), 3),
+            push_impulse_n_s: t.push_impulse_n_s.map(|p| rounded(f64::from(p), 1)),
+            detected_after_ticks: t.detected_after_ticks,
+            first_reason: t.first_reaction.map(|(c, _)| c),
+            first_action: t.first_reaction.map(|(_, a)| a),
+            action_as_expected: t.action_as_expected,
+            peak_action: t.peak_action,
+            latched: t.latched,
+            standstill_after_s: t.standstill_after_s.map(|s| rounded(s, 2)),
+            joint_error_max_rad: t.joint_error_max_rad.map(|e| rounded(f64::from(e), 3)),
+            fall: t.fall.map_or("", |c| c.name()),
+            transformed: t.transformed,
         }
-        out
+    }
+}
+
+/// A fault kind and activity as a row of `faults_summary.csv`.
+#[derive(serde::Serialize)]
+struct SummaryRecord {
+    kind: &'static str,
+    activity: &'static str,
+    trials: usize,
+    during_transformation: usize,
+    detected: usize,
+    latency_median_ticks: Option<u32>,
+    latency_max_ticks: Option<u32>,
+    as_expected: Option<usize>,
+    stopped: usize,
+    standstill_median_s: Option<f64>,
+    standstill_max_s: Option<f64>,
+    falls: usize,
+    transformed: Option<usize>,
+}
+
+impl SummaryRecord {
+    fn of(c: &CellSummary) -> Self {
+        Self {
+            kind: c.kind.name(),
+            activity: c.activity.name(),
+            trials: c.trials,
+            during_transformation: c.during_transformation,
+            detected: c.detected,
+            latency_median_ticks: c.latency_ticks.map(|(m, _)| m),
+            latency_max_ticks: c.latency_ticks.map(|(_, x)| x),
+            as_expected: c.as_expected,
+            stopped: c.stopped,
+            standstill_median_s: c.standstill_s.map(|(m, _)| rounded(m, 2)),
+            standstill_max_s: c.standstill_s.map(|(_, x)| rounded(x, 2)),
+            falls: c.falls,
+            transformed: c.transformed,
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 //! staircase --seeds 1..200 --risers 0.15,0.18,0.23`): one row per riser with the ascents and
 //! descents finished, the falls by where they happened, the stops and the time per flight.
 
+use crate::table::{csv_of, rounded};
 use controller::mode::ModeState;
 use std::fmt::Write as _;
 use std::ops::RangeInclusive;
@@ -115,6 +116,22 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     Some(v[v.len() / 2])
 }
 
+/// A run as a row of the staircase batch's `batch.csv`.
+#[derive(serde::Serialize)]
+struct StaircaseRecord {
+    riser_m: f32,
+    tread_m: f32,
+    seed: u64,
+    end: &'static str,
+    end_phase: &'static str,
+    first_flight_s: Option<f64>,
+    second_flight_s: Option<f64>,
+    passenger_kg: f64,
+    fall_time_s: Option<f64>,
+    fall_driven_by: &'static str,
+    safe_stop_ticks: u32,
+}
+
 impl StaircaseBatch {
     /// The figures of each riser, in order.
     pub fn rows(&self) -> Vec<RiserRow> {
@@ -206,29 +223,29 @@ impl StaircaseBatch {
 
     /// One line per run: riser, seed, end, where, flight times, passenger, fall state.
     pub fn to_csv(&self) -> String {
-        let mut out = String::from(
-            "riser_m,tread_m,seed,end,end_phase,first_flight_s,second_flight_s,passenger_kg,fall_time_s,fall_driven_by,safe_stop_ticks\n",
-        );
-        let opt = |t: Option<f64>| t.map_or(String::new(), |t| format!("{t:.2}"));
-        for (riser, runs) in self.risers_m.iter().zip(&self.runs) {
-            for s in runs {
-                let Some(o) = s.staircase else { continue };
-                let _ = writeln!(
-                    out,
-                    "{riser},{},{},{},{},{},{},{:.1},{},{},{}",
-                    o.tread_m,
-                    s.seed,
-                    o.end.name(),
-                    o.end_phase.name(o.riser_m >= 0.0),
-                    opt(o.first_flight_s),
-                    opt(o.second_flight_s),
-                    s.passenger_kg,
-                    opt(s.fall.map(|f| f.time_s)),
-                    o.fall_state.map_or("", crate::report::state_name),
-                    s.action_ticks[3],
-                );
-            }
-        }
-        out
+        let records = self
+            .risers_m
+            .iter()
+            .zip(&self.runs)
+            .flat_map(|(&riser_m, runs)| {
+                runs.iter().filter_map(move |s| {
+                    let o = s.staircase?;
+                    let r2 = |t: Option<f64>| t.map(|t| rounded(t, 2));
+                    Some(StaircaseRecord {
+                        riser_m,
+                        tread_m: o.tread_m,
+                        seed: s.seed,
+                        end: o.end.name(),
+                        end_phase: o.end_phase.name(o.riser_m >= 0.0),
+                        first_flight_s: r2(o.first_flight_s),
+                        second_flight_s: r2(o.second_flight_s),
+                        passenger_kg: rounded(f64::from(s.passenger_kg), 1),
+                        fall_time_s: r2(s.fall.map(|f| f.time_s)),
+                        fall_driven_by: o.fall_state.map_or("", crate::report::state_name),
+                        safe_stop_ticks: s.action_ticks[3],
+                    })
+                })
+            });
+        csv_of(records)
     }
 }

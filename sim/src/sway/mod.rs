@@ -314,30 +314,30 @@ pub fn markdown_table(modes: &[ModeSway]) -> String {
 
 /// The averaged spectra as CSV: `frequency_hz`, then one column per mode, frame and axis.
 pub fn spectra_csv(modes: &[ModeSway]) -> String {
-    let mut s = String::from("frequency_hz");
-    for m in modes {
-        for frame in ["world", "seat"] {
-            for axis in AXES {
-                let _ = write!(s, ",{:?}_{frame}_{axis}", m.mode);
-            }
-        }
-    }
-    s.push('\n');
-    let Some(first) = modes.first() else {
-        return s;
-    };
-    for k in 0..first.world.spectra[0].density.len() {
-        let _ = write!(s, "{}", first.world.spectra[0].frequency_hz(k));
+    let row = |k: usize| {
+        let mut f = vec![(
+            "frequency_hz".to_string(),
+            modes
+                .first()
+                .map_or(0.0, |m| m.world.spectra[0].frequency_hz(k))
+                .to_string(),
+        )];
         for m in modes {
-            for f in [&m.world, &m.seat] {
-                for spectrum in &f.spectra {
-                    let _ = write!(s, ",{}", spectrum.density.get(k).copied().unwrap_or(0.0));
+            for (frame, sway) in [("world", &m.world), ("seat", &m.seat)] {
+                for (axis, spectrum) in AXES.iter().zip(&sway.spectra) {
+                    f.push((
+                        format!("{:?}_{frame}_{axis}", m.mode),
+                        spectrum.density.get(k).copied().unwrap_or(0.0).to_string(),
+                    ));
                 }
             }
         }
-        s.push('\n');
-    }
-    s
+        f
+    };
+    let bins = modes
+        .first()
+        .map_or(0, |m| m.world.spectra[0].density.len());
+    crate::table::csv_of_named((0..bins).map(row))
 }
 
 /// Writes `sway.csv`, `sway.md`, `sway.json`, one plot per frame and axis
