@@ -373,12 +373,7 @@ impl ModeManager {
         last_targets: &[f32; NUM_JOINTS],
     ) -> Plan {
         let frame = stance.frame();
-        if let Some(since) = t.held_since.take() {
-            t.phase_start = t.phase_start + (now - since);
-            if let Phase::Settle { still_since } = &mut t.phase {
-                *still_since = None;
-            }
-        }
+        resume_after_hold(&mut t, now);
         let lagging = checks::tracking_error_present(
             &stance.valid_frame(),
             last_targets,
@@ -394,23 +389,7 @@ impl ModeManager {
             self.cancel();
             return Plan::Aborted;
         }
-        let pushed = self.mode == LocomotionMode::Walking
-            && match t.phase {
-                Phase::Settle { .. } => {
-                    !slow(
-                        frame,
-                        SETTLE_START_SPEED_M_S,
-                        SETTLE_START_ANGULAR_RATE_RAD_S,
-                    ) || tilted(frame)
-                }
-                Phase::ToCrossover => {
-                    min_jerk(progress(now, t.phase_start, move_time(self.mode))) < HANDBACK_PROGRESS
-                        && (!slow(frame, HANDBACK_SPEED_M_S, HANDBACK_ANGULAR_RATE_RAD_S)
-                            || tilted(frame))
-                }
-                Phase::ToTarget => false,
-            };
-        if pushed {
+        if self.pushed(&t, now, frame) {
             // The request stays pending: the transformation starts again once the robot is slow
             // and standing.
             self.cancel();
@@ -419,21 +398,8 @@ impl ModeManager {
                 hold_still: true,
             };
         }
-        // Without support (a push), the move pauses at the targets held and resumes once the
-        // centre of mass is back inside; it aborts only if the support stays lost.
         if unsupported {
-            let since = *t.unsupported_since.get_or_insert(now);
-            let lost_for = now.checked_since(since).map_or(0, Duration::total_micros);
-            if lost_for >= UNSUPPORTED_PAUSE_LIMIT.total_micros() {
-                self.cancel();
-                return Plan::Aborted;
-            }
-            t.held_since = Some(now);
-            self.transform = Some(t);
-            return Plan::Trajectory {
-                targets: *last_targets,
-                moving: true,
-            };
+            return self.pause_unsupported(t, now, last_targets);
         }
         t.unsupported_since = None;
         let (from, to, length) = match t.phase {
@@ -444,55 +410,12 @@ impl ModeManager {
         let tau = progress(now, t.phase_start, length);
         if let Phase::Settle { still_since } = t.phase
             && tau >= 1.0
+            && let Some(plan) = self.hold_until_still(&mut t, still_since, now, stance, to)
         {
-            // Blend done: hold the posture until the robot is still.
-            let still = slow(frame, STILL_SPEED_M_S, STILL_ANGULAR_RATE_RAD_S)
-                && stance.margin_m(support_set(self.mode)) >= MIN_TRANSFORM_MARGIN_M;
-            let since = if still {
-                still_since.or(Some(now))
-            } else {
-                None
-            };
-            let still_for = since
-                .and_then(|s| now.checked_since(s))
-                .map_or(0, Duration::total_micros);
-            let waited = now
-                .checked_since(t.phase_start)
-                .map_or(0, Duration::total_micros);
-            if waited >= (SETTLE_TIME + SETTLE_TIMEOUT).total_micros() {
-                self.cancel();
-                self.refused = true;
-                return Plan::Policy {
-                    mode: self.mode,
-                    hold_still: false,
-                };
-            }
-            if still_for < STILL_TIME.total_micros() {
-                t.phase = Phase::Settle { still_since: since };
-                self.transform = Some(t);
-                return Plan::Trajectory {
-                    targets: to,
-                    moving: false,
-                };
-            }
+            return plan;
         }
         if tau >= 1.0 {
-            let next = match t.phase {
-                Phase::Settle { .. } => Phase::ToCrossover,
-                Phase::ToCrossover => Phase::ToTarget,
-                Phase::ToTarget => {
-                    self.mode = t.to;
-                    self.transform = None;
-                    return Plan::Finished { mode: t.to };
-                }
-            };
-            t.phase = next;
-            t.phase_start = now;
-            self.transform = Some(t);
-            return Plan::Trajectory {
-                targets: to,
-                moving: true,
-            };
+            return self.next_phase(t, now, to);
         }
         self.transform = Some(t);
         let s = min_jerk(tau);
@@ -508,6 +431,126 @@ impl ModeManager {
         Plan::Trajectory {
             targets,
             moving: !matches!(t.phase, Phase::Settle { .. }),
+        }
+    }
+
+    /// Whether a walking robot was pushed early in its transformation (moving or tilted while it
+    /// settles, or before [`HANDBACK_PROGRESS`] of the move to the crossover pose): the walking
+    /// policy then takes it back.
+    fn pushed(&self, t: &Transform, now: Instant, frame: &SensorFrame) -> bool {
+        self.mode == LocomotionMode::Walking
+            && match t.phase {
+                Phase::Settle { .. } => {
+                    !slow(
+                        frame,
+                        SETTLE_START_SPEED_M_S,
+                        SETTLE_START_ANGULAR_RATE_RAD_S,
+                    ) || tilted(frame)
+                }
+                Phase::ToCrossover => {
+                    min_jerk(progress(now, t.phase_start, move_time(self.mode))) < HANDBACK_PROGRESS
+                        && (!slow(frame, HANDBACK_SPEED_M_S, HANDBACK_ANGULAR_RATE_RAD_S)
+                            || tilted(frame))
+                }
+                Phase::ToTarget => false,
+            }
+    }
+
+    /// Without support (a push), the move pauses at the targets held and resumes once the centre
+    /// of mass is back inside; it aborts only if the support stays lost for
+    /// [`UNSUPPORTED_PAUSE_LIMIT`].
+    fn pause_unsupported(
+        &mut self,
+        mut t: Transform,
+        now: Instant,
+        last_targets: &[f32; NUM_JOINTS],
+    ) -> Plan {
+        let since = *t.unsupported_since.get_or_insert(now);
+        let lost_for = now.checked_since(since).map_or(0, Duration::total_micros);
+        if lost_for >= UNSUPPORTED_PAUSE_LIMIT.total_micros() {
+            self.cancel();
+            return Plan::Aborted;
+        }
+        t.held_since = Some(now);
+        self.transform = Some(t);
+        Plan::Trajectory {
+            targets: *last_targets,
+            moving: true,
+        }
+    }
+
+    /// The settle's blend is done: holds `posture` until the robot has been still for
+    /// [`STILL_TIME`] (the plan to return), refusing the request after [`SETTLE_TIMEOUT`]; `None`
+    /// once it is still, to go on.
+    fn hold_until_still(
+        &mut self,
+        t: &mut Transform,
+        still_since: Option<Instant>,
+        now: Instant,
+        stance: &mut TickStance<'_>,
+        posture: [f32; NUM_JOINTS],
+    ) -> Option<Plan> {
+        let still = slow(stance.frame(), STILL_SPEED_M_S, STILL_ANGULAR_RATE_RAD_S)
+            && stance.margin_m(support_set(self.mode)) >= MIN_TRANSFORM_MARGIN_M;
+        let since = if still {
+            still_since.or(Some(now))
+        } else {
+            None
+        };
+        let still_for = since
+            .and_then(|s| now.checked_since(s))
+            .map_or(0, Duration::total_micros);
+        let waited = now
+            .checked_since(t.phase_start)
+            .map_or(0, Duration::total_micros);
+        if waited >= (SETTLE_TIME + SETTLE_TIMEOUT).total_micros() {
+            self.cancel();
+            self.refused = true;
+            return Some(Plan::Policy {
+                mode: self.mode,
+                hold_still: false,
+            });
+        }
+        if still_for < STILL_TIME.total_micros() {
+            t.phase = Phase::Settle { still_since: since };
+            self.transform = Some(*t);
+            return Some(Plan::Trajectory {
+                targets: posture,
+                moving: false,
+            });
+        }
+        None
+    }
+
+    /// The phase `t` was in has reached `reached` (its end pose): on to the next, or the
+    /// transformation is finished.
+    fn next_phase(&mut self, mut t: Transform, now: Instant, reached: [f32; NUM_JOINTS]) -> Plan {
+        let next = match t.phase {
+            Phase::Settle { .. } => Phase::ToCrossover,
+            Phase::ToCrossover => Phase::ToTarget,
+            Phase::ToTarget => {
+                self.mode = t.to;
+                self.transform = None;
+                return Plan::Finished { mode: t.to };
+            }
+        };
+        t.phase = next;
+        t.phase_start = now;
+        self.transform = Some(t);
+        Plan::Trajectory {
+            targets: reached,
+            moving: true,
+        }
+    }
+}
+
+/// A transformation held (paused) since some tick resumes now: its phase's clock moves on by the
+/// pause, and a settle waits for stillness again.
+fn resume_after_hold(t: &mut Transform, now: Instant) {
+    if let Some(since) = t.held_since.take() {
+        t.phase_start = t.phase_start + (now - since);
+        if let Phase::Settle { still_since } = &mut t.phase {
+            *still_since = None;
         }
     }
 }
