@@ -307,26 +307,8 @@ impl WalkingExpert {
             .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_down_rad);
         let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
         let walking = clock.gait() == Gait::Walk;
-        let mut max_command = gait.max_command;
-        let mut cap = |speed_m_s: f32| {
-            max_command[0] = max_command[0].min(speed_m_s);
-            max_command[1] = max_command[1].min(speed_m_s);
-        };
-        if walking {
-            cap(gait.walk_max_speed_m_s);
-        }
-        let on_stairs = gait.stair_max_speed_m_s < gait.max_command[0]
-            && steps_near(world, pose.translation, heading);
-        if on_stairs {
-            cap(gait.stair_max_speed_m_s);
-        }
-        let velocity_gain_per_s = if on_stairs {
-            gait.stair_velocity_gain_per_s
-        } else {
-            gait.velocity_gain_per_s
-        };
-        let command: [f32; 3] =
-            core::array::from_fn(|k| command[k].clamp(-max_command[k], max_command[k]));
+        let (command, velocity_gain_per_s) =
+            self.limited_command(world, pose.translation, heading, command, walking);
         let timing = clock.timing();
         let period_s = f32::from(timing.period_ticks) * CONTROL_TICK_S;
         let swing_s = f32::from(timing.period_ticks - timing.stance_ticks) * CONTROL_TICK_S;
@@ -351,21 +333,7 @@ impl WalkingExpert {
         let mut planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * velocity_gain_per_s)
             - Vector::new(v.x, v.y, 0.0) * if moving { 0.0 } else { g.planar_damping_n_s_m };
         if walking && clock.stepping() {
-            // The walk's centre of mass: over the middle of the feet along the heading, and toward
-            // the side that stays down across it.
-            let middle = feet_world.iter().fold(Vector::ZERO, |a, p| a + *p) / 4.0;
-            let left_mid = (feet_world[0] + feet_world[2]) / 2.0;
-            let right_mid = (feet_world[1] + feet_world[3]) / 2.0;
-            let half_width = (left_mid - right_mid) / 2.0;
-            let target = middle + half_width * (gait.sway_fraction * sway_side(&clock));
-            let error = target - com;
-            let forward = heading * Vector::X;
-            let left = heading * Vector::Y;
-            let along = error.dot(forward);
-            let across = error.dot(left);
-            planar += (forward * (gait.com_forward_gain_per_s2 * along)
-                + left * (gait.com_lateral_gain_per_s2 * across))
-                * mass;
+            planar += self.walk_com_force_n(&feet_world, com, heading, &clock) * mass;
         }
         let wrench = Wrench {
             force_n: [
@@ -397,6 +365,14 @@ impl WalkingExpert {
             Rotation::from_rotation_z(yaw + command[2] * lead_s)
                 * Rotation::from_rotation_y(pitch_target_rad),
         );
+        let swing = SwingPlan {
+            yaw,
+            yaw_rate_rad_s: command[2],
+            v_cmd,
+            swing_s,
+            stance_s: period_s - swing_s,
+            walking,
+        };
         let mut targets = WALKING_POSE_RAD;
         let mut footholds = [None; NUM_LEGS];
         for (l, &leg) in LEGS.iter().enumerate() {
@@ -409,62 +385,8 @@ impl WalkingExpert {
                 let reach_m = (f.z - ground_m).clamp(0.0, gait.reach_down_m);
                 Vector::new(f.x, f.y, f.z - reach_m)
             } else {
-                let (s, per_tick) = clock.swing_progress(l);
-                let from = *self.swing_from[l].get_or_insert(feet_world[l]);
-                // Touch-down under the hip where the base will be then, plus Raibert's terms.
-                let remaining_s = (1.0 - s) * swing_s;
-                let neutral = foot_m(leg, &WALKING_POSE_RAD);
-                let yaw_then = yaw + command[2] * remaining_s;
-                let body_then = pose.translation + v_cmd * remaining_s;
-                let under_hip = body_then
-                    + Rotation::from_rotation_z(yaw_then)
-                        * Vector::new(neutral[0], neutral[1], 0.0);
-                let stance_s = period_s - swing_s;
-                let raibert = v_cmd * (0.5 * stance_s)
-                    + (Vector::new(v.x, v.y, 0.0) - v_cmd) * gait.velocity_feedback_s;
-                let mut xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
-                if gait.avoid_edges {
-                    let search = if walking {
-                        EdgeSearch {
-                            margin_m: gait.walk_edge_margin_m,
-                            search_m: gait.walk_edge_search_m,
-                            toward: [0.0, 0.0],
-                        }
-                    } else {
-                        let speed = v_cmd.length();
-                        let toward = if gait.edges_toward_motion && speed > 0.05 {
-                            [v_cmd.x / speed, v_cmd.y / speed]
-                        } else {
-                            [0.0, 0.0]
-                        };
-                        EdgeSearch {
-                            toward,
-                            ..EdgeSearch::TROT
-                        }
-                    };
-                    (xy.x, xy.y) = off_edges_with(&world.terrain, xy.x, xy.y, search);
-                }
-                let radius = foot_radius_m(world, l);
-                let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
-                footholds[l] = Some(to.to_array());
-                // One tick ahead along a smooth path with the apex over the higher end.
-                let s_next = (s + per_tick).min(1.0);
-                let smooth = smoothstep(s_next);
-                let reach_fraction = if from.z - to.z > STEP_RISE_M {
-                    gait.swing_reach_fraction
-                } else {
-                    1.0
-                };
-                let across = (s_next / reach_fraction).min(1.0);
-                let mut p = from + (to - from) * smoothstep(across);
-                let base_z = from.z + (to.z - from.z) * smooth;
-                let top = if gait.clear_path {
-                    highest_along(world, from, to, radius).max(from.z.max(to.z))
-                } else {
-                    from.z.max(to.z)
-                };
-                let apex = gait.step_height_m + top - base_z;
-                p.z = base_z + apex * (core::f32::consts::PI * s_next).sin();
+                let (p, foothold) = self.swing_target(world, l, &clock, feet_world[l], &swing);
+                footholds[l] = Some(foothold.to_array());
                 p
             };
             // A walk's stance foot that carries no load is held where it is, not swept back with
@@ -486,6 +408,131 @@ impl WalkingExpert {
             clock,
             footholds,
         }
+    }
+
+    /// The command within the gait's limits (the walk's, and the stairs' near steps) and the
+    /// velocity loop's gain there, 1/s.
+    fn limited_command(
+        &self,
+        world: &SimWorld,
+        position: Vector,
+        heading: Rotation,
+        command: [f32; 3],
+        walking: bool,
+    ) -> ([f32; 3], f32) {
+        let gait = self.gait;
+        let mut max_command = gait.max_command;
+        let mut cap = |speed_m_s: f32| {
+            max_command[0] = max_command[0].min(speed_m_s);
+            max_command[1] = max_command[1].min(speed_m_s);
+        };
+        if walking {
+            cap(gait.walk_max_speed_m_s);
+        }
+        let on_stairs =
+            gait.stair_max_speed_m_s < gait.max_command[0] && steps_near(world, position, heading);
+        if on_stairs {
+            cap(gait.stair_max_speed_m_s);
+        }
+        let velocity_gain_per_s = if on_stairs {
+            gait.stair_velocity_gain_per_s
+        } else {
+            gait.velocity_gain_per_s
+        };
+        let command = core::array::from_fn(|k| command[k].clamp(-max_command[k], max_command[k]));
+        (command, velocity_gain_per_s)
+    }
+
+    /// The walk's pull on the centre of mass, per kg: toward the middle of the feet along the
+    /// heading, and toward the side that stays down across it.
+    fn walk_com_force_n(
+        &self,
+        feet_world: &[Vector; NUM_LEGS],
+        com: Vector,
+        heading: Rotation,
+        clock: &GaitClock,
+    ) -> Vector {
+        let gait = self.gait;
+        let middle = feet_world.iter().fold(Vector::ZERO, |a, p| a + *p) / 4.0;
+        let left_mid = (feet_world[0] + feet_world[2]) / 2.0;
+        let right_mid = (feet_world[1] + feet_world[3]) / 2.0;
+        let half_width = (left_mid - right_mid) / 2.0;
+        let target = middle + half_width * (gait.sway_fraction * sway_side(clock));
+        let error = target - com;
+        let forward = heading * Vector::X;
+        let left = heading * Vector::Y;
+        let along = error.dot(forward);
+        let across = error.dot(left);
+        forward * (gait.com_forward_gain_per_s2 * along)
+            + left * (gait.com_lateral_gain_per_s2 * across)
+    }
+
+    /// Swinging foot `l`'s target one tick ahead and its touch-down point: under the hip where the
+    /// base will be at touch-down plus Raibert's terms, moved off edges, along a path that clears
+    /// the ground between lift-off and touch-down.
+    fn swing_target(
+        &mut self,
+        world: &SimWorld,
+        l: usize,
+        clock: &GaitClock,
+        foot_now: Vector,
+        plan: &SwingPlan,
+    ) -> (Vector, Vector) {
+        let gait = self.gait;
+        let v = world.base_velocity();
+        let (s, per_tick) = clock.swing_progress(l);
+        let from = *self.swing_from[l].get_or_insert(foot_now);
+        let remaining_s = (1.0 - s) * plan.swing_s;
+        let neutral = foot_m(LEGS[l], &WALKING_POSE_RAD);
+        let yaw_then = plan.yaw + plan.yaw_rate_rad_s * remaining_s;
+        let body_then = world.base_pose().translation + plan.v_cmd * remaining_s;
+        let under_hip = body_then
+            + Rotation::from_rotation_z(yaw_then) * Vector::new(neutral[0], neutral[1], 0.0);
+        let raibert = plan.v_cmd * (0.5 * plan.stance_s)
+            + (Vector::new(v.x, v.y, 0.0) - plan.v_cmd) * gait.velocity_feedback_s;
+        let mut xy = under_hip + raibert.clamp_length_max(gait.max_step_m);
+        if gait.avoid_edges {
+            let search = if plan.walking {
+                EdgeSearch {
+                    margin_m: gait.walk_edge_margin_m,
+                    search_m: gait.walk_edge_search_m,
+                    toward: [0.0, 0.0],
+                }
+            } else {
+                let speed = plan.v_cmd.length();
+                let toward = if gait.edges_toward_motion && speed > 0.05 {
+                    [plan.v_cmd.x / speed, plan.v_cmd.y / speed]
+                } else {
+                    [0.0, 0.0]
+                };
+                EdgeSearch {
+                    toward,
+                    ..EdgeSearch::TROT
+                }
+            };
+            (xy.x, xy.y) = off_edges_with(&world.terrain, xy.x, xy.y, search);
+        }
+        let radius = foot_radius_m(world, l);
+        let to = Vector::new(xy.x, xy.y, world.terrain.height_at(xy.x, xy.y) + radius);
+        // One tick ahead along a smooth path with the apex over the higher end.
+        let s_next = (s + per_tick).min(1.0);
+        let smooth = smoothstep(s_next);
+        let reach_fraction = if from.z - to.z > STEP_RISE_M {
+            gait.swing_reach_fraction
+        } else {
+            1.0
+        };
+        let across = (s_next / reach_fraction).min(1.0);
+        let mut p = from + (to - from) * smoothstep(across);
+        let base_z = from.z + (to.z - from.z) * smooth;
+        let top = if gait.clear_path {
+            highest_along(world, from, to, radius).max(from.z.max(to.z))
+        } else {
+            from.z.max(to.z)
+        };
+        let apex = gait.step_height_m + top - base_z;
+        p.z = base_z + apex * (core::f32::consts::PI * s_next).sin();
+        (p, to)
     }
 
     /// [`Self::follow`]'s targets as the walking teacher's raw action (hips, thighs, calves:
@@ -612,6 +659,22 @@ fn within_reach(joint: usize, angle_rad: f32) -> f32 {
         upper = upper.min(-LEAST_CALF_BEND_RAD);
     }
     angle_rad.clamp(spec.lower_rad + LIMIT_MARGIN_RAD, upper)
+}
+
+/// What every swing of a tick shares: the base's heading and the command, and the gait's timing.
+struct SwingPlan {
+    /// Base yaw, rad.
+    yaw: f32,
+    /// The commanded yaw rate, rad/s.
+    yaw_rate_rad_s: f32,
+    /// The commanded velocity in the world, m/s.
+    v_cmd: Vector,
+    /// A swing's duration, s.
+    swing_s: f32,
+    /// A stance's duration, s.
+    stance_s: f32,
+    /// Whether the gait is the walk (its own edge margins).
+    walking: bool,
 }
 
 /// How far inside its limits a planned joint angle stays, rad.
