@@ -117,57 +117,18 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
     cfg.rewards = train_cfg.reward_weights(cfg.rewards)?;
     let name = format!("{mode:?}").to_lowercase();
     let out = out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{name}-seed{seed}")));
-    let checkpoint = out.join(CHECKPOINT_FILE);
     let mut runner = match resume {
         Some((reset_std, envs)) => {
-            let mut r = OnPolicyRunner::resume(model, cfg, &out, envs).map_err(|e| {
-                let hint = if envs == ResumeEnvs::Exact {
-                    "\nhint: an exact resume needs the run's own --mode, --envs and --seed; \
-                     --fresh-envs starts new environments instead"
-                } else {
-                    ""
-                };
-                TrainError::Mismatch(format!("resuming: {e}{hint}"))
-            })?;
-            if config.given() {
-                r.ppo.reconfigure(train_cfg.ppo.clone()).map_err(|e| {
-                    TrainError::Mismatch(format!("resuming from {}: {e}", checkpoint.display()))
-                })?;
-            }
-            if let Some(std) = reset_std {
-                if !(std.is_finite() && std > 0.0) {
-                    return Err(TrainError::Usage(format!(
-                        "--reset-action-std must be positive, got {std}"
-                    )));
-                }
-                r.ppo.set_action_std(std);
-            }
-            r
+            resumed_runner(model, cfg, &out, envs, reset_std, &config, &train_cfg)?
         }
-        None => {
-            let kind = cfg.kind;
-            let env = VecEnv::new(model, cfg);
-            let mut ppo = Ppo::new(
-                env.obs_dim(),
-                env.action_dim(),
-                env.num_envs(),
-                PpoConfig {
-                    seed,
-                    ..train_cfg.ppo.clone()
-                },
-            );
-            if let Some(path) = &init {
-                if !(init_action_std.is_finite() && init_action_std > 0.0) {
-                    return Err(TrainError::Usage(format!(
-                        "--init-action-std must be positive, got {init_action_std}"
-                    )));
-                }
-                let dims = ppo.actor.mean.dims();
-                ppo.actor.mean = crate::policy_files::network_of(path, kind, &dims)?;
-                ppo.set_action_std(init_action_std);
-            }
-            OnPolicyRunner::new(env, ppo)
-        }
+        None => new_runner(
+            model,
+            cfg,
+            seed,
+            &train_cfg,
+            init.as_deref(),
+            init_action_std,
+        )?,
     };
     // The settings this run actually uses (a resumed run's come from its checkpoint unless replaced).
     let effective = TrainConfig {
@@ -184,15 +145,7 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
     let start = runner.iteration();
     let progress = |it: &crate::runners::IterationLog| {
         bar.set_position((it.iteration - start) as u64);
-        bar.set_message(format!(
-            "return {:.2} reward/step {:.4} level {:.2} track {:.2} m/s std {:.2} {:.0} samples/s",
-            it.mean_return,
-            it.mean_step_reward,
-            it.mean_level,
-            it.tracking_rms_m_s,
-            it.update.action_std,
-            it.samples_per_s
-        ));
+        bar.set_message(iteration_message(it));
     };
     let result =
         runner.learn_with_critic_warmup(critic_warmup, iterations, save_interval, &out, progress);
@@ -204,4 +157,88 @@ pub fn cmd_ppo(model: RobotModel, args: PpoArgs) -> Result<(), TrainError> {
         out.join("log.csv").display()
     );
     Ok(())
+}
+
+/// An iteration's figures as the progress bar shows them.
+fn iteration_message(it: &crate::runners::IterationLog) -> String {
+    format!(
+        "return {:.2} reward/step {:.4} level {:.2} track {:.2} m/s std {:.2} {:.0} samples/s",
+        it.mean_return,
+        it.mean_step_reward,
+        it.mean_level,
+        it.tracking_rms_m_s,
+        it.update.action_std,
+        it.samples_per_s
+    )
+}
+
+/// The run in `out` resumed (`envs`: exactly or on fresh environments), its PPO settings replaced
+/// by `train_cfg`'s if `config` gave any, its action noise reset to `reset_std` if given.
+fn resumed_runner(
+    model: RobotModel,
+    cfg: EnvConfig,
+    out: &std::path::Path,
+    envs: ResumeEnvs,
+    reset_std: Option<f32>,
+    config: &super::ConfigArgs,
+    train_cfg: &TrainConfig,
+) -> Result<OnPolicyRunner, TrainError> {
+    let checkpoint = out.join(CHECKPOINT_FILE);
+    let mut r = OnPolicyRunner::resume(model, cfg, out, envs).map_err(|e| {
+        let hint = if envs == ResumeEnvs::Exact {
+            "\nhint: an exact resume needs the run's own --mode, --envs and --seed; \
+             --fresh-envs starts new environments instead"
+        } else {
+            ""
+        };
+        TrainError::Mismatch(format!("resuming: {e}{hint}"))
+    })?;
+    if config.given() {
+        r.ppo.reconfigure(train_cfg.ppo.clone()).map_err(|e| {
+            TrainError::Mismatch(format!("resuming from {}: {e}", checkpoint.display()))
+        })?;
+    }
+    if let Some(std) = reset_std {
+        if !(std.is_finite() && std > 0.0) {
+            return Err(TrainError::Usage(format!(
+                "--reset-action-std must be positive, got {std}"
+            )));
+        }
+        r.ppo.set_action_std(std);
+    }
+    Ok(r)
+}
+
+/// A new run in the environments of `cfg`, its actor `init`'s network if given (at
+/// `init_action_std`).
+fn new_runner(
+    model: RobotModel,
+    cfg: EnvConfig,
+    seed: u64,
+    train_cfg: &TrainConfig,
+    init: Option<&std::path::Path>,
+    init_action_std: f32,
+) -> Result<OnPolicyRunner, TrainError> {
+    let kind = cfg.kind;
+    let env = VecEnv::new(model, cfg);
+    let mut ppo = Ppo::new(
+        env.obs_dim(),
+        env.action_dim(),
+        env.num_envs(),
+        PpoConfig {
+            seed,
+            ..train_cfg.ppo.clone()
+        },
+    );
+    if let Some(path) = &init {
+        if !(init_action_std.is_finite() && init_action_std > 0.0) {
+            return Err(TrainError::Usage(format!(
+                "--init-action-std must be positive, got {init_action_std}"
+            )));
+        }
+        let dims = ppo.actor.mean.dims();
+        ppo.actor.mean = crate::policy_files::network_of(path, kind, &dims)?;
+        ppo.set_action_std(init_action_std);
+    }
+    Ok(OnPolicyRunner::new(env, ppo))
 }
