@@ -97,7 +97,14 @@ pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
         rayon::current_num_threads(),
         kernel_name()
     );
+    print_end_to_end(&model, cfg);
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    print_update(model, cfg, &mut rng);
+    print_distillation(cfg, &mut rng);
+}
 
+/// Walking PPO end to end at each environment count, the full and the walking-only robot.
+fn print_end_to_end(model: &RobotModel, cfg: &BenchConfig) {
     println!(
         "\nwalking PPO end to end (24 steps per env, teacher and critic 128-128-128), driven by {}:",
         match &cfg.teacher {
@@ -137,29 +144,35 @@ pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
                 100.0 * act / rollout
             );
             if !locked && envs == *cfg.envs.last().unwrap_or(&0) {
-                // The environments' snapshot a checkpoint writes (an exact resume reads it back).
-                let t = Instant::now();
-                let snapshot = env.snapshot().expect("the environments serialise");
-                let save_s = t.elapsed().as_secs_f64();
-                let t = Instant::now();
-                let restored =
-                    VecEnv::from_snapshot(env.model().clone(), env.config().clone(), &snapshot)
-                        .expect("the snapshot restores");
-                let restore_s = t.elapsed().as_secs_f64();
-                assert_eq!(restored.observations(), env.observations());
-                println!(
-                    "environment snapshot ({envs} walking envs): {:.1} MB, written in {save_s:.2} s, restored in {restore_s:.2} s",
-                    snapshot.len() as f64 / 1e6
-                );
+                print_snapshot(&env);
             }
         }
     }
+}
 
-    // The update on a synthetic rollout of the reference size.
+/// The environments' snapshot a checkpoint writes (an exact resume reads it back): its size and
+/// times.
+fn print_snapshot(env: &VecEnv) {
+    let t = Instant::now();
+    let snapshot = env.snapshot().expect("the environments serialise");
+    let save_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let restored = VecEnv::from_snapshot(env.model().clone(), env.config().clone(), &snapshot)
+        .expect("the snapshot restores");
+    let restore_s = t.elapsed().as_secs_f64();
+    assert_eq!(restored.observations(), env.observations());
+    println!(
+        "environment snapshot ({} walking envs): {:.1} MB, written in {save_s:.2} s, restored in {restore_s:.2} s",
+        env.num_envs(),
+        snapshot.len() as f64 / 1e6
+    );
+}
+
+/// The PPO update on a synthetic rollout of the reference size.
+fn print_update(model: RobotModel, cfg: &BenchConfig, rng: &mut ChaCha8Rng) {
     let probe = VecEnv::new(model, EnvConfig::walking(1, 1));
     let (od, ad) = (probe.obs_dim(), probe.action_dim());
     let n_envs = cfg.update_samples / 24;
-    let mut rng = ChaCha8Rng::seed_from_u64(2);
     let mut update_s = Vec::new();
     for _ in 0..cfg.repeats.max(1) {
         let mut big = Ppo::new(od, ad, n_envs, PpoConfig::default());
@@ -184,9 +197,11 @@ pub fn print_bench(model: RobotModel, cfg: &BenchConfig) {
         n_envs * 24,
         median(update_s)
     );
+}
 
-    // Distillation per sample: the student's forward, backward and Adam step over batches of the
-    // reference's 10,000, on a synthetic set of 4 batches.
+/// Distillation per sample: the student's forward, backward and Adam step over batches of the
+/// reference's 10,000, on a synthetic set of 4 batches.
+fn print_distillation(cfg: &BenchConfig, rng: &mut ChaCha8Rng) {
     let (sd, sa, rows) = (
         controller::layout::STUDENT_OBS_DIM,
         controller::layout::STUDENT_ACTION_DIM,
