@@ -110,6 +110,31 @@ impl ImportLayout {
                 self.activation
             )));
         }
+        let obs_from = self.observation_sources(kind)?;
+        let action_to = self.action_targets(kind)?;
+        if !(self.action_scale.is_finite() && self.action_scale != 0.0) {
+            return Err(ImportError::Layout(format!(
+                "action_scale {} must be finite and not 0",
+                self.action_scale
+            )));
+        }
+        if !(self.normaliser_eps.is_finite() && self.normaliser_eps >= 0.0) {
+            return Err(ImportError::Layout(format!(
+                "normaliser_eps {} must be at least 0",
+                self.normaliser_eps
+            )));
+        }
+        Ok(CheckedLayout {
+            kind,
+            obs_from,
+            action_to,
+            action_scale: self.action_scale,
+            normaliser_eps: self.normaliser_eps,
+        })
+    }
+
+    /// Per controller observation value, the checkpoint's input it comes from and its scale.
+    fn observation_sources(&self, kind: ActionKind) -> Result<Vec<(usize, f32)>, ImportError> {
         // Where each controller term starts.
         let mut starts = Vec::new();
         let mut at = 0;
@@ -172,6 +197,11 @@ impl ImportLayout {
                 missing.0
             )));
         }
+        Ok(obs_from)
+    }
+
+    /// Per checkpoint action, the controller action it drives.
+    fn action_targets(&self, kind: ActionKind) -> Result<Vec<usize>, ImportError> {
         let controller_actions = action_joints(kind);
         if self.action_joints.len() != controller_actions.len() {
             return Err(ImportError::Layout(format!(
@@ -202,24 +232,6 @@ impl ImportLayout {
             }
             action_to.push(k);
         }
-        if !(self.action_scale.is_finite() && self.action_scale != 0.0) {
-            return Err(ImportError::Layout(format!(
-                "action_scale {} must be finite and not 0",
-                self.action_scale
-            )));
-        }
-        if !(self.normaliser_eps.is_finite() && self.normaliser_eps >= 0.0) {
-            return Err(ImportError::Layout(format!(
-                "normaliser_eps {} must be at least 0",
-                self.normaliser_eps
-            )));
-        }
-        Ok(CheckedLayout {
-            kind,
-            obs_from,
-            action_to,
-            action_scale: self.action_scale,
-            normaliser_eps: self.normaliser_eps,
-        })
+        Ok(action_to)
     }
 }
