@@ -8,7 +8,7 @@
 
 use controller::Pipeline;
 use controller::actuate::as_student_action;
-use controller::frame::Command;
+use controller::frame::{ActuatorFrame, Command};
 use controller::layout::{
     ActionKind, JOINTS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, NUM_LEGS, NUM_POSITION_JOINTS,
 };
@@ -387,6 +387,49 @@ impl Env {
     }
 
     fn step(&mut self, model: &RobotModel, cfg: &EnvConfig, action: &[f32]) -> StepOutcome {
+        let (out, applied) = self.actuate(cfg, action);
+        // Terminations (REFERENCE 5.2), ahead of the reward, whose `termination` term reads them.
+        let fall = fall_cause(&self.world, cfg.max_tilt_rad);
+        let fell = fall.is_some();
+        let dt = cfg.physics.dt_s * cfg.physics.substeps as f32;
+        let mut reward = self.reward(cfg, &out, applied, fell, dt);
+
+        // The next observation, after the reward: it moves the command on (heading control,
+        // resampling), and the reward tracks the command the action was chosen under.
+        let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
+        let rejected = !fell && !timeout && !self.observe(cfg);
+        if rejected {
+            // A rejected frame ends the episode as a fall does (`termination`).
+            let price = cfg.rewards.termination * dt;
+            self.episode_terms[RewardTerm::Termination as usize] += price;
+            reward += price;
+        }
+        self.episode_return += reward;
+        let done = fell || timeout || rejected;
+        let end = done.then(|| self.episode_end(fall, timeout));
+        if done {
+            self.finish_episode(cfg, rejected);
+        }
+        let final_obs = done.then(|| self.obs.clone());
+        if done {
+            self.reset(model, cfg);
+        }
+        StepOutcome {
+            reward,
+            done,
+            timeout,
+            end,
+            final_obs,
+        }
+    }
+
+    /// Runs `action` through the pipeline and the world for one tick (the passenger's disturbance
+    /// drawn first); returns the actuator frame and the action the pipeline applied.
+    fn actuate(
+        &mut self,
+        cfg: &EnvConfig,
+        action: &[f32],
+    ) -> (ActuatorFrame, [f32; MAX_ACTION_DIM]) {
         let mut raw = [0.0; MAX_ACTION_DIM];
         for (r, a) in raw.iter_mut().zip(action) {
             *r = *a;
@@ -405,15 +448,25 @@ impl Env {
         self.world.set_command(out);
         self.world.step_tick();
         self.steps += 1;
+        (out, applied)
+    }
 
-        // Rewards (REFERENCE 4), in the body frame.
+    /// The tick's reward (REFERENCE 4, in the body frame) after `out` applied `applied`; keeps the
+    /// feet's air times, the tracking sums and the episode's terms.
+    fn reward(
+        &mut self,
+        cfg: &EnvConfig,
+        out: &ActuatorFrame,
+        applied: [f32; MAX_ACTION_DIM],
+        fell: bool,
+        dt: f32,
+    ) -> f32 {
         let pose = self.world.base_pose();
         let inv = pose.rotation.inverse();
         let v = inv * self.world.base_velocity();
         let w = inv * self.world.base_angular_velocity();
         let (q, qd) = self.world.joint_state();
-        let dt = cfg.physics.dt_s * cfg.physics.substeps as f32;
-        let torques = pd_torques_nm(&out, &q, &qd);
+        let torques = pd_torques_nm(out, &q, &qd);
         let acc: [f32; NUM_JOINTS] = core::array::from_fn(|i| (qd[i] - self.prev_qd[i]) / dt);
         self.prev_qd = qd;
         let contacts = *self.world.contacts();
@@ -429,9 +482,6 @@ impl Env {
                 self.air_time_s[l] += dt;
             }
         }
-        // Terminations (REFERENCE 5.2), ahead of the reward, whose `termination` term reads them.
-        let fall = fall_cause(&self.world, cfg.max_tilt_rad);
-        let fell = fall.is_some();
         let track_err = (self.cmd[0] - v.x).powi(2) + (self.cmd[1] - v.y).powi(2);
         let yaw_err = (self.cmd[2] - w.z).powi(2);
         self.track_sq[0] += track_err;
@@ -458,26 +508,17 @@ impl Env {
         {
             *sum += share;
         }
-        let mut reward = terms.total(&cfg.rewards, dt);
+        terms.total(&cfg.rewards, dt)
+    }
 
-        // The next observation, after the reward: it moves the command on (heading control,
-        // resampling), and the reward tracks the command the action was chosen under.
-        let timeout = !fell && self.steps as f32 * dt >= cfg.episode_s;
-        let rejected = !fell && !timeout && !self.observe(cfg);
-        if rejected {
-            // A rejected frame ends the episode as a fall does (`termination`).
-            let price = cfg.rewards.termination * dt;
-            self.episode_terms[RewardTerm::Termination as usize] += price;
-            reward += price;
-        }
-        self.episode_return += reward;
-        let done = fell || timeout || rejected;
+    /// The record of the episode that ends now (`fall`'s cause, or a time-out, or a rejected frame).
+    fn episode_end(&self, fall: Option<EndCause>, timeout: bool) -> EpisodeEnd {
         let cause = match fall {
             Some(c) => c,
             None if timeout => EndCause::TimeOut,
             None => EndCause::FrameRejected,
         };
-        let end = done.then(|| EpisodeEnd {
+        EpisodeEnd {
             env: self.index,
             steps: self.steps,
             return_: self.episode_return,
@@ -487,32 +528,24 @@ impl Env {
             terrain: self.terrain,
             tracking_rms_m_s: (self.track_sq[0] / self.steps as f32).sqrt(),
             yaw_rate_rms_rad_s: (self.track_sq[1] / self.steps as f32).sqrt(),
-        });
-        if done {
-            let p = pose.translation;
-            let distance = ((p.x - self.origin[0]).powi(2) + (p.y - self.origin[1]).powi(2)).sqrt();
-            let speed = (self.cmd[0].powi(2) + self.cmd[1].powi(2)).sqrt();
-            self.curriculum.update(
-                &cfg.curriculum,
-                distance,
-                speed,
-                cfg.episode_s,
-                &mut self.rng,
-            );
-            if !rejected {
-                self.observe_final(cfg);
-            }
         }
-        let final_obs = done.then(|| self.obs.clone());
-        if done {
-            self.reset(model, cfg);
-        }
-        StepOutcome {
-            reward,
-            done,
-            timeout,
-            end,
-            final_obs,
+    }
+
+    /// An episode ends: the curriculum moves by how far it went, and (unless its last frame was
+    /// rejected) the final observation is taken.
+    fn finish_episode(&mut self, cfg: &EnvConfig, rejected: bool) {
+        let p = self.world.base_pose().translation;
+        let distance = ((p.x - self.origin[0]).powi(2) + (p.y - self.origin[1]).powi(2)).sqrt();
+        let speed = (self.cmd[0].powi(2) + self.cmd[1].powi(2)).sqrt();
+        self.curriculum.update(
+            &cfg.curriculum,
+            distance,
+            speed,
+            cfg.episode_s,
+            &mut self.rng,
+        );
+        if !rejected {
+            self.observe_final(cfg);
         }
     }
 
