@@ -386,22 +386,8 @@ impl Ppo {
         let log_std = self.actor.log_std.clone();
         let std = log_std.map(f32::exp);
 
-        // KL(old || new) of diagonal Gaussians:
-        // sum_c log(s_new / s_old) + (s_old^2 + (mu_old - mu_new)^2) / (2 s_new^2) - 1/2.
         let old_std = self.rollout_log_std.map(f32::exp);
-        let kl = (0..b)
-            .map(|r| {
-                (0..ad)
-                    .map(|c| {
-                        (std[c] / old_std[c]).ln()
-                            + (old_std[c].powi(2) + (old_mean[(r, c)] - mean[(r, c)]).powi(2))
-                                / (2.0 * std[c] * std[c])
-                            - 0.5
-                    })
-                    .sum::<f32>()
-            })
-            .sum::<f32>()
-            / b as f32;
+        let kl = mean_gaussian_kl(old_mean, &old_std, mean, &std);
         if let Some(desired) = self.cfg.desired_kl {
             // rsl_rl's adaptive schedule: lr / 1.5 if KL > 2 desired, x 1.5 if KL < desired / 2.
             if kl > 2.0 * desired {
@@ -435,19 +421,14 @@ impl Ppo {
                 d_mean[(r, c)] = d_logp * z / std[c]; // d logp / d mu = (a - mu) / sigma^2
                 d_log_std[c] += d_logp * (z * z - 1.0); // d logp / d log sigma = z^2 - 1
             }
-            // Value: max((V - R)^2, (V_old + clip(V - V_old, -eps, eps) - R)^2).
-            let (v, v_old, ret) = (value[(r, 0)], s.values[i], s.returns[i]);
-            let l1 = (v - ret).powi(2);
-            let v_clipped = v_old + (v - v_old).clamp(-eps, eps);
-            let l2 = (v_clipped - ret).powi(2);
             let coef = self.cfg.value_loss_coef / b as f32;
-            let (loss, grad) = if !self.cfg.use_clipped_value_loss || l1 >= l2 {
-                (l1, 2.0 * (v - ret))
-            } else if (v - v_old).abs() < eps {
-                (l2, 2.0 * (v_clipped - ret))
-            } else {
-                (l2, 0.0)
-            };
+            let (loss, grad) = value_loss_and_grad(
+                value[(r, 0)],
+                s.values[i],
+                s.returns[i],
+                eps,
+                self.cfg.use_clipped_value_loss,
+            );
             value_loss += loss;
             d_value[(r, 0)] = coef * grad;
         }
@@ -508,5 +489,45 @@ impl Ppo {
         let actor_tensors = grads.len();
         grads.extend(gc.slices());
         adam.step_where(&mut params, &grads, |k| !frozen || k >= actor_tensors);
+    }
+}
+
+/// The mean over the batch's rows of KL(old || new) between diagonal Gaussians (rows of means,
+/// one standard deviation per action): `sum_c log(s_new / s_old) + (s_old^2 + (mu_old -
+/// mu_new)^2) / (2 s_new^2) - 1/2`.
+fn mean_gaussian_kl(
+    old_mean: &Batch,
+    old_std: &DVector<f32>,
+    mean: &Batch,
+    std: &DVector<f32>,
+) -> f32 {
+    let (b, ad) = (mean.rows(), mean.cols());
+    (0..b)
+        .map(|r| {
+            (0..ad)
+                .map(|c| {
+                    (std[c] / old_std[c]).ln()
+                        + (old_std[c].powi(2) + (old_mean[(r, c)] - mean[(r, c)]).powi(2))
+                            / (2.0 * std[c] * std[c])
+                        - 0.5
+                })
+                .sum::<f32>()
+        })
+        .sum::<f32>()
+        / b as f32
+}
+
+/// The value loss of one sample and its gradient in `v`: `max((V - R)^2, (V_old + clip(V - V_old,
+/// -eps, eps) - R)^2)` when `clipped`, else `(V - R)^2`.
+fn value_loss_and_grad(v: f32, v_old: f32, ret: f32, eps: f32, clipped: bool) -> (f32, f32) {
+    let l1 = (v - ret).powi(2);
+    let v_clipped = v_old + (v - v_old).clamp(-eps, eps);
+    let l2 = (v_clipped - ret).powi(2);
+    if !clipped || l1 >= l2 {
+        (l1, 2.0 * (v - ret))
+    } else if (v - v_old).abs() < eps {
+        (l2, 2.0 * (v_clipped - ret))
+    } else {
+        (l2, 0.0)
     }
 }
