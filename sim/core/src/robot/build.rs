@@ -4,7 +4,7 @@ use controller::layout::{JOINTS, JointKind, LEGS, NUM_JOINTS, NUM_LEGS};
 use rapier3d::math::{Pose, Vector};
 use rapier3d::prelude::*;
 
-use super::model::{ColliderModel, RobotModel, ShapeModel};
+use super::model::{ColliderModel, JointModel, RobotModel, ShapeModel};
 
 /// What a robot collider is, for contact sensing and terminations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -184,38 +184,58 @@ pub fn build_robot(
             colliders.push((ch, role));
         }
         if let (Some(p), Some(j)) = (body.parent, &body.joint) {
-            let spec = &JOINTS[j.layout_index];
-            if lock_wheel_joints && locked_in_walking_model(spec.kind) {
-                let joint = FixedJointBuilder::new()
-                    .local_frame1(Pose::from_translation(j.origin_m))
-                    .contacts_enabled(false);
-                joints[j.layout_index] = world
-                    .multibody_joints
-                    .insert(bodies[p], handle, joint, true)
-                    .expect("a tree of revolute and fixed joints is a valid multibody");
-                bodies.push(handle);
-                poses.push(pose);
-                continue;
-            }
-            let mut joint = RevoluteJointBuilder::new(j.axis)
-                .local_anchor1(j.origin_m)
-                .local_anchor2(Vector::ZERO)
-                .contacts_enabled(false)
-                .motor_model(MotorModel::ForceBased)
-                .motor_max_force(spec.effort_limit_nm);
-            if let Some(limits) = j.limits_rad {
-                joint = joint.limits(limits);
-            }
-            let jh = world
-                .multibody_joints
-                .insert(bodies[p], handle, joint, true)
-                .expect("a tree of revolute joints is a valid multibody");
-            joints[j.layout_index] = jh;
+            joints[j.layout_index] = insert_joint(world, bodies[p], handle, j, lock_wheel_joints);
         }
         bodies.push(handle);
         poses.push(pose);
     }
-    // The wheels' rotor inertia as armature on their degrees of freedom (a locked wheel has none).
+    add_wheel_armature(world, &joints);
+    RobotHandles {
+        base: bodies[0],
+        bodies,
+        joints,
+        colliders,
+        feet,
+        wheels,
+    }
+}
+
+/// Joins `child` to `parent` by `j`: a revolute joint with a force-based motor at the effort limit
+/// and the joint's limits, or, with `lock_wheel_joints` and a steering or wheel joint, a fixed joint.
+fn insert_joint(
+    world: &mut PhysicsWorld,
+    parent: RigidBodyHandle,
+    child: RigidBodyHandle,
+    j: &JointModel,
+    lock_wheel_joints: bool,
+) -> MultibodyJointHandle {
+    let spec = &JOINTS[j.layout_index];
+    if lock_wheel_joints && locked_in_walking_model(spec.kind) {
+        let joint = FixedJointBuilder::new()
+            .local_frame1(Pose::from_translation(j.origin_m))
+            .contacts_enabled(false);
+        return world
+            .multibody_joints
+            .insert(parent, child, joint, true)
+            .expect("a tree of revolute and fixed joints is a valid multibody");
+    }
+    let mut joint = RevoluteJointBuilder::new(j.axis)
+        .local_anchor1(j.origin_m)
+        .local_anchor2(Vector::ZERO)
+        .contacts_enabled(false)
+        .motor_model(MotorModel::ForceBased)
+        .motor_max_force(spec.effort_limit_nm);
+    if let Some(limits) = j.limits_rad {
+        joint = joint.limits(limits);
+    }
+    world
+        .multibody_joints
+        .insert(parent, child, joint, true)
+        .expect("a tree of revolute joints is a valid multibody")
+}
+
+/// The wheels' rotor inertia as armature on their degrees of freedom (a locked wheel has none).
+fn add_wheel_armature(world: &mut PhysicsWorld, joints: &[MultibodyJointHandle; NUM_JOINTS]) {
     for (i, spec) in JOINTS.iter().enumerate() {
         if spec.kind != JointKind::Wheel {
             continue;
@@ -228,13 +248,5 @@ pub fn build_robot(
         {
             mb.armature_mut()[dof] = WHEEL_ROTOR_INERTIA_KGM2;
         }
-    }
-    RobotHandles {
-        base: bodies[0],
-        bodies,
-        joints,
-        colliders,
-        feet,
-        wheels,
     }
 }

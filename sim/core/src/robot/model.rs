@@ -219,46 +219,7 @@ impl RobotModel {
                         frames.push((child.name.clone(), parent_body, to_body));
                     }
                     urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                        let layout_index = JOINTS
-                            .iter()
-                            .position(|s| s.name == j.name)
-                            .ok_or_else(|| {
-                                SimError::RobotModel(format!(
-                                    "joint {} is not in the layout",
-                                    j.name
-                                ))
-                            })?;
-                        if origin.rotation != Rotation::IDENTITY
-                            || parent_pose.rotation != Rotation::IDENTITY
-                        {
-                            return Err(SimError::RobotModel(format!(
-                                "joint {}: rotated joint frames are not supported",
-                                j.name
-                            )));
-                        }
-                        let spec = &JOINTS[layout_index];
-                        let continuous = matches!(j.joint_type, urdf_rs::JointType::Continuous);
-                        if continuous != (spec.kind == JointKind::Wheel) {
-                            return Err(SimError::RobotModel(format!(
-                                "joint {}: kind differs from the layout",
-                                j.name
-                            )));
-                        }
-                        let limits_rad =
-                            (!continuous).then_some([j.limit.lower as f32, j.limit.upper as f32]);
-                        let close = |a: f32, b: f32| (a - b).abs() <= 1e-6 * b.abs().max(1.0);
-                        let limits_ok = limits_rad.is_none_or(|[lo, hi]| {
-                            close(lo, spec.lower_rad) && close(hi, spec.upper_rad)
-                        });
-                        if !limits_ok
-                            || !close(j.limit.effort as f32, spec.effort_limit_nm)
-                            || !close(j.limit.velocity as f32, spec.velocity_limit_rad_s)
-                        {
-                            return Err(SimError::RobotModel(format!(
-                                "joint {}: limits differ from the layout",
-                                j.name
-                            )));
-                        }
+                        let (layout_index, limits_rad) = checked_joint(j, origin, parent_pose)?;
                         let body = bodies.len();
                         joint_body[layout_index] = body;
                         bodies.push(BodyModel {
@@ -367,4 +328,40 @@ impl RobotModel {
             .map(|(p, r)| r - p.z)
             .fold(f32::NEG_INFINITY, f32::max)
     }
+}
+
+/// The layout index and the position limits (`None` for a wheel) of the moving URDF joint `j`
+/// (with its `origin` in a parent body frame at `parent_pose`), checked against the controller's
+/// layout: a layout joint of the same kind, limits equal within 1e-6, no rotated frames.
+fn checked_joint(
+    j: &urdf_rs::Joint,
+    origin: Pose,
+    parent_pose: Pose,
+) -> Result<(usize, Option<[f32; 2]>), SimError> {
+    let bad = |why: &str| Err(SimError::RobotModel(format!("joint {}: {why}", j.name)));
+    let Some(layout_index) = JOINTS.iter().position(|s| s.name == j.name) else {
+        return Err(SimError::RobotModel(format!(
+            "joint {} is not in the layout",
+            j.name
+        )));
+    };
+    if origin.rotation != Rotation::IDENTITY || parent_pose.rotation != Rotation::IDENTITY {
+        return bad("rotated joint frames are not supported");
+    }
+    let spec = &JOINTS[layout_index];
+    let continuous = matches!(j.joint_type, urdf_rs::JointType::Continuous);
+    if continuous != (spec.kind == JointKind::Wheel) {
+        return bad("kind differs from the layout");
+    }
+    let limits_rad = (!continuous).then_some([j.limit.lower as f32, j.limit.upper as f32]);
+    let close = |a: f32, b: f32| (a - b).abs() <= 1e-6 * b.abs().max(1.0);
+    let limits_ok =
+        limits_rad.is_none_or(|[lo, hi]| close(lo, spec.lower_rad) && close(hi, spec.upper_rad));
+    if !limits_ok
+        || !close(j.limit.effort as f32, spec.effort_limit_nm)
+        || !close(j.limit.velocity as f32, spec.velocity_limit_rad_s)
+    {
+        return bad("limits differ from the layout");
+    }
+    Ok((layout_index, limits_rad))
 }
