@@ -448,14 +448,7 @@ impl Ppo {
             &mut w.backward,
             g_critic,
         );
-        // Clip the global gradient norm (actor, log std and critic together, as rsl_rl).
-        let norm = (g_actor.norm_sq() + d_log_std.norm_squared() + g_critic.norm_sq()).sqrt();
-        if norm > self.cfg.max_grad_norm {
-            let k = self.cfg.max_grad_norm / (norm + 1e-6);
-            g_actor.scale(k);
-            g_critic.scale(k);
-            d_log_std *= k;
-        }
+        clip_gradient_norm(g_actor, &mut d_log_std, g_critic, self.cfg.max_grad_norm);
         Self::apply(
             &mut self.adam,
             &mut self.actor,
@@ -492,6 +485,21 @@ impl Ppo {
     }
 }
 
+/// Clips the global gradient norm (actor, log std and critic together, as rsl_rl) to `max_norm`.
+fn clip_gradient_norm(
+    g_actor: &mut MlpGrads,
+    d_log_std: &mut DVector<f32>,
+    g_critic: &mut MlpGrads,
+    max_norm: f32,
+) {
+    let norm = (g_actor.norm_sq() + d_log_std.norm_squared() + g_critic.norm_sq()).sqrt();
+    if norm > max_norm {
+        let k = max_norm / (norm + 1e-6);
+        g_actor.scale(k);
+        g_critic.scale(k);
+        *d_log_std *= k;
+    }
+}
 /// The mean over the batch's rows of KL(old || new) between diagonal Gaussians (rows of means,
 /// one standard deviation per action): `sum_c log(s_new / s_old) + (s_old^2 + (mu_old -
 /// mu_new)^2) / (2 s_new^2) - 1/2`.
