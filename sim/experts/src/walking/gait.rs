@@ -297,14 +297,7 @@ impl WalkingExpert {
         let yaw = rpy_rad[2];
         let (mass, com) = mass_and_com(world);
         let heading = Rotation::from_rotation_z(yaw);
-        let slope_rad = terrain_pitch_rad(world, pose.translation, heading);
-        let beyond_rad = slope_rad
-            - slope_rad.clamp(
-                -gait.terrain_pitch_deadband_rad,
-                gait.terrain_pitch_deadband_rad,
-            );
-        let pitch_target_rad = (gait.terrain_pitch_gain * beyond_rad)
-            .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_down_rad);
+        let pitch_target_rad = self.pitch_target_rad(world, pose.translation, heading);
         let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
         let walking = clock.gait() == Gait::Walk;
         let (command, velocity_gain_per_s) =
@@ -322,12 +315,8 @@ impl WalkingExpert {
         let feet_world = feet_in_world(world, &q);
         let nominal_height_m = posture_height_over_feet_m();
         let stance_feet: Vec<usize> = (0..NUM_LEGS).filter(|&l| stance[l]).collect();
-        let ground_m = if stance_feet.is_empty() {
-            feet_world.iter().map(|p| p.z).sum::<f32>() / 4.0
-        } else {
-            stance_feet.iter().map(|&l| feet_world[l].z).sum::<f32>() / stance_feet.len() as f32
-        };
-        let height_error = ground_m + nominal_height_m - pose.translation.z;
+        let height_error =
+            stance_ground_m(&feet_world, &stance_feet) + nominal_height_m - pose.translation.z;
 
         // The stance wrench and its forces.
         let mut planar = (v_cmd - Vector::new(v.x, v.y, 0.0)) * (mass * velocity_gain_per_s)
@@ -357,11 +346,7 @@ impl WalkingExpert {
         // pitched with the terrain: where the stance feet are held from.
         let lead_s = gait.lead_ticks * tick_s;
         let ahead = Pose::from_parts(
-            Vector::new(
-                pose.translation.x + v_cmd.x * lead_s,
-                pose.translation.y + v_cmd.y * lead_s,
-                pose.translation.z + height_error,
-            ),
+            pose.translation + Vector::new(v_cmd.x * lead_s, v_cmd.y * lead_s, height_error),
             Rotation::from_rotation_z(yaw + command[2] * lead_s)
                 * Rotation::from_rotation_y(pitch_target_rad),
         );
@@ -373,41 +358,85 @@ impl WalkingExpert {
             stance_s: period_s - swing_s,
             walking,
         };
-        let mut targets = WALKING_POSE_RAD;
-        let mut footholds = [None; NUM_LEGS];
-        for (l, &leg) in LEGS.iter().enumerate() {
-            let foot_target_world = if stance[l] {
-                self.swing_from[l] = None;
-                // A foot the clock has put down while it is still above the ground (a late
-                // touch-down on a lower step) keeps reaching down instead of being held in the air.
-                let f = feet_world[l];
-                let ground_m = world.terrain.height_at(f.x, f.y) + foot_radius_m(world, l);
-                let reach_m = (f.z - ground_m).clamp(0.0, gait.reach_down_m);
-                Vector::new(f.x, f.y, f.z - reach_m)
-            } else {
-                let (p, foothold) = self.swing_target(world, l, &clock, feet_world[l], &swing);
-                footholds[l] = Some(foothold.to_array());
-                p
-            };
-            // A walk's stance foot that carries no load is held where it is, not swept back with
-            // the base's lead.
-            let unloaded = walking && world.contacts().feet_n[l] < UNLOADED_FOOT_N;
-            let target_base = if stance[l] && !unloaded { ahead } else { pose };
-            let in_base = target_base.inverse_transform_point(foot_target_world);
-            let (solved, _) = solve_foot(leg, in_base.to_array(), &q);
-            for &j in &leg_joints(leg) {
-                targets[j] = within_reach(j, solved[j]);
-            }
-            if let Some(k) = stance_feet.iter().position(|&s| s == l) {
-                fold_load(world, &q, leg, forces[k], g.max_offset_rad, &mut targets);
-            }
-        }
+        let legs = LegPlan {
+            ahead,
+            pose,
+            stance,
+            feet_world,
+            stance_feet: &stance_feet,
+            forces: &forces,
+        };
+        let (targets, footholds) = self.leg_targets(world, &q, &clock, &swing, &legs);
         WalkingTick {
             targets,
             stance,
             clock,
             footholds,
         }
+    }
+
+    /// Every leg's joint targets this tick, and each swinging foot's planned touch-down: a stance
+    /// foot held (from the base `legs.ahead`, or where it is if a walk's foot carries no load) with
+    /// its share of the stance forces folded in, a swinging foot along its path.
+    fn leg_targets(
+        &mut self,
+        world: &SimWorld,
+        q: &[f32; NUM_JOINTS],
+        clock: &GaitClock,
+        swing: &SwingPlan,
+        legs: &LegPlan<'_>,
+    ) -> ([f32; NUM_JOINTS], [Option<[f32; 3]>; NUM_LEGS]) {
+        let (gait, g) = (self.gait, self.gains);
+        let mut targets = WALKING_POSE_RAD;
+        let mut footholds = [None; NUM_LEGS];
+        for (l, &leg) in LEGS.iter().enumerate() {
+            let foot_target_world = if legs.stance[l] {
+                self.swing_from[l] = None;
+                reached_down(world, l, legs.feet_world[l], gait.reach_down_m)
+            } else {
+                let (p, foothold) = self.swing_target(world, l, clock, legs.feet_world[l], swing);
+                footholds[l] = Some(foothold.to_array());
+                p
+            };
+            // A walk's stance foot that carries no load is held where it is, not swept back with
+            // the base's lead.
+            let unloaded = swing.walking && world.contacts().feet_n[l] < UNLOADED_FOOT_N;
+            let target_base = if legs.stance[l] && !unloaded {
+                legs.ahead
+            } else {
+                legs.pose
+            };
+            let in_base = target_base.inverse_transform_point(foot_target_world);
+            let (solved, _) = solve_foot(leg, in_base.to_array(), q);
+            for &j in &leg_joints(leg) {
+                targets[j] = within_reach(j, solved[j]);
+            }
+            if let Some(k) = legs.stance_feet.iter().position(|&s| s == l) {
+                fold_load(
+                    world,
+                    q,
+                    leg,
+                    legs.forces[k],
+                    g.max_offset_rad,
+                    &mut targets,
+                );
+            }
+        }
+        (targets, footholds)
+    }
+
+    /// The base pitch to hold, rad (nose down positive): a share of the terrain's slope ahead
+    /// beyond a dead band, within the gait's limits.
+    fn pitch_target_rad(&self, world: &SimWorld, position: Vector, heading: Rotation) -> f32 {
+        let gait = self.gait;
+        let slope_rad = terrain_pitch_rad(world, position, heading);
+        let beyond_rad = slope_rad
+            - slope_rad.clamp(
+                -gait.terrain_pitch_deadband_rad,
+                gait.terrain_pitch_deadband_rad,
+            );
+        (gait.terrain_pitch_gain * beyond_rad)
+            .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_down_rad)
     }
 
     /// The command within the gait's limits (the walk's, and the stairs' near steps) and the
@@ -659,6 +688,40 @@ fn within_reach(joint: usize, angle_rad: f32) -> f32 {
         upper = upper.min(-LEAST_CALF_BEND_RAD);
     }
     angle_rad.clamp(spec.lower_rad + LIMIT_MARGIN_RAD, upper)
+}
+
+/// The stance feet's mean height, m (all four feet's when none is down).
+fn stance_ground_m(feet_world: &[Vector; NUM_LEGS], stance_feet: &[usize]) -> f32 {
+    if stance_feet.is_empty() {
+        feet_world.iter().map(|p| p.z).sum::<f32>() / 4.0
+    } else {
+        stance_feet.iter().map(|&l| feet_world[l].z).sum::<f32>() / stance_feet.len() as f32
+    }
+}
+
+/// Where stance foot `l`, now at `foot`, is held: a foot the clock has put down while it is still
+/// above the ground (a late touch-down on a lower step) keeps reaching down, by at most
+/// `reach_down_m`, instead of being held in the air.
+fn reached_down(world: &SimWorld, l: usize, foot: Vector, reach_down_m: f32) -> Vector {
+    let ground_m = world.terrain.height_at(foot.x, foot.y) + foot_radius_m(world, l);
+    let reach_m = (foot.z - ground_m).clamp(0.0, reach_down_m);
+    Vector::new(foot.x, foot.y, foot.z - reach_m)
+}
+
+/// What the legs' targets of a tick are made from besides the swings' plan.
+struct LegPlan<'a> {
+    /// The base `lead_ticks` ahead, where loaded stance feet are held from.
+    ahead: Pose,
+    /// The base now.
+    pose: Pose,
+    /// Which feet the clock has down.
+    stance: [bool; NUM_LEGS],
+    /// Every foot's centre in the world, m.
+    feet_world: [Vector; NUM_LEGS],
+    /// The stance feet, in the order of `forces`.
+    stance_feet: &'a [usize],
+    /// Each stance foot's share of the body wrench, N (world frame).
+    forces: &'a [[f32; 3]],
 }
 
 /// What every swing of a tick shares: the base's heading and the command, and the gait's timing.
