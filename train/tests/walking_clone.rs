@@ -2,6 +2,8 @@
 //! expert driving, from a seed no collection used), the controller's MLP gives the expert's actions
 //! within a stated error.
 
+mod common;
+
 use controller::layout::{ACTION_CLIP, ActionKind, MAX_ACTION_DIM, WALKING_ACTION_DIM};
 use controller::policy::{Policy, PolicyFile};
 use sim_core::env::EnvConfig;
@@ -25,7 +27,7 @@ fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
     // not learnt; with the first the error is 0.351. A re-clone (issue 31's re-ship) restores the
     // default here.
     let gait = experts::walking::GaitParams::as_first_cloned();
-    let data = walking_expert_rows(
+    let data = common::walking_expert_rows(
         model,
         EnvConfig::walking(16, 9_999).at_every_level(),
         gait,
@@ -68,19 +70,4 @@ fn the_shipped_walking_teacher_reproduces_the_expert_on_held_out_states() {
         rms < 0.2 * label_rms,
         "the labels carry the gait: {label_rms}"
     );
-}
-
-/// The walking expert's rows in the walking teacher's layout (`warm-start --mode walking`'s
-/// collection without a driver) in the environments of `cfg`.
-fn walking_expert_rows(
-    model: RobotModel,
-    cfg: EnvConfig,
-    gait: experts::walking::GaitParams,
-    noise_std: f32,
-    steps: usize,
-) -> train::algorithms::Dataset {
-    let seed = cfg.seed;
-    let mut expert = experts::walking::WalkingExperts::with_gait(cfg.num_envs, gait);
-    let env = sim_core::env::VecEnv::new(model, cfg);
-    train::algorithms::collect_teacher_rows(env, &mut expert, None, 0.0, noise_std, steps, seed)
 }

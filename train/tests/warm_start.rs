@@ -2,6 +2,8 @@
 //! teacher's, gives exactly the driver's joint targets; the cloned network learns it; the run it
 //! writes resumes as PPO.
 
+mod common;
+
 use controller::actuate::map_action;
 use controller::layout::{
     ActionKind, JointKind, LEGS, LocomotionMode, MAX_ACTION_DIM, NUM_JOINTS, joint_index,
@@ -124,7 +126,8 @@ fn collection_labels_the_analytic_action_and_the_clone_learns_it() {
 #[test]
 fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
     // Under the expert: walking teacher rows (246 observations, 12 actions), finite labels.
-    let data = walking_expert_rows(
+    let data = common::walking_expert_rows(
+        model(),
         sim_core::env::EnvConfig::walking(8, 5),
         Default::default(),
         0.3,
@@ -140,7 +143,8 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         data.act.len()
     );
     // The same labels again from the same seed (collection is deterministic).
-    let again = walking_expert_rows(
+    let again = common::walking_expert_rows(
+        model(),
         sim_core::env::EnvConfig::walking(8, 5),
         Default::default(),
         0.3,
@@ -179,21 +183,4 @@ fn the_walking_expert_labels_walking_rows_and_its_clone_learns_them() {
         OnPolicyRunner::resume(model(), EnvConfig::walking(8, 5), &dir, ResumeEnvs::Exact).unwrap();
     assert_eq!(runner.iteration(), 0);
     let _ = std::fs::remove_dir_all(dir);
-}
-
-/// The walking expert's rows in the walking teacher's layout (`warm-start --mode walking`'s
-/// collection without a driver) in the environments of `cfg`.
-fn walking_expert_rows(
-    cfg: sim_core::env::EnvConfig,
-    gait: experts::walking::GaitParams,
-    noise_std: f32,
-    steps: usize,
-) -> train::algorithms::Dataset {
-    let seed = cfg.seed;
-    let mut expert = experts::walking::WalkingExperts::with_gait(cfg.num_envs, gait);
-    let env = sim_core::env::VecEnv::new(
-        sim_core::robot::RobotModel::from_urdf_file(&sim_core::robot::default_urdf_path()).unwrap(),
-        cfg,
-    );
-    train::algorithms::collect_teacher_rows(env, &mut expert, None, 0.0, noise_std, steps, seed)
 }
