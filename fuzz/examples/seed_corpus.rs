@@ -148,9 +148,9 @@ fn main() {
     write("hil_link", "ticks-and-report", &stream);
 
     // policy_file: the walking teacher whole (flag 1: mend the CRC), and its first 256 bytes.
-    let walking_policy = std::fs::read(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../fixtures/policy/untrained_walking.postcard"),
-    )
+    let walking_policy = std::fs::read(sim_core::policy_io::fixture_policy(
+        "untrained_walking.postcard",
+    ))
     .expect("policy fixture");
     write(
         "policy_file",
