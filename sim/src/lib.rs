@@ -3,7 +3,7 @@
 //! reports and the benchmark, each driven by one subcommand of the `sim` binary.
 
 pub mod bench;
-pub mod course_batch;
+pub mod course;
 pub mod faults;
 pub mod golden;
 pub mod report;
@@ -11,4 +11,3 @@ pub mod scenario;
 pub mod staircase;
 pub mod sway;
 pub mod table;
-pub mod table5;

@@ -3,8 +3,9 @@
 //! that agrees with its figures (a goal is a crossing of the goal line without a fall, at a
 //! recorded time; a fall has its place), and the table and CSV that report them.
 
-use sim::course_batch::{CourseRun, parse_seeds, run_course_batch};
-use sim::scenario::{COURSE_TIME_LIMIT_S, CourseEnd, RunOptions, ScenarioKind, run};
+use sim::course::batch::{CourseRun, parse_seeds, run_course_batch};
+use sim::course::{COURSE_TIME_LIMIT_S, CourseEnd};
+use sim::scenario::{RunOptions, ScenarioKind, run};
 use sim_core::policy_io::{PolicyData, fixture_policy};
 use sim_core::robot::{RobotModel, default_urdf_path};
 use sim_core::terrain::{COURSE_GOAL_Y_M, COURSE_START_Y_M};

@@ -2,8 +2,8 @@
 //! each with its two runs, a walking-only row without transformations, and the same table whatever
 //! the thread count.
 
+use sim::course::table5::{SCENARIOS, csv, markdown, run_table5};
 use sim::scenario::RunOptions;
-use sim::table5::{SCENARIOS, csv, markdown, run_table5};
 use sim_core::policy_io::{PolicyData, fixture_policy};
 use sim_core::robot::{RobotModel, default_urdf_path};
 

@@ -90,7 +90,7 @@ impl ConditionsArgs {
                 PhysicsConfig::default()
             },
             stop_on_fall: !self.keep_going,
-            course: sim::scenario::CourseOptions::CAREFUL_WALKING,
+            course: sim::course::CourseOptions::CAREFUL_WALKING,
             staircase: StaircaseOptions::default(),
             driver: Driver::Controller,
         }

@@ -4,7 +4,8 @@
 use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 
-use sim::scenario::{CourseEnd, Driver, RunOptions, ScenarioKind, Summary, run_with_progress};
+use sim::course::CourseEnd;
+use sim::scenario::{Driver, RunOptions, ScenarioKind, Summary, run_with_progress};
 use sim::staircase::{FlightPhase, StaircaseOptions};
 use sim_core::SimError;
 use sim_core::policy_io::shown_path;
@@ -39,7 +40,7 @@ pub struct ScenarioArgs {
     conditions: ConditionsArgs,
     /// The course's speed towards the goal in its walking areas, m/s (the reference's is 1.0;
     /// wheeled areas keep it).
-    #[arg(long, default_value_t = sim::scenario::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
+    #[arg(long, default_value_t = sim::course::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
     course_walking_speed: f32,
     /// The staircase's riser, m (`--scenario staircase`; negative: a sunken landing, down first).
     #[arg(long, default_value_t = 0.18, allow_hyphen_values = true, value_parser = riser)]
@@ -52,7 +53,7 @@ pub struct ScenarioArgs {
     #[arg(long, default_value_t = 0.28, value_parser = tread)]
     tread: f32,
     /// The staircase's forward speed, m/s (`--scenario staircase`).
-    #[arg(long, default_value_t = sim::scenario::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
+    #[arg(long, default_value_t = sim::course::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
     staircase_speed: f32,
     /// Drive with the privileged walking expert instead of the controller and its policy (walking
     /// scenarios: stand, walk-flat, stairs, staircase).
@@ -63,12 +64,12 @@ pub struct ScenarioArgs {
 /// A course walking speed: finite, above zero and at most the reference's 1 m/s.
 fn walking_speed(text: &str) -> Result<f32, String> {
     let v: f32 = text.parse().map_err(|e| format!("{e}"))?;
-    if v.is_finite() && v > 0.0 && v <= sim::scenario::COURSE_SPEED_M_S {
+    if v.is_finite() && v > 0.0 && v <= sim::course::COURSE_SPEED_M_S {
         Ok(v)
     } else {
         Err(format!(
             "{v} m/s: must be above 0 and at most {} m/s",
-            sim::scenario::COURSE_SPEED_M_S
+            sim::course::COURSE_SPEED_M_S
         ))
     }
 }
@@ -118,9 +119,9 @@ impl ScenarioArgs {
             ));
         }
         Ok(RunOptions {
-            course: sim::scenario::CourseOptions {
+            course: sim::course::CourseOptions {
                 walking_speed_m_s: self.course_walking_speed,
-                ..sim::scenario::CourseOptions::CAREFUL_WALKING
+                ..sim::course::CourseOptions::CAREFUL_WALKING
             },
             staircase: StaircaseOptions {
                 riser_m: self.riser,
@@ -142,7 +143,7 @@ pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
     let policy = args.policy.load()?;
     let options = args.options()?;
     if let Some(seeds) = &args.seeds {
-        let range = sim::course_batch::parse_seeds(seeds).map_err(SimError::Config)?;
+        let range = sim::course::batch::parse_seeds(seeds).map_err(SimError::Config)?;
         return match args.scenario {
             ScenarioKind::Course => run_course_batch(model, args, seeds, range, &policy, &options),
             ScenarioKind::Staircase => {
@@ -297,7 +298,7 @@ fn run_course_batch(
     bar.set_message(format!("{name} seeds {seeds}"));
     let started = std::time::Instant::now();
     let batch =
-        sim::course_batch::run_course_batch(model, &policy.data, options, range, &|| bar.inc(1));
+        sim::course::batch::run_course_batch(model, &policy.data, options, range, &|| bar.inc(1));
     bar.finish_and_clear();
     write_batch_files(&out, &batch.to_csv(), &batch)?;
     let heading = format!(

@@ -40,10 +40,12 @@ pub fn run(model: &RobotModel, args: &Table5Args) -> Result<(), SimError> {
     );
     let started = std::time::Instant::now();
     let results =
-        sim::table5::run_table5(model, &policy.data, &options, 1..=args.runs, &|| bar.inc(1));
+        sim::course::table5::run_table5(model, &policy.data, &options, 1..=args.runs, &|| {
+            bar.inc(1)
+        });
     bar.finish_and_clear();
-    sim::table5::write_report(&out, &results, &policy.path)?;
-    print!("{}", sim::table5::markdown(&results));
+    sim::course::table5::write_report(&out, &results, &policy.path)?;
+    print!("{}", sim::course::table5::markdown(&results));
     println!(
         "wall time {:.1} s; run folder {} (report.md)",
         started.elapsed().as_secs_f64(),

@@ -215,9 +215,9 @@ impl Activity {
 }
 
 /// Walking speed of the walking trials, m/s (the course's careful walking speed).
-pub const WALKING_SPEED_M_S: f32 = crate::scenario::COURSE_WALKING_SPEED_M_S;
+pub const WALKING_SPEED_M_S: f32 = crate::course::COURSE_WALKING_SPEED_M_S;
 /// Rolling speed of the rolling trials, m/s (the course's speed).
-pub const ROLLING_SPEED_M_S: f32 = crate::scenario::COURSE_SPEED_M_S;
+pub const ROLLING_SPEED_M_S: f32 = crate::course::COURSE_SPEED_M_S;
 /// How far a leaning passenger's trunk moves, m.
 const LEAN_SHIFT_M: f32 = 0.25;
 /// How long the lean takes, s.

@@ -31,7 +31,7 @@ impl Default for StaircaseOptions {
         Self {
             riser_m: 0.18,
             tread_m: 0.28,
-            speed_m_s: crate::scenario::COURSE_WALKING_SPEED_M_S,
+            speed_m_s: crate::course::COURSE_WALKING_SPEED_M_S,
         }
     }
 }
@@ -85,7 +85,7 @@ pub enum StaircaseEnd {
     Exit,
     /// The robot fell.
     Fell,
-    /// A safe stop latched and held for [`crate::scenario::COURSE_STOPPED_AFTER_S`].
+    /// A safe stop latched and held for [`crate::course::COURSE_STOPPED_AFTER_S`].
     Stopped,
     /// [`STAIRCASE_TIME_LIMIT_S`] ran out.
     TimeLimit,

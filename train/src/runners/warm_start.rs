@@ -121,7 +121,7 @@ pub struct WarmStart {
     pub expert: crate::expert::ExpertOptions,
     /// The fastest forward command of the collection and of the PPO run it prepares, m/s (default:
     /// the reference's 1.0). The wheeled teacher is cloned up to the long course's accelerated
-    /// wheeled speed, 1.5 (`sim::table5::ACCELERATED_SPEED_M_S`).
+    /// wheeled speed, 1.5 (`sim::course::table5::ACCELERATED_SPEED_M_S`).
     #[arg(long = "max-forward-speed", value_name = "M_S")]
     pub max_forward_speed_m_s: Option<f32>,
 }

@@ -9,7 +9,8 @@ use controller::layout::LocomotionMode;
 use controller::mode::ModeState;
 use rayon::prelude::*;
 
-use crate::scenario::{CourseEnd, CourseSummary, Fall, RunOptions, ScenarioKind, Summary, run};
+use super::{CourseEnd, CourseSummary};
+use crate::scenario::{Fall, RunOptions, ScenarioKind, Summary, run};
 use sim_core::closed_loop::FallCause;
 use sim_core::terrain::SubTerrain;
 

@@ -8,11 +8,10 @@ use std::fmt::Write as _;
 use std::ops::RangeInclusive;
 use std::path::Path;
 
-use crate::course_batch::{CourseBatch, run_course_batch};
+use super::{COURSE_SPEED_M_S, COURSE_TIME_LIMIT_S, CourseEnd, CourseOptions};
+use crate::course::batch::{CourseBatch, run_course_batch};
 use crate::report::{ColouredSeries, coloured_line_plot, svg_to_png};
-use crate::scenario::{
-    COURSE_SPEED_M_S, COURSE_TIME_LIMIT_S, CourseEnd, CourseOptions, RunOptions,
-};
+use crate::scenario::RunOptions;
 use crate::table::{csv_of, rounded};
 use sim_core::SimError;
 use sim_core::policy_io::PolicyData;
