@@ -8,8 +8,8 @@ stance after 5 s, a 5 cm drop, a 0.2 rad step of the front-left calf without gra
 1 ms steps, and prints them beside rapier's at each physics setting.
 
     pip install mujoco
-    cargo run --release -p sim --example cross_check > /tmp/rapier.json
-    python3 scripts/mujoco_check.py /tmp/rapier.json
+    cargo run --release -p sim --example cross_check > rapier.json
+    python3 scripts/mujoco_check.py rapier.json
 
 The drive table (posture, gains, limits, armature) comes from the Rust side's JSON, so the two use the
 same numbers. Collision shapes are the URDF's (rapier replaces the wheel cylinders by balls); every robot
@@ -138,7 +138,7 @@ def row(name, r):
 
 
 def main():
-    info = json.load(open(sys.argv[1] if len(sys.argv) > 1 else "/tmp/rapier.json"))
+    info = json.load(open(sys.argv[1] if len(sys.argv) > 1 else "rapier.json"))
     print(f"mujoco {mujoco.__version__}; robot {info['total_mass_kg']:.1f} kg")
     print("| simulator, setting | stance base z m | sag from the touch-down pose m | FL calf sag rad | "
           "drift cm | drop: deepest below the start m | drop: base z after 3 s m | "

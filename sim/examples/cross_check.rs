@@ -3,7 +3,7 @@
 //! at each physics setting: the walking stance after 5 s (base height, front-left calf sag, drift),
 //! a drop of the standing robot from 5 cm (lowest base height, height after 3 s), and a 0.2 rad step
 //! of the front-left calf's target with the robot floating without gravity (overshoot and peak time).
-//! `cargo run --release -p sim --example cross_check > /tmp/rapier.json`.
+//! `cargo run --release -p sim --example cross_check > rapier.json`.
 
 use controller::layout::{JOINTS, JointKind, LEGS, LocomotionMode, NUM_JOINTS, joint_index};
 use rapier3d::math::{Pose, Vector};
