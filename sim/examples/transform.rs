@@ -37,10 +37,10 @@ fn main() {
         println!(
             "{:6.2} {:12} {:8} {:16} {:8.3} {:7.3} {:6.3} {:5.2} {:?} {:?}",
             r.t_s,
-            format!("{:?}", r.state),
-            format!("{:?}", r.action),
-            r.reason.map_or(String::new(), |c| format!("{c:?}")),
-            r.stance_margin_m,
+            format!("{:?}", r.status.state),
+            format!("{:?}", r.status.action),
+            r.status.reason.map_or(String::new(), |c| format!("{c:?}")),
+            r.status.stance_margin_m,
             r.base_m[2],
             r.rpy_rad[1],
             r.body_vel[0],
@@ -61,10 +61,10 @@ fn main() {
         for _ in 0..300 {
             let r = cl.tick(&Command::idle(to));
             print(&r, cl.world.contacts());
-            if r.action >= controller::failsafe::Action::Hold {
+            if r.status.action >= controller::failsafe::Action::Hold {
                 return;
             }
-            if r.mode == to && r.state != controller::mode::ModeState::Transforming {
+            if r.status.mode == to && r.status.state != controller::mode::ModeState::Transforming {
                 break;
             }
         }

@@ -136,17 +136,18 @@ fn trace_fields(r: &TraceRow) -> Vec<(String, String)> {
         }
     }
     put("requested_mode", format!("{:?}", r.requested_mode));
-    put("mode", format!("{:?}", r.mode));
-    put("state", state_name(r.state).to_string());
-    put("action", format!("{:?}", r.action));
+    put("mode", format!("{:?}", r.status.mode));
+    put("state", state_name(r.status.state).to_string());
+    put("action", format!("{:?}", r.status.action));
     put(
         "reason",
-        r.reason.map_or(String::new(), |c| format!("{c:?}")),
+        r.status.reason.map_or(String::new(), |c| format!("{c:?}")),
     );
-    put("stance_margin_m", r.stance_margin_m.to_string());
+    put("stance_margin_m", r.status.stance_margin_m.to_string());
     put(
         "fault",
-        r.fault
+        r.status
+            .fault
             .map_or("", sim_core::closed_loop::fault_name)
             .to_string(),
     );

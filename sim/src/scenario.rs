@@ -381,7 +381,7 @@ pub fn run_with_progress(
         progress(tick, ticks);
         let command = command_now(kind, options, s.course_row_x, &mut switcher, &cl);
         let row = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
-        let stopped = row.action >= controller::failsafe::Action::SafeStop;
+        let stopped = row.status.action >= controller::failsafe::Action::SafeStop;
         stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
         let stopped_long = stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S;
         rows.push(row);
@@ -454,8 +454,8 @@ impl RunContext {
                 time_s,
                 cause,
                 base_xy_m: [r.base_m[0], r.base_m[1]],
-                mode: r.mode,
-                state: r.state,
+                mode: r.status.mode,
+                state: r.status.state,
             }),
             _ => None,
         };
@@ -466,7 +466,7 @@ impl RunContext {
                 (None, Some(end)) => end,
                 (None, None) => StaircaseEnd::TimeLimit,
             };
-            summary.staircase = Some(tracker.outcome(end, x, fall_row.map(|r| r.state)));
+            summary.staircase = Some(tracker.outcome(end, x, fall_row.map(|r| r.status.state)));
         }
         if let (ScenarioKind::Course, Some(start_y)) = (self.kind, self.course_start_y) {
             summary.course = Some(CourseSummary {
@@ -526,11 +526,16 @@ fn summarise(kind: ScenarioKind, seed: u64, rows: &[TraceRow], passenger_kg: f32
         },
         tracking_rms_m_s: tracking,
         yaw_rate_rms_rad_s: yaw,
-        fault_ticks: rows.iter().filter(|r| r.fault.is_some()).count() as u32,
+        fault_ticks: rows.iter().filter(|r| r.status.fault.is_some()).count() as u32,
         action_ticks: core::array::from_fn(|a| {
-            rows.iter().filter(|r| r.action as usize == a).count() as u32
+            rows.iter()
+                .filter(|r| r.status.action as usize == a)
+                .count() as u32
         }),
-        transformations: rows.windows(2).filter(|w| w[0].mode != w[1].mode).count() as u32,
+        transformations: rows
+            .windows(2)
+            .filter(|w| w[0].status.mode != w[1].status.mode)
+            .count() as u32,
         course: None,
         passenger_kg,
         staircase: None,

@@ -115,7 +115,11 @@ fn stop_and_hold(cl: &mut ClosedLoop<'_>, fault: fn(&mut SensorFrame), after: Af
         } else {
             let row = cl.tick(&c);
             if k == 0 {
-                assert_eq!(row.action, Action::SafeStop, "the fault stops the robot");
+                assert_eq!(
+                    row.status.action,
+                    Action::SafeStop,
+                    "the fault stops the robot"
+                );
             }
             targets = row.targets;
         }

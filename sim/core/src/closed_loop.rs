@@ -1,11 +1,11 @@
 //! The controller closing the loop around a simulated world, tick by tick, with a trace.
 
 use controller::Controller;
-use controller::failsafe::{Action, Condition};
+
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
 use controller::layout::{LocomotionMode, NUM_JOINTS};
-use controller::mode::ModeState;
-use controller::status::StepFault;
+
+use controller::status::{Status, StepFault};
 use controller::time::{CONTROL_PERIOD, Instant};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -30,18 +30,9 @@ pub struct TraceRow {
     pub command: [f32; 3],
     /// Requested mode.
     pub requested_mode: LocomotionMode,
-    /// Mode the controller acted in.
-    pub mode: LocomotionMode,
-    /// Controller state.
-    pub state: ModeState,
-    /// Fail-safe action.
-    pub action: Action,
-    /// The action's reason, if any.
-    pub reason: Option<Condition>,
-    /// Stance margin, m.
-    pub stance_margin_m: f32,
-    /// What the controller rejected this tick, if anything.
-    pub fault: Option<StepFault>,
+    /// The controller's status word this tick (mode, state, fail-safe action and reason, stance
+    /// margin, rejected input).
+    pub status: Status,
     /// Joint targets (rad, wheels rad/s).
     pub targets: [f32; NUM_JOINTS],
     /// Joint positions, rad.
@@ -173,12 +164,7 @@ impl<'p> ClosedLoop<'p> {
             body_vel: [v.x, v.y, w.z],
             command: effective,
             requested_mode: command.requested_mode,
-            mode: out.status.mode,
-            state: out.status.state,
-            action: out.status.action,
-            reason: out.status.reason,
-            stance_margin_m: out.status.stance_margin_m,
-            fault: out.status.fault,
+            status: out.status,
             targets: out.targets(),
             q,
             passenger_m: self.world.passenger_position().to_array(),

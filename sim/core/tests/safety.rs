@@ -55,10 +55,10 @@ fn transform(cl: &mut ClosedLoop<'_>, from: LocomotionMode) -> Result<f64, Strin
     };
     // Stand still for 2 s first, as the reference stops 2 s before its teleport.
     let settle = run(cl, 2.0, &Command::idle(from));
-    if let Some(r) = settle.iter().find(|r| r.action >= Action::Hold) {
+    if let Some(r) = settle.iter().find(|r| r.status.action >= Action::Hold) {
         return Err(format!(
             "fault {:?} before the request at {:.2} s",
-            r.reason, r.t_s
+            r.status.reason, r.t_s
         ));
     }
     let t0 = cl.world.time_s();
@@ -67,16 +67,16 @@ fn transform(cl: &mut ClosedLoop<'_>, from: LocomotionMode) -> Result<f64, Strin
         if cl.fallen() {
             return Err(format!("fell at {:.2} s", row.t_s - t0));
         }
-        if row.action >= Action::Hold {
+        if row.status.action >= Action::Hold {
             return Err(format!(
                 "action {:?} reason {:?} margin {:.3} at {:.2} s",
-                row.action,
-                row.reason,
-                row.stance_margin_m,
+                row.status.action,
+                row.status.reason,
+                row.status.stance_margin_m,
                 row.t_s - t0
             ));
         }
-        if row.mode == to && row.state != ModeState::Transforming {
+        if row.status.mode == to && row.status.state != ModeState::Transforming {
             return Ok(row.t_s - t0);
         }
     }
@@ -107,7 +107,7 @@ fn hundred_transformations_each_way_finish_in_four_seconds_without_fall_or_fault
         }
         // And it stays up in the new posture.
         let rows = run(&mut cl, 1.0, &Command::idle(WHEELED));
-        if cl.fallen() || rows.iter().any(|r| r.action >= Action::Hold) {
+        if cl.fallen() || rows.iter().any(|r| r.status.action >= Action::Hold) {
             failures.push(format!(
                 "seed {seed}: fault or fall after the transformations"
             ));
@@ -135,7 +135,7 @@ fn resting<'p>(
 ) -> ClosedLoop<'p> {
     let mut cl = closed_loop(model, policy, mode, seed);
     let rows = run(&mut cl, 1.0, &Command::idle(mode));
-    assert!(rows.iter().all(|r| r.action < Action::Hold));
+    assert!(rows.iter().all(|r| r.status.action < Action::Hold));
     cl
 }
 
@@ -157,12 +157,16 @@ fn an_imu_giving_nan_holds_at_once_then_stops_without_a_fall() {
         }));
         let rows = run(&mut cl, 3.0, &Command::idle(mode));
         // Detected on the first bad frame: Hold in that very tick.
-        assert_eq!(rows[0].action, Action::Hold, "{mode:?}");
-        assert_eq!(rows[0].reason, Some(Condition::FrameRejected));
+        assert_eq!(rows[0].status.action, Action::Hold, "{mode:?}");
+        assert_eq!(rows[0].status.reason, Some(Condition::FrameRejected));
         // SafeStop once the hold delay has run out (10 ticks), latched from then on.
-        let stop = first_tick_with(&rows, |r| r.action == Action::SafeStop).unwrap();
+        let stop = first_tick_with(&rows, |r| r.status.action == Action::SafeStop).unwrap();
         assert!((9..=11).contains(&stop), "{mode:?}: stop at tick {stop}");
-        assert!(rows[stop..].iter().all(|r| r.action == Action::SafeStop));
+        assert!(
+            rows[stop..]
+                .iter()
+                .all(|r| r.status.action == Action::SafeStop)
+        );
         assert!(!cl.fallen(), "{mode:?}: fell");
     }
 }
@@ -182,10 +186,10 @@ fn frozen_frames_hold_at_once_then_stop_without_a_fall() {
         }));
         let rows = run(&mut cl, 3.0, &Command::idle(mode));
         // The first copy is new; the second is the first stale frame: Hold in that tick.
-        assert_eq!(rows[0].action, Action::None, "{mode:?}");
-        assert_eq!(rows[1].action, Action::Hold, "{mode:?}");
-        assert_eq!(rows[1].reason, Some(Condition::FrameRejected));
-        let stop = first_tick_with(&rows, |r| r.action == Action::SafeStop).unwrap();
+        assert_eq!(rows[0].status.action, Action::None, "{mode:?}");
+        assert_eq!(rows[1].status.action, Action::Hold, "{mode:?}");
+        assert_eq!(rows[1].status.reason, Some(Condition::FrameRejected));
+        let stop = first_tick_with(&rows, |r| r.status.action == Action::SafeStop).unwrap();
         assert!((10..=12).contains(&stop), "{mode:?}: stop at tick {stop}");
         assert!(!cl.fallen(), "{mode:?}: fell");
     }
@@ -198,9 +202,9 @@ fn frames_that_stop_arriving_hold_then_stop_without_a_fall() {
     let start = cl.world.ticks();
     cl.frame_filter = Some(Box::new(move |tick, _| tick < start));
     let rows = run(&mut cl, 3.0, &Command::idle(WHEELED));
-    assert_eq!(rows[0].action, Action::Hold);
-    assert_eq!(rows[0].reason, Some(Condition::FrameMissing));
-    let stop = first_tick_with(&rows, |r| r.action == Action::SafeStop).unwrap();
+    assert_eq!(rows[0].status.action, Action::Hold);
+    assert_eq!(rows[0].status.reason, Some(Condition::FrameMissing));
+    let stop = first_tick_with(&rows, |r| r.status.action == Action::SafeStop).unwrap();
     assert!((9..=11).contains(&stop), "stop at tick {stop}");
     assert!(!cl.fallen());
 }
@@ -214,12 +218,13 @@ fn a_strong_push_warns_in_the_tick_it_is_felt_and_the_robot_stays_up() {
     let mut rows = run(&mut cl, 0.3, &Command::idle(WHEELED));
     cl.push_n = Vector::ZERO;
     rows.extend(run(&mut cl, 3.0, &Command::idle(WHEELED)));
-    let felt = first_tick_with(&rows, |r| r.action == Action::Warn).expect("the push is detected");
-    let peak = rows.iter().map(|r| r.action).max().unwrap();
+    let felt =
+        first_tick_with(&rows, |r| r.status.action == Action::Warn).expect("the push is detected");
+    let peak = rows.iter().map(|r| r.status.action).max().unwrap();
     println!(
         "push detected after {:.2} s as reason {:?}",
         rows[felt].t_s - rows[0].t_s,
-        rows[felt].reason
+        rows[felt].status.reason
     );
     // Felt as a lifted wheel (negative stance margin) or a high body rate, both warnings.
     let warnings = [
@@ -227,7 +232,11 @@ fn a_strong_push_warns_in_the_tick_it_is_felt_and_the_robot_stays_up() {
         Condition::AngularRateHigh,
         Condition::TiltHigh,
     ];
-    assert!(warnings.iter().any(|&c| rows[felt].reason == Some(c)));
+    assert!(
+        warnings
+            .iter()
+            .any(|&c| rows[felt].status.reason == Some(c))
+    );
     assert!(felt <= 15, "detected late: tick {felt}");
     assert_eq!(peak, Action::Warn, "a push is not a stop");
     assert!(!cl.fallen(), "fell");
@@ -271,8 +280,8 @@ fn a_joint_losing_torque_is_found_by_its_drive_reading_long_before_the_tracking_
     let limit = controller::failsafe::checks::TRACKING_ERROR_LIMIT_RAD;
     let lag = first_tick_with(&rows, |r| (r.q[12] - r.targets[12]).abs() > limit)
         .expect("the calf falls behind its target");
-    let stop = first_tick_with(&rows, |r| r.action == Action::SafeStop).unwrap();
-    assert_eq!(rows[stop].reason, Some(Condition::DriveFault));
+    let stop = first_tick_with(&rows, |r| r.status.action == Action::SafeStop).unwrap();
+    assert_eq!(rows[stop].status.reason, Some(Condition::DriveFault));
     // Found once the calf has sagged far enough for its PD law to ask a tenth of its effort limit,
     // after the starved ticks; the tracking check would have waited for 0.5 s past `lag`.
     let within = DRIVE_COMMANDS_KEPT + usize::from(DRIVE_DEAD_TICKS) + 5;

@@ -234,7 +234,7 @@ pub(crate) fn mode_agreement(rows: &[TraceRow]) -> Vec<f32> {
             .rposition(|a| r.base_m[1] >= a.y_start_m)
             .unwrap_or(0);
         per_area[area].1 += 1;
-        if r.mode == COURSE_AREAS[area].mode {
+        if r.status.mode == COURSE_AREAS[area].mode {
             per_area[area].0 += 1;
         }
     }
