@@ -16,10 +16,9 @@
 
 use crate::layout::NUM_LEGS;
 
-/// Control ticks in one trot cycle: 18, 0.36 s at the 50 Hz policy rate. The walking expert fell in
-/// 70 % of `train eval` episodes at a 0.7 s cycle, 14 % at 0.5 s, 11 % at 0.35 s and 9 % at 0.3 s,
-/// where it climbed stairs worse (`experts::walking::GaitParams`); 0.36 s is the whole number of
-/// ticks nearest 0.35 s.
+/// Control ticks in one trot cycle: 18, 0.36 s at the 50 Hz policy rate, the cycle at which the
+/// walking expert fell least without climbing stairs worse (`docs/design.md`, "The walking expert's
+/// parameters").
 pub const PERIOD_TICKS: u8 = 18;
 
 /// Ticks of a trot cycle each foot is on the ground: 11 of 18, a duty factor of 0.61 (unitree_guide's

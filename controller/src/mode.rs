@@ -57,9 +57,7 @@ pub const HANDBACK_ANGULAR_RATE_RAD_S: f32 = 1.5;
 /// centre of mass out of the touching contacts' polygon) before it is aborted.
 pub const UNSUPPORTED_PAUSE_LIMIT: Duration = Duration::from_millis(1000);
 /// Duration of the settle phase's blend from the last targets to the current mode's posture. Short on
-/// purpose: the blend freezes the policy's balancing. On the course, blending a walking robot's hips
-/// back from 0.4-0.8 rad at 0.5 rad/s instead (up to 1.6 s) tipped over 23 of 50 runs at the stop
-/// before a wheeled area, against 8 with this blend (`train/logs/README.md`, eleventh session).
+/// purpose: the blend freezes the policy's balancing (`docs/design.md`, "Transformation").
 pub const SETTLE_TIME: Duration = Duration::from_millis(200);
 /// Duration of the move phase between the walking posture and the crossover pose. The feet carry the
 /// robot and slide 0.1 m (the walking posture's feet are 0.76 m apart front to rear, the crossover

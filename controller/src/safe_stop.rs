@@ -4,19 +4,14 @@
 //! - **Walking, healthy policy and inputs**: the policy keeps balancing at zero velocity command for
 //!   as long as it stays healthy: its trot clock runs on to a four-foot moment and stands, and it
 //!   steps again if pushed. On a staircase no fixed posture holds the robot up as well as the
-//!   balance it was trained for: half-way up a flight of 0.15 m risers the held flat-ground posture
-//!   tipped the student over in 4 of 5 seeds, the policy at zero command in none
-//!   (`sim/tests/stair_stop.rs`).
+//!   balance it was trained for (`sim/tests/stair_stop.rs`).
 //! - **Wheeled, healthy policy**: the policy brakes at zero command until the robot is still or
 //!   [`crate::SAFE_STOP_BRAKE_TIME`] has passed; then the posture holds on braked wheels, which is a
 //!   static stance on the smooth ground the robot rolls on.
 //! - **No policy to trust** (its output failed, its frames are missing, a transformation was
 //!   aborted): the mode's posture is held (an aborted transformation freezes its last targets).
-//!   Two holds "where the robot stands" were measured against it and lost on flat ground
-//!   (`sim -- faults`, walking trials of frozen frames, NaN IMU and a saturated policy): each loaded
-//!   leg at its last target (which keeps a trot's two-foot load in it) fell in 66-68 of 100, each
-//!   loaded leg at its measured angles plus a four-foot sag in 1-4 of 30, the posture in 0 of 100.
-//!   On a flight of stairs, blind, all of them fell (`docs/design.md`, "A stop that holds on a step").
+//!   Two holds "where the robot stands" were measured against it and lost on flat ground; on a
+//!   flight of stairs, blind, all three fall.
 
 use crate::layout::{
     JOINTS, JointKind, Leg, NUM_JOINTS, NUM_POSITION_JOINTS, WHEELED_POSE_RAD, joint_index,
@@ -37,9 +32,7 @@ pub const KNEEL_TIME: Duration = Duration::from_millis(1000);
 /// knee wheel wherever the thigh has it; with the thigh where the policy keeps it (0.8-1.2 rad) the
 /// wheel lands 0.2 m below the stance height, behind the hip, and the roll drifts over that corner
 /// as the policy trots on. Under the hip the wheel carries the corner 0.07 m lower than a foot, the
-/// calf folds out of its way, and the policy balances on it (`docs/design.md`, "Dead drives":
-/// walking falls on a dead calf 7 of 19 with the policy's thigh, 1 of 19 with this one; over 400
-/// trials the front calves 55 of 55 and 2 of 55).
+/// calf folds out of its way, and the policy balances on it (`docs/design.md`, "Dead drives").
 #[expect(
     clippy::indexing_slicing,
     reason = "const evaluation: an index out of range fails the build, not a tick"

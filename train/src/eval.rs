@@ -89,8 +89,8 @@ pub struct Diagnosis {
     /// times slower) instead of the default's one solver iteration (a diagnosis).
     #[arg(long)]
     pub reference_physics: bool,
-    /// One 20 ms physics step per tick (`PhysicsConfig::ONE_STEP_20MS`, the default until the
-    /// walking expert measured it, about 3 times cheaper) instead of four of 5 ms (a diagnosis).
+    /// One 20 ms physics step per tick (`PhysicsConfig::ONE_STEP_20MS`, cheaper, the default before
+    /// `docs/design.md`, "Physics setting") instead of four of 5 ms (a diagnosis).
     #[arg(long, conflicts_with = "reference_physics")]
     pub one_step_20ms: bool,
     /// The walking-only robot (steering and wheel joints fixed, `train ppo --walking-only-model`)

@@ -23,7 +23,7 @@ pub const TILT_ABSOLUTE_STOP_RAD: f32 = 0.8;
 /// threshold (`sim_core::env::EnvConfig::max_tilt_rad`).
 pub const TILT_FALLEN_RAD: f32 = 1.0;
 /// Angular rate (norm of the gyro vector) that raises a warning, rad/s: above what the policies show
-/// on the training terrains with the REFERENCE 6 disturbances (measured by the sim fault scenarios).
+/// on the training terrains with the REFERENCE 6 disturbances (a warning: it stops nothing).
 pub const ANGULAR_RATE_WARN_RAD_S: f32 = 1.5;
 /// Angular rate that stops the robot, rad/s: a tumble, not a gait.
 pub const ANGULAR_RATE_STOP_RAD_S: f32 = 4.0;

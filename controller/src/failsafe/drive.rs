@@ -1,8 +1,7 @@
 //! The dead-drive check: a drive whose torque reading stays far below what its PD law asks has lost
 //! its motor (a dead amplifier, a cut phase or cable). The tracking check ([`super::checks`]) sees
 //! it only after the joint has been 0.5 rad off for 0.5 s, and a leg that dies mid-stride drops its
-//! corner in less: walking, the tracking check found 4 of 100 dead drives and the robot fell over in
-//! 11 (`sim -- faults`, 2026-12-23).
+//! corner in less (`docs/design.md`, "Dead drives").
 //!
 //! Each tick the check computes, for every leg joint, the torque the stiffness part of the PD law
 //! asked of its drive: `kp (target - q)` within the drive's torque limit
@@ -17,10 +16,9 @@
 //!
 //! The same test finds a joint encoder that disagrees with the drive's own (a slipped encoder): the
 //! drive holds its target by its own encoder and reports little torque, while the controller's angle
-//! says it should push hard. Healthy, nothing trips it: no report in the course's seeds 1-30, the
-//! noisy staircase's 200 runs (seeds 1-100, 0.15 and 0.18 m risers: the same stops as without the
-//! check), or the 300 trials of frames arriving 1-3 ticks late (which answer an
-//! older command: hence every remembered one must starve the joint).
+//! says it should push hard. A frame that arrives late answers an older command: hence every
+//! remembered command must starve the joint. Healthy runs must not trip it; the runs that show they
+//! do not are in `docs/design.md`, "Dead drives".
 
 use crate::frame::{ActuatorFrame, ValidFrame};
 use crate::layout::{JOINTS, NUM_POSITION_JOINTS};
@@ -32,9 +30,8 @@ pub const DRIVE_ASKED_MIN_FRACTION: f32 = 0.1;
 /// A drive that gives at most this fraction of the torque it was asked for is starving the joint:
 /// a quarter.
 pub const DRIVE_GIVEN_RATIO: f32 = 0.25;
-/// Starved ticks in a row after which a drive is dead: 2 (40 ms, a ninth of a trot's stride).
-/// Without [`DRIVE_CLOSING_RATE_RAD_S`] two ticks stopped healthy runs on the noisy staircase and
-/// three were needed (a walking median of 6 ticks instead of 4; `docs/design.md`, "Dead drives").
+/// Starved ticks in a row after which a drive is dead: 2 (40 ms, a ninth of a trot's stride); two
+/// are enough only with [`DRIVE_CLOSING_RATE_RAD_S`] (`docs/design.md`, "Dead drives").
 pub const DRIVE_DEAD_TICKS: u8 = 2;
 /// A joint closing on a remembered target at this rate or faster is not judged against it, rad/s: it
 /// is being driven there, and its damping cancels the stiffness in the reading (kd 5 cancels kp 500

@@ -1,7 +1,7 @@
 //! The stuck-joint check: a joint that does not move while its target does is jammed or seized,
 //! however close to the target it happens to sit. The tracking check ([`super::checks`]) cannot see it:
-//! a leg joint jammed mid-stride stays within 0.5 rad of its targets (a median gap of 0.2 rad walking,
-//! `sim -- faults`), and a locked wheel has no position target at all.
+//! a leg joint jammed mid-stride stays within 0.5 rad of its targets (`docs/design.md`, "Fault
+//! injection"), and a locked wheel has no position target at all.
 //!
 //! The check looks at fixed windows of [`STUCK_WINDOW`], one after the other (no ring buffer: four
 //! numbers per joint): a position joint is stuck when its target travelled at least

@@ -34,9 +34,9 @@ pub const WHEELED_ACTION_SCALE: f32 = 0.05;
 /// Deviation: the reference steers with the same `0.05 a` and never clips its actions (REFERENCE 3),
 /// so it can turn a wheel by 90 degrees with `a = 31`. We clip raw actions to +-10 ([`super::ACTION_CLIP`],
 /// the reference's own distillation filter), which at 0.05 caps steering at 0.5 rad and makes the
-/// lateral commands (`vy` up to 1 m/s, REFERENCE 5.3) unreachable: measured, the first teachers'
-/// tracking error fell from 0.61 to 0.23 m/s with `vy = 0`. At 0.2 rad per unit the clip allows
-/// 2 rad, beyond the 1.575 rad soft limit, so the wheels can crab.
+/// lateral commands (`vy` up to 1 m/s, REFERENCE 5.3) unreachable (`docs/design.md`, "Action
+/// scales"). At 0.2 rad per unit the clip allows 2 rad, beyond the 1.575 rad soft limit, so the
+/// wheels can crab.
 pub const WHEELED_STEERING_SCALE: f32 = 0.2;
 /// Student's position action scale: its outputs are absolute targets in rad (REFERENCE 3.1, every
 /// run/collect/eval script sets `scale = 1.0`).

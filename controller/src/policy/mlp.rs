@@ -103,8 +103,8 @@ impl<'w, const IN: usize, const OUT: usize> Layer<'w, IN, OUT> {
     /// `y = W x + b`, in the order of the module docs.
     ///
     /// Never inlined: a panel's 32 accumulators fill the Cortex-M4F's 32 float registers, and inlined
-    /// into `Controller::step` they spilled as soon as `step` held a few more values (measured under
-    /// QEMU: 1,109,680 instructions per tick against 904,800 out of line; x86-64 is unaffected).
+    /// into `Controller::step` they spill as soon as `step` holds a few more values
+    /// (the instruction counts are in `hil/README.md`).
     #[inline(never)]
     pub fn forward(&self, x: &[f32; IN], y: &mut [f32; OUT]) {
         let (y_panels, y_tail) = y.as_chunks_mut::<PANEL_WIDTH>();

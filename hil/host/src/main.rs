@@ -355,8 +355,8 @@ fn run(cli: &Cli) -> Result<Report, HilError> {
 
 /// A dead link: the bench sends nothing, and the firmware's watchdog must command a safe stop on
 /// its own. It acts after two SysTick periods of virtual time, about 336 M instructions of its
-/// polling loop: seconds of wall time on an idle host, minutes on a loaded one (measured: more than
-/// 60 s under `nice 10` beside two training runs), so the deadline only guards against a hang.
+/// polling loop: seconds of wall time on an idle host, a minute or more on a loaded one, so the
+/// deadline only guards against a hang.
 fn await_watchdog(q: &mut Qemu, report: &mut Report) -> Result<(), HilError> {
     match q.receive(DEAD_LINK_WAIT) {
         Ok(FromFirmware::Watchdog { out }) => {

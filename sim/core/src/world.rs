@@ -39,11 +39,8 @@ pub struct PhysicsConfig {
 impl PhysicsConfig {
     /// Four 5 ms physics steps per tick with rapier's one solver iteration (8 internal PGS
     /// iterations, no stabilisation pass): the default. It has the step of
-    /// [`PhysicsConfig::REFERENCE_200HZ`] at a quarter of its mass-matrix rebuilds. Chosen by
-    /// measurement (`docs/design.md`, "Physics setting"): the walking expert falls in 0 % / 4.5 %
-    /// of `train eval` episodes here and 2 % at 200 Hz, against 11 % at
-    /// [`PhysicsConfig::ONE_STEP_20MS`]; a joint pushed into its limit ends 0.14 rad past it here
-    /// and 0.155 rad there (`sim/core/tests/actuation.rs`). It costs about 3 times the 20 ms step.
+    /// [`PhysicsConfig::REFERENCE_200HZ`] at a quarter of its mass-matrix rebuilds, chosen by
+    /// measurement over [`PhysicsConfig::ONE_STEP_20MS`] (`docs/design.md`, "Physics setting").
     pub const STEPS_200HZ_ONE_ITERATION: PhysicsConfig = PhysicsConfig {
         dt_s: 0.005,
         substeps: 4,
@@ -54,11 +51,9 @@ impl PhysicsConfig {
     };
 
     /// One 20 ms physics step per control tick, one solver iteration with 8 internal PGS iterations,
-    /// no stabilisation pass: the default until the walking expert measured it. rapier rebuilds the
-    /// 26-DOF mass matrix once per step and solver iteration, which is most of the cost, so this runs
-    /// about 3 times faster than the default; but its implicit drive damps joints up to 2.6 times
-    /// their nominal kd and the walking expert falls 11 % of episodes at it, beyond the binomial
-    /// noise of the 200 Hz figure (`docs/design.md`, "Physics setting").
+    /// no stabilisation pass: the default before [`PhysicsConfig::STEPS_200HZ_ONE_ITERATION`], kept
+    /// for comparisons. Cheaper (one mass-matrix rebuild per tick), but its implicit drive damps the
+    /// joints beyond their nominal kd (`docs/design.md`, "Physics setting").
     pub const ONE_STEP_20MS: PhysicsConfig = PhysicsConfig {
         dt_s: 0.02,
         substeps: 1,
@@ -87,8 +82,8 @@ impl PhysicsConfig {
         p.num_internal_stabilization_iterations = self.stabilization_iterations;
     }
 
-    /// The reference's 200 Hz physics with rapier's default solver: about 2.5 times slower than
-    /// the default, and measured to let the walking stance sink 1 cm in 8 s.
+    /// The reference's 200 Hz physics with rapier's default solver (four solver iterations per
+    /// physics step; `docs/design.md`, "Physics setting").
     pub const REFERENCE_200HZ: PhysicsConfig = PhysicsConfig {
         dt_s: 0.005,
         substeps: 4,

@@ -28,12 +28,8 @@ pub const LEAN_PER_PITCH: f32 = 1.0;
 /// Largest lean, rad.
 pub const MAX_LEAN_RAD: f32 = 0.5;
 /// How far every hip abducts per radian of base roll, either way round: on a side slope the stance
-/// widens and the body sinks between the wheels. Without it the driver fell in 9 % of the evaluation's
-/// episodes (`train eval --analytic-wheeled`), every fall a roll-over on the 0.36-0.4 slopes of level 9
-/// while crabbing across them; gains of 1, 1.5 and 2 gave 2, 0.5 and 0.5 % falls on 200 episodes of
-/// seed 2024 (0 % with 1.5 on seed 1000), at 0.141, 0.145 and 0.150 m/s of tracking against 0.136
-/// without; with the roll read as [`pitch_roll_rad`] reads it, 1.5 gives 1 % and 0 %. Abducting only
-/// the downhill legs left 3 % falls (seed 1000).
+/// widens and the body sinks between the wheels, which keeps the driver from rolling over while it
+/// crabs across the steepest slopes (`docs/design.md`, "Cloning data").
 pub const ABDUCTION_PER_ROLL: f32 = 1.5;
 /// Largest abduction, rad.
 pub const MAX_ABDUCTION_RAD: f32 = 0.5;

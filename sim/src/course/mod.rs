@@ -39,8 +39,8 @@ pub const COURSE_SPEED_M_S: f32 = 1.0;
 
 /// The speed towards the goal in the course's walking areas that `sim --scenario course` uses by
 /// default, m/s: half the reference's. The paper puts "no fall" above speed, and the walking expert
-/// on the course's stairs and boxes falls in 3.3 % of episodes at 1.0 m/s and 1.7 % at 0.5
-/// (`docs/design.md`, "The long course").
+/// falls less on the course's stairs and boxes at half the speed (`docs/design.md`, "The long
+/// course").
 pub const COURSE_WALKING_SPEED_M_S: f32 = 0.5;
 
 /// How the long course is driven: the speeds towards the goal per mode, and whether the robot

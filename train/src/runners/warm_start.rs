@@ -5,12 +5,10 @@
 //! `policy.postcard`), so `train ppo --mode <mode> --resume` fine-tunes it.
 //!
 //! Why: PPO from scratch rarely discovers steering the wheels a quarter turn for a lateral command
-//! (the lateral half of the command range), and the wheeled teacher it trained tracked at 0.26 m/s
-//! where the analytic driver alone tracks at 0.14 (train/logs/README.md has the figures). The result
-//! is still a plain 128-128-128 MLP in the teacher's own action space, so the controller, the policy
-//! file and the distillation do not change. PPO can fine-tune it (`train ppo --resume
-//! --critic-warmup N`); the fine-tunes measured so far held or lost its figures
-//! (`train/logs/wheeled-ws-ft*`).
+//! (the lateral half of the command range), and tracks worse than the analytic driver it can be
+//! cloned from (`docs/design.md`, "Cloning data"). The result is still a plain 128-128-128 MLP in the
+//! teacher's own action space, so the controller, the policy file and the distillation do not
+//! change. PPO can fine-tune it (`train ppo --resume --critic-warmup N`).
 
 use std::path::Path;
 
@@ -106,9 +104,8 @@ pub struct WarmStart {
     #[arg(long, value_enum, default_value = "wheeled")]
     pub mode: Expert,
     /// Walking only: in the DAgger rounds each driving action is this share of the expert's plus
-    /// the rest of the clone's (0: the clone drives alone). Before the clone observed the trot clock
-    /// (`controller::gait`), a clone driving alone fell out of step with the expert's gait
-    /// (`train/logs/walking-ws-nophase`: 98 % falls; at 0.5, 36 %).
+    /// the rest of the clone's (0: the clone drives alone, which works since the clone observes the
+    /// trot clock: `docs/design.md`, "Gait clock").
     #[arg(long, default_value_t = 0.0)]
     pub expert_share: f32,
     /// Walking only: collect on these sub-terrains, environment `i` on the `i % n`-th (repeat one to

@@ -34,10 +34,9 @@ use super::standing::{
 use sim_core::closed_loop::rpy;
 use sim_core::world::{GRAVITY_M_S2, SimWorld};
 
-/// The trot's steps (its timing is the controller's trot clock, [`controller::gait`]: the cycle was
-/// chosen on `train eval --walking-expert`, seed 1000, at one 20 ms physics step: a 0.7 s cycle fell
-/// in 70 %, 0.6 in 33 %, 0.5 in 14 %, 0.4 in 12 %, 0.35 in 11 %, 0.3 in 9 %; at 0.3 s the trot climbs
-/// 0.1 m stairs worse and drifts off a straight line at 1 m/s, `sim/tests/walking_expert.rs`).
+/// The trot's steps (its timing is the controller's trot clock, [`controller::gait`]). Each default
+/// below was chosen by a measurement; the sweeps behind them are in `docs/design.md`, "The walking
+/// expert's parameters".
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GaitParams {
     /// Clearance of the swing apex above the higher of lift-off and touch-down, m (0.08).
@@ -61,55 +60,34 @@ pub struct GaitParams {
     pub avoid_edges: bool,
     /// How far below its current height a stance foot that is still above the ground is held each
     /// tick, m (0.02, 1 m/s at 50 Hz): a touch-down that came late on a lower step reaches down
-    /// instead of being held in the air while the clock loads it (STAIRS: the swing should end at
-    /// contact, not at a planned height).
-    ///
-    /// Measured on the staircase (`sim --scenario staircase --seeds 1..40 --risers 0.15,0.18
-    /// --tread 0.28 --noise --expert`, exits of 40 at 0.15 / 0.18 m): 0 (held where it is) 30 / 33,
-    /// 0.01 35 / 24, 0.02 35 / 36, 0.03 39 / 29, 0.05 37 / 25, no limit (the ground at once) 31 / 5.
+    /// instead of being held in the air while the clock loads it (a swing should end at contact, not
+    /// at a planned height). 0 holds it where it is; `f32::INFINITY` puts it on the ground at once.
     pub reach_down_m: f32,
     /// Lift the swing apex over the highest ground between lift-off and touch-down (a box between
-    /// two lower cells), not only over the higher end (true).
-    ///
-    /// Measured with [`Self::avoid_edges`] on boxes alone (`train eval --walking-expert --terrains
-    /// boxes`, 100 episodes each of seeds 1000 / 2024): neither 8 % (60 episodes) / 9 % falls, edges
-    /// only - / 6 %, path only 3 % / 4 %, both 0 % / 0 %. Both on all six sub-terrains: 1 % / 0.5 %
-    /// (100 / 200 episodes), against 0 % / 3 % with neither.
+    /// two lower cells), not only over the higher end (true; it pays together with
+    /// [`Self::avoid_edges`]).
     pub clear_path: bool,
     /// How much of the terrain's slope under the body ([`terrain_pitch_rad`], a line fitted to the
     /// ground along the heading), the base pitches to (0: level; 1: parallel to the fitted
     /// ground), so that on a flight of stairs the front legs reach the higher steps and the hind
-    /// legs the lower ones (MIT Cheetah's body orientation from the terrain's plane; 1.0).
-    ///
-    /// Measured on the staircase (`sim --example staircase_steps`, tread 0.28 m, seeds 1-8: exits
-    /// at risers 0.15 / 0.18 / 0.23 m): the hip lines' two heights at gain 0.5 gave 7 / 2 / 2; the
-    /// fitted line at 0.5 gave 7 / 5 / 0, at 0.75 7-8 / 8 / 0-1, at 1.0 (pitch up to 0.4) 8 / 5 / 0.
-    /// The hip lines' heights jump tread by tread, and the base rocked by 0.4 rad between steps.
-    /// Gain 1.0 up to 0.5 rad pays only with [`Self::stair_max_speed_m_s`] (`docs/design.md`,
-    /// "Staircase").
+    /// legs the lower ones (MIT Cheetah's body orientation from the terrain's plane; 1.0, which pays
+    /// only with [`Self::stair_max_speed_m_s`]).
     pub terrain_pitch_gain: f32,
     /// The slope the base does not follow, rad (0.1): the pitch is the gain times the slope beyond
     /// it, so the cells of a boxes field (their hip lines' heights differ by a few cm) leave the
     /// base level and only stairs and slopes pitch it.
     pub terrain_pitch_deadband_rad: f32,
     /// The most the base pitches nose up to follow the terrain (climbing), rad (0.5: a 0.18 m /
-    /// 0.28 m flight rises at 0.57 rad; at 0.3 rad a slow climb stalls with the hind legs stretched
-    /// at the first riser). The fail-safe warns above 0.3 rad of tilt and stops above 0.6.
+    /// 0.28 m flight rises at 0.57 rad; less stalls a slow climb with the hind legs stretched at the
+    /// first riser). The fail-safe measures tilt from the ground's pitch (`docs/design.md`, "Tilt on
+    /// stairs").
     pub max_terrain_pitch_rad: f32,
-    /// The same nose down (descending), rad (0.3: more ran the descents faster and tipped the base
-    /// at the flight's foot; over seeds 1-30 at 0.5 rad both ways, 3 falls of 30 at the foot of a
-    /// 0.15 m flight against none).
+    /// The same nose down (descending), rad (0.3: more runs the descents faster and tips the base at
+    /// the flight's foot).
     pub max_terrain_pitch_down_rad: f32,
     /// Walk ([`Gait::Walk`], one foot at a time) where a step is near ([`steps_near`]), trot
     /// elsewhere, when the expert steps its own clock ([`WalkingExpert::tick`]; false: the walk
-    /// does not yet climb).
-    ///
-    /// Measured on the staircase (`sim --scenario staircase --seeds 1..20 --risers 0.15,0.18
-    /// --tread 0.28 --noise --expert` with this on): 0-5 exits of 20 at 0.15 m and none at 0.18 m,
-    /// against 18 and 15 for the trot. With the centre-of-mass terms below the walk stalls at the
-    /// first riser (the pull toward the middle of the feet holds the body back while the front feet
-    /// cannot reach the next tread); without them it climbs three treads and tips back over the
-    /// hind feet (`cargo run --release -p sim --example walk_diag -- 0.18 600 walk`).
+    /// does not yet climb: `docs/design.md`, "Staircase", "The walk, tried").
     pub stair_walk: bool,
     /// The fastest the walk goes forward or back, m/s (0.3: a 0.28 m tread per 0.96 s cycle).
     pub walk_max_speed_m_s: f32,
@@ -130,42 +108,18 @@ pub struct GaitParams {
     /// (1: across until touch-down; 0.5). Such a swing lands where it was planned although the
     /// joints lag their targets, beyond the nosing of the tread it leaves; other swings move
     /// across until touch-down.
-    ///
-    /// Measured on the staircase (`sim --scenario staircase --seeds 1..200 --risers 0.15,0.18
-    /// --tread 0.28 --noise --expert`, exits of 200 at 0.15 / 0.18 m): 1.0 gave 180 / 154; 0.85
-    /// 198 / 171; 0.72 194 / 174; 0.6 195 / 182; 0.5 195 / 187; 0.4 196 / 174. On every swing (not
-    /// only the steps down), 0.72 gave 196 / 154, and `train eval --walking-expert` (200 episodes,
-    /// seeds 1000 / 2024) went from 0.5 % / 1 % falls to 1.5 % / 2 %; on the steps down only, at
-    /// 0.72 0.5 % / 0.5 %, at 0.5 0 % / 1 %. Traced before (`walk_diag`): a descending foot touched down 0.12 m short of its
-    /// planned foothold, over the edge of the tread it left, and the stance held it in the air.
     pub swing_reach_fraction: f32,
     /// The fastest the expert walks forward or sideways where a step is near ([`steps_near`]), on
     /// either gait, m/s (0.3): the command is a wish on stairs, not an order.
-    ///
-    /// Measured on the staircase (`sim --scenario staircase --risers 0.15,0.18 --tread 0.28
-    /// --noise --expert`): with the pitch up to 0.3 rad, 0.3 m/s climbed every 0.15 m flight of
-    /// seeds 1-60 and none of 0.18 m (56 time limits); 0.4 m/s 25 of 30 at 0.18 m with a median
-    /// climb of 32 s. With the pitch up to 0.5 rad, 200 / 193 exits of 200 (195 / 187 without the
-    /// limit), and `train eval --walking-expert --terrains staircase,sunken-staircase` at 1 m/s
-    /// commands fell in 31 of 100 episodes instead of 73.
     pub stair_max_speed_m_s: f32,
     /// The planar velocity gain where a step is near, 1/s (3.0, half of
     /// [`Self::velocity_gain_per_s`]): the stance pair pushes less hard towards the commanded
     /// velocity, so a descent that runs ahead of it brakes over more steps instead of with a hard
-    /// push from two feet at the tread's edge.
-    ///
-    /// Measured on the staircase, 0.18 m risers, tread 0.28 m, noise on, seeds 1-400 (`sim --scenario
-    /// staircase --risers 0.18 --tread 0.28 --noise --expert`): 9 falls in 400 runs against 19 at
-    /// 6.0 (seeds 1-200: 2.0 12 falls and 11 time limits, 3.0 3, 4.0 7, 6.0 7, 10.0 28); the climb's
-    /// median 17 s instead of 12 s. At 0.15 m 200 of 200 either way, at 0.23 m 26 falls against 28;
-    /// `train eval --walking-expert` 0 % on seeds 1000 and 2024 either way.
+    /// push from two feet at the tread's edge (it slows the climb).
     pub stair_velocity_gain_per_s: f32,
     /// Move a trot's foothold off an edge preferring the walking direction
     /// ([`super::foothold::EdgeSearch::toward`]: a foothold short of a riser moves up onto the next
     /// tread, not back from it; true), instead of to the nearest flat spot.
-    ///
-    /// Measured with the stair speed and the 0.5 rad climb (staircase, seeds 1-60, tread 0.28 m):
-    /// exits 60 / 58 at 0.15 / 0.18 m, against 60 / 54 to the nearest flat spot.
     pub edges_toward_motion: bool,
 }
 
