@@ -3,6 +3,7 @@
 //! reports and the benchmark, each driven by one subcommand of the `sim` binary.
 
 pub mod bench;
+pub mod comfort;
 pub mod course;
 pub mod faults;
 pub mod golden;

@@ -14,6 +14,7 @@ pub mod passenger;
 pub mod policy_io;
 pub mod posture_policy;
 pub mod robot;
+pub mod seat;
 pub mod sensors;
 pub mod spawn;
 pub mod terrain;

@@ -9,6 +9,7 @@ use crate::robot::{
     JointFault, MassRandomisation, RobotHandles, RobotModel, apply_motors, build_robot,
     joint_state, set_robot_state,
 };
+use crate::seat::SeatAccelerometer;
 use crate::terrain::Terrain;
 
 /// Standard gravity, m/s^2.
@@ -145,6 +146,10 @@ pub struct SimWorld {
     base_acceleration: Vector,
     contacts: ContactForces,
     drive_torque_nm: [f32; NUM_JOINTS],
+    /// A seat accelerometer sampled at every physics step while set (`None` by default: the
+    /// training never reads it). Not serialised: a restored world starts it afresh.
+    #[serde(skip)]
+    pub seat: Option<SeatAccelerometer>,
 }
 
 impl SimWorld {
@@ -184,6 +189,7 @@ impl SimWorld {
             base_acceleration: Vector::ZERO,
             contacts: ContactForces::default(),
             drive_torque_nm: [0.0; NUM_JOINTS],
+            seat: None,
         }
     }
 
@@ -254,6 +260,9 @@ impl SimWorld {
         self.base_acceleration = Vector::ZERO;
         self.command = None;
         self.drive_torque_nm = [0.0; NUM_JOINTS];
+        if let Some(seat) = self.seat.as_mut() {
+            seat.restart();
+        }
     }
 
     /// The base body's pose (the base link frame).
@@ -324,6 +333,13 @@ impl SimWorld {
             base.add_force_at_point(self.disturbance.force_n, point, true);
             base.add_torque(self.disturbance.torque_nm, true);
             self.physics.step();
+            if let Some(seat) = self.seat.as_mut() {
+                seat.sample(
+                    &self.physics.bodies[self.robot.base],
+                    self.physics.gravity,
+                    dt,
+                );
+            }
             let c = self.read_contacts(dt);
             for l in 0..NUM_LEGS {
                 sum.feet_n[l] += c.feet_n[l];

@@ -5,7 +5,6 @@
 //!
 //! `cargo run --release -p sim -- sway` runs it with the shipped student in both modes.
 
-pub mod iso2631;
 pub mod spectrum;
 
 use std::fmt::Write as _;
@@ -15,6 +14,7 @@ use controller::layout::{LocomotionMode, MAX_ACTION_DIM};
 use controller::policy::Policy;
 use rayon::prelude::*;
 
+use crate::comfort::iso2631;
 use sim_core::env::{EnvConfig, VecEnv};
 use sim_core::robot::RobotModel;
 use sim_core::terrain::SubTerrain;
