@@ -3,6 +3,7 @@
 //! and the fault campaign. Each takes only the options it uses; `--fixtures` is the one they share.
 
 mod bench;
+mod comfort;
 mod conditions;
 mod faults;
 mod golden;
@@ -59,6 +60,11 @@ enum Cmd {
     /// faults.md, faults.csv (per trial), faults_summary.csv and faults.json (default folder
     /// runs/faults). Needs a student policy.
     Faults(faults::FaultsArgs),
+    /// The ride-comfort protocol: steady rides, crossings, stairs, transformations and stops with a
+    /// nominal passenger and a seat accelerometer at the physics rate, judged as ISO 2631-1 judges
+    /// a seated person's vibration; writes report.md, comfort.md, comfort.csv, comfort.json and one
+    /// plot per condition (default folder runs/comfort).
+    Comfort(comfort::ComfortArgs),
 }
 
 /// Runs the job `cli` names.
@@ -75,6 +81,7 @@ pub fn run(cli: Cli) -> Result<(), SimError> {
         Some(Cmd::Golden(args)) => golden::run(&model, &args),
         Some(Cmd::Table5(args)) => table5::run(&model, &args),
         Some(Cmd::Faults(args)) => faults::run(&model, &args),
+        Some(Cmd::Comfort(args)) => comfort::run(&model, &args),
     }
 }
 

@@ -34,6 +34,9 @@ pub enum SubTerrain {
     /// The same staircase upside down: a sunken landing with a flight up out of it on each side;
     /// the robot starts on the landing and climbs.
     SunkenStaircase,
+    /// A random road profile of ISO 8608 class A-D by difficulty ([`super::road`]): the ride
+    /// comfort protocol's rough roads, not part of any training set.
+    Road,
 }
 
 impl SubTerrain {
@@ -48,7 +51,7 @@ impl SubTerrain {
     ];
 
     /// Every kind with its command-line name.
-    pub const NAMED: [(SubTerrain, &'static str); 9] = [
+    pub const NAMED: [(SubTerrain, &'static str); 10] = [
         (SubTerrain::Flat, "flat"),
         (SubTerrain::PyramidStairs, "pyramid-stairs"),
         (SubTerrain::InvertedPyramidStairs, "inverted-pyramid-stairs"),
@@ -58,6 +61,7 @@ impl SubTerrain {
         (SubTerrain::InvertedPyramidSlope, "inverted-pyramid-slope"),
         (SubTerrain::Staircase, "staircase"),
         (SubTerrain::SunkenStaircase, "sunken-staircase"),
+        (SubTerrain::Road, "road"),
     ];
 
     /// Its command-line name (`pyramid-stairs`).
@@ -277,6 +281,7 @@ impl Tile {
         };
         let geometry = match kind {
             SubTerrain::Flat => TileGeometry::Flat,
+            SubTerrain::Road => return super::road::road_tile(d, center_m, rng),
             SubTerrain::Staircase | SubTerrain::SunkenStaircase => {
                 let sign = if kind == SubTerrain::Staircase {
                     1.0

@@ -82,7 +82,8 @@ impl Terrain {
     }
 
     /// All cuboid columns in world coordinates: the surround, flat cells of the tile grid not covered
-    /// by a tile, and the cuboid tiles. Height-field tiles are not included.
+    /// by a tile, and the cuboid tiles. Height-field tiles are not included. Flat cells and flat
+    /// tiles that share a whole edge are one column ([`merge_flat_runs`]).
     pub fn columns(&self) -> Vec<Column> {
         let (lo, hi) = self.tiles_bounds();
         let mut out = vec![
@@ -107,6 +108,8 @@ impl Terrain {
                 top_m: 0.0,
             },
         ];
+        // Whole flat cells (gaps and flat tiles), by index into `out`, for the merge below.
+        let mut flat = vec![false; out.len()];
         // Fill the gaps of the bounding box that no tile covers (tiles sit on an 8 m grid from `lo`).
         let n = [
             ((hi[0] - lo[0]) / TILE_SIZE_M).round() as usize,
@@ -125,6 +128,7 @@ impl Terrain {
                         max_m: [c[0] + h, c[1] + h],
                         top_m: 0.0,
                     });
+                    flat.push(true);
                 }
             }
         }
@@ -136,8 +140,10 @@ impl Terrain {
                     max_m: [max[0] + cx, max[1] + cy],
                     top_m: top,
                 });
+                flat.push(matches!(t.geometry, TileGeometry::Flat));
             }
         }
+        merge_flat_runs(&mut out, &mut flat);
         out
     }
 
@@ -174,6 +180,44 @@ impl Terrain {
     }
 }
 
+/// Joins every two whole flat cells (`flat[i]`) of `columns` that share a whole edge into one
+/// column, in the place of the first, until none do. Two cuboids side by side are not one floor to
+/// rapier: a wheel rolling across their seam sinks a little into the first and meets the second's
+/// vertical face, a jolt of a few m/s^2 at the seat every 8 m (`docs/design.md`, "Ride comfort").
+/// Terrains with no two such cells side by side (the training's, the course's, [`Terrain::flat`])
+/// keep their columns as they are, in the same order.
+fn merge_flat_runs(columns: &mut Vec<Column>, flat: &mut Vec<bool>) {
+    const EPS_M: f32 = 1e-4;
+    let near = |a: f32, b: f32| (a - b).abs() < EPS_M;
+    'restart: loop {
+        for i in 0..columns.len() {
+            for j in i + 1..columns.len() {
+                if !(flat[i] && flat[j]) {
+                    continue;
+                }
+                let (a, b) = (columns[i], columns[j]);
+                let same_rows = near(a.min_m[1], b.min_m[1]) && near(a.max_m[1], b.max_m[1]);
+                let same_cols = near(a.min_m[0], b.min_m[0]) && near(a.max_m[0], b.max_m[0]);
+                let along_x =
+                    same_rows && (near(a.max_m[0], b.min_m[0]) || near(b.max_m[0], a.min_m[0]));
+                let along_y =
+                    same_cols && (near(a.max_m[1], b.min_m[1]) || near(b.max_m[1], a.min_m[1]));
+                if along_x || along_y {
+                    columns[i] = Column {
+                        min_m: [a.min_m[0].min(b.min_m[0]), a.min_m[1].min(b.min_m[1])],
+                        max_m: [a.max_m[0].max(b.max_m[0]), a.max_m[1].max(b.max_m[1])],
+                        top_m: a.top_m,
+                    };
+                    columns.remove(j);
+                    flat.remove(j);
+                    continue 'restart;
+                }
+            }
+        }
+        break;
+    }
+}
+
 /// A parry height field for `grid` (tile-local coordinates) placed at `center_m`: parry's field is
 /// y-up with rows along z, so it is rotated +90 degrees about x (local z becomes world -y) and rows are
 /// filled from the grid's highest y down.
@@ -196,4 +240,51 @@ fn heightfield_collider(grid: &HeightGrid, center_m: [f32; 2]) -> ColliderBuilde
             Vector::new(center[0], center[1], 0.0),
             Rotation::from_rotation_x(core::f32::consts::FRAC_PI_2),
         ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::{COURSE_SET, ROUGH_SET, SubTerrain, course_terrain};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    fn flat_row(tiles: usize) -> Terrain {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        Terrain {
+            tiles: (0..tiles)
+                .map(|i| {
+                    let c = [TILE_SIZE_M * i as f32, 0.0];
+                    Tile::generate(SubTerrain::Flat, 0.0, c, &ROUGH_SET, &mut rng)
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn flat_tiles_side_by_side_are_one_column() {
+        let columns = flat_row(5).columns();
+        // The four strips of the surround, and the five tiles as one floor.
+        assert_eq!(columns.len(), 5);
+        let floor = columns[4];
+        assert_eq!(floor.min_m, [-4.0, -4.0]);
+        assert_eq!(floor.max_m, [36.0, 4.0]);
+    }
+
+    #[test]
+    fn terrains_without_neighbouring_flat_cells_keep_their_columns() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (course, _, _) = course_terrain(4, &mut rng);
+        let pieces: usize = course.tiles.iter().map(|t| t.local_columns().len()).sum();
+        assert_eq!(course.columns().len(), 4 + pieces);
+        assert_eq!(Terrain::flat().columns().len(), 5);
+        let one = Terrain::single(Tile::generate(
+            SubTerrain::Boxes,
+            0.5,
+            [0.0, 0.0],
+            &COURSE_SET,
+            &mut rng,
+        ));
+        assert_eq!(one.columns().len(), 4 + one.tiles[0].local_columns().len());
+    }
 }
