@@ -16,9 +16,10 @@ fn sway_figures_are_finite_and_repeat_bit_for_bit() {
             let tracks = collect(&model, &policy.policy(), mode, &cfg);
             assert_eq!(tracks.len(), 2);
             for t in &tracks {
-                // Each first episode: at most 20 s at 50 Hz, and long enough for a spectrum.
+                // Each first episode after its 2 s settle: at most 18 s at 50 Hz, and long enough
+                // for a spectrum.
                 assert!(
-                    (100..=1000).contains(&t.position_m.len()),
+                    (100..=900).contains(&t.position_m.len()),
                     "{}",
                     t.position_m.len()
                 );
@@ -43,7 +44,7 @@ fn sway_figures_are_finite_and_repeat_bit_for_bit() {
     assert_eq!(markdown_table(&a), markdown_table(&b));
     // The report folder: tables, data and both plot formats.
     let dir = std::env::temp_dir().join(format!("tqw-sway-{}", std::process::id()));
-    write_report(&dir, &a).unwrap();
+    write_report(&dir, &a, &cfg).unwrap();
     for name in [
         "report.md",
         "sway.csv",
@@ -58,4 +59,23 @@ fn sway_figures_are_finite_and_repeat_bit_for_bit() {
     let png = std::fs::read(dir.join("psd_world_x.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_settle_at_each_episodes_start_is_left_out() {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let policy = PolicyData::load(&fixture_policy("student.postcard")).unwrap();
+    let settled = SwayConfig::reference(2, 7);
+    let from_start = SwayConfig {
+        settle_s: 0.0,
+        ..settled
+    };
+    let mode = LocomotionMode::Wheeled;
+    let a = collect(&model, &policy.policy(), mode, &settled);
+    let b = collect(&model, &policy.policy(), mode, &from_start);
+    for (a, b) in a.iter().zip(&b) {
+        // The same episodes, 2 s (100 ticks) shorter, and the same samples after them.
+        assert_eq!(b.position_m.len(), a.position_m.len() + 100);
+        assert_eq!(b.position_m[100..], a.position_m[..]);
+    }
 }

@@ -78,7 +78,7 @@ pub fn run(model: &RobotModel, args: &SwayArgs) -> Result<(), SimError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs/sway"));
-    sim::sway::write_report(&out, &runs)?;
+    sim::sway::write_report(&out, &runs, &cfg)?;
     print!("{}", sim::sway::markdown_table(&runs));
     println!("run folder {} (report.md)", out.display());
     Ok(())

@@ -35,7 +35,14 @@ pub struct SwayConfig {
     pub grid_max_hz: f64,
     /// Passenger randomisation and disturbances (the reference's by default).
     pub passenger: sim_core::passenger::PassengerConfig,
+    /// The start of each episode left out, s: the robot is dropped onto the ground and settles
+    /// ([`SETTLE_S`]; the reference records from the first step).
+    pub settle_s: f64,
 }
+
+/// The start of each episode the sway analysis leaves out by default, s: the drop onto the ground at
+/// an episode's start and its settling are over within it, and they are not the ride.
+pub const SETTLE_S: f64 = 2.0;
 
 impl SwayConfig {
     /// The reference's procedure with `envs` environments.
@@ -47,6 +54,7 @@ impl SwayConfig {
             grid_points: 1024,
             grid_max_hz: 10.0,
             passenger: sim_core::passenger::PassengerConfig::REFERENCE,
+            settle_s: SETTLE_S,
         }
     }
 }
@@ -116,7 +124,8 @@ fn rotate_inverse(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
 
 /// Runs `policy` in `mode` on the two slope sub-terrains (every level, the reference's commands,
 /// noise, passenger randomisation and disturbances) until every environment has finished its first
-/// episode (at most 20 s), and returns each one's track.
+/// episode (at most 20 s), and returns each one's track from `cfg.settle_s` into the episode on (an
+/// episode that ends sooner leaves an empty track).
 pub fn collect(
     model: &RobotModel,
     policy: &Policy<'_>,
@@ -138,7 +147,7 @@ pub fn collect(
     let mut done = vec![false; n];
     while done.iter().any(|d| !d) {
         for (i, track) in tracks.iter_mut().enumerate() {
-            if !done[i] {
+            if !done[i] && env.world(i).time_s() >= cfg.settle_s {
                 let world = env.world(i);
                 let p = world.passenger_position();
                 let r = world.base_pose().rotation;
@@ -342,7 +351,12 @@ pub fn spectra_csv(modes: &[ModeSway]) -> String {
 
 /// Writes `sway.csv`, `sway.md`, `sway.json`, one plot per frame and axis
 /// (`psd_{world,seat}_{x,y,z}.svg` and `.png`, walking red, wheeled blue) and `report.md` into `dir`.
-pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), sim_core::SimError> {
+pub fn write_report(
+    dir: &Path,
+    modes: &[ModeSway],
+    cfg: &SwayConfig,
+) -> Result<(), sim_core::SimError> {
+    let settle = cfg.settle_s;
     use plotters::style::RGBAColor;
     sim_core::error::create_dir(dir)?;
     let write = |name: &str, contents: &str| sim_core::error::write_file(&dir.join(name), contents);
@@ -400,7 +414,8 @@ pub fn write_report(dir: &Path, modes: &[ModeSway]) -> Result<(), sim_core::SimE
     let report = format!(
         "# Passenger sway\n\nThe passenger body's acceleration in each mode on the two slope sub-terrains \
          (`docs/design.md`, \"Sway analysis\"): Welch spectra averaged over the environments, and the \
-         ISO 2631-1 comfort figures. `world` is the reference's analysis (world-frame acceleration); \
+         ISO 2631-1 comfort figures. Each episode's first {settle:.1} s (the drop onto the ground and \
+         its settling) are left out. `world` is the reference's analysis (world-frame acceleration); \
          `seat` is the specific force in the chair's frame, as a seat accelerometer measures it.\n\n\
          {table}\n## Spectra (walking red, wheeled blue)\n\n{plots}\nData: `sway.csv` (the averaged \
          spectra), `sway.json`.\n"
