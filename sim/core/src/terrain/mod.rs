@@ -14,8 +14,8 @@ pub use course::{
 };
 pub use grid::HeightGrid;
 pub use road::{
-    ISO_BAND_CYCLES_M, PROFILE_BAND_CYCLES_M, PROFILE_WAVES, ROAD_HALF_TRACK_M, ROAD_RESOLUTION_M,
-    Road, RoadClass, RoadProfile, iso8608_rms_m,
+    ISO_BAND_CYCLES_M, PROFILE_BAND_CYCLES_M, PROFILE_WAVES, ROAD_BAND_HALF_M, ROAD_HALF_TRACK_M,
+    ROAD_RESOLUTION_M, Road, RoadClass, RoadProfile, iso8608_rms_m,
 };
 pub use staircase::{LANDING_HALF_M, RISER_RANGE_M, RISERS_PER_FLIGHT, Staircase, TREAD_RANGE_M};
 pub use tile::{

@@ -29,9 +29,16 @@ pub const PROFILE_WAVES: usize = 1000;
 /// Between the tracks the height is interpolated linearly, outside them it is the nearer track's.
 pub const ROAD_HALF_TRACK_M: f32 = 0.3;
 
-/// Vertex spacing of a road tile's height field, m: 0.04 m samples the profile's shortest
-/// wavelengths (0.1 m) with two and a half points.
-pub const ROAD_RESOLUTION_M: f32 = 0.04;
+/// Vertex spacing of a road tile's height field, m. A wheel rolling over a height field's flat
+/// triangles is kicked at every vertex where the slope changes: at 0.04 m and 1 m/s those kicks, at
+/// 25 Hz, were most of the seat's weighted vertical acceleration (0.67 of 0.77 m/s^2 on class A).
+/// At 0.01 m they come at 50-150 Hz for 0.5-1.5 m/s, where `W_k` is small, and are a quarter the size.
+pub const ROAD_RESOLUTION_M: f32 = 0.01;
+
+/// Half the width of a road tile's height field, m: the band the wheels run in (the lane-keeping
+/// of the comfort rides holds the robot within a few centimetres of `y = 0`); flat ground at 0 lies
+/// beside it, a few millimetres off the road's edge heights.
+pub const ROAD_BAND_HALF_M: f32 = 1.0;
 
 /// An ISO 8608 road class, A (smoothest) to D.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -213,21 +220,24 @@ impl Road {
         Terrain { tiles }
     }
 
-    /// One road tile centred at `center_m`, sampling the road at world coordinates (each track once
-    /// per column of vertices, the rows between them interpolated as [`Self::height_m`] does).
+    /// One road tile centred at `center_m`, sampling the road at world coordinates over its band
+    /// (each track once per column of vertices, the rows between them interpolated as
+    /// [`Self::height_m`] does).
     pub fn tile(&self, center_m: [f32; 2]) -> Tile {
         let half = TILE_SIZE_M / 2.0;
-        let n = (TILE_SIZE_M / ROAD_RESOLUTION_M).round() as usize + 1;
-        let vertex = |i: usize| -half + i as f32 * ROAD_RESOLUTION_M;
-        let tracks: Vec<(f64, f64)> = (0..n)
+        let nx = (TILE_SIZE_M / ROAD_RESOLUTION_M).round() as usize + 1;
+        let ny = (2.0 * ROAD_BAND_HALF_M / ROAD_RESOLUTION_M).round() as usize + 1;
+        let x_of = |i: usize| -half + i as f32 * ROAD_RESOLUTION_M;
+        let y_of = |i: usize| -ROAD_BAND_HALF_M + i as f32 * ROAD_RESOLUTION_M;
+        let tracks: Vec<(f64, f64)> = (0..nx)
             .map(|ix| {
-                let x = f64::from(vertex(ix) + center_m[0]);
+                let x = f64::from(x_of(ix) + center_m[0]);
                 (self.right.height_m(x), self.left.height_m(x))
             })
             .collect();
-        let mut heights_m = Vec::with_capacity(n * n);
-        for iy in 0..n {
-            let t = f64::from(track_weight(vertex(iy) + center_m[1]));
+        let mut heights_m = Vec::with_capacity(nx * ny);
+        for iy in 0..ny {
+            let t = f64::from(track_weight(y_of(iy) + center_m[1]));
             heights_m.extend(
                 tracks
                     .iter()
@@ -238,11 +248,11 @@ impl Road {
             kind: SubTerrain::Road,
             difficulty: difficulty_of(self.class),
             center_m,
-            geometry: TileGeometry::Grid(HeightGrid {
-                nx: n,
-                ny: n,
+            geometry: TileGeometry::Road(HeightGrid {
+                nx,
+                ny,
                 resolution_m: ROAD_RESOLUTION_M,
-                origin_m: [-half, -half],
+                origin_m: [-half, -ROAD_BAND_HALF_M],
                 heights_m,
             }),
         }
@@ -315,7 +325,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let road = Road::iso8608(RoadClass::B, &mut rng);
         let t = road.terrain(0.0, 2);
-        for y in [-0.5f32, 0.0, 0.2] {
+        for y in [-0.5f32, 0.0, 0.2, 0.99] {
             let edge = TILE_SIZE_M / 2.0;
             let before = t.height_at(edge - 1e-3, y);
             let after = t.height_at(edge + 1e-3, y);

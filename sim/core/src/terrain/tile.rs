@@ -239,6 +239,9 @@ pub enum TileGeometry {
     Grid(HeightGrid),
     /// A straight staircase along local x ([`Staircase`]).
     Staircase(Staircase),
+    /// A road along local x ([`super::road`]): a height field over the band `|y| <=`
+    /// [`super::road::ROAD_BAND_HALF_M`], flat ground at 0 beside it.
+    Road(HeightGrid),
 }
 
 /// A generated tile centred at `center_m`.
@@ -398,7 +401,7 @@ impl Tile {
                 let iy = (((y + half_grid) / BOX_CELL_M) as usize).min(cells - 1);
                 heights_m[iy * cells + ix]
             }
-            TileGeometry::Grid(g) => g.height_at(x, y).unwrap_or(0.0),
+            TileGeometry::Grid(g) | TileGeometry::Road(g) => g.height_at(x, y).unwrap_or(0.0),
             TileGeometry::Staircase(s) => s.height_m(x),
         }
     }
@@ -457,6 +460,11 @@ impl Tile {
                 for (from, to, top) in s.strips(HALF) {
                     out.push(([from, -HALF], [to, HALF], top));
                 }
+            }
+            TileGeometry::Road(_) => {
+                let band = super::road::ROAD_BAND_HALF_M;
+                out.push(([-HALF, -HALF], [HALF, -band], 0.0));
+                out.push(([-HALF, band], [HALF, HALF], 0.0));
             }
             TileGeometry::Grid(_) => {}
         }

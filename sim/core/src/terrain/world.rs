@@ -169,7 +169,7 @@ impl Terrain {
                 .insert_with_parent(col, body, &mut world.bodies);
         }
         for t in &self.tiles {
-            if let TileGeometry::Grid(g) = &t.geometry {
+            if let TileGeometry::Grid(g) | TileGeometry::Road(g) = &t.geometry {
                 let col = finish(heightfield_collider(g, t.center_m));
                 world
                     .colliders
