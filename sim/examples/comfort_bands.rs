@@ -1,63 +1,61 @@
+//! Where a comfort ride's vibration lies: the seat's specific force on one axis of one protocol
+//! condition, raw and weighted, per one-third-octave band from 0.5 to 100 Hz (`docs/design.md`,
+//! "Ride comfort"). The shipped student, seed 1, a 60 s record.
+//!
+//! `cargo run --release -p sim --example comfort_bands -- roll-iso-a-1.0 2` (axis 0 x, 1 y, 2 z)
+
+use sim::comfort::iso2631::{W_D, W_K};
 use sim::comfort::{RideOptions, protocol::named, ride};
 use sim_core::policy_io::{PolicyData, default_policy_path};
 use sim_core::robot::{RobotModel, default_urdf_path};
-fn main() {
-    let name = std::env::args().nth(1).unwrap_or("roll-iso-a-1.0".into());
-    let axis: usize = std::env::args()
-        .nth(2)
-        .map(|s| s.parse().unwrap())
-        .unwrap_or(2);
-    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let policy = PolicyData::load(&default_policy_path().0).unwrap();
-    let r = ride(
-        &model,
-        &policy,
-        named(&name).unwrap(),
-        &RideOptions {
-            record_s: 60.0,
-            ..Default::default()
-        },
-    );
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args = std::env::args().skip(1);
+    let name = args.next().unwrap_or_else(|| "roll-iso-a-1.0".into());
+    let axis: usize = args.next().map_or(Ok(2), |s| s.parse())?;
+    let condition = named(&name).ok_or("unknown condition (sim comfort --list)")?;
+    let model = RobotModel::from_urdf_file(&default_urdf_path())?;
+    let policy = PolicyData::load(&default_policy_path().0)?;
+    let options = RideOptions {
+        record_s: 60.0,
+        ..RideOptions::default()
+    };
+    let r = ride(&model, &policy, condition, &options);
     let fs = r.sample_rate_hz;
     let x: Vec<f64> = r
         .samples
         .iter()
-        .map(|s| s.specific_force_m_s2[axis] as f64)
+        .map(|s| f64::from(s.specific_force_m_s2[axis.min(2)]))
         .collect();
-    let w = if axis == 2 {
-        sim::comfort::iso2631::W_K
-    } else {
-        sim::comfort::iso2631::W_D
-    };
+    let weighting = if axis == 2 { W_K } else { W_D };
     let n = x.len();
     let mean = x.iter().sum::<f64>() / n as f64;
-    let mut planner = realfft::RealFftPlanner::<f64>::new();
-    let fft = planner.plan_fft_forward(n);
-    let mut inp: Vec<f64> = x.iter().map(|v| v - mean).collect();
-    let mut sp = fft.make_output_vec();
-    fft.process(&mut inp, &mut sp).unwrap();
+    let fft = realfft::RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut input: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let mut spectrum = fft.make_output_vec();
+    fft.process(&mut input, &mut spectrum)?;
+    let centres: Vec<f64> = (-3..=20).map(|k| 10f64.powf(f64::from(k) / 10.0)).collect();
+    let mut bands = vec![(0.0, 0.0); centres.len()];
     let mut total = 0.0;
-    let bands: Vec<f64> = (-3..=20).map(|k| 10f64.powf(k as f64 / 10.0)).collect();
-    let mut pw = vec![(0.0, 0.0); bands.len()];
-    for (k, c) in sp.iter().enumerate() {
+    for (k, c) in spectrum.iter().enumerate() {
         let f = k as f64 * fs / n as f64;
-        let p = c.norm_sqr() * if k == 0 || k == n / 2 { 1.0 } else { 2.0 } / (n as f64 * n as f64);
-        let g = w.gain(f);
-        total += p * g * g;
-        for (b, c) in bands.iter().enumerate() {
-            if f >= c / 1.122 && f < c * 1.122 {
-                pw[b].0 += p;
-                pw[b].1 += p * g * g;
-            }
+        let one_sided = if k == 0 || 2 * k == n { 1.0 } else { 2.0 };
+        let power = one_sided * c.norm_sqr() / (n as f64 * n as f64);
+        let g2 = weighting.gain(f).powi(2);
+        total += power * g2;
+        let edge = 10f64.powf(0.05);
+        if let Some(b) = centres.iter().position(|c| f >= c / edge && f < c * edge) {
+            bands[b].0 += power;
+            bands[b].1 += power * g2;
         }
     }
-    println!("{name} axis {axis}: a_w {:.3}", total.sqrt());
-    for (b, c) in bands.iter().enumerate() {
+    println!("{name}, axis {axis}: a_w {:.3} m/s^2 ({:?})", total.sqrt(), r.end);
+    for (c, (raw, weighted)) in centres.iter().zip(bands) {
         println!(
-            "{:7.2} Hz  raw rms {:.3}  weighted {:.3}",
-            c,
-            pw[b].0.sqrt(),
-            pw[b].1.sqrt()
+            "{c:7.2} Hz  raw r.m.s. {:.3}  weighted {:.3} m/s^2",
+            raw.sqrt(),
+            weighted.sqrt()
         );
     }
+    Ok(())
 }
