@@ -132,7 +132,11 @@ pub fn targets_table(figures: &[RideFigures]) -> String {
     s
 }
 
-/// Writes the plot of `ride`'s weighted seat acceleration per axis, `seat_<condition>.svg`.
+/// Points per line of a ride's plot, at most (a 120 s record has 24,000 samples).
+const PLOT_POINTS: usize = 2000;
+
+/// Writes the plot of `ride`'s weighted seat acceleration per axis, `seat_<condition>.svg`
+/// (decimated to about [`PLOT_POINTS`] points a line).
 fn plot_ride(dir: &Path, ride: &Ride) -> Result<String, SimError> {
     let fs = ride.sample_rate_hz;
     let series: Vec<(String, Vec<(f64, f64)>)> = (0..3)
@@ -144,9 +148,12 @@ fn plot_ride(dir: &Path, ride: &Ride) -> Result<String, SimError> {
                 .collect();
             let w = if k == 2 { W_K } else { W_D };
             let y = w.weighted_signal(&x, fs);
+            // At most about PLOT_POINTS points a line: every k-th sample.
+            let every = y.len().div_ceil(PLOT_POINTS).max(1);
             let points = y
                 .iter()
                 .enumerate()
+                .step_by(every)
                 .map(|(i, v)| (ride.window_s[0] + i as f64 / fs, *v))
                 .collect();
             (format!("{} ({})", ["x", "y", "z"][k], w.name), points)

@@ -220,10 +220,18 @@ pub struct ModeSway {
     pub seat: FrameSway,
 }
 
+/// The shortest track that enters the spectra, samples (1 s): an episode that fell during the
+/// settle leaves a track too short for one (it still counts among the episodes and the falls).
+pub const MIN_TRACK_SAMPLES: usize = 50;
+
 /// Analyses the tracks of one mode.
 pub fn analyse(mode: LocomotionMode, tracks: &[Track], cfg: &SwayConfig) -> ModeSway {
-    let world: Vec<[Vec<f64>; 3]> = tracks.par_iter().map(Track::world_acceleration).collect();
-    let seat: Vec<[Vec<f64>; 3]> = tracks.par_iter().map(Track::seat_acceleration).collect();
+    let long: Vec<&Track> = tracks
+        .iter()
+        .filter(|t| t.position_m.len() >= MIN_TRACK_SAMPLES)
+        .collect();
+    let world: Vec<[Vec<f64>; 3]> = long.par_iter().map(|t| t.world_acceleration()).collect();
+    let seat: Vec<[Vec<f64>; 3]> = long.par_iter().map(|t| t.seat_acceleration()).collect();
     let samples: usize = tracks.iter().map(|t| t.position_m.len()).sum();
     ModeSway {
         mode,
@@ -426,6 +434,28 @@ pub fn write_report(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_track_too_short_for_a_spectrum_counts_as_an_episode_only() {
+        // 20 s of a 1 Hz sway in x, and an episode that fell before its record began.
+        let sway = Track {
+            position_m: (0..1000)
+                .map(|i| [0.05 * (std::f64::consts::TAU * i as f64 / 50.0).sin(), 0.0, 1.0])
+                .collect(),
+            orientation: vec![[0.0, 0.0, 0.0, 1.0]; 1000],
+            fell: false,
+        };
+        let fallen = Track {
+            fell: true,
+            ..Track::default()
+        };
+        let cfg = SwayConfig::reference(2, 1);
+        let m = analyse(LocomotionMode::Wheeled, &[sway, fallen], &cfg);
+        assert_eq!((m.episodes, m.falls), (2, 1));
+        let x = &m.world.axes[0];
+        assert!((x.dominant_hz - 1.0).abs() < 0.05, "{}", x.dominant_hz);
+        assert!(x.band_power_m2_s4 > 0.0);
+    }
 
     #[test]
     fn the_seat_frame_of_a_level_robot_at_rest_feels_gravity_up() {
