@@ -49,7 +49,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             bands[b].1 += power * g2;
         }
     }
-    println!("{name}, axis {axis}: a_w {:.3} m/s^2 ({:?})", total.sqrt(), r.end);
+    println!(
+        "{name}, axis {axis}: a_w {:.3} m/s^2 ({:?})",
+        total.sqrt(),
+        r.end
+    );
     for (c, (raw, weighted)) in centres.iter().zip(bands) {
         println!(
             "{c:7.2} Hz  raw r.m.s. {:.3}  weighted {:.3} m/s^2",

@@ -440,7 +440,13 @@ mod tests {
         // 20 s of a 1 Hz sway in x, and an episode that fell before its record began.
         let sway = Track {
             position_m: (0..1000)
-                .map(|i| [0.05 * (std::f64::consts::TAU * i as f64 / 50.0).sin(), 0.0, 1.0])
+                .map(|i| {
+                    [
+                        0.05 * (std::f64::consts::TAU * i as f64 / 50.0).sin(),
+                        0.0,
+                        1.0,
+                    ]
+                })
                 .collect(),
             orientation: vec![[0.0, 0.0, 0.0, 1.0]; 1000],
             fell: false,
