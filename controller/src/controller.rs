@@ -64,6 +64,9 @@ pub struct Controller<'w> {
     drives: DriveCheck,
     stop: StopPhase,
     transform_aborted: bool,
+    /// When the last transformation handed the robot to the new mode's policy, while its hand-over
+    /// blend ([`mode::HANDOVER_TIME`]) runs.
+    handover_since: Option<Instant>,
     margin_m: f32,
     now: Instant,
     ramp: CommandRamp,
@@ -109,6 +112,7 @@ impl<'w> Controller<'w> {
             drives: DriveCheck::new(),
             stop: StopPhase::Off,
             transform_aborted: false,
+            handover_since: None,
             margin_m: 0.0,
             now: Instant::ZERO,
             ramp: CommandRamp::new(),
@@ -397,15 +401,20 @@ impl<'w> Controller<'w> {
         let out = match decision.action {
             Action::Damp => {
                 self.modes.cancel();
+                self.handover_since = None;
                 self.damp()
             }
             Action::SafeStop => {
+                self.handover_since = None;
                 self.safe_stop(decision, inputs.frame.map(|v| *v.frame()), policy_targets)
             }
             Action::Hold => {
                 match plan {
                     // The trajectory ended this tick: the new mode's pipeline holds its posture.
-                    Some(Plan::Finished { mode }) => self.pipeline.enter_mode(mode),
+                    Some(Plan::Finished { mode }) => {
+                        self.pipeline.enter_mode(mode);
+                        self.handover_since = Some(self.now);
+                    }
                     // A transient fault: the trajectory waits at the targets held.
                     _ => self.modes.hold(self.now),
                 }
@@ -420,6 +429,7 @@ impl<'w> Controller<'w> {
                 ) => {
                     // A transformation starts and ends at rest: the command ramps up from zero after.
                     self.ramp.reset();
+                    self.handover_since = None;
                     let out = with_posture_damping(self.pipeline.drive(targets));
                     if moving {
                         with_rolling_wheels(out)
@@ -429,9 +439,10 @@ impl<'w> Controller<'w> {
                 }
                 (Some(Plan::Finished { mode }), _) => {
                     self.pipeline.enter_mode(mode);
+                    self.handover_since = Some(self.now);
                     with_posture_damping(self.pipeline.drive(mode::posture(mode)))
                 }
-                (Some(Plan::Policy { .. }), Some(raw)) => self.pipeline.act(&raw),
+                (Some(Plan::Policy { mode, .. }), Some(raw)) => self.act_handing_over(mode, &raw),
                 // Unreachable by construction (no plan means a missing input, which holds); hold.
                 _ => self.pipeline.hold(fault.unwrap_or(StepFault::PolicyOutput)),
             },
@@ -464,6 +475,32 @@ impl<'w> Controller<'w> {
         }
     }
 
+    /// The policy's action, blended in from the posture while a transformation's hand-over runs:
+    /// the new mode's policy does not stand where its posture stands (a standing walking student
+    /// holds a thigh 0.35 rad off it), and taking its targets at once jolts the seat
+    /// (`docs/design.md`, "Transformation").
+    fn act_handing_over(
+        &mut self,
+        mode: LocomotionMode,
+        raw: &[f32; MAX_ACTION_DIM],
+    ) -> ActuatorFrame {
+        let Some(since) = self.handover_since else {
+            return self.pipeline.act(raw);
+        };
+        let share = mode::progress(self.now, since, mode::HANDOVER_TIME);
+        if share >= 1.0 {
+            self.handover_since = None;
+            return self.pipeline.act(raw);
+        }
+        let s = mode::min_jerk(share);
+        let posture = mode::posture(mode);
+        self.pipeline.act_with(raw, |targets| {
+            for (t, p) in targets.iter_mut().zip(&posture).take(NUM_POSITION_JOINTS) {
+                *t = p + s * (*t - p);
+            }
+        })
+    }
+
     /// On a reset request: start the pipeline and the checks' timers over, as at start-up, in the
     /// current mode. A stop being carried out continues until the fail-safe releases it.
     fn restart(&mut self) {
@@ -475,6 +512,7 @@ impl<'w> Controller<'w> {
         self.stuck.clear();
         self.drives.clear();
         self.transform_aborted = false;
+        self.handover_since = None;
     }
 
     fn safe_stop(

@@ -3,10 +3,11 @@
 //! The reference teleports the robot between postures (REFERENCE 5.6); a real robot cannot. Here a
 //! mode request first holds the velocity command at zero; once the robot is slow and its contacts hold
 //! the centre of mass [`MIN_TRANSFORM_MARGIN_M`] inside their polygon, the controller takes the joints
-//! over: it settles into the current mode's posture (with damping, wheels braked) and
-//! waits until the robot is still and statically supported; then the joints follow a timed
-//! minimum-jerk trajectory through the crossover pose, where feet and wheels both reach the ground,
-//! to the other posture. Every tick the stance margin of the touching contacts and the joints'
+//! over: it settles, holding the policy's last targets (with damping, wheels braked), and waits until
+//! the robot is still and statically supported; then the joints follow a timed minimum-jerk
+//! trajectory from those targets through the crossover pose, where feet and wheels both reach the
+//! ground, to the other posture; and the new mode's policy is blended in from that posture over
+//! [`HANDOVER_TIME`]. Every tick the stance margin of the touching contacts and the joints'
 //! tracking are checked; a joint that does not follow, or a negative margin once the legs move,
 //! aborts into a safe stop (while settling, a negative margin only holds the move back). A tick in
 //! which the fail-safe holds the targets (a transient frame or command fault) pauses the trajectory
@@ -56,18 +57,19 @@ pub const HANDBACK_ANGULAR_RATE_RAD_S: f32 = 1.5;
 /// Longest a moving transformation waits, paused, for its support to come back (a push tipped the
 /// centre of mass out of the touching contacts' polygon) before it is aborted.
 pub const UNSUPPORTED_PAUSE_LIMIT: Duration = Duration::from_millis(1000);
-/// Duration of the settle phase's blend from the last targets to the current mode's posture. Short on
-/// purpose: the blend freezes the policy's balancing (`docs/design.md`, "Transformation").
-pub const SETTLE_TIME: Duration = Duration::from_millis(200);
 /// Duration of the move phase between the walking posture and the crossover pose. The feet carry the
 /// robot and slide 0.1 m (the walking posture's feet are 0.76 m apart front to rear, the crossover
 /// pose's 0.66 m), and the ground forces that move the body over the feet pitch it: slowly.
 pub const FEET_MOVE_TIME: Duration = Duration::from_millis(1900);
 /// Duration of the move phase between the crossover pose and the wheeled posture (the wheels keep
-/// their 0.64 m spacing, nothing slides). With [`SETTLE_TIME`], [`STILL_TIME`] and
-/// [`FEET_MOVE_TIME`] a transformation of a robot that is already still takes 3.3 s, within the
-/// reference's 4 s stop.
+/// their 0.64 m spacing, nothing slides). With [`STILL_TIME`] and [`FEET_MOVE_TIME`] a
+/// transformation of a robot that is already still takes 3.1 s, within the reference's 4 s stop.
 pub const WHEELS_MOVE_TIME: Duration = Duration::from_millis(1100);
+
+/// How long the new mode's policy is blended in from its posture after a transformation: its
+/// targets weigh `min_jerk(t / HANDOVER_TIME)` against the posture's (`docs/design.md`,
+/// "Transformation").
+pub const HANDOVER_TIME: Duration = Duration::from_millis(500);
 
 /// The move phase's duration at the `mode` end of the trajectory.
 const fn move_time(mode: LocomotionMode) -> Duration {
@@ -162,9 +164,9 @@ const fn other(mode: LocomotionMode) -> LocomotionMode {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Phase {
-    /// Last targets to the current mode's posture, then hold it until still.
+    /// Hold the last targets until still.
     Settle {
-        /// Since when the robot has been still, after the blend.
+        /// Since when the robot has been still.
         still_since: Option<Instant>,
     },
     /// The posture to [`CROSSOVER_POSE_RAD`].
@@ -401,8 +403,10 @@ impl ModeManager {
         }
         t.unsupported_since = None;
         let (from, to, length) = match t.phase {
-            Phase::Settle { .. } => (t.start_targets, posture(self.mode), SETTLE_TIME),
-            Phase::ToCrossover => (posture(self.mode), CROSSOVER_POSE_RAD, move_time(self.mode)),
+            // The settle holds the last targets: it moves nothing (`docs/design.md`,
+            // "Transformation").
+            Phase::Settle { .. } => (t.start_targets, t.start_targets, Duration::ZERO),
+            Phase::ToCrossover => (t.start_targets, CROSSOVER_POSE_RAD, move_time(self.mode)),
             Phase::ToTarget => (CROSSOVER_POSE_RAD, posture(t.to), move_time(t.to)),
         };
         let tau = progress(now, t.phase_start, length);
@@ -477,7 +481,7 @@ impl ModeManager {
         }
     }
 
-    /// The settle's blend is done: holds `posture` until the robot has been still for
+    /// While settling: holds `posture` (the last targets) until the robot has been still for
     /// [`STILL_TIME`] (the plan to return), refusing the request after [`SETTLE_TIMEOUT`]; `None`
     /// once it is still, to go on.
     fn hold_until_still(
@@ -501,7 +505,7 @@ impl ModeManager {
         let waited = now
             .checked_since(t.phase_start)
             .map_or(0, Duration::total_micros);
-        if waited >= (SETTLE_TIME + SETTLE_TIMEOUT).total_micros() {
+        if waited >= SETTLE_TIMEOUT.total_micros() {
             self.cancel();
             self.refused = true;
             return Some(Plan::Policy {

@@ -15,7 +15,7 @@ use controller::layout::{
     WHEELED_POSE_RAD,
 };
 use controller::mode::{
-    FEET_MOVE_TIME, ModeState, SETTLE_TIME, STILL_TIME, UNSUPPORTED_PAUSE_LIMIT, WHEELS_MOVE_TIME,
+    FEET_MOVE_TIME, HANDOVER_TIME, ModeState, STILL_TIME, UNSUPPORTED_PAUSE_LIMIT, WHEELS_MOVE_TIME,
 };
 use controller::time::{CONTROL_PERIOD, Duration, Instant};
 use controller::{DAMP_KD_NM_S_RAD, DEAD_KNEE_UPPER1_RAD, KNEEL_TIME, SAFE_STOP_BRAKE_TIME};
@@ -694,7 +694,7 @@ fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     let (a, b) = (started.unwrap(), finished.unwrap());
     let ticks = |d: Duration| (d.total_micros() / CONTROL_PERIOD.total_micros()) as u32;
     assert_eq!(a, 1, "transforming from the request on");
-    let planned = ticks(SETTLE_TIME + STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
+    let planned = ticks(STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
     assert!(
         b.abs_diff(planned) <= 3,
         "took {b} ticks, planned {planned}"
@@ -704,6 +704,36 @@ fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     assert_eq!(out.status.state, ModeState::Walking);
     // The joints arrived at the walking posture (the ideal plant followed the trajectory).
     assert_near(&s.q, &WALKING_POSE_RAD, 0.35);
+}
+
+#[test]
+fn the_new_modes_policy_is_blended_in_from_its_posture_after_a_transformation() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(200), &idle(WHEELED));
+    let finished =
+        (0..300).find(|_| s.tick(&idle(WALKING)).status.state != ModeState::Transforming);
+    assert!(finished.is_some(), "the transformation finished");
+    // Each tick of the hand-over, how far the targets are from the walking posture: at first almost
+    // nowhere, the (untrained) policy's own targets after HANDOVER_TIME.
+    let ticks = (HANDOVER_TIME.total_micros() / CONTROL_PERIOD.total_micros()) as usize;
+    let gaps: Vec<f32> = (0..ticks + 10)
+        .map(|_| {
+            let out = s.tick(&idle(WALKING));
+            assert_eq!(out.status.state, ModeState::Walking);
+            max_gap(
+                &out.position_target_rad,
+                &WALKING_POSE_RAD[..NUM_POSITION_JOINTS],
+            )
+        })
+        .collect();
+    // min_jerk(k / 25) for the first ticks: under 0.3 % of the way.
+    assert!(gaps[..2].iter().all(|g| *g < 0.01), "{:?}", &gaps[..4]);
+    assert!(gaps[ticks / 4] < gaps[ticks - 1], "{gaps:?}");
+    assert!(
+        gaps[ticks + 5] > 0.2,
+        "the policy drives after the hand-over: {gaps:?}"
+    );
 }
 
 #[test]
@@ -782,7 +812,7 @@ fn a_transient_fault_mid_transformation_pauses_it_and_it_finishes_late() {
         resume_step <= largest_step && resume_step > 0.0,
         "{resume_step} rad after a pause, {largest_step} rad at most otherwise"
     );
-    let planned = ticks(SETTLE_TIME + STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
+    let planned = ticks(STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
     let b = finished.expect("the transformation finished");
     assert!(
         b.abs_diff(planned + 6) <= 3,
@@ -802,7 +832,7 @@ fn a_fault_that_outlasts_the_hold_mid_transformation_stops_in_the_pose_held() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
     s.run_for(ms(100), &idle(WHEELED));
-    s.run_for(SETTLE_TIME + STILL_TIME + ms(500), &idle(WALKING));
+    s.run_for(STILL_TIME + ms(500), &idle(WALKING));
     let held = s.tick(&idle(WALKING)).position_target_rad;
     s.deliver = false;
     let out = s.tick(&idle(WALKING));
@@ -837,7 +867,7 @@ fn support_lost_briefly_mid_transformation_pauses_it_and_it_resumes() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
     s.run_for(ms(100), &idle(WHEELED));
-    let out = s.run_for(SETTLE_TIME + STILL_TIME + ms(500), &idle(WALKING));
+    let out = s.run_for(STILL_TIME + ms(500), &idle(WALKING));
     assert_eq!(out.status.state, ModeState::Transforming);
     // A push lifts the front contacts for 0.3 s: the move waits at the targets held, no stop.
     s.edit = Box::new(front_lifted);
@@ -939,7 +969,7 @@ fn a_dead_drive_late_in_a_transformation_kneels_into_the_wheeled_posture() {
     let p = student();
     let mut s = at_rest_wheeled(&p);
     // From wheeled, on the move to the crossover pose, the front-right thigh dies 0.3 rad off.
-    let out = s.run_for(SETTLE_TIME + STILL_TIME + ms(400), &idle(WALKING));
+    let out = s.run_for(STILL_TIME + ms(400), &idle(WALKING));
     assert_eq!(out.status.state, ModeState::Transforming);
     s.dead = vec![5];
     s.q[5] = out.position_target_rad[5] + 0.3;
@@ -961,7 +991,7 @@ fn support_lost_for_the_pause_limit_mid_transformation_aborts_into_a_latched_sto
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
     s.run_for(ms(100), &idle(WHEELED));
-    let out = s.run_for(SETTLE_TIME + STILL_TIME + ms(500), &idle(WALKING));
+    let out = s.run_for(STILL_TIME + ms(500), &idle(WALKING));
     assert_eq!(out.status.state, ModeState::Transforming);
     s.edit = Box::new(front_lifted);
     let ticks = (UNSUPPORTED_PAUSE_LIMIT.total_micros() / CONTROL_PERIOD.total_micros()) as u32;
@@ -995,6 +1025,7 @@ fn a_joint_not_following_the_trajectory_aborts_it() {
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
     s.run_for(ms(100), &idle(WHEELED));
     // The rear-right thigh is blocked: it stays at the wheeled posture while the trajectory moves.
+    s.q[7] = WHEELED_POSE_RAD[7];
     s.stuck = vec![7];
     let mut aborted = false;
     for _ in 0..250 {
@@ -1046,7 +1077,7 @@ fn a_request_that_never_finds_stillness_times_out_and_is_refused_until_withdrawn
     // starts, and above its stillness threshold (0.3 rad/s), so it never finds the robot still.
     s.edit = Box::new(|f| f.imu.angular_velocity_rad_s[2] = 0.5);
     assert_eq!(s.tick(&idle(WALKING)).status.state, ModeState::Transforming);
-    let out = s.run_for(SETTLE_TIME + SETTLE_TIMEOUT + ms(40), &idle(WALKING));
+    let out = s.run_for(SETTLE_TIMEOUT + ms(40), &idle(WALKING));
     let timed_out = (
         ModeState::Wheeled,
         Action::Warn,
