@@ -8,6 +8,14 @@ use rapier3d::math::{Rotation, Vector};
 
 use crate::world::{GRAVITY_M_S2, SimWorld};
 
+/// The contact force sensors' range, N: a foot's or a wheel's load cell reads at most this, as a
+/// real one saturates at its range. It is the controller's limit for a contact reading
+/// ([`controller::frame::FrameLimits::DEFAULT`]): a reading beyond would say the sensor is broken. The
+/// rigid contacts of the simulation can sum to 6-12 kN on one foot for a few ticks, where a foot is
+/// wedged between two boxes, and frames with them were rejected as out of range until the fail-safe
+/// stopped the robot (`docs/design.md`, "Simulation choices").
+pub const CONTACT_SENSOR_RANGE_N: f32 = controller::frame::FrameLimits::DEFAULT.contact_force_n;
+
 /// Uniform additive noise half-widths (REFERENCE 2.1), applied to the sensor values the policy
 /// observes. `SensorNoise::NONE` turns it off (evaluation); training uses [`SensorNoise::REFERENCE`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,8 +135,8 @@ pub fn read_sensors(
         joint_position_rad: q,
         joint_velocity_rad_s: qd,
         joint_torque_nm: *world.drive_torques_nm(),
-        foot_contact_force_n: c.feet_n,
-        wheel_contact_force_n: c.wheels_n,
+        foot_contact_force_n: c.feet_n.map(|f| f.min(CONTACT_SENSOR_RANGE_N)),
+        wheel_contact_force_n: c.wheels_n.map(|f| f.min(CONTACT_SENSOR_RANGE_N)),
         height_scan_m: scan,
     }
 }
