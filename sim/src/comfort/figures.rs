@@ -1,6 +1,8 @@
 //! What a ride's seat record says (`docs/design.md`, "Ride comfort"): ISO 2631-1's exposure per
 //! axis and in total, the peak jerk, and the seat's largest tilt.
 
+use realfft::num_complex::Complex64;
+
 use super::iso2631::SeatExposure;
 use super::ride::{Ride, RideEnd};
 use sim_core::seat::SeatSample;
@@ -96,26 +98,12 @@ fn low_pass(x: &[f64], fs_hz: f64, corner_hz: f64) -> Vec<f64> {
         return x.to_vec();
     }
     // x, then x reversed: a periodic extension without a jump at either end.
-    let mut input: Vec<f64> = x.iter().chain(x.iter().rev()).copied().collect();
-    let m = input.len();
-    let mut planner = realfft::RealFftPlanner::<f64>::new();
-    let forward = planner.plan_fft_forward(m);
-    let inverse = planner.plan_fft_inverse(m);
-    let mut spectrum = forward.make_output_vec();
-    forward
-        .process(&mut input, &mut spectrum)
-        .expect("buffers made by this plan");
-    for (k, c) in spectrum.iter_mut().enumerate() {
-        let f = k as f64 * fs_hz / m as f64;
-        *c *= 1.0 / (1.0 + (f / corner_hz).powi(4)).sqrt();
-    }
-    let mut out = inverse.make_output_vec();
-    inverse
-        .process(&mut spectrum, &mut out)
-        .expect("buffers made by this plan");
-    out.truncate(n);
-    out.iter_mut().for_each(|v| *v /= m as f64);
-    out
+    let extended: Vec<f64> = x.iter().chain(x.iter().rev()).copied().collect();
+    let mut y = super::iso2631::filtered(extended, fs_hz, |f| {
+        Complex64::new(1.0 / (1.0 + (f / corner_hz).powi(4)).sqrt(), 0.0)
+    });
+    y.truncate(n);
+    y
 }
 
 #[cfg(test)]

@@ -128,33 +128,44 @@ impl Weighting {
         if n < 2 {
             return vec![0.0; n];
         }
-        let padded = 2 * n;
         let mean = x.iter().sum::<f64>() / n as f64;
-        let mut planner = RealFftPlanner::<f64>::new();
-        let forward = planner.plan_fft_forward(padded);
-        let inverse = planner.plan_fft_inverse(padded);
-        let mut input: Vec<f64> = x.iter().map(|v| v - mean).collect();
-        input.resize(padded, 0.0);
-        let mut spectrum = forward.make_output_vec();
-        forward
-            .process(&mut input, &mut spectrum)
-            .expect("buffers made by this plan");
-        let last = spectrum.len() - 1;
-        for (k, c) in spectrum.iter_mut().enumerate() {
-            *c *= self.response(k as f64 * fs_hz / padded as f64);
-            // The DC and Nyquist bins of a real signal's transform are real.
-            if k == 0 || k == last {
-                c.im = 0.0;
-            }
-        }
-        let mut output = inverse.make_output_vec();
-        inverse
-            .process(&mut spectrum, &mut output)
-            .expect("buffers made by this plan");
-        output.truncate(n);
-        output.iter_mut().for_each(|v| *v /= padded as f64);
-        output
+        let mut padded: Vec<f64> = x.iter().map(|v| v - mean).collect();
+        padded.resize(2 * n, 0.0);
+        let mut y = filtered(padded, fs_hz, |f| self.response(f));
+        y.truncate(n);
+        y
     }
+}
+
+/// `x` (sampled at `fs_hz`) through the frequency response `response(f_hz)`, applied to every bin of
+/// its Fourier transform and transformed back: a circular filter, so the caller pads `x` as its
+/// filter needs (with zeros, by reflection). The DC and Nyquist bins keep no imaginary part, as a
+/// real signal's transform has none there.
+pub fn filtered(mut x: Vec<f64>, fs_hz: f64, response: impl Fn(f64) -> Complex64) -> Vec<f64> {
+    let m = x.len();
+    if m < 2 {
+        return x;
+    }
+    let mut planner = RealFftPlanner::<f64>::new();
+    let forward = planner.plan_fft_forward(m);
+    let inverse = planner.plan_fft_inverse(m);
+    let mut spectrum = forward.make_output_vec();
+    forward
+        .process(&mut x, &mut spectrum)
+        .expect("buffers made by this plan");
+    let last = spectrum.len() - 1;
+    for (k, c) in spectrum.iter_mut().enumerate() {
+        *c *= response(k as f64 * fs_hz / m as f64);
+        if k == 0 || (k == last && m.is_multiple_of(2)) {
+            c.im = 0.0;
+        }
+    }
+    let mut out = inverse.make_output_vec();
+    inverse
+        .process(&mut spectrum, &mut out)
+        .expect("buffers made by this plan");
+    out.iter_mut().for_each(|v| *v /= m as f64);
+    out
 }
 
 /// One axis's weighted acceleration summarised as ISO 2631-1 clause 6 asks.
