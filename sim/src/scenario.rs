@@ -5,7 +5,6 @@ use controller::layout::LocomotionMode;
 use controller::mode::ModeState;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rapier3d::math::Pose;
 
 use crate::course::{
     COURSE_STOPPED_AFTER_S, COURSE_TIME_LIMIT_S, CourseEnd, CourseOptions, CourseSummary,
@@ -21,12 +20,12 @@ use sim_core::passenger::PassengerConfig;
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
 use sim_core::sensors::SensorNoise;
-use sim_core::spawn::{actuator_frame, place_on_ground, posture};
+use sim_core::spawn::{actuator_frame, world_at};
 use sim_core::terrain::{
     COURSE_GOAL_Y_M, COURSE_START_Y_M, ROUGH_SET, Staircase, SubTerrain, Terrain, Tile,
     course_column_at, course_terrain,
 };
-use sim_core::world::{PhysicsConfig, SimWorld};
+use sim_core::world::PhysicsConfig;
 
 /// The scenarios `cargo run -p sim -- --scenario NAME` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -351,16 +350,7 @@ pub fn run_with_progress(
         s.mode = LocomotionMode::Walking;
     }
     let masses = options.passenger.draw_masses(&mut rng);
-    let q = posture(s.mode);
-    let mut world = SimWorld::new(
-        model,
-        s.terrain,
-        Pose::IDENTITY,
-        &q,
-        masses,
-        options.physics,
-    );
-    place_on_ground(&mut world, s.start[0], s.start[1], s.start[2], &q);
+    let world = world_at(model, s.terrain, s.mode, s.start, masses, options.physics);
     let controller = controller::Controller::new(policy.policy()).with_initial_mode(s.mode);
     let mut cl = ClosedLoop::new(
         world,

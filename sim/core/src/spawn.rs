@@ -82,6 +82,22 @@ pub fn place_on_ground(world: &mut SimWorld, x: f32, y: f32, yaw_rad: f32, q: &[
     world.reset_robot(pose, q);
 }
 
+/// A world on `terrain` with the robot in `mode`'s posture on the ground at `(x, y, yaw)`, carrying
+/// `masses`, before any command (the controller under test sends the first).
+pub fn world_at(
+    model: &crate::robot::RobotModel,
+    terrain: crate::terrain::Terrain,
+    mode: LocomotionMode,
+    at: [f32; 3],
+    masses: crate::robot::MassRandomisation,
+    physics: crate::world::PhysicsConfig,
+) -> SimWorld {
+    let q = posture(mode);
+    let mut w = SimWorld::new(model, terrain, Pose::IDENTITY, &q, masses, physics);
+    place_on_ground(&mut w, at[0], at[1], at[2], &q);
+    w
+}
+
 /// A world with the robot standing in `mode`'s posture at `(x, y, yaw)` on `terrain`, holding it
 /// with the layout's gains (nominal masses).
 pub fn standing_world(
@@ -91,17 +107,9 @@ pub fn standing_world(
     at: [f32; 3],
     physics: crate::world::PhysicsConfig,
 ) -> SimWorld {
-    let q = posture(mode);
-    let mut w = SimWorld::new(
-        model,
-        terrain,
-        Pose::IDENTITY,
-        &q,
-        crate::robot::MassRandomisation::default(),
-        physics,
-    );
-    place_on_ground(&mut w, at[0], at[1], at[2], &q);
-    w.set_command(hold_frame(&q, mode));
+    let masses = crate::robot::MassRandomisation::default();
+    let mut w = world_at(model, terrain, mode, at, masses, physics);
+    w.set_command(hold_frame(&posture(mode), mode));
     w
 }
 
@@ -112,17 +120,9 @@ pub fn flat_world(
     mode: LocomotionMode,
     masses: crate::robot::MassRandomisation,
 ) -> SimWorld {
-    let q = posture(mode);
-    let mut w = SimWorld::new(
-        model,
-        crate::terrain::Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        masses,
-        crate::world::PhysicsConfig::default(),
-    );
-    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
-    w
+    let terrain = crate::terrain::Terrain::flat();
+    let physics = crate::world::PhysicsConfig::default();
+    world_at(model, terrain, mode, [0.0; 3], masses, physics)
 }
 
 /// The controller running `policy` from `mode` (a student starts there; a teacher stays in its own)

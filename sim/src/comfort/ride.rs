@@ -9,7 +9,6 @@ use controller::layout::LocomotionMode;
 use controller::mode::ModeState;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rapier3d::math::Pose;
 
 use super::protocol::{Condition, Ground, Manoeuvre};
 use crate::staircase::{
@@ -21,11 +20,11 @@ use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
 use sim_core::seat::{SeatAccelerometer, SeatSample};
 use sim_core::sensors::SensorNoise;
-use sim_core::spawn::{place_on_ground, posture};
+use sim_core::spawn::world_at;
 use sim_core::terrain::{
     ROUGH_SET, Road, Staircase, SubTerrain, TILE_SIZE_M, Terrain, TerrainSet, Tile, TileGeometry,
 };
-use sim_core::world::{PhysicsConfig, SimWorld};
+use sim_core::world::PhysicsConfig;
 
 /// A steady ride's record, s: ISO 2631-1 weights from 0.5 Hz, and the one-third-octave band there
 /// (0.45-0.56 Hz) estimated over 120 s has a normalised random error of `1 / sqrt(B T)` = 0.27 in
@@ -328,9 +327,14 @@ pub fn ride(
     };
     let (terrain, start) = build_ground(condition.ground, schedule.distance_m(), &mut rng);
     let masses = options.passenger.draw_masses(&mut rng);
-    let q = posture(condition.mode);
-    let mut world = SimWorld::new(model, terrain, Pose::IDENTITY, &q, masses, options.physics);
-    place_on_ground(&mut world, start[0], start[1], start[2], &q);
+    let mut world = world_at(
+        model,
+        terrain,
+        condition.mode,
+        start,
+        masses,
+        options.physics,
+    );
     world.seat = Some(SeatAccelerometer::new());
     let controller = Controller::new(policy.policy()).with_initial_mode(condition.mode);
     let mut cl = ClosedLoop::new(
