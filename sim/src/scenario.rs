@@ -85,7 +85,7 @@ pub enum Driver {
 
 impl Default for RunOptions {
     /// Seed 1, no sensor noise (evaluation), the reference passenger randomisation and disturbances,
-    /// the course with its walking areas at [`COURSE_WALKING_SPEED_M_S`].
+    /// the course with its walking areas at [`crate::course::COURSE_WALKING_SPEED_M_S`].
     fn default() -> Self {
         Self {
             seed: 1,

@@ -30,7 +30,7 @@ pub struct PpoArgs {
     /// Seed of environments and learner.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default runs/train-<mode>-seed<seed>.
+    /// Output folder (log.csv, policy.postcard, checkpoint.postcard); default `runs/train-<mode>-seed<seed>`.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Continue the run in `<out>` from its last save (`checkpoint.postcard` and the environments'

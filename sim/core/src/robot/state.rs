@@ -105,7 +105,7 @@ pub enum JointFault {
     /// The drive gives no torque: the joint swings freely (a dead motor or a cut cable).
     NoTorque,
     /// The joint is jammed at `at_rad` (a seized gearbox or an engaged brake), a wheel at standstill,
-    /// holding up to [`STUCK_EFFORT_FACTOR`] times its effort limit whatever it is commanded.
+    /// holding up to `STUCK_EFFORT_FACTOR` times its effort limit whatever it is commanded.
     Stuck {
         /// Where the joint is held, rad (ignored for a wheel).
         at_rad: f32,

@@ -29,12 +29,12 @@ pub enum SubTerrain {
     /// Inverted pyramid slope: falling towards a central pit.
     InvertedPyramidSlope,
     /// A straight building staircase along x: flat approach, a flight up, a landing, a flight down
-    /// ([`super::staircase`]); the robot starts on the landing and walks down.
+    /// ([`super::Staircase`]); the robot starts on the landing and walks down.
     Staircase,
     /// The same staircase upside down: a sunken landing with a flight up out of it on each side;
     /// the robot starts on the landing and climbs.
     SunkenStaircase,
-    /// A random road profile of ISO 8608 class A-D by difficulty ([`super::road`]): the ride
+    /// A random road profile of ISO 8608 class A-D by difficulty ([`super::Road`]): the ride
     /// comfort protocol's rough roads, not part of any training set.
     Road,
 }
@@ -239,8 +239,8 @@ pub enum TileGeometry {
     Grid(HeightGrid),
     /// A straight staircase along local x ([`Staircase`]).
     Staircase(Staircase),
-    /// A road along local x ([`super::road`]): a height field over the band `|y| <=`
-    /// [`super::road::ROAD_BAND_HALF_M`], flat ground at 0 beside it.
+    /// A road along local x ([`super::Road`]): a height field over the band `|y| <=`
+    /// [`super::ROAD_BAND_HALF_M`], flat ground at 0 beside it.
     Road(HeightGrid),
 }
 

@@ -83,7 +83,7 @@ impl Terrain {
 
     /// All cuboid columns in world coordinates: the surround, flat cells of the tile grid not covered
     /// by a tile, and the cuboid tiles. Height-field tiles are not included. Flat cells and flat
-    /// tiles that share a whole edge are one column ([`merge_flat_runs`]).
+    /// tiles that share a whole edge are one column.
     pub fn columns(&self) -> Vec<Column> {
         let (lo, hi) = self.tiles_bounds();
         let mut out = vec![

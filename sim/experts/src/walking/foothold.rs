@@ -21,7 +21,7 @@ const FLAT_RELIEF_M: f32 = 0.015;
 /// where it lands.
 const RELIEF_RADIUS_M: f32 = 0.06;
 
-/// The largest height difference between `(x, y)` and the terrain within [`RELIEF_RADIUS_M`] of it
+/// The largest height difference between `(x, y)` and the terrain within `RELIEF_RADIUS_M` of it
 /// (eight points on that circle and four at half its radius), m.
 pub fn relief_m(terrain: &Terrain, x: f32, y: f32) -> f32 {
     relief_within_m(terrain, x, y, RELIEF_RADIUS_M)
@@ -56,7 +56,7 @@ pub struct EdgeSearch {
 }
 
 impl EdgeSearch {
-    /// The trot's: edges beyond [`RELIEF_RADIUS_M`], within [`SEARCH_RADIUS_M`], every direction
+    /// The trot's: edges beyond `RELIEF_RADIUS_M`, within [`SEARCH_RADIUS_M`], every direction
     /// alike.
     pub const TROT: EdgeSearch = EdgeSearch {
         margin_m: RELIEF_RADIUS_M,

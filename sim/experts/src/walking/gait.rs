@@ -67,7 +67,7 @@ pub struct GaitParams {
     /// two lower cells), not only over the higher end (true; it pays together with
     /// [`Self::avoid_edges`]).
     pub clear_path: bool,
-    /// How much of the terrain's slope under the body ([`terrain_pitch_rad`], a line fitted to the
+    /// How much of the terrain's slope under the body (`terrain_pitch_rad`, a line fitted to the
     /// ground along the heading), the base pitches to (0: level; 1: parallel to the fitted
     /// ground), so that on a flight of stairs the front legs reach the higher steps and the hind
     /// legs the lower ones (MIT Cheetah's body orientation from the terrain's plane; 1.0, which pays
@@ -85,7 +85,7 @@ pub struct GaitParams {
     /// The same nose down (descending), rad (0.3: more runs the descents faster and tips the base at
     /// the flight's foot).
     pub max_terrain_pitch_down_rad: f32,
-    /// Walk ([`Gait::Walk`], one foot at a time) where a step is near ([`steps_near`]), trot
+    /// Walk ([`Gait::Walk`], one foot at a time) where a step is near (`steps_near`), trot
     /// elsewhere, when the expert steps its own clock ([`WalkingExpert::tick`]; false: the walk
     /// does not yet climb: `docs/design.md`, "Staircase", "The walk, tried").
     pub stair_walk: bool,
@@ -103,13 +103,13 @@ pub struct GaitParams {
     pub walk_edge_margin_m: f32,
     /// How far a walk's foothold may move to keep that margin, m (0.15).
     pub walk_edge_search_m: f32,
-    /// The part of a swing that steps down a tread (touch-down more than [`STEP_RISE_M`] below
+    /// The part of a swing that steps down a tread (touch-down more than `STEP_RISE_M` below
     /// lift-off) over which the foot moves across, the rest going straight down onto the foothold
     /// (1: across until touch-down; 0.5). Such a swing lands where it was planned although the
     /// joints lag their targets, beyond the nosing of the tread it leaves; other swings move
     /// across until touch-down.
     pub swing_reach_fraction: f32,
-    /// The fastest the expert walks forward or sideways where a step is near ([`steps_near`]), on
+    /// The fastest the expert walks forward or sideways where a step is near (`steps_near`), on
     /// either gait, m/s (0.3): the command is a wish on stairs, not an order.
     pub stair_max_speed_m_s: f32,
     /// The planar velocity gain where a step is near, 1/s (3.0, half of
