@@ -4,27 +4,24 @@
 //! tan 0.1 (1.2 m).
 
 use controller::layout::LocomotionMode;
-use rapier3d::math::{Pose, Vector};
-use sim_core::robot::{MassRandomisation, RobotModel, default_urdf_path};
-use sim_core::spawn::{hold_frame, place_on_ground, posture};
+use rapier3d::math::Vector;
+use sim_core::robot::{RobotModel, default_urdf_path};
+use sim_core::spawn::standing_world;
 use sim_core::terrain::Terrain;
-use sim_core::world::{PhysicsConfig, SimWorld};
+use sim_core::world::PhysicsConfig;
 
 /// How far the base moves in 2 s on the slope, m, with the ground's friction set to `friction`
 /// (`None`: left as built).
 fn slide_m(friction: Option<f32>, slope_rad: f32) -> f32 {
     let m = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let q = posture(LocomotionMode::Walking);
-    let mut w = SimWorld::new(
+    let walking = LocomotionMode::Walking;
+    let mut w = standing_world(
         &m,
         Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        MassRandomisation::default(),
+        walking,
+        [0.0; 3],
         PhysicsConfig::default(),
     );
-    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
-    w.set_command(hold_frame(&q, LocomotionMode::Walking));
     for _ in 0..50 {
         w.step_tick();
     }

@@ -1,12 +1,12 @@
 //! The seat accelerometer (`sim_core::seat`): where it sits and what it reads.
 
 use controller::layout::LocomotionMode;
-use rapier3d::math::{Pose, Vector};
+use rapier3d::math::Vector;
 use sim_core::robot::{MassRandomisation, RobotModel, ShapeModel, default_urdf_path};
 use sim_core::seat::{SEAT_POINT_BASE_M, SeatAccelerometer};
-use sim_core::spawn::{hold_frame, place_on_ground, posture};
+use sim_core::spawn::{flat_world, standing_world};
 use sim_core::terrain::Terrain;
-use sim_core::world::{GRAVITY_M_S2, PhysicsConfig, SimWorld};
+use sim_core::world::{GRAVITY_M_S2, PhysicsConfig};
 
 fn model() -> RobotModel {
     RobotModel::from_urdf_file(&default_urdf_path()).expect("the fixture's URDF")
@@ -38,17 +38,8 @@ fn the_seat_point_is_the_top_of_the_chairs_seat_under_the_passenger() {
 fn at_rest_the_seat_reads_gravity_upwards_once_per_physics_step() {
     let m = model();
     let config = PhysicsConfig::default();
-    let q = posture(LocomotionMode::Walking);
-    let mut w = SimWorld::new(
-        &m,
-        Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        MassRandomisation::default(),
-        config,
-    );
-    place_on_ground(&mut w, 0.0, 0.0, 0.0, &q);
-    w.set_command(hold_frame(&q, LocomotionMode::Walking));
+    let walking = LocomotionMode::Walking;
+    let mut w = standing_world(&m, Terrain::flat(), walking, [0.0; 3], config);
     for _ in 0..150 {
         w.step_tick(); // 3 s: the drop onto the ground is over
     }
@@ -79,14 +70,6 @@ fn at_rest_the_seat_reads_gravity_upwards_once_per_physics_step() {
 #[test]
 fn the_training_world_carries_no_seat_accelerometer() {
     let m = model();
-    let q = posture(LocomotionMode::Wheeled);
-    let w = SimWorld::new(
-        &m,
-        Terrain::flat(),
-        Pose::IDENTITY,
-        &q,
-        MassRandomisation::default(),
-        PhysicsConfig::default(),
-    );
+    let w = flat_world(&m, LocomotionMode::Wheeled, MassRandomisation::default());
     assert!(w.seat.is_none());
 }
