@@ -26,9 +26,10 @@ pub const DAMP_KD_NM_S_RAD: f32 = 20.0;
 /// a safe stop's posture hold), N m s/rad: four times the policies' 5, which lets the loaded robot
 /// sway for seconds on its stiff legs; with no policy to balance it, the joints damp the sway.
 pub const POSTURE_KD_NM_S_RAD: f32 = 20.0;
-/// Wheel damping during a transformation, N m s/rad: a fortieth of the rolling servo's 40, enough to
-/// stop a free wheel spinning, too little to brake the robot, so the wheels that land while the legs
-/// carry the body backwards roll instead of skidding.
+/// Wheel damping during a transformation's move, N m s/rad: a hundredth of the rolling servo's 100.
+/// The wheels' targets are the rates at which they roll with the legs' motion ([`crate::rolling`]);
+/// this gain lets them follow those rates without holding the body against the feet (a stiffer
+/// wheel, 10 or 40, shook the seat more: `docs/design.md`, "Transformation").
 pub const TRANSFORM_WHEEL_KD_NM_S_RAD: f32 = 1.0;
 /// Longest a safe stop in wheeled mode lets the policy brake the robot (zero velocity command) before
 /// it holds the posture on braked wheels; a robot at 1 m/s stops in well under a second. A walking
@@ -639,8 +640,8 @@ fn with_posture_damping(mut out: ActuatorFrame) -> ActuatorFrame {
     out
 }
 
-/// Lowers the wheels' damping to [`TRANSFORM_WHEEL_KD_NM_S_RAD`], so they roll with the body as the
-/// legs move it over the ground instead of skidding.
+/// Lowers the wheels' damping to [`TRANSFORM_WHEEL_KD_NM_S_RAD`], so they roll at the trajectory's
+/// rates with the body as the legs move it over the ground instead of skidding.
 fn with_rolling_wheels(mut out: ActuatorFrame) -> ActuatorFrame {
     for (kd, j) in out.kd_nm_s_rad.iter_mut().zip(&JOINTS) {
         if !j.is_position() {

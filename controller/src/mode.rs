@@ -4,10 +4,12 @@
 //! mode request first holds the velocity command at zero; once the robot is slow and its contacts hold
 //! the centre of mass [`MIN_TRANSFORM_MARGIN_M`] inside their polygon, the controller takes the joints
 //! over: it settles, holding the policy's last targets (with damping, wheels braked), and waits until
-//! the robot is still and statically supported; then the joints follow a timed minimum-jerk
-//! trajectory from those targets through the crossover pose, where feet and wheels both reach the
-//! ground, to the other posture; and the new mode's policy is blended in from that posture over
-//! [`HANDOVER_TIME`]. Every tick the stance margin of the touching contacts and the joints'
+//! the robot is still and statically supported; then the joints follow timed minimum-jerk moves
+//! from those targets through the two crossover poses, one standing on the feet with the wheels
+//! just clear and one where feet and wheels both carry, to the other posture; and the new mode's
+//! policy is blended in from that posture over [`HANDOVER_TIME`]. Along the moves the wheels roll
+//! with the legs' motion ([`crate::rolling`]) and the targets cancel the legs' sag under the
+//! nominal weight ([`crate::sag`]). Every tick the stance margin of the touching contacts and the joints'
 //! tracking are checked; a joint that does not follow, or a negative margin once the legs move,
 //! aborts into a safe stop (while settling, a negative margin only holds the move back). A tick in
 //! which the fail-safe holds the targets (a transient frame or command fault) pauses the trajectory
@@ -21,6 +23,8 @@ use crate::layout::{
     JointKind, LEGS, LocomotionMode, NUM_JOINTS, NUM_POSITION_JOINTS, WALKING_POSE_RAD,
     WHEELED_POSE_RAD, joint_index,
 };
+use crate::rolling::{Anchor, body_speed_m_s, wheel_rates_rad_s};
+use crate::sag::sag_offsets_rad;
 use crate::stance::{SupportSet, TickStance};
 use crate::time::{Duration, Instant};
 
@@ -57,19 +61,33 @@ pub const HANDBACK_ANGULAR_RATE_RAD_S: f32 = 1.5;
 /// Longest a moving transformation waits, paused, for its support to come back (a push tipped the
 /// centre of mass out of the touching contacts' polygon) before it is aborted.
 pub const UNSUPPORTED_PAUSE_LIMIT: Duration = Duration::from_millis(1000);
-/// Duration of the move phase between the walking posture and the crossover pose. The feet carry the
+/// Duration of the move phase between the walking posture and the standing crossover pose. The feet carry the
 /// robot and slide 0.1 m (the walking posture's feet are 0.76 m apart front to rear, the crossover
 /// pose's 0.66 m), and the ground forces that move the body over the feet pitch it: slowly.
 pub const FEET_MOVE_TIME: Duration = Duration::from_millis(1900);
+/// Duration of the load shift between the crossover pose and the standing crossover pose: a vertical
+/// move of about 4 cm in which the wheels land under the slowly lowered body (or lift off as the
+/// feet raise it), with the body held where it is.
+pub const LOAD_SHIFT_TIME: Duration = Duration::from_millis(900);
 /// Duration of the move phase between the crossover pose and the wheeled posture (the wheels keep
-/// their 0.64 m spacing, nothing slides). With [`STILL_TIME`] and [`FEET_MOVE_TIME`] a
-/// transformation of a robot that is already still takes 3.1 s, within the reference's 4 s stop.
+/// their 0.64 m spacing, nothing slides). With [`STILL_TIME`], [`FEET_MOVE_TIME`] and
+/// [`LOAD_SHIFT_TIME`] a transformation of a robot that is already still takes 4.0 s, the
+/// reference's 4 s stop.
 pub const WHEELS_MOVE_TIME: Duration = Duration::from_millis(1100);
 
 /// How long the new mode's policy is blended in from its posture after a transformation: its
 /// targets weigh `min_jerk(t / HANDOVER_TIME)` against the posture's (`docs/design.md`,
 /// "Transformation").
 pub const HANDOVER_TIME: Duration = Duration::from_millis(500);
+
+/// The pose of the crossover end of the move phase at the `mode` end of the trajectory: the
+/// standing crossover for walking, the crossover for wheeled.
+const fn crossover_end(mode: LocomotionMode) -> [f32; NUM_JOINTS] {
+    match mode {
+        LocomotionMode::Walking => STANDING_CROSSOVER_POSE_RAD,
+        LocomotionMode::Wheeled => CROSSOVER_POSE_RAD,
+    }
+}
 
 /// The move phase's duration at the `mode` end of the trajectory.
 const fn move_time(mode: LocomotionMode) -> Duration {
@@ -89,18 +107,31 @@ const CROSSOVER_THIGH_REAR_RAD: f32 = 0.4;
 /// roll adds 0.7 cm), so the feet still carry the robot when the wheels touch.
 const CROSSOVER_CALF_ABS_RAD: f32 = -1.346;
 
+/// Absolute calf angle of the standing crossover pose, rad: the foot sphere's bottom 5 cm below the
+/// wheel's (0.35 cos(-1.25) + 0.032 = 0.1 + 0.043 m below the knee, with the hips' roll), so the feet
+/// carry the whole robot with the wheels clear of the ground under the legs' sag.
+const STANDING_CROSSOVER_CALF_ABS_RAD: f32 = -1.25;
+
 /// The pose between the postures where feet and wheels both reach the ground: thighs at
 /// `CROSSOVER_THIGH_FRONT_RAD` / `CROSSOVER_THIGH_REAR_RAD`, calves at the absolute angle
 /// `CROSSOVER_CALF_ABS_RAD` (-1.346 rad), hips and steering as in the wheeled posture (the wider track for the
 /// moment the wheels land). Every transformation stops here (zero joint velocity), so support passes
 /// between feet and wheels slowly.
-pub const CROSSOVER_POSE_RAD: [f32; NUM_JOINTS] = crossover_pose();
+pub const CROSSOVER_POSE_RAD: [f32; NUM_JOINTS] = crossover_pose(CROSSOVER_CALF_ABS_RAD);
+
+/// The crossover pose with the calves stretched to the absolute angle
+/// `STANDING_CROSSOVER_CALF_ABS_RAD` (-1.25 rad): the robot stands on its feet with the wheels
+/// just clear of the ground. A transformation moves the body over the feet only here and in the
+/// walking posture's half, and shifts the load between feet and wheels only between this pose and
+/// [`CROSSOVER_POSE_RAD`], slowly and with the body held still (`docs/design.md`, "Transformation").
+pub const STANDING_CROSSOVER_POSE_RAD: [f32; NUM_JOINTS] =
+    crossover_pose(STANDING_CROSSOVER_CALF_ABS_RAD);
 
 #[expect(
     clippy::indexing_slicing,
     reason = "a const fn evaluated into a const: an index out of range fails the build, not a tick"
 )]
-const fn crossover_pose() -> [f32; NUM_JOINTS] {
+const fn crossover_pose(calf_abs_rad: f32) -> [f32; NUM_JOINTS] {
     let mut q = WHEELED_POSE_RAD;
     let mut l = 0;
     while l < LEGS.len() {
@@ -110,7 +141,7 @@ const fn crossover_pose() -> [f32; NUM_JOINTS] {
             CROSSOVER_THIGH_REAR_RAD
         };
         q[joint_index(JointKind::Upper1, LEGS[l])] = thigh;
-        q[joint_index(JointKind::Lower, LEGS[l])] = CROSSOVER_CALF_ABS_RAD - thigh;
+        q[joint_index(JointKind::Lower, LEGS[l])] = calf_abs_rad - thigh;
         l += 1;
     }
     q
@@ -169,9 +200,12 @@ enum Phase {
         /// Since when the robot has been still.
         still_since: Option<Instant>,
     },
-    /// The posture to [`CROSSOVER_POSE_RAD`].
+    /// The posture to the crossover end of its move ([`STANDING_CROSSOVER_POSE_RAD`] from
+    /// walking, [`CROSSOVER_POSE_RAD`] from wheeled).
     ToCrossover,
-    /// [`CROSSOVER_POSE_RAD`] to the other posture.
+    /// Between the two crossover poses: the load passes between feet and wheels.
+    ShiftLoad,
+    /// The other crossover pose to the other posture.
     ToTarget,
 }
 
@@ -198,11 +232,13 @@ pub enum Plan {
         /// Zero the velocity command.
         hold_still: bool,
     },
-    /// Send these joint targets (rad; wheels rad/s, zero) from the transformation's trajectory.
+    /// Send these joint targets (rad; wheels rad/s, the rates at which they roll with the legs'
+    /// motion, [`crate::rolling`]) from the transformation's trajectory.
     Trajectory {
         /// Targets.
         targets: [f32; NUM_JOINTS],
-        /// `true` while the legs move the body over the ground (the wheels should roll freely);
+        /// `true` while the legs move the body over the ground (the wheels roll at their targets
+        /// with a light damping);
         /// `false` while settling (wheels braked).
         moving: bool,
     },
@@ -245,6 +281,15 @@ fn tilted(frame: &SensorFrame) -> bool {
 pub(crate) fn min_jerk(tau: f32) -> f32 {
     let t = tau.clamp(0.0, 1.0);
     t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+}
+
+/// The rate of [`min_jerk`] per unit of progress at `tau` (0 outside 0 to 1).
+pub(crate) fn min_jerk_rate(tau: f32) -> f32 {
+    if (0.0..=1.0).contains(&tau) {
+        30.0 * tau * tau * (1.0 - tau) * (1.0 - tau)
+    } else {
+        0.0
+    }
 }
 
 /// The share of `length` that has passed from `start` to `now` (0 before `start`, unclamped).
@@ -295,7 +340,7 @@ impl ModeManager {
                 Phase::ToCrossover => {
                     min_jerk(progress(now, t.phase_start, move_time(self.mode))) < HANDBACK_PROGRESS
                 }
-                Phase::ToTarget => false,
+                Phase::ShiftLoad | Phase::ToTarget => false,
             })
     }
 
@@ -348,11 +393,17 @@ impl ModeManager {
             )
             && stance.margin_m(support_set(self.mode)) >= MIN_TRANSFORM_MARGIN_M
         {
+            // The settle holds the policy's last position targets on braked wheels.
+            let mut start_targets = *last_targets;
+            start_targets
+                .iter_mut()
+                .skip(NUM_POSITION_JOINTS)
+                .for_each(|w| *w = 0.0);
             let t = Transform {
                 to: other(self.mode),
                 phase: Phase::Settle { still_since: None },
                 phase_start: now,
-                start_targets: *last_targets,
+                start_targets,
                 held_since: None,
                 unsupported_since: None,
             };
@@ -406,8 +457,17 @@ impl ModeManager {
             // The settle holds the last targets: it moves nothing (`docs/design.md`,
             // "Transformation").
             Phase::Settle { .. } => (t.start_targets, t.start_targets, Duration::ZERO),
-            Phase::ToCrossover => (t.start_targets, CROSSOVER_POSE_RAD, move_time(self.mode)),
-            Phase::ToTarget => (CROSSOVER_POSE_RAD, posture(t.to), move_time(t.to)),
+            Phase::ToCrossover => (
+                t.start_targets,
+                crossover_end(self.mode),
+                move_time(self.mode),
+            ),
+            Phase::ShiftLoad => (
+                crossover_end(self.mode),
+                crossover_end(t.to),
+                LOAD_SHIFT_TIME,
+            ),
+            Phase::ToTarget => (crossover_end(t.to), posture(t.to), move_time(t.to)),
         };
         let tau = progress(now, t.phase_start, length);
         if let Phase::Settle { still_since } = t.phase
@@ -417,22 +477,39 @@ impl ModeManager {
             return plan;
         }
         if tau >= 1.0 {
-            return self.next_phase(t, now, to);
+            return match self.next_phase(t, now, to) {
+                // The next phase's first targets, this tick (its offsets and wheel rates included).
+                Plan::Trajectory { .. } if self.transform.is_some() => {
+                    let next = self.transform.unwrap_or(t);
+                    self.follow(now, stance, next, last_targets)
+                }
+                plan => plan,
+            };
         }
         self.transform = Some(t);
-        let s = min_jerk(tau);
-        let mut targets = [0.0; NUM_JOINTS];
-        for ((out, a), b) in targets
-            .iter_mut()
-            .zip(&from)
-            .zip(&to)
-            .take(NUM_POSITION_JOINTS)
-        {
-            *out = a + s * (b - a);
-        }
+        let (sag_weight, feet_share, anchor) = self.loads(&t, min_jerk(tau));
+        let targets = move_targets(&from, &to, tau, length, sag_weight, feet_share, anchor);
         Plan::Trajectory {
             targets,
             moving: !matches!(t.phase, Phase::Settle { .. }),
+        }
+    }
+
+    /// How the robot's weight rests during `t`'s phase at blend `s`: the weight of the sag
+    /// offsets (faded in from the start's targets and out into the posture the policy takes over
+    /// from), the share of the weight on the feet, and what stays in place on the ground. The feet
+    /// carry the robot between the walking posture and the standing crossover pose, the wheels
+    /// alone between the crossover pose and the wheeled posture; the load shift between the two
+    /// crossover poses moves the body up or down only, held where it is.
+    fn loads(&self, t: &Transform, s: f32) -> (f32, f32, Anchor) {
+        let from_walking = self.mode == LocomotionMode::Walking;
+        let on_feet = |yes: bool| if yes { 1.0 } else { 0.0 };
+        let anchor = |feet: bool| if feet { Anchor::Feet } else { Anchor::Body };
+        match t.phase {
+            Phase::Settle { .. } => (0.0, 0.0, Anchor::Body),
+            Phase::ToCrossover => (s, on_feet(from_walking), anchor(from_walking)),
+            Phase::ShiftLoad => (1.0, if from_walking { 1.0 - s } else { s }, Anchor::Body),
+            Phase::ToTarget => (1.0 - s, on_feet(!from_walking), anchor(!from_walking)),
         }
     }
 
@@ -454,7 +531,7 @@ impl ModeManager {
                         && (!slow(frame, HANDBACK_SPEED_M_S, HANDBACK_ANGULAR_RATE_RAD_S)
                             || tilted(frame))
                 }
-                Phase::ToTarget => false,
+                Phase::ShiftLoad | Phase::ToTarget => false,
             }
     }
 
@@ -475,8 +552,13 @@ impl ModeManager {
         }
         t.held_since = Some(now);
         self.transform = Some(t);
+        let mut targets = *last_targets;
+        targets
+            .iter_mut()
+            .skip(NUM_POSITION_JOINTS)
+            .for_each(|w| *w = 0.0);
         Plan::Trajectory {
-            targets: *last_targets,
+            targets,
             moving: true,
         }
     }
@@ -529,7 +611,8 @@ impl ModeManager {
     fn next_phase(&mut self, mut t: Transform, now: Instant, reached: [f32; NUM_JOINTS]) -> Plan {
         let next = match t.phase {
             Phase::Settle { .. } => Phase::ToCrossover,
-            Phase::ToCrossover => Phase::ToTarget,
+            Phase::ToCrossover => Phase::ShiftLoad,
+            Phase::ShiftLoad => Phase::ToTarget,
             Phase::ToTarget => {
                 self.mode = t.to;
                 self.transform = None;
@@ -546,6 +629,45 @@ impl ModeManager {
     }
 }
 
+/// The targets of a minimum-jerk move from `from` to `to` over `length`, at progress `tau` (0 to
+/// 1): the position joints on the blend with `sag_weight` of the sag offsets for `feet_share` of
+/// the weight on the feet ([`crate::sag`]), and the wheels at the rates that roll them with the
+/// move, `anchor` held in place ([`crate::rolling`]).
+fn move_targets(
+    from: &[f32; NUM_JOINTS],
+    to: &[f32; NUM_JOINTS],
+    tau: f32,
+    length: Duration,
+    sag_weight: f32,
+    feet_share: f32,
+    anchor: Anchor,
+) -> [f32; NUM_JOINTS] {
+    let s = min_jerk(tau);
+    let s_rate_per_s = min_jerk_rate(tau) / length.as_secs_f32().max(f32::MIN_POSITIVE);
+    let mut targets = [0.0; NUM_JOINTS];
+    let mut rates = [0.0; NUM_JOINTS];
+    for (((out, rate), a), b) in targets
+        .iter_mut()
+        .zip(&mut rates)
+        .zip(from)
+        .zip(to)
+        .take(NUM_POSITION_JOINTS)
+    {
+        *out = a + s * (b - a);
+        *rate = s_rate_per_s * (b - a);
+    }
+    let sag = sag_offsets_rad(&targets, feet_share);
+    for (out, o) in targets.iter_mut().zip(sag).take(NUM_POSITION_JOINTS) {
+        *out += sag_weight * o;
+    }
+    let body_m_s = body_speed_m_s(&targets, &rates, anchor);
+    let wheels = wheel_rates_rad_s(&targets, &rates, body_m_s);
+    for (out, w) in targets.iter_mut().skip(NUM_POSITION_JOINTS).zip(wheels) {
+        *out = w;
+    }
+    targets
+}
+
 /// A transformation held (paused) since some tick resumes now: its phase's clock moves on by the
 /// pause, and a settle waits for stillness again.
 fn resume_after_hold(t: &mut Transform, now: Instant) {
@@ -560,11 +682,8 @@ fn resume_after_hold(t: &mut Transform, now: Instant) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::stance::{foot_centre_m, wheel_centre_m};
-
-    /// Radius of the foot sphere and of the wheel, m (`fixtures/quadruped_wheelchair.urdf`).
-    const FOOT_RADIUS_M: f32 = 0.032;
-    const WHEEL_RADIUS_M: f32 = 0.1;
+    use crate::layout::JOINTS;
+    use crate::stance::{FOOT_RADIUS_M, WHEEL_RADIUS_M, foot_centre_m, wheel_centre_m};
 
     #[test]
     fn stance_crossover_has_feet_just_below_the_wheels() {
@@ -577,6 +696,37 @@ mod tests {
                 "{leg:?}: foot {foot} wheel {wheel}"
             );
         }
+    }
+
+    #[test]
+    fn standing_crossover_has_the_wheels_clear_of_the_ground_and_only_the_calves_differ() {
+        for leg in LEGS {
+            let foot = foot_centre_m(leg, &STANDING_CROSSOVER_POSE_RAD)[2] - FOOT_RADIUS_M;
+            let wheel = wheel_centre_m(leg, &STANDING_CROSSOVER_POSE_RAD)[2] - WHEEL_RADIUS_M;
+            let gap = wheel - foot;
+            assert!(
+                (0.04..0.06).contains(&gap),
+                "{leg:?}: foot {foot} wheel {wheel}"
+            );
+        }
+        for (j, (a, b)) in STANDING_CROSSOVER_POSE_RAD
+            .iter()
+            .zip(&CROSSOVER_POSE_RAD)
+            .enumerate()
+        {
+            assert_eq!(a == b, JOINTS[j].kind != JointKind::Lower, "joint {j}");
+        }
+    }
+
+    #[test]
+    fn minimum_jerk_rate_is_the_slope_of_the_blend() {
+        for k in 1..20 {
+            let tau = k as f32 / 20.0;
+            let slope = (min_jerk(tau + 1e-3) - min_jerk(tau - 1e-3)) / 2e-3;
+            assert!((min_jerk_rate(tau) - slope).abs() < 1e-2, "{tau}");
+        }
+        assert_eq!(min_jerk_rate(-0.1), 0.0);
+        assert_eq!(min_jerk_rate(1.1), 0.0);
     }
 
     #[test]

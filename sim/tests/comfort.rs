@@ -1,6 +1,6 @@
 //! The ride-comfort protocol (`sim::comfort`) with the shipped student: what each kind of ride
-//! records, that it records at the physics rate, that a ride repeats bit for bit, and the paper's
-//! comparison (rolling rides more smoothly than walking).
+//! records, that it records at the physics rate, that a ride repeats bit for bit, the paper's
+//! comparison (rolling rides more smoothly than walking), and the transformations' ride.
 
 use sim::comfort::protocol::named;
 use sim::comfort::{Ride, RideEnd, RideFigures, RideOptions, ride};
@@ -82,6 +82,18 @@ fn a_transformation_is_recorded_from_its_request_to_a_second_after_the_new_mode(
     assert!((r.window_s[0] - 3.0).abs() < 1e-9, "{:?}", r.window_s);
     let length = r.window_s[1] - r.window_s[0];
     assert!((2.0..10.0).contains(&length), "{length}");
+}
+
+#[test]
+fn both_transformations_ride_below_seven_tenths_of_a_metre_per_second_squared() {
+    // 0.80 to wheeled and 0.86 to walking with braked wheels, no load shift and no sag offsets;
+    // 0.62 and 0.58 with them (`docs/design.md`, "Transformation").
+    for name in ["transform-to-wheeled", "transform-to-walking"] {
+        let f = RideFigures::of(&ride_named(name, &RideOptions::default()));
+        assert_eq!(f.end, RideEnd::Done);
+        assert!(f.exposure.total_m_s2 < 0.7, "{name}: {f:?}");
+        assert!(f.peak_jerk_m_s3 < 90.0, "{name}: {f:?}");
+    }
 }
 
 #[test]

@@ -15,10 +15,14 @@ use controller::layout::{
     WHEELED_POSE_RAD,
 };
 use controller::mode::{
-    FEET_MOVE_TIME, HANDOVER_TIME, ModeState, STILL_TIME, UNSUPPORTED_PAUSE_LIMIT, WHEELS_MOVE_TIME,
+    CROSSOVER_POSE_RAD, FEET_MOVE_TIME, HANDOVER_TIME, LOAD_SHIFT_TIME, ModeState, STILL_TIME,
+    UNSUPPORTED_PAUSE_LIMIT, WHEELS_MOVE_TIME,
 };
 use controller::time::{CONTROL_PERIOD, Duration, Instant};
-use controller::{DAMP_KD_NM_S_RAD, DEAD_KNEE_UPPER1_RAD, KNEEL_TIME, SAFE_STOP_BRAKE_TIME};
+use controller::{
+    DAMP_KD_NM_S_RAD, DEAD_KNEE_UPPER1_RAD, KNEEL_TIME, SAFE_STOP_BRAKE_TIME,
+    TRANSFORM_WHEEL_KD_NM_S_RAD,
+};
 use tqw_tests::LoadedPolicy;
 
 /// A loaded robot's share per contact, N (107 kg over four corners).
@@ -667,6 +671,47 @@ fn a_walking_stop_keeps_a_healthy_policy_balancing_past_the_brake_time() {
 }
 
 #[test]
+fn the_wheels_roll_with_the_legs_while_a_transformation_moves_them() {
+    let p = student();
+    let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
+    s.run_for(ms(200), &idle(WHEELED));
+    // Settling: the wheels are braked.
+    let out = s.tick(&idle(WALKING));
+    assert_eq!(out.status.state, ModeState::Transforming);
+    assert_eq!(out.wheel_velocity_target_rad_s, [0.0; 4]);
+    let start = out.position_target_rad;
+    // The move to the crossover pose swings each thigh from where the policy left it, under a body
+    // held in place: its knee and its wheel's centre move the other way over the ground, so each
+    // wheel's joint turns against its thigh's swing, on a light damping, and stops at the pose.
+    let swing: [f32; NUM_LEGS] =
+        core::array::from_fn(|l| (CROSSOVER_POSE_RAD[4 + l] - start[4 + l]).signum());
+    let mut fastest = 0.0f32;
+    let mut ticks = 0u64;
+    while ticks < 200 {
+        let out = s.tick(&idle(WALKING));
+        ticks += 1;
+        let w = out.wheel_velocity_target_rad_s;
+        for (r, dir) in w.iter().zip(swing) {
+            assert!(r * dir <= 1e-6, "tick {ticks}: {w:?}");
+            fastest = fastest.max(r.abs());
+        }
+        if fastest > 0.0 && w.iter().all(|&r| r.abs() < 1e-3) {
+            break;
+        }
+        let kd = &out.kd_nm_s_rad[NUM_POSITION_JOINTS..];
+        if fastest > 0.0 {
+            assert_eq!(kd, &[TRANSFORM_WHEEL_KD_NM_S_RAD; 4]);
+        }
+    }
+    assert!(fastest > 0.5, "{fastest} rad/s at most");
+    let planned = (STILL_TIME + WHEELS_MOVE_TIME).total_micros() / CONTROL_PERIOD.total_micros();
+    assert!(
+        ticks.abs_diff(planned) <= 3,
+        "still after {ticks} ticks, the settle and the move take {planned}"
+    );
+}
+
+#[test]
 fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     let p = student();
     let mut s = Story::new(p.controller(), WHEELED_POSE_RAD);
@@ -694,7 +739,7 @@ fn a_mode_request_transforms_once_still_and_switches_the_one_hot_at_the_end() {
     let (a, b) = (started.unwrap(), finished.unwrap());
     let ticks = |d: Duration| (d.total_micros() / CONTROL_PERIOD.total_micros()) as u32;
     assert_eq!(a, 1, "transforming from the request on");
-    let planned = ticks(STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
+    let planned = ticks(STILL_TIME + FEET_MOVE_TIME + LOAD_SHIFT_TIME + WHEELS_MOVE_TIME);
     assert!(
         b.abs_diff(planned) <= 3,
         "took {b} ticks, planned {planned}"
@@ -812,7 +857,7 @@ fn a_transient_fault_mid_transformation_pauses_it_and_it_finishes_late() {
         resume_step <= largest_step && resume_step > 0.0,
         "{resume_step} rad after a pause, {largest_step} rad at most otherwise"
     );
-    let planned = ticks(STILL_TIME + FEET_MOVE_TIME + WHEELS_MOVE_TIME);
+    let planned = ticks(STILL_TIME + FEET_MOVE_TIME + LOAD_SHIFT_TIME + WHEELS_MOVE_TIME);
     let b = finished.expect("the transformation finished");
     assert!(
         b.abs_diff(planned + 6) <= 3,
@@ -890,7 +935,10 @@ fn support_lost_briefly_mid_transformation_pauses_it_and_it_resumes() {
         max_gap(&out.position_target_rad, &held) > 0.0,
         "moving again"
     );
-    let out = s.run_for(FEET_MOVE_TIME + WHEELS_MOVE_TIME, &idle(WALKING));
+    let out = s.run_for(
+        FEET_MOVE_TIME + LOAD_SHIFT_TIME + WHEELS_MOVE_TIME,
+        &idle(WALKING),
+    );
     assert_eq!(
         (out.status.state, out.status.mode),
         (ModeState::Walking, WALKING)

@@ -28,6 +28,11 @@ const LOWER_ORIGIN_M: [f32; 3] = [0.0, 0.0, -0.35];
 /// Foot centre in the calf frame, m.
 const FOOT_CENTRE_M: [f32; 3] = [0.0, 0.0, -0.35];
 
+/// Radius of the knee wheel, m (the URDF's wheel cylinder, REFERENCE 1.3).
+pub const WHEEL_RADIUS_M: f32 = 0.1;
+/// Radius of the foot sphere, m (the URDF's foot collision sphere, the B2's).
+pub const FOOT_RADIUS_M: f32 = 0.032;
+
 /// Centre of mass of base (30 kg at the origin), chair (7 kg at (-0.02, 0, 0.32)) and nominal
 /// passenger (50 kg at (0.02, 0, 0.5)) in the base frame, m: the URDF's inertial origins, weighted by
 /// mass. The legs (20 kg, symmetric) are left out as the stance check's specification says.

@@ -13,7 +13,8 @@ mod polygon;
 mod support;
 
 pub use kinematics::{
-    CONTACT_FORCE_THRESHOLD_N, NOMINAL_COM_M, foot_centre_m, support_points, wheel_centre_m,
+    CONTACT_FORCE_THRESHOLD_N, FOOT_RADIUS_M, NOMINAL_COM_M, WHEEL_RADIUS_M, foot_centre_m,
+    support_points, wheel_centre_m,
 };
 pub use polygon::{MAX_CONTACTS, NO_SUPPORT_MARGIN_M, support_margin_m};
 pub use support::{Stance, SupportSet, TickStance, evaluate};

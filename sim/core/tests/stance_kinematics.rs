@@ -3,7 +3,9 @@
 //! URDF's inertial origins.
 
 use controller::layout::{JOINTS, LEGS, NUM_JOINTS};
-use controller::stance::{NOMINAL_COM_M, foot_centre_m, wheel_centre_m};
+use controller::stance::{
+    FOOT_RADIUS_M, NOMINAL_COM_M, WHEEL_RADIUS_M, foot_centre_m, wheel_centre_m,
+};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim_core::robot::{RobotModel, default_urdf_path};
@@ -37,6 +39,16 @@ fn foot_and_wheel_centres_match_the_urdf_at_random_joint_angles() {
     }
     // f32 forward kinematics of two different chains of rotations: 1e-5 m is rounding only.
     assert!(worst < 1e-5, "largest difference {worst} m");
+}
+
+#[test]
+fn foot_and_wheel_radii_match_the_urdf() {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let balls = model.contact_balls(&[0.0; NUM_JOINTS]);
+    for (l, _) in LEGS.iter().enumerate() {
+        assert_eq!(balls[l].1, FOOT_RADIUS_M);
+        assert_eq!(balls[4 + l].1, WHEEL_RADIUS_M);
+    }
 }
 
 #[test]
