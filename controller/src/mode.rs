@@ -507,7 +507,15 @@ impl ModeManager {
         let anchor = |feet: bool| if feet { Anchor::Feet } else { Anchor::Body };
         match t.phase {
             Phase::Settle { .. } => (0.0, 0.0, Anchor::Body),
-            Phase::ToCrossover => (s, on_feet(from_walking), anchor(from_walking)),
+            // From walking, the offsets wait until the walking policy can no longer take the robot
+            // back: a push in the hand-back window meets the policy's own legs, not straightened
+            // ones (4 falls in 100 pushed transformations with the offsets from the start, 1 without).
+            Phase::ToCrossover if from_walking => (
+                ((s - HANDBACK_PROGRESS) / (1.0 - HANDBACK_PROGRESS)).clamp(0.0, 1.0),
+                1.0,
+                Anchor::Feet,
+            ),
+            Phase::ToCrossover => (s, 0.0, Anchor::Body),
             Phase::ShiftLoad => (1.0, if from_walking { 1.0 - s } else { s }, Anchor::Body),
             Phase::ToTarget => (1.0 - s, on_feet(!from_walking), anchor(!from_walking)),
         }

@@ -6,6 +6,7 @@ use controller::mode::ModeState;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use crate::comfort::course::area_rides;
 use crate::course::{
     COURSE_STOPPED_AFTER_S, COURSE_TIME_LIMIT_S, CourseEnd, CourseOptions, CourseSummary,
     CourseSwitcher, goal_command, mode_agreement,
@@ -17,6 +18,7 @@ use crate::staircase::{
 use experts::walking::WalkingExpert;
 use sim_core::closed_loop::{ClosedLoop, FallCause, TraceRow};
 use sim_core::passenger::PassengerConfig;
+use sim_core::seat::SeatAccelerometer;
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
 use sim_core::sensors::SensorNoise;
@@ -350,7 +352,11 @@ pub fn run_with_progress(
         s.mode = LocomotionMode::Walking;
     }
     let masses = options.passenger.draw_masses(&mut rng);
-    let world = world_at(model, s.terrain, s.mode, s.start, masses, options.physics);
+    let mut world = world_at(model, s.terrain, s.mode, s.start, masses, options.physics);
+    // The course's ride is measured at the seat, per area (`comfort::course`).
+    if kind == ScenarioKind::Course {
+        world.seat = Some(SeatAccelerometer::new());
+    }
     let controller = controller::Controller::new(policy.policy()).with_initial_mode(s.mode);
     let mut cl = ClosedLoop::new(
         world,
@@ -363,6 +369,7 @@ pub fn run_with_progress(
     let ticks = (s.duration_s / tick_s).round() as usize;
     let mut switcher = CourseSwitcher::new(s.mode, walking_only);
     let mut rows = Vec::with_capacity(ticks);
+    let mut seat = Vec::new();
     let mut ending = Ending::default();
     let mut stopped_ticks = 0usize;
     let mut flights = s.stairs.map(FlightTracker::new);
@@ -371,6 +378,9 @@ pub fn run_with_progress(
         progress(tick, ticks);
         let command = command_now(kind, options, s.course_row_x, &mut switcher, &cl);
         let row = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
+        if let Some(accelerometer) = cl.world.seat.as_mut() {
+            seat.push(accelerometer.take());
+        }
         let stopped = row.status.action >= controller::failsafe::Action::SafeStop;
         stopped_ticks = if stopped { stopped_ticks + 1 } else { 0 };
         let stopped_long = stopped_ticks as f64 * tick_s >= COURSE_STOPPED_AFTER_S;
@@ -414,7 +424,11 @@ pub fn run_with_progress(
         course_difficulty: s.course_difficulty,
         passenger_kg: masses.passenger_kg,
     };
-    let summary = context.summary(&rows, ending, flights.as_ref());
+    let seat_rate_hz = f64::from(options.physics.substeps) / tick_s;
+    let mut summary = context.summary(&rows, ending, flights.as_ref());
+    if let Some(course) = summary.course.as_mut() {
+        course.ride = area_rides(&rows, &seat, seat_rate_hz);
+    }
     RunResult { rows, summary }
 }
 
@@ -466,6 +480,7 @@ impl RunContext {
                 goal_time_s: ending.goal_time_s,
                 fall_terrain: fall_row.and_then(|r| course_column_at(r.base_m[1])),
                 mode_agreement: mode_agreement(rows),
+                ride: Vec::new(),
             });
         }
         summary

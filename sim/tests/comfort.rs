@@ -87,7 +87,7 @@ fn a_transformation_is_recorded_from_its_request_to_a_second_after_the_new_mode(
 #[test]
 fn both_transformations_ride_below_seven_tenths_of_a_metre_per_second_squared() {
     // 0.80 to wheeled and 0.86 to walking with braked wheels, no load shift and no sag offsets;
-    // 0.62 and 0.58 with them (`docs/design.md`, "Transformation").
+    // 0.66 and 0.58 with them (`docs/design.md`, "Transformation").
     for name in ["transform-to-wheeled", "transform-to-walking"] {
         let f = RideFigures::of(&ride_named(name, &RideOptions::default()));
         assert_eq!(f.end, RideEnd::Done);

@@ -272,6 +272,15 @@ fn print_course_summary(s: &Summary) {
         "mode per area {} (ticks in the recommended mode)",
         m.join(" ")
     );
+    let ride: Vec<String> = c
+        .ride
+        .iter()
+        .map(|r| format!("{} {:?} {:.2}", r.area, r.mode, r.a_v_m_s2))
+        .collect();
+    println!(
+        "seat a_v      {} m/s^2 (area, mode, ISO 2631-1 vibration total over the area's ride, its start and stop included)",
+        ride.join(", ")
+    );
 }
 
 /// `--seeds A..B`: the course over a batch of seeds.

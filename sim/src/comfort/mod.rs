@@ -2,6 +2,7 @@
 //! each with a seat accelerometer at the physics rate, ISO 2631-1's figures of what the seat
 //! measured, and the report (`sim comfort`).
 
+pub mod course;
 pub mod figures;
 pub mod iso2631;
 pub mod protocol;

@@ -11,6 +11,8 @@ use controller::layout::LocomotionMode;
 use sim_core::closed_loop::{ClosedLoop, TraceRow};
 use sim_core::terrain::{COURSE_AREAS, COURSE_GOAL_Y_M, SubTerrain};
 
+use crate::comfort::course::AreaRide;
+
 /// The course's time limit, s. The reference gives 75 s; a robot that is slow but does not fall must
 /// not fail for it (the paper puts no fall above speed): 300 s takes the course's 40 m of walking
 /// areas at 0.2 m/s, its 24 m of wheeled areas at 1 m/s and its 8 mode switches at up to 6 s each.
@@ -87,6 +89,8 @@ pub struct CourseSummary {
     pub fall_terrain: Option<SubTerrain>,
     /// Per area, the fraction of its ticks spent in the recommended mode (NaN: none there).
     pub mode_agreement: Vec<f32>,
+    /// The seat's ride per area, start and stop included ([`crate::comfort::course`]).
+    pub ride: Vec<AreaRide>,
 }
 
 impl CourseSummary {
@@ -224,15 +228,20 @@ pub(crate) fn goal_command(
     }
 }
 
+/// The index into [`COURSE_AREAS`] of the area a base at `y_m` (along the course) is in.
+pub fn area_at(y_m: f32) -> usize {
+    COURSE_AREAS
+        .iter()
+        .rposition(|a| y_m >= a.y_start_m)
+        .unwrap_or(0)
+}
+
 /// Per course area, the fraction of the ticks spent there in the area's recommended mode (NaN
 /// where the run never was).
 pub(crate) fn mode_agreement(rows: &[TraceRow]) -> Vec<f32> {
     let mut per_area = vec![(0u32, 0u32); COURSE_AREAS.len()];
     for r in rows {
-        let area = COURSE_AREAS
-            .iter()
-            .rposition(|a| r.base_m[1] >= a.y_start_m)
-            .unwrap_or(0);
+        let area = area_at(r.base_m[1]);
         per_area[area].1 += 1;
         if r.status.mode == COURSE_AREAS[area].mode {
             per_area[area].0 += 1;
