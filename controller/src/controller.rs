@@ -13,7 +13,7 @@ use crate::layout::{
 use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
 use crate::pipeline::Pipeline;
 use crate::policy::{Policy, PolicyError};
-use crate::ramp::CommandRamp;
+use crate::ramp::{self, CommandRamp};
 use crate::safe_stop::{self, StopPhase};
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
 use crate::status::{Status, StepFault};
@@ -75,8 +75,9 @@ pub struct Controller<'w> {
 
 // Everything kept between ticks, the parameters borrowed, not included: a pipeline, a mode manager
 // (a transformation's start targets), a safe-stop posture, the stuck-joint check's window (0.35 KiB),
-// the dead-drive check's last four targets (0.4 KiB), about 1.5 KiB.
-const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1536);
+// the dead-drive check's last four targets (0.4 KiB), the command ramp's velocity and rate: about
+// 1.5 KiB.
+const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1600);
 
 impl<'w> Controller<'w> {
     /// A controller running `policy` with the default frame and velocity limits. A teacher stays in
@@ -371,7 +372,14 @@ impl<'w> Controller<'w> {
         } else {
             command.velocity()
         };
-        let command = command.with_velocity(self.ramp.step(target));
+        // A stop the fail-safe latched brakes as firmly as it always has; the rider's own commands
+        // ramp gently.
+        let limits = if self.failsafe.latched().is_some() {
+            &ramp::STOP_LIMITS
+        } else {
+            &ramp::RIDE_LIMITS
+        };
+        let command = command.with_velocity(self.ramp.step(target, limits));
         let obs = self.pipeline.observation(valid, &command, mode);
         let mut raw = [0.0; MAX_ACTION_DIM];
         let ran = policy.infer(obs.as_slice(), &mut raw);

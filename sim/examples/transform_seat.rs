@@ -1,7 +1,8 @@
 //! Where a transformation's seat vibration comes from: the shipped student stands 2 s, is asked
-//! for the other mode, and every 20 ms tick prints the controller's state, the base's height,
-//! roll and pitch, the front-left leg's thigh, calf and wheel (target and measured), the front and rear feet's and knee wheels' loads and the
-//! seat's specific force (the tick's mean and its largest deviation from 1 g on x and z).
+//! for the other mode, and every 20 ms tick prints the controller's state, the base's height, roll
+//! and pitch, the front-left leg's thigh, calf and wheel (target and measured), the front and rear
+//! feet's and knee wheels' loads and the seat's specific force (the tick's mean and its largest
+//! deviation from 1 g on x and z).
 //!
 //! `cargo run --release -p sim --example transform_seat -- [walking|wheeled] [seed]` (the mode it
 //! starts in; `walking` by default).
@@ -49,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let controller = Controller::new(policy.policy()).with_initial_mode(from);
     let mut cl = ClosedLoop::new(world, controller, SensorNoise::NONE, passenger, seed);
     println!(
-        "t_s state z_m pitch_rad vx_m_s fl_thigh_target fl_thigh fl_calf_target fl_calf fl_wheel_target_rad_s fl_wheel_rad_s front_feet_n rear_feet_n front_wheels_n rear_wheels_n sx_mean sz_mean |sx|max |sz-g|max"
+        "t_s state z_m roll_rad pitch_rad vx_m_s fl_thigh_target fl_thigh fl_calf_target fl_calf fl_wheel_target_rad_s fl_wheel_rad_s front_feet_n rear_feet_n front_wheels_n rear_wheels_n sx_mean sz_mean |sx|max |sz-g|max"
     );
     for tick in 0..400 {
         let t_s = cl.world.time_s();

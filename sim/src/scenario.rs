@@ -18,9 +18,9 @@ use crate::staircase::{
 use experts::walking::WalkingExpert;
 use sim_core::closed_loop::{ClosedLoop, FallCause, TraceRow};
 use sim_core::passenger::PassengerConfig;
-use sim_core::seat::SeatAccelerometer;
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
+use sim_core::seat::SeatAccelerometer;
 use sim_core::sensors::SensorNoise;
 use sim_core::spawn::{actuator_frame, world_at};
 use sim_core::terrain::{

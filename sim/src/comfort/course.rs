@@ -42,7 +42,11 @@ pub struct AreaRide {
 /// `i`, at `sample_rate_hz`. An area's stretch is its longest run of ticks with the base inside it
 /// and the controller driving its mode's policy, from [`SETTLE_S`] into the run on; areas with a
 /// stretch under [`MIN_AREA_RIDE_S`] are left out.
-pub fn area_rides(rows: &[TraceRow], seat: &[Vec<SeatSample>], sample_rate_hz: f64) -> Vec<AreaRide> {
+pub fn area_rides(
+    rows: &[TraceRow],
+    seat: &[Vec<SeatSample>],
+    sample_rate_hz: f64,
+) -> Vec<AreaRide> {
     let in_area = |r: &TraceRow| {
         let area = area_at(r.base_m[1]);
         let mode = COURSE_AREAS[area].mode;

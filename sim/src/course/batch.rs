@@ -189,15 +189,28 @@ impl CourseBatch {
     /// The goal times of the successful runs at the median, the 90th percentile and the maximum, s
     /// (nearest rank; `None` without a successful run).
     pub fn goal_time_quantiles_s(&self) -> Option<[f64; 3]> {
-        let mut t: Vec<f64> = self
+        quantiles(
+            self.runs
+                .iter()
+                .filter(|s| s.course.end == CourseEnd::Goal)
+                .filter_map(|s| s.course.goal_time_s)
+                .collect(),
+        )
+    }
+
+    /// The seat's vibration total over the `mode` areas' rides of every run
+    /// ([`crate::comfort::course`]) at the median, the 90th percentile and the maximum, m/s^2, and
+    /// how many rides (`None` without one).
+    pub fn area_ride_quantiles_m_s2(&self, mode: LocomotionMode) -> Option<([f64; 3], usize)> {
+        let a_v: Vec<f64> = self
             .runs
             .iter()
-            .filter(|s| s.course.end == CourseEnd::Goal)
-            .filter_map(|s| s.course.goal_time_s)
+            .flat_map(|s| &s.course.ride)
+            .filter(|r| r.mode == mode)
+            .map(|r| r.a_v_m_s2)
             .collect();
-        t.sort_by(f64::total_cmp);
-        let rank = |q: f64| t[((q * t.len() as f64).ceil() as usize).clamp(1, t.len()) - 1];
-        (!t.is_empty()).then(|| [rank(0.5), rank(0.9), rank(1.0)])
+        let n = a_v.len();
+        quantiles(a_v).map(|q| (q, n))
     }
 
     /// The `n` worst runs, to replay with `--seed`: the runs that did not reach the goal, least
@@ -256,6 +269,14 @@ struct CourseRecord {
     fall_driven_by: &'static str,
     fall_cause: &'static str,
     time_s: f64,
+}
+
+/// The median, the 90th percentile and the maximum of `values` (nearest rank; `None` when empty).
+fn quantiles(mut values: Vec<f64>) -> Option<[f64; 3]> {
+    values.sort_by(f64::total_cmp);
+    let rank =
+        |q: f64| values[((q * values.len() as f64).ceil() as usize).clamp(1, values.len()) - 1];
+    (!values.is_empty()).then(|| [rank(0.5), rank(0.9), rank(1.0)])
 }
 
 fn mode_name(mode: Option<LocomotionMode>) -> &'static str {
@@ -421,6 +442,15 @@ impl fmt::Display for BatchFigures<'_> {
                 f,
                 "goal time            median {median:.1} s, 90th percentile {p90:.1} s, max {max:.1} s"
             )?;
+        }
+        for mode in [LocomotionMode::Wheeled, LocomotionMode::Walking] {
+            if let Some(([median, p90, max], n)) = batch.area_ride_quantiles_m_s2(mode) {
+                writeln!(
+                    f,
+                    "seat a_v, {:<10} median {median:.2}, 90th percentile {p90:.2}, max {max:.2} m/s^2 over {n} area rides (start and stop included)",
+                    mode_name(Some(mode)),
+                )?;
+            }
         }
         let worst: Vec<String> = batch
             .worst_runs(WORST_LISTED)
