@@ -693,30 +693,26 @@ mod tests {
     use crate::layout::JOINTS;
     use crate::stance::{FOOT_RADIUS_M, WHEEL_RADIUS_M, foot_centre_m, wheel_centre_m};
 
-    #[test]
-    fn stance_crossover_has_feet_just_below_the_wheels() {
+    /// How far each foot's bottom reaches below its wheel's in `pose`, m, is within `range`.
+    fn assert_feet_below_wheels(pose: &[f32; NUM_JOINTS], range: core::ops::Range<f32>) {
         for leg in LEGS {
-            let foot = foot_centre_m(leg, &CROSSOVER_POSE_RAD)[2] - FOOT_RADIUS_M;
-            let wheel = wheel_centre_m(leg, &CROSSOVER_POSE_RAD)[2] - WHEEL_RADIUS_M;
-            let gap = wheel - foot;
+            let foot = foot_centre_m(leg, pose)[2] - FOOT_RADIUS_M;
+            let wheel = wheel_centre_m(leg, pose)[2] - WHEEL_RADIUS_M;
             assert!(
-                (0.01..0.02).contains(&gap),
+                range.contains(&(wheel - foot)),
                 "{leg:?}: foot {foot} wheel {wheel}"
             );
         }
     }
 
     #[test]
+    fn stance_crossover_has_feet_just_below_the_wheels() {
+        assert_feet_below_wheels(&CROSSOVER_POSE_RAD, 0.01..0.02);
+    }
+
+    #[test]
     fn standing_crossover_has_the_wheels_clear_of_the_ground_and_only_the_calves_differ() {
-        for leg in LEGS {
-            let foot = foot_centre_m(leg, &STANDING_CROSSOVER_POSE_RAD)[2] - FOOT_RADIUS_M;
-            let wheel = wheel_centre_m(leg, &STANDING_CROSSOVER_POSE_RAD)[2] - WHEEL_RADIUS_M;
-            let gap = wheel - foot;
-            assert!(
-                (0.04..0.06).contains(&gap),
-                "{leg:?}: foot {foot} wheel {wheel}"
-            );
-        }
+        assert_feet_below_wheels(&STANDING_CROSSOVER_POSE_RAD, 0.04..0.06);
         for (j, (a, b)) in STANDING_CROSSOVER_POSE_RAD
             .iter()
             .zip(&CROSSOVER_POSE_RAD)
