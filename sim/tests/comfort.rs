@@ -122,3 +122,45 @@ fn a_climb_is_recorded_between_the_flights_foot_and_the_landing() {
     assert!(f.max_roll_pitch_rad[1] > 0.2, "{f:?}");
     assert!(f.duration_s > 3.0, "{f:?}");
 }
+
+#[test]
+fn the_courses_wheeled_areas_ride_under_the_action_value_with_their_starts_and_stops() {
+    use controller::layout::LocomotionMode;
+    use sim::scenario::{RunOptions, ScenarioKind, run};
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).expect("the fixture's URDF");
+    let policy = PolicyData::load(&default_policy_path().0).expect("the shipped student");
+    let result = run(
+        ScenarioKind::Course,
+        &model,
+        &policy,
+        &RunOptions::default(),
+    );
+    let course = result.summary.course.expect("a course summary");
+    let wheeled: Vec<_> = course
+        .ride
+        .iter()
+        .filter(|r| r.mode == LocomotionMode::Wheeled)
+        .collect();
+    // Seed 1 reaches the goal: the first area and the three between walking areas (the last is
+    // shorter than the measure's 3 s).
+    assert_eq!(
+        wheeled.iter().map(|r| r.area).collect::<Vec<_>>(),
+        [0, 2, 4, 6],
+        "{course:?}"
+    );
+    for r in &wheeled {
+        // Each rolls most of its 6 m area from standing to standing (the first from 2 s into the
+        // run to its stop, 1 m short of the first walking area: 2.5 m).
+        assert!(r.distance_m > 2.0 && r.distance_m < 6.0, "{r:?}");
+        // 0.43-0.51 m/s^2 with the fail-safe's 1 m/s^2 for every command; 0.10-0.31 with the
+        // rider's ramp (`docs/design.md`, "Command ramp").
+        assert!(r.a_v_m_s2 < 0.315, "{r:?}");
+    }
+    for r in course
+        .ride
+        .iter()
+        .filter(|r| r.mode == LocomotionMode::Walking)
+    {
+        assert!(r.a_v_m_s2 > 1.0, "walking rides worse than rolling: {r:?}");
+    }
+}
