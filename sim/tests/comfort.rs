@@ -124,7 +124,7 @@ fn a_climb_is_recorded_between_the_flights_foot_and_the_landing() {
 }
 
 #[test]
-fn the_courses_wheeled_areas_ride_under_the_action_value_with_their_starts_and_stops() {
+fn the_courses_wheeled_areas_ride_not_uncomfortably_with_their_starts_and_stops() {
     use controller::layout::LocomotionMode;
     use sim::scenario::{RunOptions, ScenarioKind, run};
     let model = RobotModel::from_urdf_file(&default_urdf_path()).expect("the fixture's URDF");
