@@ -26,14 +26,16 @@ pub struct RampLimits {
     pub yaw_jerk_rad_s3: f32,
 }
 
-/// The rider's limits: 0.5 m/s^2 and 1 m/s^3, so a start to 1 m/s or a stop from it takes 2.5 s
-/// and 1.25 m. A passenger's discomfort follows the acceleration more than the jerk; ISO 2631-1's
+/// The rider's limits: 0.5 m/s^2 and 1 m/s^3, so a start to 1 m/s or a stop from it takes 2.4 s
+/// and 1.2 m. A passenger's discomfort follows the acceleration more than the jerk; ISO 2631-1's
 /// weighting passes a one-second pulse of 1 m/s^2 almost whole (`docs/design.md`, "Command ramp").
+/// The yaw rate keeps the stop's limits: it closes the operator's heading loop, and a slower yaw
+/// ramp let the course's robot drift on its stairs.
 pub const RIDE_LIMITS: RampLimits = RampLimits {
     linear_accel_m_s2: 0.5,
     linear_jerk_m_s3: 1.0,
-    yaw_accel_rad_s2: 1.0,
-    yaw_jerk_rad_s3: 2.0,
+    yaw_accel_rad_s2: 2.0,
+    yaw_jerk_rad_s3: f32::INFINITY,
 };
 
 /// The fail-safe stop's limits: 1 m/s^2 without a jerk limit, a stop from 1 m/s in a second and
@@ -166,7 +168,11 @@ mod tests {
             let v = ramp.step(target, &RIDE_LIMITS);
             for axis in 0..3 {
                 let rate = (v[axis] - last[axis]) / dt;
-                let (a, j) = if axis == 2 { (1.0, 2.0) } else { (0.5, 1.0) };
+                let (a, j) = if axis == 2 {
+                    (2.0, f32::INFINITY)
+                } else {
+                    (0.5, 1.0)
+                };
                 assert!(rate.abs() <= a + 1e-4, "tick {k} axis {axis}: {rate}");
                 // The last step onto the target may drop the rate to zero at once.
                 if v[axis] != target[axis] {

@@ -74,7 +74,7 @@ fn hash_outputs(outputs: &[ActuatorFrame]) -> u64 {
 /// The scripted run's output hash with the shipped untrained student. It changes only if the
 /// controller's arithmetic, layout or fixture changes; the firmware must reproduce it too.
 /// After an intended change, print it with `cargo test -p tqw-tests --test controller_step -- --nocapture`.
-const SCRIPTED_HASH: u64 = 0x1d1d_c26c_afe9_0d09;
+const SCRIPTED_HASH: u64 = 0xb3d5_c754_e959_d67b;
 
 #[test]
 fn same_inputs_same_bits() {
