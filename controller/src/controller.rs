@@ -372,10 +372,12 @@ impl<'w> Controller<'w> {
         } else {
             command.velocity()
         };
-        // A stop the fail-safe latched brakes as firmly as it always has; the rider's own commands
-        // ramp gently.
+        // A stop the fail-safe latched brakes as firmly as it always has, and so does the walking
+        // policy; the rolling rider's commands ramp gently.
         let limits = if self.failsafe.latched().is_some() {
             &ramp::STOP_LIMITS
+        } else if mode == LocomotionMode::Walking {
+            &ramp::WALKING_LIMITS
         } else {
             &ramp::RIDE_LIMITS
         };

@@ -4,9 +4,10 @@
 //! ramp"). Powered wheelchairs limit their acceleration for the rider in the same way; PX4 shapes its
 //! velocity setpoints with a jerk limit for the same reason.
 //!
-//! Two sets of limits: [`RIDE_LIMITS`] for the operator's commands (and the mode manager's hold
-//! before a transformation), gentle for the rider; [`STOP_LIMITS`] while the fail-safe stops the
-//! robot, as firm as before the rider's limits existed, so a stop is no longer than it was.
+//! Three sets of limits: [`RIDE_LIMITS`] for the operator's commands while rolling (and the mode
+//! manager's hold before a transformation from wheeled), gentle for the rider; [`WALKING_LIMITS`]
+//! while walking and [`STOP_LIMITS`] while the fail-safe stops the robot, as firm as before the
+//! rider's limits existed.
 //!
 //! Only [`crate::Controller`] ramps; a trainer's environments feed the command straight to the
 //! [`crate::Pipeline`], so the policies learn the raw command's steps and act here on gentler ones.
@@ -26,7 +27,7 @@ pub struct RampLimits {
     pub yaw_jerk_rad_s3: f32,
 }
 
-/// The rider's limits: 0.5 m/s^2 and 1 m/s^3, so a start to 1 m/s or a stop from it takes 2.4 s
+/// The rolling rider's limits: 0.5 m/s^2 and 1 m/s^3, so a start to 1 m/s or a stop from it takes 2.4 s
 /// and 1.2 m. A passenger's discomfort follows the acceleration more than the jerk; ISO 2631-1's
 /// weighting passes a one-second pulse of 1 m/s^2 almost whole (`docs/design.md`, "Command ramp").
 /// The yaw rate keeps the stop's limits: it closes the operator's heading loop, and a slower yaw
@@ -37,6 +38,11 @@ pub const RIDE_LIMITS: RampLimits = RampLimits {
     yaw_accel_rad_s2: 2.0,
     yaw_jerk_rad_s3: f32::INFINITY,
 };
+
+/// The walking policy's limits, the same as the stop's: a gentler ramp while walking gave the
+/// course fewer goals on its stairs (`docs/design.md`, "Command ramp"), and the trot's own
+/// touch-downs, not the command, decide a walking ride's comfort.
+pub const WALKING_LIMITS: RampLimits = STOP_LIMITS;
 
 /// The fail-safe stop's limits: 1 m/s^2 without a jerk limit, a stop from 1 m/s in a second and
 /// half a metre.
