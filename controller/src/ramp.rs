@@ -83,7 +83,8 @@ fn axis_step(
     };
     let wanted = braking.min(max_rate).copysign(error);
     let jerk_step = max_jerk * dt_s;
-    let new_rate = wanted.clamp(rate - jerk_step, rate + jerk_step);
+    // `max` / `min`, not `clamp`: `clamp` asserts its bounds, a panic path the linker proof finds.
+    let new_rate = wanted.max(rate - jerk_step).min(rate + jerk_step);
     let new_value = value + new_rate * dt_s;
     if (target - new_value) * error <= 0.0 {
         (target, 0.0)
