@@ -664,9 +664,12 @@ fn move_targets(
         *out = a + s * (b - a);
         *rate = s_rate_per_s * (b - a);
     }
-    let sag = sag_offsets_rad(&targets, feet_share);
-    for (out, o) in targets.iter_mut().zip(sag).take(NUM_POSITION_JOINTS) {
-        *out += sag_weight * o;
+    // The offsets cost 16 forward kinematics: skipped while faded out.
+    if sag_weight > 0.0 {
+        let sag = sag_offsets_rad(&targets, feet_share);
+        for (out, o) in targets.iter_mut().zip(sag).take(NUM_POSITION_JOINTS) {
+            *out += sag_weight * o;
+        }
     }
     let body_m_s = body_speed_m_s(&targets, &rates, anchor);
     let wheels = wheel_rates_rad_s(&targets, &rates, body_m_s);
