@@ -1,6 +1,7 @@
 //! Where a comfort ride's vibration lies: the seat's specific force on one axis of one protocol
 //! condition, raw and weighted, per one-third-octave band from 0.5 to 100 Hz (`docs/design.md`,
-//! "Ride comfort"). The shipped student, seed 1, a 60 s record.
+//! "Ride comfort"). The shipped student (or, with a third argument `expert`, the walking expert),
+//! seed 1, a 60 s record.
 //!
 //! `cargo run --release -p sim --example comfort_bands -- roll-iso-a-1.0 2` (axis 0 x, 1 y, 2 z)
 
@@ -13,11 +14,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let name = args.next().unwrap_or_else(|| "roll-iso-a-1.0".into());
     let axis: usize = args.next().map_or(Ok(2), |s| s.parse())?;
+    let driver = match args.next().as_deref() {
+        Some("expert") => sim::scenario::Driver::WalkingExpert,
+        _ => sim::scenario::Driver::Controller,
+    };
     let condition = named(&name).ok_or("unknown condition (sim comfort --list)")?;
     let model = RobotModel::from_urdf_file(&default_urdf_path())?;
     let policy = PolicyData::load(&default_policy_path().0)?;
     let options = RideOptions {
         record_s: 60.0,
+        driver,
         ..RideOptions::default()
     };
     let r = ride(&model, &policy, condition, &options);

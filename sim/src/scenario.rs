@@ -316,7 +316,7 @@ fn command_now(
 
 /// One tick under `command`, driven by the controller or, for [`Driver::WalkingExpert`], by
 /// `expert` in its place.
-fn drive(
+pub(crate) fn drive(
     cl: &mut ClosedLoop<'_>,
     driver: Driver,
     expert: &mut WalkingExpert,

@@ -1,9 +1,11 @@
 //! The ride-comfort protocol (`sim::comfort`) with the shipped student: what each kind of ride
 //! records, that it records at the physics rate, that a ride repeats bit for bit, the paper's
-//! comparison (rolling rides more smoothly than walking), and the transformations' ride.
+//! comparison (rolling rides more smoothly than walking), and the transformations' ride; and the
+//! walking expert's flat walk.
 
 use sim::comfort::protocol::named;
 use sim::comfort::{Ride, RideEnd, RideFigures, RideOptions, ride};
+use sim::scenario::Driver;
 use sim_core::policy_io::{PolicyData, default_policy_path};
 use sim_core::robot::{RobotModel, default_urdf_path};
 
@@ -59,6 +61,20 @@ fn rolling_rides_more_smoothly_than_walking_on_every_axis() {
         assert!(r < w, "axis {k}: rolling {r}, walking {w}");
     }
     assert!(walk.exposure.total_m_s2 > 0.3, "{walk:?}");
+}
+
+#[test]
+fn the_walking_expert_walks_flat_ground_within_the_comfort_target() {
+    // Its swings clear flat ground by 4 cm (`GaitParams::flat_step_height_m`): the swing legs'
+    // reaction at the trot's 5.6 Hz is most of what the seat feels, and with the 8 cm it keeps
+    // near steps its flat walk gave 1.5 m/s^2.
+    let options = RideOptions {
+        driver: Driver::WalkingExpert,
+        ..short()
+    };
+    let walk = RideFigures::of(&ride_named("walk-flat-0.5", &options));
+    assert_eq!(walk.end, RideEnd::Done);
+    assert!(walk.exposure.total_m_s2 < 0.8, "{walk:?}");
 }
 
 #[test]

@@ -1,10 +1,11 @@
-//! `sim comfort`: the ride-comfort protocol with the shipped student (or `--policy`), every
-//! condition or the named ones, over one or more seeds.
+//! `sim comfort`: the ride-comfort protocol with the shipped student (or `--policy`, or the walking
+//! expert), every condition or the named ones, over one or more seeds.
 
 use std::path::PathBuf;
 
 use rayon::prelude::*;
 use sim::comfort::{PROTOCOL, Ride, RideFigures, RideOptions, ride};
+use sim::scenario::Driver;
 use sim_core::SimError;
 use sim_core::robot::RobotModel;
 
@@ -28,6 +29,10 @@ pub struct ComfortArgs {
     record_s: f64,
     #[command(flatten)]
     policy: PolicyArgs,
+    /// Drive with the privileged walking expert instead of the controller (the walking conditions
+    /// only: the student's teacher, to compare the clone with what it was cloned from).
+    #[arg(long)]
+    expert: bool,
     /// Run folder (default: runs/comfort).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -49,7 +54,10 @@ pub fn run(model: &RobotModel, args: &ComfortArgs) -> Result<(), SimError> {
         return Ok(());
     }
     let conditions: Vec<_> = if args.conditions.is_empty() {
-        PROTOCOL.iter().collect()
+        PROTOCOL
+            .iter()
+            .filter(|c| !args.expert || c.expert_can_ride())
+            .collect()
     } else {
         args.conditions
             .iter()
@@ -60,11 +68,31 @@ pub fn run(model: &RobotModel, args: &ComfortArgs) -> Result<(), SimError> {
             })
             .collect::<Result<_, _>>()?
     };
+    if let Some(c) = conditions
+        .iter()
+        .find(|c| args.expert && !c.expert_can_ride())
+    {
+        return Err(SimError::Config(format!(
+            "the walking expert cannot ride '{}' (it walks and does not transform)",
+            c.name
+        )));
+    }
     if args.record_s.is_nan() || args.record_s <= 0.0 {
         return Err(SimError::Config("--record-s must be positive".into()));
     }
     let seeds = sim::course::batch::parse_seeds(&args.seeds).map_err(SimError::Config)?;
     let policy = args.policy.load()?;
+    let (driver, driven_by) = if args.expert {
+        (
+            Driver::WalkingExpert,
+            "the walking expert (privileged)".to_string(),
+        )
+    } else {
+        (
+            Driver::Controller,
+            format!("the controller with `{}`", policy.path.display()),
+        )
+    };
     let jobs: Vec<(usize, u64)> = (0..conditions.len())
         .flat_map(|i| seeds.clone().map(move |s| (i, s)))
         .collect();
@@ -80,6 +108,7 @@ pub fn run(model: &RobotModel, args: &ComfortArgs) -> Result<(), SimError> {
             let options = RideOptions {
                 seed,
                 record_s: args.record_s,
+                driver,
                 ..RideOptions::default()
             };
             let r = ride(model, &policy.data, conditions[i], &options);
@@ -95,7 +124,7 @@ pub fn run(model: &RobotModel, args: &ComfortArgs) -> Result<(), SimError> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("runs/comfort"));
-    sim::comfort::report::write_report(&out, &figures, &plotted, &policy.path)?;
+    sim::comfort::report::write_report(&out, &figures, &plotted, &driven_by)?;
     print!("{}", sim::comfort::report::markdown_table(&figures));
     println!();
     print!("{}", sim::comfort::report::targets_table(&figures));

@@ -73,6 +73,13 @@ pub struct Condition {
     pub manoeuvre: Manoeuvre,
 }
 
+impl Condition {
+    /// Whether the walking expert can ride it: it walks, and a transformation is the controller's.
+    pub fn expert_can_ride(&self) -> bool {
+        self.mode == LocomotionMode::Walking && self.manoeuvre != Manoeuvre::Transform
+    }
+}
+
 const fn condition(
     name: &'static str,
     mode: LocomotionMode,

@@ -177,7 +177,7 @@ pub fn write_report(
     dir: &Path,
     figures: &[RideFigures],
     plotted: &[Ride],
-    policy: &Path,
+    driver: &str,
 ) -> Result<(), SimError> {
     create_dir(dir)?;
     let table = markdown_table(figures);
@@ -199,14 +199,13 @@ pub fn write_report(
     }
     let seeds: std::collections::BTreeSet<u64> = figures.iter().map(|f| f.seed).collect();
     let report = format!(
-        "# Ride comfort\n\nPolicy `{}`; seeds {:?}. The seat's specific force at every physics step, \
+        "# Ride comfort\n\nDriven by {}; seeds {:?}. The seat's specific force at every physics step, \
          weighted as ISO 2631-1 weights a seated person's vibration (`W_d` on x and y, `W_k` on z, \
          axis factors 1) over the measured part of each ride (`docs/design.md`, \"Ride comfort\"). \
          Figures are means over the seeds; `comfort.csv` has every ride.\n\n{table}\n\
          ## Targets\n\n{targets}\n## Wheelchairs\n\n{anchors}\n## Weighted seat acceleration \
          (first seed)\n\n{plots}",
-        policy.display(),
-        seeds,
+        driver, seeds,
     );
     write_file(&dir.join("report.md"), report)
 }

@@ -7,10 +7,12 @@ use controller::failsafe::Action;
 use controller::frame::Command;
 use controller::layout::LocomotionMode;
 use controller::mode::ModeState;
+use experts::walking::WalkingExpert;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::protocol::{Condition, Ground, Manoeuvre};
+use crate::scenario::{Driver, drive};
 use crate::staircase::{
     START_BEFORE_FOOT_M, StaircaseOptions, staircase_command, staircase_terrain,
 };
@@ -71,11 +73,14 @@ pub struct RideOptions {
     pub noise: SensorNoise,
     /// Physics settings (the seat is sampled at their physics rate).
     pub physics: PhysicsConfig,
+    /// What drives the robot: the controller with the policy, or the privileged walking expert
+    /// (walking conditions only: it cannot transform, [`Condition::expert_can_ride`]).
+    pub driver: Driver,
 }
 
 impl Default for RideOptions {
     /// Seed 1, [`STEADY_RECORD_S`] records, the nominal passenger, no sensor noise, the default
-    /// physics.
+    /// physics, the controller driving.
     fn default() -> Self {
         Self {
             seed: 1,
@@ -83,6 +88,7 @@ impl Default for RideOptions {
             passenger: PassengerConfig::NOMINAL,
             noise: SensorNoise::NONE,
             physics: PhysicsConfig::default(),
+            driver: Driver::Controller,
         }
     }
 }
@@ -344,6 +350,7 @@ pub fn ride(
         options.passenger,
         options.seed,
     );
+    let mut expert = WalkingExpert::default();
     let mut samples = Vec::new();
     let mut window_s = [f64::NAN; 2];
     let mut path_m = 0.0f64;
@@ -362,7 +369,7 @@ pub fn ride(
             break RideEnd::TimeLimit;
         }
         let command = schedule.command(t_s, y, yaw);
-        let row = cl.tick(&command);
+        let row = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
         let tick_samples = cl
             .world
             .seat

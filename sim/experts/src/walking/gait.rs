@@ -41,6 +41,11 @@ use sim_core::world::{GRAVITY_M_S2, SimWorld};
 pub struct GaitParams {
     /// Clearance of the swing apex above the higher of lift-off and touch-down, m (0.08).
     pub step_height_m: f32,
+    /// The same over flat ground (no rise of `FLAT_RELIEF_M` between neighbouring samples near the
+    /// body, `largest_rise_near_m`, nor along the swing above its lower end), m (0.04). The swing legs' vertical motion is what the seat
+    /// feels most while walking on flat ground: their reaction on the body at the trot's 5.6 Hz
+    /// touch-down rate, where ISO 2631-1's `W_k` weights most (`docs/design.md`, "Ride comfort").
+    pub flat_step_height_m: f32,
     /// Raibert's velocity feedback on the foothold, s (0.05).
     pub velocity_feedback_s: f32,
     /// Gain from the velocity error to the planar force, 1/s (3: about a third of a second).
@@ -127,6 +132,7 @@ impl Default for GaitParams {
     fn default() -> Self {
         Self {
             step_height_m: 0.08,
+            flat_step_height_m: 0.04,
             velocity_feedback_s: 0.05,
             velocity_gain_per_s: 6.0,
             yaw_rate_gain_nm_s_rad: 80.0,
@@ -157,8 +163,8 @@ impl Default for GaitParams {
 
 impl GaitParams {
     /// The expert as the shipped walking teacher was cloned from it (before the swings down a
-    /// tread, the stair speed and gain, the steeper pitch up a flight and the forward search off
-    /// edges): for
+    /// tread, the stair speed and gain, the steeper pitch up a flight, the forward search off
+    /// edges and the lower swings on flat ground): for
     /// comparing that clone with its expert.
     pub fn as_first_cloned() -> Self {
         Self {
@@ -168,6 +174,7 @@ impl GaitParams {
             terrain_pitch_gain: 0.75,
             max_terrain_pitch_rad: 0.3,
             edges_toward_motion: false,
+            flat_step_height_m: Self::default().step_height_m,
             ..Self::default()
         }
     }
@@ -254,8 +261,9 @@ impl WalkingExpert {
         let pitch_target_rad = self.pitch_target_rad(world, pose.translation, heading);
         let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
         let walking = clock.gait() == Gait::Walk;
-        let (command, velocity_gain_per_s) =
-            self.limited_command(world, pose.translation, heading, command, walking);
+        let rise_near_m = largest_rise_near_m(world, pose.translation, heading);
+        let near_steps = rise_near_m > STEP_RISE_M;
+        let (command, velocity_gain_per_s) = self.limited_command(command, walking, near_steps);
         let timing = clock.timing();
         let period_s = f32::from(timing.period_ticks) * CONTROL_TICK_S;
         let swing_s = f32::from(timing.period_ticks - timing.stance_ticks) * CONTROL_TICK_S;
@@ -311,6 +319,7 @@ impl WalkingExpert {
             swing_s,
             stance_s: period_s - swing_s,
             walking,
+            flat_near: rise_near_m < FLAT_RELIEF_M,
         };
         let legs = LegPlan {
             ahead,
@@ -393,15 +402,13 @@ impl WalkingExpert {
             .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_down_rad)
     }
 
-    /// The command within the gait's limits (the walk's, and the stairs' near steps) and the
-    /// velocity loop's gain there, 1/s.
+    /// The command within the gait's limits (the walk's, and the stairs' where `near_steps`) and
+    /// the velocity loop's gain there, 1/s.
     fn limited_command(
         &self,
-        world: &SimWorld,
-        position: Vector,
-        heading: Rotation,
         command: [f32; 3],
         walking: bool,
+        near_steps: bool,
     ) -> ([f32; 3], f32) {
         let gait = self.gait;
         let mut max_command = gait.max_command;
@@ -412,8 +419,7 @@ impl WalkingExpert {
         if walking {
             cap(gait.walk_max_speed_m_s);
         }
-        let on_stairs =
-            gait.stair_max_speed_m_s < gait.max_command[0] && steps_near(world, position, heading);
+        let on_stairs = gait.stair_max_speed_m_s < gait.max_command[0] && near_steps;
         if on_stairs {
             cap(gait.stair_max_speed_m_s);
         }
@@ -513,7 +519,14 @@ impl WalkingExpert {
         } else {
             from.z.max(to.z)
         };
-        let apex = gait.step_height_m + top - base_z;
+        // The low clearance only over flat ground, away from steps.
+        let flat = plan.flat_near && top - from.z.min(to.z) < FLAT_RELIEF_M;
+        let clearance = if flat {
+            gait.flat_step_height_m
+        } else {
+            gait.step_height_m
+        };
+        let apex = clearance + top - base_z;
         p.z = base_z + apex * (core::f32::consts::PI * s_next).sin();
         (p, to)
     }
@@ -596,20 +609,32 @@ fn smoothstep(s: f32) -> f32 {
     s * s * (3.0 - 2.0 * s)
 }
 
-/// Whether the ground near the body has a step: along the heading from [`STEP_LOOK_BEHIND_M`]
-/// behind the base to [`STEP_LOOK_AHEAD_M`] ahead, on the middle line and both feet's lines, two
-/// neighbouring samples differ by more than [`STEP_RISE_M`].
-fn steps_near(world: &SimWorld, base: Vector, heading: Rotation) -> bool {
+/// The largest rise between neighbouring terrain samples near the body, m: along the heading from
+/// [`STEP_LOOK_BEHIND_M`] behind the base to [`STEP_LOOK_AHEAD_M`] ahead, on the middle line and both
+/// feet's lines. Above [`STEP_RISE_M`] a step is near; below [`FLAT_RELIEF_M`] the ground is flat.
+fn largest_rise_near_m(world: &SimWorld, base: Vector, heading: Rotation) -> f32 {
     let n = ((STEP_LOOK_AHEAD_M + STEP_LOOK_BEHIND_M) / PATH_SAMPLE_M).round() as usize;
     let half_width = foot_m(LEGS[0], &WALKING_POSE_RAD)[1].abs();
-    [-half_width, 0.0, half_width].iter().any(|&y_m| {
+    let mut largest = 0.0f32;
+    for y_m in [-half_width, 0.0, half_width] {
         let height = |k: usize| {
             let x_m = -STEP_LOOK_BEHIND_M + k as f32 * PATH_SAMPLE_M;
             let p = base + heading * Vector::new(x_m, y_m, 0.0);
             world.terrain.height_at(p.x, p.y)
         };
-        (0..n).any(|k| (height(k + 1) - height(k)).abs() > STEP_RISE_M)
-    })
+        let mut last = height(0);
+        for k in 1..=n {
+            let h = height(k);
+            largest = largest.max((h - last).abs());
+            last = h;
+        }
+    }
+    largest
+}
+
+/// Whether the ground near the body has a step ([`largest_rise_near_m`] above [`STEP_RISE_M`]).
+fn steps_near(world: &SimWorld, base: Vector, heading: Rotation) -> bool {
+    largest_rise_near_m(world, base, heading) > STEP_RISE_M
 }
 
 /// A walk's stance foot pressed by less than this is unloaded, N (held where it is, not swept back
@@ -692,6 +717,9 @@ struct SwingPlan {
     stance_s: f32,
     /// Whether the gait is the walk (its own edge margins).
     walking: bool,
+    /// Whether the ground near the body is flat ([`largest_rise_near_m`] under
+    /// [`FLAT_RELIEF_M`]): a swing over flat ground may keep [`GaitParams::flat_step_height_m`].
+    flat_near: bool,
 }
 
 /// How far inside its limits a planned joint angle stays, rad.
@@ -784,6 +812,11 @@ fn highest_along(world: &SimWorld, from: Vector, to: Vector, radius_m: f32) -> f
         })
         .fold(f32::NEG_INFINITY, f32::max)
 }
+
+/// The most the ground rises between neighbouring samples near the body, and along a swing above
+/// the lower of its lift-off and touch-down, for the swing to count as over flat ground
+/// ([`GaitParams::flat_step_height_m`]), m.
+const FLAT_RELIEF_M: f32 = 0.02;
 
 /// Spacing of the terrain samples along a swing, m (a fraction of the 0.45 m box cell and of the
 /// 0.3 m stair step).
