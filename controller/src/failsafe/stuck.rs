@@ -8,8 +8,13 @@
 //! [`STUCK_TARGET_TRAVEL_RAD`] within the window while its measured position travelled at most
 //! [`STUCK_POSITION_TRAVEL_RAD`]; a wheel is stuck when its speed target stayed above
 //! [`STUCK_WHEEL_TARGET_RAD_S`] for the whole window while it never turned faster than
-//! [`STUCK_WHEEL_SPEED_RAD_S`]. A joint found stuck stays reported until [`StuckJointCheck::clear`]
-//! (a reset): a jam does not heal by itself. Detection takes one to two windows.
+//! [`STUCK_WHEEL_SPEED_RAD_S`]. A position joint is found stuck when two windows in a row judge it
+//! so, a wheel when one window does; a joint found stuck stays reported until
+//! [`StuckJointCheck::clear`] (a reset): a jam does not heal by itself. One window is not enough for a
+//! leg joint: as the policy settles into a stand, a loaded calf pressing its foot into the ground can
+//! be asked for 0.3 rad more within a window and not move (once in 1,000 runs of the long course,
+//! `docs/design.md`, "Fault injection"), while a joint jammed mid-stride fails every window.
+//! Detection takes two to three windows for a leg joint, one to two for a wheel.
 //!
 //! Not seen, by design: a joint jammed where it is asked to stay (a leg joint while rolling or
 //! standing still, whose target does not move) - it is harmless until the joint is asked to move, and
@@ -107,11 +112,13 @@ impl Followed {
     }
 }
 
-/// The stuck-joint check's state: the current window and the joints found stuck.
+/// The stuck-joint check's state: the current window, the joints the last window judged stuck, and
+/// the joints found stuck.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StuckJointCheck {
     started: Option<Instant>,
     followed: [Followed; NUM_JOINTS],
+    suspect: [bool; NUM_JOINTS],
     stuck: [bool; NUM_JOINTS],
 }
 
@@ -127,6 +134,7 @@ impl StuckJointCheck {
         Self {
             started: None,
             followed: [Followed::at(0.0, 0.0); NUM_JOINTS],
+            suspect: [false; NUM_JOINTS],
             stuck: [false; NUM_JOINTS],
         }
     }
@@ -161,29 +169,40 @@ impl StuckJointCheck {
                 }
                 let elapsed = now.checked_since(started);
                 if elapsed.is_some_and(|d| d.total_micros() >= STUCK_WINDOW.total_micros()) {
-                    for (j, (stuck, followed)) in
-                        self.stuck.iter_mut().zip(&self.followed).enumerate()
+                    for (j, ((stuck, suspect), followed)) in self
+                        .stuck
+                        .iter_mut()
+                        .zip(&mut self.suspect)
+                        .zip(&self.followed)
+                        .enumerate()
                     {
-                        *stuck |= if j < NUM_POSITION_JOINTS {
-                            followed.position_stuck()
+                        // A position joint twice in a row; a wheel asked to turn throughout a
+                        // window that never did is locked at once.
+                        let (judged, confirmed) = if j < NUM_POSITION_JOINTS {
+                            let judged = followed.position_stuck();
+                            (judged, judged && *suspect)
                         } else {
-                            followed.wheel_stuck()
+                            let judged = followed.wheel_stuck();
+                            (judged, judged)
                         };
+                        *stuck |= confirmed;
+                        *suspect = judged;
                     }
                     self.started = None;
                 } else if elapsed.is_none() {
-                    // Time went backwards: start the window over.
-                    self.started = None;
+                    // Time went backwards: start over.
+                    self.interrupt();
                 }
             }
         }
         self.any_stuck()
     }
 
-    /// Ends the current window without judging it (the joints stopped following these targets: a
-    /// stop, a damped robot, a missing frame).
+    /// Ends the current window without judging it, and forgets the last window's judgement (the
+    /// joints stopped following these targets: a stop, a damped robot, a missing frame).
     pub fn interrupt(&mut self) {
         self.started = None;
+        self.suspect = [false; NUM_JOINTS];
     }
 
     /// Whether any joint has been found stuck.
@@ -267,7 +286,7 @@ mod tests {
     }
 
     #[test]
-    fn a_jammed_thigh_is_found_within_two_windows_and_stays_found() {
+    fn a_jammed_thigh_is_found_within_three_windows_and_stays_found() {
         let (found, check) = run(200, 0.0, |t, k| {
             let (mut q, qd) = following(t, k);
             if k >= 60 {
@@ -276,7 +295,7 @@ mod tests {
             (q, qd)
         });
         let found = found.expect("found");
-        assert!((60..=60 + 2 * 25).contains(&found), "tick {found}");
+        assert!((60 + 25..=60 + 3 * 26).contains(&found), "tick {found}");
         let stuck = check.stuck();
         assert!(stuck[THIGH]);
         assert_eq!(stuck.iter().filter(|&&s| s).count(), 1);
@@ -304,9 +323,23 @@ mod tests {
         };
         let (found, check) = run(200, 10.0, locked);
         let found = found.expect("found");
-        assert!((30..=30 + 2 * 25).contains(&found), "tick {found}");
+        assert!((30..=30 + 2 * 26).contains(&found), "tick {found}");
         assert!(check.stuck()[WHEEL]);
         let (found, _) = run(200, 0.0, locked);
+        assert_eq!(found, None);
+    }
+
+    #[test]
+    fn one_window_in_which_a_joint_did_not_follow_is_not_a_jam() {
+        // A loaded calf asked for more as the robot settles into a stand: its target sweeps while
+        // it stays for one whole window (the second: ticks 26-51), then it follows again.
+        let (found, _) = run(300, 0.0, |t, k| {
+            let (mut q, qd) = following(t, k);
+            if (26..52).contains(&k) {
+                q[THIGH] = WALKING_POSE_RAD[THIGH];
+            }
+            (q, qd)
+        });
         assert_eq!(found, None);
     }
 
@@ -321,7 +354,9 @@ mod tests {
         check.clear();
         assert!(!check.any_stuck());
         check.update(Instant::ZERO, &valid, &targets);
+        check.suspect[THIGH] = true;
         check.interrupt();
         assert_eq!(check.started, None);
+        assert_eq!(check.suspect, [false; NUM_JOINTS]);
     }
 }
