@@ -127,6 +127,8 @@ pub struct Summary {
     pub fault_ticks: u32,
     /// Ticks per fail-safe action (none, warn, hold, safe stop, damp).
     pub action_ticks: [u32; 5],
+    /// The first tick on which the fail-safe stopped the robot (a safe stop or worse), if any.
+    pub first_stop: Option<StopEvent>,
     /// Transformations the mode manager completed.
     pub transformations: u32,
     /// Passenger mass, kg.
@@ -157,6 +159,24 @@ pub struct Fall {
     pub mode: LocomotionMode,
     /// What drove the joints (the fail-safe's stop often starts just before the body lands).
     pub state: ModeState,
+}
+
+/// The fail-safe's first stop in a run: when, and the condition that raised it. The stop latches,
+/// so this is the stop a latched-stop ending (or a fall that follows a stop) comes from.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StopEvent {
+    /// Simulated time of the first tick at [`controller::failsafe::Action::SafeStop`] or above, s.
+    pub time_s: f64,
+    /// The condition reported with it (`None` when the controller reported none).
+    pub reason: Option<controller::failsafe::Condition>,
+}
+
+impl StopEvent {
+    /// The condition by its name in the controller (`unreported` for none).
+    pub fn reason_name(&self) -> String {
+        self.reason
+            .map_or_else(|| "unreported".into(), |c| format!("{c:?}"))
+    }
 }
 
 /// A finished run.
@@ -537,6 +557,13 @@ fn summarise(kind: ScenarioKind, seed: u64, rows: &[TraceRow], passenger_kg: f32
                 .filter(|r| r.status.action as usize == a)
                 .count() as u32
         }),
+        first_stop: rows
+            .iter()
+            .find(|r| r.status.action >= controller::failsafe::Action::SafeStop)
+            .map(|r| StopEvent {
+                time_s: r.t_s,
+                reason: r.status.reason,
+            }),
         transformations: rows
             .windows(2)
             .filter(|w| w[0].status.mode != w[1].status.mode)

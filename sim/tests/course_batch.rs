@@ -68,6 +68,10 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
                 assert!(fall.time_s <= s.time_s);
             }
             CourseEnd::Stopped | CourseEnd::TimeLimit => {
+                if end == CourseEnd::Stopped {
+                    let stop = s.first_stop.expect("a latched stop has its first tick");
+                    assert!(stop.time_s + 4.9 <= s.time_s, "held 5 s before the end");
+                }
                 assert!(s.fall.is_none());
                 assert!(!s.course.success());
                 assert!(s.course.goal_time_s.is_none());
@@ -82,7 +86,7 @@ fn a_batch_of_two_seeds_reports_each_run_as_its_single_run_does() {
     assert_eq!(rows.count(), 2);
     let csv = batch.to_csv();
     assert_eq!(csv.lines().count(), 3);
-    assert!(csv.lines().all(|l| l.split(',').count() == 12));
+    assert!(csv.lines().all(|l| l.split(',').count() == 14));
     let figures = batch.figures().to_string();
     assert!(
         figures.contains("worst runs") && figures.contains("seed 6") && figures.contains("seed 7")

@@ -106,4 +106,22 @@ fn the_batch_does_not_depend_on_the_thread_count() {
     assert!(rows.iter().all(|r| r.runs == 2));
     let table = one.to_markdown(0.30);
     assert!(table.contains("| 0.10 | 2 |"), "{table}");
+    // Each riser has its line of what raised the stops, and a riser without a stopped run says so.
+    for (riser, runs) in [(0.10f32, &one.runs[0]), (0.14, &one.runs[1])] {
+        let prefix = format!("- {riser:.2} m: falls after a stop ");
+        let line = table
+            .lines()
+            .find(|l| l.starts_with(&prefix))
+            .unwrap_or_else(|| panic!("no line for {riser} m: {table}"));
+        let stopped = runs
+            .iter()
+            .filter(|s| s.staircase.is_some_and(|o| o.end == StaircaseEnd::Stopped))
+            .count();
+        assert_eq!(line.ends_with("; stops none"), stopped == 0, "{line}");
+    }
+    let header = one.to_csv().lines().next().unwrap().to_string();
+    assert!(
+        header.ends_with("safe_stop_ticks,stop_time_s,stop_reason"),
+        "{header}"
+    );
 }

@@ -10,11 +10,11 @@ use controller::mode::ModeState;
 use rayon::prelude::*;
 
 use super::{CourseEnd, CourseSummary};
-use crate::scenario::{Fall, RunOptions, ScenarioKind, Summary, run};
+use crate::scenario::{Fall, RunOptions, ScenarioKind, StopEvent, Summary, run};
 use sim_core::closed_loop::FallCause;
 use sim_core::terrain::SubTerrain;
 
-use crate::table::{csv_of, rounded};
+use crate::table::{count_by_name, csv_of, name_counts, rounded};
 use sim_core::policy_io::PolicyData;
 use sim_core::robot::RobotModel;
 
@@ -31,6 +31,8 @@ pub struct CourseRun {
     pub course: CourseSummary,
     /// Its fall, if it fell.
     pub fall: Option<Fall>,
+    /// The fail-safe's first stop, if it stopped.
+    pub first_stop: Option<StopEvent>,
 }
 
 impl CourseRun {
@@ -42,6 +44,7 @@ impl CourseRun {
             transformations: summary.transformations,
             course: summary.course.clone()?,
             fall: summary.fall,
+            first_stop: summary.first_stop,
         })
     }
 }
@@ -173,6 +176,32 @@ impl CourseBatch {
         rows
     }
 
+    /// The runs that stopped in a latched safe stop, counted by the condition that raised the stop,
+    /// most first (ties by name).
+    pub fn stops_by_reason(&self) -> Vec<(String, usize)> {
+        count_by_name(
+            self.runs
+                .iter()
+                .filter(|s| s.course.end == CourseEnd::Stopped)
+                .map(|s| s.first_stop.map_or("-".into(), |t| t.reason_name())),
+        )
+    }
+
+    /// The falls that came after the fail-safe had stopped the robot, counted by the condition
+    /// that raised the stop, most first (ties by name).
+    pub fn falls_after_a_stop(&self) -> Vec<(String, usize)> {
+        count_by_name(
+            self.runs
+                .iter()
+                .filter_map(|s| match (s.fall, s.first_stop) {
+                    (Some(fall), Some(stop)) if stop.time_s <= fall.time_s => {
+                        Some(stop.reason_name())
+                    }
+                    _ => None,
+                }),
+        )
+    }
+
     /// Falls per cause (the first test of the fall check that held), most first.
     pub fn falls_by_cause(&self) -> Vec<(FallCause, usize)> {
         let mut by: Vec<(FallCause, usize)> = Vec::new();
@@ -249,6 +278,8 @@ impl CourseBatch {
             fall_mode: s.fall.map_or("", |f| mode_name(Some(f.mode))),
             fall_driven_by: s.fall.map_or("", |f| state_name(Some(f.state))),
             fall_cause: s.fall.map_or("", |f| f.cause.name()),
+            stop_time_s: s.first_stop.map(|t| rounded(t.time_s, 2)),
+            stop_reason: s.first_stop.map_or(String::new(), |t| t.reason_name()),
             time_s: s.time_s,
         }))
     }
@@ -268,6 +299,8 @@ struct CourseRecord {
     fall_mode: &'static str,
     fall_driven_by: &'static str,
     fall_cause: &'static str,
+    stop_time_s: Option<f64>,
+    stop_reason: String,
     time_s: f64,
 }
 
@@ -315,6 +348,11 @@ fn ending(s: &CourseRun) -> String {
             mode_name(s.fall.map(|f| f.mode)),
             s.fall.map_or("-", |f| f.cause.name())
         ),
+        CourseEnd::Stopped => format!(
+            "stopped at {:.1} s ({})",
+            s.first_stop.map_or(0.0, |t| t.time_s),
+            s.first_stop.map_or("-".into(), |t| t.reason_name())
+        ),
         other => end_name(Some(other)).into(),
     }
 }
@@ -342,9 +380,9 @@ impl CourseBatch {
     fn write_seed_table(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "| seed | difficulty | end | goal time s | progress m | fall: time s, y m, terrain, mode, driven by |"
+            "| seed | difficulty | end | goal time s | progress m | fall: time s, y m, terrain, mode, driven by | first stop: time s, reason |"
         )?;
-        writeln!(f, "|---|---|---|---|---|---|")?;
+        writeln!(f, "|---|---|---|---|---|---|---|")?;
         for s in &self.runs {
             let fall = match s.fall {
                 Some(fall) => format!(
@@ -359,9 +397,12 @@ impl CourseBatch {
                 ),
                 None => "-".into(),
             };
+            let stop = s.first_stop.map_or("-".into(), |t| {
+                format!("{:.1}, {}", t.time_s, t.reason_name())
+            });
             writeln!(
                 f,
-                "| {} | {:.2} | {} | {} | {:.1} | {fall} |",
+                "| {} | {:.2} | {} | {} | {:.1} | {fall} | {stop} |",
                 s.seed,
                 s.course.difficulty,
                 end_name(Some(s.course.end)),
@@ -403,10 +444,18 @@ impl fmt::Display for BatchFigures<'_> {
         if !causes.is_empty() {
             writeln!(f, "falls by cause       {}", causes.join(", "))?;
         }
+        let after = batch.falls_after_a_stop();
         writeln!(
             f,
-            "stopped              {} (a latched safe stop)",
-            batch.count(CourseEnd::Stopped)
+            "falls after a stop   {} (raised by {})",
+            after.iter().map(|(_, n)| n).sum::<usize>(),
+            name_counts(&after)
+        )?;
+        writeln!(
+            f,
+            "stopped              {} (a latched safe stop: {})",
+            batch.count(CourseEnd::Stopped),
+            name_counts(&batch.stops_by_reason())
         )?;
         writeln!(
             f,
@@ -482,5 +531,81 @@ mod tests {
         assert!(parse_seeds("5..2").is_err());
         assert!(parse_seeds("7").is_err());
         assert!(parse_seeds("a..b").is_err());
+    }
+
+    fn run(seed: u64, end: CourseEnd, fall_s: Option<f64>, stop: Option<StopEvent>) -> CourseRun {
+        CourseRun {
+            seed,
+            time_s: 100.0,
+            transformations: 0,
+            course: CourseSummary {
+                difficulty: 0.9,
+                progress_m: 30.0,
+                end,
+                goal_time_s: None,
+                fall_terrain: None,
+                mode_agreement: Vec::new(),
+                ride: Vec::new(),
+            },
+            fall: fall_s.map(|time_s| Fall {
+                time_s,
+                cause: FallCause::Tilt,
+                base_xy_m: [0.0, 0.0],
+                mode: LocomotionMode::Walking,
+                state: ModeState::SafeStop,
+            }),
+            first_stop: stop,
+        }
+    }
+
+    #[test]
+    fn stops_are_counted_by_what_raised_them_and_only_before_a_fall() {
+        use controller::failsafe::Condition;
+        let stop = |time_s, reason| Some(StopEvent { time_s, reason });
+        let batch = CourseBatch {
+            runs: vec![
+                run(
+                    1,
+                    CourseEnd::Fell,
+                    Some(50.0),
+                    stop(49.5, Some(Condition::TiltExcessive)),
+                ),
+                run(
+                    2,
+                    CourseEnd::Fell,
+                    Some(50.0),
+                    stop(49.0, Some(Condition::TiltExcessive)),
+                ),
+                // A stop raised after the fall check held does not make it a fall after a stop.
+                run(
+                    3,
+                    CourseEnd::Fell,
+                    Some(50.0),
+                    stop(50.5, Some(Condition::Fallen)),
+                ),
+                run(4, CourseEnd::Fell, Some(50.0), None),
+                run(
+                    5,
+                    CourseEnd::Stopped,
+                    None,
+                    stop(20.0, Some(Condition::JointStuck)),
+                ),
+                run(6, CourseEnd::Stopped, None, stop(30.0, None)),
+                run(7, CourseEnd::Goal, None, None),
+            ],
+            progress_by_second_m: Vec::new(),
+        };
+        assert_eq!(
+            batch.falls_after_a_stop(),
+            [("TiltExcessive".to_string(), 2)]
+        );
+        assert_eq!(
+            batch.stops_by_reason(),
+            [("JointStuck".to_string(), 1), ("unreported".to_string(), 1)]
+        );
+        let figures = batch.figures().to_string();
+        assert!(figures.contains("falls after a stop   2 (raised by TiltExcessive 2)"));
+        assert!(figures.contains("stopped              2 (a latched safe stop: JointStuck 1"));
+        assert!(batch.to_csv().contains(",20.0,JointStuck,"));
     }
 }

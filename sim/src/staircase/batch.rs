@@ -2,7 +2,7 @@
 //! staircase --seeds 1..200 --risers 0.15,0.18,0.23`): one row per riser with the ascents and
 //! descents finished, the falls by where they happened, the stops and the time per flight.
 
-use crate::table::{csv_of, rounded};
+use crate::table::{count_by_name, csv_of, name_counts, rounded};
 use controller::mode::ModeState;
 use std::fmt::Write as _;
 use std::ops::RangeInclusive;
@@ -130,6 +130,8 @@ struct StaircaseRecord {
     fall_time_s: Option<f64>,
     fall_driven_by: &'static str,
     safe_stop_ticks: u32,
+    stop_time_s: Option<f64>,
+    stop_reason: String,
 }
 
 impl StaircaseBatch {
@@ -218,6 +220,31 @@ impl StaircaseBatch {
                 secs(r.median_descent_s),
             );
         }
+        let _ = writeln!(
+            out,
+            "\nWhat raised the stops (the fail-safe's first stop of each run that fell after one or ended stopped):\n"
+        );
+        for (&riser_m, runs) in self.risers_m.iter().zip(&self.runs) {
+            let reasons = |fell: bool| {
+                name_counts(&count_by_name(runs.iter().filter_map(|s| {
+                    let o = s.staircase?;
+                    let stop = s.first_stop?;
+                    let counted = if fell {
+                        o.end == StaircaseEnd::Fell
+                            && s.fall.is_some_and(|f| stop.time_s <= f.time_s)
+                    } else {
+                        o.end == StaircaseEnd::Stopped
+                    };
+                    counted.then(|| stop.reason_name())
+                })))
+            };
+            let _ = writeln!(
+                out,
+                "- {riser_m:.2} m: falls after a stop {}; stops {}",
+                reasons(true),
+                reasons(false)
+            );
+        }
         out
     }
 
@@ -243,6 +270,8 @@ impl StaircaseBatch {
                         fall_time_s: r2(s.fall.map(|f| f.time_s)),
                         fall_driven_by: o.fall_state.map_or("", crate::report::state_name),
                         safe_stop_ticks: s.action_ticks[3],
+                        stop_time_s: r2(s.first_stop.map(|t| t.time_s)),
+                        stop_reason: s.first_stop.map_or(String::new(), |t| t.reason_name()),
                     })
                 })
             });
