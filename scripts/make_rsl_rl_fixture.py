@@ -112,7 +112,8 @@ def forward(state, obs, eps=1e-2):
     return x
 
 
-def main():
+def actor_state():
+    """The checkpoint's state dict (seeded) and the generator, at the point main() goes on from."""
     rng = random.Random(21)
     obs, hidden, act = 246, [128, 128, 128], 12
     state = collections.OrderedDict()
@@ -133,6 +134,12 @@ def main():
     state["actor_obs_normalizer._var"] = Tensor(var, (1, obs))
     state["actor_obs_normalizer._std"] = Tensor([v ** 0.5 for v in var], (1, obs))
     state["actor_obs_normalizer.count"] = Tensor([1.0e6], ())
+    return state, rng
+
+
+def main():
+    state, rng = actor_state()
+    obs = 246
     checkpoint = {
         "model_state_dict": state,
         "optimizer_state_dict": {"state": {}, "param_groups": []},

@@ -1,9 +1,12 @@
-//! `train import`: an rsl_rl / Isaac Lab checkpoint as a policy file, with its parity report.
+//! `train import`: an rsl_rl / Isaac Lab checkpoint, or an exported ONNX policy, as a policy file,
+//! with its parity report.
 
 use std::path::PathBuf;
 
 use crate::TrainError;
-use crate::import::{ImportLayout, import_actor, parity, read_actor};
+use crate::import::{
+    CheckedLayout, ImportLayout, import_actor, parity, read_actor, read_onnx_actor,
+};
 
 /// Observations the parity report compares.
 pub const PARITY_OBSERVATIONS: usize = 1000;
@@ -13,8 +16,17 @@ pub const PARITY_OBSERVATIONS: usize = 1000;
 pub struct ImportArgs {
     /// The rsl_rl checkpoint (`model_N.pt`, PyTorch's zip format; `actor_state_dict` or
     /// `model_state_dict`).
-    #[arg(long = "rsl-rl")]
-    pub rsl_rl: PathBuf,
+    #[arg(
+        long = "rsl-rl",
+        required_unless_present = "onnx",
+        conflicts_with = "onnx"
+    )]
+    pub rsl_rl: Option<PathBuf>,
+    /// An exported ONNX policy (Isaac Lab's `exported/policy.onnx`, or `train export-onnx`'s): the
+    /// normaliser, if any, as Sub and Div nodes (the layout's `normaliser_eps` is then not used:
+    /// the graph divides by its own `std + eps`).
+    #[arg(long)]
+    pub onnx: Option<PathBuf>,
     /// The layout file mapping its observations and actions onto the controller's (TOML).
     #[arg(long)]
     pub layout: PathBuf,
@@ -29,9 +41,18 @@ pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
     let layout = ImportLayout::parse(&text)
         .and_then(|l| l.check())
         .map_err(|e| TrainError::malformed(&a.layout, e))?;
-    let actor = read_actor(&a.rsl_rl)?;
-    let imported =
-        import_actor(&actor, &layout).map_err(|e| TrainError::malformed(&a.rsl_rl, e))?;
+    let (source, actor, layout) = match (&a.rsl_rl, &a.onnx) {
+        (Some(path), _) => (path, read_actor(path)?, layout),
+        (None, Some(path)) => {
+            let layout = CheckedLayout {
+                normaliser_eps: 0.0,
+                ..layout
+            };
+            (path, read_onnx_actor(path)?, layout)
+        }
+        (None, None) => unreachable!("clap requires one of --rsl-rl and --onnx"),
+    };
+    let imported = import_actor(&actor, &layout).map_err(|e| TrainError::malformed(source, e))?;
     std::fs::write(&a.out, &imported.bytes).map_err(TrainError::io(&a.out))?;
     let report = parity(&actor, &layout, &imported, PARITY_OBSERVATIONS, 1);
     let report_path = PathBuf::from(format!("{}.parity.json", a.out.display()));
@@ -46,7 +67,7 @@ pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
         } else {
             "none"
         },
-        a.rsl_rl.display()
+        source.display()
     );
     println!(
         "parity over {} observations: max |imported - checkpoint| {:.2e} (largest action {:.2}); {}",

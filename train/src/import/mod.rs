@@ -1,15 +1,18 @@
-//! Import of rsl_rl / Isaac Lab checkpoints (`train import --rsl-rl model_N.pt --layout import.toml`):
-//! the actor's tensors read from PyTorch's format without Python, mapped onto the controller's
+//! Import of rsl_rl / Isaac Lab checkpoints (`train import --rsl-rl model_N.pt --layout import.toml`)
+//! and of exported ONNX policies (`--onnx policy.onnx`):
+//! the actor's tensors read from PyTorch's format or ONNX's without Python, mapped onto the controller's
 //! observation and action contract by a layout file, written as a policy file, with a parity report
 //! against a forward pass over the checkpoint's own tensors (`docs/design.md`, "Checkpoint import").
 
 mod checkpoint;
 mod convert;
 mod layout;
+mod onnx;
 
 pub use checkpoint::{Actor, LinearLayer, read_actor};
 pub use convert::{Imported, ParityReport, import_actor, parity};
 pub use layout::{CheckedLayout, ImportLayout, ObsEntry};
+pub use onnx::{actor_of, read_onnx_actor};
 
 /// Why an import was refused.
 #[derive(Debug, thiserror::Error)]

@@ -121,6 +121,7 @@ fn tensor(name: &str, dims: &[usize], values: &[f32]) -> TensorProto {
         data_type: DATA_TYPE_FLOAT,
         name: name.into(),
         raw_data: values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        float_data: Vec::new(),
     }
 }
 
@@ -147,6 +148,7 @@ fn int_attr(name: &str, i: i64) -> AttributeProto {
         r#type: ATTRIBUTE_INT,
         f: 0.0,
         i,
+        t: None,
     }
 }
 
@@ -156,6 +158,7 @@ fn float_attr(name: &str, f: f32) -> AttributeProto {
         r#type: ATTRIBUTE_FLOAT,
         f,
         i: 0,
+        t: None,
     }
 }
 

@@ -4,7 +4,7 @@
 
 mod graph;
 mod metadata;
-mod proto;
+pub mod proto;
 
 pub use graph::{INPUT_NAME, IR_VERSION, OPSET_VERSION, OUTPUT_NAME, OnnxExport, export_onnx};
 pub use metadata::{action_joints, contract_properties, kind_name};

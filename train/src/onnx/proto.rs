@@ -1,5 +1,6 @@
 //! The subset of the ONNX protobuf schema (`onnx.proto3`, IR version 8) an exported policy uses,
-//! as prost messages. Field numbers are the schema's.
+//! and the few more fields an imported one may (`float_data`, a `Constant` node's tensor), as prost
+//! messages. Field numbers are the schema's.
 
 /// `onnx.ModelProto`.
 #[derive(Clone, PartialEq, prost::Message)]
@@ -116,14 +117,20 @@ pub struct AttributeProto {
     /// An integer value.
     #[prost(int64, tag = "3")]
     pub i: i64,
+    /// A tensor value (a `Constant` node's `value`).
+    #[prost(message, optional, tag = "5")]
+    pub t: Option<TensorProto>,
 }
 
 /// `AttributeProto.AttributeType.FLOAT`.
 pub const ATTRIBUTE_FLOAT: i32 = 1;
 /// `AttributeProto.AttributeType.INT`.
 pub const ATTRIBUTE_INT: i32 = 2;
+/// `AttributeProto.AttributeType.TENSOR`.
+pub const ATTRIBUTE_TENSOR: i32 = 4;
 
-/// `onnx.TensorProto`, float tensors stored as little-endian `raw_data`.
+/// `onnx.TensorProto`: float tensors, stored as little-endian `raw_data` (as the export writes them)
+/// or as `float_data`.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct TensorProto {
     /// The shape.
@@ -132,6 +139,9 @@ pub struct TensorProto {
     /// `DataType`: [`DATA_TYPE_FLOAT`].
     #[prost(int32, tag = "2")]
     pub data_type: i32,
+    /// The values as floats, when `raw_data` is empty.
+    #[prost(float, repeated, tag = "4")]
+    pub float_data: Vec<f32>,
     /// The tensor's name.
     #[prost(string, tag = "8")]
     pub name: String,
