@@ -35,6 +35,9 @@ pub struct CellSummary {
     pub latency_ticks: Option<(u32, u32)>,
     /// Detected trials where the fail-safe did what its table says (faults with an expectation).
     pub as_expected: Option<usize>,
+    /// Detected trials that could be judged: all but those detected so late in the observation
+    /// that the table's escalation was not yet due when it ended.
+    pub judged: usize,
     /// Trials that ended in a latched stop.
     pub stopped: usize,
     /// Time from the stop to standstill over the trials that stopped and came to rest, s: median
@@ -79,6 +82,10 @@ impl FaultCampaign {
                             .filter(|t| t.action_as_expected == Some(true))
                             .count()
                     }),
+                    judged: cell
+                        .iter()
+                        .filter(|t| t.action_as_expected.is_some())
+                        .count(),
                     stopped: cell.iter().filter(|t| t.latched.is_some()).count(),
                     standstill_s: median_max(&standstill),
                     falls: cell.iter().filter(|t| t.fall.is_some()).count(),
@@ -151,7 +158,7 @@ impl FaultCampaign {
                 c.latency_ticks
                     .map_or("-".into(), |(m, x)| format!("{m} / {x}")),
                 c.as_expected
-                    .map_or("-".into(), |n| format!("{n} of {}", c.detected)),
+                    .map_or("-".into(), |n| format!("{n} of {}", c.judged)),
                 c.stopped,
                 c.standstill_s
                     .map_or("-".into(), |(m, x)| format!("{m:.2} / {x:.2}")),
@@ -186,17 +193,19 @@ impl FaultCampaign {
     /// The issue's targets, each with whether it is met.
     pub fn targets(&self) -> String {
         let mut out = String::new();
-        let (mut ok, mut detected) = (0, 0);
+        let (mut ok, mut judged, mut late) = (0, 0, 0);
         for c in self.summaries() {
             if let Some(n) = c.as_expected {
                 ok += n;
-                detected += c.detected;
+                judged += c.judged;
+                late += c.detected - c.judged;
             }
         }
         let _ = writeln!(
             out,
-            "- expected action within 1 tick of detection: {ok} of {detected} detected trials ({})",
-            if ok == detected { "met" } else { "NOT met" }
+            "- expected action within 1 tick of detection: {ok} of {judged} detected trials ({}; \
+             {late} more detected too late in the observation to see the escalation)",
+            if ok == judged { "met" } else { "NOT met" }
         );
         for &kind in &self.kinds {
             if kind == FaultKind::Push {

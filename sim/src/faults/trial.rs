@@ -267,7 +267,8 @@ pub struct TrialOutcome {
     pub first_reaction: Option<(Condition, Action)>,
     /// For a fault with an expectation, detected: whether the fail-safe did what its table says (the
     /// first action within one tick of detection; the escalation within the hold delay and one
-    /// tick; a latched stop exactly when expected).
+    /// tick; a latched stop exactly when expected). `None` also when the escalation was not yet due
+    /// when the observation ended.
     pub action_as_expected: Option<bool>,
     /// The worst action of the trial after the fault.
     pub peak_action: Action,
@@ -820,8 +821,18 @@ impl Score<'_> {
             .last()
             .map(|s| s.action)
             .filter(|a| a.latches() && self.latched_in_failsafe);
+        // An escalation that was not yet due when the observation ended (a saturated policy found
+        // at the hand-over of a transformation, ticks before the end) is not judged; a fall that
+        // ended it early is.
+        let escalation_due = |e: &Expectation, k: usize| {
+            e.escalates_to.is_none()
+                || self.fall.is_some()
+                || k + hold_ticks() as usize + 2 <= statuses.len()
+        };
         let action_as_expected = match (expectation, detected) {
-            (Some(e), Some(k)) => Some(acted_as_expected(&statuses, k, &e)),
+            (Some(e), Some(k)) if escalation_due(&e, k) => {
+                Some(acted_as_expected(&statuses, k, &e))
+            }
             _ => None,
         };
         let stop_tick = statuses.iter().position(|s| s.action.latches());
