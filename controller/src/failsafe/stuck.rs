@@ -8,13 +8,14 @@
 //! [`STUCK_TARGET_TRAVEL_RAD`] within the window while its measured position travelled at most
 //! [`STUCK_POSITION_TRAVEL_RAD`]; a wheel is stuck when its speed target stayed above
 //! [`STUCK_WHEEL_TARGET_RAD_S`] for the whole window while it never turned faster than
-//! [`STUCK_WHEEL_SPEED_RAD_S`]. A position joint is found stuck when two windows in a row judge it
-//! so, a wheel when one window does; a joint found stuck stays reported until
-//! [`StuckJointCheck::clear`] (a reset): a jam does not heal by itself. One window is not enough for a
-//! leg joint: as the policy settles into a stand, a loaded calf pressing its foot into the ground can
-//! be asked for 0.3 rad more within a window and not move (once in 1,000 runs of the long course,
-//! `docs/design.md`, "Fault injection"), while a joint jammed mid-stride fails every window.
-//! Detection takes two to three windows for a leg joint, one to two for a wheel.
+//! [`STUCK_WHEEL_SPEED_RAD_S`]. A position joint is found stuck by one window whose target swept a
+//! whole stride ([`STUCK_STRIDE_TRAVEL_RAD`]), or by two windows in a row that asked less; a wheel by
+//! one window; a joint found stuck stays reported until [`StuckJointCheck::clear`] (a reset): a jam
+//! does not heal by itself. As the policy settles into a stand, a loaded calf pressing its foot into
+//! the ground can be asked for a little over 0.3 rad within a window and not move (once in 1,000 runs
+//! of the long course, `docs/design.md`, "Fault injection"); a joint jammed mid-stride is asked for a
+//! whole stride, but not in every window once the policy limps on it, so two windows in a row would
+//! miss some jams. Detection takes one to two windows, or two to three short of a stride.
 //!
 //! Not seen, by design: a joint jammed where it is asked to stay (a leg joint while rolling or
 //! standing still, whose target does not move) - it is harmless until the joint is asked to move, and
@@ -32,6 +33,11 @@ pub const STUCK_WINDOW: Duration = Duration::from_millis(500);
 /// the course), above its hips' (about 0.2 rad, which they follow by only 0.05-0.07 rad with the
 /// feet on the ground: at 0.2 rad and 0.05 rad every course run stopped within 3 m).
 pub const STUCK_TARGET_TRAVEL_RAD: f32 = 0.3;
+/// A position target's travel within a window at or above which one window is enough, rad: a whole
+/// stride of a walking calf or rear thigh (0.4-0.56 rad). A settling stand's loaded calf that did not
+/// follow was asked for 0.303 rad (course seed 538); a window asking less than this needs the next
+/// window's judgement too.
+pub const STUCK_STRIDE_TRAVEL_RAD: f32 = 0.4;
 /// A position joint whose measured travel within the window stays at or under this has not moved,
 /// rad: the encoder noise (the reference's +-0.01 rad) plus a jammed joint's give under its drive
 /// (`sim`'s jam: 10^4 N m/rad against up to 150 N m of PD effort, 0.015 rad).
@@ -98,6 +104,11 @@ impl Followed {
         self.target.extend(other.target.max);
         self.measured.extend(other.measured.min);
         self.measured.extend(other.measured.max);
+    }
+
+    /// A position joint whose target swept a whole stride.
+    fn whole_stride(&self) -> bool {
+        self.target.width() >= STUCK_STRIDE_TRAVEL_RAD
     }
 
     /// A position joint: its target swept, it did not.
@@ -176,11 +187,12 @@ impl StuckJointCheck {
                         .zip(&self.followed)
                         .enumerate()
                     {
-                        // A position joint twice in a row; a wheel asked to turn throughout a
-                        // window that never did is locked at once.
+                        // A position joint asked for a whole stride at once, asked for less twice
+                        // in a row; a wheel asked to turn throughout a window that never did is
+                        // locked at once.
                         let (judged, confirmed) = if j < NUM_POSITION_JOINTS {
                             let judged = followed.position_stuck();
-                            (judged, judged && *suspect)
+                            (judged, judged && (*suspect || followed.whole_stride()))
                         } else {
                             let judged = followed.wheel_stuck();
                             (judged, judged)
@@ -230,11 +242,22 @@ mod tests {
     const THIGH: usize = 4;
     const WHEEL: usize = 17;
 
-    /// Runs `ticks` ticks of 20 ms: the targets sweep thigh `THIGH` by +-0.25 rad at 2.8 Hz and ask
-    /// every wheel for `wheel_target_rad_s`; `measure` gives each tick's measured (positions,
-    /// wheel speeds) from the targets and the tick. Returns the first tick a joint was found stuck.
+    /// Runs `ticks` ticks of 20 ms: the targets sweep thigh `THIGH` by +-0.25 rad at 2.8 Hz (a
+    /// whole stride) and ask every wheel for `wheel_target_rad_s`; `measure` gives each tick's
+    /// measured (positions, wheel speeds) from the targets and the tick. Returns the first tick a
+    /// joint was found stuck.
     fn run(
         ticks: u32,
+        wheel_target_rad_s: f32,
+        measure: impl Fn(&[f32; NUM_JOINTS], u32) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]),
+    ) -> (Option<u32>, StuckJointCheck) {
+        run_sweeping(ticks, 0.25, wheel_target_rad_s, measure)
+    }
+
+    /// [`run`] with the thigh's target sweeping by `+-amplitude_rad`.
+    fn run_sweeping(
+        ticks: u32,
+        amplitude_rad: f32,
         wheel_target_rad_s: f32,
         measure: impl Fn(&[f32; NUM_JOINTS], u32) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]),
     ) -> (Option<u32>, StuckJointCheck) {
@@ -242,7 +265,8 @@ mod tests {
         let mut found = None;
         for k in 0..ticks {
             let mut targets = WALKING_POSE_RAD;
-            targets[THIGH] += 0.25 * libm::sinf(k as f32 * 0.02 * 2.8 * core::f32::consts::TAU);
+            targets[THIGH] +=
+                amplitude_rad * libm::sinf(k as f32 * 0.02 * 2.8 * core::f32::consts::TAU);
             for t in &mut targets[NUM_POSITION_JOINTS..] {
                 *t = wheel_target_rad_s;
             }
@@ -286,16 +310,10 @@ mod tests {
     }
 
     #[test]
-    fn a_jammed_thigh_is_found_within_three_windows_and_stays_found() {
-        let (found, check) = run(200, 0.0, |t, k| {
-            let (mut q, qd) = following(t, k);
-            if k >= 60 {
-                q[THIGH] = WALKING_POSE_RAD[THIGH] + 0.1 + 0.015 * libm::sinf(k as f32);
-            }
-            (q, qd)
-        });
-        let found = found.expect("found");
-        assert!((60 + 25..=60 + 3 * 26).contains(&found), "tick {found}");
+    fn a_jammed_thigh_asked_for_a_stride_is_found_by_its_first_whole_window_and_stays_found() {
+        let (found, check) = run(200, 0.0, jammed_from_60);
+        // The window of ticks 52-77 saw it move; the next (78-103) judges it.
+        assert_eq!(found, Some(103));
         let stuck = check.stuck();
         assert!(stuck[THIGH]);
         assert_eq!(stuck.iter().filter(|&&s| s).count(), 1);
@@ -329,11 +347,21 @@ mod tests {
         assert_eq!(found, None);
     }
 
+    /// A thigh that stays put from tick 60 while its target sweeps `+-amplitude_rad`.
+    fn jammed_from_60(t: &[f32; NUM_JOINTS], k: u32) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]) {
+        let (mut q, qd) = following(t, k);
+        if k >= 60 {
+            q[THIGH] = WALKING_POSE_RAD[THIGH] + 0.1 + 0.015 * libm::sinf(k as f32);
+        }
+        (q, qd)
+    }
+
     #[test]
-    fn one_window_in_which_a_joint_did_not_follow_is_not_a_jam() {
-        // A loaded calf asked for more as the robot settles into a stand: its target sweeps while
-        // it stays for one whole window (the second: ticks 26-51), then it follows again.
-        let (found, _) = run(300, 0.0, |t, k| {
+    fn one_window_short_of_a_stride_in_which_a_joint_did_not_follow_is_not_a_jam() {
+        // A loaded calf asked for a little more than the travel limit as the robot settles into a
+        // stand (course seed 538: 0.303 rad): its target sweeps +-0.16 rad while it stays for one
+        // whole window (the second: ticks 26-51), then it follows again.
+        let (found, _) = run_sweeping(300, 0.16, 0.0, |t, k| {
             let (mut q, qd) = following(t, k);
             if (26..52).contains(&k) {
                 q[THIGH] = WALKING_POSE_RAD[THIGH];
@@ -341,6 +369,24 @@ mod tests {
             (q, qd)
         });
         assert_eq!(found, None);
+        // The same asked for a whole stride is a jam at once.
+        let (found, _) = run(300, 0.0, |t, k| {
+            let (mut q, qd) = following(t, k);
+            if (26..52).contains(&k) {
+                q[THIGH] = WALKING_POSE_RAD[THIGH];
+            }
+            (q, qd)
+        });
+        assert_eq!(found, Some(51));
+    }
+
+    #[test]
+    fn a_jam_asked_for_less_than_a_stride_is_found_by_two_windows_in_a_row() {
+        let (found, check) = run_sweeping(300, 0.16, 0.0, jammed_from_60);
+        let found = found.expect("found");
+        // The window of ticks 78-103 judges it, the next (104-129) confirms it.
+        assert_eq!(found, 129);
+        assert!(check.stuck()[THIGH]);
     }
 
     #[test]
