@@ -127,22 +127,20 @@ impl CourseBatch {
 
     /// Falls per sub-terrain and mode, most first (ties by name).
     pub fn falls_by_terrain(&self) -> Vec<(String, usize)> {
-        let mut by: Vec<(String, usize)> = Vec::new();
-        for s in self.runs.iter().filter(|s| s.course.end == CourseEnd::Fell) {
-            let name = format!(
-                "{} {}",
-                s.course
-                    .fall_terrain
-                    .map_or("past the tiles".to_string(), |t| format!("{t:?}")),
-                mode_name(s.fall.map(|f| f.mode))
-            );
-            match by.iter_mut().find(|(n, _)| *n == name) {
-                Some((_, c)) => *c += 1,
-                None => by.push((name, 1)),
-            }
-        }
-        by.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
-        by
+        count_by_name(
+            self.runs
+                .iter()
+                .filter(|s| s.course.end == CourseEnd::Fell)
+                .map(|s| {
+                    format!(
+                        "{} {}",
+                        s.course
+                            .fall_terrain
+                            .map_or("past the tiles".to_string(), |t| format!("{t:?}")),
+                        mode_name(s.fall.map(|f| f.mode))
+                    )
+                }),
+        )
     }
 
     /// Mean progress along the course, m.
@@ -602,6 +600,10 @@ mod tests {
         assert_eq!(
             batch.stops_by_reason(),
             [("JointStuck".to_string(), 1), ("unreported".to_string(), 1)]
+        );
+        assert_eq!(
+            batch.falls_by_terrain(),
+            [("past the tiles walking".to_string(), 4)]
         );
         let figures = batch.figures().to_string();
         assert!(figures.contains("falls after a stop   2 (raised by TiltExcessive 2)"));
