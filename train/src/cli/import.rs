@@ -13,6 +13,7 @@ pub const PARITY_OBSERVATIONS: usize = 1000;
 
 /// `train import`'s options.
 #[derive(clap::Args, Debug)]
+#[command(group(clap::ArgGroup::new("source").required(true).args(["rsl_rl", "onnx"])))]
 pub struct ImportArgs {
     /// The rsl_rl checkpoint (`model_N.pt`, PyTorch's zip format; `actor_state_dict` or
     /// `model_state_dict`).
