@@ -151,3 +151,29 @@ pub fn run(cli: Cli) -> Result<(), TrainError> {
         Cmd::Ppo(a) => ppo::cmd_ppo(model, a),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent_and_import_takes_one_source() {
+        Cli::command().debug_assert();
+        let parse = |args: &[&str]| Cli::try_parse_from(args);
+        let base = [
+            "train",
+            "import",
+            "--layout",
+            "l.toml",
+            "--out",
+            "p.postcard",
+        ];
+        let neither = parse(&base).expect_err("neither --rsl-rl nor --onnx");
+        assert!(neither.to_string().contains("--onnx"), "{neither}");
+        let with = |extra: &[&'static str]| [&base[..], extra].concat();
+        assert!(parse(&with(&["--rsl-rl", "a.pt"])).is_ok());
+        assert!(parse(&with(&["--onnx", "a.onnx"])).is_ok());
+        assert!(parse(&with(&["--rsl-rl", "a.pt", "--onnx", "a.onnx"])).is_err());
+    }
+}
