@@ -119,9 +119,9 @@ pub enum Cmd {
     /// the controller's contract (joint names, observation terms, default pose, offsets, scales,
     /// mode one-hot) as metadata properties.
     ExportOnnx(ExportOnnxArgs),
-    /// Import an rsl_rl / Isaac Lab checkpoint (PyTorch's zip format, read without Python) as a
-    /// policy file, mapped onto the controller's contract by a layout file; writes a parity report
-    /// against the checkpoint's own forward pass beside it.
+    /// Import an rsl_rl / Isaac Lab checkpoint (PyTorch's zip format) or an exported ONNX policy,
+    /// read without Python, as a policy file, mapped onto the controller's contract by a layout
+    /// file; writes a parity report against the source's own forward pass beside it.
     Import(ImportArgs),
     /// Write the provenance JSON of a policy file from its run folder and evaluations.
     Provenance(ProvenanceArgs),
