@@ -119,8 +119,8 @@ pub enum Cmd {
     /// the controller's contract (joint names, observation terms, default pose, offsets, scales,
     /// mode one-hot) as metadata properties.
     ExportOnnx(ExportOnnxArgs),
-    /// Import an rsl_rl / Isaac Lab checkpoint (PyTorch's zip format) or an exported ONNX policy,
-    /// read without Python, as a policy file, mapped onto the controller's contract by a layout
+    /// Import an rsl_rl / Isaac Lab checkpoint (PyTorch's zip format) or an exported TorchScript or ONNX
+    /// policy, read without Python, as a policy file, mapped onto the controller's contract by a layout
     /// file; writes a parity report against the source's own forward pass beside it.
     Import(ImportArgs),
     /// Write the provenance JSON of a policy file from its run folder and evaluations.
@@ -169,11 +169,15 @@ mod tests {
             "--out",
             "p.postcard",
         ];
-        let neither = parse(&base).expect_err("neither --rsl-rl nor --onnx");
-        assert!(neither.to_string().contains("--onnx"), "{neither}");
+        let none = parse(&base).expect_err("no source");
+        for flag in ["--rsl-rl", "--torchscript", "--onnx"] {
+            assert!(none.to_string().contains(flag), "{none}");
+        }
         let with = |extra: &[&'static str]| [&base[..], extra].concat();
         assert!(parse(&with(&["--rsl-rl", "a.pt"])).is_ok());
+        assert!(parse(&with(&["--torchscript", "a.pt"])).is_ok());
         assert!(parse(&with(&["--onnx", "a.onnx"])).is_ok());
         assert!(parse(&with(&["--rsl-rl", "a.pt", "--onnx", "a.onnx"])).is_err());
+        assert!(parse(&with(&["--torchscript", "a.pt", "--rsl-rl", "b.pt"])).is_err());
     }
 }

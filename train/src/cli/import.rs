@@ -1,11 +1,12 @@
-//! `train import`: an rsl_rl / Isaac Lab checkpoint, or an exported ONNX policy, as a policy file,
-//! with its parity report.
+//! `train import`: an rsl_rl / Isaac Lab checkpoint, or an exported TorchScript or ONNX policy, as a
+//! policy file, with its parity report.
 
 use std::path::PathBuf;
 
 use crate::TrainError;
 use crate::import::{
     CheckedLayout, ImportLayout, import_actor, parity, read_actor, read_onnx_actor,
+    read_torchscript_actor,
 };
 
 /// Observations the parity report compares.
@@ -13,16 +14,20 @@ pub const PARITY_OBSERVATIONS: usize = 1000;
 
 /// `train import`'s options.
 #[derive(clap::Args, Debug)]
-#[command(group(clap::ArgGroup::new("source").required(true).args(["rsl_rl", "onnx"])))]
+#[command(group(
+    clap::ArgGroup::new("source")
+        .required(true)
+        .args(["rsl_rl", "torchscript", "onnx"])
+))]
 pub struct ImportArgs {
     /// The rsl_rl checkpoint (`model_N.pt`, PyTorch's zip format; `actor_state_dict` or
     /// `model_state_dict`).
-    #[arg(
-        long = "rsl-rl",
-        required_unless_present = "onnx",
-        conflicts_with = "onnx"
-    )]
+    #[arg(long = "rsl-rl")]
     pub rsl_rl: Option<PathBuf>,
+    /// An exported TorchScript policy (Isaac Lab's `exported/policy.pt`, `export_policy_as_jit`):
+    /// the normaliser, if any, with its own `eps` (the layout's `normaliser_eps` is then not used).
+    #[arg(long)]
+    pub torchscript: Option<PathBuf>,
     /// An exported ONNX policy (Isaac Lab's `exported/policy.onnx`, or `train export-onnx`'s): the
     /// normaliser, if any, as Sub and Div nodes (the layout's `normaliser_eps` is then not used:
     /// the graph divides by its own `std + eps`).
@@ -42,16 +47,18 @@ pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
     let layout = ImportLayout::parse(&text)
         .and_then(|l| l.check())
         .map_err(|e| TrainError::malformed(&a.layout, e))?;
-    let (source, actor, layout) = match (&a.rsl_rl, &a.onnx) {
-        (Some(path), _) => (path, read_actor(path)?, layout),
-        (None, Some(path)) => {
-            let layout = CheckedLayout {
-                normaliser_eps: 0.0,
-                ..layout
-            };
-            (path, read_onnx_actor(path)?, layout)
+    // An export's normaliser carries its own eps, folded into its standard deviation on reading.
+    let exported = CheckedLayout {
+        normaliser_eps: 0.0,
+        ..layout.clone()
+    };
+    let (source, actor, layout) = match (&a.rsl_rl, &a.torchscript, &a.onnx) {
+        (Some(path), _, _) => (path, read_actor(path)?, layout),
+        (None, Some(path), _) => (path, read_torchscript_actor(path)?, exported),
+        (None, None, Some(path)) => (path, read_onnx_actor(path)?, exported),
+        (None, None, None) => {
+            unreachable!("clap requires one of --rsl-rl, --torchscript and --onnx")
         }
-        (None, None) => unreachable!("clap requires one of --rsl-rl and --onnx"),
     };
     let imported = import_actor(&actor, &layout).map_err(|e| TrainError::malformed(source, e))?;
     std::fs::write(&a.out, &imported.bytes).map_err(TrainError::io(&a.out))?;
@@ -70,10 +77,25 @@ pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
         },
         source.display()
     );
+    if !report.held_inputs.is_empty() {
+        println!(
+            "held inputs (the controller does not produce them): {}",
+            report.held_inputs.join(", ")
+        );
+    }
+    if !report.unused_terms.is_empty() {
+        println!(
+            "controller terms the source does not take (zero weights): {}",
+            report.unused_terms.join(", ")
+        );
+    }
     println!(
-        "parity over {} observations: max |imported - checkpoint| {:.2e} (largest action {:.2}); {}",
+        "parity over {} observations: max |imported - source| {:.2e}, relative {:.2e} (a plain f32 \
+         pass of the source: {:.2e}; largest action {:.2}); {}",
         report.observations,
         report.max_abs_error,
+        report.max_relative_error,
+        report.f32_pass_relative_error,
         report.max_output,
         report_path.display()
     );

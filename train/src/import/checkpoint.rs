@@ -92,6 +92,13 @@ pub fn read_actor(path: &Path) -> Result<Actor, TrainError> {
             Err(e) => last_error = Some(e),
         }
     }
+    if super::torchscript::is_torchscript(path) {
+        return Err(TrainError::malformed(
+            path,
+            "a TorchScript export (Isaac Lab's exported/policy.pt), not a checkpoint: import it \
+             with --torchscript",
+        ));
+    }
     Err(TrainError::malformed(
         path,
         format!(

@@ -11,7 +11,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::checkpoint::Actor;
-use super::layout::CheckedLayout;
+use super::layout::{CheckedLayout, ObsSource};
 
 /// An imported policy file.
 #[derive(Clone, Debug)]
@@ -20,61 +20,100 @@ pub struct Imported {
     pub bytes: Vec<u8>,
 }
 
-/// Converts `actor` by `layout` into a policy file, or says why it cannot: the actor's sizes must be
-/// the controller's compiled network for the kind, and its observation size the layout's.
+/// Converts `actor` by `layout` into a policy file, or says why it cannot: the actor's hidden and
+/// output sizes must be the controller's compiled network for the kind, and its input size the
+/// layout's.
+///
+/// The first layer takes the controller's observation: each checkpoint column moves to the
+/// controller input that feeds it, times its scale, and what the scale and offset leave constant
+/// (an offset, a held input) goes into the bias, through the normaliser when there is one. A
+/// controller input no checkpoint column takes (an unused term) gets a zero column. The last layer's
+/// rows move to the controller's action order, times the action scale, plus the action offset.
 pub fn import_actor(actor: &Actor, layout: &CheckedLayout) -> Result<Imported, ImportError> {
     let kind = layout.kind;
     let want = NetworkShape::for_kind(kind).dims();
     let got: Vec<usize> = std::iter::once(actor.layers[0].inputs)
         .chain(actor.layers.iter().map(|l| l.outputs))
         .collect();
-    if got != want {
+    if got[1..] != want[1..] {
         return Err(ImportError::Shape(format!(
-            "the actor's sizes are {got:?}; the controller compiles {want:?} for the {kind:?} policy"
+            "the actor's sizes are {got:?}; the controller compiles {want:?} for the {kind:?} \
+             policy (the input size may differ: the layout maps it)"
         )));
     }
     let n = want[0];
-    if layout.obs_from.len() != n {
+    let n_ckpt = got[0];
+    if layout.obs_from.len() != n_ckpt {
         return Err(ImportError::Shape(format!(
-            "the layout lists {} observation entries, the actor takes {n}",
+            "the layout lists {} observation inputs, the actor takes {n_ckpt}",
             layout.obs_from.len()
         )));
     }
     let mut params = Vec::new();
-    // The normaliser in the controller's order: (s x - mu) / (sigma + eps) = (x - mu / s) /
-    // ((sigma + eps) / s).
+    // The checkpoint's input j as the first layer sees it: `gain x controller input + constant`.
+    // With the normaliser, z = (s x + o - mu) / (sigma + eps) = sign(s) (x - (mu - o) / s) /
+    // ((sigma + eps) / |s|): the controller's normaliser takes the scale and offset, the weights the
+    // sign (a joint turning the other way), and a held input is a constant.
+    let mut column_gain = vec![0.0f32; n_ckpt];
+    let mut column_constant = vec![0.0f32; n_ckpt];
     if let Some((mu, sigma)) = &actor.normaliser {
         let (mut mean, mut std) = (vec![0.0f32; n], vec![1.0f32; n]);
-        for (j, &(i, s)) in layout.obs_from.iter().enumerate() {
-            mean[i] = mu[j] / s;
-            std[i] = (sigma[j] + layout.normaliser_eps) / s;
+        for (j, source) in layout.obs_from.iter().enumerate() {
+            let divisor = sigma[j] + layout.normaliser_eps;
+            match source {
+                ObsSource::Controller {
+                    index,
+                    scale,
+                    offset,
+                } => {
+                    mean[*index] = (mu[j] - offset) / scale;
+                    std[*index] = divisor / scale.abs();
+                    column_gain[j] = scale.signum();
+                }
+                ObsSource::Held { value, .. } => column_constant[j] = (value - mu[j]) / divisor,
+            }
         }
         params.extend(mean);
         params.extend(std);
+    } else {
+        for (j, source) in layout.obs_from.iter().enumerate() {
+            match source {
+                ObsSource::Controller { scale, offset, .. } => {
+                    column_gain[j] = *scale;
+                    column_constant[j] = *offset;
+                }
+                ObsSource::Held { value, .. } => column_constant[j] = *value,
+            }
+        }
     }
     let last = actor.layers.len() - 1;
     for (l, layer) in actor.layers.iter().enumerate() {
-        let (w, b, n_in, n_out) = (&layer.weight, &layer.bias, layer.inputs, layer.outputs);
-        let mut row_major = w.clone();
-        let mut bias = b.clone();
-        if l == 0 {
-            // Columns into the controller's order; without a normaliser the scale goes in the weights.
-            let scale_in_weights = actor.normaliser.is_none();
+        let (w, n_ckpt_in, n_out) = (&layer.weight, layer.inputs, layer.outputs);
+        let (mut row_major, mut bias, n_in) = (w.clone(), layer.bias.clone(), layer.inputs);
+        let n_in = if l == 0 {
+            row_major = vec![0.0; n_out * n];
             for o in 0..n_out {
-                for (j, &(i, s)) in layout.obs_from.iter().enumerate() {
-                    let v = w[o * n_in + j];
-                    row_major[o * n_in + i] = if scale_in_weights { v * s } else { v };
+                let mut constant = f64::from(bias[o]);
+                for (j, source) in layout.obs_from.iter().enumerate() {
+                    let v = w[o * n_ckpt_in + j];
+                    if let ObsSource::Controller { index, .. } = source {
+                        row_major[o * n + index] = v * column_gain[j];
+                    }
+                    constant += f64::from(v) * f64::from(column_constant[j]);
                 }
+                bias[o] = constant as f32;
             }
-        }
+            n
+        } else {
+            n_in
+        };
         if l == last {
-            let a = layout.action_scale;
-            let src = row_major.clone();
-            for (j, &k) in layout.action_to.iter().enumerate() {
+            let (src, src_bias) = (row_major.clone(), bias.clone());
+            for (j, t) in layout.action_to.iter().enumerate() {
                 for i in 0..n_in {
-                    row_major[k * n_in + i] = a * src[j * n_in + i];
+                    row_major[t.index * n_in + i] = t.scale * src[j * n_in + i];
                 }
-                bias[k] = a * b[j];
+                bias[t.index] = t.scale * src_bias[j] + t.offset;
             }
         }
         let mut packed = vec![0.0; n_in * n_out];
@@ -103,6 +142,15 @@ pub struct ParityReport {
     pub max_abs_error: f64,
     /// The largest |checkpoint action| seen, for scale.
     pub max_output: f64,
+    /// The largest |imported - checkpoint| / max(1, |checkpoint|) over every action.
+    pub max_relative_error: f64,
+    /// The same measure for a plain f32 pass over the checkpoint's own tensors in its own order: how
+    /// far float32 arithmetic alone strays on this network and these observations.
+    pub f32_pass_relative_error: f64,
+    /// The checkpoint inputs the controller does not produce, held at a value: `label = value`.
+    pub held_inputs: Vec<String>,
+    /// The controller terms the checkpoint does not take.
+    pub unused_terms: Vec<String>,
 }
 
 /// An f64 forward pass over the checkpoint's tensors on a checkpoint-order observation, as rsl_rl
@@ -124,9 +172,27 @@ fn checkpoint_forward(actor: &Actor, eps: f32, obs: &[f64]) -> Vec<f64> {
     crate::reference::elu_mlp_f64(&layers, x)
 }
 
+/// [`checkpoint_forward`] in f32 (the normaliser too).
+fn checkpoint_forward_f32(actor: &Actor, eps: f32, obs: &[f64]) -> Vec<f32> {
+    let x: Vec<f32> = match &actor.normaliser {
+        Some((mu, sigma)) => obs
+            .iter()
+            .zip(mu.iter().zip(sigma))
+            .map(|(v, (m, s))| (*v as f32 - m) / (s + eps))
+            .collect(),
+        None => obs.iter().map(|v| *v as f32).collect(),
+    };
+    let layers: Vec<(&[f32], &[f32])> = actor
+        .layers
+        .iter()
+        .map(|l| (&l.weight[..], &l.bias[..]))
+        .collect();
+    crate::reference::elu_mlp_f32(&layers, x)
+}
+
 /// Runs the imported policy `imported` and the checkpoint's own forward pass on `n` seeded
 /// observations (every controller entry uniform in [-1, 1], the checkpoint's built from them by the
-/// layout) and reports the largest gap.
+/// layout, held inputs at their values) and reports the largest gap.
 pub fn parity(
     actor: &Actor,
     layout: &CheckedLayout,
@@ -138,27 +204,49 @@ pub fn parity(
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).expect("checked at import");
     let policy = Policy::new(&file, &params).expect("checked at import");
-    let dim = layout.obs_from.len();
+    let dim = layout.kind.obs_dim();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut report = ParityReport {
         observations: n,
         max_abs_error: 0.0,
         max_output: 0.0,
+        max_relative_error: 0.0,
+        f32_pass_relative_error: 0.0,
+        held_inputs: layout
+            .held_inputs()
+            .iter()
+            .map(|(_, label, value)| format!("{label} = {value}"))
+            .collect(),
+        unused_terms: layout.unused.iter().map(|t| t.to_string()).collect(),
     };
     for _ in 0..n {
         let x: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0f32..1.0)).collect();
         let x_ckpt: Vec<f64> = layout
             .obs_from
             .iter()
-            .map(|&(i, s)| f64::from(s) * f64::from(x[i]))
+            .map(|source| match source {
+                ObsSource::Controller {
+                    index,
+                    scale,
+                    offset,
+                } => f64::from(*scale) * f64::from(x[*index]) + f64::from(*offset),
+                ObsSource::Held { value, .. } => f64::from(*value),
+            })
             .collect();
         let y_ckpt = checkpoint_forward(actor, layout.normaliser_eps, &x_ckpt);
+        let y_f32 = checkpoint_forward_f32(actor, layout.normaliser_eps, &x_ckpt);
         let mut y = [0.0f32; MAX_ACTION_DIM];
         let _ = policy.infer(&x, &mut y);
-        for (j, &k) in layout.action_to.iter().enumerate() {
-            let want = f64::from(layout.action_scale) * y_ckpt[j];
-            report.max_abs_error = report.max_abs_error.max((f64::from(y[k]) - want).abs());
+        for (j, t) in layout.action_to.iter().enumerate() {
+            let want = f64::from(t.scale) * y_ckpt[j] + f64::from(t.offset);
+            let gap = (f64::from(y[t.index]) - want).abs();
+            report.max_abs_error = report.max_abs_error.max(gap);
             report.max_output = report.max_output.max(want.abs());
+            report.max_relative_error = report.max_relative_error.max(gap / want.abs().max(1.0));
+            let f32_gap = (f64::from(t.scale) * (f64::from(y_f32[j]) - y_ckpt[j])).abs();
+            report.f32_pass_relative_error = report
+                .f32_pass_relative_error
+                .max(f32_gap / want.abs().max(1.0));
         }
     }
     report

@@ -5,34 +5,105 @@
 //! kind = "walking"              # the controller's policy kind: walking | wheeled | student
 //! activation = "elu"            # the actor's hidden activation (the controller runs ELU)
 //! # The checkpoint's observation terms in its order; each a term of the controller's layout for the
-//! # kind, with the factor it was scaled by (checkpoint value = scale x controller value; default 1).
-//! obs = [{ term = "base_ang_vel", scale = 0.25 }, { term = "base_lin_vel" }, ...]
+//! # kind, with the factor it was scaled by and an offset (checkpoint value = scale x controller
+//! # value + offset; default 1 and 0; one number, or one per value of the entry; a negative scale
+//! # for a joint that turns the other way).
+//! obs = [{ term = "base_ang_vel", scale = 0.25 }, { term = "base_lin_vel" }, ...,
+//!   # A joint term in the checkpoint's joint order; joints this robot lacks are held at a value.
+//!   { term = "joint_pos", joints = ["ChairArm_joint", "FL_hip", ...], held = { ChairArm_joint = 0.0 } },
+//!   # Inputs the controller has no term for, held at a constant.
+//!   { constant = 0.0, dim = 3, name = "foot_contact" }]
+//! # Controller terms the checkpoint does not take (their weights are zero).
+//! unused = ["gait_clock"]
+//! # The checkpoint's joint names that are another name for one of the controller's joints.
+//! joint_names = { FL_hip_joint = "FL_hip", FL_thigh_joint = "FL_upper1" }
 //! # A student's mode one-hot, in the checkpoint's entry order (default ["wheeled", "walking"]).
 //! mode_one_hot = ["walking", "wheeled"]
 //! # The checkpoint's actions in its order, by joint name (`controller::layout::JOINTS`).
 //! action_joints = ["FR_hip", "FL_hip", ...]
-//! action_scale = 1.0            # controller action = action_scale x checkpoint action
+//! action_scale = 1.0            # controller action = action_scale x checkpoint action + action_offset
+//! action_offset = 0.0           # (each one number, or one per action)
 //! normaliser_eps = 0.01         # rsl_rl divides by (std + eps)
 //! ```
 
+use std::collections::BTreeMap;
+
 use super::ImportError;
-use controller::layout::{ActionKind, JOINTS};
+use controller::layout::{
+    ActionKind, JOINTS, STUDENT_JOINT_POS_JOINTS, WALKING_JOINTS, WHEELED_POSITION_JOINTS,
+};
 
 use crate::onnx::action_joints;
 
-/// One observation term of the checkpoint.
+/// One number for every value of an entry, or one number per value.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(untagged)]
+pub enum PerValue {
+    /// The same number for every value.
+    One(f32),
+    /// One number per value, in the entry's order.
+    Each(Vec<f32>),
+}
+
+impl PerValue {
+    /// The numbers for an entry of `n` values, or why they do not fit it.
+    fn expand(&self, n: usize, what: &str) -> Result<Vec<f32>, ImportError> {
+        let v = match self {
+            PerValue::One(x) => vec![*x; n],
+            PerValue::Each(v) if v.len() == n => v.clone(),
+            PerValue::Each(v) => {
+                return Err(ImportError::Layout(format!(
+                    "{what}: {} numbers for {n} values",
+                    v.len()
+                )));
+            }
+        };
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(ImportError::Layout(format!("{what}: {x} is not finite")));
+        }
+        Ok(v)
+    }
+}
+
+/// One observation entry of the checkpoint: a controller term, or a constant.
 #[derive(Clone, Debug, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObsEntry {
-    /// The controller term it is (`controller::layout::ObsTerm::name`).
-    pub term: String,
-    /// Checkpoint value = `scale` x controller value; positive.
+    /// The controller term it is (`controller::layout::ObsTerm::name`); absent for a constant.
+    #[serde(default)]
+    pub term: Option<String>,
+    /// Checkpoint value = `scale` x controller value + `offset`; each scale not 0 (negative for a
+    /// joint or axis that turns the other way).
     #[serde(default = "one")]
-    pub scale: f32,
+    pub scale: PerValue,
+    /// See `scale`.
+    #[serde(default = "zero")]
+    pub offset: PerValue,
+    /// A joint term's entries in the checkpoint's order, by joint name (the controller's, one of
+    /// `joint_names`, or one of `held`).
+    #[serde(default)]
+    pub joints: Option<Vec<String>>,
+    /// Joints of `joints` that the controller's term does not have, and the value the checkpoint
+    /// sees for each.
+    #[serde(default)]
+    pub held: BTreeMap<String, f32>,
+    /// A constant entry: its value ...
+    #[serde(default)]
+    pub constant: Option<f32>,
+    /// ... for this many inputs ...
+    #[serde(default)]
+    pub dim: Option<usize>,
+    /// ... and what it stands for, for the report.
+    #[serde(default)]
+    pub name: Option<String>,
 }
 
-fn one() -> f32 {
-    1.0
+fn one() -> PerValue {
+    PerValue::One(1.0)
+}
+
+fn zero() -> PerValue {
+    PerValue::One(0.0)
 }
 
 /// A layout file.
@@ -44,16 +115,25 @@ pub struct ImportLayout {
     /// The hidden activation; only `elu` is accepted.
     #[serde(default = "elu")]
     pub activation: String,
-    /// The checkpoint's observation terms, in its order.
+    /// The checkpoint's observation entries, in its order.
     pub obs: Vec<ObsEntry>,
+    /// Controller terms the checkpoint does not take.
+    #[serde(default)]
+    pub unused: Vec<String>,
+    /// Checkpoint joint name -> controller joint name.
+    #[serde(default)]
+    pub joint_names: BTreeMap<String, String>,
     /// A student's mode one-hot in the checkpoint's order.
     #[serde(default)]
     pub mode_one_hot: Option<Vec<String>>,
     /// The checkpoint's actions, in its order, by joint name.
     pub action_joints: Vec<String>,
-    /// Controller action = `action_scale` x checkpoint action.
+    /// Controller action = `action_scale` x checkpoint action + `action_offset`.
     #[serde(default = "one")]
-    pub action_scale: f32,
+    pub action_scale: PerValue,
+    /// See `action_scale`.
+    #[serde(default = "zero")]
+    pub action_offset: PerValue,
     /// The normaliser's `eps`: rsl_rl's `EmpiricalNormalization` divides by `std + eps`.
     #[serde(default = "rsl_rl_eps")]
     pub normaliser_eps: f32,
@@ -70,19 +150,77 @@ fn elu() -> String {
     "elu".into()
 }
 
+/// What feeds one checkpoint input.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObsSource {
+    /// Checkpoint value = `scale` x controller observation `index` + `offset`.
+    Controller {
+        /// Index into the controller's observation.
+        index: usize,
+        /// Not 0.
+        scale: f32,
+        /// Added after the scale.
+        offset: f32,
+    },
+    /// An input the controller does not produce: the checkpoint always sees `value`.
+    Held {
+        /// The value.
+        value: f32,
+        /// What the input is (`joint_pos[ChairArm_joint]`, a constant's name), for the report.
+        label: String,
+    },
+}
+
+/// Where one checkpoint action goes: controller action `index` = `scale` x it + `offset`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActionTarget {
+    /// Index into the controller's action.
+    pub index: usize,
+    /// Not 0.
+    pub scale: f32,
+    /// Added after the scale.
+    pub offset: f32,
+}
+
 /// A layout checked against the controller's contract: index maps between the two orders.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckedLayout {
     /// The controller's policy kind.
     pub kind: ActionKind,
-    /// Per checkpoint observation entry: the controller observation index and the scale.
-    pub obs_from: Vec<(usize, f32)>,
-    /// Per checkpoint action: the controller action index.
-    pub action_to: Vec<usize>,
-    /// Controller action = this x checkpoint action.
-    pub action_scale: f32,
+    /// Per checkpoint observation input, what feeds it.
+    pub obs_from: Vec<ObsSource>,
+    /// Controller terms the checkpoint does not take.
+    pub unused: Vec<&'static str>,
+    /// Per checkpoint action, where it goes.
+    pub action_to: Vec<ActionTarget>,
     /// Added to the normaliser's standard deviation, as rsl_rl does.
     pub normaliser_eps: f32,
+}
+
+impl CheckedLayout {
+    /// The held inputs, as `(checkpoint index, label, value)`.
+    pub fn held_inputs(&self) -> Vec<(usize, &str, f32)> {
+        self.obs_from
+            .iter()
+            .enumerate()
+            .filter_map(|(j, s)| match s {
+                ObsSource::Held { value, label } => Some((j, label.as_str(), *value)),
+                ObsSource::Controller { .. } => None,
+            })
+            .collect()
+    }
+}
+
+/// The joints (indices into `JOINTS`) of a joint term's values, in the controller's order.
+fn term_joints(kind: ActionKind, term: &str) -> Option<Vec<usize>> {
+    match (term, kind) {
+        ("joint_pos", ActionKind::Walking) => Some(WALKING_JOINTS.to_vec()),
+        ("joint_pos", ActionKind::Wheeled) => Some(WHEELED_POSITION_JOINTS.to_vec()),
+        ("joint_pos", ActionKind::Student) => Some(STUDENT_JOINT_POS_JOINTS.to_vec()),
+        ("joint_vel", _) => Some((0..JOINTS.len()).collect()),
+        ("actions", _) => Some(action_joints(kind)),
+        _ => None,
+    }
 }
 
 impl ImportLayout {
@@ -110,14 +248,15 @@ impl ImportLayout {
                 self.activation
             )));
         }
-        let obs_from = self.observation_sources(kind)?;
-        let action_to = self.action_targets(kind)?;
-        if !(self.action_scale.is_finite() && self.action_scale != 0.0) {
-            return Err(ImportError::Layout(format!(
-                "action_scale {} must be finite and not 0",
-                self.action_scale
-            )));
+        for (from, to) in &self.joint_names {
+            if !JOINTS.iter().any(|j| j.name == to) {
+                return Err(ImportError::Layout(format!(
+                    "joint_names: {from:?} -> {to:?}, which is not one of the controller's joints"
+                )));
+            }
         }
+        let (obs_from, unused) = self.observation_sources(kind)?;
+        let action_to = self.action_targets(kind)?;
         if !(self.normaliser_eps.is_finite() && self.normaliser_eps >= 0.0) {
             return Err(ImportError::Layout(format!(
                 "normaliser_eps {} must be at least 0",
@@ -127,14 +266,23 @@ impl ImportLayout {
         Ok(CheckedLayout {
             kind,
             obs_from,
+            unused,
             action_to,
-            action_scale: self.action_scale,
             normaliser_eps: self.normaliser_eps,
         })
     }
 
-    /// Per controller observation value, the checkpoint's input it comes from and its scale.
-    fn observation_sources(&self, kind: ActionKind) -> Result<Vec<(usize, f32)>, ImportError> {
+    /// A joint name as the controller knows it (through `joint_names`), or `None`.
+    fn controller_joint(&self, name: &str) -> Option<usize> {
+        let name = self.joint_names.get(name).map_or(name, String::as_str);
+        JOINTS.iter().position(|j| j.name == name)
+    }
+
+    /// Per checkpoint input, what feeds it; and the controller terms it does not take.
+    fn observation_sources(
+        &self,
+        kind: ActionKind,
+    ) -> Result<(Vec<ObsSource>, Vec<&'static str>), ImportError> {
         // Where each controller term starts.
         let mut starts = Vec::new();
         let mut at = 0;
@@ -142,96 +290,255 @@ impl ImportLayout {
             starts.push((t.name, at, t.dim));
             at += t.dim;
         }
-        let mut obs_from = Vec::new();
-        let mut seen = Vec::new();
-        for e in &self.obs {
-            let Some(&(name, start, dim)) = starts.iter().find(|(n, _, _)| *n == e.term) else {
-                let known: Vec<&str> = starts.iter().map(|s| s.0).collect();
+        let find = |term: &str, what: &str| {
+            starts
+                .iter()
+                .find(|(n, _, _)| *n == term)
+                .copied()
+                .ok_or_else(|| {
+                    let known: Vec<&str> = starts.iter().map(|s| s.0).collect();
+                    ImportError::Layout(format!(
+                        "{what} {term:?}: the controller's {} layout cannot produce it (its terms: {})",
+                        self.kind,
+                        known.join(", ")
+                    ))
+                })
+        };
+        let mut unused = Vec::new();
+        for name in &self.unused {
+            let (name, _, _) = find(name, "unused term")?;
+            if unused.contains(&name) {
                 return Err(ImportError::Layout(format!(
-                    "observation term {:?}: the controller's {} layout cannot produce it (its terms: {})",
-                    e.term,
-                    self.kind,
-                    known.join(", ")
+                    "unused term {name:?} listed twice"
                 )));
+            }
+            unused.push(name);
+        }
+        let mut obs_from = Vec::new();
+        let mut seen: Vec<&str> = Vec::new();
+        for e in &self.obs {
+            let Some(term) = &e.term else {
+                obs_from.extend(constant_entry(e)?);
+                continue;
             };
-            if seen.contains(&name) {
+            let (name, start, dim) = find(term, "observation term")?;
+            if seen.contains(&name) || unused.contains(&name) {
                 return Err(ImportError::Layout(format!(
                     "observation term {name:?} listed twice"
                 )));
             }
-            if !(e.scale.is_finite() && e.scale > 0.0) {
+            if e.constant.is_some() || e.dim.is_some() || e.name.is_some() {
                 return Err(ImportError::Layout(format!(
-                    "observation term {name:?}: scale {} must be above 0",
-                    e.scale
+                    "observation term {name:?}: constant, dim and name belong to constant entries"
                 )));
             }
             seen.push(name);
-            let order: Vec<usize> = if name == "mode" {
-                let meaning = self
-                    .mode_one_hot
-                    .clone()
-                    .unwrap_or_else(|| vec!["wheeled".into(), "walking".into()]);
-                meaning
-                    .iter()
-                    .map(|m| match m.as_str() {
-                        "wheeled" => Ok(0),
-                        "walking" => Ok(1),
-                        other => Err(ImportError::Layout(format!(
-                            "mode_one_hot entry {other:?}: wheeled or walking"
-                        ))),
-                    })
-                    .collect::<Result<_, _>>()?
-            } else {
-                (0..dim).collect()
+            // Per checkpoint value of the entry: the controller value (offset into the term), or a
+            // held value with its label.
+            let values: Vec<Result<usize, (f32, String)>> = match &e.joints {
+                Some(joints) => self.joint_entry(kind, name, joints, &e.held)?,
+                None if !e.held.is_empty() => {
+                    return Err(ImportError::Layout(format!(
+                        "observation term {name:?}: held joints need a joints list"
+                    )));
+                }
+                None if name == "mode" => self.mode_order()?.into_iter().map(Ok).collect(),
+                None => (0..dim).map(Ok).collect(),
             };
-            if order.len() != dim || (0..dim).any(|i| !order.contains(&i)) {
+            let scale = e.scale.expand(values.len(), &format!("{name} scale"))?;
+            let offset = e.offset.expand(values.len(), &format!("{name} offset"))?;
+            if let Some(s) = scale.iter().find(|s| **s == 0.0) {
                 return Err(ImportError::Layout(format!(
-                    "observation term {name:?}: its entries do not cover its {dim} values"
+                    "observation term {name:?}: scale {s} must not be 0"
                 )));
             }
-            obs_from.extend(order.iter().map(|&k| (start + k, e.scale)));
+            for ((v, s), o) in values.into_iter().zip(scale).zip(offset) {
+                obs_from.push(match v {
+                    Ok(k) => ObsSource::Controller {
+                        index: start + k,
+                        scale: s,
+                        offset: o,
+                    },
+                    Err((value, label)) => ObsSource::Held { value, label },
+                });
+            }
         }
-        if let Some(missing) = starts.iter().find(|s| !seen.contains(&s.0)) {
+        if let Some(missing) = starts
+            .iter()
+            .find(|s| !seen.contains(&s.0) && !unused.contains(&s.0))
+        {
             return Err(ImportError::Layout(format!(
-                "observation term {:?} of the controller's layout is not in the checkpoint's",
+                "observation term {:?} of the controller's layout is neither in the checkpoint's \
+                 nor listed as unused",
                 missing.0
             )));
         }
-        Ok(obs_from)
+        Ok((obs_from, unused))
     }
 
-    /// Per checkpoint action, the controller action it drives.
-    fn action_targets(&self, kind: ActionKind) -> Result<Vec<usize>, ImportError> {
-        let controller_actions = action_joints(kind);
-        if self.action_joints.len() != controller_actions.len() {
+    /// The mode one-hot's entries in the checkpoint's order, as offsets into the controller's.
+    fn mode_order(&self) -> Result<Vec<usize>, ImportError> {
+        let meaning = self
+            .mode_one_hot
+            .clone()
+            .unwrap_or_else(|| vec!["wheeled".into(), "walking".into()]);
+        let order: Vec<usize> = meaning
+            .iter()
+            .map(|m| match m.as_str() {
+                "wheeled" => Ok(0),
+                "walking" => Ok(1),
+                other => Err(ImportError::Layout(format!(
+                    "mode_one_hot entry {other:?}: wheeled or walking"
+                ))),
+            })
+            .collect::<Result<_, _>>()?;
+        if order.len() != 2 || !order.contains(&0) || !order.contains(&1) {
+            return Err(ImportError::Layout(
+                "observation term \"mode\": its entries do not cover its 2 values".into(),
+            ));
+        }
+        Ok(order)
+    }
+
+    /// A joint term's checkpoint values: each the controller's value of a joint (as an offset into
+    /// the term), or a held joint's value and label. Every joint of the controller's term must be
+    /// listed once.
+    #[expect(
+        clippy::type_complexity,
+        reason = "a private helper: one value per entry, either a source or a held value"
+    )]
+    fn joint_entry(
+        &self,
+        kind: ActionKind,
+        term: &str,
+        joints: &[String],
+        held: &BTreeMap<String, f32>,
+    ) -> Result<Vec<Result<usize, (f32, String)>>, ImportError> {
+        let Some(controller) = term_joints(kind, term) else {
             return Err(ImportError::Layout(format!(
-                "{} actions listed, the {} policy has {}",
-                self.action_joints.len(),
+                "observation term {term:?} is not a joint term; joints lists go with joint_pos, \
+                 joint_vel and actions"
+            )));
+        };
+        for name in held.keys() {
+            if !joints.contains(name) {
+                return Err(ImportError::Layout(format!(
+                    "{term}: held joint {name:?} is not in its joints list"
+                )));
+            }
+        }
+        let mut out = Vec::new();
+        let mut covered = Vec::new();
+        for name in joints {
+            if let Some(&value) = held.get(name) {
+                if !value.is_finite() {
+                    return Err(ImportError::Layout(format!(
+                        "{term}: held joint {name:?} at {value}, not a finite value"
+                    )));
+                }
+                out.push(Err((value, format!("{term}[{name}]"))));
+                continue;
+            }
+            let position = self
+                .controller_joint(name)
+                .and_then(|j| controller.iter().position(|&c| c == j));
+            let Some(k) = position else {
+                return Err(ImportError::Layout(format!(
+                    "{term}: joint {name:?} is not one of the controller's joints in this term; \
+                     hold it (held = {{ {name} = 0.0 }}) or name it (joint_names)"
+                )));
+            };
+            if covered.contains(&k) {
+                return Err(ImportError::Layout(format!(
+                    "{term}: joint {name:?} listed twice"
+                )));
+            }
+            covered.push(k);
+            out.push(Ok(k));
+        }
+        if let Some(k) = (0..controller.len()).find(|k| !covered.contains(k)) {
+            return Err(ImportError::Layout(format!(
+                "{term}: the controller's joint {:?} is not in the joints list",
+                JOINTS[controller[k]].name
+            )));
+        }
+        Ok(out)
+    }
+
+    /// Per checkpoint action, the controller action it drives, with its scale and offset.
+    fn action_targets(&self, kind: ActionKind) -> Result<Vec<ActionTarget>, ImportError> {
+        let controller_actions = action_joints(kind);
+        let n = self.action_joints.len();
+        if n != controller_actions.len() {
+            return Err(ImportError::Layout(format!(
+                "{n} actions listed, the {} policy has {}",
                 self.kind,
                 controller_actions.len()
             )));
         }
-        let mut action_to = Vec::new();
-        for name in &self.action_joints {
-            let joint = JOINTS.iter().position(|j| j.name == name).ok_or_else(|| {
+        let scale = self.action_scale.expand(n, "action_scale")?;
+        let offset = self.action_offset.expand(n, "action_offset")?;
+        if let Some(s) = scale.iter().find(|s| **s == 0.0) {
+            return Err(ImportError::Layout(format!(
+                "action_scale {s} must be finite and not 0"
+            )));
+        }
+        let mut action_to: Vec<ActionTarget> = Vec::new();
+        for (j, name) in self.action_joints.iter().enumerate() {
+            let joint = self.controller_joint(name).ok_or_else(|| {
                 ImportError::Layout(format!("action joint {name:?}: no such joint"))
             })?;
-            let k = controller_actions
+            let index = controller_actions
                 .iter()
-                .position(|&j| j == joint)
+                .position(|&c| c == joint)
                 .ok_or_else(|| {
                     ImportError::Layout(format!(
                         "action joint {name:?}: the {} policy does not drive it",
                         self.kind
                     ))
                 })?;
-            if action_to.contains(&k) {
+            if action_to.iter().any(|t| t.index == index) {
                 return Err(ImportError::Layout(format!(
                     "action joint {name:?} listed twice"
                 )));
             }
-            action_to.push(k);
+            action_to.push(ActionTarget {
+                index,
+                scale: scale[j],
+                offset: offset[j],
+            });
         }
         Ok(action_to)
     }
+}
+
+/// A constant entry's held inputs.
+fn constant_entry(e: &ObsEntry) -> Result<Vec<ObsSource>, ImportError> {
+    let label = e.name.clone().unwrap_or_else(|| "constant".into());
+    let (Some(value), Some(dim)) = (e.constant, e.dim) else {
+        return Err(ImportError::Layout(format!(
+            "observation entry {label:?}: an entry names a term, or is a constant with a dim"
+        )));
+    };
+    if e.joints.is_some()
+        || !e.held.is_empty()
+        || e.scale != one()
+        || e.offset != zero()
+        || !value.is_finite()
+        || dim == 0
+    {
+        return Err(ImportError::Layout(format!(
+            "constant entry {label:?}: a finite value and a dim above 0, nothing else"
+        )));
+    }
+    Ok((0..dim)
+        .map(|i| ObsSource::Held {
+            value,
+            label: if dim == 1 {
+                label.clone()
+            } else {
+                format!("{label}[{i}]")
+            },
+        })
+        .collect())
 }

@@ -1,6 +1,6 @@
 //! Import of rsl_rl / Isaac Lab checkpoints (`train import --rsl-rl model_N.pt --layout import.toml`)
-//! and of exported ONNX policies (`--onnx policy.onnx`):
-//! the actor's tensors read from PyTorch's format or ONNX's without Python, mapped onto the controller's
+//! and of exported policies (`--torchscript policy.pt`, `--onnx policy.onnx`):
+//! the actor's tensors read from PyTorch's, TorchScript's or ONNX's format without Python, mapped onto the controller's
 //! observation and action contract by a layout file, written as a policy file, with a parity report
 //! against a forward pass over the checkpoint's own tensors (`docs/design.md`, "Checkpoint import").
 
@@ -8,11 +8,14 @@ mod checkpoint;
 mod convert;
 mod layout;
 mod onnx;
+mod pickle;
+mod torchscript;
 
 pub use checkpoint::{Actor, LinearLayer, read_actor};
 pub use convert::{Imported, ParityReport, import_actor, parity};
-pub use layout::{CheckedLayout, ImportLayout, ObsEntry};
+pub use layout::{ActionTarget, CheckedLayout, ImportLayout, ObsEntry, ObsSource, PerValue};
 pub use onnx::{actor_of, read_onnx_actor};
+pub use torchscript::read_torchscript_actor;
 
 /// Why an import was refused.
 #[derive(Debug, thiserror::Error)]
