@@ -214,6 +214,9 @@ pub struct ModeSway {
     pub falls: usize,
     /// Mean episode length, s.
     pub mean_length_s: f64,
+    /// Of the episodes, those long enough past the settle to enter the figures
+    /// ([`MIN_TRACK_SAMPLES`]); with none, the figures are not measured and are printed as such.
+    pub measured_episodes: usize,
     /// The world frame's figures (the reference's analysis).
     pub world: FrameSway,
     /// The seat (body) frame's figures, specific force.
@@ -238,6 +241,7 @@ pub fn analyse(mode: LocomotionMode, tracks: &[Track], cfg: &SwayConfig) -> Mode
         episodes: tracks.len(),
         falls: tracks.iter().filter(|t| t.fell).count(),
         mean_length_s: samples as f64 / SAMPLE_RATE_HZ / tracks.len().max(1) as f64,
+        measured_episodes: long.len(),
         world: frame_sway(&world, cfg),
         seat: frame_sway(&seat, cfg),
     }
@@ -303,6 +307,14 @@ pub fn markdown_table(modes: &[ModeSway]) -> String {
     for m in modes {
         for (frame, f) in [("world", &m.world), ("seat", &m.seat)] {
             for (k, a) in f.axes.iter().enumerate() {
+                if m.measured_episodes == 0 {
+                    let _ = writeln!(
+                        s,
+                        "| {:?} | {frame} | {} | - | - | - | - |",
+                        m.mode, AXES[k]
+                    );
+                    continue;
+                }
                 let _ = writeln!(
                     s,
                     "| {:?} | {frame} | {} | {:.2} | {:.4} | {:.4} | {:.3} |",
@@ -316,13 +328,21 @@ pub fn markdown_table(modes: &[ModeSway]) -> String {
             }
         }
     }
-    s.push_str("\n| mode | frame | episodes | falls | ISO 2631 vibration total m/s^2 | comfort (ISO 2631-1 Annex C) |\n|---|---|---|---|---|---|\n");
+    s.push_str("\n| mode | frame | episodes (measured) | falls | ISO 2631 vibration total m/s^2 | comfort (ISO 2631-1 Annex C) |\n|---|---|---|---|---|---|\n");
     for m in modes {
         for (frame, f) in [("world", &m.world), ("seat", &m.seat)] {
+            let (total, comfort) = if m.measured_episodes == 0 {
+                (
+                    "-".to_string(),
+                    "not measured: no episode lasted 1 s past the settle",
+                )
+            } else {
+                (format!("{:.3}", f.vibration_total_m_s2), f.comfort)
+            };
             let _ = writeln!(
                 s,
-                "| {:?} | {frame} | {} | {} | {:.3} | {} |",
-                m.mode, m.episodes, m.falls, f.vibration_total_m_s2, f.comfort
+                "| {:?} | {frame} | {} ({}) | {} | {total} | {comfort} |",
+                m.mode, m.episodes, m.measured_episodes, m.falls
             );
         }
     }
@@ -374,13 +394,20 @@ pub fn write_report(
     let json: Vec<serde_json::Value> = modes
         .iter()
         .map(|m| {
+            // With no episode measured the figures are absent (null), not zeros.
+            let frame = |f: &FrameSway| {
+                (m.measured_episodes > 0).then(|| {
+                    serde_json::json!({ "axes": f.axes, "vibration_total_m_s2": f.vibration_total_m_s2, "comfort": f.comfort })
+                })
+            };
             serde_json::json!({
                 "mode": format!("{:?}", m.mode),
                 "episodes": m.episodes,
                 "falls": m.falls,
                 "mean_length_s": m.mean_length_s,
-                "world": { "axes": m.world.axes, "vibration_total_m_s2": m.world.vibration_total_m_s2, "comfort": m.world.comfort },
-                "seat": { "axes": m.seat.axes, "vibration_total_m_s2": m.seat.vibration_total_m_s2, "comfort": m.seat.comfort },
+                "measured_episodes": m.measured_episodes,
+                "world": frame(&m.world),
+                "seat": frame(&m.seat),
             })
         })
         .collect();
@@ -456,11 +483,20 @@ mod tests {
             ..Track::default()
         };
         let cfg = SwayConfig::reference(2, 1);
-        let m = analyse(LocomotionMode::Wheeled, &[sway, fallen], &cfg);
-        assert_eq!((m.episodes, m.falls), (2, 1));
+        let m = analyse(LocomotionMode::Wheeled, &[sway, fallen.clone()], &cfg);
+        assert_eq!((m.episodes, m.falls, m.measured_episodes), (2, 1, 1));
         let x = &m.world.axes[0];
         assert!((x.dominant_hz - 1.0).abs() < 0.05, "{}", x.dominant_hz);
         assert!(x.band_power_m2_s4 > 0.0);
+        // When every episode fell in its settle there is nothing to judge: no figure, no comfort.
+        let none = analyse(LocomotionMode::Wheeled, &[fallen.clone(), fallen], &cfg);
+        assert_eq!(none.measured_episodes, 0);
+        let table = markdown_table(&[none]);
+        assert!(
+            table.contains("| Wheeled | world | 2 (0) | 2 | - | not measured"),
+            "{table}"
+        );
+        assert!(!table.contains("not uncomfortable"), "{table}");
     }
 
     #[test]
