@@ -87,6 +87,26 @@ fn collection_under_a_teacher_gives_student_rows() {
 }
 
 #[test]
+fn a_student_labels_its_own_wheeled_rows_with_its_own_actions() {
+    // `distill --wheeled student.postcard`: the anchor's rows are its own observations and its own
+    // (clipped) actions on them, so a student fitted to them keeps its rolling.
+    let (bytes, params) = fixture("student.postcard");
+    let file = controller::policy::PolicyFile::parse(&bytes).unwrap();
+    let student = controller::policy::Policy::new(&file, &params).unwrap();
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let cfg = teacher_env_config(ActionKind::Wheeled, 3, 4);
+    let data = collect_student_rows(model, cfg, &mut TeacherNetwork::new(&student), None, 6);
+    assert_eq!(data.len(), 18);
+    for (obs, label) in data.obs.chunks(STUDENT_OBS_DIM).zip(data.act.chunks(20)) {
+        assert_eq!(&obs[STUDENT_OBS_DIM - 2..], &[1.0, 0.0], "wheeled one-hot");
+        let mut out = [0.0f32; 20];
+        assert!(student.infer(obs, &mut out));
+        let clipped = controller::actuate::clip_raw(&out).unwrap();
+        assert_eq!(label, &clipped[..]);
+    }
+}
+
+#[test]
 fn under_a_student_driver_the_teacher_labels_the_rows() {
     let (tb, tp) = fixture("untrained_walking.postcard");
     let (sb, sp) = fixture("untrained_student.postcard");

@@ -42,10 +42,12 @@ impl Labeller for TeacherNetwork<'_> {
 
     fn label(&mut self, env: &VecEnv) -> Vec<f32> {
         let kind = self.policy.kind();
-        let obs = if env.config().kind == kind {
-            env.observations()
-        } else {
+        // Its own observation when it drives, else the shadow of its kind, whose last action is its
+        // own label (a student labelling a student's rows reads the shadow too).
+        let obs = if env.config().shadow == Some(kind) || env.config().kind != kind {
             env.shadow_observations()
+        } else {
+            env.observations()
         };
         infer_all(self.policy, obs, kind.obs_dim(), kind.action_dim())
     }

@@ -40,7 +40,8 @@ pub struct DistillArgs {
     /// The sub-terrains of `--walking-hard-levels`' rows (default: `--walking-terrains`').
     #[arg(long, value_enum, value_delimiter = ',', num_args = 1.., requires = "walking_hard_levels")]
     pub walking_hard_terrains: Vec<sim_core::terrain::SubTerrain>,
-    /// Wheeled teacher policy file.
+    /// Wheeled teacher policy file, or a student's: its own wheeled actions then label the wheeled
+    /// rows (an anchor that keeps a student's rolling while its walking rows are redone).
     #[arg(long)]
     pub wheeled: PathBuf,
     /// The fastest forward command of the wheeled collections, m/s (default: the reference's

@@ -52,7 +52,7 @@ pub struct HardRows {
 /// Who labels the student's wheeled states, and under which commands.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WheeledLabels {
-    /// The wheeled teacher policy file.
+    /// The wheeled teacher policy file, or a student's (its wheeled actions label the rows).
     pub teacher: PathBuf,
     /// The fastest forward command, m/s (none: the reference's).
     pub max_forward_speed_m_s: Option<f32>,
@@ -198,7 +198,16 @@ pub fn distill(
         .as_ref()
         .map(|(path, (bytes, _))| parse_kind(path, bytes, ActionKind::Walking))
         .transpose()?;
-    let wheeled_parsed = parse_kind(&run.wheeled.teacher, &wheeled_file.0, ActionKind::Wheeled)?;
+    // The wheeled rows' labeller: the wheeled teacher, or a student whose own wheeled actions then
+    // label them (an anchor that keeps a shipped student's rolling while its walking is redone).
+    let wheeled_parsed = parse_kind(&run.wheeled.teacher, &wheeled_file.0, ActionKind::Wheeled)
+        .or_else(|_| parse_kind(&run.wheeled.teacher, &wheeled_file.0, ActionKind::Student))
+        .map_err(|_| {
+            TrainError::Mismatch(format!(
+                "{} is neither a wheeled teacher nor a student",
+                run.wheeled.teacher.display()
+            ))
+        })?;
     let labellers = Labellers {
         walking: match (&run.walking, &walking_file, &walking_parsed) {
             (WalkingLabels::Expert { gait, .. }, _, _) => WalkingSource::Expert(*gait),
