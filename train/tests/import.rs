@@ -423,6 +423,19 @@ fn the_reference_student_s_layout_maps_its_277_inputs_by_name() {
     let imported = import_actor(&actor, &layout).unwrap();
     let report = parity(&actor, &layout, &imported, 200, 1);
     assert!(report.max_relative_error < 1e-5, "{report:?}");
+    // Its students without the mode vector: the same inputs but the last two, the mode unused.
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/layouts/reference-student-275.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let no_mode = ImportLayout::parse(&text).unwrap().check().unwrap();
+    assert_eq!(no_mode.obs_from[..], layout.obs_from[..275]);
+    assert_eq!(no_mode.unused, ["gait_clock", "mode"]);
+    let actor = random_actor(&[275, 512, 256, 128, 20], 8);
+    let imported = import_actor(&actor, &no_mode).unwrap();
+    let mut obs = vec![0.1f32; controller::layout::STUDENT_OBS_DIM];
+    let wheeled = run(&imported, &obs);
+    obs[mode..].copy_from_slice(&[0.0, 1.0]);
+    assert_eq!(wheeled, run(&imported, &obs), "the mode moves nothing");
 }
 
 #[test]
