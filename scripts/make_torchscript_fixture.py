@@ -9,6 +9,9 @@ a zip with the code/ files that state the modules' constants.
   `actor` Sequential of Linear and ELU (the later Linear classes mangled, `___torch_mangle_N`, as
   TorchScript names classes whose constants differ) and a `normalizer`, rsl_rl's
   EmpiricalNormalization with its `_mean`, `_var`, `_std`, `count` and `eps` attribute.
+- walking_tiny_mlp_model_jit.pt: the same actor as rsl-rl-lib's newer `MLPModel` scripts it: an
+  `actor` holding its layers in `mlp` and the normaliser in `obs_normalizer` (the exporter's own
+  `normalizer` an `Identity`).
 - relu_jit.pt: a two-layer actor with a ReLU, which the importer must refuse.
 - wrapper_jit.pt: an exporter inside a module of pre- and post-processing (as the reference's
   `PreprocessPolicyWrapper`), which the importer must refuse, naming the wrapped policy.
@@ -57,6 +60,7 @@ Elu = torch_class(f"{NN}.activation", "ELU")
 Relu = torch_class(f"{NN}.activation", "ReLU")
 Exporter = torch_class("__torch__.isaaclab_rl.rsl_rl.exporter", "_TorchPolicyExporter")
 Normaliser = torch_class("__torch__.rsl_rl.modules.normalizer", "EmpiricalNormalization")
+MlpModel = torch_class("__torch__.rsl_rl.models.mlp_model", "MLPModel")
 Wrapper = torch_class("__torch__", "PreprocessPolicyWrapper")
 LINEARS = [torch_class(f"{NN}.linear", "Linear")] + [
     torch_class(f"{NN}.linear.___torch_mangle_{k}", "Linear") for k in (3, 4, 5)
@@ -151,6 +155,9 @@ def main():
     exporter = module(Exporter, is_recurrent=False, actor=sequential(layers, Elu),
                       normalizer=normaliser)
     save(folder / "walking_tiny_jit.pt", "the exporter", exporter)
+    model = module(MlpModel, obs_normalizer=normaliser, mlp=sequential(layers, Elu))
+    save(folder / "walking_tiny_mlp_model_jit.pt", "an MLPModel actor",
+         module(Exporter, is_recurrent=False, actor=model, normalizer=module(Identity)))
 
     rng = random.Random(5)
     small = [linear(rng, 3, 4), linear(rng, 4, 2)]

@@ -265,6 +265,9 @@ fn isaac_lab_s_torchscript_export_imports_with_the_checkpoint_s_actions() {
     let report = parity(&actor, &layout, &imported, 1000, 1);
     assert!(report.max_abs_error < 1e-5, "{report:?}");
     assert_gives_python_s_actions(&imported, &layout);
+    // rsl_rl's newer MLPModel as the actor: its `mlp` and `obs_normalizer`, the same tensors.
+    let newer = read_torchscript_actor(&fixture("walking_tiny_mlp_model_jit.pt")).unwrap();
+    assert_eq!(newer, actor);
 }
 
 #[test]

@@ -4,7 +4,8 @@
 //! (`docs/design.md`, "Checkpoint import").
 //!
 //! What the module tree may be:
-//! - the exporter: a module with an `actor` and a `normalizer` (or the actor alone);
+//! - the exporter: a module with an `actor` and a `normalizer` (or the actor alone); an actor that is
+//!   rsl_rl's newer `MLPModel` holds its layers in `mlp` and its normaliser in `obs_normalizer`;
 //! - the actor: a `Sequential` (or a subclass, rsl_rl's `MLP`) whose children `0, 1, ...` are
 //!   `Linear` layers with an `ELU` between each; the ELU's `alpha` is read from the archive's code
 //!   and must be 1, the controller's; `ReLU`, `Tanh` and any other child are refused by name;
@@ -236,6 +237,27 @@ fn read(path: &Path) -> Result<Actor, String> {
                 }
             ));
         }
+    };
+    // rsl_rl's newer `MLPModel` keeps its layers in `mlp` and its normaliser in `obs_normalizer`.
+    let (actor, inner) = match actor {
+        Value::Object(_, state) if children(state).is_empty() && state.get("mlp").is_some() => (
+            state.get("mlp").unwrap_or(actor),
+            state.get("obs_normalizer"),
+        ),
+        _ => (actor, None),
+    };
+    let is_identity =
+        |n: &&Value| matches!(n, Value::Object(class, _) if short_name(class) == "Identity");
+    let normaliser = match (
+        normaliser.filter(|n| !is_identity(n)),
+        inner.filter(|n| !is_identity(n)),
+    ) {
+        (Some(_), Some(_)) => {
+            return Err(
+                "both the exporter and its actor hold a normaliser; one is expected".into(),
+            );
+        }
+        (outer, inner) => outer.or(inner),
     };
     let layers = read_layers(&mut archive, actor)?;
     let normaliser = match normaliser {
