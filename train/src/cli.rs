@@ -146,7 +146,7 @@ pub fn run(cli: Cli) -> Result<(), TrainError> {
         Cmd::Bench(a) => bench::cmd_bench(model, a),
         Cmd::Export(a) => export::cmd_export(a),
         Cmd::ExportOnnx(a) => export_onnx::cmd_export_onnx(a),
-        Cmd::Import(a) => import::cmd_import(a),
+        Cmd::Import(a) => import::cmd_import(model, a),
         Cmd::Provenance(a) => export::cmd_provenance(a),
         Cmd::Ppo(a) => ppo::cmd_ppo(model, a),
     }

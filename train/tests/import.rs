@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use controller::layout::MAX_ACTION_DIM;
 use controller::policy::{Policy, PolicyFile};
 use train::import::{
-    CheckedLayout, ImportLayout, Imported, ObsSource, actor_of, import_actor, parity, read_actor,
-    read_onnx_actor, read_torchscript_actor,
+    CheckedLayout, ImportLayout, Imported, ObsSource, actor_of, closed_loop_parity, import_actor,
+    parity, read_actor, read_onnx_actor, read_torchscript_actor,
 };
 
 fn fixture(name: &str) -> PathBuf {
@@ -36,6 +36,12 @@ fn an_rsl_rl_checkpoint_imports_with_its_own_actions() {
     let report = parity(&actor, &layout, &imported, 1000, 1);
     println!("parity: {report:?}");
     assert!(report.max_abs_error < 1e-5, "{report:?}");
+    // And on the observations the imported policy meets driving in the simulator.
+    let model =
+        sim_core::robot::RobotModel::from_urdf_file(&sim_core::robot::default_urdf_path()).unwrap();
+    let in_loop = closed_loop_parity(&model, &actor, &layout, &imported, 2, 5, 1);
+    assert_eq!(in_loop.observations, 10);
+    assert!(in_loop.max_relative_error < 1e-5, "{in_loop:?}");
 
     assert_gives_python_s_actions(&imported, &layout);
 }

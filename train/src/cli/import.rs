@@ -4,13 +4,19 @@
 use std::path::PathBuf;
 
 use crate::TrainError;
+use sim_core::robot::RobotModel;
+
 use crate::import::{
-    CheckedLayout, ImportLayout, import_actor, parity, read_actor, read_onnx_actor,
-    read_torchscript_actor,
+    CheckedLayout, ImportLayout, closed_loop_parity, import_actor, parity, read_actor,
+    read_onnx_actor, read_torchscript_actor,
 };
 
 /// Observations the parity report compares.
 pub const PARITY_OBSERVATIONS: usize = 1000;
+/// Environments per mode of the closed-loop parity.
+pub const CLOSED_LOOP_ENVS: usize = 20;
+/// Ticks the imported policy drives them in the closed-loop parity (2 s).
+pub const CLOSED_LOOP_TICKS: usize = 100;
 
 /// `train import`'s options.
 #[derive(clap::Args, Debug)]
@@ -42,7 +48,7 @@ pub struct ImportArgs {
 }
 
 /// `train import`: reads, converts, writes, and reports the parity.
-pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
+pub fn cmd_import(model: RobotModel, a: ImportArgs) -> Result<(), TrainError> {
     let text = std::fs::read_to_string(&a.layout).map_err(TrainError::io(&a.layout))?;
     let layout = ImportLayout::parse(&text)
         .and_then(|l| l.check())
@@ -63,8 +69,19 @@ pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
     let imported = import_actor(&actor, &layout).map_err(|e| TrainError::malformed(source, e))?;
     std::fs::write(&a.out, &imported.bytes).map_err(TrainError::io(&a.out))?;
     let report = parity(&actor, &layout, &imported, PARITY_OBSERVATIONS, 1);
+    let in_loop = closed_loop_parity(
+        &model,
+        &actor,
+        &layout,
+        &imported,
+        CLOSED_LOOP_ENVS,
+        CLOSED_LOOP_TICKS,
+        1,
+    );
     let report_path = PathBuf::from(format!("{}.parity.json", a.out.display()));
-    let json = serde_json::to_string_pretty(&report).expect("a report serialises");
+    let mut json = serde_json::to_value(&report).expect("a report serialises");
+    json["closed_loop"] = serde_json::to_value(&in_loop).expect("a report serialises");
+    let json = serde_json::to_string_pretty(&json).expect("a report serialises");
     std::fs::write(&report_path, json + "\n").map_err(TrainError::io(&report_path))?;
     println!(
         "policy {} ({:?}, normaliser {}), from {}",
@@ -98,6 +115,16 @@ pub fn cmd_import(a: ImportArgs) -> Result<(), TrainError> {
         report.f32_pass_relative_error,
         report.max_output,
         report_path.display()
+    );
+    println!(
+        "parity in closed loop over {} observations (the imported policy driving {CLOSED_LOOP_ENVS} \
+         environments per mode for {CLOSED_LOOP_TICKS} ticks): max {:.2e}, relative {:.2e} (a plain \
+         f32 pass: {:.2e}; largest action {:.2})",
+        in_loop.observations,
+        in_loop.max_abs_error,
+        in_loop.max_relative_error,
+        in_loop.f32_pass_relative_error,
+        in_loop.max_output
     );
     Ok(())
 }

@@ -3,12 +3,14 @@
 //! checkpoint's own tensors.
 
 use super::ImportError;
-use controller::layout::MAX_ACTION_DIM;
+use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
 use controller::policy::{
     NetworkShape, Policy, PolicyFile, PolicyHeader, encode_policy, encoded_len, pack_linear,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use sim_core::env::VecEnv;
+use sim_core::robot::RobotModel;
 
 use super::checkpoint::Actor;
 use super::layout::{CheckedLayout, ObsSource};
@@ -200,14 +202,76 @@ pub fn parity(
     n: usize,
     seed: u64,
 ) -> ParityReport {
+    let dim = layout.kind.obs_dim();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let observations: Vec<Vec<f32>> = (0..n)
+        .map(|_| (0..dim).map(|_| rng.random_range(-1.0f32..1.0)).collect())
+        .collect();
+    compare(actor, layout, imported, &observations)
+}
+
+/// The same comparison on the observations the imported policy meets in the simulator: `envs`
+/// environments per mode it runs in (a student both, a teacher its own), each spread over the
+/// curriculum levels with noise and the passenger randomised as in `train eval`, the imported policy
+/// driving for `ticks` ticks (an environment that falls starts again). A policy that falls at once
+/// still gives its first states, which are the ones a robot would see.
+pub fn closed_loop_parity(
+    model: &RobotModel,
+    actor: &Actor,
+    layout: &CheckedLayout,
+    imported: &Imported,
+    envs: usize,
+    ticks: usize,
+    seed: u64,
+) -> ParityReport {
     let file = PolicyFile::parse(&imported.bytes).expect("checked at import");
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).expect("checked at import");
     let policy = Policy::new(&file, &params).expect("checked at import");
-    let dim = layout.kind.obs_dim();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let modes: &[LocomotionMode] = match layout.kind {
+        ActionKind::Walking => &[LocomotionMode::Walking],
+        ActionKind::Wheeled => &[LocomotionMode::Wheeled],
+        ActionKind::Student => &[LocomotionMode::Walking, LocomotionMode::Wheeled],
+    };
+    let mut observations = Vec::new();
+    for &mode in modes {
+        let cfg = crate::eval::eval_config(
+            layout.kind,
+            mode,
+            envs,
+            seed,
+            &crate::eval::Diagnosis::default(),
+        );
+        let mut env = VecEnv::new(model.clone(), cfg);
+        let (od, ad) = (env.obs_dim(), env.action_dim());
+        for _ in 0..ticks {
+            let mut actions = Vec::with_capacity(env.num_envs() * ad);
+            for obs in env.observations().chunks(od) {
+                observations.push(obs.to_vec());
+                let mut out = [0.0f32; MAX_ACTION_DIM];
+                let _ = policy.infer(obs, &mut out);
+                actions.extend_from_slice(&out[..ad]);
+            }
+            env.step(&actions);
+        }
+    }
+    compare(actor, layout, imported, &observations)
+}
+
+/// The imported policy against the checkpoint's own forward pass on `observations` (the
+/// controller's order; the checkpoint's built from them by the layout).
+fn compare(
+    actor: &Actor,
+    layout: &CheckedLayout,
+    imported: &Imported,
+    observations: &[Vec<f32>],
+) -> ParityReport {
+    let file = PolicyFile::parse(&imported.bytes).expect("checked at import");
+    let mut params = vec![0.0; file.param_count()];
+    file.read_params(&mut params).expect("checked at import");
+    let policy = Policy::new(&file, &params).expect("checked at import");
     let mut report = ParityReport {
-        observations: n,
+        observations: observations.len(),
         max_abs_error: 0.0,
         max_output: 0.0,
         max_relative_error: 0.0,
@@ -219,8 +283,7 @@ pub fn parity(
             .collect(),
         unused_terms: layout.unused.iter().map(|t| t.to_string()).collect(),
     };
-    for _ in 0..n {
-        let x: Vec<f32> = (0..dim).map(|_| rng.random_range(-1.0f32..1.0)).collect();
+    for x in observations {
         let x_ckpt: Vec<f64> = layout
             .obs_from
             .iter()
@@ -236,7 +299,7 @@ pub fn parity(
         let y_ckpt = checkpoint_forward(actor, layout.normaliser_eps, &x_ckpt);
         let y_f32 = checkpoint_forward_f32(actor, layout.normaliser_eps, &x_ckpt);
         let mut y = [0.0f32; MAX_ACTION_DIM];
-        let _ = policy.infer(&x, &mut y);
+        let _ = policy.infer(x, &mut y);
         for (j, t) in layout.action_to.iter().enumerate() {
             let want = f64::from(t.scale) * y_ckpt[j] + f64::from(t.offset);
             let gap = (f64::from(y[t.index]) - want).abs();

@@ -12,7 +12,7 @@ mod pickle;
 mod torchscript;
 
 pub use checkpoint::{Actor, LinearLayer, read_actor};
-pub use convert::{Imported, ParityReport, import_actor, parity};
+pub use convert::{Imported, ParityReport, closed_loop_parity, import_actor, parity};
 pub use layout::{ActionTarget, CheckedLayout, ImportLayout, ObsEntry, ObsSource, PerValue};
 pub use onnx::{actor_of, read_onnx_actor};
 pub use torchscript::read_torchscript_actor;
