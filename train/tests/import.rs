@@ -23,6 +23,18 @@ fn layout_text() -> String {
     std::fs::read_to_string(fixture("walking_tiny.toml")).unwrap()
 }
 
+/// The fixture's layout for an export, whose normaliser brings its own `std + eps` (the layout's
+/// eps then 0, as `train import` sets it for `--torchscript` and `--onnx`).
+fn exported_layout() -> CheckedLayout {
+    CheckedLayout {
+        normaliser_eps: 0.0,
+        ..ImportLayout::parse(&layout_text())
+            .unwrap()
+            .check()
+            .unwrap()
+    }
+}
+
 #[test]
 fn an_rsl_rl_checkpoint_imports_with_its_own_actions() {
     let layout = ImportLayout::parse(&layout_text())
@@ -167,13 +179,7 @@ fn the_newer_mlp_model_layout_reads_as_the_same_actor() {
 #[test]
 fn isaac_lab_s_onnx_export_imports_with_the_checkpoint_s_actions() {
     // The ONNX graphs divide by their own std + eps, so the layout's eps is not used.
-    let layout = CheckedLayout {
-        normaliser_eps: 0.0,
-        ..ImportLayout::parse(&layout_text())
-            .unwrap()
-            .check()
-            .unwrap()
-    };
+    let layout = exported_layout();
     let checkpoint = read_actor(&fixture("walking_tiny.pt")).unwrap();
     for name in ["walking_tiny.onnx", "walking_tiny_matmul.onnx"] {
         let actor = read_onnx_actor(&fixture(name)).unwrap();
@@ -251,13 +257,7 @@ fn onnx_graphs_the_controller_cannot_run_are_refused_by_name() {
 #[test]
 fn isaac_lab_s_torchscript_export_imports_with_the_checkpoint_s_actions() {
     // The exporter's normaliser carries its own eps, folded into the divisor on reading.
-    let layout = CheckedLayout {
-        normaliser_eps: 0.0,
-        ..ImportLayout::parse(&layout_text())
-            .unwrap()
-            .check()
-            .unwrap()
-    };
+    let layout = exported_layout();
     let checkpoint = read_actor(&fixture("walking_tiny.pt")).unwrap();
     let actor = read_torchscript_actor(&fixture("walking_tiny_jit.pt")).unwrap();
     assert_eq!(actor.layers, checkpoint.layers);

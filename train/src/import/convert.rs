@@ -166,12 +166,16 @@ fn checkpoint_forward(actor: &Actor, eps: f32, obs: &[f64]) -> Vec<f64> {
             .collect(),
         None => obs.to_vec(),
     };
-    let layers: Vec<(&[f32], &[f32])> = actor
+    crate::reference::elu_mlp_f64(&layer_slices(actor), x)
+}
+
+/// The actor's layers as `(weights, biases)` slices, input first.
+fn layer_slices(actor: &Actor) -> Vec<(&[f32], &[f32])> {
+    actor
         .layers
         .iter()
         .map(|l| (&l.weight[..], &l.bias[..]))
-        .collect();
-    crate::reference::elu_mlp_f64(&layers, x)
+        .collect()
 }
 
 /// [`checkpoint_forward`] in f32 (the normaliser too).
@@ -184,12 +188,7 @@ fn checkpoint_forward_f32(actor: &Actor, eps: f32, obs: &[f64]) -> Vec<f32> {
             .collect(),
         None => obs.iter().map(|v| *v as f32).collect(),
     };
-    let layers: Vec<(&[f32], &[f32])> = actor
-        .layers
-        .iter()
-        .map(|l| (&l.weight[..], &l.bias[..]))
-        .collect();
-    crate::reference::elu_mlp_f32(&layers, x)
+    crate::reference::elu_mlp_f32(&layer_slices(actor), x)
 }
 
 /// Runs the imported policy `imported` and the checkpoint's own forward pass on `n` seeded
