@@ -86,7 +86,11 @@ impl Archive {
             "DoubleStorage" => 8,
             other => return Err(format!("{what} is a {other}; float32 or float64 expected")),
         };
-        let n: usize = t.shape.iter().product();
+        let n = t
+            .shape
+            .iter()
+            .try_fold(1usize, |a, &d| a.checked_mul(d))
+            .ok_or_else(|| format!("{what} has a shape {:?} too large", t.shape))?;
         let mut expect = 1;
         for (&d, &s) in t.shape.iter().zip(&t.stride).rev() {
             if d > 1 && s != expect {
@@ -103,12 +107,19 @@ impl Archive {
         {
             return Err(format!("{what} reaches past its storage"));
         }
+        // Bounded by the largest entry read, so the byte offsets below cannot overflow.
+        if t.storage_len > MAX_ENTRY_BYTES as usize / width {
+            return Err(format!(
+                "{what}'s storage of {} elements is too large",
+                t.storage_len
+            ));
+        }
         let bytes = self
             .entry(&format!("data/{}", t.key))?
             .ok_or_else(|| format!("{what}: no data/{} in the archive", t.key))?;
-        let start = t.offset * width;
+        let (start, len) = (t.offset * width, n * width);
         let body = bytes
-            .get(start..start + n * width)
+            .get(start..start + len)
             .ok_or_else(|| format!("{what}: data/{} is shorter than its tensor", t.key))?;
         Ok(if width == 4 {
             body.chunks_exact(4)
