@@ -69,6 +69,21 @@ impl Value {
         }
     }
 
+    /// Whether the tree nests deeper than `limit` (looked at no deeper than that).
+    fn deeper_than(&self, limit: usize) -> bool {
+        let children: Box<dyn Iterator<Item = &Value>> = match self {
+            Value::Tuple(v) | Value::List(v) => Box::new(v.iter()),
+            Value::Dict(e) => Box::new(e.iter().flat_map(|(k, v)| [k, v])),
+            Value::Object(_, s) | Value::Persistent(s) => Box::new(std::iter::once(s.as_ref())),
+            _ => return false,
+        };
+        let mut children = children.peekable();
+        if children.peek().is_none() {
+            return false;
+        }
+        limit == 0 || children.any(|c| c.deeper_than(limit - 1))
+    }
+
     /// Values in the tree, for the work budget.
     fn nodes(&self) -> usize {
         match self {
@@ -82,6 +97,21 @@ impl Value {
 
 /// The most values a pickle may make, memo copies included: a policy's tree has a few hundred.
 const MAX_NODES: usize = 1_000_000;
+/// The deepest nesting of values a pickle may make (a policy's is under 10); deeper trees would
+/// overflow the stack of the recursive walks over them.
+const MAX_DEPTH: usize = 100;
+
+/// Refuses a value nesting deeper than `limit`: one placed inside a container on the stack is checked
+/// against `MAX_DEPTH - 1`, so every tree the reader builds stays within [`MAX_DEPTH`].
+fn nested(v: &Value, limit: usize) -> Result<(), String> {
+    if v.deeper_than(limit) {
+        return Err(format!("the pickle nests values deeper than {MAX_DEPTH}"));
+    }
+    Ok(())
+}
+
+/// The depth a value placed inside a container may have.
+const INNER: usize = MAX_DEPTH - 1;
 
 enum Item {
     Mark,
@@ -157,6 +187,7 @@ impl Machine<'_> {
         if self.nodes > MAX_NODES {
             return Err(format!("the pickle makes more than {MAX_NODES} values"));
         }
+        nested(&v, MAX_DEPTH)?;
         self.stack.push(Item::Value(v));
         Ok(())
     }
@@ -317,6 +348,7 @@ impl Machine<'_> {
                 b'}' => self.push(Value::Dict(Vec::new()))?,
                 b'a' => {
                     let v = self.pop()?;
+                    nested(&v, INNER)?;
                     match self.top()? {
                         Value::List(items) => items.push(v),
                         _ => return Err("APPEND to a value that is not a list".into()),
@@ -324,6 +356,7 @@ impl Machine<'_> {
                 }
                 b'e' => {
                     let vs = self.pop_mark()?;
+                    vs.iter().try_for_each(|v| nested(v, INNER))?;
                     match self.top()? {
                         Value::List(items) => items.extend(vs),
                         _ => return Err("APPENDS to a value that is not a list".into()),
@@ -332,6 +365,8 @@ impl Machine<'_> {
                 b's' => {
                     let v = self.pop()?;
                     let k = self.pop()?;
+                    nested(&k, INNER)?;
+                    nested(&v, INNER)?;
                     match self.top()? {
                         Value::Dict(entries) => entries.push((k, v)),
                         _ => return Err("SETITEM on a value that is not a dict".into()),
@@ -339,6 +374,7 @@ impl Machine<'_> {
                 }
                 b'u' => {
                     let kvs = self.pop_mark()?;
+                    kvs.iter().try_for_each(|v| nested(v, INNER))?;
                     if kvs.len() % 2 != 0 {
                         return Err("SETITEMS with an odd number of values".into());
                     }
@@ -362,6 +398,7 @@ impl Machine<'_> {
                 }
                 b'b' => {
                     let state = self.pop()?;
+                    nested(&state, INNER)?;
                     match self.top()? {
                         Value::Object(_, s) => **s = state,
                         Value::Dict(entries) => match state {
@@ -508,6 +545,56 @@ mod tests {
         ] {
             assert!(read(bad).is_err(), "{bad:?}");
         }
+    }
+
+    #[test]
+    fn random_and_mutated_pickles_never_panic() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        // A real module tree (the fixture exporter's), then mutated: flipped bytes, cut short.
+        let archive = std::fs::File::open(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fixtures/rsl_rl/walking_tiny_jit.pt"
+        ))
+        .unwrap();
+        let mut zip = zip::ZipArchive::new(archive).unwrap();
+        let mut pkl = Vec::new();
+        std::io::Read::read_to_end(
+            &mut zip.by_name("walking_tiny_jit/data.pkl").unwrap(),
+            &mut pkl,
+        )
+        .unwrap();
+        assert!(matches!(read(&pkl), Ok(Value::Object(..))));
+        for _ in 0..3000 {
+            let mut bad = pkl.clone();
+            for _ in 0..rng.random_range(1..4) {
+                let i = rng.random_range(0..bad.len());
+                bad[i] = rng.random();
+            }
+            bad.truncate(rng.random_range(1..=bad.len()));
+            let _ = read(&bad);
+        }
+        for _ in 0..3000 {
+            let n = rng.random_range(0..64);
+            let bytes: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+            let _ = read(&bytes);
+        }
+    }
+
+    #[test]
+    fn a_deep_nesting_is_refused() {
+        // An int wrapped in a million one-tuples; and lists appended into each other.
+        let mut p = vec![0x80, 2, b'K', 1];
+        p.extend(std::iter::repeat_n(0x85, 1_000_000));
+        p.push(b'.');
+        let e = read(&p).unwrap_err();
+        assert!(e.contains("deeper than"), "{e}");
+        let mut p = vec![0x80, 2];
+        p.extend(std::iter::repeat_n(b']', 1000));
+        p.extend(std::iter::repeat_n(b'a', 999));
+        p.push(b'.');
+        let e = read(&p).unwrap_err();
+        assert!(e.contains("deeper than"), "{e}");
     }
 
     #[test]
