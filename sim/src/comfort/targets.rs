@@ -2,6 +2,7 @@
 //! (`docs/design.md`, "Ride comfort").
 
 use super::figures::RideFigures;
+use super::ride::RideEnd;
 
 /// What a target bounds.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,12 +75,31 @@ pub const WHEELCHAIR_FIGURES: [(&str, &str); 5] = [
 ];
 
 /// A target's measured value and whether it is met, from the figures of its condition (the mean
-/// over the seeds; `None` when a condition it needs was not run).
+/// over the seeds; `None` when a condition it needs was not run). A condition a ride of which fell,
+/// stopped or ran out of time before the end of its record does not meet its target, whatever its
+/// figures: a short record's vibration says nothing of the ride.
 pub fn check(
     target: &Target,
     mean: &dyn Fn(&str) -> Option<RideFigures>,
 ) -> Option<(String, bool)> {
     let own = mean(target.condition)?;
+    let (text, met) = measure(target, &own, mean)?;
+    Some(if own.end == RideEnd::Done {
+        (text, met)
+    } else {
+        (
+            format!("{text}; a ride ended {:?} before its record's end", own.end),
+            false,
+        )
+    })
+}
+
+/// The value a target bounds, and whether it is within the bound.
+fn measure(
+    target: &Target,
+    own: &RideFigures,
+    mean: &dyn Fn(&str) -> Option<RideFigures>,
+) -> Option<(String, bool)> {
     Some(match target.bound {
         Bound::VibrationTotal(limit) => {
             let v = own.exposure.total_m_s2;
@@ -118,4 +138,46 @@ pub fn check(
             )
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ride(condition: &'static str, end: RideEnd, total_m_s2: f64) -> RideFigures {
+        RideFigures {
+            condition,
+            seed: 1,
+            end,
+            duration_s: 1.0,
+            mean_speed_m_s: 0.5,
+            exposure: crate::comfort::iso2631::SeatExposure {
+                total_m_s2,
+                ..Default::default()
+            },
+            comfort: "",
+            needs_additional_methods: false,
+            peak_jerk_m_s3: 0.0,
+            max_roll_pitch_rad: [0.0; 2],
+        }
+    }
+
+    #[test]
+    fn a_ride_that_did_not_end_its_record_does_not_meet_its_target() {
+        let target = target("walk-stairs-down", Bound::VibrationTotal(1.25));
+        let done = |c: &str| {
+            (c == "walk-stairs-down").then(|| ride("walk-stairs-down", RideEnd::Done, 0.9))
+        };
+        assert_eq!(check(&target, &done).map(|(_, met)| met), Some(true));
+        // A fall before the record began leaves it empty: 0 m/s^2, and not met.
+        let fell = |c: &str| {
+            (c == "walk-stairs-down").then(|| ride("walk-stairs-down", RideEnd::Fell, 0.0))
+        };
+        let (text, met) = check(&target, &fell).unwrap();
+        assert!(!met && text.contains("Fell"), "{text}");
+        let stopped = |c: &str| {
+            (c == "walk-stairs-down").then(|| ride("walk-stairs-down", RideEnd::Stopped, 0.1))
+        };
+        assert_eq!(check(&target, &stopped).map(|(_, met)| met), Some(false));
+    }
 }
