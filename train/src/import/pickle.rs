@@ -115,7 +115,10 @@ const INNER: usize = MAX_DEPTH - 1;
 
 enum Item {
     Mark,
-    Value(Value),
+    /// A value, and the memo key it was last stored under while on the stack: Python's pickler
+    /// memoizes a container or an object before filling or building it, so the memo's copy is
+    /// refreshed when the value on the stack changes.
+    Value(Value, Option<u32>),
 }
 
 struct Machine<'a> {
@@ -188,13 +191,13 @@ impl Machine<'_> {
             return Err(format!("the pickle makes more than {MAX_NODES} values"));
         }
         nested(&v, MAX_DEPTH)?;
-        self.stack.push(Item::Value(v));
+        self.stack.push(Item::Value(v, None));
         Ok(())
     }
 
     fn pop(&mut self) -> Result<Value, String> {
         match self.stack.pop() {
-            Some(Item::Value(v)) => Ok(v),
+            Some(Item::Value(v, _)) => Ok(v),
             Some(Item::Mark) => Err("a MARK where a value was expected".into()),
             None => Err("the pickle pops an empty stack".into()),
         }
@@ -205,7 +208,7 @@ impl Machine<'_> {
         let mut out = Vec::new();
         loop {
             match self.stack.pop() {
-                Some(Item::Value(v)) => out.push(v),
+                Some(Item::Value(v, _)) => out.push(v),
                 Some(Item::Mark) => break,
                 None => return Err("no MARK to pop to".into()),
             }
@@ -216,17 +219,33 @@ impl Machine<'_> {
 
     fn top(&mut self) -> Result<&mut Value, String> {
         match self.stack.last_mut() {
-            Some(Item::Value(v)) => Ok(v),
+            Some(Item::Value(v, _)) => Ok(v),
             _ => Err("no value on the stack to add to".into()),
         }
     }
 
     fn memo_put(&mut self, key: u32) -> Result<(), String> {
-        let v = match self.stack.last() {
-            Some(Item::Value(v)) => v.clone(),
+        let v = match self.stack.last_mut() {
+            Some(Item::Value(v, k)) => {
+                *k = Some(key);
+                v.clone()
+            }
             _ => return Err("a memo put without a value".into()),
         };
         self.memo.insert(key, v);
+        Ok(())
+    }
+
+    /// After the value on top changed in place (filled, built): its memo copy, if it has one, anew.
+    fn refresh_memo(&mut self) -> Result<(), String> {
+        if let Some(Item::Value(v, Some(key))) = self.stack.last() {
+            let (v, key) = (v.clone(), *key);
+            self.nodes += v.nodes();
+            if self.nodes > MAX_NODES {
+                return Err(format!("the pickle makes more than {MAX_NODES} values"));
+            }
+            self.memo.insert(key, v);
+        }
         Ok(())
     }
 
@@ -353,6 +372,7 @@ impl Machine<'_> {
                         Value::List(items) => items.push(v),
                         _ => return Err("APPEND to a value that is not a list".into()),
                     }
+                    self.refresh_memo()?;
                 }
                 b'e' => {
                     let vs = self.pop_mark()?;
@@ -361,6 +381,7 @@ impl Machine<'_> {
                         Value::List(items) => items.extend(vs),
                         _ => return Err("APPENDS to a value that is not a list".into()),
                     }
+                    self.refresh_memo()?;
                 }
                 b's' => {
                     let v = self.pop()?;
@@ -371,6 +392,7 @@ impl Machine<'_> {
                         Value::Dict(entries) => entries.push((k, v)),
                         _ => return Err("SETITEM on a value that is not a dict".into()),
                     }
+                    self.refresh_memo()?;
                 }
                 b'u' => {
                     let kvs = self.pop_mark()?;
@@ -387,6 +409,7 @@ impl Machine<'_> {
                         Value::Dict(entries) => entries.extend(pairs),
                         _ => return Err("SETITEMS on a value that is not a dict".into()),
                     }
+                    self.refresh_memo()?;
                 }
                 0x81 => {
                     let _args = self.pop()?;
@@ -407,6 +430,7 @@ impl Machine<'_> {
                         },
                         _ => return Err("BUILD of a value that is not an object".into()),
                     }
+                    self.refresh_memo()?;
                 }
                 b'Q' => {
                     let id = self.pop()?;
@@ -516,6 +540,23 @@ mod tests {
         assert_eq!(state.get("w"), Some(&Value::Int(3)));
         assert_eq!(state.get("f"), Some(&Value::Float(1.5)));
         assert_eq!(state.get("t"), Some(&Value::Bool(true)));
+    }
+
+    #[test]
+    fn an_object_memoized_before_its_build_reads_back_built() {
+        // Python's order: GLOBAL, EMPTY_TUPLE, NEWOBJ, BINPUT 0, then the state and BUILD; a
+        // tuple of the object and its memo reference holds it built twice.
+        let mut p = vec![0x80, 2];
+        p.extend(b"cm\nLin\n)\x81q\x00}(\x8c\x01wK\x03ub");
+        p.extend(b"h\x00\x86.");
+        let Value::Tuple(items) = read(&p).unwrap() else {
+            panic!("a tuple")
+        };
+        assert_eq!(items[0], items[1]);
+        let Value::Object(_, state) = &items[1] else {
+            panic!("{items:?}")
+        };
+        assert_eq!(state.get("w"), Some(&Value::Int(3)));
     }
 
     #[test]
