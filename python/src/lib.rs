@@ -139,7 +139,9 @@ fn golden_ticks(path: &str) -> PyResult<(String, Vec<(u64, Option<Vec<u8>>, Vec<
 /// (`[(weight n_out x n_in, bias n_out)]`, ELU between them, none after the last).
 #[pyfunction]
 fn policy_tensors<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyDict>> {
-    let t = policy::load(path)?.tensors();
+    let t = policy::load(path)?
+        .tensors()
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     let out = PyDict::new(py);
     out.set_item("kind", format!("{:?}", t.kind).to_lowercase())?;
     let normaliser = t

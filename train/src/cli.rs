@@ -9,6 +9,7 @@ mod export_onnx;
 mod import;
 
 mod ppo;
+mod quantize;
 mod table4;
 mod warm_start;
 
@@ -25,6 +26,7 @@ pub use export::{ExportArgs, ProvenanceArgs};
 pub use export_onnx::ExportOnnxArgs;
 pub use import::ImportArgs;
 pub use ppo::PpoArgs;
+pub use quantize::QuantizeArgs;
 pub use table4::Table4Args;
 pub use warm_start::WarmStartArgs;
 
@@ -127,6 +129,11 @@ pub enum Cmd {
     Provenance(ProvenanceArgs),
     /// Train a teacher with PPO.
     Ppo(PpoArgs),
+    /// Quantise an f32 policy file to int8 (int8 weights with a scale per output row, int16
+    /// activations, int32 sums), and measure its actions against the f32 policy's on the
+    /// observations the f32 policy meets in closed loop (both modes for a student); writes
+    /// `<out>.accuracy.json` beside the file.
+    Quantize(QuantizeArgs),
 }
 
 /// Runs the subcommand of `cli`.
@@ -149,6 +156,7 @@ pub fn run(cli: Cli) -> Result<(), TrainError> {
         Cmd::Import(a) => import::cmd_import(model, a),
         Cmd::Provenance(a) => export::cmd_provenance(a),
         Cmd::Ppo(a) => ppo::cmd_ppo(model, a),
+        Cmd::Quantize(a) => quantize::cmd_quantize(model, a),
     }
 }
 

@@ -3,7 +3,6 @@
 //! noise, passenger randomisation and disturbances on. Reports the figures of the table.
 
 use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
-use controller::policy::{Policy, PolicyFile};
 use rayon::prelude::*;
 use sim_core::env::{EnvConfig, EpisodeEnd, VecEnv};
 use sim_core::robot::RobotModel;
@@ -197,8 +196,8 @@ pub fn evaluate(
     seed: u64,
     diagnosis: &Diagnosis,
 ) -> EvalReport {
-    let file = PolicyFile::parse(file_bytes).expect("checked by the caller");
-    let policy = Policy::new(&file, params).expect("parameters of this file");
+    let policy =
+        crate::policy_files::any_policy(file_bytes, params).expect("checked by the caller");
     let cfg = eval_config(policy.kind(), mode, episodes, seed, diagnosis);
     evaluate_actor(model, cfg, |env| {
         let ad = env.action_dim();

@@ -18,6 +18,7 @@ pub mod modules;
 pub mod onnx;
 pub mod policy_files;
 pub mod provenance;
+pub mod quantize;
 pub mod reference;
 pub mod runners;
 pub mod storage;

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use controller::layout::ActionKind;
+use controller::policy::int8::Int8PolicyFile;
 use controller::policy::{Policy, PolicyFile};
 
 use crate::TrainError;
@@ -17,11 +18,28 @@ pub fn read_params(path: &Path, bytes: &[u8]) -> Result<Vec<f32>, TrainError> {
     Ok(params)
 }
 
-/// The bytes and parameters of the policy file at `path`.
+/// The bytes and parameters of the policy file at `path`: an f32 file's parameters, or none for
+/// an int8 file (read in place by [`any_policy`]).
 pub fn load_policy_file(path: &Path) -> Result<(Vec<u8>, Vec<f32>), TrainError> {
     let bytes = std::fs::read(path).map_err(TrainError::io(path))?;
+    if Int8PolicyFile::is_int8(&bytes) {
+        Int8PolicyFile::parse(&bytes).map_err(TrainError::policy(path))?;
+        return Ok((bytes, Vec::new()));
+    }
     let params = read_params(path, &bytes)?;
     Ok((bytes, params))
+}
+
+/// The policy of an f32 file's `bytes` and `params`, or of an int8 file's `bytes` alone (as
+/// [`load_policy_file`] gives them).
+pub fn any_policy<'a>(
+    bytes: &'a [u8],
+    params: &'a [f32],
+) -> Result<Policy<'a>, controller::policy::PolicyError> {
+    if Int8PolicyFile::is_int8(bytes) {
+        return Policy::from_int8(&Int8PolicyFile::parse(bytes)?);
+    }
+    Policy::new(&PolicyFile::parse(bytes)?, params)
 }
 
 /// The policy file at `path` (already loaded as `bytes`), which must be a `kind` policy.

@@ -214,6 +214,9 @@ pub enum PolicyError {
     BufferTooSmall,
     /// The parameter slice given to [`super::Policy::new`] is not this file's parameters.
     ParamsMismatch,
+    /// An int8 file's quantisation breaks its rules: a negative weight scale, a weight of -128, or
+    /// a non-zero weight of a padded input ([`super::int8::Int8PolicyFile`]).
+    InvalidQuantisation,
 }
 
 impl fmt::Display for PolicyError {
@@ -242,6 +245,9 @@ impl fmt::Display for PolicyError {
             PolicyError::ParamsMismatch => {
                 f.write_str("parameters do not belong to this policy file")
             }
+            PolicyError::InvalidQuantisation => f.write_str(
+                "int8 policy has a negative weight scale, a weight of -128 or padding that is not zero",
+            ),
         }
     }
 }

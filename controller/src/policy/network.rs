@@ -1,6 +1,7 @@
 //! The three compiled networks and the policy that runs one of them.
 
 use super::file::{PolicyError, PolicyFile};
+use super::int8::{Int8Kernel, Int8Mlp, Int8PolicyFile};
 use super::mlp::Mlp;
 use crate::layout::{
     ActionKind, MAX_ACTION_DIM, STUDENT_ACTION_DIM, STUDENT_OBS_DIM, WALKING_ACTION_DIM,
@@ -22,20 +23,53 @@ const _: () = {
     assert!(NetworkShape::for_kind(ActionKind::Student).layer_params() == StudentMlp::PARAMS);
 };
 
+/// The int8 walking teacher ([`WalkingMlp`]'s shape).
+pub type WalkingInt8Mlp<'w> = Int8Mlp<'w, WALKING_OBS_DIM, 128, 128, 128, WALKING_ACTION_DIM>;
+/// The int8 wheeled teacher ([`WheeledMlp`]'s shape).
+pub type WheeledInt8Mlp<'w> = Int8Mlp<'w, WHEELED_OBS_DIM, 128, 128, 128, WHEELED_ACTION_DIM>;
+/// The int8 student ([`StudentMlp`]'s shape).
+pub type StudentInt8Mlp<'w> = Int8Mlp<'w, STUDENT_OBS_DIM, 512, 256, 128, STUDENT_ACTION_DIM>;
+
 /// Observation normaliser `(x - mean) / std`, carried by the policy file (rsl_rl's empirical
 /// normalisation, baked into the exported policy as rsl_rl's exporter does).
 #[derive(Clone, Copy, Debug)]
 pub struct Normaliser<'w> {
-    mean: &'w [f32],
-    std: &'w [f32],
+    values: NormaliserValues<'w>,
+}
+
+/// Where a normaliser's values are: f32s (an f32 file's parameters) or an int8 file's
+/// little-endian bytes, read in place.
+#[derive(Clone, Copy, Debug)]
+enum NormaliserValues<'w> {
+    Floats { mean: &'w [f32], std: &'w [f32] },
+    Bytes { mean: &'w [u8], std: &'w [u8] },
 }
 
 impl Normaliser<'_> {
     fn apply<const N: usize>(&self, x: &mut [f32; N]) {
-        for ((v, m), s) in x.iter_mut().zip(self.mean).zip(self.std) {
-            *v = (*v - m) / s;
+        match self.values {
+            NormaliserValues::Floats { mean, std } => {
+                for ((v, m), s) in x.iter_mut().zip(mean).zip(std) {
+                    *v = (*v - m) / s;
+                }
+            }
+            NormaliserValues::Bytes { mean, std } => {
+                let (mean, std) = (mean.as_chunks::<4>().0, std.as_chunks::<4>().0);
+                for ((v, m), s) in x.iter_mut().zip(mean).zip(std) {
+                    *v = (*v - f32::from_le_bytes(*m)) / f32::from_le_bytes(*s);
+                }
+            }
         }
     }
+}
+
+/// The arithmetic a policy runs in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    /// f32 weights and activations (`PolicyFile`).
+    F32,
+    /// int8 weights, int16 activations, int32 sums (`Int8PolicyFile`, [`super::int8`]).
+    Int8,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -43,13 +77,19 @@ enum Network<'w> {
     Walking(WalkingMlp<'w>),
     Wheeled(WheeledMlp<'w>),
     Student(StudentMlp<'w>),
+    WalkingInt8(WalkingInt8Mlp<'w>),
+    WheeledInt8(WheeledInt8Mlp<'w>),
+    StudentInt8(StudentInt8Mlp<'w>),
 }
 
-/// A checked policy, ready to run: one of the three networks plus its optional normaliser.
+/// A checked policy, ready to run: one of the three networks, in f32 or int8, plus its optional
+/// normaliser.
 #[derive(Clone, Copy, Debug)]
 pub struct Policy<'w> {
     network: Network<'w>,
     normaliser: Option<Normaliser<'w>>,
+    /// The kernel of the int8 networks.
+    kernel: Int8Kernel,
 }
 
 impl<'w> Policy<'w> {
@@ -66,7 +106,12 @@ impl<'w> Policy<'w> {
                 .split_at_checked(n)
                 .ok_or(PolicyError::ShapeMismatch)?;
             let (std, layers) = rest.split_at_checked(n).ok_or(PolicyError::ShapeMismatch)?;
-            (Some(Normaliser { mean, std }), layers)
+            (
+                Some(Normaliser {
+                    values: NormaliserValues::Floats { mean, std },
+                }),
+                layers,
+            )
         } else {
             (None, params)
         };
@@ -84,16 +129,70 @@ impl<'w> Policy<'w> {
         Ok(Self {
             network,
             normaliser,
+            kernel: Int8Kernel::best(),
+        })
+    }
+
+    /// Builds the int8 policy of `file`, reading its parameters in place (they may stay in
+    /// flash). Runs with this machine's fastest kernel ([`Int8Kernel::best`]).
+    pub fn from_int8(file: &Int8PolicyFile<'w>) -> Result<Self, PolicyError> {
+        let header = file.header();
+        let params = file.params_bytes();
+        let (normaliser, layers) = if header.normaliser {
+            let n = 4 * header.shape.input as usize;
+            let (mean, rest) = params
+                .split_at_checked(n)
+                .ok_or(PolicyError::ShapeMismatch)?;
+            let (std, layers) = rest.split_at_checked(n).ok_or(PolicyError::ShapeMismatch)?;
+            (
+                Some(Normaliser {
+                    values: NormaliserValues::Bytes { mean, std },
+                }),
+                layers,
+            )
+        } else {
+            (None, params)
+        };
+        let network = match header.action_kind {
+            ActionKind::Walking => {
+                Network::WalkingInt8(Int8Mlp::from_bytes(layers).ok_or(PolicyError::ShapeMismatch)?)
+            }
+            ActionKind::Wheeled => {
+                Network::WheeledInt8(Int8Mlp::from_bytes(layers).ok_or(PolicyError::ShapeMismatch)?)
+            }
+            ActionKind::Student => {
+                Network::StudentInt8(Int8Mlp::from_bytes(layers).ok_or(PolicyError::ShapeMismatch)?)
+            }
+        };
+        Ok(Self {
+            network,
+            normaliser,
+            kernel: Int8Kernel::best(),
         })
     }
 
     /// Which policy this is.
     pub fn kind(&self) -> ActionKind {
         match self.network {
-            Network::Walking(_) => ActionKind::Walking,
-            Network::Wheeled(_) => ActionKind::Wheeled,
-            Network::Student(_) => ActionKind::Student,
+            Network::Walking(_) | Network::WalkingInt8(_) => ActionKind::Walking,
+            Network::Wheeled(_) | Network::WheeledInt8(_) => ActionKind::Wheeled,
+            Network::Student(_) | Network::StudentInt8(_) => ActionKind::Student,
         }
+    }
+
+    /// The arithmetic this policy runs in.
+    pub fn precision(&self) -> Precision {
+        match self.network {
+            Network::Walking(_) | Network::Wheeled(_) | Network::Student(_) => Precision::F32,
+            _ => Precision::Int8,
+        }
+    }
+
+    /// The same policy with its int8 layers run by `kernel` (every kernel gives the same bits:
+    /// for tests and benchmarks). No effect on an f32 policy.
+    pub fn with_int8_kernel(mut self, kernel: Int8Kernel) -> Self {
+        self.kernel = kernel;
+        self
     }
 
     /// Runs the network on the first `kind().obs_dim()` entries of `obs`, writing the first
@@ -105,7 +204,34 @@ impl<'w> Policy<'w> {
             Network::Walking(net) => self.run(net, obs, action),
             Network::Wheeled(net) => self.run(net, obs, action),
             Network::Student(net) => self.run(net, obs, action),
+            Network::WalkingInt8(net) => self.run_int8(net, obs, action),
+            Network::WheeledInt8(net) => self.run_int8(net, obs, action),
+            Network::StudentInt8(net) => self.run_int8(net, obs, action),
         }
+    }
+
+    fn run_int8<
+        const IN: usize,
+        const H1: usize,
+        const H2: usize,
+        const H3: usize,
+        const OUT: usize,
+    >(
+        &self,
+        net: &Int8Mlp<'_, IN, H1, H2, H3, OUT>,
+        obs: &[f32],
+        action: &mut [f32; MAX_ACTION_DIM],
+    ) -> bool {
+        let (Some(x), Some(out)) = (obs.first_chunk::<IN>(), action.first_chunk_mut::<OUT>())
+        else {
+            return false;
+        };
+        let mut x = *x;
+        if let Some(n) = &self.normaliser {
+            n.apply(&mut x);
+        }
+        net.forward_with(self.kernel, &x, out);
+        true
     }
 
     fn run<const IN: usize, const H1: usize, const H2: usize, const H3: usize, const OUT: usize>(

@@ -1,6 +1,6 @@
 //! The tqw controller as Cortex-M4F firmware: boots on QEMU's mps2-an386, checks the policy embedded
-//! in flash, then serves control ticks over UART0 (COBS + CRC frames of `hil_proto` messages), one
-//! `Controller::step` per tick, with the instructions each step took.
+//! in flash (f32 or int8, by its magic), then serves control ticks over UART0 (COBS + CRC frames of
+//! `hil_proto` messages), one `Controller::step` per tick, with the instructions each step took.
 //!
 //! Safety net: a frame that fails any check is counted and answered with `Rejected`, never acted on;
 //! a jump of the host's tick clock runs a missing-frame tick first (`hil_proto::LinkClock`); a link
@@ -18,6 +18,7 @@ use controller::Controller;
 use controller::frame::{ActuatorFrame, Command};
 use controller::status::Status;
 use controller::layout::{JOINTS, LocomotionMode, NUM_POSITION_JOINTS, NUM_WHEELS};
+use controller::policy::int8::Int8PolicyFile;
 use controller::policy::{Policy, PolicyFile};
 use controller::time::{Duration, Instant};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
@@ -62,6 +63,7 @@ fn policy_error_code(e: controller::policy::PolicyError) -> u8 {
         InvalidNormaliser => 11,
         BufferTooSmall => 12,
         ParamsMismatch => 13,
+        InvalidQuantisation => 14,
     }
 }
 
@@ -71,11 +73,20 @@ fn main() -> ! {
     uart::init();
     systick::init();
     let bytes = &POLICY.0;
-    let policy = PolicyFile::parse(bytes).and_then(|file| {
-        let params = bytemuck::try_cast_slice::<u8, f32>(file.params_le_bytes())
-            .map_err(|_| controller::policy::PolicyError::Truncated)?;
-        Ok((Policy::new(&file, params)?, params.len(), file.checksum()))
-    });
+    // An int8 file is read in place (its weights as bytes); an f32 file's parameters are viewed
+    // as f32 in flash. `params` counts parameters: f32 values, or an int8 file's bytes.
+    let policy = if Int8PolicyFile::is_int8(bytes) {
+        Int8PolicyFile::parse(bytes).and_then(|file| {
+            let params = file.params_bytes().len();
+            Ok((Policy::from_int8(&file)?, params, file.checksum()))
+        })
+    } else {
+        PolicyFile::parse(bytes).and_then(|file| {
+            let params = bytemuck::try_cast_slice::<u8, f32>(file.params_le_bytes())
+                .map_err(|_| controller::policy::PolicyError::Truncated)?;
+            Ok((Policy::new(&file, params)?, params.len(), file.checksum()))
+        })
+    };
     let controller = match policy {
         Ok((p, params, checksum)) => {
             send(&FromFirmware::Hello {

@@ -214,8 +214,8 @@ impl Bench {
     fn start(cli: &Cli) -> Result<Self, HilError> {
         let policy_path = cli.policy.clone().unwrap_or_else(default_policy);
         let bytes = std::fs::read(&policy_path).map_err(|e| HilError::read(&policy_path, e))?;
-        let policy = PolicyData::from_bytes(bytes.clone())?;
-        let ours = controller::policy::PolicyFile::parse(&bytes)?.checksum();
+        let policy = PolicyData::from_bytes(bytes)?;
+        let ours = policy.checksum();
         let q = start_firmware(cli, Some((ours, &policy_path)))?;
         Ok(Self {
             q,
@@ -513,7 +513,7 @@ fn replay_golden(cli: &Cli, path: &std::path::Path) -> Result<(usize, Option<usi
             policy_path.display()
         )));
     }
-    let ours = controller::policy::PolicyFile::parse(&bytes)?.checksum();
+    let ours = PolicyData::from_bytes(bytes)?.checksum();
     let mut q = start_firmware(cli, Some((ours, &policy_path)))?;
     let mut first_mismatch = None;
     for (k, t) in trace.ticks.iter().enumerate() {

@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use controller::policy::int8::Int8PolicyFile;
 use controller::policy::{Policy, PolicyFile};
 
 use crate::error::SimError;
@@ -54,11 +55,13 @@ pub fn shown_path(path: &std::path::Path) -> String {
         .to_string()
 }
 
-/// A checked policy file and its parameters in RAM.
+/// A checked policy file and its parameters in RAM: an f32 file's parameters copied out, an int8
+/// file's read in place (`params` empty).
 #[derive(Clone, Debug)]
 pub struct PolicyData {
     bytes: Vec<u8>,
     params: Vec<f32>,
+    int8: bool,
 }
 
 impl PolicyData {
@@ -68,18 +71,61 @@ impl PolicyData {
         Self::from_bytes(bytes)
     }
 
-    /// Checks `bytes`.
+    /// Checks `bytes`, an f32 or an int8 policy file (told apart by their magic).
     pub fn from_bytes(bytes: Vec<u8>) -> Result<Self, SimError> {
+        if Int8PolicyFile::is_int8(&bytes) {
+            Int8PolicyFile::parse(&bytes)?;
+            return Ok(Self {
+                bytes,
+                params: Vec::new(),
+                int8: true,
+            });
+        }
         let file = PolicyFile::parse(&bytes)?;
         let mut params = vec![0.0; file.param_count()];
         file.read_params(&mut params)?;
-        Ok(Self { bytes, params })
+        Ok(Self {
+            bytes,
+            params,
+            int8: false,
+        })
+    }
+
+    /// The file's bytes.
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
+    }
+
+    /// Whether this is an int8 policy file.
+    pub fn is_int8(&self) -> bool {
+        self.int8
+    }
+
+    /// The file's stored CRC-32, which identifies it (f32 or int8).
+    pub fn checksum(&self) -> u32 {
+        match self.int8 {
+            true => Int8PolicyFile::parse(&self.bytes).map(|f| f.checksum()),
+            false => PolicyFile::parse(&self.bytes).map(|f| f.checksum()),
+        }
+        .expect("checked at load")
+    }
+
+    /// The file's header (its contract).
+    pub fn header(&self) -> controller::policy::PolicyHeader {
+        match self.int8 {
+            true => Int8PolicyFile::parse(&self.bytes).map(|f| *f.header()),
+            false => PolicyFile::parse(&self.bytes).map(|f| *f.header()),
+        }
+        .expect("checked at load")
     }
 
     /// This policy with its output layer's biases replaced by `signs[i] * PINNED_OUTPUT` (the
     /// layer's weights kept): every action sits at the clip whatever the observation, as after a
     /// corrupted output layer. `signs` has one entry per action; a sign of 0 keeps that bias.
     pub fn with_outputs_pinned(&self, signs: &[f32]) -> Result<Self, SimError> {
+        if self.int8 {
+            return self.int8_with_outputs_pinned(signs);
+        }
         let file = PolicyFile::parse(&self.bytes)?;
         let header = *file.header();
         let n_out = usize::from(header.shape.output);
@@ -102,15 +148,52 @@ impl PolicyData {
         Self::from_bytes(out)
     }
 
+    /// [`Self::with_outputs_pinned`] for an int8 file: its last layer's biases (the f32s just
+    /// before its weights, which end at the CRC) rewritten, the CRC sealed again.
+    fn int8_with_outputs_pinned(&self, signs: &[f32]) -> Result<Self, SimError> {
+        let header = self.header();
+        let n_out = usize::from(header.shape.output);
+        if signs.len() != n_out {
+            return Err(SimError::Config(format!(
+                "{} signs for {n_out} policy outputs",
+                signs.len()
+            )));
+        }
+        let n_in = usize::from(header.shape.hidden[2]);
+        let mut bytes = self.bytes.clone();
+        let crc_at = bytes.len() - 4;
+        let biases = crc_at - n_out * controller::policy::int8::padded_inputs(n_in) - 4 * n_out;
+        for (k, &sign) in signs.iter().enumerate() {
+            if sign != 0.0 {
+                let at = biases + 4 * k;
+                bytes[at..at + 4].copy_from_slice(&(sign.signum() * PINNED_OUTPUT).to_le_bytes());
+            }
+        }
+        let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&bytes[..crc_at]);
+        bytes[crc_at..].copy_from_slice(&crc.to_le_bytes());
+        Self::from_bytes(bytes)
+    }
+
     /// The network's tensors in PyTorch's layout, for a forward pass outside the controller (the
-    /// Python package's NumPy policy, the ONNX export): [`policy_tensors`] of this file.
-    pub fn tensors(&self) -> PolicyTensors {
+    /// Python package's NumPy policy, the ONNX export): [`policy_tensors`] of this file. An int8
+    /// file has none (its arithmetic is not a float network's).
+    pub fn tensors(&self) -> Result<PolicyTensors, SimError> {
+        if self.int8 {
+            return Err(SimError::Config(
+                "an int8 policy file has no f32 tensors; use the f32 file it was quantised from"
+                    .into(),
+            ));
+        }
         let file = PolicyFile::parse(&self.bytes).expect("checked at load");
-        policy_tensors(&file, &self.params).expect("parameters read from this file")
+        Ok(policy_tensors(&file, &self.params).expect("parameters read from this file"))
     }
 
     /// The policy, borrowing the parameters.
     pub fn policy(&self) -> Policy<'_> {
+        if self.int8 {
+            let file = Int8PolicyFile::parse(&self.bytes).expect("checked at load");
+            return Policy::from_int8(&file).expect("checked at load");
+        }
         let file = PolicyFile::parse(&self.bytes).expect("checked at load");
         Policy::new(&file, &self.params).expect("parameters read from this file")
     }
