@@ -3,7 +3,7 @@
 # Installs what it needs when missing: Debian's rustc-web/cargo-web/rust-web-src and lld (the
 # Cortex-M4F route of ARCHITECTURE 9 in docs/architecture.md), qemu-system-arm (the processor-in-the-loop bench),
 # python3-venv, rustup's rustfmt and clippy, and in a venv under target/ maturin, pytest, numpy,
-# gymnasium and ray from PyPI.
+# gymnasium, onnxruntime and ray from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -25,6 +25,14 @@ for comp in rustfmt clippy; do
   rustup component list --installed 2>/dev/null | grep -q "^$comp" || rustup component add "$comp"
 done
 
+step "Python environment (target/pyvenv: maturin, pytest, numpy, gymnasium, ONNX Runtime, Ray)"
+[ -x target/pyvenv/bin/python ] || python3 -m venv target/pyvenv
+target/pyvenv/bin/pip install -q "maturin>=1.5,<2" pytest "numpy>=1.24" "gymnasium>=1.1" \
+  "onnxruntime>=1.17" "ray>=2.9"
+# The Python extension (a workspace member) asks this interpreter in its build script; every cargo
+# command below sees the same one, so none rebuilds another's PyO3.
+export PYO3_PYTHON="$PWD/target/pyvenv/bin/python"
+
 step "format"
 cargo fmt --all -- --check
 
@@ -34,8 +42,8 @@ scripts/check_citations.sh
 step "clippy (host, all targets)"
 cargo clippy --workspace --all-targets --release -- -D warnings
 
-step "host tests"
-cargo test --workspace --release
+step "host tests (the examples are built by clippy above; the Python extension's tests are pytest's)"
+cargo test --workspace --exclude tqw-python --release --lib --bins --tests
 
 step "random-input campaign against Controller::step (10^6 steps; the README's figure is 10^7)"
 cargo run --release -q -p tqw-tests --bin random_campaign -- --steps 1000000 --seed 1
@@ -46,14 +54,8 @@ step "regression gates: the shipped policies on the course and under faults, aga
 step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
 scripts/fuzz.sh smoke 8
 
-step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, Ray rollouts (pytest)"
-[ -x target/pyvenv/bin/python ] || python3 -m venv target/pyvenv
-target/pyvenv/bin/pip install -q "maturin>=1.5,<2" pytest "numpy>=1.24" "gymnasium>=1.1" "ray>=2.9"
-cargo fmt --manifest-path python/Cargo.toml -- --check
-CARGO_TARGET_DIR="$PWD/target/python" PYO3_PYTHON="$PWD/target/pyvenv/bin/python" \
-  cargo clippy --release --manifest-path python/Cargo.toml --all-targets -- -D warnings
-VIRTUAL_ENV="$PWD/target/pyvenv" CARGO_TARGET_DIR="$PWD/target/python" \
-  target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
+step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, ONNX Runtime on the exports, Ray rollouts (pytest)"
+VIRTUAL_ENV="$PWD/target/pyvenv" target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
 target/pyvenv/bin/python -m pytest -q python/tests
 
 step "no_std proof on the host (staticlib with its own panic handler)"
@@ -81,11 +83,14 @@ cargo run --release -q -p hil -- --ticks 300 --faults
 step "a golden trace (fixtures/golden/to_walking) through the firmware, bit for bit"
 cargo run --release -q -p hil -- --golden fixtures/golden/to_walking.postcard
 
+step "the int8 student (fixtures/policy/student_int8.postcard) in the firmware: bit for bit with the host's int8 controller"
+TQW_POLICY="$PWD/fixtures/policy/student_int8.postcard" ./scripts/build_firmware.sh
+cargo run --release -q -p hil -- --ticks 100 --policy fixtures/policy/student_int8.postcard
+
 step "a firmware that embeds another policy is refused before its first tick"
-TQW_POLICY="$PWD/fixtures/policy/untrained_student.postcard" TQW_FIRMWARE_DIR="$PWD/target/hil-firmware-other" \
-  ./scripts/build_firmware.sh
-if cargo run --release -q -p hil -- --ticks 1 \
-    --elf target/hil-firmware-other/thumbv7em-none-eabihf/release/hil-firmware 2>target/hil-other.err; then
+# The same target folder as above: only the firmware's own crate is built again.
+TQW_POLICY="$PWD/fixtures/policy/untrained_student.postcard" ./scripts/build_firmware.sh
+if cargo run --release -q -p hil -- --ticks 1 2>target/hil-other.err; then
   echo "the bench ran a firmware with another policy"; exit 1
 fi
 grep "embeds another policy" target/hil-other.err

@@ -1,7 +1,8 @@
-//! The ONNX export against the controller: the exported graph, run by tract (a pure-Rust ONNX
-//! runtime), gives the controller's inference within 1e-5 on 100 recorded observations of each
-//! shipped policy and 1,000 random ones around them (and within 1e-4 of the output's size on 1,000
-//! far outside them), and the metadata carries the contract.
+//! The ONNX export against the controller: the exported graph, read by an interpreter of its nodes
+//! written here (in f64), gives the controller's inference within 1e-5 on 100 recorded
+//! observations of each shipped policy, within 1e-4 on 1,000 random ones around them and 1e-3 on
+//! 1,000 far outside them (outputs up to 500, where the sums cancel), and the metadata carries the contract. ONNX Runtime
+//! runs the same exports against the controller in `python/tests/test_onnx_runtime.py`.
 
 use controller::frame::Command;
 use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
@@ -10,13 +11,12 @@ use controller::policy::{Policy, PolicyFile};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::golden::{Story, golden_dir, load, trace_path};
-use tract_onnx::prelude::*;
 use train::onnx::export_onnx;
 
-/// The largest gap between the graph's and the controller's outputs the test accepts, relative to the
-/// output's size where that is above 1: the two sum the same products in different orders (tract
-/// blocks and fuses them).
-const TOLERANCE: f32 = 1e-5;
+/// The largest gap between the graph's exact outputs and the controller's the test accepts, relative
+/// to the output's size where that is above 1 (the controller's f32 rounding), on recorded
+/// observations.
+const TOLERANCE: f64 = 1e-5;
 
 fn fixture(name: &str) -> Vec<u8> {
     std::fs::read(
@@ -124,56 +124,28 @@ fn wide_observations(kind: ActionKind, n: usize) -> Vec<Vec<f32>> {
         .collect()
 }
 
-/// What one set of observations measured: the largest gaps relative to `max(1, |output|)`.
-struct Gaps {
-    /// tract against the controller.
-    tract_controller: f32,
-    /// tract against the exact forward pass.
-    tract_exact: f64,
-    /// The controller against the exact forward pass.
-    controller_exact: f64,
-    /// The largest output.
-    largest: f32,
-}
-
-fn gaps(export: &train::onnx::OnnxExport, policy: &Policy<'_>, observations: &[Vec<f32>]) -> Gaps {
+/// The largest gap between the controller's outputs and the graph's exact ones on `observations`,
+/// relative to `max(1, |output|)`, and the largest output.
+fn gap(
+    export: &train::onnx::OnnxExport,
+    policy: &Policy<'_>,
+    observations: &[Vec<f32>],
+) -> (f64, f32) {
     let kind = policy.kind();
-    let n = observations.len();
-    let model = tract_onnx::onnx()
-        .model_for_read(&mut &export.bytes[..])
-        .unwrap()
-        .with_input_fact(0, f32::fact([n, kind.obs_dim()]).into())
-        .unwrap()
-        .into_optimized()
-        .unwrap()
-        .into_runnable()
-        .unwrap();
-    let flat: Vec<f32> = observations.iter().flatten().copied().collect();
-    let input = tract_ndarray::Array2::from_shape_vec((n, kind.obs_dim()), flat).unwrap();
-    let result = model.run(tvec!(Tensor::from(input).into())).unwrap();
-    let got = result[0].to_array_view::<f32>().unwrap();
-    assert_eq!(got.shape(), [n, kind.action_dim()]);
-    let mut g = Gaps {
-        tract_controller: 0.0,
-        tract_exact: 0.0,
-        controller_exact: 0.0,
-        largest: 0.0,
-    };
-    for (i, obs) in observations.iter().enumerate() {
+    let (mut worst, mut largest) = (0.0f64, 0.0f32);
+    for obs in observations {
         let mut want = [0.0; MAX_ACTION_DIM];
         assert!(policy.infer(obs, &mut want));
         let exact = reference_forward(&export.model, obs);
+        assert_eq!(exact.len(), kind.action_dim());
         for a in 0..kind.action_dim() {
-            let (t, c, e) = (got[[i, a]], want[a], exact[a]);
-            assert!(t.is_finite() && c.is_finite());
-            let scale = e.abs().max(1.0);
-            g.tract_controller = g.tract_controller.max((t - c).abs() / c.abs().max(1.0));
-            g.tract_exact = g.tract_exact.max((f64::from(t) - e).abs() / scale);
-            g.controller_exact = g.controller_exact.max((f64::from(c) - e).abs() / scale);
-            g.largest = g.largest.max(c.abs());
+            let (c, e) = (want[a], exact[a]);
+            assert!(c.is_finite());
+            worst = worst.max((f64::from(c) - e).abs() / e.abs().max(1.0));
+            largest = largest.max(c.abs());
         }
     }
-    g
+    (worst, largest)
 }
 
 #[test]
@@ -187,37 +159,20 @@ fn the_exported_graph_gives_the_controller_s_outputs() {
         let export = export_onnx(&bytes).unwrap();
         let kind = policy.kind();
         let recorded = recorded_observations(kind, &policy, 100);
-        for (what, observations) in [
-            ("100 recorded", recorded.clone()),
+        for (what, observations, tolerance) in [
+            ("100 recorded", recorded.clone(), TOLERANCE),
             (
                 "1000 random near the recorded",
                 perturbed_observations(&recorded, 1000, 0.5),
+                1e-4,
             ),
-            ("1000 random wide", wide_observations(kind, 1000)),
+            ("1000 random wide", wide_observations(kind, 1000), 1e-3),
         ] {
-            let g = gaps(&export, &policy, &observations);
+            let (worst, largest) = gap(&export, &policy, &observations);
             println!(
-                "{name}, {what} observations (largest output {:.1}), gaps relative to max(1, |output|): tract vs controller {:.2e}, tract vs exact {:.2e}, controller vs exact {:.2e}",
-                g.largest, g.tract_controller, g.tract_exact, g.controller_exact
+                "{name}, {what} observations (largest output {largest:.1}): controller vs the graph's exact pass {worst:.2e}"
             );
-            // The graph computes what the controller computes, up to f32 rounding: tract is about as
-            // close to the exact pass as the controller is, and the two agree within twice that.
-            let rounding = g.tract_exact.max(g.controller_exact);
-            assert!(
-                g.tract_exact <= 4.0 * g.controller_exact + 1e-6,
-                "{name}, {what}"
-            );
-            assert!(
-                f64::from(g.tract_controller) <= 2.0 * rounding + 1e-6,
-                "{name}, {what}"
-            );
-            if what == "100 recorded" {
-                assert!(
-                    g.tract_controller <= TOLERANCE,
-                    "{name}, {what}: {}",
-                    g.tract_controller
-                );
-            }
+            assert!(worst <= tolerance, "{name}, {what}: {worst}");
         }
     }
 }

@@ -6,16 +6,17 @@
 //!
 //! ```text
 //! s_x   = max_i |x_i| / 32767                     (0 when x is all zero)
-//! q_i   = round_ties_even(clamp(x_i * (32767 / max_i |x_i|), -32767, 32767))   as i16
+//! q_i   = round_ties_even(x_i * (32767 / max_i |x_i|)) as i16   (within -32767..=32767)
 //! acc_o = sum_i w_oi q_i                          (i32; w_oi in -127..=127, int8)
 //! y_o   = (acc_o as f32) * (s_o * s_x) + b_o      (s_o: the row's weight scale)
 //! ```
 //!
 //! then ELU in f32 between layers, as in the f32 policy. The activations' scale is taken from each
-//! vector itself (dynamic, per vector), so nothing is calibrated and an input far outside the
-//! training range saturates nothing. The weights' scale is one per output row,
-//! chosen when the file is written (`train quantize`: symmetric, from the row's largest weight,
-//! with the rounding errors compensated as GPTQ does; `docs/design.md`, "The int8 policy").
+//! vector itself (dynamic, per vector), so an input far outside the training range saturates
+//! nothing; the observation first goes through the file's normaliser, which `train quantize`
+//! calibrates so that its entries span about the same range. The weights' scale is one per output
+//! row, chosen when the file is written (symmetric, from the row's largest weight, with the
+//! rounding errors compensated as GPTQ does; `docs/design.md`, "The int8 policy").
 //!
 //! An int16 activation times an int8 weight fits the Cortex-M4's `SMLAD` (two 16 x 16 products a
 //! cycle) and x86's `PMADDWD` as well as int8 activations would, at 256 times the resolution. The
