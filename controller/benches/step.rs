@@ -1,8 +1,10 @@
 //! `cargo bench -p controller`: latency of `Controller::step` and of the MLP alone, and the MLP's
-//! throughput, for the paper-size student (260-512-256-128-20) and the teacher size (128-128-128).
+//! throughput, for the paper-size student (260-512-256-128-20) and the teacher size (128-128-128),
+//! in f32 and in int8 (the step with this machine's best int8 kernel; the MLP with each kernel).
 //!
 //! Each figure is the median (and 99th percentile) of single-call timings after a warm-up; the
-//! weights are the untrained fixtures' (seeded), which time exactly like trained ones.
+//! weights are the untrained fixtures' (seeded) or, in int8, seeded random ones, which time exactly
+//! like trained ones.
 
 #[path = "../support/untrained.rs"]
 mod untrained;
@@ -13,7 +15,11 @@ use std::time::Instant as WallClock;
 use controller::Controller;
 use controller::frame::{Command, SensorFrame};
 use controller::layout::{ActionKind, INTERMEDIATE_POSE_RAD, LocomotionMode, MAX_ACTION_DIM};
-use controller::policy::{NetworkShape, Policy, PolicyFile};
+use controller::policy::int8::{
+    Int8Kernel, Int8LayerRef, Int8PolicyFile, encode_int8_policy, int8_encoded_len,
+};
+use controller::policy::{NetworkShape, Policy, PolicyFile, PolicyHeader};
+use rand::{RngExt, SeedableRng};
 use controller::time::{CONTROL_PERIOD, Instant};
 
 const WARMUP: usize = 500;
@@ -50,6 +56,51 @@ fn macs(shape: &NetworkShape) -> usize {
     d.windows(2).map(|w| w[0] * w[1]).sum()
 }
 
+/// An int8 policy file of `kind` with seeded random weights (without a normaliser).
+fn int8_policy_bytes(kind: ActionKind) -> Vec<u8> {
+    let header = PolicyHeader::for_kind(kind, false);
+    let d = header.shape.dims();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(36);
+    let layers: Vec<(Vec<f32>, Vec<f32>, Vec<i8>)> = d
+        .windows(2)
+        .map(|w| {
+            let (n_in, n_out) = (w[0], w[1]);
+            let scales = vec![0.4 / 127.0 / (n_in as f32).sqrt(); n_out];
+            let weights = (0..n_in * n_out)
+                .map(|_| rng.random_range(-127i8..=127))
+                .collect();
+            (scales, vec![0.01; n_out], weights)
+        })
+        .collect();
+    let refs: [Int8LayerRef<'_>; 4] = core::array::from_fn(|l| Int8LayerRef {
+        scales: &layers[l].0,
+        biases: &layers[l].1,
+        weights: &layers[l].2,
+    });
+    let mut out = vec![0u8; int8_encoded_len(&header).expect("a compiled shape")];
+    let n = encode_int8_policy(&header, None, &refs, &mut out).expect("valid");
+    out.truncate(n);
+    out
+}
+
+/// The median and 99th percentile of `Controller::step` over `policy`, walking at 0.5 m/s.
+fn time_step(policy: Policy<'_>) -> (f64, f64) {
+    let mut controller = Controller::new(policy);
+    let command = Command {
+        vx_m_s: 0.5,
+        ..Command::idle(LocomotionMode::Wheeled)
+    };
+    let mut seq = 0u32;
+    time_it(|| {
+        seq += 1;
+        let now = Instant::from_micros(u64::from(seq) * CONTROL_PERIOD.total_micros());
+        let frame = SensorFrame::resting(seq, now, INTERMEDIATE_POSE_RAD);
+        let out = controller.step(now, black_box(Some(&frame)), black_box(&command));
+        assert!(out.status.fault.is_none());
+        black_box(out);
+    })
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; accept and ignore harness arguments.
     println!(
@@ -77,20 +128,7 @@ fn main() {
             black_box(policy.infer(black_box(&obs), &mut action));
         });
 
-        let mut controller = Controller::new(policy);
-        let command = Command {
-            vx_m_s: 0.5,
-            ..Command::idle(LocomotionMode::Wheeled)
-        };
-        let mut seq = 0u32;
-        let (step_med, step_p99) = time_it(|| {
-            seq += 1;
-            let now = Instant::from_micros(u64::from(seq) * CONTROL_PERIOD.total_micros());
-            let frame = SensorFrame::resting(seq, now, INTERMEDIATE_POSE_RAD);
-            let out = controller.step(now, black_box(Some(&frame)), black_box(&command));
-            assert!(out.status.fault.is_none());
-            black_box(out);
-        });
+        let (step_med, step_p99) = time_step(policy);
         let m = macs(&shape);
         let shape_s = format!(
             "{}-{}-{}-{}-{}",
@@ -108,5 +146,31 @@ fn main() {
             "",
             m as f64 / (mlp_med * 1e3)
         );
+        let int8_bytes = int8_policy_bytes(kind);
+        let int8_file = Int8PolicyFile::parse(&int8_bytes).expect("valid");
+        let int8 = Policy::from_int8(&int8_file).expect("valid");
+        let (step_med, step_p99) = time_step(int8);
+        for kernel in Int8Kernel::available() {
+            let policy = int8.with_int8_kernel(kernel);
+            let (mlp_med, mlp_p99) = time_it(|| {
+                black_box(policy.infer(black_box(&obs), &mut action));
+            });
+            let best = kernel == Int8Kernel::best();
+            println!(
+                "{:<9} {:>24} {:>8} {:>14} {:>6.2}/{:<6.2}us {:>14} {:>9.2}",
+                format!("{kind:?}"),
+                format!("int8, {kernel:?}"),
+                m,
+                if best {
+                    format!("{step_med:>6.2}/{step_p99:<6.2}us")
+                } else {
+                    String::new()
+                },
+                mlp_med,
+                mlp_p99,
+                "",
+                m as f64 / (mlp_med * 1e3)
+            );
+        }
     }
 }

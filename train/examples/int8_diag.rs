@@ -87,7 +87,7 @@ fn main() {
     let data = PolicyData::load(&sim_core::policy_io::fixture_policy("student.postcard")).unwrap();
     let t = data.tensors().unwrap();
     let policy = data.policy();
-    let obs = train::quantize::closed_loop_observations(&model, &policy, 20, 100, 36);
+    let obs = train::eval::closed_loop_observations(&model, &policy, 20, 100, 36);
     assert!(t.normaliser.is_none());
     let n = t.layers[0].n_in;
     let calibrated = std::env::args().nth(1).is_some();

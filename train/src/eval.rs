@@ -3,6 +3,7 @@
 //! noise, passenger randomisation and disturbances on. Reports the figures of the table.
 
 use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
+use controller::policy::Policy;
 use rayon::prelude::*;
 use sim_core::env::{EnvConfig, EpisodeEnd, VecEnv};
 use sim_core::robot::RobotModel;
@@ -326,6 +327,42 @@ fn ends_by_cause(ends: &[EpisodeEnd]) -> Vec<(String, u32)> {
         .into_iter()
         .map(|(cause, [_, episodes])| (format!("{cause:?}"), episodes))
         .collect()
+}
+
+/// The observations `policy` meets driving `envs` environments for `ticks` ticks in each mode it
+/// runs in (a student both, a teacher its own), as `train eval` sets them up (every curriculum
+/// level, noise, the passenger randomised; an environment that ends starts again).
+pub fn closed_loop_observations(
+    model: &RobotModel,
+    policy: &Policy<'_>,
+    envs: usize,
+    ticks: usize,
+    seed: u64,
+) -> Vec<Vec<f32>> {
+    let kind = policy.kind();
+    let modes: &[LocomotionMode] = match kind {
+        ActionKind::Walking => &[LocomotionMode::Walking],
+        ActionKind::Wheeled => &[LocomotionMode::Wheeled],
+        ActionKind::Student => &[LocomotionMode::Walking, LocomotionMode::Wheeled],
+    };
+    let mut observations = Vec::new();
+    for &mode in modes {
+        let cfg =
+            eval_config(kind, mode, envs, seed, &Diagnosis::default());
+        let mut env = VecEnv::new(model.clone(), cfg);
+        let (od, ad) = (env.obs_dim(), env.action_dim());
+        for _ in 0..ticks {
+            let mut actions = Vec::with_capacity(env.num_envs() * ad);
+            for obs in env.observations().chunks(od) {
+                observations.push(obs.to_vec());
+                let mut out = [0.0f32; MAX_ACTION_DIM];
+                let _ = policy.infer(obs, &mut out);
+                actions.extend_from_slice(&out[..ad]);
+            }
+            env.step(&actions);
+        }
+    }
+    observations
 }
 
 #[cfg(test)]

@@ -3,14 +3,12 @@
 //! how far the int8 policy's actions are from the f32 policy's on the observations the f32 policy
 //! meets in closed loop.
 
-use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
+use controller::layout::MAX_ACTION_DIM;
 use controller::policy::int8::{
     Int8LayerRef, Int8PolicyFile, encode_int8_policy, int8_encoded_len,
 };
 use controller::policy::{Policy, PolicyError, PolicyFile};
-use sim_core::env::VecEnv;
 use sim_core::policy_io::policy_tensors;
-use sim_core::robot::RobotModel;
 
 /// How `train quantize` chooses the int8 weights.
 #[derive(Clone, Copy, Debug)]
@@ -242,42 +240,6 @@ fn dequantised_forward(
             if elu && y < 0.0 { y.exp_m1() } else { y }
         })
         .collect()
-}
-
-/// The observations `policy` meets driving `envs` environments for `ticks` ticks in each mode it
-/// runs in (a student both, a teacher its own), as `train eval` sets them up (every curriculum
-/// level, noise, the passenger randomised; an environment that ends starts again).
-pub fn closed_loop_observations(
-    model: &RobotModel,
-    policy: &Policy<'_>,
-    envs: usize,
-    ticks: usize,
-    seed: u64,
-) -> Vec<Vec<f32>> {
-    let kind = policy.kind();
-    let modes: &[LocomotionMode] = match kind {
-        ActionKind::Walking => &[LocomotionMode::Walking],
-        ActionKind::Wheeled => &[LocomotionMode::Wheeled],
-        ActionKind::Student => &[LocomotionMode::Walking, LocomotionMode::Wheeled],
-    };
-    let mut observations = Vec::new();
-    for &mode in modes {
-        let cfg =
-            crate::eval::eval_config(kind, mode, envs, seed, &crate::eval::Diagnosis::default());
-        let mut env = VecEnv::new(model.clone(), cfg);
-        let (od, ad) = (env.obs_dim(), env.action_dim());
-        for _ in 0..ticks {
-            let mut actions = Vec::with_capacity(env.num_envs() * ad);
-            for obs in env.observations().chunks(od) {
-                observations.push(obs.to_vec());
-                let mut out = [0.0f32; MAX_ACTION_DIM];
-                let _ = policy.infer(obs, &mut out);
-                actions.extend_from_slice(&out[..ad]);
-            }
-            env.step(&actions);
-        }
-    }
-    observations
 }
 
 /// The int8 policy's actions against the f32 policy's, per action, relative to the range the f32

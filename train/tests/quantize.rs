@@ -5,7 +5,8 @@
 use controller::policy::int8::Int8PolicyFile;
 use controller::policy::{Policy, PolicyFile, Precision};
 use sim_core::robot::{RobotModel, default_urdf_path};
-use train::quantize::{QuantiseOptions, accuracy, closed_loop_observations, quantise_file};
+use train::eval::closed_loop_observations;
+use train::quantize::{QuantiseOptions, accuracy, quantise_file};
 
 #[test]
 fn the_int8_student_stays_within_a_percent_rms_of_the_f32_one_and_gptq_beats_rounding() {

@@ -267,58 +267,86 @@ pub struct PolicyFile<'a> {
     checksum: u32,
 }
 
+/// A policy file's frame, checked: the magic, the version, the header decoded, exactly the
+/// parameters' bytes the header announces, the CRC. Shared by the f32 and the int8 files.
+pub(crate) struct Frame<'a> {
+    pub(crate) header: PolicyHeader,
+    pub(crate) params: &'a [u8],
+    pub(crate) checksum: u32,
+}
+
+/// Checks the frame of `bytes` for a file of `magic` and `version` whose parameters take
+/// `params_len(header)` bytes (`None`: a shape whose size overflows).
+pub(crate) fn parse_frame<'a>(
+    bytes: &'a [u8],
+    magic: [u8; 4],
+    version: u16,
+    params_len: impl Fn(&PolicyHeader) -> Option<usize>,
+) -> Result<Frame<'a>, PolicyError> {
+    let Some((prefix, rest)) = bytes.split_first_chunk::<PREFIX_LEN>() else {
+        return Err(if bytes.get(..4).is_some_and(|m| m != magic) {
+            PolicyError::BadMagic
+        } else {
+            PolicyError::Truncated
+        });
+    };
+    if prefix[..4] != magic {
+        return Err(PolicyError::BadMagic);
+    }
+    let found = u16::from_le_bytes([prefix[4], prefix[5]]);
+    if found != version {
+        return Err(PolicyError::UnsupportedVersion(found));
+    }
+    let header_len = u16::from_le_bytes([prefix[6], prefix[7]]) as usize;
+    if header_len > MAX_HEADER_LEN {
+        return Err(PolicyError::MalformedHeader);
+    }
+    let header_bytes = rest.get(..header_len).ok_or(PolicyError::Truncated)?;
+    let header: PolicyHeader = match postcard::take_from_bytes(header_bytes) {
+        Ok((h, [])) => h,
+        _ => return Err(PolicyError::MalformedHeader),
+    };
+    let params_start = PREFIX_LEN + header_len + padding(header_len);
+    // Checked maths: a hostile shape (u16 sizes) can overflow usize on a 32-bit target.
+    let params_bytes = params_len(&header).ok_or(PolicyError::ShapeMismatch)?;
+    let end = params_start
+        .checked_add(params_bytes)
+        .ok_or(PolicyError::ShapeMismatch)?;
+    let total = end.checked_add(CRC_LEN).ok_or(PolicyError::ShapeMismatch)?;
+    if bytes.len() < total {
+        return Err(PolicyError::Truncated);
+    }
+    if bytes.len() > total {
+        return Err(PolicyError::TrailingBytes);
+    }
+    let (Some(body), Some(stored), Some(params)) = (
+        bytes.get(..end),
+        bytes
+            .get(end..total)
+            .and_then(|b| <[u8; 4]>::try_from(b).ok()),
+        bytes.get(params_start..end),
+    ) else {
+        return Err(PolicyError::Truncated);
+    };
+    let checksum = u32::from_le_bytes(stored);
+    if CRC.checksum(body) != checksum {
+        return Err(PolicyError::BadChecksum);
+    }
+    Ok(Frame {
+        header,
+        params,
+        checksum,
+    })
+}
+
 impl<'a> PolicyFile<'a> {
     /// Parses and checks `bytes` (see the module docs for the order of checks and their errors).
     pub fn parse(bytes: &'a [u8]) -> Result<Self, PolicyError> {
-        let Some((prefix, rest)) = bytes.split_first_chunk::<PREFIX_LEN>() else {
-            return Err(if bytes.get(..4).is_some_and(|m| m != MAGIC) {
-                PolicyError::BadMagic
-            } else {
-                PolicyError::Truncated
-            });
-        };
-        if prefix[..4] != MAGIC {
-            return Err(PolicyError::BadMagic);
-        }
-        let version = u16::from_le_bytes([prefix[4], prefix[5]]);
-        if version != FORMAT_VERSION {
-            return Err(PolicyError::UnsupportedVersion(version));
-        }
-        let header_len = u16::from_le_bytes([prefix[6], prefix[7]]) as usize;
-        if header_len > MAX_HEADER_LEN {
-            return Err(PolicyError::MalformedHeader);
-        }
-        let header_bytes = rest.get(..header_len).ok_or(PolicyError::Truncated)?;
-        let header: PolicyHeader = match postcard::take_from_bytes(header_bytes) {
-            Ok((h, [])) => h,
-            _ => return Err(PolicyError::MalformedHeader),
-        };
-        let params_start = PREFIX_LEN + header_len + padding(header_len);
-        // Checked maths: a hostile shape (u16 sizes) can overflow usize on a 32-bit target.
-        let params_bytes = layer_bytes(&header).ok_or(PolicyError::ShapeMismatch)?;
-        let end = params_start
-            .checked_add(params_bytes)
-            .ok_or(PolicyError::ShapeMismatch)?;
-        let total = end.checked_add(CRC_LEN).ok_or(PolicyError::ShapeMismatch)?;
-        if bytes.len() < total {
-            return Err(PolicyError::Truncated);
-        }
-        if bytes.len() > total {
-            return Err(PolicyError::TrailingBytes);
-        }
-        let (Some(body), Some(stored), Some(params_le)) = (
-            bytes.get(..end),
-            bytes
-                .get(end..total)
-                .and_then(|b| <[u8; 4]>::try_from(b).ok()),
-            bytes.get(params_start..end),
-        ) else {
-            return Err(PolicyError::Truncated);
-        };
-        let stored = u32::from_le_bytes(stored);
-        if CRC.checksum(body) != stored {
-            return Err(PolicyError::BadChecksum);
-        }
+        let Frame {
+            header,
+            params: params_le,
+            checksum: stored,
+        } = parse_frame(bytes, MAGIC, FORMAT_VERSION, layer_bytes)?;
         header.check_contract()?;
         if !le_floats(params_le).all(f32::is_finite) {
             return Err(PolicyError::NonFiniteParams);

@@ -5,7 +5,8 @@ use super::file::{
     padding,
 };
 
-fn header_len(header: &PolicyHeader) -> Result<usize, PolicyError> {
+/// The length of `header` encoded (every policy file's, f32 or int8).
+pub(crate) fn header_len(header: &PolicyHeader) -> Result<usize, PolicyError> {
     let mut scratch = [0u8; MAX_HEADER_LEN];
     postcard::to_slice(header, &mut scratch)
         .map(|s| s.len())

@@ -8,7 +8,8 @@ use sim_core::robot::RobotModel;
 
 use crate::TrainError;
 use crate::policy_files::{load_policy_file, policy_of};
-use crate::quantize::{QuantiseOptions, accuracy, closed_loop_observations, quantise_file};
+use crate::eval::closed_loop_observations;
+use crate::quantize::{QuantiseOptions, accuracy, quantise_file};
 
 /// `train quantize`'s options.
 #[derive(clap::Args, Debug)]

@@ -3,13 +3,12 @@
 //! checkpoint's own tensors.
 
 use super::ImportError;
-use controller::layout::{ActionKind, LocomotionMode, MAX_ACTION_DIM};
+use controller::layout::MAX_ACTION_DIM;
 use controller::policy::{
     NetworkShape, Policy, PolicyFile, PolicyHeader, encode_policy, encoded_len, pack_linear,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sim_core::env::VecEnv;
 use sim_core::robot::RobotModel;
 
 use super::checkpoint::Actor;
@@ -227,33 +226,8 @@ pub fn closed_loop_parity(
     let mut params = vec![0.0; file.param_count()];
     file.read_params(&mut params).expect("checked at import");
     let policy = Policy::new(&file, &params).expect("checked at import");
-    let modes: &[LocomotionMode] = match layout.kind {
-        ActionKind::Walking => &[LocomotionMode::Walking],
-        ActionKind::Wheeled => &[LocomotionMode::Wheeled],
-        ActionKind::Student => &[LocomotionMode::Walking, LocomotionMode::Wheeled],
-    };
-    let mut observations = Vec::new();
-    for &mode in modes {
-        let cfg = crate::eval::eval_config(
-            layout.kind,
-            mode,
-            envs,
-            seed,
-            &crate::eval::Diagnosis::default(),
-        );
-        let mut env = VecEnv::new(model.clone(), cfg);
-        let (od, ad) = (env.obs_dim(), env.action_dim());
-        for _ in 0..ticks {
-            let mut actions = Vec::with_capacity(env.num_envs() * ad);
-            for obs in env.observations().chunks(od) {
-                observations.push(obs.to_vec());
-                let mut out = [0.0f32; MAX_ACTION_DIM];
-                let _ = policy.infer(obs, &mut out);
-                actions.extend_from_slice(&out[..ad]);
-            }
-            env.step(&actions);
-        }
-    }
+    debug_assert_eq!(policy.kind(), layout.kind);
+    let observations = crate::eval::closed_loop_observations(model, &policy, envs, ticks, seed);
     compare(actor, layout, imported, &observations)
 }
 

@@ -25,9 +25,7 @@
 
 use super::layer::padded_inputs;
 use super::{CHUNK_INPUTS, GROUP_ROWS};
-use crate::policy::file::{
-    CRC, CRC_LEN, MAX_HEADER_LEN, PREFIX_LEN, PolicyError, PolicyHeader, padding,
-};
+use crate::policy::file::{Frame, PolicyError, PolicyHeader, parse_frame};
 
 /// First four bytes of every int8 policy file (an f32 file's are `b"TQWP"`).
 pub const INT8_MAGIC: [u8; 4] = *b"TQW8";
@@ -100,54 +98,12 @@ impl<'a> Int8PolicyFile<'a> {
 
     /// Parses and checks `bytes` (see the module docs).
     pub fn parse(bytes: &'a [u8]) -> Result<Self, PolicyError> {
-        let Some((prefix, rest)) = bytes.split_first_chunk::<PREFIX_LEN>() else {
-            return Err(if bytes.get(..4).is_some_and(|m| m != INT8_MAGIC) {
-                PolicyError::BadMagic
-            } else {
-                PolicyError::Truncated
-            });
-        };
-        if prefix[..4] != INT8_MAGIC {
-            return Err(PolicyError::BadMagic);
-        }
-        let version = u16::from_le_bytes([prefix[4], prefix[5]]);
-        if version != INT8_FORMAT_VERSION {
-            return Err(PolicyError::UnsupportedVersion(version));
-        }
-        let header_len = u16::from_le_bytes([prefix[6], prefix[7]]) as usize;
-        if header_len > MAX_HEADER_LEN {
-            return Err(PolicyError::MalformedHeader);
-        }
-        let header_bytes = rest.get(..header_len).ok_or(PolicyError::Truncated)?;
-        let header: PolicyHeader = match postcard::take_from_bytes(header_bytes) {
-            Ok((h, [])) => h,
-            _ => return Err(PolicyError::MalformedHeader),
-        };
-        let params_start = PREFIX_LEN + header_len + padding(header_len);
-        let (layers, params_bytes) = spans(&header).ok_or(PolicyError::ShapeMismatch)?;
-        let end = params_start
-            .checked_add(params_bytes)
-            .ok_or(PolicyError::ShapeMismatch)?;
-        let total = end.checked_add(CRC_LEN).ok_or(PolicyError::ShapeMismatch)?;
-        if bytes.len() < total {
-            return Err(PolicyError::Truncated);
-        }
-        if bytes.len() > total {
-            return Err(PolicyError::TrailingBytes);
-        }
-        let (Some(body), Some(stored), Some(params)) = (
-            bytes.get(..end),
-            bytes
-                .get(end..total)
-                .and_then(|b| <[u8; 4]>::try_from(b).ok()),
-            bytes.get(params_start..end),
-        ) else {
-            return Err(PolicyError::Truncated);
-        };
-        let stored = u32::from_le_bytes(stored);
-        if CRC.checksum(body) != stored {
-            return Err(PolicyError::BadChecksum);
-        }
+        let Frame {
+            header,
+            params,
+            checksum: stored,
+        } = parse_frame(bytes, INT8_MAGIC, INT8_FORMAT_VERSION, |h| spans(h).map(|(_, n)| n))?;
+        let (layers, _) = spans(&header).ok_or(PolicyError::ShapeMismatch)?;
         header.check_contract()?;
         check_params(&header, &layers, params)?;
         Ok(Self {

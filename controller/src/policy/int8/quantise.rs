@@ -5,13 +5,7 @@ use super::{CHUNK_INPUTS, GROUP_ROWS};
 use crate::policy::file::{
     CRC, CRC_LEN, MAX_HEADER_LEN, PREFIX_LEN, PolicyError, PolicyHeader, padding,
 };
-
-fn header_len(header: &PolicyHeader) -> Result<usize, PolicyError> {
-    let mut scratch = [0u8; MAX_HEADER_LEN];
-    postcard::to_slice(header, &mut scratch)
-        .map(|s| s.len())
-        .map_err(|_| PolicyError::MalformedHeader)
-}
+use crate::policy::writer::header_len;
 
 /// Length in bytes of the int8 file [`encode_int8_policy`] writes for `header`.
 pub fn int8_encoded_len(header: &PolicyHeader) -> Result<usize, PolicyError> {
