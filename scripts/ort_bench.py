@@ -83,7 +83,7 @@ def controller_mlp_us() -> dict[str, float]:
     for line in out.splitlines():
         if not line.startswith("Student"):
             continue
-        times = re.findall(r"([0-9.]+)/([0-9.]+)us", line)
+        times = re.findall(r"([0-9.]+)/([0-9.]+)\s*us", line)
         label = "f32" if "int8" not in line else re.search(r"int8, (\w+)", line).group(1)
         figures[label] = float(times[-1][0])
     return figures

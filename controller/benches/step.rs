@@ -19,8 +19,8 @@ use controller::policy::int8::{
     Int8Kernel, Int8LayerRef, Int8PolicyFile, encode_int8_policy, int8_encoded_len,
 };
 use controller::policy::{NetworkShape, Policy, PolicyFile, PolicyHeader};
-use rand::{RngExt, SeedableRng};
 use controller::time::{CONTROL_PERIOD, Instant};
+use rand::{RngExt, SeedableRng};
 
 const WARMUP: usize = 500;
 const SAMPLES: usize = 5000;

@@ -347,8 +347,7 @@ pub fn closed_loop_observations(
     };
     let mut observations = Vec::new();
     for &mode in modes {
-        let cfg =
-            eval_config(kind, mode, envs, seed, &Diagnosis::default());
+        let cfg = eval_config(kind, mode, envs, seed, &Diagnosis::default());
         let mut env = VecEnv::new(model.clone(), cfg);
         let (od, ad) = (env.obs_dim(), env.action_dim());
         for _ in 0..ticks {

@@ -7,8 +7,8 @@ use controller::policy::int8::Int8PolicyFile;
 use sim_core::robot::RobotModel;
 
 use crate::TrainError;
-use crate::policy_files::{load_policy_file, policy_of};
 use crate::eval::closed_loop_observations;
+use crate::policy_files::{load_policy_file, policy_of};
 use crate::quantize::{QuantiseOptions, accuracy, quantise_file};
 
 /// `train quantize`'s options.

@@ -102,7 +102,9 @@ impl<'a> Int8PolicyFile<'a> {
             header,
             params,
             checksum: stored,
-        } = parse_frame(bytes, INT8_MAGIC, INT8_FORMAT_VERSION, |h| spans(h).map(|(_, n)| n))?;
+        } = parse_frame(bytes, INT8_MAGIC, INT8_FORMAT_VERSION, |h| {
+            spans(h).map(|(_, n)| n)
+        })?;
         let (layers, _) = spans(&header).ok_or(PolicyError::ShapeMismatch)?;
         header.check_contract()?;
         check_params(&header, &layers, params)?;

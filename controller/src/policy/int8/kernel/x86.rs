@@ -6,22 +6,23 @@
 #![allow(unsafe_code)]
 
 use core::arch::x86_64::{
-    __cpuid, __cpuid_count, __m128i, __m256i, _mm_add_epi32, _mm_loadu_si128, _mm_madd_epi16,
-    _mm_set1_epi64x, _mm_setzero_si128, _mm_srai_epi16, _mm_storeu_si128, _mm_unpackhi_epi8,
-    _mm_unpacklo_epi8, _mm256_add_epi32, _mm256_cvtepi8_epi16, _mm256_madd_epi16,
-    _mm256_set1_epi64x, _mm256_setzero_si256, _mm256_storeu_si256, _xgetbv,
+    __cpuid, __cpuid_count, __m128i, __m256i, _mm_add_epi32, _mm_loadl_epi64, _mm_loadu_si128,
+    _mm_madd_epi16, _mm_setzero_si128, _mm_srai_epi16, _mm_storeu_si128, _mm_unpackhi_epi8,
+    _mm_unpacklo_epi8, _mm_unpacklo_epi64, _mm256_add_epi32, _mm256_broadcastq_epi64,
+    _mm256_cvtepi8_epi16, _mm256_madd_epi16, _mm256_setzero_si256, _mm256_storeu_si256, _xgetbv,
 };
 use core::sync::atomic::{AtomicU8, Ordering};
 
 use super::{CHUNK_INPUTS, GROUP_ROWS};
 
-/// A chunk's four activations as one 64-bit lane.
+/// A chunk's four activations (8 bytes) as the low 64 bits of a vector.
+///
+/// # Safety
+/// `x` must hold at least [`CHUNK_INPUTS`] values.
 #[inline(always)]
-fn chunk_bits(x: &[i16]) -> i64 {
-    x.iter()
-        .take(CHUNK_INPUTS)
-        .enumerate()
-        .fold(0u64, |bits, (k, &v)| bits | u64::from(v as u16) << (16 * k)) as i64
+unsafe fn load_chunk(x: &[i16]) -> __m128i {
+    // SAFETY: the caller's contract: 8 readable bytes; the load has no alignment requirement.
+    unsafe { _mm_loadl_epi64(x.as_ptr().cast::<__m128i>()) }
 }
 
 /// Adds the lane pairs `(2r, 2r + 1)` of `lanes` into `acc[r]`.
@@ -62,7 +63,9 @@ unsafe fn dot_sse2_unchecked(weights: &[u8], q: &[i16], acc: &mut [i32]) {
             // Each byte twice in a 16-bit lane, then shifted down: the byte sign-extended.
             let w01 = _mm_srai_epi16::<8>(_mm_unpacklo_epi8(w, w));
             let w23 = _mm_srai_epi16::<8>(_mm_unpackhi_epi8(w, w));
-            let x = _mm_set1_epi64x(chunk_bits(x));
+            // SAFETY: `x` is a chunk of 4 (`chunks_exact`).
+            let x = unsafe { load_chunk(x) };
+            let x = _mm_unpacklo_epi64(x, x);
             rows01 = _mm_add_epi32(rows01, _mm_madd_epi16(w01, x));
             rows23 = _mm_add_epi32(rows23, _mm_madd_epi16(w23, x));
         }
@@ -116,8 +119,10 @@ unsafe fn dot_avx2_unchecked(weights: &[u8], q: &[i16], acc: &mut [i32]) {
             };
             let w0 = _mm256_cvtepi8_epi16(w0);
             let w1 = _mm256_cvtepi8_epi16(w1);
-            let x0 = _mm256_set1_epi64x(chunk_bits(x0));
-            let x1 = _mm256_set1_epi64x(chunk_bits(x1));
+            // SAFETY: `x0` and `x1` are 4 values each (a chunk of 8, split in half).
+            let (x0, x1) = unsafe { (load_chunk(x0), load_chunk(x1)) };
+            let x0 = _mm256_broadcastq_epi64(x0);
+            let x1 = _mm256_broadcastq_epi64(x1);
             sums = _mm256_add_epi32(sums, _mm256_madd_epi16(w0, x0));
             sums = _mm256_add_epi32(sums, _mm256_madd_epi16(w1, x1));
         }
