@@ -48,3 +48,22 @@ fn the_int8_student_stays_within_a_percent_rms_of_the_f32_one_and_gptq_beats_rou
         nearest.rms_relative_error
     );
 }
+
+#[test]
+fn the_shipped_int8_student_is_what_train_quantize_writes_from_the_f32_one() {
+    // `train quantize`'s defaults: 50 environments per mode for 100 ticks, seed 36, GPTQ.
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let path = sim_core::policy_io::fixture_policy("student.postcard");
+    let (bytes, params) = train::policy_files::load_policy_file(&path).unwrap();
+    let file = PolicyFile::parse(&bytes).unwrap();
+    let f32_student = Policy::new(&file, &params).unwrap();
+    let calibration = closed_loop_observations(&model, &f32_student, 50, 100, 36);
+    let written = quantise_file(&bytes, &params, &calibration, QuantiseOptions::default()).unwrap();
+    let shipped =
+        std::fs::read(sim_core::policy_io::fixture_policy("student_int8.postcard")).unwrap();
+    assert!(
+        written == shipped,
+        "fixtures/policy/student_int8.postcard is not `train quantize --out ...` of the shipped \
+         student: quantise it again"
+    );
+}

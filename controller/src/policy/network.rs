@@ -63,6 +63,26 @@ impl Normaliser<'_> {
     }
 }
 
+/// A normaliser's mean and std, borrowed from a file's parameters.
+type MeanStd<'p, T> = (&'p [T], &'p [T]);
+
+/// Splits a normaliser's mean and std, `n` entries each, off the front of `params` when the file
+/// has one (`present`); returns them and the layers' parameters.
+fn split_normaliser<T>(
+    params: &[T],
+    present: bool,
+    n: usize,
+) -> Result<(Option<MeanStd<'_, T>>, &[T]), PolicyError> {
+    if !present {
+        return Ok((None, params));
+    }
+    let (mean, rest) = params
+        .split_at_checked(n)
+        .ok_or(PolicyError::ShapeMismatch)?;
+    let (std, layers) = rest.split_at_checked(n).ok_or(PolicyError::ShapeMismatch)?;
+    Ok((Some((mean, std)), layers))
+}
+
 /// The arithmetic a policy runs in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Precision {
@@ -100,21 +120,11 @@ impl<'w> Policy<'w> {
             return Err(PolicyError::ParamsMismatch);
         }
         let header = file.header();
-        let (normaliser, layers) = if header.normaliser {
-            let n = header.shape.input as usize;
-            let (mean, rest) = params
-                .split_at_checked(n)
-                .ok_or(PolicyError::ShapeMismatch)?;
-            let (std, layers) = rest.split_at_checked(n).ok_or(PolicyError::ShapeMismatch)?;
-            (
-                Some(Normaliser {
-                    values: NormaliserValues::Floats { mean, std },
-                }),
-                layers,
-            )
-        } else {
-            (None, params)
-        };
+        let inputs = header.shape.input as usize;
+        let (normaliser, layers) = split_normaliser(params, header.normaliser, inputs)?;
+        let normaliser = normaliser.map(|(mean, std)| Normaliser {
+            values: NormaliserValues::Floats { mean, std },
+        });
         let network = match header.action_kind {
             ActionKind::Walking => {
                 Network::Walking(Mlp::from_params(layers).ok_or(PolicyError::ShapeMismatch)?)
@@ -137,22 +147,12 @@ impl<'w> Policy<'w> {
     /// flash). Runs with this machine's fastest kernel ([`Int8Kernel::best`]).
     pub fn from_int8(file: &Int8PolicyFile<'w>) -> Result<Self, PolicyError> {
         let header = file.header();
-        let params = file.params_bytes();
-        let (normaliser, layers) = if header.normaliser {
-            let n = 4 * header.shape.input as usize;
-            let (mean, rest) = params
-                .split_at_checked(n)
-                .ok_or(PolicyError::ShapeMismatch)?;
-            let (std, layers) = rest.split_at_checked(n).ok_or(PolicyError::ShapeMismatch)?;
-            (
-                Some(Normaliser {
-                    values: NormaliserValues::Bytes { mean, std },
-                }),
-                layers,
-            )
-        } else {
-            (None, params)
-        };
+        let input_bytes = 4 * header.shape.input as usize;
+        let (normaliser, layers) =
+            split_normaliser(file.params_bytes(), header.normaliser, input_bytes)?;
+        let normaliser = normaliser.map(|(mean, std)| Normaliser {
+            values: NormaliserValues::Bytes { mean, std },
+        });
         let network = match header.action_kind {
             ActionKind::Walking => {
                 Network::WalkingInt8(Int8Mlp::from_bytes(layers).ok_or(PolicyError::ShapeMismatch)?)

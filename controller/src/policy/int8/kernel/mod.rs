@@ -25,7 +25,7 @@ pub enum Int8Kernel {
     /// AVX2 (`VPMADDWD` on 16 products), chosen at run time where the processor has it.
     #[cfg(target_arch = "x86_64")]
     Avx2,
-    /// The Cortex-M4's DSP extension (`SXTB16`, `SMLAD`: four products in three instructions),
+    /// The Cortex-M4's DSP extension (`SXTB16`, `SMLAD`: 16 products in 19 instructions),
     /// in inline assembly.
     #[cfg(all(target_arch = "arm", target_feature = "dsp"))]
     CortexM4Dsp,
