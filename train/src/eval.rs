@@ -197,8 +197,7 @@ pub fn evaluate(
     seed: u64,
     diagnosis: &Diagnosis,
 ) -> EvalReport {
-    let policy =
-        crate::policy_files::any_policy(file_bytes, params).expect("checked by the caller");
+    let policy = sim_core::policy_io::policy_of(file_bytes, params).expect("checked by the caller");
     let cfg = eval_config(policy.kind(), mode, episodes, seed, diagnosis);
     evaluate_actor(model, cfg, |env| {
         let ad = env.action_dim();

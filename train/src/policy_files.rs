@@ -19,7 +19,7 @@ pub fn read_params(path: &Path, bytes: &[u8]) -> Result<Vec<f32>, TrainError> {
 }
 
 /// The bytes and parameters of the policy file at `path`: an f32 file's parameters, or none for
-/// an int8 file (read in place by [`any_policy`]).
+/// an int8 file (read in place by `sim_core::policy_io::policy_of`).
 pub fn load_policy_file(path: &Path) -> Result<(Vec<u8>, Vec<f32>), TrainError> {
     let bytes = std::fs::read(path).map_err(TrainError::io(path))?;
     if Int8PolicyFile::is_int8(&bytes) {
@@ -28,18 +28,6 @@ pub fn load_policy_file(path: &Path) -> Result<(Vec<u8>, Vec<f32>), TrainError> 
     }
     let params = read_params(path, &bytes)?;
     Ok((bytes, params))
-}
-
-/// The policy of an f32 file's `bytes` and `params`, or of an int8 file's `bytes` alone (as
-/// [`load_policy_file`] gives them).
-pub fn any_policy<'a>(
-    bytes: &'a [u8],
-    params: &'a [f32],
-) -> Result<Policy<'a>, controller::policy::PolicyError> {
-    if Int8PolicyFile::is_int8(bytes) {
-        return Policy::from_int8(&Int8PolicyFile::parse(bytes)?);
-    }
-    Policy::new(&PolicyFile::parse(bytes)?, params)
 }
 
 /// The policy file at `path` (already loaded as `bytes`), which must be a `kind` policy.

@@ -3,18 +3,23 @@
 //! rounding beats rounding each weight to the nearest step.
 
 use controller::policy::int8::Int8PolicyFile;
-use controller::policy::{Policy, PolicyFile, Precision};
+use controller::policy::{Policy, Precision};
 use sim_core::robot::{RobotModel, default_urdf_path};
 use train::eval::closed_loop_observations;
 use train::quantize::{QuantiseOptions, accuracy, quantise_file};
 
-#[test]
-fn the_int8_student_stays_within_a_percent_rms_of_the_f32_one_and_gptq_beats_rounding() {
+/// The robot and the shipped f32 student's bytes and parameters.
+fn shipped_student() -> (RobotModel, Vec<u8>, Vec<f32>) {
     let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
     let path = sim_core::policy_io::fixture_policy("student.postcard");
     let (bytes, params) = train::policy_files::load_policy_file(&path).unwrap();
-    let file = PolicyFile::parse(&bytes).unwrap();
-    let f32_student = Policy::new(&file, &params).unwrap();
+    (model, bytes, params)
+}
+
+#[test]
+fn the_int8_student_stays_within_a_percent_rms_of_the_f32_one_and_gptq_beats_rounding() {
+    let (model, bytes, params) = shipped_student();
+    let f32_student = sim_core::policy_io::policy_of(&bytes, &params).unwrap();
     let calibration = closed_loop_observations(&model, &f32_student, 12, 80, 36);
     let measured = closed_loop_observations(&model, &f32_student, 12, 80, 1036);
     assert_eq!(calibration.len(), 2 * 12 * 80, "both modes");
@@ -52,11 +57,8 @@ fn the_int8_student_stays_within_a_percent_rms_of_the_f32_one_and_gptq_beats_rou
 #[test]
 fn the_shipped_int8_student_is_what_train_quantize_writes_from_the_f32_one() {
     // `train quantize`'s defaults: 50 environments per mode for 100 ticks, seed 36, GPTQ.
-    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
-    let path = sim_core::policy_io::fixture_policy("student.postcard");
-    let (bytes, params) = train::policy_files::load_policy_file(&path).unwrap();
-    let file = PolicyFile::parse(&bytes).unwrap();
-    let f32_student = Policy::new(&file, &params).unwrap();
+    let (model, bytes, params) = shipped_student();
+    let f32_student = sim_core::policy_io::policy_of(&bytes, &params).unwrap();
     let calibration = closed_loop_observations(&model, &f32_student, 50, 100, 36);
     let written = quantise_file(&bytes, &params, &calibration, QuantiseOptions::default()).unwrap();
     let shipped =

@@ -91,16 +91,6 @@ impl PolicyData {
         })
     }
 
-    /// The file's bytes.
-    pub fn bytes(&self) -> &[u8] {
-        &self.bytes
-    }
-
-    /// Whether this is an int8 policy file.
-    pub fn is_int8(&self) -> bool {
-        self.int8
-    }
-
     /// The file's stored CRC-32, which identifies it (f32 or int8).
     pub fn checksum(&self) -> u32 {
         match self.int8 {
@@ -190,13 +180,21 @@ impl PolicyData {
 
     /// The policy, borrowing the parameters.
     pub fn policy(&self) -> Policy<'_> {
-        if self.int8 {
-            let file = Int8PolicyFile::parse(&self.bytes).expect("checked at load");
-            return Policy::from_int8(&file).expect("checked at load");
-        }
-        let file = PolicyFile::parse(&self.bytes).expect("checked at load");
-        Policy::new(&file, &self.params).expect("parameters read from this file")
+        policy_of(&self.bytes, &self.params).expect("checked at load")
     }
+}
+
+/// The policy of an f32 file's `bytes` and its `params` (as [`PolicyFile::read_params`] gives
+/// them), or of an int8 file's `bytes` alone (its parameters read in place; `params` unused): the
+/// two kinds told apart by their magic.
+pub fn policy_of<'a>(
+    bytes: &'a [u8],
+    params: &'a [f32],
+) -> Result<Policy<'a>, controller::policy::PolicyError> {
+    if Int8PolicyFile::is_int8(bytes) {
+        return Policy::from_int8(&Int8PolicyFile::parse(bytes)?);
+    }
+    Policy::new(&PolicyFile::parse(bytes)?, params)
 }
 
 /// The tensors of the policy `file` with parameters `params` (as [`PolicyFile::read_params`] gives
