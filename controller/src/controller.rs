@@ -11,6 +11,7 @@ use crate::layout::{
     ActionKind, JOINTS, JointKind, LocomotionMode, MAX_ACTION_DIM, NUM_POSITION_JOINTS,
 };
 use crate::mode::{self, ModeManager, ModeState, Plan, STILL_SPEED_M_S};
+use crate::mode_select::{ModeAdvice, ModeSelector, SelectorInput};
 use crate::pipeline::Pipeline;
 use crate::policy::{Policy, PolicyError};
 use crate::ramp::{self, CommandRamp};
@@ -71,13 +72,16 @@ pub struct Controller<'w> {
     margin_m: f32,
     now: Instant,
     ramp: CommandRamp,
+    selector: ModeSelector,
+    advice: Option<ModeAdvice>,
+    scan_noise_m: f32,
 }
 
 // Everything kept between ticks, the parameters borrowed, not included: a pipeline, a mode manager
 // (a transformation's start targets), a safe-stop posture, the stuck-joint check's window (0.35 KiB),
-// the dead-drive check's last four targets (0.4 KiB), the command ramp's velocity and rate: about
-// 1.5 KiB.
-const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1600);
+// the dead-drive check's last four targets (0.4 KiB), the command ramp's velocity and rate, the mode
+// selector's counters and advice (40 B): about 1.6 KiB.
+const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1640);
 
 impl<'w> Controller<'w> {
     /// A controller running `policy` with the default frame and velocity limits. A teacher stays in
@@ -118,6 +122,9 @@ impl<'w> Controller<'w> {
             margin_m: 0.0,
             now: Instant::ZERO,
             ramp: CommandRamp::new(),
+            selector: ModeSelector::new(mode),
+            advice: None,
+            scan_noise_m: 0.0,
         }
     }
 
@@ -127,8 +134,27 @@ impl<'w> Controller<'w> {
     pub fn with_initial_mode(mut self, mode: LocomotionMode) -> Self {
         if self.pipeline.kind() == ActionKind::Student && self.policy.is_some() {
             self.modes = ModeManager::new(mode, true);
+            self.selector = ModeSelector::new(mode);
         }
         self
+    }
+
+    /// Tells the mode selector the half-width of the height scan's per-ray noise, m (0 by default:
+    /// a filtered elevation map), whose variance it takes off the ground's roughness.
+    #[must_use]
+    pub fn with_scan_noise_m(mut self, noise_m: f32) -> Self {
+        self.scan_noise_m = if noise_m.is_finite() {
+            noise_m.max(0.0)
+        } else {
+            0.0
+        };
+        self
+    }
+
+    /// The mode selector's advice of the last tick (`None` before the first valid command or when
+    /// the robot cannot switch modes).
+    pub fn mode_advice(&self) -> Option<ModeAdvice> {
+        self.advice
     }
 
     /// Replaces the sensor range limits.
@@ -224,7 +250,10 @@ impl<'w> Controller<'w> {
             },
             fault: None,
         };
-        let inputs = self.read_inputs(frame, command, &mut found);
+        let mut inputs = self.read_inputs(frame, command, &mut found);
+        inputs.command = inputs
+            .command
+            .map(|c| self.select_mode(c, inputs.frame.as_ref()));
         let latched = self.failsafe.latched().map(|d| d.action);
         let mut tick_stance = self.run_checks(&inputs, latched, &mut found);
         let plan = match tick_stance.as_mut() {
@@ -269,6 +298,69 @@ impl<'w> Controller<'w> {
             },
         };
         Inputs { command, frame }
+    }
+
+    /// Phase 1b: the mode to act in. A pinned request is the operator's; for
+    /// [`crate::frame::ModeRequest::Auto`] the mode selector chooses from the frame's height scan
+    /// and may cap the planar speed or back the robot up (without a valid frame it keeps its last
+    /// choice, stands, and the fail-safe deals with the frame). A controller that cannot transform (a teacher, no policy)
+    /// acts in its own mode.
+    fn select_mode(
+        &mut self,
+        command: ValidCommand,
+        frame: Option<&ValidFrame<'_>>,
+    ) -> ValidCommand {
+        if !self.modes.can_switch() {
+            self.advice = None;
+            return command.with_mode(self.modes.mode());
+        }
+        // A refused request (the settle timed out) is withdrawn: the selector starts again from
+        // the mode the robot is in, and asks again only when its rule does.
+        if command.request().mode().is_none() && self.modes.refused() {
+            self.selector.pin(self.modes.mode());
+        }
+        let advice = match (command.request().mode(), frame) {
+            (Some(pinned), _) => self.selector.pin(pinned),
+            (None, Some(valid)) => {
+                let f = valid.frame();
+                self.selector.update(&SelectorInput {
+                    scan: &f.height_scan_m,
+                    scan_noise_m: self.scan_noise_m,
+                    mode: self.modes.mode(),
+                    transforming: self.modes.is_transforming(),
+                    planar_speed_m_s: f.planar_speed_m_s(),
+                })
+            }
+            (None, None) => ModeAdvice {
+                mode: self.selector.choice(),
+                speed_limit_m_s: 0.0,
+                back_up_m_s: 0.0,
+                reason: crate::mode_select::SelectReason::Keep,
+            },
+        };
+        self.advice = Some(advice);
+        if advice.back_up_m_s > 0.0 {
+            return command
+                .with_mode(advice.mode)
+                .with_velocity([-advice.back_up_m_s, 0.0, 0.0]);
+        }
+        let [vx, vy, wz] = command.velocity();
+        // Stopped for ground it cannot roll, the robot does not turn either: the selector owns
+        // the motion until the transformation (a turn in place swings the scan off what it saw).
+        let wz = if advice.speed_limit_m_s > 0.0 {
+            wz
+        } else {
+            0.0
+        };
+        let planar = libm::sqrtf(vx * vx + vy * vy);
+        let scale = if planar > advice.speed_limit_m_s {
+            advice.speed_limit_m_s / planar
+        } else {
+            1.0
+        };
+        command
+            .with_mode(advice.mode)
+            .with_velocity([vx * scale, vy * scale, wz])
     }
 
     /// Phase 2: the checks of a valid frame (attitude, stance, joint tracking, stuck joints).

@@ -47,6 +47,7 @@ pub mod gait;
 pub mod ground;
 pub mod layout;
 pub mod mode;
+pub mod mode_select;
 pub mod observe;
 pub mod pipeline;
 pub mod policy;

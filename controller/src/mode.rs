@@ -319,6 +319,11 @@ impl ModeManager {
         self.refused
     }
 
+    /// Whether it can transform at all (`false` for a single-mode teacher or without a policy).
+    pub fn can_switch(&self) -> bool {
+        self.can_switch
+    }
+
     /// The mode whose posture the robot is in (the origin while transforming).
     pub fn mode(&self) -> LocomotionMode {
         self.mode

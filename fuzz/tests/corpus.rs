@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use controller::failsafe::{Action, Condition};
-use controller::frame::Command;
+use controller::frame::{Command, ModeRequest};
 use controller::layout::LocomotionMode;
 use controller::status::Status;
 use controller::time::Instant;
@@ -94,7 +94,7 @@ fn gaps_clock_jumps_and_resets_decode_as_written() {
     assert_eq!(got[0].frame.unwrap().seq, 1);
     assert!(got[1].frame.is_none());
     assert_eq!(got[2].now_us, 7);
-    assert!(got[2].command.reset && got[2].command.requested_mode == LocomotionMode::Walking);
+    assert!(got[2].command.reset && got[2].command.requested_mode == ModeRequest::Walking);
     assert_eq!(got[2].frame.unwrap().seq, 2);
     assert_eq!(got[3].frame, got[2].frame, "a stale frame repeats");
     assert!(!got[3].command.reset, "a reset lasts one tick");

@@ -501,6 +501,7 @@ impl RunContext {
                 fall_terrain: fall_row.and_then(|r| course_column_at(r.base_m[1])),
                 mode_agreement: mode_agreement(rows),
                 ride: Vec::new(),
+                switches: crate::course::mode_switches(rows),
             });
         }
         summary

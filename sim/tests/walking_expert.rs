@@ -541,31 +541,67 @@ fn climb(gait: experts::walking::GaitParams, speed_m_s: f32, ticks: usize) -> (O
 }
 
 #[test]
-fn up_a_flight_the_expert_walks_at_its_stair_speed_and_does_not_stall() {
+fn up_a_flight_the_expert_climbs_at_its_climb_speed_and_does_not_stall() {
     use experts::walking::GaitParams;
     let gait = GaitParams::default();
-    // Asked for 1 m/s, it climbs at most at its stair speed (0.3 m/s) and reaches the landing;
-    // measured: at tick 1565 (31.3 s), at most 0.22 m/s over any second on the flight (at tick 664
-    // before the stair gain halved the velocity gain near steps). Without the stair speed: at tick
-    // 214, 0.75 m/s.
+    let (climb_speed_m_s, _) = gait.stair_climb;
+    // Asked for 1 m/s, it climbs at most at its climb speed (0.4 m/s) and reaches the landing.
+    // Measured: CLIMB_TICK_MEASURED below; at 0.3 m/s with half the gain (the stair limits of
+    // the way down, as every flight had them before) at tick 1565 (31.3 s).
     let (reached, fastest) = climb(gait, 1.0, 2000);
     let reached = reached.expect("reaches the landing within 40 s");
-    assert!(fastest < gait.stair_max_speed_m_s + 0.1, "{fastest} m/s");
-    assert!(reached > 400, "tick {reached}");
+    assert!(fastest < climb_speed_m_s + 0.1, "{fastest} m/s");
+    assert!(reached > 200, "tick {reached}");
+    let creeping = GaitParams {
+        stair_climb: (gait.stair_max_speed_m_s, gait.stair_velocity_gain_per_s),
+        ..gait
+    };
+    let (crept, _) = climb(creeping, 1.0, 2000);
+    let crept = crept.expect("the slow climb reaches the landing too");
+    assert!(crept > reached + 250, "ticks {crept} against {reached}");
     let uncapped = GaitParams {
-        stair_max_speed_m_s: f32::INFINITY,
+        stair_climb: (f32::INFINITY, gait.velocity_gain_per_s),
         ..gait
     };
     let (_, fastest) = climb(uncapped, 1.0, 1500);
     assert!(fastest > 0.6, "{fastest} m/s");
-    // As slowly, with the base pitched at most 0.3 rad and footholds moved off edges to the
-    // nearest flat spot, the trot stalls with its front feet three treads up and its hind legs
-    // stretched at the first riser (measured: 56 of 60 runs timed out).
+    // Slowly, with the base pitched at most 0.3 rad and footholds moved off edges to the nearest
+    // flat spot, the trot stalls with its front feet three treads up and its hind legs stretched
+    // at the first riser (measured: 56 of 60 runs timed out).
     let stalling = GaitParams {
         terrain_pitch_gain: 0.75,
         max_terrain_pitch_rad: 0.3,
         edges_toward_motion: false,
-        ..gait
+        ..creeping
     };
     assert_eq!(climb(stalling, 1.0, 2000).0, None);
+}
+
+#[test]
+fn down_a_flight_the_expert_walks_at_its_stair_speed() {
+    use experts::walking::GaitParams;
+    use sim::staircase::expert_step;
+    // Over the whole staircase asked for 1 m/s: across the landing and down the second flight at
+    // most at the stair speed (0.3 m/s; measured DESCENT_MEASURED), the stair limits holding from
+    // where the flight down comes into view.
+    let gait = GaitParams::default();
+    let (mut w, stairs, mut expert) = expert_before_a_flight(gait);
+    let (edge, foot) = (stairs.landing_edge_m(), stairs.flight_foot_m());
+    let mut down_x: Vec<f32> = Vec::new();
+    let mut exit = None;
+    for k in 0..4000 {
+        expert_step(&mut w, &mut expert, k, 1.0);
+        let x = w.base_pose().translation.x;
+        if x > edge - 0.3 && x < foot {
+            down_x.push(x);
+        }
+        if x > foot + 0.6 {
+            exit = Some(k);
+            break;
+        }
+    }
+    assert!(exit.is_some(), "reaches the exit within 80 s");
+    let fastest = down_x.windows(51).map(|s| s[50] - s[0]).fold(0.0, f32::max);
+    assert!(fastest < gait.stair_max_speed_m_s + 0.1, "{fastest} m/s");
+    assert!(fastest > 0.15, "{fastest} m/s");
 }

@@ -1,6 +1,6 @@
 //! proptest strategies: plausible frames (valid most of the time) and hostile ones (any bits).
 
-use controller::frame::{Command, Imu, SensorFrame};
+use controller::frame::{Command, Imu, ModeRequest, SensorFrame};
 use controller::layout::{HEIGHT_SCAN_NX, HEIGHT_SCAN_NY, JOINTS, LocomotionMode, NUM_JOINTS};
 use controller::time::Instant;
 use proptest::prelude::*;
@@ -109,13 +109,22 @@ pub fn mode() -> impl Strategy<Value = LocomotionMode> {
     prop_oneof![Just(LocomotionMode::Wheeled), Just(LocomotionMode::Walking)]
 }
 
+/// A mode request: either mode pinned, or the robot's own choice.
+pub fn mode_request() -> impl Strategy<Value = ModeRequest> {
+    prop_oneof![
+        Just(ModeRequest::Wheeled),
+        Just(ModeRequest::Walking),
+        Just(ModeRequest::Auto)
+    ]
+}
+
 /// A command, mostly inside the envelope, sometimes garbage.
 pub fn command(bad_one_in: u32) -> impl Strategy<Value = Command> {
     (
         mostly_in(-2.5, 2.5, bad_one_in),
         mostly_in(-1.5, 1.5, bad_one_in),
         mostly_in(-2.5, 2.5, bad_one_in),
-        mode(),
+        mode_request(),
         any::<bool>(),
         prop::bool::weighted(0.05),
     )

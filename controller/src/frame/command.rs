@@ -15,8 +15,9 @@ pub struct Command {
     pub vy_m_s: f32,
     /// Yaw rate about body z, rad/s (positive turns left).
     pub yaw_rate_rad_s: f32,
-    /// Locomotion mode the operator wants.
-    pub requested_mode: LocomotionMode,
+    /// Locomotion mode the operator wants: one pinned, or [`ModeRequest::Auto`] for the robot's
+    /// own choice ([`crate::mode_select`]).
+    pub requested_mode: ModeRequest,
     /// Stop request: the velocity command is treated as zero (the reference multiplies the command by
     /// `1 - stop`, REFERENCE 5.6).
     pub stop: bool,
@@ -32,7 +33,7 @@ impl Command {
             vx_m_s: 0.0,
             vy_m_s: 0.0,
             yaw_rate_rad_s: 0.0,
-            requested_mode: mode,
+            requested_mode: ModeRequest::pinned(mode),
             stop: false,
             reset: false,
         }
@@ -69,9 +70,51 @@ impl Command {
         };
         Ok(ValidCommand {
             velocity,
-            requested_mode: self.requested_mode,
+            request: self.requested_mode,
+            mode: self
+                .requested_mode
+                .mode()
+                .unwrap_or(LocomotionMode::Walking),
             reset: self.reset,
         })
+    }
+}
+
+/// The mode an operator asks for. On the wire the two pinned modes keep the bytes that
+/// [`LocomotionMode`] had there (postcard's variant index: wheeled 0, walking 1), so recorded
+/// commands read the same; `Auto` is 2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum ModeRequest {
+    /// Roll, whatever the ground.
+    Wheeled,
+    /// Walk, whatever the ground.
+    Walking,
+    /// Let the robot choose from its height scan ([`crate::mode_select`]).
+    Auto,
+}
+
+impl ModeRequest {
+    /// The request that pins `mode`.
+    pub const fn pinned(mode: LocomotionMode) -> Self {
+        match mode {
+            LocomotionMode::Wheeled => ModeRequest::Wheeled,
+            LocomotionMode::Walking => ModeRequest::Walking,
+        }
+    }
+
+    /// The pinned mode (`None` for [`ModeRequest::Auto`]).
+    pub const fn mode(self) -> Option<LocomotionMode> {
+        match self {
+            ModeRequest::Wheeled => Some(LocomotionMode::Wheeled),
+            ModeRequest::Walking => Some(LocomotionMode::Walking),
+            ModeRequest::Auto => None,
+        }
+    }
+}
+
+impl From<LocomotionMode> for ModeRequest {
+    fn from(mode: LocomotionMode) -> Self {
+        Self::pinned(mode)
     }
 }
 
@@ -109,7 +152,8 @@ impl Default for VelocityLimits {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ValidCommand {
     velocity: [f32; 3],
-    requested_mode: LocomotionMode,
+    request: ModeRequest,
+    mode: LocomotionMode,
     reset: bool,
 }
 
@@ -118,9 +162,19 @@ impl ValidCommand {
     pub fn velocity(&self) -> [f32; 3] {
         self.velocity
     }
-    /// The requested mode.
+    /// The mode to act in: the pinned one, or for [`ModeRequest::Auto`] the mode selector's
+    /// choice once the controller has made it ([`Self::with_mode`]); walking before that (a bare
+    /// [`crate::Pipeline`] has no selector).
     pub fn requested_mode(&self) -> LocomotionMode {
-        self.requested_mode
+        self.mode
+    }
+    /// What the operator asked for.
+    pub fn request(&self) -> ModeRequest {
+        self.request
+    }
+    /// The same command acting in `mode` (the mode selector's choice).
+    pub fn with_mode(self, mode: LocomotionMode) -> Self {
+        Self { mode, ..self }
     }
     /// Whether a reset was requested.
     pub fn reset(&self) -> bool {

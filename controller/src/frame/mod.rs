@@ -16,7 +16,9 @@ mod wire;
 
 pub use actuator::ActuatorFrame;
 pub use actuator::MAX_ACTUATOR_WIRE_LEN;
-pub use command::{Command, CommandError, MAX_COMMAND_WIRE_LEN, ValidCommand, VelocityLimits};
+pub use command::{
+    Command, CommandError, MAX_COMMAND_WIRE_LEN, ModeRequest, ValidCommand, VelocityLimits,
+};
 pub use sensor::{Imu, MAX_SENSOR_WIRE_LEN, STANDARD_GRAVITY_M_S2, SensorFrame};
 pub use validate::{Field, FrameError, FrameLimits, FrameStamp, ValidFrame};
 pub use wire::WireError;

@@ -3,7 +3,7 @@
 use controller::Controller;
 
 use controller::frame::{ActuatorFrame, Command, SensorFrame};
-use controller::layout::{LocomotionMode, NUM_JOINTS};
+use controller::layout::NUM_JOINTS;
 
 use controller::status::{Status, StepFault};
 use controller::time::{CONTROL_PERIOD, Instant};
@@ -28,8 +28,8 @@ pub struct TraceRow {
     pub body_vel: [f32; 3],
     /// Commanded (vx, vy, yaw rate) after stop.
     pub command: [f32; 3],
-    /// Requested mode.
-    pub requested_mode: LocomotionMode,
+    /// Requested mode (pinned, or the robot's own choice).
+    pub requested_mode: controller::frame::ModeRequest,
     /// The controller's status word this tick (mode, state, fail-safe action and reason, stance
     /// margin, rejected input).
     pub status: Status,

@@ -42,6 +42,11 @@ pub struct ScenarioArgs {
     /// wheeled areas keep it).
     #[arg(long, default_value_t = sim::course::COURSE_WALKING_SPEED_M_S, value_parser = walking_speed)]
     course_walking_speed: f32,
+    /// The course with the mode left to the robot (`--scenario course`): no stops at the area
+    /// thresholds and no requested mode, the controller's mode selector chooses from the height
+    /// scan (`docs/design.md`, "Mode selection").
+    #[arg(long)]
+    autonomous: bool,
     /// The staircase's riser, m (`--scenario staircase`; negative: a sunken landing, down first).
     #[arg(long, default_value_t = 0.18, allow_hyphen_values = true, value_parser = riser)]
     riser: f32,
@@ -121,6 +126,7 @@ impl ScenarioArgs {
         Ok(RunOptions {
             course: sim::course::CourseOptions {
                 walking_speed_m_s: self.course_walking_speed,
+                autonomous: self.autonomous,
                 ..sim::course::CourseOptions::CAREFUL_WALKING
             },
             staircase: StaircaseOptions {

@@ -213,6 +213,43 @@ impl CourseBatch {
         by
     }
 
+    /// The runs that transformed more often than they crossed area thresholds (a selector that
+    /// flaps between modes), and the mean transformations per run.
+    pub fn flapping_runs(&self) -> (usize, f64) {
+        let mut flapping = 0;
+        let mut total = 0usize;
+        for s in &self.runs {
+            let start = sim_core::terrain::COURSE_START_Y_M;
+            let crossed = super::thresholds_between(start, start + s.course.progress_m);
+            total += s.course.switches.len();
+            if s.course.switches.len() > crossed {
+                flapping += 1;
+            }
+        }
+        (flapping, total as f64 / self.runs.len().max(1) as f64)
+    }
+
+    /// Over every run's transformations into `to`: their starts' distances past the nearest
+    /// threshold and their durations, each at the median, the 90th percentile and the maximum (m,
+    /// s), and how many (`None` without one).
+    pub fn switch_quantiles(&self, to: LocomotionMode) -> Option<([f64; 3], [f64; 3], usize)> {
+        let switches: Vec<&super::ModeSwitch> = self
+            .runs
+            .iter()
+            .flat_map(|s| &s.course.switches)
+            .filter(|w| w.to == to)
+            .collect();
+        let n = switches.len();
+        let at = quantiles(
+            switches
+                .iter()
+                .map(|w| f64::from(w.from_threshold_m))
+                .collect(),
+        )?;
+        let took = quantiles(switches.iter().filter_map(|w| w.duration_s).collect())?;
+        Some((at, took, n))
+    }
+
     /// The goal times of the successful runs at the median, the 90th percentile and the maximum, s
     /// (nearest rank; `None` without a successful run).
     pub fn goal_time_quantiles_s(&self) -> Option<[f64; 3]> {
@@ -490,6 +527,22 @@ impl fmt::Display for BatchFigures<'_> {
                 "goal time            median {median:.1} s, 90th percentile {p90:.1} s, max {max:.1} s"
             )?;
         }
+        let (flapping, per_run) = batch.flapping_runs();
+        writeln!(
+            f,
+            "transformations      {per_run:.2} per run; {flapping} runs with more than the thresholds they crossed"
+        )?;
+        for to in [LocomotionMode::Walking, LocomotionMode::Wheeled] {
+            if let Some(([at, at90, at_max], [took, took90, took_max], n)) =
+                batch.switch_quantiles(to)
+            {
+                writeln!(
+                    f,
+                    "into {:<15} {n}: started {at:+.2} m past the nearest threshold (90th percentile {at90:+.2}, max {at_max:+.2}), took {took:.1} s (90th percentile {took90:.1}, max {took_max:.1})",
+                    mode_name(Some(to)),
+                )?;
+            }
+        }
         for mode in [LocomotionMode::Wheeled, LocomotionMode::Walking] {
             if let Some(([median, p90, max], n)) = batch.area_ride_quantiles_m_s2(mode) {
                 writeln!(
@@ -544,6 +597,7 @@ mod tests {
                 fall_terrain: None,
                 mode_agreement: Vec::new(),
                 ride: Vec::new(),
+                switches: Vec::new(),
             },
             fall: fall_s.map(|time_s| Fall {
                 time_s,

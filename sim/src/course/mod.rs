@@ -6,7 +6,7 @@
 pub mod batch;
 pub mod table5;
 
-use controller::frame::Command;
+use controller::frame::{Command, ModeRequest};
 use controller::layout::LocomotionMode;
 use sim_core::closed_loop::{ClosedLoop, TraceRow};
 use sim_core::terrain::{COURSE_AREAS, COURSE_GOAL_Y_M, SubTerrain};
@@ -56,6 +56,10 @@ pub struct CourseOptions {
     /// Start walking and never switch (the robot still stops at each threshold, as the reference's
     /// walking-only run does).
     pub walking_only: bool,
+    /// Leave the mode to the robot ([`controller::frame::ModeRequest::Auto`], the controller's
+    /// mode selector): no stops at the thresholds, no requested mode, only the goal's direction
+    /// and the speed of the mode the robot is in (`docs/design.md`, "Mode selection").
+    pub autonomous: bool,
 }
 
 impl CourseOptions {
@@ -64,6 +68,7 @@ impl CourseOptions {
         walking_speed_m_s: COURSE_SPEED_M_S,
         wheeled_speed_m_s: COURSE_SPEED_M_S,
         walking_only: false,
+        autonomous: false,
     };
 
     /// The product's course: walking areas at [`COURSE_WALKING_SPEED_M_S`], wheeled areas at the
@@ -91,6 +96,82 @@ pub struct CourseSummary {
     pub mode_agreement: Vec<f32>,
     /// The seat's ride per area, start and stop included ([`crate::comfort::course`]).
     pub ride: Vec<AreaRide>,
+    /// Every transformation, in order.
+    pub switches: Vec<ModeSwitch>,
+}
+
+/// One transformation on the course: where and when it started, how long it took, and how far
+/// from the nearest area threshold. Driven autonomously, a switch into walking is the mode
+/// selector's answer to ground ahead that is not rollable and one into rolling to flat ground
+/// walked (`controller::mode_select`); scripted, both are the thresholds'.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ModeSwitch {
+    /// When the transformation started, s.
+    pub start_s: f64,
+    /// The base's y there (along the course), m.
+    pub y_m: f32,
+    /// How long it took until the new mode's policy drove, s (`None`: the run ended first).
+    pub duration_s: Option<f64>,
+    /// The mode it transformed into.
+    pub to: LocomotionMode,
+    /// Its start's distance past the nearest area threshold, m (negative: before it).
+    pub from_threshold_m: f32,
+}
+
+/// The transformations of a run's trace: each stretch of ticks in the transforming state.
+pub fn mode_switches(rows: &[TraceRow]) -> Vec<ModeSwitch> {
+    use controller::mode::ModeState;
+    let mut out: Vec<ModeSwitch> = Vec::new();
+    let mut open: Option<ModeSwitch> = None;
+    for r in rows {
+        let transforming = r.status.state == ModeState::Transforming;
+        match (&mut open, transforming) {
+            (None, true) => {
+                let to = match r.status.mode {
+                    LocomotionMode::Walking => LocomotionMode::Wheeled,
+                    LocomotionMode::Wheeled => LocomotionMode::Walking,
+                };
+                let y_m = r.base_m[1];
+                open = Some(ModeSwitch {
+                    start_s: r.t_s,
+                    y_m,
+                    duration_s: None,
+                    to,
+                    from_threshold_m: from_nearest_threshold_m(y_m),
+                });
+            }
+            (Some(s), false) => {
+                s.duration_s = Some(r.t_s - s.start_s);
+                out.push(*s);
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    out.extend(open);
+    out
+}
+
+/// `y_m`'s distance past the nearest area threshold of [`COURSE_AREAS`], m.
+fn from_nearest_threshold_m(y_m: f32) -> f32 {
+    COURSE_AREAS
+        .iter()
+        .map(|a| a.y_start_m)
+        .filter(|y| y.is_finite())
+        .map(|y| y_m - y)
+        .fold(
+            f32::INFINITY,
+            |best, d| if d.abs() < best.abs() { d } else { best },
+        )
+}
+
+/// How many area thresholds lie between `from_y_m` and `to_y_m` along the course.
+pub fn thresholds_between(from_y_m: f32, to_y_m: f32) -> usize {
+    let (lo, hi) = (from_y_m.min(to_y_m), from_y_m.max(to_y_m));
+    COURSE_AREAS
+        .iter()
+        .filter(|a| a.y_start_m > lo && a.y_start_m <= hi)
+        .count()
 }
 
 impl CourseSummary {
@@ -213,7 +294,22 @@ pub(crate) fn goal_command(
     let yaw = sim_core::closed_loop::rpy(pose.rotation)[2];
     let dir_body = wrap(dy.atan2(dx) - yaw);
     let t = cl.world.time_s();
-    let (stop, mode) = switcher.update(t, p.y, cl.last_output.map(|o| o.status));
+    let status = cl.last_output.map(|o| o.status);
+    let (stop, mode, request) = if options.autonomous {
+        // A transformation is into the other mode: its speed from the hand-over on, and the
+        // lower of the two meanwhile (the new policy is blended in under this command).
+        let mode = status.map_or(switcher.mode, |s| {
+            if s.state == controller::mode::ModeState::Transforming {
+                LocomotionMode::Walking
+            } else {
+                s.mode
+            }
+        });
+        (false, mode, ModeRequest::Auto)
+    } else {
+        let (stop, mode) = switcher.update(t, p.y, status);
+        (stop, mode, mode.into())
+    };
     let speed_m_s = match mode {
         LocomotionMode::Walking => options.walking_speed_m_s,
         LocomotionMode::Wheeled => options.wheeled_speed_m_s,
@@ -222,7 +318,7 @@ pub(crate) fn goal_command(
         vx_m_s: speed_m_s * dir_body.cos(),
         vy_m_s: speed_m_s * dir_body.sin(),
         yaw_rate_rad_s: (1.5 * dir_body).clamp(-2.0, 2.0),
-        requested_mode: mode,
+        requested_mode: request,
         stop,
         reset: false,
     }

@@ -32,14 +32,16 @@ pub struct Scenario {
     pub course: CourseOptions,
 }
 
-/// The paper's four scenarios, in its order.
-pub const SCENARIOS: [Scenario; 4] = [
+/// The paper's four scenarios, in its order, and the robot choosing its own mode at the second's
+/// speeds (not in the paper: its future work).
+pub const SCENARIOS: [Scenario; 5] = [
     Scenario {
         name: "walking only",
         course: CourseOptions {
             walking_speed_m_s: COURSE_SPEED_M_S,
             wheeled_speed_m_s: COURSE_SPEED_M_S,
             walking_only: true,
+            autonomous: false,
         },
     },
     Scenario {
@@ -52,6 +54,7 @@ pub const SCENARIOS: [Scenario; 4] = [
             walking_speed_m_s: COURSE_SPEED_M_S,
             wheeled_speed_m_s: ACCELERATED_SPEED_M_S,
             walking_only: false,
+            autonomous: false,
         },
     },
     Scenario {
@@ -60,6 +63,14 @@ pub const SCENARIOS: [Scenario; 4] = [
             walking_speed_m_s: ACCELERATED_SPEED_M_S,
             wheeled_speed_m_s: ACCELERATED_SPEED_M_S,
             walking_only: false,
+            autonomous: false,
+        },
+    },
+    Scenario {
+        name: "autonomous",
+        course: CourseOptions {
+            autonomous: true,
+            ..CourseOptions::REFERENCE
         },
     },
 ];
@@ -165,6 +176,7 @@ pub fn csv(results: &[ScenarioResult]) -> String {
             walking_speed_m_s: c.walking_speed_m_s,
             wheeled_speed_m_s: c.wheeled_speed_m_s,
             walking_only: c.walking_only,
+            autonomous: c.autonomous,
             runs: b.runs.len(),
             successes: b.successes(),
             falls: b.count(CourseEnd::Fell),
@@ -185,6 +197,7 @@ struct Table5Record {
     walking_speed_m_s: f32,
     wheeled_speed_m_s: f32,
     walking_only: bool,
+    autonomous: bool,
     runs: usize,
     successes: usize,
     falls: usize,

@@ -870,7 +870,8 @@ impl Score<'_> {
             fall: self.fall,
             transformed: (self.activity == Activity::Transforming).then(|| {
                 statuses.last().is_some_and(|s| {
-                    s.mode == self.command.requested_mode && s.state == ModeState::of(s.mode)
+                    self.command.requested_mode.mode() == Some(s.mode)
+                        && s.state == ModeState::of(s.mode)
                 })
             }),
         }

@@ -10,8 +10,8 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use controller::frame::{ActuatorFrame, Command, SensorFrame};
-use controller::layout::{INTERMEDIATE_POSE_RAD, JOINTS, LocomotionMode, NUM_POSITION_JOINTS};
+use controller::frame::{ActuatorFrame, Command, ModeRequest, SensorFrame};
+use controller::layout::{INTERMEDIATE_POSE_RAD, JOINTS, NUM_POSITION_JOINTS};
 use controller::time::{CONTROL_PERIOD, Instant};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -122,10 +122,10 @@ fn command(rng: &mut ChaCha8Rng, bad: f64) -> Command {
         vx_m_s: value(rng, -1.5, 1.5, bad),
         vy_m_s: value(rng, -1.0, 1.0, bad),
         yaw_rate_rad_s: value(rng, -2.0, 2.0, bad),
-        requested_mode: if rng.random_bool(0.5) {
-            LocomotionMode::Walking
-        } else {
-            LocomotionMode::Wheeled
+        requested_mode: match rng.random_range(0..3u8) {
+            0 => ModeRequest::Wheeled,
+            1 => ModeRequest::Walking,
+            _ => ModeRequest::Auto,
         },
         stop: rng.random_bool(0.02),
         reset: rng.random_bool(0.01),

@@ -126,6 +126,17 @@ pub struct GaitParams {
     /// ([`super::foothold::EdgeSearch::toward`]: a foothold short of a riser moves up onto the next
     /// tread, not back from it; true), instead of to the nearest flat spot.
     pub edges_toward_motion: bool,
+    /// The fastest the expert climbs where the steps near go only up in the walking direction, m/s,
+    /// and its velocity gain there, 1/s: [`Self::stair_max_speed_m_s`] and
+    /// [`Self::stair_velocity_gain_per_s`] then hold only for flights that go down (ahead, or just
+    /// walked down). A slow climb is a marginal one: the expert's clones, whose targets are a few
+    /// hundredths of a radian off its own, stalled at the first risers where the expert crept up at
+    /// 0.3 m/s with half the gain (`docs/design.md`, "Staircase"). Rises over
+    /// [`Self::stair_climb_max_rise_m`] keep the slow limits ((0.4, 6.0)).
+    pub stair_climb: (f32, f32),
+    /// The tallest rise climbed with [`Self::stair_climb`]'s limits, m (0.20): the trot does not
+    /// climb 0.23 m risers, and pushed at 0.4 m/s it falls there instead of stopping short.
+    pub stair_climb_max_rise_m: f32,
 }
 
 impl Default for GaitParams {
@@ -157,6 +168,8 @@ impl Default for GaitParams {
             stair_max_speed_m_s: 0.3,
             stair_velocity_gain_per_s: 3.0,
             edges_toward_motion: true,
+            stair_climb: (0.4, 6.0),
+            stair_climb_max_rise_m: 0.20,
         }
     }
 }
@@ -174,6 +187,7 @@ impl GaitParams {
             terrain_pitch_gain: 0.75,
             max_terrain_pitch_rad: 0.3,
             edges_toward_motion: false,
+            stair_climb: (f32::INFINITY, Self::default().velocity_gain_per_s),
             flat_step_height_m: Self::default().step_height_m,
             ..Self::default()
         }
@@ -261,9 +275,16 @@ impl WalkingExpert {
         let pitch_target_rad = self.pitch_target_rad(world, pose.translation, heading);
         let [tilt_x, tilt_y] = attitude_torque_nm(&g, rpy_rad, pitch_target_rad, w);
         let walking = clock.gait() == Gait::Walk;
-        let rise_near_m = largest_rise_near_m(world, pose.translation, heading);
-        let near_steps = rise_near_m > STEP_RISE_M;
-        let (command, velocity_gain_per_s) = self.limited_command(command, walking, near_steps);
+        let steps = StepsNear::measure(world, pose.translation, heading);
+        let rise_near_m = steps.largest_m();
+        let stairs = if rise_near_m <= STEP_RISE_M {
+            StairsNear::None
+        } else if steps.descending(command[0]) || steps.up_m > gait.stair_climb_max_rise_m {
+            StairsNear::Down
+        } else {
+            StairsNear::Up
+        };
+        let (command, velocity_gain_per_s) = self.limited_command(command, walking, stairs);
         let timing = clock.timing();
         let period_s = f32::from(timing.period_ticks) * CONTROL_TICK_S;
         let swing_s = f32::from(timing.period_ticks - timing.stance_ticks) * CONTROL_TICK_S;
@@ -402,13 +423,13 @@ impl WalkingExpert {
             .clamp(-gait.max_terrain_pitch_rad, gait.max_terrain_pitch_down_rad)
     }
 
-    /// The command within the gait's limits (the walk's, and the stairs' where `near_steps`) and
-    /// the velocity loop's gain there, 1/s.
+    /// The command within the gait's limits (the walk's, and the stairs' where `stairs` are near)
+    /// and the velocity loop's gain there, 1/s.
     fn limited_command(
         &self,
         command: [f32; 3],
         walking: bool,
-        near_steps: bool,
+        stairs: StairsNear,
     ) -> ([f32; 3], f32) {
         let gait = self.gait;
         let mut max_command = gait.max_command;
@@ -419,12 +440,18 @@ impl WalkingExpert {
         if walking {
             cap(gait.walk_max_speed_m_s);
         }
-        let on_stairs = gait.stair_max_speed_m_s < gait.max_command[0] && near_steps;
+        let (stair_speed_m_s, stair_gain_per_s) = match stairs {
+            StairsNear::None => (f32::INFINITY, gait.velocity_gain_per_s),
+            StairsNear::Down => (gait.stair_max_speed_m_s, gait.stair_velocity_gain_per_s),
+            StairsNear::Up => gait.stair_climb,
+        };
+        // A stair speed at or above the gait's own limit leaves the stairs unlimited (the gain too).
+        let on_stairs = stair_speed_m_s < gait.max_command[0];
         if on_stairs {
-            cap(gait.stair_max_speed_m_s);
+            cap(stair_speed_m_s);
         }
         let velocity_gain_per_s = if on_stairs {
-            gait.stair_velocity_gain_per_s
+            stair_gain_per_s
         } else {
             gait.velocity_gain_per_s
         };
@@ -613,23 +640,70 @@ fn smoothstep(s: f32) -> f32 {
 /// [`STEP_LOOK_BEHIND_M`] behind the base to [`STEP_LOOK_AHEAD_M`] ahead, on the middle line and both
 /// feet's lines. Above [`STEP_RISE_M`] a step is near; below [`FLAT_RELIEF_M`] the ground is flat.
 fn largest_rise_near_m(world: &SimWorld, base: Vector, heading: Rotation) -> f32 {
-    let n = ((STEP_LOOK_AHEAD_M + STEP_LOOK_BEHIND_M) / PATH_SAMPLE_M).round() as usize;
-    let half_width = foot_m(LEGS[0], &WALKING_POSE_RAD)[1].abs();
-    let mut largest = 0.0f32;
-    for y_m in [-half_width, 0.0, half_width] {
-        let height = |k: usize| {
-            let x_m = -STEP_LOOK_BEHIND_M + k as f32 * PATH_SAMPLE_M;
-            let p = base + heading * Vector::new(x_m, y_m, 0.0);
-            world.terrain.height_at(p.x, p.y)
+    StepsNear::measure(world, base, heading).largest_m()
+}
+
+/// Which stairs are near the body, for the stair speed and gain ([`GaitParams::stair_climb`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum StairsNear {
+    /// No step near.
+    None,
+    /// A step down in the walking direction (whatever else is near).
+    Down,
+    /// Steps near, all up in the walking direction.
+    Up,
+}
+
+/// The largest steps up and down between neighbouring ground samples near the body, each
+/// [`PATH_SAMPLE_M`] apart from [`STEP_LOOK_BEHIND_M`] behind the base to [`STEP_LOOK_AHEAD_M`]
+/// ahead along the heading, on the middle line and both feet's lines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StepsNear {
+    /// The largest rise along the heading, m (>= 0).
+    up_m: f32,
+    /// The largest drop along the heading, m (>= 0).
+    down_m: f32,
+}
+
+impl StepsNear {
+    fn measure(world: &SimWorld, base: Vector, heading: Rotation) -> Self {
+        let n = ((STEP_LOOK_AHEAD_M + STEP_LOOK_BEHIND_M) / PATH_SAMPLE_M).round() as usize;
+        let half_width = foot_m(LEGS[0], &WALKING_POSE_RAD)[1].abs();
+        let mut steps = Self {
+            up_m: 0.0,
+            down_m: 0.0,
         };
-        let mut last = height(0);
-        for k in 1..=n {
-            let h = height(k);
-            largest = largest.max((h - last).abs());
-            last = h;
+        for y_m in [-half_width, 0.0, half_width] {
+            let height = |k: usize| {
+                let x_m = -STEP_LOOK_BEHIND_M + k as f32 * PATH_SAMPLE_M;
+                let p = base + heading * Vector::new(x_m, y_m, 0.0);
+                world.terrain.height_at(p.x, p.y)
+            };
+            let mut last = height(0);
+            for k in 1..=n {
+                let h = height(k);
+                steps.up_m = steps.up_m.max(h - last);
+                steps.down_m = steps.down_m.max(last - h);
+                last = h;
+            }
         }
+        steps
     }
-    largest
+
+    /// The largest step either way, m.
+    fn largest_m(self) -> f32 {
+        self.up_m.max(self.down_m)
+    }
+
+    /// Whether a step near goes down for a walk forward (`forward_m_s >= 0`) or backward.
+    fn descending(self, forward_m_s: f32) -> bool {
+        let down_m = if forward_m_s >= 0.0 {
+            self.down_m
+        } else {
+            self.up_m
+        };
+        down_m > STEP_RISE_M
+    }
 }
 
 /// Whether the ground near the body has a step ([`largest_rise_near_m`] above [`STEP_RISE_M`]).

@@ -1,0 +1,149 @@
+//! The robot choosing its own mode, in closed loop with the shipped student
+//! (`controller::mode_select`, `docs/design.md`, "Mode selection"): rolling towards a staircase it
+//! stops short of the first riser, backs up, transforms and walks on; walking on open flat ground
+//! it transforms and rolls; and it never asks for a switch while it transforms or moves fast.
+
+use controller::frame::{Command, ModeRequest};
+use controller::layout::LocomotionMode;
+use controller::mode::ModeState;
+use sim::staircase::{StaircaseOptions, staircase_terrain};
+use sim_core::closed_loop::{ClosedLoop, rpy};
+use sim_core::passenger::PassengerConfig;
+use sim_core::policy_io::{PolicyData, fixture_policy};
+use sim_core::robot::{MassRandomisation, RobotModel, default_urdf_path};
+use sim_core::sensors::SensorNoise;
+use sim_core::spawn::world_at;
+use sim_core::terrain::Terrain;
+use sim_core::world::PhysicsConfig;
+
+fn student() -> (RobotModel, PolicyData) {
+    let model = RobotModel::from_urdf_file(&default_urdf_path()).unwrap();
+    let policy = PolicyData::load(&fixture_policy("student.postcard")).unwrap();
+    (model, policy)
+}
+
+/// Forward at `speed_m_s` along +x, the mode left to the robot.
+fn auto_command(cl: &ClosedLoop<'_>, speed_m_s: f32) -> Command {
+    let yaw = rpy(cl.world.base_pose().rotation)[2];
+    Command {
+        vx_m_s: speed_m_s,
+        vy_m_s: 0.0,
+        yaw_rate_rad_s: (-1.5 * yaw).clamp(-0.5, 0.5),
+        requested_mode: ModeRequest::Auto,
+        stop: false,
+        reset: false,
+    }
+}
+
+#[test]
+fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
+    let (model, policy) = student();
+    let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
+        riser_m: 0.15,
+        ..StaircaseOptions::default()
+    });
+    let first_riser_x = -stairs.flight_foot_m();
+    let mode = LocomotionMode::Wheeled;
+    let world = world_at(
+        &model,
+        terrain,
+        mode,
+        [first_riser_x - 3.0, 0.0, 0.0],
+        MassRandomisation::default(),
+        PhysicsConfig::default(),
+    );
+    let controller = controller::Controller::new(policy.policy()).with_initial_mode(mode);
+    let mut cl = ClosedLoop::new(
+        world,
+        controller,
+        SensorNoise::NONE,
+        PassengerConfig::REFERENCE,
+        1,
+    );
+    let mut transformation_started_x = None;
+    let mut fastest_rolling_m_s = 0.0f32;
+    let mut walking_at = None;
+    for tick in 0..2500 {
+        let command = auto_command(&cl, 1.0);
+        let row = cl.tick(&command);
+        assert!(!cl.fallen(), "fell at tick {tick}");
+        let x = cl.world.base_pose().translation.x;
+        if row.status.state == ModeState::Transforming {
+            transformation_started_x.get_or_insert(x);
+        } else if row.status.mode == LocomotionMode::Wheeled {
+            fastest_rolling_m_s = fastest_rolling_m_s.max(row.body_vel[0]);
+        }
+        if row.status.mode == LocomotionMode::Walking && row.status.state == ModeState::Walking {
+            walking_at.get_or_insert(tick);
+            // Walking on: the front feet reach the first riser.
+            if x > first_riser_x - 0.2 {
+                let started = transformation_started_x.expect("transformed first");
+                // The transformation started with the riser at least 0.8 m ahead (the scan's
+                // reach: the robot backed up until it saw none of it); measured 0.87 m.
+                assert!(
+                    first_riser_x - started > 0.8,
+                    "started {:.2} m short of the riser",
+                    first_riser_x - started
+                );
+                // It rolled no faster than it could stop from with the rider's ramp
+                // (the cap 0.44 m/s, measured at most 0.46), asked for 1 m/s.
+                let cap = controller::mode_select::max_rolling_speed_m_s(0.8);
+                assert!(
+                    fastest_rolling_m_s < cap + 0.05,
+                    "{fastest_rolling_m_s} m/s"
+                );
+                return;
+            }
+        }
+    }
+    panic!(
+        "did not walk to the stairs: transformation from {transformation_started_x:?}, walking from tick {walking_at:?}"
+    );
+}
+
+#[test]
+fn walking_on_open_flat_ground_the_robot_transforms_and_rolls() {
+    let (model, policy) = student();
+    let mode = LocomotionMode::Walking;
+    let world = world_at(
+        &model,
+        Terrain::flat(),
+        mode,
+        [0.0, 0.0, 0.0],
+        MassRandomisation::default(),
+        PhysicsConfig::default(),
+    );
+    let controller = controller::Controller::new(policy.policy()).with_initial_mode(mode);
+    let mut cl = ClosedLoop::new(
+        world,
+        controller,
+        SensorNoise::NONE,
+        PassengerConfig::REFERENCE,
+        2,
+    );
+    let mut switches = 0;
+    let mut last_mode = mode;
+    for tick in 0..1500 {
+        let row = cl.tick(&auto_command(&cl, 0.5));
+        assert!(!cl.fallen(), "fell at tick {tick}");
+        if row.status.mode != last_mode {
+            switches += 1;
+            last_mode = row.status.mode;
+        }
+        if let Some(advice) = cl.controller.mode_advice()
+            && advice.mode != row.status.mode
+        {
+            // A switch is asked for only while slow and not transforming.
+            let speed = (row.body_vel[0].powi(2) + row.body_vel[1].powi(2)).sqrt();
+            assert!(
+                speed < controller::mode_select::SWITCH_SPEED_LIMIT_M_S + 0.1,
+                "tick {tick}: {speed} m/s"
+            );
+        }
+    }
+    // 2 m of walking (about 4 s), the 4 s transformation, then rolling to the end; once.
+    assert_eq!(last_mode, LocomotionMode::Wheeled);
+    assert_eq!(switches, 1);
+    let x = cl.world.base_pose().translation.x;
+    assert!(x > 6.0, "rolled to x {x:.2} m");
+}
