@@ -9,15 +9,16 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=target/gates
 
-# The course over seeds 1-30 (not the README's 50, to keep CI under 30 min): 28 goals, both falls on
-# the pyramid's far side at difficulty 0.97-0.98 (train/logs/analyses/course-seeds1-200-2026-12-22/).
+# The course over seeds 1-30 (not the README's 50, to keep CI under 30 min): 29 goals, the one fall
+# in the inverted pyramid's pit at difficulty 0.91 (train/logs/distill-climb/course-seeds1-200.md).
 COURSE_SEEDS=1..30
-COURSE_MIN_GOALS=27
+COURSE_MIN_GOALS=28
 
 # The fault table at 10 trials per fault and activity (the default seed): trials without a fall,
 # at least, per row (train/logs/analyses/faults-10-gate/, measured 2026-12-24 with the dead-drive
 # check at two ticks, the dead knee stood on its wheel and a dead drive early in a transformation
-# from walking handed back: 10 of 10 in every row). A row that measures less is named here with its
+# from walking handed back: 10 of 10 in every row; with the student of 2026-12-25, `distill-climb`,
+# 9 of 10 walking with torque loss and with an encoder offset). A row that measures less is named here with its
 # own floor, `kind,activity=N` separated by `;`.
 FAULT_TRIALS=10
 FAULT_MIN_NO_FALL=9
