@@ -22,6 +22,33 @@ fn student() -> (RobotModel, PolicyData) {
     (model, policy)
 }
 
+/// The student in `mode`'s posture at `start` (x m, y m, yaw rad) on `terrain`, no sensor noise.
+fn closed_loop<'p>(
+    model: &RobotModel,
+    policy: &'p PolicyData,
+    terrain: Terrain,
+    mode: LocomotionMode,
+    start: [f32; 3],
+    seed: u64,
+) -> ClosedLoop<'p> {
+    let world = world_at(
+        model,
+        terrain,
+        mode,
+        start,
+        MassRandomisation::default(),
+        PhysicsConfig::default(),
+    );
+    let controller = controller::Controller::new(policy.policy()).with_initial_mode(mode);
+    ClosedLoop::new(
+        world,
+        controller,
+        SensorNoise::NONE,
+        PassengerConfig::REFERENCE,
+        seed,
+    )
+}
+
 /// Forward at `speed_m_s` along +x, the mode left to the robot.
 fn auto_command(cl: &ClosedLoop<'_>, speed_m_s: f32) -> Command {
     let yaw = rpy(cl.world.base_pose().rotation)[2];
@@ -43,23 +70,8 @@ fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
         ..StaircaseOptions::default()
     });
     let first_riser_x = -stairs.flight_foot_m();
-    let mode = LocomotionMode::Wheeled;
-    let world = world_at(
-        &model,
-        terrain,
-        mode,
-        [first_riser_x - 3.0, 0.0, 0.0],
-        MassRandomisation::default(),
-        PhysicsConfig::default(),
-    );
-    let controller = controller::Controller::new(policy.policy()).with_initial_mode(mode);
-    let mut cl = ClosedLoop::new(
-        world,
-        controller,
-        SensorNoise::NONE,
-        PassengerConfig::REFERENCE,
-        1,
-    );
+    let start = [first_riser_x - 3.0, 0.0, 0.0];
+    let mut cl = closed_loop(&model, &policy, terrain, LocomotionMode::Wheeled, start, 1);
     let mut transformation_started_x = None;
     let mut fastest_rolling_m_s = 0.0f32;
     let mut walking_at = None;
@@ -105,22 +117,7 @@ fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
 fn walking_on_open_flat_ground_the_robot_transforms_and_rolls() {
     let (model, policy) = student();
     let mode = LocomotionMode::Walking;
-    let world = world_at(
-        &model,
-        Terrain::flat(),
-        mode,
-        [0.0, 0.0, 0.0],
-        MassRandomisation::default(),
-        PhysicsConfig::default(),
-    );
-    let controller = controller::Controller::new(policy.policy()).with_initial_mode(mode);
-    let mut cl = ClosedLoop::new(
-        world,
-        controller,
-        SensorNoise::NONE,
-        PassengerConfig::REFERENCE,
-        2,
-    );
+    let mut cl = closed_loop(&model, &policy, Terrain::flat(), mode, [0.0; 3], 2);
     let mut switches = 0;
     let mut last_mode = mode;
     for tick in 0..1500 {
