@@ -303,8 +303,9 @@ impl<'w> Controller<'w> {
     /// Phase 1b: the mode to act in. A pinned request is the operator's; for
     /// [`crate::frame::ModeRequest::Auto`] the mode selector chooses from the frame's height scan
     /// and may cap the planar speed or back the robot up (without a valid frame it keeps its last
-    /// choice, stands, and the fail-safe deals with the frame). A controller that cannot transform (a teacher, no policy)
-    /// acts in its own mode.
+    /// choice, stands, and the fail-safe deals with the frame). It backs up only while the operator
+    /// asks for motion: a stop or a standing command stands. A controller that cannot transform (a
+    /// teacher, no policy) acts in its own mode.
     fn select_mode(
         &mut self,
         command: ValidCommand,
@@ -339,7 +340,7 @@ impl<'w> Controller<'w> {
             },
         };
         self.advice = Some(advice);
-        if advice.back_up_m_s > 0.0 {
+        if advice.back_up_m_s > 0.0 && command.velocity() != [0.0; 3] {
             return command
                 .with_mode(advice.mode)
                 .with_velocity([-advice.back_up_m_s, 0.0, 0.0]);

@@ -94,7 +94,7 @@ impl Story {
             Story::WalkFlat => "walk forward at 0.5 m/s for 5 s on flat ground",
             Story::RollFlat => "roll forward at 1.0 m/s for 5 s on flat ground",
             Story::ToWalking => "wheeled at rest, walking requested: the transformation (5 s)",
-            Story::ToWheeled => "walking at rest, wheeled requested: the transformation (5 s)",
+            Story::ToWheeled => "walking at rest, wheeled requested: the transformation (6 s)",
             Story::NanImuWalk => {
                 "walk at 0.5 m/s; from 1 s on the IMU's rate is NaN: frames rejected, a latched stop (2 s)"
             }
@@ -115,6 +115,8 @@ impl Story {
         match self {
             Story::Stand | Story::NanImuWalk => 100,
             Story::SpinStopWalk => 200,
+            // The student of 2026-12-25 stands still later before its settle: 5 s ended mid-move.
+            Story::ToWheeled => 300,
             _ => 250,
         }
     }
