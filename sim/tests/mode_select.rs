@@ -1,7 +1,8 @@
 //! The robot choosing its own mode, in closed loop with the shipped student
 //! (`controller::mode_select`, `docs/design.md`, "Mode selection"): rolling towards a staircase it
 //! stops short of the first riser, backs up, transforms and walks on; walking on open flat ground
-//! it transforms and rolls; and it never asks for a switch while it transforms or moves fast.
+//! it transforms and rolls; it never asks for a switch while it transforms or moves fast; and a
+//! standing command stops a back-up.
 
 use controller::frame::{Command, ModeRequest};
 use controller::layout::LocomotionMode;
@@ -143,4 +144,41 @@ fn walking_on_open_flat_ground_the_robot_transforms_and_rolls() {
     assert_eq!(switches, 1);
     let x = cl.world.base_pose().translation.x;
     assert!(x > 6.0, "rolled to x {x:.2} m");
+}
+
+// Fails on main (2026-12-25): 30 ticks after the standing command the base rolls backwards at
+// 0.25-0.77 m/s. The wheeled policy was never trained on reverse commands (0 to 1 m/s forward),
+// and after the 0.2 m/s back-up it does not hold still at a zero command. The back-up needs a
+// trained reverse, or a controller-driven one; until then this documents the bug.
+#[test]
+#[ignore = "known bug: after a back-up the wheeled policy rolls backwards at a zero command"]
+fn a_standing_command_stops_the_back_up() {
+    let (model, policy) = student();
+    let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
+        riser_m: 0.15,
+        ..StaircaseOptions::default()
+    });
+    let start = [-stairs.flight_foot_m() - 3.0, 0.0, 0.0];
+    let mut cl = closed_loop(&model, &policy, terrain, LocomotionMode::Wheeled, start, 3);
+    // Roll at the stairs until the selector backs the robot away from them.
+    let backing = (0..1500).any(|_| {
+        cl.tick(&auto_command(&cl, 1.0));
+        cl.controller
+            .mode_advice()
+            .is_some_and(|a| a.back_up_m_s > 0.0)
+    });
+    assert!(backing, "never backed up");
+    // The operator asks to stand: after the ramp's stop (0.2 m/s at 0.5 m/s^2), no motion.
+    for tick in 0..100 {
+        let row = cl.tick(&auto_command(&cl, 0.0));
+        assert!(!cl.fallen());
+        if tick >= 50 {
+            assert!(
+                row.body_vel[0] > -0.05,
+                "tick {tick}: {} m/s",
+                row.body_vel[0]
+            );
+        }
+    }
+    assert_eq!(cl.controller.modes().mode(), LocomotionMode::Wheeled);
 }
