@@ -127,12 +127,12 @@ pub struct GaitParams {
     /// tread, not back from it; true), instead of to the nearest flat spot.
     pub edges_toward_motion: bool,
     /// The fastest the expert climbs where the steps near go only up in the walking direction, m/s,
-    /// and its velocity gain there, 1/s: [`Self::stair_max_speed_m_s`] and
+    /// and its velocity gain there, 1/s ((0.4, 6.0)): [`Self::stair_max_speed_m_s`] and
     /// [`Self::stair_velocity_gain_per_s`] then hold only for flights that go down (ahead, or just
     /// walked down). A slow climb is a marginal one: the expert's clones, whose targets are a few
     /// hundredths of a radian off its own, stalled at the first risers where the expert crept up at
     /// 0.3 m/s with half the gain (`docs/design.md`, "Staircase"). Rises over
-    /// [`Self::stair_climb_max_rise_m`] keep the slow limits ((0.4, 6.0)).
+    /// [`Self::stair_climb_max_rise_m`] keep the slow limits.
     pub stair_climb: (f32, f32),
     /// The tallest rise climbed with [`Self::stair_climb`]'s limits, m (0.20): the trot does not
     /// climb 0.23 m risers, and pushed at 0.4 m/s it falls there instead of stopping short.
