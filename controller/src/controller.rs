@@ -15,6 +15,7 @@ use crate::mode_select::{ModeAdvice, ModeSelector, SelectorInput};
 use crate::pipeline::Pipeline;
 use crate::policy::{Policy, PolicyError};
 use crate::ramp::{self, CommandRamp};
+use crate::reverse;
 use crate::safe_stop::{self, StopPhase};
 use crate::stance::{self, NO_SUPPORT_MARGIN_M, SupportSet};
 use crate::status::{Status, StepFault};
@@ -75,6 +76,9 @@ pub struct Controller<'w> {
     selector: ModeSelector,
     advice: Option<ModeAdvice>,
     scan_noise_m: f32,
+    /// This tick's ramped forward speed while the controller reverses the wheeled robot instead
+    /// of the policy ([`crate::reverse`]), m/s.
+    reversing_m_s: Option<f32>,
 }
 
 // Everything kept between ticks, the parameters borrowed, not included: a pipeline, a mode manager
@@ -125,6 +129,7 @@ impl<'w> Controller<'w> {
             selector: ModeSelector::new(mode),
             advice: None,
             scan_noise_m: 0.0,
+            reversing_m_s: None,
         }
     }
 
@@ -455,26 +460,42 @@ impl<'w> Controller<'w> {
         plan: Option<Plan>,
         found: &mut Findings,
     ) -> Option<[f32; MAX_ACTION_DIM]> {
+        self.reversing_m_s = None;
         let (Some(Plan::Policy { mode, hold_still }), Some(policy), Some(valid), Some(command)) =
             (plan, &self.policy, &inputs.frame, inputs.command)
         else {
             return None;
         };
-        let target = if hold_still {
+        let mut target = if hold_still {
             [0.0; 3]
         } else {
             command.velocity()
         };
+        let latched = self.failsafe.latched().is_some();
+        let wheeled = mode == LocomotionMode::Wheeled;
+        // Backwards the wheeled robot rolls straight (`crate::reverse`).
+        if wheeled && target[0] < 0.0 {
+            target = [target[0], 0.0, 0.0];
+        }
         // A stop the fail-safe latched brakes as firmly as it always has, and so does the walking
         // policy; the rolling rider's commands ramp gently.
-        let limits = if self.failsafe.latched().is_some() {
+        let limits = if latched {
+            // A latched stop brakes by the policy, at zero command, from wherever it reversed to.
+            if self.ramp.velocity()[0] < 0.0 {
+                self.ramp.reset();
+            }
             &ramp::STOP_LIMITS
         } else if mode == LocomotionMode::Walking {
             &ramp::WALKING_LIMITS
         } else {
             &ramp::RIDE_LIMITS
         };
-        let command = command.with_velocity(self.ramp.step(target, limits));
+        let ramped = self.ramp.step(target, limits);
+        if wheeled && !latched && ramped[0] < 0.0 {
+            self.reversing_m_s = Some(ramped[0]);
+            return None;
+        }
+        let command = command.with_velocity(ramped);
         let obs = self.pipeline.observation(valid, &command, mode);
         let mut raw = [0.0; MAX_ACTION_DIM];
         let ran = policy.infer(obs.as_slice(), &mut raw);
@@ -547,6 +568,15 @@ impl<'w> Controller<'w> {
                     with_posture_damping(self.pipeline.drive(mode::posture(mode)))
                 }
                 (Some(Plan::Policy { mode, .. }), Some(raw)) => self.act_handing_over(mode, &raw),
+                (Some(Plan::Policy { .. }), None) if self.reversing_m_s.is_some() => {
+                    let vx_m_s = self.reversing_m_s.unwrap_or(0.0);
+                    let last = self
+                        .pipeline
+                        .last_targets()
+                        .copied()
+                        .unwrap_or_else(|| mode::posture(LocomotionMode::Wheeled));
+                    self.pipeline.drive(reverse::reverse_targets(&last, vx_m_s))
+                }
                 // Unreachable by construction (no plan means a missing input, which holds); hold.
                 _ => self.pipeline.hold(fault.unwrap_or(StepFault::PolicyOutput)),
             },

@@ -52,6 +52,7 @@ pub mod observe;
 pub mod pipeline;
 pub mod policy;
 pub mod ramp;
+pub mod reverse;
 pub mod rolling;
 mod safe_stop;
 pub mod sag;

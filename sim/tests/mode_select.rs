@@ -1,8 +1,8 @@
 //! The robot choosing its own mode, in closed loop with the shipped student
 //! (`controller::mode_select`, `docs/design.md`, "Mode selection"): rolling towards a staircase it
 //! stops short of the first riser, backs up, transforms and walks on; walking on open flat ground
-//! it transforms and rolls; it never asks for a switch while it transforms or moves fast; and a
-//! standing command stops a back-up.
+//! it transforms and rolls; it never asks for a switch while it transforms or moves fast; and it
+//! backs up no faster than asked and stands at a standing command.
 
 use controller::frame::{Command, ModeRequest};
 use controller::layout::LocomotionMode;
@@ -146,12 +146,9 @@ fn walking_on_open_flat_ground_the_robot_transforms_and_rolls() {
     assert!(x > 6.0, "rolled to x {x:.2} m");
 }
 
-// Fails on main (2026-12-25): 30 ticks after the standing command the base rolls backwards at
-// 0.25-0.77 m/s. The wheeled policy was never trained on reverse commands (0 to 1 m/s forward),
-// and after the 0.2 m/s back-up it does not hold still at a zero command. The back-up needs a
-// trained reverse, or a controller-driven one; until then this documents the bug.
+// The back-up is the controller's (`controller::reverse`): the policy, trained on forward commands
+// only, ran away backwards at up to 0.8 m/s after it, under a standing command.
 #[test]
-#[ignore = "known bug: after a back-up the wheeled policy rolls backwards at a zero command"]
 fn a_standing_command_stops_the_back_up() {
     let (model, policy) = student();
     let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
@@ -168,17 +165,38 @@ fn a_standing_command_stops_the_back_up() {
             .is_some_and(|a| a.back_up_m_s > 0.0)
     });
     assert!(backing, "never backed up");
-    // The operator asks to stand: after the ramp's stop (0.2 m/s at 0.5 m/s^2), no motion.
-    for tick in 0..100 {
-        let row = cl.tick(&auto_command(&cl, 0.0));
+    // Backing up for 2 s: no faster than asked (0.2 m/s; measured at most 0.17). The policy,
+    // asked for it, ran away backwards at 0.83 m/s.
+    let mut fastest_back_m_s = 0.0f32;
+    for _ in 0..100 {
+        let row = cl.tick(&auto_command(&cl, 1.0));
         assert!(!cl.fallen());
-        if tick >= 50 {
-            assert!(
-                row.body_vel[0] > -0.05,
-                "tick {tick}: {} m/s",
-                row.body_vel[0]
-            );
+        fastest_back_m_s = fastest_back_m_s.max(-row.body_vel[0]);
+    }
+    assert!(
+        cl.controller
+            .mode_advice()
+            .is_some_and(|a| a.back_up_m_s > 0.0),
+        "still backing up"
+    );
+    assert!(fastest_back_m_s < 0.25, "{fastest_back_m_s} m/s backwards");
+    // The operator asks to stand (no heading hold either: any motion asked for backs up): after
+    // the ramp's stop (0.2 m/s at 0.5 m/s^2) the policy holds the robot (measured 0.01 m of drift
+    // over the next 5 s), and it does not transform.
+    let stand = Command {
+        yaw_rate_rad_s: 0.0,
+        ..auto_command(&cl, 0.0)
+    };
+    let mut x_at_1_s = 0.0;
+    for tick in 0..300 {
+        cl.tick(&stand);
+        assert!(!cl.fallen());
+        if tick == 50 {
+            x_at_1_s = cl.world.base_pose().translation.x;
         }
     }
+    let drift_m = cl.world.base_pose().translation.x - x_at_1_s;
+    assert!(drift_m.abs() < 0.05, "drifted {drift_m:.3} m");
     assert_eq!(cl.controller.modes().mode(), LocomotionMode::Wheeled);
+    assert!(!cl.controller.modes().is_transforming());
 }

@@ -389,3 +389,83 @@ fn the_pipeline_steps_the_gait_clock_only_in_walking() {
     pipeline.enter_mode(LocomotionMode::Walking);
     assert_eq!(pipeline.gait_clock(), GaitClock::new());
 }
+
+#[test]
+fn the_controller_not_the_policy_reverses_the_wheeled_robot() {
+    // Trained on forward commands only, the policy does not run while the ramped command is
+    // backwards (`controller::reverse`): the legs hold, the steering is straight, every wheel
+    // turns back at the ramped speed over the wheel radius, and the lateral and turning parts of
+    // the command are dropped. Back at a standing command, the policy runs again.
+    use controller::layout::{JOINTS, JointKind};
+    use controller::stance::WHEEL_RADIUS_M;
+    let loaded = student();
+    let mut c = loaded.controller();
+    let reverse = Command {
+        vx_m_s: -0.2,
+        vy_m_s: 0.3,
+        yaw_rate_rad_s: 0.5,
+        ..Command::idle(LocomotionMode::Wheeled)
+    };
+    let mut policy_action = None;
+    let mut tick = 0u32;
+    // The joints track their targets exactly (the drives give what the PD law asks of them).
+    let mut q_rad = WHEELED_POSE_RAD;
+    let mut step = |c: &mut controller::Controller<'_>, cmd: &Command| {
+        let f = SensorFrame::resting(
+            tick,
+            Instant::from_micros(u64::from(tick) * CONTROL_PERIOD.total_micros()),
+            q_rad,
+        );
+        tick += 1;
+        let out = c.step(f.time, Some(&f), cmd);
+        q_rad[..NUM_POSITION_JOINTS].copy_from_slice(&out.position_target_rad);
+        out
+    };
+    // Standing first: the policy runs.
+    for _ in 0..10 {
+        step(&mut c, &Command::idle(LocomotionMode::Wheeled));
+    }
+    let before = *c.last_action();
+    for k in 0..100 {
+        let out = step(&mut c, &reverse);
+        assert_eq!(out.status.fault, None);
+        assert_output_within_limits(&out);
+        if k == 0 {
+            // The first tick's ramped command is already backwards.
+            policy_action = Some(*c.last_action());
+        }
+        let w = out.wheel_velocity_target_rad_s;
+        assert!(w.iter().all(|&r| r == w[0] && r <= 0.0), "{w:?}");
+        for (q, j) in out.position_target_rad.iter().zip(&JOINTS) {
+            if j.kind == JointKind::Upper2 {
+                assert!(q.abs() < 1e-6, "{} steers {q}", j.name);
+            }
+        }
+    }
+    assert_eq!(policy_action, Some(before), "the policy did not run");
+    assert_eq!(*c.last_action(), before);
+    // After 2 s the ramp is at -0.2 m/s: -2 rad/s on every wheel.
+    let out = step(&mut c, &reverse);
+    for r in out.wheel_velocity_target_rad_s {
+        assert!((r - (-0.2 / WHEEL_RADIUS_M)).abs() < 1e-3, "{r}");
+    }
+    // A standing command: the ramp back to zero (under 1 s), the wheels stop; a forward command
+    // runs the policy again.
+    for _ in 0..60 {
+        step(&mut c, &Command::idle(LocomotionMode::Wheeled));
+    }
+    let out = step(&mut c, &Command::idle(LocomotionMode::Wheeled));
+    assert!(
+        out.wheel_velocity_target_rad_s
+            .iter()
+            .all(|r| r.abs() < 0.05),
+        "{:?}",
+        out.wheel_velocity_target_rad_s
+    );
+    let forward = Command {
+        vx_m_s: 0.5,
+        ..Command::idle(LocomotionMode::Wheeled)
+    };
+    step(&mut c, &forward);
+    assert_ne!(*c.last_action(), before, "the policy runs again");
+}
