@@ -1,6 +1,7 @@
 //! `cargo bench -p controller`: latency of `Controller::step` and of the MLP alone, and the MLP's
 //! throughput, for the paper-size student (260-512-256-128-20) and the teacher size (128-128-128),
-//! in f32 and in int8 (the step with this machine's best int8 kernel; the MLP with each kernel).
+//! in f32 and in int8 (the step with this machine's best int8 kernel; the MLP with each kernel),
+//! and the mode selector's share of the step.
 //!
 //! Each figure is the median (and 99th percentile) of single-call timings after a warm-up; the
 //! weights are the untrained fixtures' (seeded) or, in int8, seeded random ones, which time exactly
@@ -13,8 +14,9 @@ use std::hint::black_box;
 use std::time::Instant as WallClock;
 
 use controller::Controller;
-use controller::frame::{Command, SensorFrame};
+use controller::frame::{Command, ModeRequest, SensorFrame};
 use controller::layout::{ActionKind, INTERMEDIATE_POSE_RAD, LocomotionMode, MAX_ACTION_DIM};
+use controller::mode_select::{ModeSelector, SelectorInput};
 use controller::policy::int8::{
     Int8Kernel, Int8LayerRef, Int8PolicyFile, encode_int8_policy, int8_encoded_len,
 };
@@ -83,11 +85,17 @@ fn int8_policy_bytes(kind: ActionKind) -> Vec<u8> {
     out
 }
 
-/// The median and 99th percentile of `Controller::step` over `policy`, walking at 0.5 m/s.
-fn time_step(policy: Policy<'_>) -> (f64, f64) {
+/// The median and 99th percentile of `Controller::step` over `policy`, rolling at 0.5 m/s in the
+/// wheeled mode, pinned or (`auto`) chosen by the mode selector.
+fn time_step(policy: Policy<'_>, auto: bool) -> (f64, f64) {
     let mut controller = Controller::new(policy);
     let command = Command {
         vx_m_s: 0.5,
+        requested_mode: if auto {
+            ModeRequest::Auto
+        } else {
+            ModeRequest::pinned(LocomotionMode::Wheeled)
+        },
         ..Command::idle(LocomotionMode::Wheeled)
     };
     let mut seq = 0u32;
@@ -101,6 +109,35 @@ fn time_step(policy: Policy<'_>) -> (f64, f64) {
     })
 }
 
+/// The mode selector's share of the student's step: the step rolling with the mode pinned and
+/// with it left to the selector, and the selector alone on the same (flat) scan.
+fn selector_rows() {
+    let bytes = untrained::untrained_policy_bytes(ActionKind::Student, false, 1);
+    let file = PolicyFile::parse(&bytes).expect("valid");
+    let mut params = vec![0.0; file.param_count()];
+    file.read_params(&mut params).expect("fits");
+    let policy = Policy::new(&file, &params).expect("matches");
+    let (pinned, _) = time_step(policy, false);
+    let (auto, auto_p99) = time_step(policy, true);
+    let frame = SensorFrame::resting(0, Instant::ZERO, INTERMEDIATE_POSE_RAD);
+    let mut selector = ModeSelector::new(LocomotionMode::Wheeled);
+    let (alone, alone_p99) = time_it(|| {
+        black_box(selector.update(black_box(&SelectorInput {
+            scan: &frame.height_scan_m,
+            scan_noise_m: 0.0,
+            mode: LocomotionMode::Wheeled,
+            transforming: false,
+            planar_speed_m_s: 0.3,
+        })));
+    });
+    println!(
+        "mode selector: student step rolling {pinned:.2} us pinned, {auto:.2}/{auto_p99:.2} us auto \
+         ({:+.1} %); the selector alone {alone:.2}/{alone_p99:.2} us ({:.1} % of the pinned step)",
+        100.0 * (auto / pinned - 1.0),
+        100.0 * alone / pinned
+    );
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; accept and ignore harness arguments.
     println!(
@@ -110,6 +147,7 @@ fn main() {
         "{:<9} {:>24} {:>8} {:>14} {:>14} {:>14} {:>9}",
         "policy", "shape", "MACs", "step med/p99", "mlp med/p99", "", "GMAC/s"
     );
+    selector_rows();
     for kind in [
         ActionKind::Student,
         ActionKind::Walking,
@@ -128,7 +166,7 @@ fn main() {
             black_box(policy.infer(black_box(&obs), &mut action));
         });
 
-        let (step_med, step_p99) = time_step(policy);
+        let (step_med, step_p99) = time_step(policy, false);
         let m = macs(&shape);
         let shape_s = format!(
             "{}-{}-{}-{}-{}",
@@ -149,7 +187,7 @@ fn main() {
         let int8_bytes = int8_policy_bytes(kind);
         let int8_file = Int8PolicyFile::parse(&int8_bytes).expect("valid");
         let int8 = Policy::from_int8(&int8_file).expect("valid");
-        let (step_med, step_p99) = time_step(int8);
+        let (step_med, step_p99) = time_step(int8, false);
         for kernel in Int8Kernel::available() {
             let policy = int8.with_int8_kernel(kernel);
             let (mlp_med, mlp_p99) = time_it(|| {

@@ -55,92 +55,135 @@ fn row_y_m(iy: usize) -> f32 {
     HEIGHT_SCAN_ORIGIN_M[1] + HEIGHT_SCAN_RESOLUTION_M * iy as f32
 }
 
+/// The per-column sums of one scan from which the features of any band of its columns follow in
+/// a few operations per column: the rays' ground heights `g` (up positive) relative to the ray under
+/// the base, summed down each column, squared, and weighted by the row's offset from the rows' mean.
+///
+/// On the full grid a band's plane fit separates: `dx` and `dy` are orthogonal, so each slope is a
+/// ratio of sums, and the residual sum of squares is `S_gg - bx S_xg - by S_yg`. One pass over the
+/// 187 rays, then `O(columns)` per band: [`rollable_ahead_m`] judges six bands a tick.
+#[derive(Clone, Copy, Debug)]
+pub struct ColumnSums {
+    /// `sum_y g` per column.
+    sum_g: [f32; HEIGHT_SCAN_NX],
+    /// `sum_y g^2` per column.
+    sum_gg: [f32; HEIGHT_SCAN_NX],
+    /// `sum_y (y - mean y) g` per column.
+    sum_yg: [f32; HEIGHT_SCAN_NX],
+}
+
+/// `sum_y (y - mean y)^2` down one column, m^2 (0.11 on the reference grid).
+fn column_syy_m2() -> f32 {
+    let mean_y = (0..HEIGHT_SCAN_NY).map(row_y_m).sum::<f32>() / HEIGHT_SCAN_NY as f32;
+    (0..HEIGHT_SCAN_NY)
+        .map(|iy| {
+            let dy = row_y_m(iy) - mean_y;
+            dy * dy
+        })
+        .sum()
+}
+
+impl ColumnSums {
+    /// The sums of `scan` (non-finite rays make their columns' sums non-finite).
+    pub fn of(scan: &Scan) -> Self {
+        let reference = scan
+            .get(HEIGHT_SCAN_NY / 2)
+            .and_then(|row| row.get(HEIGHT_SCAN_NX / 2))
+            .copied()
+            .unwrap_or(0.0);
+        let mean_y = (0..HEIGHT_SCAN_NY).map(row_y_m).sum::<f32>() / HEIGHT_SCAN_NY as f32;
+        let mut sums = Self {
+            sum_g: [0.0; HEIGHT_SCAN_NX],
+            sum_gg: [0.0; HEIGHT_SCAN_NX],
+            sum_yg: [0.0; HEIGHT_SCAN_NX],
+        };
+        for (iy, row) in scan.iter().enumerate() {
+            let dy = row_y_m(iy) - mean_y;
+            for (((h, g), gg), yg) in row
+                .iter()
+                .zip(&mut sums.sum_g)
+                .zip(&mut sums.sum_gg)
+                .zip(&mut sums.sum_yg)
+            {
+                let height = reference - h;
+                *g += height;
+                *gg += height * height;
+                *yg += dy * height;
+            }
+        }
+        sums
+    }
+
+    /// The features over the columns from `from_x_m` to `to_x_m` (body frame along the heading,
+    /// inclusive, to the grid's 0.1 m), for rays that each carry uniform noise of half-width
+    /// `noise_m`. Fewer than two columns, or a column that is not finite, give features that are
+    /// not rollable (infinite).
+    pub fn band(&self, from_x_m: f32, to_x_m: f32, noise_m: f32) -> GroundFeatures {
+        const UNKNOWN: GroundFeatures = GroundFeatures {
+            step_m: f32::INFINITY,
+            roughness_m: f32::INFINITY,
+            slope_rad: f32::INFINITY,
+        };
+        let half_cell = 0.5 * HEIGHT_SCAN_RESOLUTION_M;
+        let rows = HEIGHT_SCAN_NY as f32;
+        let (mut k, mut sum_x, mut sum_xx) = (0.0f32, 0.0f32, 0.0f32);
+        let (mut sum_g, mut sum_gg, mut sum_xg, mut syg) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        let mut step_m = 0.0f32;
+        let mut last_mean: Option<f32> = None;
+        for (ix, ((&g, &gg), &yg)) in self
+            .sum_g
+            .iter()
+            .zip(&self.sum_gg)
+            .zip(&self.sum_yg)
+            .enumerate()
+        {
+            let x = column_x_m(ix);
+            if x <= from_x_m - half_cell || x >= to_x_m + half_cell {
+                continue;
+            }
+            let mean = g / rows;
+            if let Some(prev) = last_mean {
+                step_m = step_m.max((mean - prev).abs());
+            }
+            last_mean = Some(mean);
+            k += 1.0;
+            sum_x += x;
+            sum_xx += x * x;
+            sum_g += g;
+            sum_gg += gg;
+            sum_xg += x * g;
+            syg += yg;
+        }
+        if k < 2.0 || !(step_m.is_finite() && sum_gg.is_finite() && syg.is_finite()) {
+            return UNKNOWN;
+        }
+        let n = k * rows;
+        let (mean_x, mean_g) = (sum_x / k, sum_g / n);
+        let sxx = rows * (sum_xx - k * mean_x * mean_x);
+        let sxg = sum_xg - mean_x * sum_g;
+        let syy = k * column_syy_m2();
+        let (bx, by) = (sxg / sxx, syg / syy);
+        let sgg = sum_gg - n * mean_g * mean_g;
+        let residual_m2 = (sgg - bx * sxg - by * syg).max(0.0);
+        let noise_variance = noise_m * noise_m / 3.0;
+        let roughness_m = libm::sqrtf((residual_m2 / n - noise_variance).max(0.0));
+        let slope_rad = libm::atanf(libm::sqrtf(bx * bx + by * by));
+        if !(roughness_m.is_finite() && slope_rad.is_finite()) {
+            return UNKNOWN;
+        }
+        GroundFeatures {
+            step_m,
+            roughness_m,
+            slope_rad,
+        }
+    }
+}
+
 /// The ground's features over the scan's columns from `from_x_m` to `to_x_m` (body frame along
 /// the heading, inclusive, to the grid's 0.1 m), for a sensor whose rays each carry uniform noise
-/// of half-width `noise_m`. A band of fewer than two columns, or a scan that is not finite, gives
-/// features that are not rollable (infinite).
+/// of half-width `noise_m` ([`ColumnSums::band`]).
 pub fn ground_features(scan: &Scan, from_x_m: f32, to_x_m: f32, noise_m: f32) -> GroundFeatures {
-    const UNKNOWN: GroundFeatures = GroundFeatures {
-        step_m: f32::INFINITY,
-        roughness_m: f32::INFINITY,
-        slope_rad: f32::INFINITY,
-    };
-    let half_cell = 0.5 * HEIGHT_SCAN_RESOLUTION_M;
-    let in_band = |ix: usize| {
-        let x = column_x_m(ix);
-        x > from_x_m - half_cell && x < to_x_m + half_cell
-    };
-    // Column means of the ground height (up positive, relative to the base).
-    let mut columns = [0.0f32; HEIGHT_SCAN_NX];
-    for row in scan {
-        for (c, h) in columns.iter_mut().zip(row) {
-            *c -= h / HEIGHT_SCAN_NY as f32;
-        }
-    }
-    let mut step_m = 0.0f32;
-    let mut n_columns = 0usize;
-    let mut last: Option<f32> = None;
-    for (ix, &g) in columns.iter().enumerate() {
-        if !in_band(ix) {
-            continue;
-        }
-        n_columns += 1;
-        if let Some(prev) = last {
-            step_m = step_m.max((g - prev).abs());
-        }
-        last = Some(g);
-    }
-    if n_columns < 2 || !step_m.is_finite() {
-        return UNKNOWN;
-    }
-    // The plane g = mean + bx dx + by dy over the band's rays; on a full grid dx and dy are
-    // orthogonal, so each slope is a ratio of sums.
-    let (mut n, mut sum_x, mut sum_y, mut sum_g) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
-    for (iy, row) in scan.iter().enumerate() {
-        for (ix, &h) in row.iter().enumerate() {
-            if in_band(ix) {
-                n += 1.0;
-                sum_x += column_x_m(ix);
-                sum_y += row_y_m(iy);
-                sum_g -= h;
-            }
-        }
-    }
-    let (mean_x, mean_y, mean_g) = (sum_x / n, sum_y / n, sum_g / n);
-    let (mut sxx, mut syy, mut sxg, mut syg) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
-    for (iy, row) in scan.iter().enumerate() {
-        for (ix, &h) in row.iter().enumerate() {
-            if in_band(ix) {
-                let (dx, dy, dg) = (column_x_m(ix) - mean_x, row_y_m(iy) - mean_y, -h - mean_g);
-                sxx += dx * dx;
-                syy += dy * dy;
-                sxg += dx * dg;
-                syg += dy * dg;
-            }
-        }
-    }
-    let (bx, by) = (sxg / sxx, syg / syy);
-    let mut sum_r2 = 0.0f32;
-    for (iy, row) in scan.iter().enumerate() {
-        for (ix, &h) in row.iter().enumerate() {
-            if in_band(ix) {
-                let fit = mean_g + bx * (column_x_m(ix) - mean_x) + by * (row_y_m(iy) - mean_y);
-                let r = -h - fit;
-                sum_r2 += r * r;
-            }
-        }
-    }
-    let noise_variance = noise_m * noise_m / 3.0;
-    let roughness_m = libm::sqrtf((sum_r2 / n - noise_variance).max(0.0));
-    let slope_rad = libm::atanf(libm::sqrtf(bx * bx + by * by));
-    if !(roughness_m.is_finite() && slope_rad.is_finite()) {
-        return UNKNOWN;
-    }
-    GroundFeatures {
-        step_m,
-        roughness_m,
-        slope_rad,
-    }
+    ColumnSums::of(scan).band(from_x_m, to_x_m, noise_m)
 }
 
 /// How far ahead of the base the ground is rollable, m: the farthest column `x` (from
@@ -148,13 +191,14 @@ pub fn ground_features(scan: &Scan, from_x_m: f32, to_x_m: f32, noise_m: f32) ->
 /// `x` is [`GroundFeatures::rollable`]; 0 where even the first is not. The scan's far edge (0.8 m)
 /// means "as far as it sees".
 pub fn rollable_ahead_m(scan: &Scan, noise_m: f32) -> f32 {
+    let sums = ColumnSums::of(scan);
     let mut clear_m = 0.0;
     for ix in 0..HEIGHT_SCAN_NX {
         let x = column_x_m(ix);
         if x < FIRST_AHEAD_X_M - 1e-3 {
             continue;
         }
-        if ground_features(scan, ROLL_BAND_FROM_X_M, x, noise_m).rollable() {
+        if sums.band(ROLL_BAND_FROM_X_M, x, noise_m).rollable() {
             clear_m = x;
         } else {
             break;
@@ -265,5 +309,130 @@ pub(crate) mod tests {
         assert_eq!(rollable_ahead_m(&broken, 0.0), 0.0);
         // A band of one column says nothing.
         assert!(!ground_features(&scan_of(|_, _| 0.0), 0.3, 0.3, 0.0).rollable());
+    }
+    /// The features by the plane fit done ray by ray, in three passes (the definition).
+    fn brute_force_features(
+        scan: &Scan,
+        from_x_m: f32,
+        to_x_m: f32,
+        noise_m: f32,
+    ) -> GroundFeatures {
+        const UNKNOWN: GroundFeatures = GroundFeatures {
+            step_m: f32::INFINITY,
+            roughness_m: f32::INFINITY,
+            slope_rad: f32::INFINITY,
+        };
+        let half_cell = 0.5 * HEIGHT_SCAN_RESOLUTION_M;
+        let in_band = |ix: usize| {
+            let x = column_x_m(ix);
+            x > from_x_m - half_cell && x < to_x_m + half_cell
+        };
+        // Column means of the ground height (up positive, relative to the base).
+        let mut columns = [0.0f32; HEIGHT_SCAN_NX];
+        for row in scan {
+            for (c, h) in columns.iter_mut().zip(row) {
+                *c -= h / HEIGHT_SCAN_NY as f32;
+            }
+        }
+        let mut step_m = 0.0f32;
+        let mut n_columns = 0usize;
+        let mut last: Option<f32> = None;
+        for (ix, &g) in columns.iter().enumerate() {
+            if !in_band(ix) {
+                continue;
+            }
+            n_columns += 1;
+            if let Some(prev) = last {
+                step_m = step_m.max((g - prev).abs());
+            }
+            last = Some(g);
+        }
+        if n_columns < 2 || !step_m.is_finite() {
+            return UNKNOWN;
+        }
+        // The plane g = mean + bx dx + by dy over the band's rays; on a full grid dx and dy are
+        // orthogonal, so each slope is a ratio of sums.
+        let (mut n, mut sum_x, mut sum_y, mut sum_g) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        for (iy, row) in scan.iter().enumerate() {
+            for (ix, &h) in row.iter().enumerate() {
+                if in_band(ix) {
+                    n += 1.0;
+                    sum_x += column_x_m(ix);
+                    sum_y += row_y_m(iy);
+                    sum_g -= h;
+                }
+            }
+        }
+        let (mean_x, mean_y, mean_g) = (sum_x / n, sum_y / n, sum_g / n);
+        let (mut sxx, mut syy, mut sxg, mut syg) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        for (iy, row) in scan.iter().enumerate() {
+            for (ix, &h) in row.iter().enumerate() {
+                if in_band(ix) {
+                    let (dx, dy, dg) = (column_x_m(ix) - mean_x, row_y_m(iy) - mean_y, -h - mean_g);
+                    sxx += dx * dx;
+                    syy += dy * dy;
+                    sxg += dx * dg;
+                    syg += dy * dg;
+                }
+            }
+        }
+        let (bx, by) = (sxg / sxx, syg / syy);
+        let mut sum_r2 = 0.0f32;
+        for (iy, row) in scan.iter().enumerate() {
+            for (ix, &h) in row.iter().enumerate() {
+                if in_band(ix) {
+                    let fit = mean_g + bx * (column_x_m(ix) - mean_x) + by * (row_y_m(iy) - mean_y);
+                    let r = -h - fit;
+                    sum_r2 += r * r;
+                }
+            }
+        }
+        let noise_variance = noise_m * noise_m / 3.0;
+        let roughness_m = libm::sqrtf((sum_r2 / n - noise_variance).max(0.0));
+        let slope_rad = libm::atanf(libm::sqrtf(bx * bx + by * by));
+        if !(roughness_m.is_finite() && slope_rad.is_finite()) {
+            return UNKNOWN;
+        }
+        GroundFeatures {
+            step_m,
+            roughness_m,
+            slope_rad,
+        }
+    }
+
+    #[test]
+    fn the_column_sums_give_the_ray_by_ray_fit() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let mut runner = TestRunner::new(Config {
+            cases: 256,
+            ..Config::default()
+        });
+        let scan = proptest::array::uniform11(proptest::array::uniform17(0.2f32..0.9));
+        let band = (0usize..HEIGHT_SCAN_NX, 0usize..HEIGHT_SCAN_NX);
+        runner
+            .run(&(scan, band, 0.0f32..0.1), |(scan, (a, b), noise)| {
+                let (from, to) = (column_x_m(a.min(b)), column_x_m(a.max(b)));
+                let fast = ground_features(&scan, from, to, noise);
+                let slow = brute_force_features(&scan, from, to, noise);
+                if a == b {
+                    prop_assert!(fast.step_m.is_infinite() && slow.step_m.is_infinite());
+                    return Ok(());
+                }
+                prop_assert!(
+                    (fast.step_m - slow.step_m).abs() < 1e-5,
+                    "{fast:?} {slow:?}"
+                );
+                prop_assert!(
+                    (fast.slope_rad - slow.slope_rad).abs() < 1e-4,
+                    "{fast:?} {slow:?}"
+                );
+                prop_assert!(
+                    (fast.roughness_m - slow.roughness_m).abs() < 2e-4,
+                    "{fast:?} {slow:?}"
+                );
+                Ok(())
+            })
+            .unwrap();
     }
 }

@@ -65,6 +65,13 @@ struct Cli {
     /// output must equal the trace's bit for bit.
     #[arg(long, conflicts_with_all = ["faults", "self_test_fault"])]
     golden: Option<PathBuf>,
+    /// Leave the mode to the controller's mode selector (`ModeRequest::Auto`) instead of the
+    /// script's pinned modes: with `--scan-noise-m 0`, the selector's cost on the processor.
+    #[arg(long)]
+    auto: bool,
+    /// Half-width of the height scan's per-ray noise, m (default: the reference's 0.1).
+    #[arg(long)]
+    scan_noise_m: Option<f32>,
 }
 
 /// A bad frame the bench sends just before a tick's good one (`--faults`), which the firmware must
@@ -139,14 +146,18 @@ fn default_policy() -> PathBuf {
     sim_core::policy_io::default_policy_path().0
 }
 
-/// The operator's script: still, roll forward, still, ask for walking.
-fn command_at(tick: u32) -> Command {
+/// The operator's script: still, roll forward, still, ask for walking (with `auto`, the mode is
+/// left to the selector throughout).
+fn command_at(tick: u32, auto: bool) -> Command {
     let t = tick as f32 * 0.02;
     let mut c = if t < 3.0 {
         Command::idle(LocomotionMode::Wheeled)
     } else {
         Command::idle(LocomotionMode::Walking)
     };
+    if auto {
+        c.requested_mode = controller::frame::ModeRequest::Auto;
+    }
     if (1.0..2.0).contains(&t) {
         c.vx_m_s = 0.5;
     }
@@ -323,18 +334,22 @@ fn run(cli: &Cli) -> Result<Report, HilError> {
         last_command: Command::idle(LocomotionMode::Wheeled),
     };
     let mut rng = ChaCha8Rng::seed_from_u64(cli.seed);
+    let noise = SensorNoise {
+        height_m: cli.scan_noise_m.unwrap_or(SensorNoise::REFERENCE.height_m),
+        ..SensorNoise::REFERENCE
+    };
     let masses = PassengerConfig::REFERENCE.draw_masses(&mut rng);
     let mut world = flat_world(&model, LocomotionMode::Wheeled, masses);
     let mut passenger = PassengerDisturbance::new(PassengerConfig::REFERENCE);
     let mut report = Report::default();
     for tick in 0..cli.ticks {
         let now = Instant::from_micros(u64::from(tick) * CONTROL_PERIOD.total_micros());
-        let frame = read_sensors(&world, tick, &SensorNoise::REFERENCE, &mut rng);
+        let frame = read_sensors(&world, tick, &noise, &mut rng);
         let message = ToFirmware::Tick {
             seq: tick,
             now_us: now.total_micros(),
             frame: Some(frame),
-            command: command_at(tick),
+            command: command_at(tick, cli.auto),
         };
         let in_gap = cli.faults && (GAP_FROM..GAP_FROM + GAP_TICKS).contains(&tick);
         if !in_gap {
