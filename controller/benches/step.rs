@@ -120,21 +120,26 @@ fn selector_rows() {
     let (pinned, _) = time_step(policy, false);
     let (auto, auto_p99) = time_step(policy, true);
     let frame = SensorFrame::resting(0, Instant::ZERO, INTERMEDIATE_POSE_RAD);
-    let mut selector = ModeSelector::new(LocomotionMode::Wheeled);
-    let (alone, alone_p99) = time_it(|| {
-        black_box(selector.update(black_box(&SelectorInput {
-            scan: &frame.height_scan_m,
-            scan_noise_m: 0.0,
-            mode: LocomotionMode::Wheeled,
-            transforming: false,
-            planar_speed_m_s: 0.3,
-        })));
-    });
+    let alone = |scan_noise_m: f32| {
+        let mut selector = ModeSelector::new(LocomotionMode::Wheeled);
+        time_it(|| {
+            black_box(selector.update(black_box(&SelectorInput {
+                scan: &frame.height_scan_m,
+                scan_noise_m,
+                mode: LocomotionMode::Wheeled,
+                transforming: false,
+                planar_speed_m_s: 0.3,
+            })));
+        })
+    };
+    let ((clean, clean_p99), (noisy, _)) = (alone(0.0), alone(0.1));
     println!(
         "mode selector: student step rolling {pinned:.2} us pinned, {auto:.2}/{auto_p99:.2} us auto \
-         ({:+.1} %); the selector alone {alone:.2}/{alone_p99:.2} us ({:.1} % of the pinned step)",
+         ({:+.1} %); the selector alone {clean:.2}/{clean_p99:.2} us ({:.1} % of the pinned step), \
+         {noisy:.2} us filtering a +-0.1 m scan ({:.1} %)",
         100.0 * (auto / pinned - 1.0),
-        100.0 * alone / pinned
+        100.0 * clean / pinned,
+        100.0 * noisy / pinned
     );
 }
 

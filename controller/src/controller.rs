@@ -84,8 +84,8 @@ pub struct Controller<'w> {
 // Everything kept between ticks, the parameters borrowed, not included: a pipeline, a mode manager
 // (a transformation's start targets), a safe-stop posture, the stuck-joint check's window (0.35 KiB),
 // the dead-drive check's last four targets (0.4 KiB), the command ramp's velocity and rate, the mode
-// selector's counters and advice (40 B): about 1.6 KiB.
-const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 1640);
+// selector's counters and advice (40 B) and its filtered height scan (0.73 KiB): about 2.3 KiB.
+const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 2390);
 
 impl<'w> Controller<'w> {
     /// A controller running `policy` with the default frame and velocity limits. A teacher stays in

@@ -377,7 +377,10 @@ pub fn run_with_progress(
     if kind == ScenarioKind::Course {
         world.seat = Some(SeatAccelerometer::new());
     }
-    let controller = controller::Controller::new(policy.policy()).with_initial_mode(s.mode);
+    // The mode selector is told the scan's noise (it low-passes a noisy scan).
+    let controller = controller::Controller::new(policy.policy())
+        .with_initial_mode(s.mode)
+        .with_scan_noise_m(options.noise.height_m);
     let mut cl = ClosedLoop::new(
         world,
         controller,

@@ -32,6 +32,19 @@ fn closed_loop<'p>(
     start: [f32; 3],
     seed: u64,
 ) -> ClosedLoop<'p> {
+    closed_loop_with(model, policy, terrain, mode, start, seed, SensorNoise::NONE)
+}
+
+/// [`closed_loop`] with `noise` on the sensors, the selector told the scan's.
+fn closed_loop_with<'p>(
+    model: &RobotModel,
+    policy: &'p PolicyData,
+    terrain: Terrain,
+    mode: LocomotionMode,
+    start: [f32; 3],
+    seed: u64,
+    noise: SensorNoise,
+) -> ClosedLoop<'p> {
     let world = world_at(
         model,
         terrain,
@@ -40,14 +53,10 @@ fn closed_loop<'p>(
         MassRandomisation::default(),
         PhysicsConfig::default(),
     );
-    let controller = controller::Controller::new(policy.policy()).with_initial_mode(mode);
-    ClosedLoop::new(
-        world,
-        controller,
-        SensorNoise::NONE,
-        PassengerConfig::REFERENCE,
-        seed,
-    )
+    let controller = controller::Controller::new(policy.policy())
+        .with_initial_mode(mode)
+        .with_scan_noise_m(noise.height_m);
+    ClosedLoop::new(world, controller, noise, PassengerConfig::REFERENCE, seed)
 }
 
 /// Forward at `speed_m_s` along +x, the mode left to the robot.
@@ -65,6 +74,16 @@ fn auto_command(cl: &ClosedLoop<'_>, speed_m_s: f32) -> Command {
 
 #[test]
 fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
+    rolls_to_stairs_stops_short_transforms_and_walks(SensorNoise::NONE);
+}
+
+#[test]
+fn with_the_reference_s_sensor_noise_too() {
+    // The scan's rays +-0.1 m: the selector low-passes them (`controller::mode_select::filter`).
+    rolls_to_stairs_stops_short_transforms_and_walks(SensorNoise::REFERENCE);
+}
+
+fn rolls_to_stairs_stops_short_transforms_and_walks(noise: SensorNoise) {
     let (model, policy) = student();
     let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
         riser_m: 0.15,
@@ -72,8 +91,18 @@ fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
     });
     let first_riser_x = -stairs.flight_foot_m();
     let start = [first_riser_x - 3.0, 0.0, 0.0];
-    let mut cl = closed_loop(&model, &policy, terrain, LocomotionMode::Wheeled, start, 1);
+    let mut cl = closed_loop_with(
+        &model,
+        &policy,
+        terrain,
+        LocomotionMode::Wheeled,
+        start,
+        1,
+        noise,
+    );
     let mut transformation_started_x = None;
+    let mut stops = 0;
+    let mut was_stopping = false;
     let mut fastest_rolling_m_s = 0.0f32;
     let mut walking_at = None;
     for tick in 0..2500 {
@@ -81,6 +110,14 @@ fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
         let row = cl.tick(&command);
         assert!(!cl.fallen(), "fell at tick {tick}");
         let x = cl.world.base_pose().translation.x;
+        let stopping = cl
+            .controller
+            .mode_advice()
+            .is_some_and(|a| a.speed_limit_m_s == 0.0);
+        if stopping && !was_stopping {
+            stops += 1;
+        }
+        was_stopping = stopping;
         if row.status.state == ModeState::Transforming {
             transformation_started_x.get_or_insert(x);
         } else if row.status.mode == LocomotionMode::Wheeled {
@@ -105,6 +142,8 @@ fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
                     fastest_rolling_m_s < cap + 0.05,
                     "{fastest_rolling_m_s} m/s"
                 );
+                // One stop, for the stairs (none for a noisy reading of the flat floor).
+                assert_eq!(stops, 1);
                 return;
             }
         }
@@ -116,9 +155,18 @@ fn rolling_towards_stairs_the_robot_stops_short_transforms_and_walks() {
 
 #[test]
 fn walking_on_open_flat_ground_the_robot_transforms_and_rolls() {
+    walks_on_flat_ground_transforms_once_and_rolls(SensorNoise::NONE);
+}
+
+#[test]
+fn walking_on_open_flat_ground_with_the_reference_s_sensor_noise_too() {
+    walks_on_flat_ground_transforms_once_and_rolls(SensorNoise::REFERENCE);
+}
+
+fn walks_on_flat_ground_transforms_once_and_rolls(noise: SensorNoise) {
     let (model, policy) = student();
     let mode = LocomotionMode::Walking;
-    let mut cl = closed_loop(&model, &policy, Terrain::flat(), mode, [0.0; 3], 2);
+    let mut cl = closed_loop_with(&model, &policy, Terrain::flat(), mode, [0.0; 3], 2, noise);
     let mut switches = 0;
     let mut last_mode = mode;
     for tick in 0..1500 {

@@ -5,7 +5,8 @@
 //! A transparent rule on a few named features of the ground ([`ground`]):
 //! - **rolling**, the robot rolls no faster than it can stop from, with the rider's ramp, at
 //!   [`STOP_CLEARANCE_M`] short of the first ground ahead that is not rollable (the scan sees
-//!   0.8 m ahead, so on open flat ground that is [`max_rolling_speed_m_s`]`(0.8)`, 0.44 m/s).
+//!   0.8 m ahead, so on open flat ground that is [`max_rolling_speed_m_s`]`(0.8)`, 0.44 m/s;
+//!   0.41 m/s behind the [`filter`] of a scan with the reference's +-0.1 m noise).
 //!   Ground that is not rollable within the scan for [`CONFIRM_TICKS`] ticks in a row stops the
 //!   robot; it then backs up at [`BACK_UP_SPEED_M_S`] until the scan sees no such ground and
 //!   [`BACK_UP_EXTRA_M`] more (at most [`MAX_BACK_UP_M`]), and only then asks for walking: the
@@ -21,11 +22,13 @@
 //! Deterministic (the same frames give the same choices on every target), allocation-free, and
 //! panic-free: a scan that is not finite counts as ground that is not rollable.
 
+pub mod filter;
 pub mod ground;
 
 use crate::layout::LocomotionMode;
 use crate::ramp::RIDE_LIMITS;
 use crate::time::{CONTROL_PERIOD, Duration};
+use filter::ScanFilter;
 use ground::{GroundFeatures, Scan, ground_features, rollable_ahead_m};
 
 /// How far short of the first ground that is not rollable a rolling robot must come to rest,
@@ -69,12 +72,19 @@ pub const SWITCH_SPEED_LIMIT_M_S: f32 = 0.6;
 /// short of that ground's end, after the selector's confirmation and one tick of latency. The
 /// stop of an S-curve from `v` covers `v^2 / (2 a) + v a / (2 j)`; the latency adds `v t`.
 pub fn max_rolling_speed_m_s(clear_m: f32) -> f32 {
+    max_rolling_speed_after_m_s(clear_m, 0.0)
+}
+
+/// [`max_rolling_speed_m_s`] with `lag_ticks` more of latency (the scan filter's,
+/// [`filter::lag_ticks`]).
+pub fn max_rolling_speed_after_m_s(clear_m: f32, lag_ticks: f32) -> f32 {
     let d = clear_m - STOP_CLEARANCE_M;
     if d.is_nan() || d <= 0.0 {
         return 0.0;
     }
     let (a, j) = (RIDE_LIMITS.linear_accel_m_s2, RIDE_LIMITS.linear_jerk_m_s3);
-    let latency_s = f32::from(CONFIRM_TICKS + 2) * CONTROL_PERIOD.as_secs_f32();
+    let latency_s =
+        (f32::from(CONFIRM_TICKS + 2) + lag_ticks.max(0.0)) * CONTROL_PERIOD.as_secs_f32();
     let quadratic = 1.0 / (2.0 * a);
     let linear = a / (2.0 * j) + latency_s;
     (-linear + libm::sqrtf(linear * linear + 4.0 * quadratic * d)) / (2.0 * quadratic)
@@ -113,7 +123,8 @@ pub struct ModeAdvice {
 pub struct SelectorInput<'a> {
     /// The frame's height scan.
     pub scan: &'a Scan,
-    /// Half-width of the scan's per-ray noise, m (its variance is taken off the roughness).
+    /// Half-width of the scan's per-ray noise, m: its variance is taken off the roughness, and
+    /// above [`filter::FILTERED_NOISE_M`] the scan is low-passed first ([`filter`]).
     pub scan_noise_m: f32,
     /// The mode the mode manager is in.
     pub mode: LocomotionMode,
@@ -147,6 +158,7 @@ pub struct ModeSelector {
     rough_ticks: u16,
     flat_walked_m: f32,
     since_switch: Duration,
+    filter: ScanFilter,
 }
 
 impl ModeSelector {
@@ -158,6 +170,7 @@ impl ModeSelector {
             rough_ticks: 0,
             flat_walked_m: 0.0,
             since_switch: Duration::ZERO,
+            filter: ScanFilter::new(),
         }
     }
 
@@ -182,6 +195,8 @@ impl ModeSelector {
         if mode != self.choice {
             *self = Self::new(mode);
         }
+        // What the filter holds goes stale while the mode is pinned.
+        self.filter = ScanFilter::new();
         ModeAdvice {
             mode,
             speed_limit_m_s: f32::INFINITY,
@@ -193,6 +208,18 @@ impl ModeSelector {
     /// One tick of the rule (module docs).
     pub fn update(&mut self, input: &SelectorInput<'_>) -> ModeAdvice {
         self.since_switch = self.since_switch + CONTROL_PERIOD;
+        let gain = filter::filter_gain(input.scan_noise_m);
+        let noise_m = filter::filtered_noise_m(input.scan_noise_m);
+        let lag_ticks = filter::lag_ticks(gain);
+        // What the scan says, for the mode chosen: how far the rolling robot may roll, whether the
+        // walking robot walks on ground it could roll.
+        let (clear_m, footprint_rollable) = {
+            let scan = self.filter.update(input.scan, gain);
+            match self.choice {
+                LocomotionMode::Wheeled => (rollable_ahead_m(scan, noise_m), false),
+                LocomotionMode::Walking => (0.0, footprint(scan, noise_m).rollable()),
+            }
+        };
         let speed = if input.planar_speed_m_s.is_finite() {
             input.planar_speed_m_s.abs()
         } else {
@@ -210,7 +237,6 @@ impl ModeSelector {
         match self.choice {
             LocomotionMode::Wheeled => {
                 self.flat_walked_m = 0.0;
-                let clear_m = rollable_ahead_m(input.scan, input.scan_noise_m);
                 let rough_ahead = clear_m < far_edge_m() - 1e-3;
                 self.rough_ticks = if rough_ahead {
                     self.rough_ticks.saturating_add(1)
@@ -220,7 +246,7 @@ impl ModeSelector {
                 if settled {
                     match self.approach {
                         Approach::Rolling => {
-                            speed_limit_m_s = max_rolling_speed_m_s(clear_m);
+                            speed_limit_m_s = max_rolling_speed_after_m_s(clear_m, lag_ticks);
                             if self.rough_ticks >= CONFIRM_TICKS {
                                 self.approach = Approach::Stopping;
                                 speed_limit_m_s = 0.0;
@@ -269,7 +295,7 @@ impl ModeSelector {
             LocomotionMode::Walking => {
                 self.rough_ticks = 0;
                 if settled {
-                    if footprint(input).rollable() {
+                    if footprint_rollable {
                         self.flat_walked_m += speed.min(SWITCH_SPEED_LIMIT_M_S) * tick_s;
                     } else {
                         self.flat_walked_m = 0.0;
@@ -294,7 +320,9 @@ impl ModeSelector {
     }
 
     fn switch_to(&mut self, mode: LocomotionMode) {
+        let filter = self.filter;
         *self = Self::new(mode);
+        self.filter = filter;
     }
 }
 
@@ -305,8 +333,8 @@ fn far_edge_m() -> f32 {
 }
 
 /// The ground under the whole scan: under the body and as far ahead as it sees.
-fn footprint(input: &SelectorInput<'_>) -> GroundFeatures {
-    ground_features(input.scan, -far_edge_m(), far_edge_m(), input.scan_noise_m)
+fn footprint(scan: &Scan, noise_m: f32) -> GroundFeatures {
+    ground_features(scan, -far_edge_m(), far_edge_m(), noise_m)
 }
 
 #[cfg(test)]
