@@ -129,6 +129,7 @@ fn selector_rows() {
                 mode: LocomotionMode::Wheeled,
                 transforming: false,
                 planar_speed_m_s: 0.3,
+                motion_asked: true,
             })));
         })
     };

@@ -85,7 +85,7 @@ pub struct Controller<'w> {
 // (a transformation's start targets), a safe-stop posture, the stuck-joint check's window (0.35 KiB),
 // the dead-drive check's last four targets (0.4 KiB), the command ramp's velocity and rate, the mode
 // selector's counters and advice (40 B) and its filtered height scan (0.73 KiB): about 2.3 KiB.
-const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 2390);
+const _: () = assert!(core::mem::size_of::<Controller<'static>>() <= 2400);
 
 impl<'w> Controller<'w> {
     /// A controller running `policy` with the default frame and velocity limits. A teacher stays in
@@ -335,6 +335,7 @@ impl<'w> Controller<'w> {
                     mode: self.modes.mode(),
                     transforming: self.modes.is_transforming(),
                     planar_speed_m_s: f.planar_speed_m_s(),
+                    motion_asked: command.velocity() != [0.0; 3],
                 })
             }
             (None, None) => ModeAdvice {

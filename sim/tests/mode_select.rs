@@ -187,7 +187,7 @@ fn walks_on_flat_ground_transforms_once_and_rolls(noise: SensorNoise) {
             );
         }
     }
-    // 2 m of walking (about 4 s), the 4 s transformation, then rolling to the end; once.
+    // 4 m of walking (about 8 s), the 4 s transformation, then rolling to the end; once.
     assert_eq!(last_mode, LocomotionMode::Wheeled);
     assert_eq!(switches, 1);
     let x = cl.world.base_pose().translation.x;

@@ -9,7 +9,8 @@
 //!   0.41 m/s behind the [`filter`] of a scan with the reference's +-0.1 m noise).
 //!   Ground that is not rollable within the scan for [`CONFIRM_TICKS`] ticks in a row stops the
 //!   robot; it then backs up at [`BACK_UP_SPEED_M_S`] until the scan sees no such ground and
-//!   [`BACK_UP_EXTRA_M`] more (at most [`MAX_BACK_UP_M`]), and only then asks for walking: the
+//!   [`BACK_UP_EXTRA_M`] more (at most [`MAX_BACK_UP_M`] or [`MAX_BACK_UP_TIME`]), and only then
+//!   asks for walking: the
 //!   unfolding legs reach ahead and slide, and a transformation 0.5 m from a pit's edge ran the
 //!   robot into it;
 //! - **walking**, the robot asks for rolling once it has walked [`FLAT_BEFORE_ROLLING_M`] with the
@@ -40,10 +41,11 @@ pub const STOP_CLEARANCE_M: f32 = 0.45;
 /// walking (3, 60 ms): one odd frame does not stop the robot.
 pub const CONFIRM_TICKS: u16 = 3;
 
-/// How far the robot walks over rollable ground before it asks for rolling, m (2.0): a
-/// transformation each way takes about 4 s, the time of 2 m of walking at 0.5 m/s, and the
-/// course's largest flat platforms between steps (a stair pyramid's top) are shorter.
-pub const FLAT_BEFORE_ROLLING_M: f32 = 2.0;
+/// How far the robot walks over rollable ground before it asks for rolling, m (4.0): half a course
+/// tile. With 2 m, 6 of 30 autonomous course runs rolled stretches of a boxes tile and transformed
+/// again a metre on; with 4 m, 1 (`docs/design.md`, "Mode selection"). Walking at 0.5 m/s is no
+/// slower than the selector's rolling (0.44 m/s); it is the ride that rolling smooths.
+pub const FLAT_BEFORE_ROLLING_M: f32 = 4.0;
 
 /// The least time between two switches the selector asks for (3 s), rough ground ahead of a
 /// rolling robot excepted: a stop for a step is never put off.
@@ -58,6 +60,11 @@ pub const BACK_UP_EXTRA_M: f32 = 0.2;
 
 /// The most it backs up in all, m: ground behind that it cannot leave does not keep it backing.
 pub const MAX_BACK_UP_M: f32 = 1.5;
+
+/// The longest it backs up, however far it got: 8 s, the time of [`MAX_BACK_UP_M`] at
+/// [`BACK_UP_SPEED_M_S`] and a half second of ramp. Wheels held against a box's edge moved one
+/// robot back at 0.02 m/s, and it backed up for 68 s.
+pub const MAX_BACK_UP_TIME: Duration = Duration::from_millis(8000);
 
 /// A rolling robot slower than this counts as stopped for the back-up, m/s.
 const STOPPED_SPEED_M_S: f32 = 0.05;
@@ -132,6 +139,9 @@ pub struct SelectorInput<'a> {
     pub transforming: bool,
     /// The base's planar speed, m/s.
     pub planar_speed_m_s: f32,
+    /// Whether the operator's command asks for motion (the back-up's time counts only then: a
+    /// robot told to stand does not back up, and must not run out of back-up time).
+    pub motion_asked: bool,
 }
 
 /// Where a rolling robot is in its approach to ground it cannot roll.
@@ -147,6 +157,8 @@ pub enum Approach {
         backed_m: f32,
         /// Distance backed up since the scan saw no ground it cannot roll, m.
         clear_m: f32,
+        /// Time spent backing up.
+        time: Duration,
     },
 }
 
@@ -261,13 +273,20 @@ impl ModeSelector {
                                 self.approach = Approach::BackingUp {
                                     backed_m: 0.0,
                                     clear_m: 0.0,
+                                    time: Duration::ZERO,
                                 };
                             }
                         }
                         Approach::BackingUp {
                             backed_m,
                             clear_m: clear_backed_m,
+                            time,
                         } => {
+                            let time = if input.motion_asked {
+                                time + CONTROL_PERIOD
+                            } else {
+                                time
+                            };
                             let step_m = speed.min(1.0) * tick_s;
                             let backed_m = backed_m + step_m;
                             let clear_backed_m = if rough_ahead {
@@ -275,8 +294,9 @@ impl ModeSelector {
                             } else {
                                 clear_backed_m + step_m
                             };
-                            let done =
-                                clear_backed_m >= BACK_UP_EXTRA_M || backed_m >= MAX_BACK_UP_M;
+                            let done = clear_backed_m >= BACK_UP_EXTRA_M
+                                || backed_m >= MAX_BACK_UP_M
+                                || time >= MAX_BACK_UP_TIME;
                             if done && speed < SWITCH_SPEED_LIMIT_M_S {
                                 self.switch_to(LocomotionMode::Walking);
                                 reason = SelectReason::RoughAhead;
@@ -284,6 +304,7 @@ impl ModeSelector {
                                 self.approach = Approach::BackingUp {
                                     backed_m,
                                     clear_m: clear_backed_m,
+                                    time,
                                 };
                                 speed_limit_m_s = 0.0;
                                 back_up_m_s = BACK_UP_SPEED_M_S;
@@ -349,6 +370,7 @@ mod tests {
             mode,
             transforming: false,
             planar_speed_m_s: speed,
+            motion_asked: true,
         }
     }
 
@@ -433,12 +455,29 @@ mod tests {
     }
 
     #[test]
-    fn a_walking_robot_rolls_only_after_two_metres_of_flat_ground() {
+    fn backing_up_ends_after_its_longest_time_when_the_robot_hardly_moves() {
+        let step = scan_of(|x, _| if x > 0.35 { 0.12 } else { 0.0 });
+        let mut s = ModeSelector::new(LocomotionMode::Wheeled);
+        for _ in 0..CONFIRM_TICKS + 1 {
+            s.update(&input(&step, LocomotionMode::Wheeled, 0.0));
+        }
+        // Held against an edge at 0.02 m/s: 8 s, 400 ticks.
+        let n = (0..1000)
+            .take_while(|_| {
+                s.update(&input(&step, LocomotionMode::Wheeled, 0.02)).mode
+                    == LocomotionMode::Wheeled
+            })
+            .count();
+        assert_eq!(n, 399);
+    }
+
+    #[test]
+    fn a_walking_robot_rolls_only_after_four_metres_of_flat_ground() {
         let flat = scan_of(|_, _| 0.0);
         let rough = scan_of(|x, _| if x > 0.3 { 0.08 } else { 0.0 });
         let mut s = ModeSelector::new(LocomotionMode::Walking);
-        // 0.5 m/s: 2 m in 200 ticks; a step in the scan starts the count again.
-        for _ in 0..150 {
+        // 0.5 m/s: 4 m in 400 ticks; a step in the scan starts the count again.
+        for _ in 0..350 {
             assert_eq!(
                 s.update(&input(&flat, LocomotionMode::Walking, 0.5)).mode,
                 LocomotionMode::Walking
@@ -447,7 +486,7 @@ mod tests {
         s.update(&input(&rough, LocomotionMode::Walking, 0.5));
         assert_eq!(s.flat_walked_m(), 0.0);
         let mut switched_after = None;
-        for k in 1..=300 {
+        for k in 1..=500 {
             let a = s.update(&input(&flat, LocomotionMode::Walking, 0.5));
             if a.mode == LocomotionMode::Wheeled {
                 assert_eq!(a.reason, SelectReason::FlatGround);
@@ -455,9 +494,9 @@ mod tests {
                 break;
             }
         }
-        // 2 m at 0.01 m a tick, to the f32 sum's rounding.
-        let k = switched_after.expect("switches within 3 m");
-        assert!((199..=201).contains(&k), "{k}");
+        // 4 m at 0.01 m a tick, to the f32 sum's rounding.
+        let k = switched_after.expect("switches within 5 m");
+        assert!((398..=402).contains(&k), "{k}");
     }
 
     #[test]
