@@ -83,12 +83,17 @@ cargo run --release -q -p hil -- --ticks 300 --faults
 step "a golden trace (fixtures/golden/to_walking) through the firmware, bit for bit"
 cargo run --release -q -p hil -- --golden fixtures/golden/to_walking.postcard
 
-step "the int8 student (fixtures/policy/student_int8.postcard) in the firmware: bit for bit with the host's int8 controller"
-TQW_POLICY="$PWD/fixtures/policy/student_int8.postcard" ./scripts/build_firmware.sh
-cargo run --release -q -p hil -- --ticks 100 --policy fixtures/policy/student_int8.postcard
+step "the int8 student on an STM32F405's memory map (QEMU netduinoplus2): bit for bit with the host's int8 controller"
+# The f32 student (1.2 MB) does not fit the part's 1 MiB of flash; the int8 one does. Built in the
+# mps2-an386 target folder, so only the firmware's own crate is built again.
+TQW_FIRMWARE_DIR="$PWD/target/hil-firmware" TQW_POLICY="$PWD/fixtures/policy/student_int8.postcard" \
+  ./scripts/build_firmware.sh --stm32f405
+cargo run --release -q -p hil -- --machine netduinoplus2 --ticks 100 \
+  --elf target/hil-firmware/thumbv7em-none-eabihf/release/hil-firmware \
+  --policy fixtures/policy/student_int8.postcard
 
 step "a firmware that embeds another policy is refused before its first tick"
-# The same target folder as above: only the firmware's own crate is built again.
+# The mps2-an386 target folder: only the firmware's own crate is built again.
 TQW_POLICY="$PWD/fixtures/policy/untrained_student.postcard" ./scripts/build_firmware.sh
 if cargo run --release -q -p hil -- --ticks 1 2>target/hil-other.err; then
   echo "the bench ran a firmware with another policy"; exit 1

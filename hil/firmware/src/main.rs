@@ -12,14 +12,15 @@
 
 mod stack;
 mod systick;
+#[cfg_attr(feature = "stm32f405", path = "usart_stm32.rs")]
 mod uart;
 
 use controller::Controller;
 use controller::frame::{ActuatorFrame, Command};
-use controller::status::Status;
 use controller::layout::{JOINTS, LocomotionMode, NUM_POSITION_JOINTS, NUM_WHEELS};
 use controller::policy::int8::Int8PolicyFile;
 use controller::policy::{Policy, PolicyFile};
+use controller::status::Status;
 use controller::time::{Duration, Instant};
 use cortex_m_rt::{ExceptionFrame, entry, exception};
 use hil_proto::{
@@ -30,8 +31,10 @@ use hil_proto::{
 #[repr(C, align(4))]
 struct Aligned<T: ?Sized>(T);
 
-static POLICY: &Aligned<[u8]> =
-    &Aligned(*include_bytes!(concat!(env!("OUT_DIR"), "/policy.postcard")));
+static POLICY: &Aligned<[u8]> = &Aligned(*include_bytes!(concat!(
+    env!("OUT_DIR"),
+    "/policy.postcard"
+)));
 
 /// SysTick periods (0.168 s of virtual time each) without a valid frame before the watchdog acts:
 /// 0.34 s, far above a lockstep host's pause between ticks (a few milliseconds of virtual time).
@@ -179,8 +182,7 @@ fn serve(mut controller: Controller<'static>) -> ! {
                     seq: s,
                     gap_ticks,
                     out,
-                    instructions: systick::elapsed(start, end)
-                        .saturating_mul(systick::INSTRUCTIONS_PER_COUNT),
+                    instructions: systick::instructions(systick::elapsed(start, end)),
                 });
             }
         }
@@ -228,9 +230,7 @@ fn safe_output() -> ActuatorFrame {
 /// The one fault path of panics and HardFaults: report the safe output, then halt.
 fn fault() -> ! {
     uart::init();
-    send(&FromFirmware::Fault {
-        out: safe_output(),
-    });
+    send(&FromFirmware::Fault { out: safe_output() });
     loop {
         core::hint::spin_loop();
     }

@@ -12,7 +12,7 @@ pub struct ImageSize {
     pub bss: u64,
 }
 
-/// RAM origin of the mps2-an386 memory map (`hil/firmware/memory.x`).
+/// RAM origin of both machines' memory maps (`hil/firmware/memory-*.x`): below it is flash.
 const RAM_ORIGIN: u64 = 0x2000_0000;
 
 fn u16_at(b: &[u8], at: usize) -> Option<u64> {

@@ -65,6 +65,12 @@ struct Cli {
     /// output must equal the trace's bit for bit.
     #[arg(long, conflicts_with_all = ["faults", "self_test_fault"])]
     golden: Option<PathBuf>,
+    /// The QEMU machine: `mps2-an386` (4 MiB code memory; `scripts/build_firmware.sh`) or
+    /// `netduinoplus2`, an STM32F405 with a real part's 1 MiB flash and 128 KiB SRAM
+    /// (`scripts/build_firmware.sh --stm32f405`, then `--elf
+    /// target/hil-firmware-stm32f405/thumbv7em-none-eabihf/release/hil-firmware`).
+    #[arg(long, default_value = "mps2-an386", value_parser = ["mps2-an386", "netduinoplus2"])]
+    machine: String,
     /// Leave the mode to the controller's mode selector (`ModeRequest::Auto`) instead of the
     /// script's pinned modes: with `--scan-noise-m 0`, the selector's cost on the processor.
     #[arg(long)]
@@ -200,7 +206,7 @@ fn inject(q: &mut Qemu, bytes: &[u8], report: &mut Report) -> Result<LinkError, 
 /// Starts `cli`'s firmware under QEMU and waits for its Hello; with `policy`, the CRC of the policy
 /// it must embed and that policy's file (named in the error).
 fn start_firmware(cli: &Cli, policy: Option<(u32, &std::path::Path)>) -> Result<Qemu, HilError> {
-    let mut q = Qemu::start(&cli.elf)?;
+    let mut q = Qemu::start(&cli.elf, &cli.machine)?;
     match q.receive(Duration::from_secs(30))? {
         FromFirmware::Hello { policy_crc, .. } => match policy {
             Some((ours, path)) if policy_crc != ours => Err(HilError::Check(format!(
@@ -401,7 +407,15 @@ fn finish(
             stack_peak_bytes,
         } => {
             let elf = std::fs::read(&cli.elf).map_err(|e| HilError::read(&cli.elf, e))?;
-            print_report(report, &counts, ticks, stack_peak_bytes, &elf, policy_path);
+            print_report(
+                report,
+                &counts,
+                ticks,
+                stack_peak_bytes,
+                &elf,
+                policy_path,
+                &cli.machine,
+            );
             if counts != report.injected {
                 return Err(HilError::Check(format!(
                     "the firmware counted {counts:?}, the host injected {:?}",
@@ -430,6 +444,7 @@ fn print_report(
     stack: u32,
     elf: &[u8],
     policy: &std::path::Path,
+    machine: &str,
 ) {
     let mut ins = r.instructions.clone();
     ins.sort_unstable();
@@ -441,7 +456,7 @@ fn print_report(
     let macs = student_macs();
     let size = elf::image_size(elf).unwrap_or_default();
     println!(
-        "processor in the loop: controller firmware under QEMU mps2-an386 (Cortex-M4F, -icount shift=0)"
+        "processor in the loop: controller firmware under QEMU {machine} (Cortex-M4F, -icount shift=0)"
     );
     println!(
         "policy              {}",
@@ -498,8 +513,14 @@ fn print_report(
         med as f64 / 168e3,
         med as f64 / 168e3 / 20.0 * 100.0
     );
+    // The STM32F405's flash is the part's 1 MiB; mps2-an386's code memory (4 MiB) is no part's.
+    let flash_of = if machine == "netduinoplus2" {
+        " of 1024"
+    } else {
+        ""
+    };
     println!(
-        "image               flash {:.1} KiB, RAM data {} B + bss {} B + peak stack {} B = {:.1} KiB (budget 64 KiB)",
+        "image               flash {:.1}{flash_of} KiB, RAM data {} B + bss {} B + peak stack {} B = {:.1} KiB (budget 64 KiB)",
         size.flash as f64 / 1024.0,
         size.data,
         size.bss,

@@ -45,10 +45,11 @@ impl std::fmt::Display for QemuError {
 }
 
 impl Qemu {
-    /// Starts `qemu-system-arm` on `elf` (mps2-an386, Cortex-M4, `-icount shift=0`, UART0 on stdio).
-    pub fn start(elf: &std::path::Path) -> Result<Self, QemuError> {
+    /// Starts `qemu-system-arm` on `elf` for `machine` (mps2-an386 or netduinoplus2, Cortex-M4,
+    /// `-icount shift=0`, its first serial port on stdio).
+    pub fn start(elf: &std::path::Path, machine: &str) -> Result<Self, QemuError> {
         let mut child = Command::new("qemu-system-arm")
-            .args(["-machine", "mps2-an386", "-cpu", "cortex-m4"])
+            .args(["-machine", machine, "-cpu", "cortex-m4"])
             .args(["-display", "none", "-monitor", "none", "-serial", "stdio"])
             .args(["-semihosting-config", "enable=on,target=native"])
             .args(["-icount", "shift=0", "-kernel"])
