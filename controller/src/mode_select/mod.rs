@@ -545,4 +545,66 @@ mod tests {
         );
         assert_eq!(s, ModeSelector::new(LocomotionMode::Walking));
     }
+
+    #[test]
+    fn a_switch_is_never_asked_for_while_transforming_or_moving_fast() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let scans = [
+            scan_of(|_, _| 0.0),
+            scan_of(|x, _| if x > 0.5 { 0.15 } else { 0.0 }),
+            scan_of(|x, _| if x > 0.2 { -0.3 } else { 0.0 }),
+            scan_of(|x, _| 0.4 * x),
+        ];
+        // A stretch of ticks alike: which scan, the base's speed, whether transforming, whether
+        // motion is asked, how many ticks.
+        let stretch = (
+            0usize..4,
+            prop_oneof![Just(0.0f32), 0.0f32..0.1, 0.1f32..0.6, 0.6f32..1.5],
+            proptest::bool::weighted(0.2),
+            any::<bool>(),
+            1usize..150,
+        );
+        let mut runner = TestRunner::new(Config {
+            cases: 200,
+            ..Config::default()
+        });
+        runner
+            .run(
+                &(any::<bool>(), proptest::collection::vec(stretch, 1..30)),
+                |(start_wheeled, stretches)| {
+                    let start = if start_wheeled {
+                        LocomotionMode::Wheeled
+                    } else {
+                        LocomotionMode::Walking
+                    };
+                    let mut s = ModeSelector::new(start);
+                    // The mode manager follows a request only once it is not transforming.
+                    let mut mode = start;
+                    let ticks = stretches
+                        .into_iter()
+                        .flat_map(|(k, v, t, m, n)| core::iter::repeat_n((k, v, t, m), n));
+                    for (k, speed, transforming, motion_asked) in ticks {
+                        let before = s.choice();
+                        let a = s.update(&SelectorInput {
+                            scan: &scans[k],
+                            scan_noise_m: 0.0,
+                            mode,
+                            transforming,
+                            planar_speed_m_s: speed,
+                            motion_asked,
+                        });
+                        if a.mode != before {
+                            prop_assert!(!transforming, "asked while transforming");
+                            prop_assert!(speed < SWITCH_SPEED_LIMIT_M_S, "asked at {speed} m/s");
+                        }
+                        if !transforming {
+                            mode = a.mode;
+                        }
+                    }
+                    Ok(())
+                },
+            )
+            .unwrap();
+    }
 }
