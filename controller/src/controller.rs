@@ -227,7 +227,7 @@ impl<'w> Controller<'w> {
     ///
     /// | action | output |
     /// |---|---|
-    /// | None, Warn | the plan: policy action or trajectory targets |
+    /// | None, Warn | the plan: policy action or trajectory targets; a backwards command in wheeled mode is rolled by the controller ([`crate::reverse`]) |
     /// | Hold | previous position targets, wheels ramped to zero; a transformation pauses and resumes after the fault |
     /// | SafeStop | walking: a healthy policy balances at zero velocity for as long as it and its inputs stay healthy; wheeled: it brakes, then the posture is held on braked wheels; without a policy to trust, the posture is held |
     /// | Damp | no stiffness, damping [`DAMP_KD_NM_S_RAD`] on the legs, braked wheels |
