@@ -23,20 +23,9 @@ fn student() -> (RobotModel, PolicyData) {
     (model, policy)
 }
 
-/// The student in `mode`'s posture at `start` (x m, y m, yaw rad) on `terrain`, no sensor noise.
+/// The student in `mode`'s posture at `start` (x m, y m, yaw rad) on `terrain`, with `noise` on the
+/// sensors and the selector told the scan's.
 fn closed_loop<'p>(
-    model: &RobotModel,
-    policy: &'p PolicyData,
-    terrain: Terrain,
-    mode: LocomotionMode,
-    start: [f32; 3],
-    seed: u64,
-) -> ClosedLoop<'p> {
-    closed_loop_with(model, policy, terrain, mode, start, seed, SensorNoise::NONE)
-}
-
-/// [`closed_loop`] with `noise` on the sensors, the selector told the scan's.
-fn closed_loop_with<'p>(
     model: &RobotModel,
     policy: &'p PolicyData,
     terrain: Terrain,
@@ -91,7 +80,7 @@ fn rolls_to_stairs_stops_short_transforms_and_walks(noise: SensorNoise) {
     });
     let first_riser_x = -stairs.flight_foot_m();
     let start = [first_riser_x - 3.0, 0.0, 0.0];
-    let mut cl = closed_loop_with(
+    let mut cl = closed_loop(
         &model,
         &policy,
         terrain,
@@ -166,7 +155,7 @@ fn walking_on_open_flat_ground_with_the_reference_s_sensor_noise_too() {
 fn walks_on_flat_ground_transforms_once_and_rolls(noise: SensorNoise) {
     let (model, policy) = student();
     let mode = LocomotionMode::Walking;
-    let mut cl = closed_loop_with(&model, &policy, Terrain::flat(), mode, [0.0; 3], 2, noise);
+    let mut cl = closed_loop(&model, &policy, Terrain::flat(), mode, [0.0; 3], 2, noise);
     let mut switches = 0;
     let mut last_mode = mode;
     for tick in 0..1500 {
@@ -204,7 +193,15 @@ fn a_standing_command_stops_the_back_up() {
         ..StaircaseOptions::default()
     });
     let start = [-stairs.flight_foot_m() - 3.0, 0.0, 0.0];
-    let mut cl = closed_loop(&model, &policy, terrain, LocomotionMode::Wheeled, start, 3);
+    let mut cl = closed_loop(
+        &model,
+        &policy,
+        terrain,
+        LocomotionMode::Wheeled,
+        start,
+        3,
+        SensorNoise::NONE,
+    );
     // Roll at the stairs until the selector backs the robot away from them.
     let backing = (0..1500).any(|_| {
         cl.tick(&auto_command(&cl, 1.0));
