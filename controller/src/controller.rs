@@ -325,6 +325,7 @@ impl<'w> Controller<'w> {
         if command.request().mode().is_none() && self.modes.refused() {
             self.selector.pin(self.modes.mode());
         }
+        let motion_asked = command.velocity() != [0.0; 3];
         let advice = match (command.request().mode(), frame) {
             (Some(pinned), _) => self.selector.pin(pinned),
             (None, Some(valid)) => {
@@ -335,7 +336,7 @@ impl<'w> Controller<'w> {
                     mode: self.modes.mode(),
                     transforming: self.modes.is_transforming(),
                     planar_speed_m_s: f.planar_speed_m_s(),
-                    motion_asked: command.velocity() != [0.0; 3],
+                    motion_asked,
                 })
             }
             (None, None) => ModeAdvice {
@@ -346,7 +347,7 @@ impl<'w> Controller<'w> {
             },
         };
         self.advice = Some(advice);
-        if advice.back_up_m_s > 0.0 && command.velocity() != [0.0; 3] {
+        if advice.back_up_m_s > 0.0 && motion_asked {
             return command
                 .with_mode(advice.mode)
                 .with_velocity([-advice.back_up_m_s, 0.0, 0.0]);
@@ -546,11 +547,12 @@ impl<'w> Controller<'w> {
                 }
                 self.pipeline.hold(fault.unwrap_or(StepFault::PolicyOutput))
             }
-            Action::None | Action::Warn => match (plan, policy_targets) {
+            Action::None | Action::Warn => match (plan, policy_targets, self.reversing_m_s) {
                 (
                     Some(Plan::Trajectory {
                         targets, moving, ..
                     }),
+                    _,
                     _,
                 ) => {
                     // A transformation starts and ends at rest: the command ramps up from zero after.
@@ -563,14 +565,15 @@ impl<'w> Controller<'w> {
                         out
                     }
                 }
-                (Some(Plan::Finished { mode }), _) => {
+                (Some(Plan::Finished { mode }), _, _) => {
                     self.pipeline.enter_mode(mode);
                     self.handover_since = Some(self.now);
                     with_posture_damping(self.pipeline.drive(mode::posture(mode)))
                 }
-                (Some(Plan::Policy { mode, .. }), Some(raw)) => self.act_handing_over(mode, &raw),
-                (Some(Plan::Policy { .. }), None) if self.reversing_m_s.is_some() => {
-                    let vx_m_s = self.reversing_m_s.unwrap_or(0.0);
+                (Some(Plan::Policy { mode, .. }), Some(raw), _) => {
+                    self.act_handing_over(mode, &raw)
+                }
+                (Some(Plan::Policy { .. }), None, Some(vx_m_s)) => {
                     let last = self
                         .pipeline
                         .last_targets()

@@ -43,7 +43,7 @@ pub const CONFIRM_TICKS: u16 = 3;
 
 /// How far the robot walks over rollable ground before it asks for rolling, m (4.0): half a course
 /// tile. With 2 m, 6 of 30 autonomous course runs rolled stretches of a boxes tile and transformed
-/// again a metre on; with 4 m, 1 (`docs/design.md`, "Mode selection"). Walking at 0.5 m/s is no
+/// again a metre on; with 4 m, none (`docs/design.md`, "Mode selection"). Walking at 0.5 m/s is no
 /// slower than the selector's rolling (0.44 m/s); it is the ride that rolling smooths.
 pub const FLAT_BEFORE_ROLLING_M: f32 = 4.0;
 
