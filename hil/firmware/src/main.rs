@@ -96,7 +96,7 @@ fn main() -> ! {
                 policy_crc: checksum,
                 params: params as u32,
             });
-            Controller::new(p)
+            Controller::new(p).with_scan_noise_m(hil_proto::SCAN_NOISE_M)
         }
         Err(e) => {
             send(&FromFirmware::PolicyRejected {

@@ -335,7 +335,7 @@ fn run(cli: &Cli) -> Result<Report, HilError> {
     } = Bench::start(cli)?;
     let model = RobotModel::from_urdf_file(&default_urdf_path())?;
     let mut reference = Reference {
-        controller: Controller::new(policy.policy()),
+        controller: Controller::new(policy.policy()).with_scan_noise_m(hil_proto::SCAN_NOISE_M),
         clock: LinkClock::default(),
         last_command: Command::idle(LocomotionMode::Wheeled),
     };
@@ -656,5 +656,15 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_firmware_is_configured_for_the_reference_scan_noise() {
+        assert_eq!(hil_proto::SCAN_NOISE_M, SensorNoise::REFERENCE.height_m);
     }
 }

@@ -32,6 +32,13 @@ pub const MAX_PAYLOAD: usize = 1280;
 /// Largest frame on the wire, bytes (COBS adds one byte per 254 and the delimiter).
 pub const MAX_FRAME: usize = cobs::max_encoding_length(MAX_PAYLOAD) + 1;
 
+/// The height scan's noise the firmware's controller is configured for, m (uniform, +-): the
+/// reference's sensor noise (`docs/design.md`, "Mode selection": the mode selector filters the scan
+/// ray by ray with a gain chosen from it). The host's reference controller is configured the same, so
+/// the lockstep comparison stays bit for bit; the noise the host puts on the scan it sends is its own
+/// option (`--scan-noise-m`).
+pub const SCAN_NOISE_M: f32 = 0.1;
+
 /// CRC-32 (IEEE), as the policy file uses.
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
