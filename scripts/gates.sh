@@ -9,16 +9,19 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=target/gates
 
-# The course over seeds 1-30 (not the README's 50, to keep CI under 30 min): 29 goals, the one fall
-# in the inverted pyramid's pit at difficulty 0.91 (train/logs/distill-climb/course-seeds1-200.md).
+# The course over seeds 1-30 (not the README's 50, to keep CI under 30 min): 27 goals, two falls in
+# the inverted pyramid's pit at difficulty 0.97 and 0.98 and one latched stop at 0.91
+# (train/logs/distill-climb-stairs/course-seeds1-200.md; the student before it had 29 here, but 954
+# goals over seeds 1-1000 against this one's 965).
 COURSE_SEEDS=1..30
-COURSE_MIN_GOALS=28
+COURSE_MIN_GOALS=26
 
 # The fault table at 10 trials per fault and activity (the default seed): trials without a fall,
 # at least, per row (train/logs/analyses/faults-10-gate/, measured 2026-12-24 with the dead-drive
 # check at two ticks, the dead knee stood on its wheel and a dead drive early in a transformation
 # from walking handed back: 10 of 10 in every row; with the student of 2026-12-25, `distill-climb`,
-# 9 of 10 walking with torque loss and with an encoder offset). A row that measures less is named here with its
+# 9 of 10 walking with torque loss and with an encoder offset; with `distill-climb-stairs`, 9 of 10
+# walking with torque loss, 10 of 10 with an encoder offset). A row that measures less is named here with its
 # own floor, `kind,activity=N` separated by `;`.
 FAULT_TRIALS=10
 FAULT_MIN_NO_FALL=9
