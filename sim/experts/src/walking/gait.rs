@@ -68,6 +68,13 @@ pub struct GaitParams {
     /// instead of being held in the air while the clock loads it (a swing should end at contact, not
     /// at a planned height). 0 holds it where it is; `f32::INFINITY` puts it on the ground at once.
     pub reach_down_m: f32,
+    /// A stance foot that carries no load yet (a late touch-down, under `UNLOADED_FOOT_N`) reaches
+    /// down over the foothold its swing aimed at, not where it is, where the ground near is not flat
+    /// (true; on flat ground it drifted the trot sideways at 1 m/s): held where it was, such a
+    /// foot drifted with its leg's lag past the tread it aimed at. Over seeds 1-200 of the noisy
+    /// staircase (tread 0.28 m) the falls at 0.15 / 0.18 m went from 1 / 6 to 0 / 3
+    /// (`docs/design.md`, "The walking expert's parameters").
+    pub reach_at_foothold: bool,
     /// Lift the swing apex over the highest ground between lift-off and touch-down (a box between
     /// two lower cells), not only over the higher end (true; it pays together with
     /// [`Self::avoid_edges`]).
@@ -152,6 +159,7 @@ impl Default for GaitParams {
             max_command: [1.0, 0.5, 0.8],
             avoid_edges: true,
             reach_down_m: 0.02,
+            reach_at_foothold: true,
             clear_path: true,
             terrain_pitch_gain: 1.0,
             terrain_pitch_deadband_rad: 0.1,
@@ -177,11 +185,12 @@ impl Default for GaitParams {
 impl GaitParams {
     /// The expert as the shipped walking teacher was cloned from it (before the swings down a
     /// tread, the stair speed and gain, the steeper pitch up a flight, the forward search off
-    /// edges and the lower swings on flat ground): for
+    /// edges, the lower swings on flat ground and the reach down over the planned foothold): for
     /// comparing that clone with its expert.
     pub fn as_first_cloned() -> Self {
         Self {
             swing_reach_fraction: 1.0,
+            reach_at_foothold: false,
             stair_max_speed_m_s: f32::INFINITY,
             stair_velocity_gain_per_s: Self::default().velocity_gain_per_s,
             terrain_pitch_gain: 0.75,
@@ -208,6 +217,9 @@ pub struct WalkingExpert {
     pub gait: GaitParams,
     clock: GaitClock,
     swing_from: [Option<Vector>; NUM_LEGS],
+    /// Per leg, the touch-down its last swing aimed at, kept until the foot carries a load
+    /// ([`GaitParams::reach_at_foothold`]).
+    touch_down: [Option<Vector>; NUM_LEGS],
 }
 
 /// What the expert decided in a tick.
@@ -228,6 +240,7 @@ impl WalkingExpert {
     pub fn reset(&mut self) {
         self.clock = GaitClock::new();
         self.swing_from = [None; NUM_LEGS];
+        self.touch_down = [None; NUM_LEGS];
     }
 
     /// The gait clock of the last tick.
@@ -376,10 +389,19 @@ impl WalkingExpert {
         for (l, &leg) in LEGS.iter().enumerate() {
             let foot_target_world = if legs.stance[l] {
                 self.swing_from[l] = None;
-                reached_down(world, l, legs.feet_world[l], gait.reach_down_m)
+                if world.contacts().feet_n[l] >= UNLOADED_FOOT_N {
+                    self.touch_down[l] = None;
+                }
+                let planned = if gait.reach_at_foothold && !swing.flat_near {
+                    self.touch_down[l]
+                } else {
+                    None
+                };
+                reached_down(world, l, legs.feet_world[l], planned, gait.reach_down_m)
             } else {
                 let (p, foothold) = self.swing_target(world, l, clock, legs.feet_world[l], swing);
                 footholds[l] = Some(foothold.to_array());
+                self.touch_down[l] = Some(foothold);
                 p
             };
             // A walk's stance foot that carries no load is held where it is, not swept back with
@@ -754,11 +776,19 @@ fn stance_ground_m(feet_world: &[Vector; NUM_LEGS], stance_feet: &[usize]) -> f3
 
 /// Where stance foot `l`, now at `foot`, is held: a foot the clock has put down while it is still
 /// above the ground (a late touch-down on a lower step) keeps reaching down, by at most
-/// `reach_down_m`, instead of being held in the air.
-fn reached_down(world: &SimWorld, l: usize, foot: Vector, reach_down_m: f32) -> Vector {
-    let ground_m = world.terrain.height_at(foot.x, foot.y) + foot_radius_m(world, l);
+/// `reach_down_m`, instead of being held in the air; over its swing's `planned` touch-down where one
+/// is given (the foot carries no load yet), over where it is otherwise.
+fn reached_down(
+    world: &SimWorld,
+    l: usize,
+    foot: Vector,
+    planned: Option<Vector>,
+    reach_down_m: f32,
+) -> Vector {
+    let (x, y) = planned.map_or((foot.x, foot.y), |p| (p.x, p.y));
+    let ground_m = world.terrain.height_at(x, y) + foot_radius_m(world, l);
     let reach_m = (foot.z - ground_m).clamp(0.0, reach_down_m);
-    Vector::new(foot.x, foot.y, foot.z - reach_m)
+    Vector::new(x, y, foot.z - reach_m)
 }
 
 /// What the legs' targets of a tick are made from besides the swings' plan.
