@@ -72,7 +72,8 @@ pub struct GaitParams {
     /// down over the foothold its swing aimed at, not where it is, where the ground near is not flat
     /// (true; on flat ground it drifted the trot sideways at 1 m/s): held where it was, such a
     /// foot drifted with its leg's lag past the tread it aimed at. Over seeds 1-200 of the noisy
-    /// staircase (tread 0.28 m) the falls at 0.15 / 0.18 m went from 1 / 6 to 0 / 3
+    /// staircase (tread 0.28 m) the falls at 0.15 / 0.18 m went from 1 / 6 to 0 / 3, at 0.23 m from 27
+    /// to 36 (the climb stalls there either way)
     /// (`docs/design.md`, "The walking expert's parameters").
     pub reach_at_foothold: bool,
     /// Lift the swing apex over the highest ground between lift-off and touch-down (a box between
