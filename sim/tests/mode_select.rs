@@ -48,6 +48,32 @@ fn closed_loop<'p>(
     ClosedLoop::new(world, controller, noise, PassengerConfig::REFERENCE, seed)
 }
 
+/// The student rolling in the wheeled posture 3 m before the first riser of a 0.15 m staircase
+/// along +x; returns the loop and that riser's x, m.
+fn wheeled_before_staircase<'p>(
+    model: &RobotModel,
+    policy: &'p PolicyData,
+    seed: u64,
+    noise: SensorNoise,
+) -> (ClosedLoop<'p>, f32) {
+    let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
+        riser_m: 0.15,
+        ..StaircaseOptions::default()
+    });
+    let first_riser_x = -stairs.flight_foot_m();
+    let start = [first_riser_x - 3.0, 0.0, 0.0];
+    let cl = closed_loop(
+        model,
+        policy,
+        terrain,
+        LocomotionMode::Wheeled,
+        start,
+        seed,
+        noise,
+    );
+    (cl, first_riser_x)
+}
+
 /// Forward at `speed_m_s` along +x, the mode left to the robot.
 fn auto_command(cl: &ClosedLoop<'_>, speed_m_s: f32) -> Command {
     let yaw = rpy(cl.world.base_pose().rotation)[2];
@@ -74,21 +100,7 @@ fn with_the_reference_s_sensor_noise_too() {
 
 fn rolls_to_stairs_stops_short_transforms_and_walks(noise: SensorNoise) {
     let (model, policy) = student();
-    let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
-        riser_m: 0.15,
-        ..StaircaseOptions::default()
-    });
-    let first_riser_x = -stairs.flight_foot_m();
-    let start = [first_riser_x - 3.0, 0.0, 0.0];
-    let mut cl = closed_loop(
-        &model,
-        &policy,
-        terrain,
-        LocomotionMode::Wheeled,
-        start,
-        1,
-        noise,
-    );
+    let (mut cl, first_riser_x) = wheeled_before_staircase(&model, &policy, 1, noise);
     let mut transformation_started_x = None;
     let mut stops = 0;
     let mut was_stopping = false;
@@ -188,20 +200,7 @@ fn walks_on_flat_ground_transforms_once_and_rolls(noise: SensorNoise) {
 #[test]
 fn a_standing_command_stops_the_back_up() {
     let (model, policy) = student();
-    let (terrain, stairs) = staircase_terrain(&StaircaseOptions {
-        riser_m: 0.15,
-        ..StaircaseOptions::default()
-    });
-    let start = [-stairs.flight_foot_m() - 3.0, 0.0, 0.0];
-    let mut cl = closed_loop(
-        &model,
-        &policy,
-        terrain,
-        LocomotionMode::Wheeled,
-        start,
-        3,
-        SensorNoise::NONE,
-    );
+    let (mut cl, _) = wheeled_before_staircase(&model, &policy, 3, SensorNoise::NONE);
     // Roll at the stairs until the selector backs the robot away from them.
     let backing = (0..1500).any(|_| {
         cl.tick(&auto_command(&cl, 1.0));
