@@ -716,10 +716,14 @@ impl<'w> Controller<'w> {
                 .is_some_and(|d| d.total_micros() >= SAFE_STOP_BRAKE_TIME.total_micros());
             let still = frame.is_some_and(|f| f.planar_speed_m_s() < STILL_SPEED_M_S);
             let keeps_balancing = mode == LocomotionMode::Walking || (!braked_long && !still);
+            // Walking on a dead hip, the posture is held on four feet: the policy, balancing, steps
+            // on, and the free abduction lands its leg splayed (`docs/design.md`, "Dead drives").
+            let hip_dead_walking =
+                mode == LocomotionMode::Walking && self.drives.any_dead_of(JointKind::Hip);
             match policy_targets {
                 // Handed back, the policy runs from the next tick on; this tick holds the targets.
                 None if hand_back => {}
-                Some(raw) if policy_trusted && keeps_balancing => {
+                Some(raw) if policy_trusted && keeps_balancing && !hip_dead_walking => {
                     if mode != LocomotionMode::Walking {
                         return self.pipeline.act(&raw);
                     }

@@ -245,3 +245,57 @@ fn walking_on_a_dead_knee_the_robot_stands_on_that_knee_wheel() {
         );
     }
 }
+
+/// A walking robot whose front-right hip (abduction) drive dies mid-stride: the stop holds the
+/// walking posture on four feet instead of letting the policy balance, which steps on and lands the
+/// free leg splayed (6 falls in 32 dead hips walking, `sim faults --kinds torque-loss`), and the
+/// robot stands still and upright within 3 s, on four feet or on three with the free leg's corner
+/// low (roll 0.3 rad on seed 2) (`docs/design.md`, "Dead drives").
+#[test]
+fn walking_on_a_dead_hip_the_robot_stands_still() {
+    use controller::failsafe::Condition;
+    use controller::frame::Command;
+    use controller::layout::LocomotionMode;
+    use sim_core::robot::{JointFault, MassRandomisation};
+    use sim_core::sensors::SensorNoise;
+    use sim_core::spawn::flat_closed_loop;
+    const FR_HIP: usize = 1;
+    let (model, policy) = setup();
+    let walk = Command {
+        vx_m_s: 0.5,
+        ..Command::idle(LocomotionMode::Walking)
+    };
+    for seed in [1, 2, 3, 4] {
+        let mut cl = flat_closed_loop(
+            &model,
+            &policy,
+            LocomotionMode::Walking,
+            MassRandomisation::default(),
+            SensorNoise::NONE,
+            seed,
+        );
+        for _ in 0..100 {
+            cl.tick(&walk);
+        }
+        cl.world.joint_faults[FR_HIP] = JointFault::NoTorque;
+        let mut reason = None;
+        for k in 0..250 {
+            let row = cl.tick(&walk);
+            assert!(!cl.fallen(), "seed {seed}: fell at tick {k}");
+            if k >= 150 {
+                assert!(
+                    row.rpy_rad[0].abs() < 0.35 && row.rpy_rad[1].abs() < 0.35,
+                    "seed {seed} tick {k}: upright, {:?}",
+                    row.rpy_rad
+                );
+                let v = cl.world.base_velocity();
+                assert!(
+                    v.x.hypot(v.y) < 0.1,
+                    "seed {seed} tick {k}: standing, {v:?}"
+                );
+            }
+            reason = cl.last_output.map(|o| o.status.reason);
+        }
+        assert_eq!(reason, Some(Some(Condition::DriveFault)), "seed {seed}");
+    }
+}

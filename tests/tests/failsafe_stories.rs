@@ -466,6 +466,31 @@ fn walking_on_a_dead_knee_the_stop_stands_that_corner_on_its_knee_wheel() {
 }
 
 #[test]
+fn walking_on_a_dead_hip_the_stop_holds_the_walking_posture() {
+    let p = student();
+    let mut s = Story::new(p.controller().with_initial_mode(WALKING), WALKING_POSE_RAD);
+    s.run_for(ms(200), &idle(WALKING));
+    // The front-left hip's (abduction's) drive dies and the leg swings 0.3 rad out.
+    const HIP: usize = 0;
+    s.dead = vec![HIP];
+    s.q[HIP] = WALKING_POSE_RAD[HIP] + 0.3;
+    stop_by_drive_fault(&mut s, &idle(WALKING));
+    // The policy, healthy, is not asked to balance: it would step, and the free leg land splayed.
+    // The targets go to the walking posture at the rate limit and stay there.
+    let held = s.run_for(ms(1000), &idle(WALKING));
+    assert_eq!(
+        (held.status.action, held.status.reason),
+        (Action::SafeStop, Some(Condition::DriveFault))
+    );
+    assert_near(&held.position_target_rad, &WALKING_POSE_RAD, 1e-6);
+    for k in 0..50 {
+        let out = s.tick(&idle(WALKING));
+        assert_near(&out.position_target_rad, &WALKING_POSE_RAD, 1e-6);
+        assert_eq!(out.status.reason, Some(Condition::DriveFault), "tick {k}");
+    }
+}
+
+#[test]
 fn a_drive_that_reports_the_torque_it_is_asked_for_is_not_dead() {
     let p = student();
     let mut s = at_rest_wheeled(&p);

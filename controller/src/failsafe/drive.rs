@@ -21,7 +21,7 @@
 //! do not are in `docs/design.md`, "Dead drives".
 
 use crate::frame::{ActuatorFrame, ValidFrame};
-use crate::layout::{JOINTS, NUM_POSITION_JOINTS};
+use crate::layout::{JOINTS, JointKind, NUM_POSITION_JOINTS};
 
 /// Least torque asked of a drive, as a fraction of its effort limit, for the tick to judge it: 0.1
 /// (20-30 N m), four times what the encoder's noise (the reference's +-0.01 rad) makes of the
@@ -138,6 +138,14 @@ impl DriveCheck {
     /// Whether any drive has been found dead since the last [`Self::clear`].
     pub fn any_dead(&self) -> bool {
         self.dead.iter().any(|&d| d)
+    }
+
+    /// Whether a drive of `kind` has been found dead since the last [`Self::clear`].
+    pub fn any_dead_of(&self, kind: JointKind) -> bool {
+        self.dead
+            .iter()
+            .zip(&JOINTS)
+            .any(|(&d, j)| d && j.kind == kind)
     }
 
     /// The leg drives found dead, by joint index.
