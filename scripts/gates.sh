@@ -9,12 +9,11 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 out=target/gates
 
-# The course over seeds 1-30 (not the README's 50, to keep CI under 30 min): 27 goals, two falls in
-# the inverted pyramid's pit at difficulty 0.97 and 0.98 and one latched stop at 0.91
-# (train/logs/distill-climb-stairs/course-seeds1-200.md; the student before it had 29 here, but 954
-# goals over seeds 1-1000 against this one's 965).
+# The course over seeds 1-30 (not the README's 50, to keep CI under 30 min): 30 goals
+# (train/logs/distill-reach/course-seeds1-200.md; the student before it had 27 here and 965 goals over
+# seeds 1-1000 against this one's 998).
 COURSE_SEEDS=1..30
-COURSE_MIN_GOALS=26
+COURSE_MIN_GOALS=29
 
 # The fault table at 10 trials per fault and activity (the default seed): trials without a fall,
 # at least, per row (train/logs/analyses/faults-10-gate/, measured 2026-12-24 with the dead-drive

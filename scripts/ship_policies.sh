@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # Makes the three shipped policies with the current recipe, evaluates them (train eval, seeds 1000 and
 # 2024) and ships them to fixtures/policy/{walking,wheeled,student}.postcard with a provenance JSON each
-# and their run folders' small files in train/logs/. About 4.2 h on 2 cores:
+# and their run folders' small files in train/logs/. About 5.9 h on 2 cores:
 #   - the walking teacher: the walking expert cloned, 4 DAgger rounds (about 13 min);
 #   - the wheeled teacher: the analytic driver cloned with forward commands up to 1.5 m/s (the long
 #     course's accelerated wheeled runs), 4 DAgger rounds (about 20 min);
-#   - the student, in six steps, each continuing the last (`--init`) on new data:
+#   - the student, in nine steps, each continuing the last (`--init`) on new data:
 #     1. walking rows labelled by the walking expert (boxes in 3 of 8 walking environments), wheeled
 #        rows by the wheeled teacher, 4 DAgger rounds with the student driving (about 40 min);
 #     2. 3 more DAgger rounds of 100 epochs at a tenth of the learning rate (about 35 min);
@@ -16,7 +16,11 @@
 #     5. the same with as many walking rows again at levels 6-9 on the stairs and boxes
 #        (`--walking-hard-levels`: where the clone departed from the expert, going down the course's
 #        tallest stairs; about 45 min);
-#     6. the same at levels 7-9 only, descents weighted (pyramid stairs twice; about 55 min).
+#     6. the same at levels 7-9 only, descents weighted (pyramid stairs twice; about 55 min);
+#     7-9. the wheeled rows labelled by the student before (its rolling anchored to its own
+#        actions): 7. levels 7-9 on the course's stairs and boxes (`distill-climb`); 8. levels 5-9
+#        with the building staircases weighted (`distill-climb-stairs`); 9. the same again, seed 15
+#        (`distill-reach`, with the expert's reach over the planned foothold; about 35 min each).
 #   The shipped student's steps 1-3 ran with the walking expert before its heading-frame attitude fix
 #   and terrain pitch, and step 3 with the previous wheeled teacher (fixtures/policy/student.json has
 #   the commands as run); this script runs every step with the current code, so its student differs.
@@ -40,6 +44,9 @@ distill_2=runs/distill-$suffix-2
 distill_3=runs/distill-$suffix-3
 distill_4=runs/distill-$suffix-4
 distill_5=runs/distill-$suffix-5
+distill_6=runs/distill-$suffix-6
+distill_7=runs/distill-$suffix-7
+distill_8=runs/distill-$suffix-8
 walking_cmd="warm-start --mode walking --seed 41 --dagger-rounds 4 --expert-share 0.0 --terrains pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope,staircase,sunken-staircase --out $walking --config train/configs/walking.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
 wheeled_cmd="warm-start --seed 31 --dagger-rounds 4 --max-forward-speed 1.5 --out $wheeled --config train/configs/wheeled.toml --set distill.learning_rate=0.001 --set ppo.entropy_coef=0.0"
 terrains_1="pyramid-stairs,inverted-pyramid-stairs,boxes,boxes,boxes,random-rough,pyramid-slope,inverted-pyramid-slope,staircase,sunken-staircase"
@@ -52,7 +59,13 @@ distill_2_cmd="distill $common --walking-terrains $terrains_1 --init $distill_1/
 distill_3_cmd="distill $common --walking-terrains $terrains_3 --walking-terrain-set both --init $distill_2/student.postcard $continued --seed 8 --out $distill_3"
 distill_4_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --init $distill_3/student.postcard $continued --seed 9 --out $distill_4"
 distill_5_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 6 9 --walking-hard-terrains pyramid-stairs,inverted-pyramid-stairs,boxes,staircase,sunken-staircase --init $distill_4/student.postcard $continued --seed 10 --out $distill_5"
-distill_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 7 9 --walking-hard-terrains pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,boxes,staircase,sunken-staircase --init $distill_5/student.postcard $continued --seed 11 --out $distill"
+distill_6_cmd="distill $common --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 7 9 --walking-hard-terrains pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,boxes,staircase,sunken-staircase --init $distill_5/student.postcard $continued --seed 11 --out $distill_6"
+# Steps 7-9 take the wheeled labels from the student they continue.
+own() { echo "--walking-expert --wheeled $1/student.postcard --wheeled-max-forward-speed 1.5 --envs 128 --steps 500 --config train/configs/distill.toml"; }
+hard_stairs="staircase,staircase,sunken-staircase,sunken-staircase,pyramid-stairs,inverted-pyramid-stairs,boxes"
+distill_7_cmd="distill $(own "$distill_6") --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 7 9 --walking-hard-terrains pyramid-stairs,pyramid-stairs,inverted-pyramid-stairs,boxes --init $distill_6/student.postcard $continued --seed 12 --out $distill_7"
+distill_8_cmd="distill $(own "$distill_7") --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 5 9 --walking-hard-terrains $hard_stairs --init $distill_7/student.postcard $continued --seed 14 --out $distill_8"
+distill_cmd="distill $(own "$distill_8") --walking-terrains $terrains_4 --walking-terrain-set both --walking-hard-levels 5 9 --walking-hard-terrains $hard_stairs --init $distill_8/student.postcard $continued --seed 15 --out $distill"
 
 step() { # step <run folder> <command>: runs the command unless the folder says it finished
     if [ -f "$1/step-done" ]; then
@@ -70,6 +83,9 @@ step "$distill_2" "$distill_2_cmd"
 step "$distill_3" "$distill_3_cmd"
 step "$distill_4" "$distill_4_cmd"
 step "$distill_5" "$distill_5_cmd"
+step "$distill_6" "$distill_6_cmd"
+step "$distill_7" "$distill_7_cmd"
+step "$distill_8" "$distill_8_cmd"
 step "$distill" "$distill_cmd"
 
 evaluate() { # evaluate <policy> <out-prefix> [--mode M]
@@ -94,11 +110,11 @@ cp "$distill/student.postcard" "$dest/student.postcard"
 "$train" provenance --policy "$dest/student.postcard" --run "$distill" --out "$dest/student.json" \
     --eval "$distill/eval_walking.json" --eval "$distill/eval_walking_seed2024.json" \
     --eval "$distill/eval_wheeled.json" --eval "$distill/eval_wheeled_seed2024.json" \
-    --command "$(for cmd in "$distill_1_cmd" "$distill_2_cmd" "$distill_3_cmd" "$distill_4_cmd" "$distill_5_cmd" "$distill_cmd"; do
+    --command "$(for cmd in "$distill_1_cmd" "$distill_2_cmd" "$distill_3_cmd" "$distill_4_cmd" "$distill_5_cmd" "$distill_6_cmd" "$distill_7_cmd" "$distill_8_cmd" "$distill_cmd"; do
         printf 'cargo run --release -p train -- %s && ' "${cmd//$wheeled\/policy.postcard/$dest/wheeled.postcard}"
     done | sed 's/ && $//')"
 
-for run in "$walking" "$wheeled" "$distill_1" "$distill_2" "$distill_3" "$distill_4" "$distill_5" "$distill"; do
+for run in "$walking" "$wheeled" "$distill_1" "$distill_2" "$distill_3" "$distill_4" "$distill_5" "$distill_6" "$distill_7" "$distill_8" "$distill"; do
     mkdir -p "train/logs/$(basename "$run")"
     cp "$run"/*.csv "$run"/*.svg "$run"/*.json "$run"/config.toml "train/logs/$(basename "$run")/" 2>/dev/null || true
 done
