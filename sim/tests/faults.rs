@@ -192,36 +192,60 @@ fn a_jammed_calf_or_rear_thigh_walking_and_a_locked_wheel_rolling_are_reported_a
 /// knee wheel while the policy balances, and the robot stays up and level for 5 s. With the
 /// policy's own thigh angle the knee wheel landed 0.2 m low behind the hip and these seeds fell
 /// over that corner within 2.5 s (`docs/design.md`, "Dead drives").
-#[test]
-fn walking_on_a_dead_knee_the_robot_stands_on_that_knee_wheel() {
-    use controller::failsafe::Condition;
-    use controller::frame::Command;
+/// Walks at 0.5 m/s on flat ground for 2 s (seed `seed`, no noise), kills drive `joint`, then ticks
+/// 250 more (5 s) under the same command, asserting no fall and handing every tick's row to `check`
+/// (tick index, row, loop); returns the loop and its last status reason.
+fn walk_on_a_dead_drive<'p>(
+    model: &RobotModel,
+    policy: &'p PolicyData,
+    seed: u64,
+    joint: usize,
+    mut check: impl FnMut(usize, &sim_core::closed_loop::TraceRow, &sim_core::closed_loop::ClosedLoop),
+) -> (
+    sim_core::closed_loop::ClosedLoop<'p>,
+    Option<Option<controller::failsafe::Condition>>,
+) {
     use controller::layout::LocomotionMode;
     use sim_core::robot::{JointFault, MassRandomisation};
     use sim_core::sensors::SensorNoise;
-    use sim_core::spawn::flat_closed_loop;
-    let (model, policy) = setup();
-    let walk = Command {
+    let walk = walk_command();
+    let mut cl = sim_core::spawn::flat_closed_loop(
+        model,
+        policy,
+        LocomotionMode::Walking,
+        MassRandomisation::default(),
+        SensorNoise::NONE,
+        seed,
+    );
+    for _ in 0..100 {
+        cl.tick(&walk);
+    }
+    cl.world.joint_faults[joint] = JointFault::NoTorque;
+    let mut reason = None;
+    for k in 0..250 {
+        let row = cl.tick(&walk);
+        assert!(!cl.fallen(), "seed {seed}: fell at tick {k}");
+        check(k, &row, &cl);
+        reason = cl.last_output.map(|o| o.status.reason);
+    }
+    (cl, reason)
+}
+
+/// Walking forward at 0.5 m/s.
+fn walk_command() -> controller::frame::Command {
+    controller::frame::Command {
         vx_m_s: 0.5,
-        ..Command::idle(LocomotionMode::Walking)
-    };
+        ..controller::frame::Command::idle(controller::layout::LocomotionMode::Walking)
+    }
+}
+
+#[test]
+fn walking_on_a_dead_knee_the_robot_stands_on_that_knee_wheel() {
+    use controller::failsafe::Condition;
+    const FL_CALF: usize = 12;
+    let (model, policy) = setup();
     for seed in [1, 2] {
-        let mut cl = flat_closed_loop(
-            &model,
-            &policy,
-            LocomotionMode::Walking,
-            MassRandomisation::default(),
-            SensorNoise::NONE,
-            seed,
-        );
-        for _ in 0..100 {
-            cl.tick(&walk);
-        }
-        cl.world.joint_faults[12] = JointFault::NoTorque;
-        let mut reason = None;
-        for k in 0..250 {
-            let row = cl.tick(&walk);
-            assert!(!cl.fallen(), "seed {seed}: fell at tick {k}");
+        let (mut cl, reason) = walk_on_a_dead_drive(&model, &policy, seed, FL_CALF, |k, row, _| {
             if k >= 150 {
                 assert!(
                     row.rpy_rad[0].abs() < 0.2 && row.rpy_rad[1].abs() < 0.2,
@@ -229,14 +253,13 @@ fn walking_on_a_dead_knee_the_robot_stands_on_that_knee_wheel() {
                     row.rpy_rad
                 );
             }
-            reason = cl.last_output.map(|o| o.status.reason);
-        }
+        });
         assert_eq!(reason, Some(Some(Condition::DriveFault)), "seed {seed}");
-        let fl_calf = cl.world.drive_torques_nm()[12];
+        let fl_calf = cl.world.drive_torques_nm()[FL_CALF];
         assert_eq!(fl_calf, 0.0, "seed {seed}: the calf gives nothing");
         let mut wheel_load_n = 0.0f32;
         for _ in 0..20 {
-            cl.tick(&walk);
+            cl.tick(&walk_command());
             wheel_load_n = wheel_load_n.max(cl.world.contacts().wheels_n[0]);
         }
         assert!(
@@ -254,34 +277,10 @@ fn walking_on_a_dead_knee_the_robot_stands_on_that_knee_wheel() {
 #[test]
 fn walking_on_a_dead_hip_the_robot_stands_still() {
     use controller::failsafe::Condition;
-    use controller::frame::Command;
-    use controller::layout::LocomotionMode;
-    use sim_core::robot::{JointFault, MassRandomisation};
-    use sim_core::sensors::SensorNoise;
-    use sim_core::spawn::flat_closed_loop;
     const FR_HIP: usize = 1;
     let (model, policy) = setup();
-    let walk = Command {
-        vx_m_s: 0.5,
-        ..Command::idle(LocomotionMode::Walking)
-    };
     for seed in [1, 2, 3, 4] {
-        let mut cl = flat_closed_loop(
-            &model,
-            &policy,
-            LocomotionMode::Walking,
-            MassRandomisation::default(),
-            SensorNoise::NONE,
-            seed,
-        );
-        for _ in 0..100 {
-            cl.tick(&walk);
-        }
-        cl.world.joint_faults[FR_HIP] = JointFault::NoTorque;
-        let mut reason = None;
-        for k in 0..250 {
-            let row = cl.tick(&walk);
-            assert!(!cl.fallen(), "seed {seed}: fell at tick {k}");
+        let (_, reason) = walk_on_a_dead_drive(&model, &policy, seed, FR_HIP, |k, row, cl| {
             if k >= 150 {
                 assert!(
                     row.rpy_rad[0].abs() < 0.35 && row.rpy_rad[1].abs() < 0.35,
@@ -294,8 +293,7 @@ fn walking_on_a_dead_hip_the_robot_stands_still() {
                     "seed {seed} tick {k}: standing, {v:?}"
                 );
             }
-            reason = cl.last_output.map(|o| o.status.reason);
-        }
+        });
         assert_eq!(reason, Some(Some(Condition::DriveFault)), "seed {seed}");
     }
 }
