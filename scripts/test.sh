@@ -25,10 +25,10 @@ for comp in rustfmt clippy; do
   rustup component list --installed 2>/dev/null | grep -q "^$comp" || rustup component add "$comp"
 done
 
-step "Python environment (target/pyvenv: maturin, pytest, numpy, gymnasium, ONNX Runtime, Ray)"
+step "Python environment (target/pyvenv: maturin, pytest, numpy, gymnasium, ONNX Runtime, Ray, Rerun's reader)"
 [ -x target/pyvenv/bin/python ] || python3 -m venv target/pyvenv
 target/pyvenv/bin/pip install -q "maturin>=1.5,<2" pytest "numpy>=1.24" "gymnasium>=1.1" \
-  "onnxruntime>=1.17" "ray>=2.9"
+  "onnxruntime>=1.17" "ray>=2.9" "rerun-sdk==0.36.3"
 # The Python extension (a workspace member) asks this interpreter in its build script; every cargo
 # command below sees the same one, so none rebuilds another's PyO3.
 export PYO3_PYTHON="$PWD/target/pyvenv/bin/python"
@@ -54,7 +54,11 @@ step "regression gates: the shipped policies on the course and under faults, aga
 step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
 scripts/fuzz.sh smoke 8
 
-step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, ONNX Runtime on the exports, Ray rollouts (pytest)"
+step "the recorder (sim's feature record: rerun's SDK, about 500 crates): clippy and the release build the recording test runs"
+cargo clippy --release -p sim --features record --all-targets -- -D warnings
+cargo build --release -p sim --features record
+
+step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, ONNX Runtime on the exports, Ray rollouts, render(), a Rerun recording read back (pytest)"
 VIRTUAL_ENV="$PWD/target/pyvenv" target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
 target/pyvenv/bin/python -m pytest -q python/tests
 

@@ -2,11 +2,13 @@
 //! (`tqw/vec_env.py` builds gymnasium's spaces and infos around it).
 
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray2,
+    PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyIOError, PyValueError};
 use pyo3::prelude::*;
 use sim_core::env::{EnvConfig, EpisodeEnd, StepResult, VecEnv};
+use sim_core::render::SceneRenderer;
 use sim_core::robot::RobotModel;
 use sim_core::terrain::SubTerrain;
 
@@ -43,6 +45,9 @@ type Ended<'py> = (
 #[pyclass(module = "tqw._tqw")]
 pub struct RawVecEnv {
     env: VecEnv,
+    /// Each environment's renderer, built at its first `render` (its terrain meshed once) and
+    /// dropped when `reset` rebuilds the environments.
+    renderers: Vec<Option<SceneRenderer>>,
 }
 
 /// The environment configuration of `mode` for the `policy` kind ("teacher" or "student").
@@ -123,8 +128,40 @@ impl RawVecEnv {
                 .map_err(|e| PyIOError::new_err(format!("the built-in URDF: {e}")))?,
         };
         Ok(Self {
+            renderers: (0..num_envs).map(|_| None).collect(),
             env: VecEnv::new(model, cfg),
         })
+    }
+
+    /// A `height x width x 3` RGB frame (uint8) of environment `index`, drawn by the software
+    /// rasteriser (`sim_core::render`): the robot's collision primitives and the terrain, from a
+    /// camera that follows the base.
+    #[pyo3(signature = (index, width = 320, height = 240))]
+    fn render<'py>(
+        &mut self,
+        py: Python<'py>,
+        index: usize,
+        width: usize,
+        height: usize,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        if index >= self.env.num_envs() {
+            return Err(PyValueError::new_err(format!(
+                "environment {index}: there are {}",
+                self.env.num_envs()
+            )));
+        }
+        if !(1..=4096).contains(&width) || !(1..=4096).contains(&height) {
+            return Err(PyValueError::new_err(format!(
+                "{width} x {height}: a frame is 1-4096 pixels a side"
+            )));
+        }
+        let world = self.env.world(index);
+        let renderer = self.renderers[index]
+            .get_or_insert_with(|| SceneRenderer::new(self.env.model(), world));
+        let rgb = py.allow_threads(|| renderer.render(world, width, height));
+        rgb.into_pyarray(py)
+            .reshape([height, width, 3])
+            .map_err(|e| PyValueError::new_err(format!("frame: {e}")))
     }
 
     /// Rebuilds every environment from `seed`: the same seed gives the same episodes.
@@ -135,6 +172,7 @@ impl RawVecEnv {
         };
         let model = self.env.model().clone();
         self.env = py.allow_threads(|| VecEnv::new(model, cfg));
+        self.renderers.iter_mut().for_each(|r| *r = None);
     }
 
     /// Number of environments.

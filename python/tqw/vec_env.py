@@ -9,10 +9,17 @@ row is the new episode's first observation, and the one the episode ended on is 
 
 `Env` is one such environment as a `gymnasium.Env`, for tools that take single environments
 (`gymnasium.utils.env_checker.check_env`, Stable-Baselines3's `make_vec_env`).
+
+Both render (`render_mode`): "rgb_array" gives `height x width x 3` uint8 frames drawn by the
+Rust software rasteriser (the robot's collision primitives and the terrain, a camera following the
+base); "rerun" logs those frames and the rewards to a Rerun recording stream (`rerun-sdk`):
+`rerun_stream`, a `rerun.RecordingStream` or the path of an `.rrd` file to write, or by default
+a new stream that spawns a viewer at the first frame. `tqw/Walking-v0` and `tqw/Wheeled-v0` are registered with gymnasium (`tqw/__init__.py`).
 """
 
 from __future__ import annotations
 
+from os import PathLike
 from typing import Any
 
 import gymnasium as gym
@@ -25,6 +32,49 @@ from gymnasium.vector.utils import batch_space
 from ._tqw import RawVecEnv
 
 _SEED_BOUND = 2**63
+
+#: The render modes both environments draw; frames are control ticks apart (50 Hz).
+RENDER_METADATA = {"render_modes": ["rgb_array", "rerun"], "render_fps": 50}
+
+#: Frame size of `render()`, pixels (width, height).
+RENDER_SIZE = (320, 240)
+
+
+class _Renderer:
+    """`render()` of one or more environments: frames from the Rust rasteriser, or those frames
+    logged to Rerun (`render_mode="rerun"`)."""
+
+    def __init__(self, raw: RawVecEnv, render_mode: str | None, rerun_stream: Any) -> None:
+        if render_mode not in (None, *RENDER_METADATA["render_modes"]):
+            raise ValueError(f"render_mode {render_mode!r}: one of {RENDER_METADATA['render_modes']}")
+        self.raw, self.mode, self.stream, self.step = raw, render_mode, rerun_stream, 0
+
+    def frames(self, count: int) -> list[np.ndarray]:
+        width, height = RENDER_SIZE
+        return [self.raw.render(i, width, height) for i in range(count)]
+
+    def render(self, count: int, rewards: np.ndarray | None = None) -> Any:
+        if self.mode is None:
+            return None
+        frames = self.frames(count)
+        if self.mode == "rgb_array":
+            return frames
+        import rerun as rr
+
+        if self.stream is None or isinstance(self.stream, (str, PathLike)):
+            # No stream given: a viewer of its own, started at the first frame; a path: that file.
+            target, self.stream = self.stream, rr.RecordingStream("tqw")
+            if target is None:
+                self.stream.spawn()
+            else:
+                self.stream.save(target)
+        self.stream.set_time("step", sequence=self.step)
+        for i, frame in enumerate(frames):
+            self.stream.log(f"env{i}/camera", rr.Image(frame))
+            if rewards is not None:
+                self.stream.log(f"env{i}/reward", rr.Scalars(float(rewards[i])))
+        self.step += 1
+        return None
 
 
 def _spaces(raw: RawVecEnv) -> tuple[spaces.Box, spaces.Box]:
@@ -93,7 +143,7 @@ class VecEnv(gym.vector.VectorEnv):
     its `_`-mask.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, **RENDER_METADATA}
 
     def __init__(
         self,
@@ -105,9 +155,14 @@ class VecEnv(gym.vector.VectorEnv):
         episode_s: float | None = None,
         levels: tuple[int, int] | None = None,
         terrains: list[str] | None = None,
+        render_mode: str | None = None,
+        rerun_stream: Any = None,
     ) -> None:
         raw = RawVecEnv(mode, num_envs, seed, policy, urdf_path, episode_s, levels, terrains)
         _attach(self, raw, seed)
+        self.render_mode = render_mode
+        self._renderer = _Renderer(raw, render_mode, rerun_stream)
+        self._rewards: np.ndarray | None = None
         self.mode, self.policy = mode, policy
         self.num_envs = num_envs
         self.single_observation_space, self.single_action_space = _spaces(self._raw)
@@ -141,7 +196,14 @@ class VecEnv(gym.vector.VectorEnv):
                 infos, {"final_obs": final_obs[k], "final_info": _final_info(ended, k)}, int(i)
             )
         infos.update(self._level_info())
+        self._rewards = rewards
         return obs, rewards, terminated, truncated, infos
+
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """Every environment's frame (`render_mode="rgb_array"`), or, for `"rerun"`, the frames and
+        the last rewards logged to the Rerun stream (and `None`)."""
+        frames = self._renderer.render(self.num_envs, self._rewards)
+        return None if frames is None else tuple(frames)
 
     def levels(self) -> np.ndarray:
         """Curriculum level per environment."""
@@ -159,7 +221,7 @@ class Env(gym.Env):
     starts the episode the environment already prepared.
     """
 
-    metadata = {"render_modes": []}
+    metadata = RENDER_METADATA
 
     def __init__(
         self,
@@ -170,9 +232,14 @@ class Env(gym.Env):
         episode_s: float | None = None,
         levels: tuple[int, int] | None = None,
         terrains: list[str] | None = None,
+        render_mode: str | None = None,
+        rerun_stream: Any = None,
     ) -> None:
         raw = RawVecEnv(mode, 1, seed, policy, urdf_path, episode_s, levels, terrains)
         _attach(self, raw, seed)
+        self.render_mode = render_mode
+        self._renderer = _Renderer(raw, render_mode, rerun_stream)
+        self._reward: float | None = None
         self.observation_space, self.action_space = _spaces(self._raw)
         self._ready = True
 
@@ -190,6 +257,7 @@ class Env(gym.Env):
         """One control tick."""
         action = np.ascontiguousarray(action, dtype=np.float32).reshape(1, -1)
         obs, rewards, terminated, truncated, ended = self._raw.step(action)
+        self._reward = float(rewards[0])
         if len(ended[0]):
             self._ready = True
             return (
@@ -201,3 +269,10 @@ class Env(gym.Env):
             )
         info = {"level": int(self._raw.levels()[0])}
         return obs[0], float(rewards[0]), False, False, info
+
+    def render(self) -> np.ndarray | None:
+        """The frame (`render_mode="rgb_array"`), or, for `"rerun"`, the frame and the last reward
+        logged to the Rerun stream (and `None`)."""
+        rewards = None if self._reward is None else np.array([self._reward])
+        frames = self._renderer.render(1, rewards)
+        return None if frames is None else frames[0]

@@ -1,12 +1,15 @@
 //! The tqw lab around the simulator (`sim-core`) and its experts (`experts`): scenarios, the long
 //! course and its batch, the staircase batch, Table 5, sway, the fault campaign, golden traces, run
-//! reports and the benchmark, each driven by one subcommand of the `sim` binary.
+//! reports, Rerun recordings (feature `record`) and the benchmark, each driven by one subcommand of
+//! the `sim` binary.
 
 pub mod bench;
 pub mod comfort;
 pub mod course;
 pub mod faults;
 pub mod golden;
+#[cfg(feature = "record")]
+pub mod record;
 pub mod report;
 pub mod scenario;
 pub mod staircase;

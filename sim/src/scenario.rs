@@ -15,7 +15,7 @@ use crate::staircase::{
     FlightTracker, STAIRCASE_TIME_LIMIT_S, StaircaseEnd, StaircaseOptions, StaircaseOutcome,
     staircase_command, staircase_start, staircase_terrain,
 };
-use experts::walking::WalkingExpert;
+use experts::walking::{WalkingExpert, WalkingTick};
 use sim_core::closed_loop::{ClosedLoop, FallCause, TraceRow};
 use sim_core::passenger::PassengerConfig;
 use sim_core::policy_io::PolicyData;
@@ -27,7 +27,7 @@ use sim_core::terrain::{
     COURSE_GOAL_Y_M, COURSE_START_Y_M, ROUGH_SET, Staircase, SubTerrain, Terrain, Tile,
     course_column_at, course_terrain,
 };
-use sim_core::world::PhysicsConfig;
+use sim_core::world::{PhysicsConfig, SimWorld};
 
 /// The scenarios `cargo run -p sim -- --scenario NAME` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
@@ -335,26 +335,52 @@ fn command_now(
 }
 
 /// One tick under `command`, driven by the controller or, for [`Driver::WalkingExpert`], by
-/// `expert` in its place.
+/// `expert` in its place; the expert's decisions (its footholds) with it.
 pub(crate) fn drive(
     cl: &mut ClosedLoop<'_>,
     driver: Driver,
     expert: &mut WalkingExpert,
     command: &Command,
     tick_s: f64,
-) -> TraceRow {
+) -> (TraceRow, Option<WalkingTick>) {
     match driver {
-        Driver::Controller => cl.tick(command),
-        Driver::WalkingExpert => cl.tick_driven(command, &mut |world, c| {
-            let v = if c.stop {
-                [0.0; 3]
-            } else {
-                [c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s]
-            };
-            let tick = expert.tick(world, v, tick_s as f32);
-            actuator_frame(&tick.targets, LocomotionMode::Walking)
-        }),
+        Driver::Controller => (cl.tick(command), None),
+        Driver::WalkingExpert => {
+            let mut decided = None;
+            let row = cl.tick_driven(command, &mut |world, c| {
+                let v = if c.stop {
+                    [0.0; 3]
+                } else {
+                    [c.vx_m_s, c.vy_m_s, c.yaw_rate_rad_s]
+                };
+                let tick = expert.tick(world, v, tick_s as f32);
+                decided = Some(tick);
+                actuator_frame(&tick.targets, LocomotionMode::Walking)
+            });
+            (row, decided)
+        }
     }
+}
+
+/// Sees a scenario run as it goes (the recorder of `sim::record`, a viewer): the world as built,
+/// then every tick.
+pub trait TickObserver {
+    /// Before the first tick, with the world as built and the scenario's setting.
+    fn start(&mut self, world: &SimWorld, kind: ScenarioKind, options: &RunOptions);
+    /// After each tick: the loop, the tick's trace row and, where the walking expert drives, what
+    /// it decided.
+    fn tick(&mut self, cl: &ClosedLoop<'_>, row: &TraceRow, expert: Option<&WalkingTick>);
+    /// After the last tick, with the run's summary.
+    fn finish(&mut self, summary: &Summary);
+}
+
+/// Observes nothing.
+pub struct Unobserved;
+
+impl TickObserver for Unobserved {
+    fn start(&mut self, _: &SimWorld, _: ScenarioKind, _: &RunOptions) {}
+    fn tick(&mut self, _: &ClosedLoop<'_>, _: &TraceRow, _: Option<&WalkingTick>) {}
+    fn finish(&mut self, _: &Summary) {}
 }
 
 /// [`run`], calling `progress(done, total)` every tick.
@@ -364,6 +390,18 @@ pub fn run_with_progress(
     policy: &PolicyData,
     options: &RunOptions,
     progress: &mut dyn FnMut(usize, usize),
+) -> RunResult {
+    run_observed(kind, model, policy, options, progress, &mut Unobserved)
+}
+
+/// [`run_with_progress`], showing the run to `observer` as it goes.
+pub fn run_observed(
+    kind: ScenarioKind,
+    model: &RobotModel,
+    policy: &PolicyData,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(usize, usize),
+    observer: &mut dyn TickObserver,
 ) -> RunResult {
     let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
     let mut s = setup(kind, options, &mut rng);
@@ -397,10 +435,12 @@ pub fn run_with_progress(
     let mut stopped_ticks = 0usize;
     let mut flights = s.stairs.map(FlightTracker::new);
     let mut expert = WalkingExpert::default();
+    observer.start(&cl.world, kind, options);
     for tick in 0..ticks {
         progress(tick, ticks);
         let command = command_now(kind, options, s.course_row_x, &mut switcher, &cl);
-        let row = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
+        let (row, decided) = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
+        observer.tick(&cl, &row, decided.as_ref());
         if let Some(accelerometer) = cl.world.seat.as_mut() {
             seat.push(accelerometer.take());
         }
@@ -452,6 +492,7 @@ pub fn run_with_progress(
     if let Some(course) = summary.course.as_mut() {
         course.ride = area_rides(&rows, &seat, seat_rate_hz);
     }
+    observer.finish(&summary);
     RunResult { rows, summary }
 }
 

@@ -5,7 +5,7 @@ use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 
 use sim::course::CourseEnd;
-use sim::scenario::{Driver, RunOptions, ScenarioKind, Summary, run_with_progress};
+use sim::scenario::{Driver, RunOptions, ScenarioKind, Summary, TickObserver, run_observed};
 use sim::staircase::{FlightPhase, StaircaseOptions};
 use sim_core::SimError;
 use sim_core::policy_io::shown_path;
@@ -64,6 +64,11 @@ pub struct ScenarioArgs {
     /// scenarios: stand, walk-flat, stairs, staircase).
     #[arg(long)]
     expert: bool,
+    /// Also write a Rerun recording of the run to this file (one seed; open it with `rerun FILE`).
+    /// Needs the lab built with its `record` feature (`cargo run --release -p sim --features
+    /// record -- ...`).
+    #[arg(long, conflicts_with = "seeds")]
+    record: Option<PathBuf>,
 }
 
 /// A course walking speed: finite, above zero and at most the reference's 1 m/s.
@@ -174,7 +179,17 @@ pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
     let bar = progress_bar(1, "{msg} [{bar:40}] {pos}/{len} ticks ({per_sec})");
     bar.set_message(format!("{name} seed {}", args.seed));
     let started = std::time::Instant::now();
-    let result = run_with_progress(
+    let mut recorder = args
+        .record
+        .as_deref()
+        .map(|p| open_recording(p, model))
+        .transpose()?;
+    let mut unrecorded = sim::scenario::Unobserved;
+    let observer: &mut dyn TickObserver = match recorder.as_mut() {
+        Some(r) => r,
+        None => &mut unrecorded,
+    };
+    let result = run_observed(
         args.scenario,
         model,
         &policy.data,
@@ -185,7 +200,9 @@ pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
             }
             bar.set_position(done as u64 + 1);
         },
+        observer,
     );
+    let recorded = recorder.map(close_recording).transpose()?;
     bar.finish_and_clear();
     sim::report::write_run(&out, &result)?;
     print_summary(
@@ -195,7 +212,62 @@ pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
         started.elapsed().as_secs_f64(),
     );
     println!("run folder    {}", out.display());
+    if let Some(path) = recorded {
+        println!(
+            "recording     {} (open it: rerun {})",
+            path.display(),
+            path.display()
+        );
+    }
     Ok(())
+}
+
+/// The recorder of `--record`, or why there is none.
+#[cfg(feature = "record")]
+type Recording = sim::record::Recorder;
+/// Without the `record` feature there is no recorder.
+#[cfg(not(feature = "record"))]
+enum Recording {}
+
+#[cfg(feature = "record")]
+fn open_recording(path: &Path, model: &RobotModel) -> Result<Recording, SimError> {
+    sim::record::Recorder::create(path, model)
+}
+
+#[cfg(not(feature = "record"))]
+fn open_recording(_: &Path, _: &RobotModel) -> Result<Recording, SimError> {
+    Err(SimError::Config(
+        "--record needs the lab built with its recorder: cargo run --release -p sim --features record -- ..."
+            .into(),
+    ))
+}
+
+#[cfg(feature = "record")]
+fn close_recording(recording: Recording) -> Result<PathBuf, SimError> {
+    recording.close()
+}
+
+#[cfg(not(feature = "record"))]
+fn close_recording(recording: Recording) -> Result<PathBuf, SimError> {
+    match recording {}
+}
+
+#[cfg(not(feature = "record"))]
+impl TickObserver for Recording {
+    fn start(&mut self, _: &sim_core::world::SimWorld, _: ScenarioKind, _: &RunOptions) {
+        match *self {}
+    }
+    fn tick(
+        &mut self,
+        _: &sim_core::closed_loop::ClosedLoop<'_>,
+        _: &sim_core::closed_loop::TraceRow,
+        _: Option<&experts::walking::WalkingTick>,
+    ) {
+        match *self {}
+    }
+    fn finish(&mut self, _: &Summary) {
+        match *self {}
+    }
 }
 
 /// Prints a run's summary, one figure per line.

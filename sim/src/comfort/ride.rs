@@ -369,7 +369,7 @@ pub fn ride(
             break RideEnd::TimeLimit;
         }
         let command = schedule.command(t_s, y, yaw);
-        let row = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
+        let (row, _) = drive(&mut cl, options.driver, &mut expert, &command, tick_s);
         let tick_samples = cl
             .world
             .seat

@@ -64,7 +64,7 @@ impl Terrain {
     }
 
     /// Bounding box of the tiles, `(min, max)`; the origin tile's box if there are none.
-    fn tiles_bounds(&self) -> ([f32; 2], [f32; 2]) {
+    pub fn tiles_bounds(&self) -> ([f32; 2], [f32; 2]) {
         let half = TILE_SIZE_M / 2.0;
         let mut lo = [-half, -half];
         let mut hi = [half, half];
