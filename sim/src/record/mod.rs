@@ -66,6 +66,10 @@ pub struct Recorder {
 impl Recorder {
     /// A recorder that writes to `path` when the run finishes.
     pub fn create(path: &Path, model: &RobotModel) -> Result<Self, SimError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| SimError::Config(format!("{}: {e}", dir.display())))?;
+        }
         let stream = rerun::RecordingStreamBuilder::new("tqw")
             .save(path)
             .map_err(|e| SimError::Config(format!("{}: {e}", path.display())))?;
