@@ -2,8 +2,8 @@
 # Runs every test of the project (the README's test command; .ci/run calls exactly this).
 # Installs what it needs when missing: Debian's rustc-web/cargo-web/rust-web-src and lld (the
 # Cortex-M4F route of ARCHITECTURE 9 in docs/architecture.md), qemu-system-arm (the processor-in-the-loop bench),
-# python3-venv, rustup's rustfmt and clippy, and in a venv under target/ maturin, pytest, numpy,
-# gymnasium, onnxruntime and ray from PyPI.
+# python3-venv, chromium (the HTML reports' browser test), rustup's rustfmt and clippy, and in a venv
+# under target/ maturin, pytest, numpy, gymnasium, onnxruntime, ray and rerun-sdk from PyPI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,7 +13,7 @@ step() { printf '\n==> [%4d s] %s\n' "$SECONDS" "$*"; }
 as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
 
 missing=()
-for pkg in rustc-web cargo-web rust-web-src lld qemu-system-arm python3-venv; do
+for pkg in rustc-web cargo-web rust-web-src lld qemu-system-arm python3-venv chromium; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -54,11 +54,11 @@ step "regression gates: the shipped policies on the course and under faults, aga
 step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
 scripts/fuzz.sh smoke 8
 
-step "the recorder (sim's feature record: rerun's SDK, about 500 crates): clippy and the release build the recording test runs"
-cargo clippy --release -p sim --features record --all-targets -- -D warnings
-cargo build --release -p sim --features record
+step "the recorder (sim's feature record, rerun's SDK: about 500 crates, built unoptimised by the record profile): clippy and the build the recording test runs"
+cargo clippy --profile record -p sim --features record --all-targets -- -D warnings
+cargo build --profile record -p sim --features record
 
-step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, ONNX Runtime on the exports, Ray rollouts, render(), a Rerun recording read back (pytest)"
+step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, ONNX Runtime on the exports, Ray rollouts, render(), a Rerun recording read back, a report in Chromium (pytest)"
 VIRTUAL_ENV="$PWD/target/pyvenv" target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
 target/pyvenv/bin/python -m pytest -q python/tests
 

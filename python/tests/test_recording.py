@@ -31,7 +31,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("recorded")
     subprocess.run(
         [
-            "cargo", "run", "--release", "-q", "-p", "sim", "--features", "record", "--",
+            "cargo", "run", "--profile", "record", "-q", "-p", "sim", "--features", "record", "--",
             "--scenario", "staircase", "--riser", "0.15", "--expert", "--seed", str(SEED),
             "--out", str(out), "--record", str(out / "run.rrd"),
         ],

@@ -8,6 +8,7 @@ pub mod comfort;
 pub mod course;
 pub mod faults;
 pub mod golden;
+pub mod html;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod report;

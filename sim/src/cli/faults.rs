@@ -62,6 +62,7 @@ pub fn run(model: &RobotModel, args: &FaultsArgs) -> Result<(), SimError> {
         campaign.to_markdown()
     );
     write_file(&out.join("faults.md"), &md)?;
+    sim::html::write_report(&out, "Fault injection", &md)?;
     write_file(&out.join("faults.csv"), campaign.to_csv())?;
     write_file(&out.join("faults_summary.csv"), campaign.summary_csv())?;
     let json =

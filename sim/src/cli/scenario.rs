@@ -65,10 +65,14 @@ pub struct ScenarioArgs {
     #[arg(long)]
     expert: bool,
     /// Also write a Rerun recording of the run to this file (one seed; open it with `rerun FILE`).
-    /// Needs the lab built with its `record` feature (`cargo run --release -p sim --features
+    /// Needs the lab built with its `record` feature (`cargo run --profile record -p sim --features
     /// record -- ...`).
     #[arg(long, conflicts_with = "seeds")]
     record: Option<PathBuf>,
+    /// With `--scenario course --seeds A..B`: replay the batch's N worst runs (as `batch.md` lists
+    /// them) with a Rerun recording each, `worst/seed<S>.rrd` in the run folder (feature `record`).
+    #[arg(long, value_name = "N", requires = "seeds")]
+    record_worst: Option<usize>,
 }
 
 /// A course walking speed: finite, above zero and at most the reference's 1 m/s.
@@ -151,6 +155,9 @@ impl ScenarioArgs {
 
 /// Runs the scenario of `args`, or its batch of seeds.
 pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
+    if (args.record.is_some() || args.record_worst.is_some()) && !cfg!(feature = "record") {
+        return Err(no_recorder());
+    }
     let policy = args.policy.load()?;
     let options = args.options()?;
     if let Some(seeds) = &args.seeds {
@@ -236,10 +243,15 @@ fn open_recording(path: &Path, model: &RobotModel) -> Result<Recording, SimError
 
 #[cfg(not(feature = "record"))]
 fn open_recording(_: &Path, _: &RobotModel) -> Result<Recording, SimError> {
-    Err(SimError::Config(
-        "--record needs the lab built with its recorder: cargo run --release -p sim --features record -- ..."
+    Err(no_recorder())
+}
+
+/// The error of a recording asked of a lab built without its recorder.
+fn no_recorder() -> SimError {
+    SimError::Config(
+        "--record and --record-worst need the lab built with its recorder: cargo run --profile record -p sim --features record -- ..."
             .into(),
-    ))
+    )
 }
 
 #[cfg(feature = "record")]
@@ -404,7 +416,57 @@ fn run_course_batch(
         started.elapsed().as_secs_f64(),
         out.display()
     );
+    let mut recorded = Vec::new();
+    for run in batch.worst_runs(args.record_worst.unwrap_or(0)) {
+        let name = format!("worst/seed{}.rrd", run.seed);
+        let path = out.join(&name);
+        let options = RunOptions {
+            seed: run.seed,
+            ..*options
+        };
+        record_run(ScenarioKind::Course, model, policy, &options, &path)?;
+        println!(
+            "recording            {} (open it: rerun {})",
+            path.display(),
+            path.display()
+        );
+        recorded.push(format!("[seed {}]({name})", run.seed));
+    }
+    let recordings = if recorded.is_empty() {
+        "No recordings (`--record-worst N` replays the N worst runs with one each).".to_string()
+    } else {
+        format!(
+            "Recordings of the worst runs (open one with `rerun FILE`): {}.",
+            recorded.join(", ")
+        )
+    };
+    let markdown = format!(
+        "# {heading}\n\n```text\n{}\n```\n\n{recordings}\n\n## Every run\n\n{}\n",
+        batch.figures(),
+        batch.seed_table()
+    );
+    sim::html::write_report(&out, &heading, &markdown)?;
     Ok(())
+}
+
+/// One run of `kind` recorded to `path` (the batches' replays of chosen seeds).
+fn record_run(
+    kind: ScenarioKind,
+    model: &RobotModel,
+    policy: &LoadedPolicy,
+    options: &RunOptions,
+    path: &Path,
+) -> Result<PathBuf, SimError> {
+    let mut recorder = open_recording(path, model)?;
+    run_observed(
+        kind,
+        model,
+        &policy.data,
+        options,
+        &mut |_, _| {},
+        &mut recorder,
+    );
+    close_recording(recorder)
 }
 
 /// `--scenario staircase --seeds A..B [--risers R,...]`.

@@ -207,7 +207,8 @@ pub fn write_report(
          (first seed)\n\n{plots}",
         driver, seeds,
     );
-    write_file(&dir.join("report.md"), report)
+    write_file(&dir.join("report.md"), &report)?;
+    crate::html::write_report(dir, "Ride comfort", &report)
 }
 
 /// One ride as a CSV row.

@@ -412,6 +412,17 @@ impl fmt::Display for CourseBatch {
 }
 
 impl CourseBatch {
+    /// The per-seed table alone (markdown).
+    pub fn seed_table(&self) -> String {
+        struct Table<'a>(&'a CourseBatch);
+        impl fmt::Display for Table<'_> {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                self.0.write_seed_table(f)
+            }
+        }
+        Table(self).to_string()
+    }
+
     fn write_seed_table(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,

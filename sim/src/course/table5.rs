@@ -273,5 +273,6 @@ pub fn write_report(dir: &Path, results: &[ScenarioResult], policy: &Path) -> Re
          ![mean progress](progress.svg)\n\nData: `table5.csv`.\n",
         sim_core::policy_io::shown_path(policy)
     );
-    sim_core::error::write_file(&dir.join("report.md"), report)
+    sim_core::error::write_file(&dir.join("report.md"), &report)?;
+    crate::html::write_report(dir, "Long course: the paper's Table 5", &report)
 }

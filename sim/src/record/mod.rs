@@ -345,11 +345,11 @@ impl Recorder {
     fn note_events(&mut self, row: &TraceRow) {
         let s = &row.status;
         let key = format!(
-            "mode {:?}, state {:?}, fail-safe {:?}{}",
-            s.mode,
-            s.state,
+            "fail-safe {:?}{}; state {:?}, mode {:?}",
             s.action,
-            s.reason.map_or(String::new(), |c| format!(" ({c:?})"))
+            s.reason.map_or(String::new(), |c| format!(" ({c:?})")),
+            s.state,
+            s.mode,
         );
         if self.last_event_key.as_ref() != Some(&key) {
             self.events.push((row.t_s, key.clone()));

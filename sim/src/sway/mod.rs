@@ -455,7 +455,8 @@ pub fn write_report(
          {table}\n## Spectra (walking red, wheeled blue)\n\n{plots}\nData: `sway.csv` (the averaged \
          spectra), `sway.json`.\n"
     );
-    write("report.md", &report)
+    write("report.md", &report)?;
+    crate::html::write_report(dir, "Passenger sway", &report)
 }
 
 #[cfg(test)]
