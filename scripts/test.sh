@@ -51,16 +51,17 @@ cargo run --release -q -p tqw-tests --bin random_campaign -- --steps 1000000 --s
 step "regression gates: the shipped policies on the course and under faults, against their floors (scripts/gates.sh)"
 ./scripts/gates.sh
 
+# The recorder (sim's feature record; rerun's SDK, about 500 crates, built unoptimised by the record
+# profile in target/record) builds, and is linted, in the background while the fuzz smoke run and the
+# firmware steps, mostly one core each, run; the Python tests that use it come after them.
+step "the recorder's build and clippy (record profile), in the background until the Python step"
+(cargo build --profile record -p sim --features record &&
+  cargo clippy --profile record -p sim --features record --all-targets -- -D warnings) \
+  >target/record-build.log 2>&1 &
+record_build=$!
+
 step "coverage-guided fuzzing: a smoke run of every target (scripts/fuzz.sh; the README gives the long runs)"
 scripts/fuzz.sh smoke 8
-
-step "the recorder (sim's feature record, rerun's SDK: about 500 crates, built unoptimised by the record profile): clippy and the build the recording test runs"
-cargo clippy --profile record -p sim --features record --all-targets -- -D warnings
-cargo build --profile record -p sim --features record
-
-step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, ONNX Runtime on the exports, Ray rollouts, render(), a Rerun recording read back, a report in Chromium (pytest)"
-VIRTUAL_ENV="$PWD/target/pyvenv" target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
-target/pyvenv/bin/python -m pytest -q python/tests
 
 step "no_std proof on the host (staticlib with its own panic handler)"
 CARGO_TARGET_DIR=target/nostd-check cargo build --release --manifest-path controller/nostd-check/Cargo.toml
@@ -107,5 +108,12 @@ grep "embeds another policy" target/hil-other.err
 step "firmware fault path (self-test build: a deliberate HardFault answers torque-off)"
 ./scripts/build_firmware.sh --self-test
 cargo run --release -q -p hil -- --self-test-fault --elf target/hil-firmware-selftest/thumbv7em-none-eabihf/release/hil-firmware
+
+step "the recorder: its build and clippy, started above"
+wait "$record_build" || { cat target/record-build.log; exit 1; }
+
+step "Python package (python/): the controller's bits, gymnasium's checker, the Rust VecEnv's bits, ONNX Runtime on the exports, Ray rollouts, render(), a Rerun recording read back, a report in Chromium (pytest)"
+VIRTUAL_ENV="$PWD/target/pyvenv" target/pyvenv/bin/maturin develop --release -q -m python/Cargo.toml
+target/pyvenv/bin/python -m pytest -q python/tests
 
 step "all tests passed"

@@ -9,7 +9,6 @@ pub mod course;
 pub mod faults;
 pub mod golden;
 pub mod html;
-#[cfg(feature = "record")]
 pub mod record;
 pub mod report;
 pub mod scenario;

@@ -362,25 +362,25 @@ pub(crate) fn drive(
     }
 }
 
-/// Sees a scenario run as it goes (the recorder of `sim::record`, a viewer): the world as built,
-/// then every tick.
+/// Sees a closed-loop run as it goes (a scenario, a fault trial; the recorder of `sim::record`):
+/// the world as built, then every tick.
 pub trait TickObserver {
-    /// Before the first tick, with the world as built and the scenario's setting.
-    fn start(&mut self, world: &SimWorld, kind: ScenarioKind, options: &RunOptions);
+    /// Before the first tick, with the world as built and what the run is (a line of text).
+    fn start(&mut self, world: &SimWorld, what: &str);
     /// After each tick: the loop, the tick's trace row and, where the walking expert drives, what
     /// it decided.
     fn tick(&mut self, cl: &ClosedLoop<'_>, row: &TraceRow, expert: Option<&WalkingTick>);
-    /// After the last tick, with the run's summary.
-    fn finish(&mut self, summary: &Summary);
+    /// After the last tick, with the run's summary as JSON.
+    fn finish(&mut self, summary_json: &str);
 }
 
 /// Observes nothing.
 pub struct Unobserved;
 
 impl TickObserver for Unobserved {
-    fn start(&mut self, _: &SimWorld, _: ScenarioKind, _: &RunOptions) {}
+    fn start(&mut self, _: &SimWorld, _: &str) {}
     fn tick(&mut self, _: &ClosedLoop<'_>, _: &TraceRow, _: Option<&WalkingTick>) {}
-    fn finish(&mut self, _: &Summary) {}
+    fn finish(&mut self, _: &str) {}
 }
 
 /// [`run`], calling `progress(done, total)` every tick.
@@ -435,7 +435,11 @@ pub fn run_observed(
     let mut stopped_ticks = 0usize;
     let mut flights = s.stairs.map(FlightTracker::new);
     let mut expert = WalkingExpert::default();
-    observer.start(&cl.world, kind, options);
+    let what = format!(
+        "scenario {kind:?}, seed {}, driver {:?}",
+        options.seed, options.driver
+    );
+    observer.start(&cl.world, &what);
     for tick in 0..ticks {
         progress(tick, ticks);
         let command = command_now(kind, options, s.course_row_x, &mut switcher, &cl);
@@ -492,7 +496,7 @@ pub fn run_observed(
     if let Some(course) = summary.course.as_mut() {
         course.ride = area_rides(&rows, &seat, seat_rate_hz);
     }
-    observer.finish(&summary);
+    observer.finish(&serde_json::to_string_pretty(&summary).unwrap_or_default());
     RunResult { rows, summary }
 }
 

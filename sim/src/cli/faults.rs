@@ -28,10 +28,18 @@ pub struct FaultsArgs {
     /// Run folder (default: runs/faults).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replay the first N trials that fell (in the table's order) with a Rerun recording each,
+    /// `falls/<kind>-<activity>-<trial>.rrd` in the run folder, linked from `report.html` (the lab
+    /// built with its `record` feature).
+    #[arg(long, value_name = "N")]
+    record_falls: Option<usize>,
 }
 
 /// Runs the campaign and writes its tables.
 pub fn run(model: &RobotModel, args: &FaultsArgs) -> Result<(), SimError> {
+    if args.record_falls.is_some() && !sim::record::AVAILABLE {
+        return Err(sim::record::unavailable());
+    }
     let policy = args.policy.load()?;
     if policy.data.policy().kind() != controller::layout::ActionKind::Student {
         return Err(SimError::Config(
@@ -62,7 +70,52 @@ pub fn run(model: &RobotModel, args: &FaultsArgs) -> Result<(), SimError> {
         campaign.to_markdown()
     );
     write_file(&out.join("faults.md"), &md)?;
-    sim::html::write_report(&out, "Fault injection", &md)?;
+    let mut recorded = Vec::new();
+    let falls = campaign.trials.iter().filter(|t| t.fall.is_some());
+    for t in falls.take(args.record_falls.unwrap_or(0)) {
+        let name = format!(
+            "falls/{}-{}-{}.rrd",
+            slug(t.kind.name()),
+            slug(t.activity.name()),
+            t.trial
+        );
+        let mut recorder = sim::record::Recorder::create(&out.join(&name), model)?;
+        let again = sim::faults::run_trial_observed(
+            model,
+            &policy.data,
+            t.kind,
+            t.activity,
+            t.trial,
+            args.seed,
+            &mut recorder,
+        );
+        recorder.close()?;
+        if &again != t {
+            return Err(SimError::Config(format!(
+                "{name}: the replayed trial differs from the campaign's (a determinism bug)"
+            )));
+        }
+        println!(
+            "recording {} (open it: rerun {})",
+            name,
+            out.join(&name).display()
+        );
+        recorded.push(format!(
+            "- [{} {} #{}]({name})",
+            t.kind.name(),
+            t.activity.name(),
+            t.trial
+        ));
+    }
+    let html = if recorded.is_empty() {
+        md.clone()
+    } else {
+        format!(
+            "{md}\n\n## Recordings of falls (open one with `rerun FILE`)\n\n{}\n",
+            recorded.join("\n")
+        )
+    };
+    sim::html::write_report(&out, "Fault injection", &html)?;
     write_file(&out.join("faults.csv"), campaign.to_csv())?;
     write_file(&out.join("faults_summary.csv"), campaign.summary_csv())?;
     let json =
@@ -75,4 +128,13 @@ pub fn run(model: &RobotModel, args: &FaultsArgs) -> Result<(), SimError> {
         out.display()
     );
     Ok(())
+}
+
+/// `text` as a file name: lower case, words joined by `-`.
+fn slug(text: &str) -> String {
+    text.split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|w| !w.is_empty())
+        .map(str::to_ascii_lowercase)
+        .collect::<Vec<_>>()
+        .join("-")
 }

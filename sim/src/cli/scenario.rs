@@ -155,8 +155,8 @@ impl ScenarioArgs {
 
 /// Runs the scenario of `args`, or its batch of seeds.
 pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
-    if (args.record.is_some() || args.record_worst.is_some()) && !cfg!(feature = "record") {
-        return Err(no_recorder());
+    if (args.record.is_some() || args.record_worst.is_some()) && !sim::record::AVAILABLE {
+        return Err(sim::record::unavailable());
     }
     let policy = args.policy.load()?;
     let options = args.options()?;
@@ -189,7 +189,7 @@ pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
     let mut recorder = args
         .record
         .as_deref()
-        .map(|p| open_recording(p, model))
+        .map(|p| sim::record::Recorder::create(p, model))
         .transpose()?;
     let mut unrecorded = sim::scenario::Unobserved;
     let observer: &mut dyn TickObserver = match recorder.as_mut() {
@@ -209,7 +209,7 @@ pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
         },
         observer,
     );
-    let recorded = recorder.map(close_recording).transpose()?;
+    let recorded = recorder.map(sim::record::Recorder::close).transpose()?;
     bar.finish_and_clear();
     sim::report::write_run(&out, &result)?;
     print_summary(
@@ -227,59 +227,6 @@ pub fn run(model: &RobotModel, args: &ScenarioArgs) -> Result<(), SimError> {
         );
     }
     Ok(())
-}
-
-/// The recorder of `--record`, or why there is none.
-#[cfg(feature = "record")]
-type Recording = sim::record::Recorder;
-/// Without the `record` feature there is no recorder.
-#[cfg(not(feature = "record"))]
-enum Recording {}
-
-#[cfg(feature = "record")]
-fn open_recording(path: &Path, model: &RobotModel) -> Result<Recording, SimError> {
-    sim::record::Recorder::create(path, model)
-}
-
-#[cfg(not(feature = "record"))]
-fn open_recording(_: &Path, _: &RobotModel) -> Result<Recording, SimError> {
-    Err(no_recorder())
-}
-
-/// The error of a recording asked of a lab built without its recorder.
-fn no_recorder() -> SimError {
-    SimError::Config(
-        "--record and --record-worst need the lab built with its recorder: cargo run --profile record -p sim --features record -- ..."
-            .into(),
-    )
-}
-
-#[cfg(feature = "record")]
-fn close_recording(recording: Recording) -> Result<PathBuf, SimError> {
-    recording.close()
-}
-
-#[cfg(not(feature = "record"))]
-fn close_recording(recording: Recording) -> Result<PathBuf, SimError> {
-    match recording {}
-}
-
-#[cfg(not(feature = "record"))]
-impl TickObserver for Recording {
-    fn start(&mut self, _: &sim_core::world::SimWorld, _: ScenarioKind, _: &RunOptions) {
-        match *self {}
-    }
-    fn tick(
-        &mut self,
-        _: &sim_core::closed_loop::ClosedLoop<'_>,
-        _: &sim_core::closed_loop::TraceRow,
-        _: Option<&experts::walking::WalkingTick>,
-    ) {
-        match *self {}
-    }
-    fn finish(&mut self, _: &Summary) {
-        match *self {}
-    }
 }
 
 /// Prints a run's summary, one figure per line.
@@ -457,7 +404,7 @@ fn record_run(
     options: &RunOptions,
     path: &Path,
 ) -> Result<PathBuf, SimError> {
-    let mut recorder = open_recording(path, model)?;
+    let mut recorder = sim::record::Recorder::create(path, model)?;
     run_observed(
         kind,
         model,
@@ -466,7 +413,7 @@ fn record_run(
         &mut |_, _| {},
         &mut recorder,
     );
-    close_recording(recorder)
+    recorder.close()
 }
 
 /// `--scenario staircase --seeds A..B [--risers R,...]`.
@@ -514,6 +461,7 @@ fn run_staircase_batch(
     );
     let table = batch.to_markdown(options.staircase.tread_m);
     sim_core::error::write_file(&out.join("batch.md"), format!("{heading}\n\n{table}"))?;
+    sim::html::write_report(&out, &heading, &format!("# {heading}\n\n{table}"))?;
     println!("{heading}\n\n{table}");
     println!(
         "wall time {:.1} s; run folder {}",

@@ -15,5 +15,5 @@ pub use campaign::{FaultCampaign, run_campaign};
 pub use report::{CellSummary, NO_FALL_TARGET, PUSH_IMPULSE_BINS_N_S};
 pub use trial::{
     Activity, Expectation, FaultKind, OBSERVE_TICKS, ROLLING_SPEED_M_S, STANDSTILL_SPEED_M_S,
-    TrialOutcome, WALKING_SPEED_M_S, run_trial,
+    TrialOutcome, WALKING_SPEED_M_S, run_trial, run_trial_observed,
 };

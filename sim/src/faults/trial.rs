@@ -12,6 +12,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rapier3d::math::Vector;
 
+use crate::scenario::TickObserver;
 use sim_core::closed_loop::{ClosedLoop, FallCause, TraceRow};
 use sim_core::passenger::PassengerConfig;
 use sim_core::policy_io::PolicyData;
@@ -527,17 +528,20 @@ fn activity_command(activity: Activity, start_mode: LocomotionMode) -> Command {
     }
 }
 
-/// A closed-loop trial in progress: the loop, its first fall and the mode it started in.
-struct Run<'a> {
+/// A closed-loop trial in progress: the loop, its first fall, the mode it started in and who
+/// watches it.
+struct Run<'a, 'o> {
     cl: ClosedLoop<'a>,
     fall: Option<FallCause>,
     start_mode: LocomotionMode,
+    observer: &'o mut dyn TickObserver,
 }
 
-impl Run<'_> {
+impl Run<'_, '_> {
     /// One control tick under `cmd`: its trace row and the controller's status.
     fn tick(&mut self, cmd: &Command) -> (TraceRow, Status) {
         let row = self.cl.tick(cmd);
+        self.observer.tick(&self.cl, &row, None);
         if self.fall.is_none() {
             self.fall = self.cl.fall_cause();
         }
@@ -695,7 +699,7 @@ struct Observation {
 }
 
 /// Runs up to [`OBSERVE_TICKS`] after the fault (until a fall), the armed fault doing its part.
-fn observe(run: &mut Run<'_>, command: &Command, mut armed: Armed) -> Observation {
+fn observe(run: &mut Run<'_, '_>, command: &Command, mut armed: Armed) -> Observation {
     let mut joint_error_max_rad: Option<f32> = armed.faulty_joint.map(|_| 0.0);
     let mut statuses = Vec::with_capacity(OBSERVE_TICKS as usize);
     let mut speeds_m_s = Vec::with_capacity(OBSERVE_TICKS as usize);
@@ -744,6 +748,28 @@ pub fn run_trial(
     trial: u32,
     campaign_seed: u64,
 ) -> TrialOutcome {
+    let mut unobserved = crate::scenario::Unobserved;
+    run_trial_observed(
+        model,
+        policy,
+        kind,
+        activity,
+        trial,
+        campaign_seed,
+        &mut unobserved,
+    )
+}
+
+/// [`run_trial`], shown to `observer` tick by tick (the same trial: the observer changes nothing).
+pub fn run_trial_observed(
+    model: &RobotModel,
+    policy: &PolicyData,
+    kind: FaultKind,
+    activity: Activity,
+    trial: u32,
+    campaign_seed: u64,
+    observer: &mut dyn TickObserver,
+) -> TrialOutcome {
     let draw = draw_trial(policy, kind, activity, trial, campaign_seed);
     let command = activity_command(activity, draw.start_mode);
     let mut run = Run {
@@ -757,7 +783,14 @@ pub fn run_trial(
         ),
         fall: None,
         start_mode: draw.start_mode,
+        observer,
     };
+    let what = format!(
+        "fault trial: {} {} #{trial} (campaign seed {campaign_seed})",
+        kind.name(),
+        activity.name()
+    );
+    run.observer.start(&run.cl.world, &what);
     let fault_tick = run.run_up_to_fault(&command, activity, draw.fault_offset);
     let during_transformation = run
         .cl
@@ -767,7 +800,7 @@ pub fn run_trial(
     let push_impulse_n_s = armed.push_impulse_n_s;
     let seen = observe(&mut run, &command, armed);
     let latched_in_failsafe = run.cl.controller.failsafe().latched().is_some();
-    Score {
+    let outcome = Score {
         kind,
         activity,
         command: &command,
@@ -781,7 +814,10 @@ pub fn run_trial(
         during_transformation,
         push_impulse_n_s,
         seen,
-    )
+    );
+    run.observer
+        .finish(&serde_json::to_string_pretty(&outcome).unwrap_or_default());
+    outcome
 }
 
 /// What a trial's score reads besides its draw and its observation.

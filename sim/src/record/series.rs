@@ -2,6 +2,7 @@
 //! them under `signals/`.
 
 use controller::layout::JOINTS;
+use controller::stance::NO_SUPPORT_MARGIN_M;
 use sim_core::closed_loop::TraceRow;
 
 /// Named series, one value per tick, in a fixed order.
@@ -49,7 +50,14 @@ impl Series {
             &|| "failsafe/reason".into(),
             s.reason.map_or(-1.0, |c| c as u8 as f64),
         );
-        put(&|| "stance/margin_m".into(), f(s.stance_margin_m));
+        // No support polygon (fewer than three feet down, as in a trot's swing): a gap in the plot,
+        // not the controller's -10 m sentinel.
+        let margin_m = if s.stance_margin_m == NO_SUPPORT_MARGIN_M {
+            f64::NAN
+        } else {
+            f(s.stance_margin_m)
+        };
+        put(&|| "stance/margin_m".into(), margin_m);
         put(&|| "contact/support_n".into(), f(row.support_n));
         put(&|| "contact/body_max_n".into(), f(row.body_contact_n));
         for (j, spec) in JOINTS.iter().enumerate() {
