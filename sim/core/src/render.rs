@@ -253,30 +253,8 @@ impl Frame {
         if area.abs() < 1e-9 {
             return;
         }
-        let lo_x = p
-            .iter()
-            .map(|q| q[0])
-            .fold(f32::INFINITY, f32::min)
-            .floor()
-            .max(0.0) as usize;
-        let hi_x = p
-            .iter()
-            .map(|q| q[0])
-            .fold(f32::NEG_INFINITY, f32::max)
-            .ceil()
-            .min(self.width as f32) as usize;
-        let lo_y = p
-            .iter()
-            .map(|q| q[1])
-            .fold(f32::INFINITY, f32::min)
-            .floor()
-            .max(0.0) as usize;
-        let hi_y = p
-            .iter()
-            .map(|q| q[1])
-            .fold(f32::NEG_INFINITY, f32::max)
-            .ceil()
-            .min(self.height as f32) as usize;
+        let (lo_x, hi_x) = pixel_span(p.map(|q| q[0]), self.width);
+        let (lo_y, hi_y) = pixel_span(p.map(|q| q[1]), self.height);
         let inv_z = p.map(|q| 1.0 / q[2]);
         for y in lo_y..hi_y {
             for x in lo_x..hi_x {
@@ -313,6 +291,16 @@ impl Frame {
             }
         }
     }
+}
+
+/// The pixels `lo..hi` a triangle with these corner coordinates covers along one axis of `size`.
+fn pixel_span(corners: [f32; 3], size: usize) -> (usize, usize) {
+    let lo = corners.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = corners.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    (
+        lo.floor().max(0.0) as usize,
+        hi.ceil().min(size as f32).max(0.0) as usize,
+    )
 }
 
 /// Twice the signed area of the triangle (a, b, c) in pixels.
